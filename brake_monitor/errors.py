@@ -1,0 +1,26 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""Exceptions for expected failures: each carries a one-line message for the user."""
+
+
+class BrakeMonitorError(Exception):
+    """An expected failure; command-line tools print ``str(err)`` and exit non-zero."""
+
+
+class ConfigError(BrakeMonitorError):
+    """
+    A parameter is missing, misspelt, of the wrong type or out of range.
+
+    The message names the file (when there is one) and the parameter.
+    """
+
+    def __init__(self, parameter, problem, source=None):
+        self.parameter = parameter
+        self.problem = problem
+        self.source = source
+        where = f'{source}: ' if source else ''
+        super().__init__(f"{where}parameter '{parameter}': {problem}")
+
+
+class InputError(BrakeMonitorError):
+    """A data file (bag, log, profile CSV) cannot be used; the message names it."""

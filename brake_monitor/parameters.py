@@ -1,0 +1,230 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Parameter files: ROS 2 ``--params-file`` YAML read without rclpy, checked against the schema.
+
+A parameter file has the form the ROS 2 launch system and ``--params-file`` accept::
+
+    /**:                      # every node (shared: vehicle, drums, road, calibration)
+      ros__parameters:
+        vehicle:
+          mass_kg: 49000.0
+    can_ingest:               # one node's own settings
+      ros__parameters:
+        source:
+          type: bag
+
+Nested keys flatten to dotted names (``vehicle.mass_kg``), as ROS does. Every name must be in
+:mod:`brake_monitor.parameter_schema`; values are type- and range-checked exactly as the nodes
+check them (a double written ``30`` instead of ``30.0`` is refused, as rclpy refuses it).
+Defaults come from the package's own ``config/*.yaml``; files given later override earlier ones.
+"""
+
+import difflib
+import os
+from pathlib import Path
+
+import yaml
+
+from brake_monitor.errors import ConfigError
+from brake_monitor.parameter_schema import SCHEMA, SHARED
+
+_ARRAY_ITEM = {'double_array': 'double', 'integer_array': 'integer',
+               'string_array': 'string', 'bool_array': 'bool'}
+
+
+def default_config_dir():
+    """
+    Return the folder holding the package's default ``config/*.yaml``.
+
+    Order: ``$BRAKE_MONITOR_CONFIG_DIR``; the source tree (``<repo>/config`` next to the
+    package, as in a checkout or an editable install); the ament share folder of an installed
+    package.
+    """
+    env = os.environ.get('BRAKE_MONITOR_CONFIG_DIR')
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve().parent.parent / 'config'
+    if here.is_dir():
+        return here
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('brake_monitor')) / 'config'
+    except Exception:  # noqa: BLE001 - any failure means: not installed the ROS way
+        raise ConfigError('config', 'cannot find the default config folder; set '
+                          'BRAKE_MONITOR_CONFIG_DIR') from None
+
+
+def default_config_files():
+    """Return the package's default parameter files, in load order."""
+    return sorted(default_config_dir().glob('*.yaml'))
+
+
+def _flatten(tree, prefix, source, out):
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            if not value:
+                raise ConfigError(name, 'empty mapping', source)
+            _flatten(value, name + '.', source, out)
+        else:
+            out[name] = value
+
+
+def _suggest(node, name):
+    known = [spec.name for (n, _), spec in SCHEMA.items() if n in (node, SHARED)]
+    close = difflib.get_close_matches(name, known, n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ''
+
+
+def check_value(spec, value, source=None):
+    """Check one value against its spec; return it (ints for integer, floats for double)."""
+    kind = spec.type
+    if kind in _ARRAY_ITEM:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(spec.name, f'expected a list ({kind}), got {value!r}', source)
+        lo, hi = spec.length or (0, None)
+        if len(value) < lo or (hi is not None and len(value) > hi):
+            want = f'{lo}' if hi == lo else f'{lo} to {hi if hi is not None else "any"}'
+            raise ConfigError(spec.name, f'expected {want} items, got {len(value)}', source)
+        item_kind = _ARRAY_ITEM[kind]
+        return [_check_scalar(spec, item_kind, v, source, f'[{i}]') for i, v in enumerate(value)]
+    return _check_scalar(spec, kind, value, source, '')
+
+
+def _check_scalar(spec, kind, value, source, where):
+    label = spec.name + where
+    if kind == 'double':
+        if isinstance(value, bool) or not isinstance(value, float):
+            hint = f'; write {value}.0' if isinstance(value, int) and not isinstance(
+                value, bool) else ''
+            raise ConfigError(label, f'expected a double, got {value!r}{hint}', source)
+    elif kind == 'integer':
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(label, f'expected an integer, got {value!r}', source)
+    elif kind == 'bool':
+        if not isinstance(value, bool):
+            raise ConfigError(label, f'expected true or false, got {value!r}', source)
+    elif kind == 'string':
+        if not isinstance(value, str):
+            raise ConfigError(label, f'expected a string, got {value!r}', source)
+        if spec.choices and value not in spec.choices:
+            raise ConfigError(label, f'{value!r} is not one of {", ".join(spec.choices)}',
+                              source)
+        return value
+    if kind in ('double', 'integer'):
+        if value != value:  # NaN
+            raise ConfigError(label, 'is NaN', source)
+        if spec.minimum is not None and value < spec.minimum:
+            raise ConfigError(label, f'{value} is below the minimum {spec.minimum}', source)
+        if spec.maximum is not None and value > spec.maximum:
+            raise ConfigError(label, f'{value} is above the maximum {spec.maximum}', source)
+    return value
+
+
+def read_parameter_file(path):
+    """Read one YAML parameter file; return ``{node_or_SHARED: {name: value}}``, checked."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError('file', f'cannot read: {err.strerror}', path) from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        line = f' at line {mark.line + 1}' if mark else ''
+        raise ConfigError('file', f'not valid YAML{line}', path) from None
+    if doc is None:
+        return {}
+    if not isinstance(doc, dict):
+        raise ConfigError('file', 'expected a mapping of node names to ros__parameters', path)
+    result = {}
+    for node_key, section in doc.items():
+        node = SHARED if node_key in ('/**', '**') else str(node_key).lstrip('/')
+        if not isinstance(section, dict) or set(section) != {'ros__parameters'}:
+            raise ConfigError(str(node_key), "expected exactly one key 'ros__parameters'", path)
+        flat = {}
+        _flatten(section['ros__parameters'] or {}, '', path, flat)
+        checked = result.setdefault(node, {})
+        for name, value in flat.items():
+            spec = SCHEMA.get((SHARED, name)) or SCHEMA.get((node, name))
+            if spec is None:
+                raise ConfigError(name, f'unknown parameter{_suggest(node, name)}', path)
+            checked[name] = check_value(spec, value, path)
+    return result
+
+
+class ParameterSet:
+    """Merged, checked parameters from the defaults and any override files."""
+
+    def __init__(self, sections, sources):
+        self._sections = sections
+        self._sources = sources
+
+    def shared(self):
+        """Return the parameters every node shares (vehicle, drums, road, calibration)."""
+        return dict(self._sections.get(SHARED, {}))
+
+    def for_node(self, node):
+        """Return shared parameters merged with ``node``'s own (node wins)."""
+        merged = self.shared()
+        merged.update(self._sections.get(node, {}))
+        return merged
+
+    def source_of(self, name, node=SHARED):
+        """Return the file that last set ``name`` (for error messages)."""
+        return self._sources.get((node, name)) or self._sources.get((SHARED, name))
+
+
+def load_parameters(files=(), with_defaults=True, complete_groups=()):
+    """
+    Load the default config then ``files`` (later files win); return a ParameterSet.
+
+    ``complete_groups`` names prefixes (``'vehicle'``, ``'drums'``) that each of ``files`` must
+    define in full when it defines any of them: a vehicle file that forgets a key is refused
+    rather than silently completed with the default truck's value.
+    """
+    sections, sources = {}, {}
+    paths = list(default_config_files()) if with_defaults else []
+    user_files = [Path(f) for f in files]
+    for path in paths + user_files:
+        content = read_parameter_file(path)
+        if path in user_files:
+            _check_complete(content, complete_groups, path)
+        for node, values in content.items():
+            sections.setdefault(node, {}).update(values)
+            for name in values:
+                sources[(node, name)] = path
+    _check_cross(sections, sources)
+    if with_defaults:
+        for (node, name), spec in SCHEMA.items():
+            if node == SHARED and name not in sections.get(SHARED, {}):
+                raise ConfigError(name, 'missing from the default config',
+                                  default_config_dir())
+    return ParameterSet(sections, sources)
+
+
+def _check_complete(content, groups, path):
+    shared = content.get(SHARED, {})
+    for group in groups:
+        prefix = group + '.'
+        if not any(name.startswith(prefix) for name in shared):
+            continue
+        for (node, name), _ in SCHEMA.items():
+            if node == SHARED and name.startswith(prefix) and name not in shared:
+                raise ConfigError(name, 'missing (a file that defines '
+                                  f"'{group}' must define all of it)", path)
+
+
+def _check_cross(sections, sources):
+    """Array parameters that must have the same length as another (drum groups)."""
+    for (node, name), spec in SCHEMA.items():
+        if not spec.same_length_as:
+            continue
+        values = sections.get(node, {})
+        if name in values and spec.same_length_as in values:
+            a, b = values[name], values[spec.same_length_as]
+            if len(a) != len(b):
+                raise ConfigError(name, f'has {len(a)} items but {spec.same_length_as} has '
+                                  f'{len(b)}', sources.get((node, name)))
