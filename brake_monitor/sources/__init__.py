@@ -1,3 +1,48 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
-"""Frame sources: live python-can buses, ROS 2 bags and CAN log files, all yielding CanFrame."""
+"""
+Frame sources: live python-can buses, ROS 2 bags and CAN log files, all yielding CanFrame.
+
+``open_frame_source(path_or_params)`` picks the source: a bag directory, ``.mcap`` or ``.db3``
+-> :class:`~brake_monitor.sources.bag.BagFrameReader`; any other path ->
+:class:`~brake_monitor.sources.logfile.LogFrameReader`; a mapping with ``interface`` ->
+:class:`~brake_monitor.sources.live.LiveFrameSource`. Pace any of them with
+:func:`~brake_monitor.sources.replay.paced`.
+"""
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from brake_monitor.errors import InputError
+
+_FILE_KEYS = ('path', 'file', 'bag')
+
+
+def open_frame_source(path_or_params, **options):
+    """
+    Return an iterable of CanFrame for a file path or a parameter mapping.
+
+    Paths: bag (directory, ``.mcap``, ``.db3``; option ``topic``, ``timestamps``) or log file
+    (options ``fmt``, ``strict``, ``console_time``). Mapping: ``{'interface': 'socketcan',
+    'channel': 'can0', 'bitrate': 250000, ...}`` -> live bus (see LiveFrameSource), or
+    ``{'path': FILE, ...options}``. Raises InputError / ConfigError with a one-line message.
+    """
+    if isinstance(path_or_params, Mapping):
+        params = dict(path_or_params)
+        params.update(options)
+        for key in _FILE_KEYS:
+            if key in params:
+                return open_frame_source(params.pop(key), **params)
+        if 'interface' in params:
+            from brake_monitor.sources.live import LiveFrameSource
+            return LiveFrameSource(**params)
+        raise InputError('frame source parameters need "interface" (live bus) or "path" '
+                         f'(bag or log file); got {sorted(params)}')
+    path = Path(path_or_params)
+    from brake_monitor.sources.bag import BagFrameReader, is_bag_path
+    if not path.exists():
+        raise InputError(f'{path}: no such file or bag')
+    if is_bag_path(path):
+        return BagFrameReader(path, **options)
+    from brake_monitor.sources.logfile import LogFrameReader
+    return LogFrameReader(path, **options)

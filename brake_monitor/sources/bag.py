@@ -1,0 +1,330 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+ROS 2 bags of raw CAN frames (``can_msgs/msg/Frame``), sqlite3 and MCAP storage, via rosbags.
+
+Frames are recorded as ros2_socketcan records them: topic ``from_can_bus``, ``frame_id "can"``,
+header stamp = receive time. ``can_msgs`` need not be installed: the type is registered from its
+.msg text. The reader decodes the CDR bytes of each Frame by hand with :mod:`struct` (several
+times faster than the generic rosbags deserializer, see ``benchmarks/bench_sources.py``); the
+generic path stays available (``decoder='rosbags'``) as a cross-check.
+"""
+
+from pathlib import Path
+import struct
+
+from brake_monitor.can_frame import CanFrame
+from brake_monitor.errors import InputError
+
+FRAME_TYPE = 'can_msgs/msg/Frame'
+DEFAULT_TOPIC = 'from_can_bus'
+DEFAULT_FRAME_ID = 'can'
+STORAGES = ('mcap', 'sqlite3')
+BAG_SUFFIXES = ('.mcap', '.db3')
+
+#: can_msgs/msg/Frame as ros2_socketcan (ros-industrial can_msgs) defines it.
+FRAME_MSG = """\
+std_msgs/Header header
+uint32 id
+bool is_rtr
+bool is_extended
+bool is_error
+uint8 dlc
+uint8[8] data
+"""
+
+_typestores = {}
+
+
+def typestore():
+    """Return the ROS 2 Jazzy rosbags typestore with ``can_msgs/msg/Frame`` registered."""
+    store = _typestores.get('jazzy')
+    if store is None:
+        from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+        store = get_typestore(Stores.ROS2_JAZZY)
+        store.register(get_types_from_msg(FRAME_MSG, FRAME_TYPE))
+        _typestores['jazzy'] = store
+    return store
+
+
+def is_bag_path(path):
+    """Return True when ``path`` is a ROS 2 bag (a directory with bag files, .mcap, .db3)."""
+    path = Path(path)
+    if path.is_dir():
+        return (path / 'metadata.yaml').exists() or any(
+            p.suffix in BAG_SUFFIXES for p in path.iterdir())
+    return path.suffix.lower() in BAG_SUFFIXES
+
+
+# ---------------------------------------------------------------------------------------------
+# CDR encoding of can_msgs/msg/Frame (XCDR1, little endian, 4-byte encapsulation header).
+# Layout after the header: int32 sec, uint32 nanosec, uint32 len(frame_id)+1, frame_id, NUL,
+# pad to 4, uint32 id, bool is_rtr, bool is_extended, bool is_error, uint8 dlc, uint8[8] data.
+# ---------------------------------------------------------------------------------------------
+
+_LE_HEAD = struct.Struct('<iII')
+_BE_HEAD = struct.Struct('>iII')
+_LE_BODY = struct.Struct('<I4B8s')
+_BE_BODY = struct.Struct('>I4B8s')
+_FRAME_IDS = {}  # frame_id bytes -> str, so each distinct frame_id is decoded once
+
+
+def encode_frame_cdr(frame, frame_id=DEFAULT_FRAME_ID):
+    """Return the CDR bytes of ``frame`` as a can_msgs/msg/Frame stamped with its timestamp."""
+    ns = int(round(frame.timestamp * 1e9))
+    sec, nsec = divmod(ns, 1_000_000_000)
+    fid = frame_id.encode() + b'\0'
+    head = b'\x00\x01\x00\x00' + _LE_HEAD.pack(sec, nsec, len(fid)) + fid
+    head += b'\0' * (-(len(head) - 4) & 3)
+    data = bytes(frame.data[:8])
+    dlc = frame.dlc if frame.dlc is not None else len(data)
+    return head + _LE_BODY.pack(frame.arbitration_id & 0xFFFFFFFF, bool(frame.is_remote),
+                                bool(frame.is_extended), bool(frame.is_error), dlc & 0xFF,
+                                data.ljust(8, b'\0'))
+
+
+def decode_frame_cdr(raw, log_time_ns=0):
+    """
+    Return the CanFrame held in the CDR bytes ``raw`` of one can_msgs/msg/Frame.
+
+    The timestamp is the header stamp (receive time); a zero stamp falls back to the bag log
+    time ``log_time_ns``. Raises ValueError/struct.error on bytes too short for a Frame.
+    """
+    if raw[1] & 1:
+        head, body = _LE_HEAD, _LE_BODY
+    else:
+        head, body = _BE_HEAD, _BE_BODY
+    sec, nsec, slen = head.unpack_from(raw, 4)
+    off = 16 + slen
+    off += -(off - 4) & 3
+    cid, rtr, ext, err, dlc, data = body.unpack_from(raw, off)
+    fid = raw[16:15 + slen]
+    channel = _FRAME_IDS.get(fid)
+    if channel is None:
+        channel = _FRAME_IDS.setdefault(bytes(fid), bytes(fid).decode('utf-8', 'replace'))
+    stamp = sec + nsec * 1e-9 if (sec or nsec) else log_time_ns * 1e-9
+    return CanFrame(stamp, cid, ext != 0, data[:dlc] if dlc < 8 else data, dlc,
+                    err != 0, rtr != 0, channel)
+
+
+def _from_message(msg, log_time_ns):
+    """Return the CanFrame of a deserialized rosbags Frame message (generic path)."""
+    stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    if not stamp:
+        stamp = log_time_ns * 1e-9
+    data = bytes(msg.data)
+    return CanFrame(stamp, int(msg.id), bool(msg.is_extended), data[:min(msg.dlc, 8)],
+                    int(msg.dlc), bool(msg.is_error), bool(msg.is_rtr), msg.header.frame_id)
+
+
+# ---------------------------------------------------------------------------------------------
+# Reader
+# ---------------------------------------------------------------------------------------------
+
+class BagFrameReader:
+    """
+    Iterate over the CAN frames of a ROS 2 bag (directory, ``.mcap`` or ``.db3``).
+
+    ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``). ``timestamps``:
+    ``'header'`` (receive time, default) or ``'log'`` (bag log time). ``decoder``: ``'struct'``
+    (fast, default) or ``'rosbags'`` (generic deserializer). Iterating yields CanFrame in bag
+    order; every failure (missing or truncated bag, missing topic, wrong type, a message that is
+    not a Frame) raises InputError naming the bag and, where it applies, the frame.
+    """
+
+    def __init__(self, path, topic=DEFAULT_TOPIC, timestamps='header', decoder='struct'):
+        self.path = Path(path)
+        self.topic = topic
+        if timestamps not in ('header', 'log'):
+            raise InputError(f"{path}: timestamps must be 'header' or 'log', not {timestamps!r}")
+        if decoder not in ('struct', 'rosbags'):
+            raise InputError(f"{path}: decoder must be 'struct' or 'rosbags', not {decoder!r}")
+        self.timestamps = timestamps
+        self.decoder = decoder
+        self.frames_read = 0
+        self.message_count = None
+        self.other_topics = {}
+        if not self.path.exists():
+            raise InputError(f'{self.path}: no such bag')
+
+    def _open(self):
+        from rosbags.rosbag2 import Reader
+        target = self.path
+        if target.is_dir() and not (target / 'metadata.yaml').exists():
+            # A recorder killed before writing metadata.yaml: read the storage file directly.
+            files = sorted(p for p in target.iterdir() if p.suffix in BAG_SUFFIXES)
+            if len(files) != 1:
+                raise InputError(f'{self.path}: not a ROS 2 bag (no metadata.yaml and '
+                                 f'{len(files)} .mcap/.db3 files)')
+            target = files[0]
+        try:
+            reader = Reader(target)
+            reader.open()
+        except InputError:
+            raise
+        except Exception as err:  # rosbags, sqlite3, yaml and struct errors alike
+            raise InputError(f'{self.path}: cannot open bag: {_one_line(err)}') from None
+        return reader
+
+    def _connection(self, reader):
+        conns = [c for c in reader.connections if c.topic == self.topic]
+        self.other_topics = {c.topic: c.msgtype for c in reader.connections
+                             if c.topic != self.topic}
+        if not conns:
+            have = ', '.join(sorted({c.topic for c in reader.connections})) or 'none'
+            raise InputError(f"{self.path}: no topic '{self.topic}' in bag (topics: {have})")
+        wrong = [c.msgtype for c in conns if c.msgtype != FRAME_TYPE]
+        if wrong:
+            raise InputError(f"{self.path}: topic '{self.topic}' has type {wrong[0]}, "
+                             f'expected {FRAME_TYPE}')
+        self.message_count = sum(c.msgcount for c in conns) or None
+        return conns
+
+    def __iter__(self):
+        """Yield the CanFrames on the topic, in bag order."""
+        reader = self._open()
+        try:
+            conns = self._connection(reader)
+            yield from self._frames(reader, conns)
+        finally:
+            try:
+                reader.close()
+            except Exception:  # closing a broken bag must not mask the real error
+                pass
+
+    def _frames(self, reader, conns):
+        use_log = self.timestamps == 'log'
+        n = 0
+        messages = reader.messages(connections=conns)
+        if self.decoder == 'rosbags':
+            store = typestore()
+
+            def convert(raw, t):
+                return _from_message(store.deserialize_cdr(raw, FRAME_TYPE), t)
+        else:
+            convert = decode_frame_cdr
+        try:
+            if use_log:
+                for _, t, raw in messages:
+                    frame = convert(raw, t)
+                    n += 1
+                    yield frame._replace(timestamp=t * 1e-9)
+            else:
+                for _, t, raw in messages:
+                    frame = convert(raw, t)
+                    n += 1
+                    yield frame
+        except InputError:
+            raise
+        except GeneratorExit:
+            raise
+        except Exception as err:
+            raise InputError(f'{self.path}: unreadable at frame {n + 1} on '
+                             f"'{self.topic}': {_one_line(err)}") from None
+        finally:
+            self.frames_read = n
+        if self.message_count is not None and n < self.message_count:
+            raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
+                             f"on '{self.topic}' readable")
+
+
+def _one_line(err):
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(': ')
+
+
+def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):
+    """Return a BagFrameReader (an iterable of CanFrame) over the bag at ``path``."""
+    return BagFrameReader(path, topic=topic, **kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# Writer
+# ---------------------------------------------------------------------------------------------
+
+class BagFrameWriter:
+    """
+    Write CAN frames (and optionally other messages) to a new ROS 2 bag.
+
+    ``BagFrameWriter(path, storage='mcap'|'sqlite3', topic='from_can_bus')``; ``write(frame)``
+    records a can_msgs/msg/Frame stamped with ``frame.timestamp`` (header stamp and bag log time
+    both = receive time). ``add_topic(topic, msgtype)`` + ``write_message(topic, msg, t)`` add
+    any other message of the Jazzy typestore (``self.types['sensor_msgs/msg/Temperature']``);
+    ``add_topic(..., msgdef=TEXT)`` registers a type from its .msg text. Use as a context
+    manager, or call ``close()``.
+    """
+
+    def __init__(self, path, storage='mcap', topic=DEFAULT_TOPIC, frame_id=DEFAULT_FRAME_ID):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+        if storage not in plugins:
+            raise InputError(f'{path}: storage must be one of {", ".join(STORAGES)}, '
+                             f'not {storage!r}')
+        self.path = Path(path)
+        if self.path.exists():
+            raise InputError(f'{self.path}: exists already; a bag is never overwritten')
+        self.storage = storage
+        self.topic = topic
+        self.frame_id = frame_id
+        self.typestore = typestore()
+        self.types = self.typestore.types
+        self._writer = Writer(self.path, version=9, storage_plugin=plugins[storage])
+        self._writer.open()
+        self._connections = {}
+        self._frames = self.add_topic(topic, FRAME_TYPE)
+        self.frames_written = 0
+
+    def add_topic(self, topic, msgtype, msgdef=None):
+        """Register ``topic`` of ``msgtype`` (from the typestore, or from .msg text ``msgdef``)."""
+        if topic in self._connections:
+            return self._connections[topic]
+        if msgdef is not None and msgtype not in self.typestore.types:
+            from rosbags.typesys import get_types_from_msg
+            self.typestore.register(get_types_from_msg(msgdef, msgtype))
+        if msgtype not in self.typestore.types:
+            raise InputError(f"{self.path}: unknown message type '{msgtype}' for topic "
+                             f"'{topic}' (give its .msg text)")
+        conn = self._writer.add_connection(topic, msgtype, typestore=self.typestore)
+        self._connections[topic] = conn
+        return conn
+
+    def write(self, frame):
+        """Record one CanFrame at its receive time."""
+        self._writer.write(self._frames, int(round(frame.timestamp * 1e9)),
+                           encode_frame_cdr(frame, self.frame_id))
+        self.frames_written += 1
+
+    def write_frames(self, frames):
+        """Record every CanFrame of an iterable; return how many were written."""
+        n = self.frames_written
+        for frame in frames:
+            self.write(frame)
+        return self.frames_written - n
+
+    def write_message(self, topic, msg, timestamp):
+        """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
+        conn = self._connections.get(topic)
+        if conn is None:
+            raise InputError(f"{self.path}: topic '{topic}' was not added (use add_topic)")
+        self._writer.write(conn, int(round(timestamp * 1e9)),
+                           self.typestore.serialize_cdr(msg, conn.msgtype))
+
+    def close(self):
+        """Finish the bag (writes metadata.yaml and the MCAP summary)."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+
+    def __enter__(self):
+        """Return self."""
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        """Close the bag."""
+        self.close()
+
+
+def write_bag(path, frames, storage='mcap', topic=DEFAULT_TOPIC):
+    """Write an iterable of CanFrame to a new bag at ``path``; return the frame count."""
+    with BagFrameWriter(path, storage=storage, topic=topic) as writer:
+        return writer.write_frames(frames)

@@ -1,0 +1,502 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+CAN log files: everything python-can's LogReader reads, plus candump's console format.
+
+Formats and how they are chosen:
+
+- ``.log``, ``.txt``, no suffix, and those with ``.gz``: detected by content — candump ``-l``
+  (``(1553794338.000001) can0 18FEF200#1801940185``), candump's console output (``candump can0
+  > file``: ``(000.005)  can0  18FEF100   [8]  00 11 ...``, with any ``-t`` time stamp mode or
+  none, with ``-x`` RX/TX columns, ``-a`` ASCII columns and ``-e`` error text), or the headers
+  of ASC, TRC and python-can CSV. candump ``-l`` and console lines are parsed here (faster than
+  python-can, and error frames keep their error class); the others go to python-can.
+- ``.asc``, ``.blf``, ``.trc``, ``.csv``, ``.db`` (python-can sqlite), ``.mf4`` (needs asammdf),
+  and their ``.gz``: python-can's ``LogReader``.
+
+Malformed lines (candump formats): a real log of hours often has a few damaged lines, so each is
+counted and skipped (``reader.malformed``, the first few kept in ``reader.malformed_examples``
+with their line numbers) and the decode summary reports them; ``strict=True`` makes the first
+one fatal. When nothing at all parses the file is not a CAN log: InputError. Errors inside a
+python-can reader stop the file (InputError naming the frame), since its iterator cannot resume.
+
+Console time stamps: ``-t a`` (absolute, ``(1553794338.000001)``), ``-t A`` (date and time),
+``-t z`` (since start) are used as they are; ``-t d`` (delta to the previous frame) is summed.
+``console_time='auto'`` treats 3-digit stamps as deltas when they ever decrease within the first
+256 frames. Lines without a time stamp get timestamp 0.0 (``reader.timed`` is False).
+"""
+
+from datetime import datetime
+import gzip
+import io
+from pathlib import Path
+import re
+
+from brake_monitor.can_frame import CanFrame
+from brake_monitor.errors import InputError
+
+CAN_ERR_FLAG = 0x20000000
+CAN_EFF_MASK = 0x1FFFFFFF
+CAN_SFF_MASK = 0x7FF
+
+#: Suffixes python-can's LogReader reads itself.
+PYTHON_CAN_SUFFIXES = ('.asc', '.blf', '.trc', '.csv', '.db', '.mf4')
+#: Suffixes whose content decides the format.
+SNIFFED_SUFFIXES = ('.log', '.txt', '')
+SUPPORTED = ('.log', '.txt', '.asc', '.blf', '.trc', '.csv', '.db', '.mf4', '(+ .gz)')
+FORMATS = ('candump', 'candump-console', 'asc', 'blf', 'trc', 'csv', 'db', 'mf4')
+MAX_EXAMPLES = 5
+
+_CANDUMP_L = re.compile(r'^\(\s*\d+(\.\d+)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#')
+_CONSOLE = re.compile(
+    r'^(\([^)]*\)\s+)?\S+\s+((RX|TX)\s+\S+\s+\S+\s+)?[0-9A-Fa-f]{3,8}\s+\[\s*\d+\s*\]')
+
+
+def _suffixes(path):
+    """Return (inner suffix, gzipped) of a path such as ``x.log.gz``."""
+    sfx = [s.lower() for s in Path(path).suffixes]
+    if sfx and sfx[-1] == '.gz':
+        return (sfx[-2] if len(sfx) > 1 else ''), True
+    return (sfx[-1] if sfx else ''), False
+
+
+def _open_text(path, gz):
+    if gz:
+        return io.TextIOWrapper(gzip.open(path, 'rb'), encoding='utf-8', errors='replace')
+    return open(path, 'r', encoding='utf-8', errors='replace')
+
+
+def sniff_format(path):
+    """Return the format name of the text log at ``path`` from its first lines, or None."""
+    _, gz = _suffixes(path)
+    try:
+        with _open_text(path, gz) as f:
+            head = [f.readline() for _ in range(50)]
+    except (OSError, EOFError, gzip.BadGzipFile) as err:
+        raise InputError(f'{path}: cannot read: {err}') from None
+    lines = [ln for ln in head if ln.strip()]
+    for ln in lines:
+        s = ln.strip()
+        low = s.lower()
+        if _CANDUMP_L.match(s):
+            return 'candump'
+        if _CONSOLE.match(s):
+            return 'candump-console'
+        if low.startswith(('date ', 'base hex', 'base dec')):
+            return 'asc'
+        if s.startswith(';$FILEVERSION') or s.startswith(';$STARTTIME'):
+            return 'trc'
+        if low.startswith('timestamp,arbitration_id'):
+            return 'csv'
+    return None
+
+
+def detect_format(path):
+    """Return the format name for ``path`` (by suffix, by content for .log/.txt), or raise."""
+    path = Path(path)
+    inner, _ = _suffixes(path)
+    if inner in PYTHON_CAN_SUFFIXES:
+        return inner[1:]
+    if inner in SNIFFED_SUFFIXES:
+        fmt = sniff_format(path)
+        if fmt is None:
+            raise InputError(f'{path}: not a CAN log: no candump, ASC, TRC or CSV lines found')
+        return fmt
+    raise InputError(f"{path}: unknown log format '{''.join(path.suffixes)}' "
+                     f"(supported: {' '.join(SUPPORTED)}, ROS 2 bags)")
+
+
+def _hex_bytes(text):
+    return bytes.fromhex(text)
+
+
+def parse_candump_line(line):
+    """
+    Return the CanFrame of one candump ``-l`` line, or raise ValueError saying what is wrong.
+
+    ``(ts) chan ID#DATA``, ``ID#R[len]`` remote, ``ID##<flags>DATA`` CAN FD, an optional
+    trailing ``R``/``T`` (rx/tx); an 8-digit ID with bit 0x20000000 is an error frame whose
+    arbitration_id is the error class (0x40 = bus-off).
+    """
+    tok = line.split()
+    if len(tok) == 4 and tok[3] in ('R', 'T', 'r', 't'):
+        tok = tok[:3]
+    if len(tok) != 3:
+        raise ValueError(f'expected "(time) channel ID#DATA", got {len(tok)} fields')
+    ts, chan, frame = tok
+    if ts[0] != '(' or ts[-1] != ')':
+        raise ValueError(f'time stamp {ts!r} not in parentheses')
+    stamp = float(ts[1:-1])
+    cid_s, sep, data_s = frame.partition('#')
+    if not sep:
+        raise ValueError(f"no '#' in frame {frame!r}")
+    ncid = len(cid_s)
+    if ncid not in (3, 8):
+        raise ValueError(f'CAN ID {cid_s!r} must have 3 or 8 hex digits')
+    cid = int(cid_s, 16)
+    extended = ncid == 8
+    if data_s[:1] in ('R', 'r'):
+        dlc = int(data_s[1:], 16) if len(data_s) > 1 else 0
+        return CanFrame(stamp, cid & CAN_EFF_MASK, extended, b'', dlc, False, True, chan)
+    if data_s[:1] == '#':
+        data_s = data_s[2:]  # CAN FD: skip the flags nibble
+    data = _hex_bytes(data_s)
+    if extended and cid & CAN_ERR_FLAG:
+        return CanFrame(stamp, cid & CAN_EFF_MASK, True, data, len(data), True, False, chan)
+    if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
+        raise ValueError(f'CAN ID {cid_s} out of range')
+    return CanFrame(stamp, cid, extended, data, len(data), False, False, chan)
+
+
+def parse_console_line(line):
+    """
+    Return (time text or None, CanFrame with timestamp 0.0) of one candump console line.
+
+    ``(stamp)  can0  18FEF100   [8]  00 11 22 33 44 55 66 77`` with the stamp optional, ``-x``
+    RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. Raises ValueError.
+    """
+    tok = line.split()
+    stamp = None
+    if tok and tok[0].startswith('('):
+        i = 0
+        while not tok[i].endswith(')'):
+            i += 1
+            if i >= len(tok):
+                raise ValueError('unclosed time stamp parenthesis')
+        stamp = ' '.join(tok[:i + 1])[1:-1]
+        tok = tok[i + 1:]
+    if len(tok) < 3:
+        raise ValueError('expected "channel ID [len] bytes"')
+    chan = tok[0]
+    k = 1
+    if tok[1] in ('RX', 'TX'):
+        k = 4
+    if len(tok) < k + 2:
+        raise ValueError('expected "channel ID [len] bytes"')
+    cid_s = tok[k]
+    dlc_tok = tok[k + 1]
+    k += 2
+    if dlc_tok == '[':  # '[ 8]' split in two
+        dlc_tok += tok[k]
+        k += 1
+    if not (dlc_tok.startswith('[') and dlc_tok.endswith(']')):
+        raise ValueError(f'length {dlc_tok!r} not in brackets')
+    dlc = int(dlc_tok[1:-1])
+    ncid = len(cid_s)
+    if ncid not in (3, 8):
+        raise ValueError(f'CAN ID {cid_s!r} must have 3 or 8 hex digits')
+    cid = int(cid_s, 16)
+    extended = ncid == 8
+    rest = tok[k:]
+    if rest[:2] == ['remote', 'request']:
+        return stamp, CanFrame(0.0, cid & CAN_EFF_MASK, extended, b'', dlc, False, True, chan)
+    if len(rest) < dlc:
+        raise ValueError(f'[{dlc}] but {len(rest)} data bytes')
+    data = _hex_bytes(''.join(rest[:dlc]))
+    if len(data) != dlc:
+        raise ValueError(f'data bytes {" ".join(rest[:dlc])!r} malformed')
+    if extended and cid & CAN_ERR_FLAG:
+        return stamp, CanFrame(0.0, cid & CAN_EFF_MASK, True, data, dlc, True, False, chan)
+    if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
+        raise ValueError(f'CAN ID {cid_s} out of range')
+    return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan)
+
+
+def _parse_date_stamp(text):
+    """Return epoch seconds of a candump ``-t A`` stamp ``2019-03-28 17:32:18.000001``."""
+    return datetime.strptime(text, '%Y-%m-%d %H:%M:%S.%f').timestamp()
+
+
+class LogFrameReader:
+    """
+    Iterate over the CanFrames of a CAN log file.
+
+    ``fmt``: one of FORMATS, or None to detect. ``strict``: a malformed line is fatal.
+    ``console_time``: ``'auto'``, ``'absolute'`` or ``'delta'`` for candump console stamps.
+    After iteration: ``frames``, ``malformed``, ``malformed_examples`` [(line, reason)],
+    ``timed``.
+    """
+
+    def __init__(self, path, fmt=None, strict=False, console_time='auto'):
+        self.path = Path(path)
+        if not self.path.exists():
+            raise InputError(f'{self.path}: no such file')
+        if self.path.is_dir():
+            raise InputError(f'{self.path}: is a directory, not a log file or ROS 2 bag')
+        if fmt is not None and fmt not in FORMATS:
+            raise InputError(f"{self.path}: unknown log format '{fmt}' "
+                             f"(known: {', '.join(FORMATS)})")
+        if console_time not in ('auto', 'absolute', 'delta'):
+            raise InputError(f"{self.path}: console_time must be auto, absolute or delta, "
+                             f'not {console_time!r}')
+        self.format = fmt or detect_format(self.path)
+        self.strict = strict
+        self.console_time = console_time
+        self.frames = 0
+        self.malformed = 0
+        self.malformed_examples = []
+        self.timed = True
+
+    # -- bookkeeping ------------------------------------------------------------------------
+
+    def _bad_line(self, lineno, reason):
+        self.malformed += 1
+        if len(self.malformed_examples) < MAX_EXAMPLES:
+            self.malformed_examples.append((lineno, reason))
+        if self.strict:
+            raise InputError(f'{self.path}:{lineno}: malformed {self.format} line: {reason}')
+
+    def _finish(self):
+        if self.frames == 0:
+            if self.malformed:
+                line, reason = self.malformed_examples[0]
+                raise InputError(f'{self.path}: no valid {self.format} line '
+                                 f'({self.malformed} malformed; line {line}: {reason})')
+            raise InputError(f'{self.path}: no CAN frames in file')
+
+    def __iter__(self):
+        """Yield the file's frames in file order."""
+        self.frames = self.malformed = 0
+        self.malformed_examples = []
+        if self.format == 'candump':
+            gen = self._candump()
+        elif self.format == 'candump-console':
+            gen = self._console()
+        else:
+            gen = self._python_can()
+        for frame in gen:
+            self.frames += 1
+            yield frame
+        self._finish()
+
+    # -- candump -l ---------------------------------------------------------------------------
+
+    def _lines(self):
+        _, gz = _suffixes(self.path)
+        try:
+            with _open_text(self.path, gz) as f:
+                yield from enumerate(f, 1)
+        except (OSError, EOFError, gzip.BadGzipFile) as err:
+            raise InputError(f'{self.path}: cannot read: {err}') from None
+
+    def _candump(self):
+        parse = parse_candump_line
+        for lineno, line in self._lines():
+            try:
+                yield parse(line)
+            except (ValueError, IndexError) as err:
+                if line.strip():
+                    self._bad_line(lineno, str(err))
+
+    # -- candump console ----------------------------------------------------------------------
+
+    def _console(self):
+        pending = []  # (stamp text, frame) of the first frames, to decide the stamp mode
+        mode = None if self.console_time == 'auto' else self.console_time
+        last_error = False
+        clock = 0.0
+        for lineno, line in self._lines():
+            if not line.strip():
+                continue
+            if last_error and line[:1] == '\t':
+                continue  # candump -e: error-frame explanation
+            try:
+                stamp, frame = parse_console_line(line)
+                value = None
+                if stamp is not None:
+                    value = _parse_date_stamp(stamp) if '-' in stamp else float(stamp)
+            except (ValueError, IndexError) as err:
+                self._bad_line(lineno, str(err))
+                continue
+            last_error = frame.is_error
+            if mode is None:
+                pending.append((stamp, value, frame))
+                if len(pending) < 256:
+                    continue
+                mode = self._console_mode(pending)
+                for item in pending:
+                    clock, out = self._stamp(mode, clock, *item)
+                    yield out
+                pending = []
+                continue
+            clock, out = self._stamp(mode, clock, stamp, value, frame)
+            yield out
+        if pending:
+            mode = self._console_mode(pending)
+            for item in pending:
+                clock, out = self._stamp(mode, clock, *item)
+                yield out
+
+    @staticmethod
+    def _console_mode(pending):
+        values = [v for s, v, _ in pending if v is not None and '-' not in s]
+        short = all(len(s.split('.')[0]) < 10 for s, v, _ in pending if v is not None)
+        if short and any(b < a for a, b in zip(values, values[1:])):
+            return 'delta'
+        return 'absolute'
+
+    def _stamp(self, mode, clock, stamp, value, frame):
+        if value is None:
+            self.timed = False
+            return clock, frame
+        if mode == 'delta':
+            clock += value
+            return clock, frame._replace(timestamp=clock)
+        return clock, frame._replace(timestamp=value)
+
+    # -- python-can ---------------------------------------------------------------------------
+
+    def _python_can(self):
+        import can
+        n = 0
+        try:
+            reader = can.LogReader(self.path)
+        except ImportError as err:
+            raise InputError(f'{self.path}: cannot read {self.format}: {err}') from None
+        except Exception as err:
+            raise InputError(f'{self.path}: cannot open as {self.format}: '
+                             f'{type(err).__name__}: {err}') from None
+        try:
+            for msg in reader:
+                n += 1
+                chan = msg.channel
+                yield CanFrame(msg.timestamp, msg.arbitration_id, msg.is_extended_id,
+                               bytes(msg.data), msg.dlc, msg.is_error_frame,
+                               msg.is_remote_frame, None if chan is None else str(chan))
+        except InputError:
+            raise
+        except GeneratorExit:
+            raise
+        except Exception as err:
+            raise InputError(f'{self.path}: unreadable {self.format} at frame {n + 1}: '
+                             f'{type(err).__name__}: {err}') from None
+        finally:
+            stop = getattr(reader, 'stop', None)
+            if stop is not None:
+                try:
+                    stop()
+                except Exception:  # closing a broken file must not mask the real error
+                    pass
+
+
+def read_log(path, **kwargs):
+    """Return a LogFrameReader (an iterable of CanFrame) over the log file at ``path``."""
+    return LogFrameReader(path, **kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# Writers
+# ---------------------------------------------------------------------------------------------
+
+def _frame_id_text(frame):
+    if frame.is_error:
+        return f'{(frame.arbitration_id & CAN_EFF_MASK) | CAN_ERR_FLAG:08X}'
+    if frame.is_extended:
+        return f'{frame.arbitration_id:08X}'
+    return f'{frame.arbitration_id:03X}'
+
+
+def format_candump_line(frame, channel=None):
+    """Return the candump ``-l`` line (without newline) of ``frame``."""
+    chan = channel or frame.channel or 'can0'
+    if frame.is_remote:
+        dlc = frame.dlc or 0
+        data = 'R' + (f'{dlc:X}' if dlc else '')
+    else:
+        data = bytes(frame.data).hex().upper()
+    return f'({frame.timestamp:.6f}) {chan} {_frame_id_text(frame)}#{data}'
+
+
+def format_console_line(frame, channel=None, stamp='absolute', previous=None, start=None):
+    """
+    Return the candump console line of ``frame``: ``(stamp)  can0  18FEF100   [8]  00 11 ..``.
+
+    ``stamp``: 'absolute' (``-t a``), 'delta' (``-t d``, needs ``previous`` time), 'zero'
+    (``-t z``, needs ``start``) or None (no stamp, candump's default).
+    """
+    chan = channel or frame.channel or 'can0'
+    cid = _frame_id_text(frame)
+    if not frame.is_extended and not frame.is_error:
+        cid = f'{cid:>8}'
+    dlc = frame.dlc if frame.dlc is not None else len(frame.data)
+    if frame.is_remote:
+        body = 'remote request'
+    else:
+        body = ' '.join(f'{b:02X}' for b in frame.data)
+        if frame.is_error:
+            body += '   ERRORFRAME'
+    text = f'  {chan}  {cid}   [{dlc}]  {body}'
+    if stamp is None:
+        return text
+    if stamp == 'absolute':
+        us = round(frame.timestamp * 1e6)
+        return f'({us // 1000000:010d}.{us % 1000000:06d}){text}'
+    ref = previous if stamp == 'delta' else start
+    us = max(round((frame.timestamp - (frame.timestamp if ref is None else ref)) * 1e6), 0)
+    return f'({us // 1000000:03d}.{us % 1000000:06d}){text}'
+
+
+class CandumpWriter:
+    """
+    Write CanFrames as candump ``-l`` lines or candump console lines.
+
+    ``CandumpWriter(path, console=False, stamp='absolute', channel=None)``; ``write(frame)``;
+    a context manager. ``.gz`` paths are compressed.
+    """
+
+    def __init__(self, path, console=False, stamp='absolute', channel=None):
+        self.path = Path(path)
+        self.console = console
+        self.stamp = stamp
+        self.channel = channel
+        self._previous = None
+        self._start = None
+        _, gz = _suffixes(self.path)
+        try:
+            if gz:
+                self._file = io.TextIOWrapper(gzip.open(self.path, 'wb'), encoding='ascii')
+            else:
+                self._file = open(self.path, 'w', encoding='ascii')
+        except OSError as err:
+            raise InputError(f'{self.path}: cannot write: {err.strerror}') from None
+        self.frames_written = 0
+
+    def write(self, frame):
+        """Append one frame."""
+        if self.console:
+            if self._start is None:
+                self._start = frame.timestamp
+            line = format_console_line(frame, self.channel, self.stamp,
+                                       self._previous, self._start)
+            self._previous = frame.timestamp
+        else:
+            line = format_candump_line(frame, self.channel)
+        self._file.write(line + '\n')
+        self.frames_written += 1
+
+    def write_frames(self, frames):
+        """Append every frame of an iterable; return how many."""
+        n = self.frames_written
+        for frame in frames:
+            self.write(frame)
+        return self.frames_written - n
+
+    def close(self):
+        """Flush and close the file."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def __enter__(self):
+        """Return self."""
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        """Close the file."""
+        self.close()
+
+
+def write_candump(path, frames, console=False, stamp='absolute', channel=None):
+    """Write frames to a candump ``-l`` (or console) file; return the frame count."""
+    with CandumpWriter(path, console=console, stamp=stamp, channel=channel) as writer:
+        return writer.write_frames(frames)
