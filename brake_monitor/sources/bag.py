@@ -15,6 +15,7 @@ import struct
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.sources.base import FrameWriter, one_line
 
 FRAME_TYPE = 'can_msgs/msg/Frame'
 DEFAULT_TOPIC = 'from_can_bus'
@@ -163,7 +164,7 @@ class BagFrameReader:
         except InputError:
             raise
         except Exception as err:  # rosbags, sqlite3, yaml and struct errors alike
-            raise InputError(f'{self.path}: cannot open bag: {_one_line(err)}') from None
+            raise InputError(f'{self.path}: cannot open bag: {one_line(err)}') from None
         return reader
 
     def _connection(self, reader):
@@ -220,17 +221,12 @@ class BagFrameReader:
             raise
         except Exception as err:
             raise InputError(f'{self.path}: unreadable at frame {n + 1} on '
-                             f"'{self.topic}': {_one_line(err)}") from None
+                             f"'{self.topic}': {one_line(err)}") from None
         finally:
             self.frames_read = n
         if self.message_count is not None and n < self.message_count:
             raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
                              f"on '{self.topic}' readable")
-
-
-def _one_line(err):
-    text = str(err).strip().splitlines()
-    return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(': ')
 
 
 def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):
@@ -242,7 +238,7 @@ def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):
 # Writer
 # ---------------------------------------------------------------------------------------------
 
-class BagFrameWriter:
+class BagFrameWriter(FrameWriter):
     """
     Write CAN frames (and optionally other messages) to a new ROS 2 bag.
 
@@ -294,13 +290,6 @@ class BagFrameWriter:
                            encode_frame_cdr(frame, self.frame_id))
         self.frames_written += 1
 
-    def write_frames(self, frames):
-        """Record every CanFrame of an iterable; return how many were written."""
-        n = self.frames_written
-        for frame in frames:
-            self.write(frame)
-        return self.frames_written - n
-
     def write_message(self, topic, msg, timestamp):
         """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
         conn = self._connections.get(topic)
@@ -314,14 +303,6 @@ class BagFrameWriter:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
-
-    def __enter__(self):
-        """Return self."""
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        """Close the bag."""
-        self.close()
 
 
 def write_bag(path, frames, storage='mcap', topic=DEFAULT_TOPIC):

@@ -34,6 +34,7 @@ import re
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.sources.base import FrameWriter, one_line
 
 CAN_ERR_FLAG = 0x20000000
 CAN_EFF_MASK = 0x1FFFFFFF
@@ -355,7 +356,7 @@ class LogFrameReader:
             raise InputError(f'{self.path}: cannot read {self.format}: {err}') from None
         except Exception as err:
             raise InputError(f'{self.path}: cannot open as {self.format}: '
-                             f'{type(err).__name__}: {err}') from None
+                             f'{one_line(err)}') from None
         try:
             for msg in reader:
                 n += 1
@@ -369,7 +370,7 @@ class LogFrameReader:
             raise
         except Exception as err:
             raise InputError(f'{self.path}: unreadable {self.format} at frame {n + 1}: '
-                             f'{type(err).__name__}: {err}') from None
+                             f'{one_line(err)}') from None
         finally:
             stop = getattr(reader, 'stop', None)
             if stop is not None:
@@ -436,7 +437,7 @@ def format_console_line(frame, channel=None, stamp='absolute', previous=None, st
     return f'({us // 1000000:03d}.{us % 1000000:06d}){text}'
 
 
-class CandumpWriter:
+class CandumpWriter(FrameWriter):
     """
     Write CanFrames as candump ``-l`` lines or candump console lines.
 
@@ -474,26 +475,11 @@ class CandumpWriter:
         self._file.write(line + '\n')
         self.frames_written += 1
 
-    def write_frames(self, frames):
-        """Append every frame of an iterable; return how many."""
-        n = self.frames_written
-        for frame in frames:
-            self.write(frame)
-        return self.frames_written - n
-
     def close(self):
         """Flush and close the file."""
         if self._file is not None:
             self._file.close()
             self._file = None
-
-    def __enter__(self):
-        """Return self."""
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        """Close the file."""
-        self.close()
 
 
 def write_candump(path, frames, console=False, stamp='absolute', channel=None):

@@ -1,0 +1,377 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Live CAN: any python-can interface chosen by parameters, opened so that nothing can be sent.
+
+A monitor never transmits on the vehicle bus. Two layers make sure of it:
+
+1. The python-can bus is wrapped in :class:`ReceiveOnlyBus`, whose ``send`` and
+   ``send_periodic`` raise :class:`SendForbiddenError`; the raw bus is not reachable through it.
+2. Where the interface has a listen-only (silent) mode, it is requested (``listen_only=True``,
+   the default): pcan and systec ``state=BusState.PASSIVE``, kvaser ``driver_mode=False``,
+   vector / slcan / nixnet ``listen_only=True``, cantact ``monitor=True``, seeedstudio
+   ``operation_mode='silent'``. Then the controller does not even acknowledge frames. SocketCAN
+   has no such switch in python-can; set it on the link: ``ip link set can0 type can bitrate
+   250000 listen-only on``. ``virtual`` and ``udp_multicast`` have no silent mode (layer 1 only).
+
+Time stamps are python-can's ``Message.timestamp``: on SocketCAN the kernel receive time
+(SO_TIMESTAMPNS), on adapters their hardware/driver time, in epoch seconds.
+
+Error frames (CAN_ERR_FLAG; ``arbitration_id`` = error class) are counted and also yielded as
+``CanFrame(is_error=True)`` for the decoder's counters. Error class 0x40 is bus-off, 0x100
+restarted; class 0x04 with data[1] gives warning/passive levels (linux/can/error.h). A failing
+``recv`` (interface unplugged, link down, bus shut down) marks the source disconnected; it then
+reopens the bus with exponential back-off (``reconnect_initial_s`` doubling up to
+``reconnect_max_s``), reset after a successful open. :meth:`LiveFrameSource.state` returns a
+snapshot for diagnostics.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+import threading
+import time
+
+from brake_monitor.can_frame import CanFrame
+from brake_monitor.errors import BrakeMonitorError, ConfigError
+from brake_monitor.sources.base import one_line
+
+# linux/can/error.h
+CAN_ERR_TX_TIMEOUT = 0x001
+CAN_ERR_LOSTARB = 0x002
+CAN_ERR_CRTL = 0x004
+CAN_ERR_PROT = 0x008
+CAN_ERR_TRX = 0x010
+CAN_ERR_ACK = 0x020
+CAN_ERR_BUSOFF = 0x040
+CAN_ERR_BUSERROR = 0x080
+CAN_ERR_RESTARTED = 0x100
+CAN_ERR_CRTL_WARNING = 0x04 | 0x08
+CAN_ERR_CRTL_PASSIVE = 0x10 | 0x20
+CAN_ERR_CRTL_ACTIVE = 0x40
+
+#: Bus states reported in diagnostics.
+BUS_STATES = ('connecting', 'active', 'error_warning', 'error_passive', 'bus_off',
+              'disconnected', 'closed')
+
+
+def _listen_only_kwargs(interface):
+    """Return the python-can keyword arguments selecting listen-only mode, or None."""
+    if interface in ('pcan', 'systec'):
+        import can
+        return {'state': can.BusState.PASSIVE}
+    return {
+        'kvaser': {'driver_mode': False},
+        'vector': {'listen_only': True},
+        'slcan': {'listen_only': True},
+        'nixnet': {'listen_only': True},
+        'cantact': {'monitor': True},
+        'seeedstudio': {'operation_mode': 'silent'},
+    }.get(interface)
+
+
+class SendForbiddenError(BrakeMonitorError, PermissionError):
+    """Raised on any attempt to transmit through a receive-only bus."""
+
+
+class ReceiveOnlyBus:
+    """A python-can bus that can receive and never send."""
+
+    def __init__(self, bus):
+        self.__bus = bus
+        self.channel_info = getattr(bus, 'channel_info', '')
+
+    def recv(self, timeout=None):
+        """Return the next python-can Message, or None after ``timeout`` seconds."""
+        return self.__bus.recv(timeout)
+
+    def send(self, *args, **kwargs):
+        """Refuse: a monitor never transmits on the vehicle bus."""
+        raise SendForbiddenError('this CAN bus is receive-only: a monitor never transmits')
+
+    def send_periodic(self, *args, **kwargs):
+        """Refuse: a monitor never transmits on the vehicle bus."""
+        self.send()
+
+    @property
+    def state(self):
+        """Return python-can's BusState of the underlying bus."""
+        return self.__bus.state
+
+    def shutdown(self):
+        """Close the underlying bus."""
+        self.__bus.shutdown()
+
+    def __getattr__(self, name):
+        """Refuse anything that is not part of the receive-only surface."""
+        raise AttributeError(f'ReceiveOnlyBus has no attribute {name!r} (receive only)')
+
+
+def open_receive_only(interface, channel=None, bitrate=None, listen_only=True,
+                      can_filters=None, **kwargs):
+    """Open a python-can bus as a ReceiveOnlyBus; return (bus, listen_only_in_effect)."""
+    import can
+    params = {'interface': interface, 'receive_own_messages': False}
+    if channel is not None:
+        params['channel'] = channel
+    if bitrate is not None:
+        params['bitrate'] = bitrate
+    if can_filters:
+        params['can_filters'] = can_filters
+    silent = _listen_only_kwargs(interface) if listen_only else None
+    if silent:
+        params.update(silent)
+    params.update(kwargs)
+    return ReceiveOnlyBus(can.Bus(**params)), bool(silent)
+
+
+@dataclass
+class LiveState:
+    """A snapshot of a live source for diagnostics (units in the names)."""
+
+    interface: str
+    channel: str
+    bus_state: str
+    connected: bool
+    listen_only: bool
+    frames: int
+    frames_per_s: float
+    error_frames: int
+    bus_off_count: int
+    last_error_class: int
+    last_frame_age_s: float
+    reconnects: int
+    connect_attempts: int
+    retry_in_s: float
+    last_error: str
+
+
+class LiveFrameSource:
+    """
+    Receive CanFrames from a live python-can bus, with reconnection and diagnostics.
+
+    ``LiveFrameSource(interface='socketcan', channel='can0', bitrate=250000,
+    listen_only=True, can_filters=None, kwargs={...}, reconnect_initial_s=0.5,
+    reconnect_max_s=30.0)``; extra keyword arguments go to ``can.Bus`` too. Iterate over
+    ``frames(stop_event)`` (blocking, runs until stopped or closed), or call
+    ``receive(timeout)`` in your own loop; ``state()`` from any thread.
+    """
+
+    def __init__(self, interface, channel=None, bitrate=None, listen_only=True,
+                 can_filters=None, kwargs=None, reconnect_initial_s=0.5,
+                 reconnect_max_s=30.0, rate_window_s=5.0, clock=time.monotonic, **extra):
+        import can
+        if not interface or interface not in can.interfaces.VALID_INTERFACES:
+            raise ConfigError('interface', f'unknown python-can interface {interface!r} '
+                              f'(known: {", ".join(sorted(can.interfaces.VALID_INTERFACES))})')
+        if not 0 < reconnect_initial_s <= reconnect_max_s:
+            raise ConfigError('reconnect_initial_s',
+                              f'must be > 0 and <= reconnect_max_s ({reconnect_max_s})')
+        if bitrate is not None and bitrate <= 0:
+            raise ConfigError('bitrate', f'must be > 0, not {bitrate}')
+        self.interface = interface
+        self.channel = channel
+        self.bitrate = bitrate
+        self.listen_only = listen_only
+        self.can_filters = can_filters
+        self.bus_kwargs = dict(kwargs or {}, **extra)
+        self.reconnect_initial_s = reconnect_initial_s
+        self.reconnect_max_s = reconnect_max_s
+        self.rate_window_s = rate_window_s
+        self.clock = clock
+        self._bus = None
+        self._lock = threading.Lock()
+        self._closed = False
+        self._silent = False
+        self._backoff = reconnect_initial_s
+        self._next_attempt = 0.0
+        self._bus_state = 'connecting'
+        self._frames = 0
+        self._error_frames = 0
+        self._bus_off = 0
+        self._last_class = 0
+        self._last_rx = None
+        self._reconnects = 0
+        self._attempts = 0
+        self._ever_connected = False
+        self._last_error = ''
+        self._recent = deque(maxlen=200_000)  # receive times (clock) within rate_window_s
+        self._first_rx = None
+        self.open_delays_s = []  # back-off delays used, in order (diagnostics and tests)
+
+    # -- connection ---------------------------------------------------------------------------
+
+    @property
+    def connected(self):
+        """Return True while a bus is open."""
+        return self._bus is not None
+
+    def _try_open(self):
+        """Open the bus once; on failure schedule the next attempt with back-off."""
+        self._attempts += 1
+        try:
+            bus, silent = open_receive_only(self.interface, self.channel, self.bitrate,
+                                            self.listen_only, self.can_filters,
+                                            **self.bus_kwargs)
+        except (TypeError, ValueError) as err:
+            if not self._ever_connected:
+                raise ConfigError('kwargs', f'{self.interface}: {one_line(err)}') from None
+            self._failed(err)
+            return False
+        except Exception as err:  # OSError, CanError: interface absent or unplugged
+            self._failed(err)
+            return False
+        with self._lock:
+            self._bus, self._silent = bus, silent
+            if self._ever_connected:
+                self._reconnects += 1
+            self._ever_connected = True
+            self._bus_state = 'active'
+            self._backoff = self.reconnect_initial_s
+        return True
+
+    def _failed(self, err):
+        now = self.clock()
+        with self._lock:
+            self._last_error = one_line(err)
+            self._bus_state = 'disconnected' if self._ever_connected else 'connecting'
+            self.open_delays_s.append(self._backoff)
+            self._next_attempt = now + self._backoff
+            self._backoff = min(self._backoff * 2.0, self.reconnect_max_s)
+
+    def _lost(self, err):
+        """Drop a bus whose recv failed; the first reopen is immediate, then back-off."""
+        bus = self._bus
+        with self._lock:
+            self._bus = None
+            self._last_error = one_line(err)
+            self._bus_state = 'disconnected'
+            self._next_attempt = self.clock()
+        if bus is not None:
+            try:
+                bus.shutdown()
+            except Exception:  # an already broken bus may fail to close; it is gone anyway
+                pass
+
+    # -- receiving ----------------------------------------------------------------------------
+
+    def receive(self, timeout=0.2):
+        """
+        Return the next CanFrame, or None when none arrived within ``timeout`` seconds.
+
+        Reconnects when the bus is lost (waiting out the back-off within ``timeout``).
+        """
+        if self._closed:
+            return None
+        if self._bus is None:
+            wait = self._next_attempt - self.clock()
+            if wait > 0:
+                time.sleep(min(wait, timeout))
+                if self._next_attempt > self.clock():
+                    return None
+            if not self._try_open():
+                return None
+        try:
+            msg = self._bus.recv(timeout)
+        except Exception as err:  # CanOperationError, OSError: the interface went away
+            if self._closed:
+                return None
+            self._lost(err)
+            return None
+        if msg is None:
+            return None
+        return self._accept(msg)
+
+    def _accept(self, msg):
+        now = self.clock()
+        stamp = msg.timestamp or time.time()
+        data = bytes(msg.data)
+        chan = msg.channel if msg.channel is not None else self.channel
+        frame = CanFrame(stamp, msg.arbitration_id, msg.is_extended_id, data, msg.dlc,
+                         msg.is_error_frame, msg.is_remote_frame,
+                         None if chan is None else str(chan))
+        with self._lock:
+            self._frames += 1
+            self._last_rx = now
+            if self._first_rx is None:
+                self._first_rx = now
+            recent = self._recent
+            recent.append(now)
+            if recent[0] < now - self.rate_window_s:
+                recent.popleft()
+            if frame.is_error:
+                self._error_frame(frame)
+            elif self._bus_state in ('bus_off', 'connecting', 'disconnected'):
+                self._bus_state = 'active'  # traffic again: the controller recovered
+        return frame
+
+    def _error_frame(self, frame):
+        cls = frame.arbitration_id & 0x1FFFFFFF
+        self._error_frames += 1
+        self._last_class = cls
+        if cls & CAN_ERR_BUSOFF:
+            self._bus_off += 1
+            self._bus_state = 'bus_off'
+        elif cls & CAN_ERR_RESTARTED:
+            self._bus_state = 'active'
+        elif cls & CAN_ERR_CRTL and len(frame.data) > 1:
+            ctrl = frame.data[1]
+            if ctrl & CAN_ERR_CRTL_PASSIVE:
+                self._bus_state = 'error_passive'
+            elif ctrl & CAN_ERR_CRTL_WARNING:
+                self._bus_state = 'error_warning'
+            elif ctrl & CAN_ERR_CRTL_ACTIVE:
+                self._bus_state = 'active'
+
+    def frames(self, stop=None, timeout=0.2):
+        """Yield CanFrames until ``stop`` (a threading.Event) is set or the source is closed."""
+        stop = stop or threading.Event()
+        while not stop.is_set() and not self._closed:
+            frame = self.receive(timeout)
+            if frame is not None:
+                yield frame
+
+    def __iter__(self):
+        """Yield CanFrames until closed (see frames())."""
+        return self.frames()
+
+    # -- diagnostics --------------------------------------------------------------------------
+
+    def state(self):
+        """Return a LiveState snapshot (thread-safe)."""
+        now = self.clock()
+        with self._lock:
+            recent = self._recent
+            while recent and recent[0] < now - self.rate_window_s:
+                recent.popleft()
+            # before a whole window has passed, the rate is over the time since the first frame
+            span = 0.0
+            if self._first_rx is not None:
+                span = min(self.rate_window_s, now - self._first_rx)
+            rate = len(recent) / span if span >= 0.1 else 0.0
+            bus_state = 'closed' if self._closed else self._bus_state
+            return LiveState(
+                interface=self.interface,
+                channel='' if self.channel is None else str(self.channel),
+                bus_state=bus_state, connected=self._bus is not None,
+                listen_only=self._silent, frames=self._frames, frames_per_s=rate,
+                error_frames=self._error_frames, bus_off_count=self._bus_off,
+                last_error_class=self._last_class,
+                last_frame_age_s=None if self._last_rx is None else now - self._last_rx,
+                reconnects=self._reconnects, connect_attempts=self._attempts,
+                retry_in_s=(max(self._next_attempt - now, 0.0) if self._bus is None else 0.0),
+                last_error=self._last_error)
+
+    def close(self):
+        """Close the bus; frames() ends."""
+        self._closed = True
+        bus, self._bus = self._bus, None
+        if bus is not None:
+            bus.shutdown()
+
+    def __enter__(self):
+        """Return self."""
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        """Close the bus."""
+        self.close()
