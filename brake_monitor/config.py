@@ -87,6 +87,60 @@ class Road:
 
 
 @dataclass(frozen=True)
+class ThermalCalibration:
+    """
+    Paper drum model calibration (Eq. 10, 11; ``thermal.*``).
+
+    ``heat_fraction`` is the share of service-brake friction heat that enters the drum (the
+    0.95 of Eq. 11; the rest goes to the linings). Eq. 10 is read as
+    ``h = h0 + h1 V exp(-decay V)`` with V in km/h (see README, physics).
+    """
+
+    heat_fraction: float
+    convection_h0_w_per_m2k: float
+    convection_h1_per_kmh: float
+    convection_decay_per_kmh: float
+
+
+@dataclass(frozen=True)
+class GsrsCoefficients:
+    """FHWA GSRS brake-temperature coefficients, US units (``gsrs.*``; models/gsrs.md)."""
+
+    k1_scale: float
+    k1_a_per_h: float
+    k1_b_per_h_mph: float
+    k2_a_hp_per_f: float
+    k2_b_hp_per_f_mph: float
+    drag_a_lb: float
+    drag_b_lb_per_mph2: float
+    engine_brake_hp: float
+    emergency_stop_f_per_lb_mph2: float
+    max_temperature_f: float
+
+
+@dataclass(frozen=True)
+class EngineBrakeCalibration:
+    """Engine braking model choices (``engine_brake.*``, Table 6)."""
+
+    table6_2200_row: str
+
+
+@dataclass(frozen=True)
+class CriticalLengthSettings:
+    """Inputs of the critical slope length analysis (Eq. 16-19, Table 8; ``critical_length.*``)."""
+
+    mass_kg: float
+    gear: int
+    powers_kw: tuple
+    grades_percent: tuple
+    initial_speed_kmh: float
+    final_speed_kmh: float
+    speed_step_kmh: float
+    max_distance_m: float
+    design_speed_kmh: int
+
+
+@dataclass(frozen=True)
 class Config:
     """Everything the physics needs, from one parameter set."""
 
@@ -94,6 +148,10 @@ class Config:
     drums: Drums
     road: Road
     params: dict
+    thermal: ThermalCalibration = None
+    gsrs: GsrsCoefficients = None
+    engine_brake: EngineBrakeCalibration = None
+    critical_length: CriticalLengthSettings = None
 
 
 def _group(params, prefix):
@@ -118,7 +176,32 @@ def config_from_params(params, source=None):
         for i, name in enumerate(names))
     drums = Drums(groups, d['fade_temperature_c'])
     road = Road(**_group(params, 'road'))
-    return Config(vehicle, drums, road, dict(params))
+    return Config(vehicle, drums, road, dict(params), **_calibration(params, vehicle, source))
+
+
+def _calibration(params, vehicle, source):
+    """Typed calibration groups present in ``params`` (thermal, gsrs, engine_brake, ...)."""
+    out = {}
+    for key, cls in (('thermal', ThermalCalibration), ('gsrs', GsrsCoefficients),
+                     ('engine_brake', EngineBrakeCalibration)):
+        values = _group(params, key)
+        if values:
+            out[key] = cls(**values)
+    c = _group(params, 'critical_length')
+    if c:
+        if not 1 <= c['gear'] <= vehicle.gear_count:
+            raise ConfigError('critical_length.gear', f"{c['gear']} is not a gear of this "
+                              f'gearbox (1..{vehicle.gear_count})', source)
+        if c['design_speed_kmh'] not in (60, 80, 100, 120):
+            raise ConfigError('critical_length.design_speed_kmh', f"{c['design_speed_kmh']} "
+                              'is not a design speed of Table 8 (60, 80, 100, 120)', source)
+        if c['final_speed_kmh'] <= c['initial_speed_kmh']:
+            raise ConfigError('critical_length.final_speed_kmh', 'must exceed '
+                              'critical_length.initial_speed_kmh', source)
+        out['critical_length'] = CriticalLengthSettings(
+            **{**c, 'powers_kw': tuple(c['powers_kw']),
+               'grades_percent': tuple(c['grades_percent'])})
+    return out
 
 
 def load_config(files=(), node=None):

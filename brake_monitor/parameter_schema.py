@@ -98,8 +98,68 @@ _ROAD = _specs(
               'Largest road grade magnitude accepted (fraction; 0.30 = 30 %).', 0.01, 0.30),
 )
 
+_PHYSICS = _specs(
+    ParamSpec('thermal.heat_fraction', 'double',
+              'Share of service-brake friction heat that enters the drum (Eq. 11: 0.95); the '
+              'rest is booked to the linings.', 0.5, 1.0),
+    ParamSpec('thermal.convection_h0_w_per_m2k', 'double',
+              'Eq. 10 h = h0 + h1 V exp(-decay V), V in km/h: h0 (W/(m^2 K)); paper 5.224.',
+              0.0, 100.0),
+    ParamSpec('thermal.convection_h1_per_kmh', 'double',
+              'Eq. 10: h1 (W/(m^2 K) per km/h); paper 1.55.', 0.0, 20.0),
+    ParamSpec('thermal.convection_decay_per_kmh', 'double',
+              'Eq. 10: decay (per km/h); paper 2.778e-3.', 0.0, 0.1),
+    ParamSpec('gsrs.k1_scale', 'double',
+              'GSRS K1 = scale (a + b V): scale (Wyoming 1.5; 1981 original 1.0).', 0.1, 10.0),
+    ParamSpec('gsrs.k1_a_per_h', 'double', 'GSRS K1: a (1/h); 1.1852.', 0.0, 100.0),
+    ParamSpec('gsrs.k1_b_per_h_mph', 'double', 'GSRS K1: b (1/h per mph); 0.0331.', 0.0, 10.0),
+    ParamSpec('gsrs.k2_a_hp_per_f', 'double', 'GSRS K2 = 1 / (a + b V): a (hp/degF); 0.1602.',
+              0.001, 100.0),
+    ParamSpec('gsrs.k2_b_hp_per_f_mph', 'double', 'GSRS K2: b (hp/degF per mph); 0.0078.',
+              0.0, 10.0),
+    ParamSpec('gsrs.drag_a_lb', 'double', 'GSRS F_drag = a + b V^2: a (lb); 459.35.',
+              0.0, 10000.0),
+    ParamSpec('gsrs.drag_b_lb_per_mph2', 'double', 'GSRS F_drag: b (lb/mph^2); 0.132.',
+              0.0, 10.0),
+    ParamSpec('gsrs.engine_brake_hp', 'double',
+              'GSRS engine braking subtracted from HP_B (hp); Wyoming 63.3, 1981 about 73.',
+              0.0, 1000.0),
+    ParamSpec('gsrs.emergency_stop_f_per_lb_mph2', 'double',
+              'GSRS T_e = k W V^2 of an emergency stop at the bottom: k (degF/(lb mph^2)); '
+              '3.11e-7.', 0.0, 1e-4),
+    ParamSpec('gsrs.max_temperature_f', 'double',
+              'GSRS pass limit T_f + T_e <= T_max (degF); 500.', 200.0, 1200.0),
+    ParamSpec('engine_brake.table6_2200_row', 'string',
+              'Treatment of the out-of-line 2,200 rpm row of Table 6: extrapolated (from the '
+              '1,100-2,100 rows), as_published, omitted (range ends at 2,100 rpm).',
+              choices=('extrapolated', 'as_published', 'omitted')),
+    ParamSpec('critical_length.mass_kg', 'double',
+              'Mass of the trucks of the critical-length analysis (kg); paper 49 t.',
+              1000.0, 100000.0),
+    ParamSpec('critical_length.gear', 'integer',
+              'Gear held on the descent (1 = lowest; not stated by the paper).', 1, 24),
+    ParamSpec('critical_length.powers_kw', 'double_array',
+              'Rated powers analysed (kW); paper 245, 294, 343, 392 (5-8 kW/t at 49 t).',
+              50.0, 800.0, length=(1, 16)),
+    ParamSpec('critical_length.grades_percent', 'double_array',
+              'Descent grades analysed (%, positive = downhill); paper 1-12.', 0.1, 30.0,
+              length=(1, 60)),
+    ParamSpec('critical_length.initial_speed_kmh', 'double',
+              'Speed V1 at the top of the descent (km/h; not stated by the paper).', 1.0, 150.0),
+    ParamSpec('critical_length.final_speed_kmh', 'double',
+              'Highest speed of the speed-distance surface (km/h).', 2.0, 200.0),
+    ParamSpec('critical_length.speed_step_kmh', 'double',
+              'Speed step of the surface points (km/h).', 0.1, 20.0),
+    ParamSpec('critical_length.max_distance_m', 'double',
+              'Longest distance of the surface points (m; the paper simulated a 5 km road).',
+              100.0, 100000.0),
+    ParamSpec('critical_length.design_speed_kmh', 'integer',
+              'Design speed whose Table 8 row sets the critical length (60, 80, 100, 120).',
+              60, 120),
+)
+
 SCHEMA = {}
-for _group in (_VEHICLE, _DRUMS, _ROAD):
+for _group in (_VEHICLE, _DRUMS, _ROAD, _PHYSICS):
     SCHEMA.update(_group)
 
 

@@ -1,0 +1,35 @@
+# Model calibration: paper drum model (Eq. 10-11), GSRS coefficients, engine braking (Table 6)
+# and the critical slope length analysis (Eq. 16-19, Table 8). Sources named per value;
+# "chosen" marks values the paper does not state (reasons in README, section physics).
+/**:
+  ros__parameters:
+    thermal:
+      heat_fraction: 0.95                 # Eq. 11: 95 % of the friction heat enters the drum
+      convection_h0_w_per_m2k: 5.224      # Eq. 10, read as h = h0 + h1 V exp(-decay V)
+      convection_h1_per_kmh: 1.55         # Eq. 10, V in km/h (reading: README physics)
+      convection_decay_per_kmh: 0.002778  # Eq. 10: 2.778e-3 = 0.01 / 3.6, V in km/h
+    gsrs:
+      # Wyoming DOT update (WY-1901F, 2018) as in ../shared/models/gsrs.md; US units.
+      k1_scale: 1.5
+      k1_a_per_h: 1.1852
+      k1_b_per_h_mph: 0.0331
+      k2_a_hp_per_f: 0.1602
+      k2_b_hp_per_f_mph: 0.0078
+      drag_a_lb: 459.35
+      drag_b_lb_per_mph2: 0.132
+      engine_brake_hp: 63.3
+      emergency_stop_f_per_lb_mph2: 0.000000311
+      max_temperature_f: 500.0
+    engine_brake:
+      table6_2200_row: "extrapolated"     # the printed 2,200 rpm row is out of line (README)
+    critical_length:
+      mass_kg: 49000.0                    # paper: 49 t
+      powers_kw: [245.0, 294.0, 343.0, 392.0]   # paper: 5, 6, 7, 8 kW/t at 49 t
+      grades_percent: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0]
+      gear: 12                            # chosen: top gear, as in the paper's Table 3 runs
+      initial_speed_kmh: 40.0             # chosen: lowest minimum allowable speed of Table 8
+      final_speed_kmh: 80.0               # chosen: highest slope-bottom speed of Table 8
+      speed_step_kmh: 1.0
+      max_distance_m: 5000.0              # chosen: the paper's simulated road is 5 km long
+      design_speed_kmh: 80                # Table 8 row: 50 -> 70 km/h (change 20 km/h)
+      # Drag area C S = 0.6 x 8.5 = 5.1 m^2 comes from vehicle.yaml (chosen there).
