@@ -158,8 +158,70 @@ _PHYSICS = _specs(
               60, 120),
 )
 
+_J1939_NODE = 'can_ingest'
+_J1939_PROP = 'Proprietary signals (one item per signal, arrays of equal length): '
+_J1939 = _specs(
+    ParamSpec('j1939.preferred_source.measurements', 'string_array',
+              'Measurement names with a preferred J1939 source address (see '
+              'docs/architecture.md, Measurements).', length=(1, 64), node=_J1939_NODE),
+    ParamSpec('j1939.preferred_source.addresses', 'integer_array',
+              'Preferred source address of each of j1939.preferred_source.measurements '
+              '(0 = engine #1, 3 = transmission #1, 11 = brakes, 15 = engine retarder).',
+              0, 253, length=(1, 64), same_length_as='j1939.preferred_source.measurements',
+              node=_J1939_NODE),
+    ParamSpec('j1939.fallback_after_s', 'double',
+              'Another source is used when the one in use sent no valid value for '
+              'max(this, j1939.fallback_periods x the PGN period) seconds (frame time).',
+              0.05, 600.0, node=_J1939_NODE),
+    ParamSpec('j1939.fallback_periods', 'double',
+              'Silence before falling back, in nominal periods of the PGN.', 1.0, 100.0,
+              node=_J1939_NODE),
+    ParamSpec('j1939.bam_timeout_s', 'double',
+              'BAM reassembly: longest gap between TP.CM/TP.DT packets (J1939-21 T1: 0.75 s).',
+              0.05, 10.0, node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.enabled', 'bool',
+              'Decode the proprietary signals j1939.proprietary.* (e.g. a thermocouple-to-CAN '
+              'module on Proprietary B, PF 0xFF).', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.measurements', 'string_array',
+              _J1939_PROP + 'measurement name, e.g. drum_temperature_c.<drum group>.',
+              length=(1, 64), node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.units', 'string_array',
+              _J1939_PROP + 'unit of the scaled (SI) value, for CSV output.', length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.pgn', 'integer_array',
+              _J1939_PROP + 'PGN (Proprietary B: 65280-65535).', 0, 0x3FFFF, length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.source_address', 'integer_array',
+              _J1939_PROP + 'source address of the sender.', 0, 253, length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.start_bit', 'integer_array',
+              _J1939_PROP + 'start bit, 0-based, little-endian ((byte-1)*8 + bit-1).',
+              0, 14279, length=(1, 64), same_length_as='j1939.proprietary.measurements',
+              node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.length_bits', 'integer_array',
+              _J1939_PROP + 'length in bits.', 1, 64, length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.scale', 'double_array',
+              _J1939_PROP + 'value = raw * scale + offset (SI unit).', length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.offset', 'double_array',
+              _J1939_PROP + 'offset (SI unit).', length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.minimum', 'double_array',
+              _J1939_PROP + 'smallest valid value; lower values are never emitted.',
+              length=(1, 64), same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.maximum', 'double_array',
+              _J1939_PROP + 'largest valid value; higher values are never emitted.',
+              length=(1, 64), same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+    ParamSpec('j1939.proprietary.encoding', 'string_array',
+              _J1939_PROP + 'j1939 (unsigned, J1939-71 not-available/error codes; 2, 4, 8, '
+              '16 or 32 bits), unsigned (no codes) or signed (two\'s complement, no codes).',
+              choices=('j1939', 'unsigned', 'signed'), length=(1, 64),
+              same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
+)
+
 SCHEMA = {}
-for _group in (_VEHICLE, _DRUMS, _ROAD, _PHYSICS):
+for _group in (_VEHICLE, _DRUMS, _ROAD, _PHYSICS, _J1939):
     SCHEMA.update(_group)
 
 

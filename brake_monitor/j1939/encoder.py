@@ -1,0 +1,132 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+J1939 encoder: values -> :class:`~brake_monitor.can_frame.CanFrame` s, from the same signal table.
+
+For tests and the simulator (the monitor itself never transmits). A value is written as
+``round((value - offset) / scale)``; ``None`` writes the not-available code (all ones,
+J1939-71), :data:`ERROR` the error indicator; signals not given and unused bits are all ones.
+Groups longer than 8 bytes (RC, EC1) come out as a TP.CM BAM announcement followed by TP.DT
+packets (J1939-21), ``packet_interval_s`` apart (J1939-21 asks 50..200 ms).
+"""
+
+import math
+
+from brake_monitor.can_frame import CanFrame
+from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT
+from brake_monitor.j1939.signals import SignalTable
+from brake_monitor.j1939.transport import BAM
+
+TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
+
+
+class _ErrorCode:
+    """Sentinel: write the SPN's error indicator."""
+
+    def __repr__(self):
+        return 'ERROR'
+
+
+ERROR = _ErrorCode()
+
+
+class J1939Encoder:
+    """Encode values of one parameter group into frames (see :meth:`encode`)."""
+
+    def __init__(self, table=None):
+        self.table = table if table is not None else SignalTable()
+        self._cache = {}
+
+    def _compiled(self, pgn, source_address):
+        key = (pgn, source_address)
+        c = self._cache.get(key)
+        if c is None:
+            d = self.table.find(pgn, source_address)
+            by_key = {}
+            for s in d.signals:
+                entry = (s, s.raw_limits(), s.raw_ranges())
+                by_key[s.key] = entry
+                by_key[s.name] = entry
+            c = self._cache[key] = (d, by_key)
+        return c
+
+    def payload(self, pgn, values, source_address=None, errors=()):
+        """
+        Return the payload bytes of ``pgn`` with ``values`` ({SPN or name: value or None}).
+
+        Keys in ``errors`` get the error indicator whatever their value. Raises ValueError for
+        an unknown key, a non-finite value or one outside the SPN's range.
+        """
+        d, by_key = self._compiled(pgn, source_address)
+        v = (1 << (8 * d.length)) - 1
+        todo = dict(values)
+        for k in errors:
+            todo[k] = ERROR
+        for k, value in todo.items():
+            entry = by_key.get(k)
+            if entry is None:
+                raise ValueError(f'{d.acronym} (PGN {pgn}) has no signal {k!r}')
+            s, (raw_lo, raw_hi), (_, err_lo, err_hi, na_lo) = entry
+            mask = (1 << s.length) - 1
+            if value is None:
+                raw = mask
+            elif value is ERROR:
+                if err_lo > err_hi:
+                    raise ValueError(f'{s.name} (SPN {s.spn}) has no error code')
+                raw = err_lo
+            else:
+                value = float(value)
+                if not math.isfinite(value):
+                    raise ValueError(f'{s.name}: value {value} is not finite')
+                raw = round((value - s.offset) / s.scale)
+                if not raw_lo <= raw <= raw_hi:
+                    raise ValueError(f'{s.name} (SPN {s.spn}): {value} {s.unit} is outside '
+                                     f'{s.minimum}..{s.maximum}')
+                raw &= mask
+            v = (v & ~(mask << s.start_bit)) | (raw << s.start_bit)
+        return v.to_bytes(d.length, 'little')
+
+    def encode(self, pgn, values, source_address=0, priority=None, timestamp=0.0, errors=(),
+               packet_interval_s=0.05, channel=None):
+        """
+        Return the frames carrying ``values`` of ``pgn`` sent by ``source_address``.
+
+        ``values``: {SPN or signal name: value in the SPN's unit, None (not available) or
+        :data:`ERROR`}. ``priority`` defaults to the group's (J1939-71). One frame for groups
+        of up to 8 bytes; TP.CM BAM + TP.DT frames for longer ones.
+        """
+        d, _ = self._compiled(pgn, source_address)
+        data = self.payload(pgn, values, source_address, errors)
+        prio = d.priority if priority is None else priority
+        if not d.multipacket:
+            return [CanFrame(timestamp, make_id(d.pgn, source_address, prio), True, data,
+                             len(data), channel=channel)]
+        packets = (len(data) + 6) // 7
+        cm = bytes((BAM, len(data) & 0xFF, len(data) >> 8, packets, 0xFF, d.pgn & 0xFF,
+                    (d.pgn >> 8) & 0xFF, d.pgn >> 16))
+        frames = [CanFrame(timestamp, make_id(PGN_TP_CM, source_address, TP_PRIORITY,
+                                              GLOBAL_ADDRESS), True, cm, 8, channel=channel)]
+        dt_id = make_id(PGN_TP_DT, source_address, TP_PRIORITY, GLOBAL_ADDRESS)
+        for i in range(packets):
+            chunk = data[7 * i:7 * i + 7]
+            chunk = bytes((i + 1,)) + chunk + b'\xff' * (7 - len(chunk))
+            frames.append(CanFrame(timestamp + (i + 1) * packet_interval_s, dt_id, True,
+                                   chunk, 8, channel=channel))
+        return frames
+
+
+_DEFAULT = None
+
+
+def encode(pgn, values, source_address=0, priority=None, timestamp=0.0, errors=(),
+           packet_interval_s=0.05, table=None):
+    """Encode with the standard table (or ``table``); see :meth:`J1939Encoder.encode`."""
+    global _DEFAULT
+    if table is not None:
+        enc = J1939Encoder(table)
+    else:
+        if _DEFAULT is None:
+            _DEFAULT = J1939Encoder()
+        enc = _DEFAULT
+    return enc.encode(pgn, values, source_address, priority, timestamp, errors,
+                      packet_interval_s)

@@ -1,0 +1,192 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Decoded J1939 values -> named SI :class:`Measurement` s, one source address per measurement.
+
+The names are the contract of ``docs/architecture.md`` ("Measurements"). Units: km/h -> m/s,
+rpm -> rad/s, % -> fraction, kPa -> Pa, deg -> rad for pitch and bearing; latitude and
+longitude stay in degrees, temperatures in deg C; states are 0.0 / 1.0, gears whole numbers.
+
+Source selection: several controllers send the same group (CCVS from SA 0x00, 0x17, 0x21,
+0x31 on one truck). Per measurement one source is used at a time: the preferred address
+(configurable) whenever it delivers valid values; otherwise the source in use stays in use
+until it has been silent (no valid value) for ``max(fallback_after_s, fallback_periods x the
+group's nominal period)``, and only then another one takes over.
+
+:class:`J1939Ingest` is the single object both the ``can_ingest`` node and offline replay use:
+``ingest.feed(frame) -> list[Measurement]``.
+"""
+
+import math
+from typing import NamedTuple
+
+from brake_monitor.j1939.config import J1939Config
+from brake_monitor.j1939.decoder import J1939Decoder
+
+_KMH = 1 / 3.6
+_DEG = math.pi / 180.0
+
+# SPN -> (measurement name, factor): SI value = J1939 value * factor.
+SPN_MEASUREMENTS = {
+    84: ('wheel_speed_mps', _KMH),
+    517: ('nav_speed_mps', _KMH),
+    1624: ('tacho_speed_mps', _KMH),
+    190: ('engine_speed_rad_s', 2 * math.pi / 60.0),
+    512: ('driver_demand_torque_fraction', 0.01),
+    513: ('actual_engine_torque_fraction', 0.01),
+    544: ('engine_reference_torque_nm', 1.0),
+    520: ('retarder_torque_fraction', 0.01),
+    556: ('retarder_reference_torque_nm', 1.0),
+    524: ('selected_gear', 1.0),
+    523: ('current_gear', 1.0),
+    526: ('gear_ratio', 1.0),
+    597: ('brake_switch', 1.0),
+    1121: ('ebs_brake_switch', 1.0),
+    521: ('brake_pedal_fraction', 0.01),
+    2919: ('foundation_brake_in_use', 1.0),
+    3839: ('brake_temperature_warning', 1.0),
+    70: ('parking_brake', 1.0),
+    598: ('clutch_switch', 1.0),
+    584: ('latitude_deg', 1.0),
+    585: ('longitude_deg', 1.0),
+    580: ('altitude_m', 1.0),
+    583: ('pitch_rad', _DEG),
+    165: ('compass_bearing_rad', _DEG),
+    171: ('ambient_temperature_c', 1.0),
+    108: ('barometric_pressure_pa', 1000.0),
+    1760: ('gross_combination_weight_kg', 1.0),
+    1585: ('powered_vehicle_weight_kg', 1.0),
+    917: ('total_distance_m', 1.0),
+    242: ('tire_temperature_c', 1.0),
+}
+DRUM_TEMPERATURE_PREFIX = 'drum_temperature_c.'
+
+
+def measurement_names():
+    """Return the standard measurement names (proprietary ones come from configuration)."""
+    return [name for name, _ in SPN_MEASUREMENTS.values()]
+
+
+class Measurement(NamedTuple):
+    """One SI measurement from one source address, stamped with its frame's receive time."""
+
+    timestamp: float
+    name: str
+    value: float
+    source_address: int
+
+
+class MeasurementMapper:
+    """
+    Turn DecodedValues into Measurements, selecting one source address per measurement.
+
+    ``stats()`` gives per measurement: the source in use, values emitted and values dropped
+    because another source was in use, and how often the source changed.
+    """
+
+    def __init__(self, config=None, table=None):
+        self.config = config if config is not None else J1939Config()
+        table = table if table is not None else self.config.table()
+        self._map = {}  # SPN or proprietary name -> [name, factor, state]
+        periods = {}
+        for d in table.definitions():
+            for s in d.signals:
+                periods[s.key] = d.period_s
+        for spn, (name, factor) in SPN_MEASUREMENTS.items():
+            self._map[spn] = self._entry(name, factor, periods.get(spn, 1.0))
+        for d in table.definitions():
+            for s in d.signals:
+                if s.spn is None:
+                    self._map[s.name] = self._entry(s.name, 1.0, d.period_s)
+
+    def _entry(self, name, factor, period_s):
+        cfg = self.config
+        timeout = max(cfg.fallback_after_s, cfg.fallback_periods * period_s)
+        # state: [selected SA, {sa: last valid ts}, preferred SA, timeout, emitted, dropped,
+        #         switches]
+        return (name, factor, [None, {}, cfg.preferred_sources.get(name), timeout, 0, 0, 0])
+
+    def convert(self, values):
+        """Return the Measurements for ``values`` (DecodedValues) from the selected sources."""
+        out = []
+        get = self._map.get
+        for dv in values:
+            entry = get(dv.spn if dv.spn is not None else dv.name)
+            if entry is None:
+                continue
+            name, factor, st = entry
+            sa = dv.source_address
+            ts = dv.timestamp
+            last = st[1]
+            sel = st[0]
+            if sa != sel:
+                if sa != st[2] and sel is not None and ts - last[sel] <= st[3]:
+                    # another source is in use and not silent: drop this one
+                    last[sa] = ts
+                    st[5] += 1
+                    continue
+                st[0] = sa  # preferred source, first source, or the one in use fell silent
+                if sel is not None:
+                    st[6] += 1
+            last[sa] = ts
+            st[4] += 1
+            out.append(Measurement(ts, name, dv.value * factor, sa))
+        return out
+
+    def stats(self):
+        """Return ``{name: {'source', 'emitted', 'dropped', 'switches'}}`` for used names."""
+        out = {}
+        for name, _, st in self._map.values():
+            if st[4] or st[5]:
+                out[name] = {'source': st[0], 'emitted': st[4], 'dropped': st[5],
+                             'switches': st[6]}
+        return out
+
+    def selected_source(self, name):
+        """Return the source address currently used for measurement ``name`` (or None)."""
+        for n, _, st in self._map.values():
+            if n == name:
+                return st[0]
+        return None
+
+
+class J1939Ingest:
+    """
+    Frames in, Measurements out: decoder + BAM reassembly + source selection.
+
+    ``feed(frame) -> list[Measurement]``; ``decode(frame) -> list[DecodedValue]`` and
+    ``measure(values)`` are the two halves (the CLI's ``decode`` uses the first). ``stats``
+    merges the decoder's counters (:class:`~brake_monitor.j1939.decoder.DecoderStats`) with the
+    per-measurement source statistics (``stats.measurements``).
+    """
+
+    def __init__(self, config=None):
+        self.config = config if config is not None else J1939Config()
+        self.table = self.config.table()
+        self.decoder = J1939Decoder(self.table, self.config.bam_timeout_s)
+        self.mapper = MeasurementMapper(self.config, self.table)
+        self.decode = self.decoder.decode
+        self.measure = self.mapper.convert
+
+    def feed(self, frame):
+        """Return the Measurements carried by one frame (often none)."""
+        values = self.decoder.decode(frame)
+        return self.mapper.convert(values) if values else []
+
+    def feed_all(self, frames):
+        """Feed an iterable of frames; return all Measurements in order."""
+        out = []
+        for f in frames:
+            out.extend(self.feed(f))
+        return out
+
+    def finish(self):
+        """End of input (end of a log or bag): count unfinished BAM sessions."""
+        self.decoder.finish()
+
+    @property
+    def stats(self):
+        """Return the decoder's stats with ``measurements`` (per-name source use) added."""
+        st = self.decoder.stats
+        st.measurements = self.mapper.stats()
+        return st

@@ -1,0 +1,118 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Passive reassembly of J1939-21 broadcast multi-packet messages (BAM); never transmits.
+
+A sender announces a message of 9..1785 bytes with TP.CM (PGN 0xEC00, control byte 32 = BAM,
+destination global) carrying size, packet count and the packeted PGN, then sends TP.DT frames
+(PGN 0xEB00) with sequence numbers 1..N and 7 data bytes each. One session per source address.
+A listener has nothing to answer: a wrong sequence number, a gap longer than T1 (750 ms,
+J1939-21 5.12.3) or a new announcement before the last packet discards the session, counted.
+Connection-mode (RTS/CTS) transfers are addressed to one node and are only counted here.
+"""
+
+BAM = 32
+RTS = 16
+CTS = 17
+END_OF_MSG_ACK = 19
+ABORT = 255
+MAX_SIZE = 1785
+T1_S = 0.75
+
+COUNTERS = ('announcements', 'completed', 'timeouts', 'sequence_errors', 'replaced',
+            'aborts', 'incomplete', 'orphan_packets', 'invalid_announcements',
+            'connection_mode', 'malformed')
+
+
+class BamReassembler:
+    """
+    Per-source-address BAM sessions; feed TP.CM and TP.DT frames, get whole messages back.
+
+    ``stats`` counts: announcements, completed, timeouts, sequence_errors, replaced (a new
+    announcement before the previous message was complete), aborts (connection abort seen),
+    incomplete (sessions still open at :meth:`finish`), orphan_packets (TP.DT without a
+    session), invalid_announcements, connection_mode (RTS/CTS traffic, not reassembled),
+    malformed (TP frames shorter than 8 bytes).
+    """
+
+    def __init__(self, timeout_s=T1_S):
+        self.timeout_s = float(timeout_s)
+        self._sessions = {}  # sa -> [pgn, size, packets, next_seq, bytearray, last_ts]
+        self.stats = dict.fromkeys(COUNTERS, 0)
+
+    def connection(self, timestamp, source_address, destination, data):
+        """Handle one TP.CM frame."""
+        st = self.stats
+        if len(data) < 8:
+            st['malformed'] += 1
+            return
+        self._expire(timestamp)
+        control = data[0]
+        if control == BAM:
+            size = data[1] | (data[2] << 8)
+            packets = data[3]
+            pgn = data[5] | (data[6] << 8) | (data[7] << 16)
+            if source_address in self._sessions:
+                st['replaced'] += 1
+                del self._sessions[source_address]
+            if (destination != 0xFF or not 9 <= size <= MAX_SIZE or packets != (size + 6) // 7
+                    or pgn > 0x3FFFF):
+                st['invalid_announcements'] += 1
+                return
+            st['announcements'] += 1
+            self._sessions[source_address] = [pgn, size, packets, 1, bytearray(), timestamp]
+        elif control == ABORT:
+            st['aborts'] += 1
+            s = self._sessions.get(source_address)
+            if s is not None and s[0] == data[5] | (data[6] << 8) | (data[7] << 16):
+                del self._sessions[source_address]
+        else:
+            st['connection_mode'] += 1
+
+    def data(self, timestamp, source_address, destination, data):
+        """Handle one TP.DT frame; return ``(pgn, payload)`` when a message is complete."""
+        st = self.stats
+        if destination != 0xFF:
+            st['connection_mode'] += 1
+            return None
+        if len(data) < 8:
+            st['malformed'] += 1
+            return None
+        s = self._sessions.get(source_address)
+        if s is None:
+            st['orphan_packets'] += 1
+            return None
+        if timestamp - s[5] > self.timeout_s:
+            st['timeouts'] += 1
+            del self._sessions[source_address]
+            st['orphan_packets'] += 1
+            return None
+        if data[0] != s[3]:
+            st['sequence_errors'] += 1
+            del self._sessions[source_address]
+            return None
+        s[4] += data[1:8]
+        s[5] = timestamp
+        if s[3] == s[2]:
+            del self._sessions[source_address]
+            st['completed'] += 1
+            return s[0], bytes(s[4][:s[1]])
+        s[3] += 1
+        return None
+
+    def _expire(self, now):
+        if not self._sessions:
+            return
+        for sa in [sa for sa, s in self._sessions.items() if now - s[5] > self.timeout_s]:
+            del self._sessions[sa]
+            self.stats['timeouts'] += 1
+
+    @property
+    def open_sessions(self):
+        """Return the number of sessions waiting for packets."""
+        return len(self._sessions)
+
+    def finish(self):
+        """Count sessions still open (end of a recording) as incomplete and drop them."""
+        self.stats['incomplete'] += len(self._sessions)
+        self._sessions.clear()
