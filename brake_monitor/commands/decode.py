@@ -1,0 +1,241 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``brake-monitor decode FILE``: decode the J1939 traffic of a ROS 2 bag or a CAN log file.
+
+With ``--csv OUT`` (``-`` = stdout) one row per decoded value, columns
+``timestamp,pgn,source_address,spn,name,value,unit`` (SPN values in their J1939 units, as the
+decoder gives them; PGN and source address in decimal; SPN empty for proprietary signals).
+Without it, a summary: frames, per-PGN counts and rates, source addresses, missing (not
+available / error / invalid / truncated, per SPN) and error counts.
+"""
+
+import csv
+import sys
+
+from brake_monitor.errors import ConfigError, InputError
+
+HELP = 'Decode the J1939 frames of a bag or CAN log file (CSV or summary).'
+
+
+def add_arguments(parser):
+    """Add the decode options."""
+    parser.add_argument('file', metavar='FILE',
+                        help='ROS 2 bag (directory, .mcap, .db3) or CAN log file (candump -l '
+                             'or console, .asc, .blf, .trc, .csv, .mf4, .gz)')
+    parser.add_argument('--pgn', action='append', default=[], metavar='PGN',
+                        help='only this PGN (decimal, 0x hex or acronym such as EEC1); '
+                             'repeatable')
+    parser.add_argument('--csv', metavar='OUT',
+                        help='write one row per decoded value to OUT (- for stdout)')
+    parser.add_argument('--topic', default='from_can_bus',
+                        help='can_msgs/msg/Frame topic in a bag (default: from_can_bus)')
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='ROS parameter file with can_ingest j1939.* settings '
+                             '(proprietary PGNs); repeatable')
+    parser.add_argument('--strict', action='store_true',
+                        help='a malformed log line is fatal (default: counted and skipped)')
+
+
+def _decoder(param_files):
+    from brake_monitor.j1939.decoder import J1939Decoder
+    if not param_files:
+        return J1939Decoder()
+    from brake_monitor.j1939.config import load_j1939_config
+    cfg = load_j1939_config(param_files)
+    return J1939Decoder(cfg.table(), bam_timeout_s=cfg.bam_timeout_s)
+
+
+def parse_pgns(items, table):
+    """Return the set of PGNs named by ``items`` (numbers or acronyms of ``table``)."""
+    by_name = {d.acronym.upper(): d.pgn for d in table.definitions()}
+    pgns = set()
+    for item in items:
+        for text in item.split(','):
+            text = text.strip()
+            if not text:
+                continue
+            if text.upper() in by_name:
+                pgns.add(by_name[text.upper()])
+                continue
+            try:
+                pgn = int(text, 0)
+            except ValueError:
+                raise ConfigError('--pgn', f'{text!r} is neither a number nor a known acronym '
+                                  f'({", ".join(sorted(by_name))})') from None
+            if not 0 <= pgn <= 0x3FFFF:
+                raise ConfigError('--pgn', f'{text} is outside 0..0x3FFFF')
+            pgns.add(pgn)
+    return pgns
+
+
+def _open_source(args):
+    from pathlib import Path
+    from brake_monitor.sources import open_frame_source
+    from brake_monitor.sources.bag import is_bag_path
+    path = Path(args.file)
+    if not path.exists():
+        raise InputError(f'{path}: no such file or bag')
+    if is_bag_path(path):
+        return open_frame_source(path, topic=args.topic)
+    return open_frame_source(path, strict=args.strict)
+
+
+def _frames(source, ids):
+    """Yield the frames of ``source``, noting the 29-bit identifiers seen in ``ids``."""
+    note = ids.add
+    for frame in source:
+        if frame.is_extended and not frame.is_error:
+            note(frame.arbitration_id)
+        yield frame
+
+
+def _open_csv(target):
+    if target == '-':
+        return sys.stdout, False
+    try:
+        return open(target, 'w', newline='', encoding='utf-8'), True
+    except OSError as err:
+        raise InputError(f'{target}: cannot write CSV: {err.strerror}') from None
+
+
+def run(args):
+    """Decode the file; write CSV rows or print the summary. Return 0."""
+    decoder = _decoder(args.params)
+    pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
+    source = _open_source(args)
+    decode = decoder.decode
+    rows = 0
+    ids = set()
+    if args.csv:
+        out, close = _open_csv(args.csv)
+        try:
+            writer = csv.writer(out, lineterminator='\n')
+            writer.writerow(('timestamp', 'pgn', 'source_address', 'spn', 'name', 'value',
+                             'unit'))
+            for frame in _frames(source, ids):
+                for v in decode(frame):
+                    if pgns is None or v.pgn in pgns:
+                        writer.writerow((f'{v.timestamp:.6f}', v.pgn, v.source_address,
+                                         '' if v.spn is None else v.spn, v.name,
+                                         format(v.value, '.12g'), v.unit))
+                        rows += 1
+        finally:
+            if close:
+                out.close()
+        decoder.finish()
+        skipped = getattr(source, 'malformed', 0)
+        if skipped:
+            print(f'{args.file}: {skipped} malformed line(s) skipped, first: line '
+                  f'{source.malformed_examples[0][0]}: {source.malformed_examples[0][1]}',
+                  file=sys.stderr)
+        if close:
+            print(f'{args.csv}: {rows} values', file=sys.stderr)
+        return 0
+    values = {}
+    for frame in _frames(source, ids):
+        for v in decode(frame):
+            if pgns is None or v.pgn in pgns:
+                key = (v.pgn, v.spn, v.name, v.unit)
+                values[key] = values.get(key, 0) + 1
+    decoder.finish()
+    print(format_summary(args.file, source, decoder, values, pgns, ids))
+    return 0
+
+
+def _addr(sa):
+    return f'0x{sa:02X}'
+
+
+def format_summary(name, source, decoder, values, pgns=None, ids=()):
+    """Return the text summary of a decoded file."""
+    st = decoder.stats
+    table = decoder.table
+    acronyms = {d.pgn: d.acronym for d in table.definitions()}
+    duration = st.duration_s
+    fmt = getattr(source, 'format', None) or 'ROS 2 bag'
+    lines = [f'{name} ({fmt})']
+    rate = f', {st.frames / duration:.1f} frames/s' if duration > 0 else ''
+    when = ''
+    if st.first_timestamp is not None and duration > 0:
+        when = f', t = {st.first_timestamp:.6f} .. {st.last_timestamp:.6f}'
+    lines.append(f'frames: {st.frames} in {duration:.3f} s{rate}{when}')
+    if getattr(source, 'timed', True) is False:
+        lines.append('time stamps: none in file (rates not available)')
+    lines.append(f'J1939 (29-bit): {st.j1939_frames}, 11-bit (skipped): {st.non_j1939}, '
+                 f'error frames: {st.error_frames}, remote: {st.remote_frames}, '
+                 f'malformed: {st.malformed}, unknown PGN: {st.unknown_pgn}')
+    skipped = getattr(source, 'malformed', 0)
+    if skipped:
+        line, reason = source.malformed_examples[0]
+        lines.append(f'log lines malformed and skipped: {skipped} (first: line {line}: '
+                     f'{reason})')
+    if st.reassembled:
+        lines.append('reassembled by BAM: ' + ', '.join(
+            f'{acronyms.get(p, p)} {n}' for p, n in sorted(st.reassembled.items())))
+    lines.append('')
+    lines.append(f'{"PGN":>6} {"hex":>7}  {"name":<8} {"frames":>8} {"per s":>8}  sources')
+    sources_of = _sources_per_pgn(ids)
+    for pgn, count in sorted(st.per_pgn.items()):
+        if pgns is not None and pgn not in pgns:
+            continue
+        per_s = f'{count / duration:8.2f}' if duration > 0 else f'{"n/a":>8}'
+        srcs = ' '.join(_addr(sa) for sa in sorted(sources_of.get(pgn, ())))
+        lines.append(f'{pgn:>6} {pgn:>#7x}  {acronyms.get(pgn, "?"):<8} {count:>8} {per_s}  '
+                     f'{srcs}')
+    lines.append('')
+    lines.append('source addresses: ' + ', '.join(
+        f'{_addr(sa)} ({n})' for sa, n in sorted(st.per_source.items())))
+    if st.malformed_per_source:
+        lines.append('malformed frames per source: ' + ', '.join(
+            f'{_addr(sa)} ({n})' for sa, n in sorted(st.malformed_per_source.items())))
+    lines.append('')
+    lines.append(f'decoded values: {sum(values.values())}')
+    names = {}
+    for d in table.definitions():
+        for s in d.signals:
+            names.setdefault(s.key, (d.pgn, s.name))
+    for (pgn, spn, sname, unit), n in sorted(values.items(), key=_value_order):
+        label = f'SPN {spn}' if spn is not None else 'proprietary'
+        lines.append(f'  {acronyms.get(pgn, pgn)} {label} {sname} [{unit}]: {n}')
+    missing = _missing(st, names, pgns)
+    lines.append(f'missing values: {sum(m[2] for m in missing)}')
+    for key, sname, total, parts in missing:
+        label = f'SPN {key}' if isinstance(key, int) else 'proprietary'
+        lines.append(f'  {label} {sname}: {total} ({parts})')
+    return '\n'.join(lines)
+
+
+def _spn_order(key):
+    return (0, key, '') if isinstance(key, int) else (1, 0, str(key))
+
+
+def _value_order(item):
+    (pgn, spn, name, _), _ = item
+    return (pgn, _spn_order(spn if spn is not None else name))
+
+
+def _missing(st, names, pgns):
+    kinds = (('not available', st.spn_not_available), ('error', st.spn_error),
+             ('invalid', st.spn_invalid), ('truncated', st.spn_truncated))
+    keys = set()
+    for _, counts in kinds:
+        keys.update(counts)
+    out = []
+    for key in sorted(keys, key=_spn_order):
+        pgn, sname = names.get(key, (None, str(key)))
+        if pgns is not None and pgn not in pgns:
+            continue
+        parts = [f'{label} {counts[key]}' for label, counts in kinds if counts.get(key)]
+        out.append((key, sname, sum(c.get(key, 0) for _, c in kinds), ', '.join(parts)))
+    return out
+
+
+def _sources_per_pgn(ids):
+    """Return {pgn: {source addresses}} of the 29-bit identifiers ``ids``."""
+    from brake_monitor.j1939.signals import pgn_of
+    out = {}
+    for can_id in ids:
+        pgn, sa, _, _ = pgn_of(can_id & 0x1FFFFFFF)
+        out.setdefault(pgn, set()).add(sa)
+    return out
