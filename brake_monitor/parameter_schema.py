@@ -98,6 +98,77 @@ _ROAD = _specs(
               'Largest road grade magnitude accepted (fraction; 0.30 = 30 %).', 0.01, 0.30),
 )
 
+_CI = 'can_ingest'
+_CAN_INGEST = _specs(
+    ParamSpec('source.type', 'string',
+              'Where frames come from: live (a python-can bus), bag (a ROS 2 bag of '
+              'can_msgs/msg/Frame) or log (a CAN log file).', choices=('live', 'bag', 'log'),
+              node=_CI),
+    ParamSpec('source.interface', 'string',
+              'python-can interface of a live bus (socketcan, virtual, udp_multicast, pcan, '
+              'kvaser, ...).', node=_CI),
+    ParamSpec('source.channel', 'string',
+              'Channel of a live bus (can0, vcan0, a multicast group, PCAN_USBBUS1, ...).',
+              node=_CI),
+    ParamSpec('source.bitrate', 'integer',
+              'Bit rate of a live bus (bit/s); J1939-11: 250000, J1939-14: 500000. Ignored by '
+              'interfaces configured outside the program (socketcan).', 10000, 1000000, node=_CI),
+    ParamSpec('source.reconnect_min_s', 'double',
+              'First wait before reopening a lost live bus (s); doubles up to the maximum.',
+              0.05, 60.0, node=_CI),
+    ParamSpec('source.reconnect_max_s', 'double',
+              'Longest wait between attempts to reopen a lost live bus (s).', 0.1, 600.0,
+              node=_CI),
+    ParamSpec('source.bag_path', 'string',
+              'ROS 2 bag folder or file (sqlite3 or MCAP) when source.type is bag.', node=_CI),
+    ParamSpec('source.bag_topic', 'string',
+              'Topic of the can_msgs/msg/Frame messages in the bag (ros2_socketcan: '
+              'from_can_bus).', node=_CI),
+    ParamSpec('source.log_path', 'string',
+              'CAN log file when source.type is log (candump -l or console output, .asc, .blf, '
+              '.trc, .csv, .mf4).', node=_CI),
+    ParamSpec('replay.rate', 'double',
+              'Replay speed of a bag or log as a multiple of real time; 0 = as fast as possible.',
+              0.0, 1000.0, node=_CI),
+    ParamSpec('replay.loop', 'bool', 'Start the bag or log again when it ends.', node=_CI),
+    ParamSpec('replay.exit_at_end', 'bool',
+              'Stop the node (exit status 0) when a bag or log ends (without replay.loop).',
+              node=_CI),
+    ParamSpec('replay.publish_clock', 'bool',
+              'Publish /clock from the frame times of a bag or log, so that nodes run with '
+              'use_sim_time.', node=_CI),
+    ParamSpec('replay.clock_period_s', 'double',
+              'Smallest step of frame time between two /clock messages (s).', 0.001, 1.0,
+              node=_CI),
+    ParamSpec('diagnostics.period_s', 'double', 'Period of /diagnostics (s, node clock).',
+              0.1, 60.0, node=_CI),
+    ParamSpec('diagnostics.source_stale_s', 'double',
+              'The source is reported stale (ERROR) when no frame arrived for this long (s).',
+              0.1, 600.0, node=_CI),
+    ParamSpec('stale.timeout_s', 'double',
+              'A signal is stale when its last value is older than this (s, node clock).',
+              0.1, 600.0, node=_CI),
+    ParamSpec('stale.slow_signals', 'string_array',
+              'Measurement names with their own stale timeout (slow or on-request PGNs).',
+              length=(1, 64), node=_CI),
+    ParamSpec('stale.slow_timeouts_s', 'double_array',
+              'Stale timeout of each of stale.slow_signals (s).', 0.1, 3600.0, length=(1, 64),
+              same_length_as='stale.slow_signals', node=_CI),
+    ParamSpec('frame_id', 'string', 'frame_id of the vehicle messages (REP 105 base_link).',
+              node=_CI),
+    ParamSpec('fix_frame_id', 'string', 'frame_id of vehicle/fix (the GNSS antenna).',
+              node=_CI),
+    ParamSpec('hardware_id', 'string',
+              'hardware_id in /diagnostics; empty = interface:channel or the file name.',
+              node=_CI),
+    ParamSpec('engine_reference_torque_nm', 'double',
+              'Engine reference torque (N m) until EC1 (SPN 544) is received; 0 = none (engine '
+              'torque is not published before EC1).', 0.0, 10000.0, node=_CI),
+    ParamSpec('retarder_reference_torque_nm', 'double',
+              'Retarder reference torque (N m) until RC (SPN 556) is received; 0 = none.',
+              0.0, 20000.0, node=_CI),
+)
+
 _PHYSICS = _specs(
     ParamSpec('thermal.heat_fraction', 'double',
               'Share of service-brake friction heat that enters the drum (Eq. 11: 0.95); the '
@@ -156,6 +227,157 @@ _PHYSICS = _specs(
     ParamSpec('critical_length.design_speed_kmh', 'integer',
               'Design speed whose Table 8 row sets the critical length (60, 80, 100, 120).',
               60, 120),
+)
+
+_EST = 'estimator'
+_ESTIMATOR = _specs(
+    ParamSpec('speed_measurement', 'string',
+              'Measurement that drives the output step and the distance travelled: one estimate '
+              'per sample (CCVS SPN 84 wheel speed, 10 Hz, by default).',
+              choices=('wheel_speed_mps', 'nav_speed_mps', 'tacho_speed_mps'), node=_EST),
+    ParamSpec('acceleration_window_s', 'double',
+              'Acceleration is the speed difference over this window (s).', 0.1, 10.0,
+              node=_EST),
+    ParamSpec('input_timeout_s', 'double',
+              'An input (gear, brake switch, engine speed, retarder, ...) older than this is '
+              'treated as not received (s, measurement time).', 0.1, 60.0, node=_EST),
+    ParamSpec('fuel_cut_demand_fraction', 'double',
+              'Driver demand torque (SPN 512) at or below which the engine is motored, i.e. '
+              'engine braking per Table 6 (fraction of reference torque).', 0.0, 0.2,
+              node=_EST),
+    ParamSpec('reorder_window_s', 'double',
+              'ROS node only: measurements are buffered this long (measurement time) and fed '
+              'to the core in time order, so the node matches offline replay (s).', 0.0, 5.0,
+              node=_EST),
+    ParamSpec('frame_id', 'string', 'frame_id of the temperature estimates (REP 105).',
+              node=_EST),
+    ParamSpec('profile_frame_id', 'string',
+              'frame_id of road/grade: the along-track profile frame (x = distance travelled, '
+              'z = altitude).', node=_EST),
+    ParamSpec('diagnostics.period_s', 'double', 'Period of /diagnostics (s, node clock).',
+              0.1, 60.0, node=_EST),
+    ParamSpec('diagnostics.stale_s', 'double',
+              'Diagnostics report STALE when no speed measurement arrived for this long '
+              '(s, node clock).', 0.1, 600.0, node=_EST),
+    ParamSpec('hardware_id', 'string', 'hardware_id in /diagnostics (the vehicle).',
+              node=_EST),
+    # Road grade filter: state [altitude, grade] over distance travelled.
+    ParamSpec('grade.use_altitude', 'bool', 'Use altitude (VDS SPN 580) for the grade.',
+              node=_EST),
+    ParamSpec('grade.use_pitch', 'bool',
+              'Use vehicle pitch (VDS SPN 583, grade = tan(pitch)) for the grade.', node=_EST),
+    ParamSpec('grade.altitude_std_m', 'double',
+              'Standard deviation of one altitude fix (m).', 0.05, 100.0, node=_EST),
+    ParamSpec('grade.pitch_std_rad', 'double',
+              'Standard deviation of one pitch sample as a road angle, including body pitch '
+              '(rad).', 0.0001, 0.3, node=_EST),
+    ParamSpec('grade.change_std_per_sqrt_km', 'double',
+              'Road grade random walk: standard deviation of the grade change over 1 km of '
+              'road (fraction per sqrt(km)).', 0.0001, 0.5, node=_EST),
+    ParamSpec('grade.max_std', 'double',
+              'Grade standard deviation is capped at this prior spread of road grades '
+              '(fraction).', 0.001, 0.3, node=_EST),
+    ParamSpec('grade.initial_covariance', 'double_array',
+              'Initial covariance of [altitude (m), grade] as a row-major 2x2 matrix '
+              '[m^2, m, m, 1]; symmetric, positive definite.', -1.0e6, 1.0e6, length=(4, 4),
+              node=_EST),
+    ParamSpec('grade.gate_sigma', 'double',
+              'A fix whose innovation exceeds this many standard deviations is rejected.',
+              2.0, 100.0, node=_EST),
+    ParamSpec('grade.reset_after_rejections', 'integer',
+              'After this many consecutive rejected altitude fixes the altitude is re-acquired '
+              '(a jump of the GPS datum).', 1, 1000, node=_EST),
+    ParamSpec('grade.outage_s', 'double',
+              'No altitude or pitch for this long is a grade-sensor outage (flagged; altitude '
+              're-acquired on the next fix) (s).', 0.5, 3600.0, node=_EST),
+    # Drum temperature filter: one state per drum group + share errors + a force error.
+    ParamSpec('drum.thermal_model', 'string',
+              'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
+              choices=('paper', 'gsrs'), node=_EST),
+    ParamSpec('drum.initial_temperature_std_c', 'double_array',
+              'Initial standard deviation of each drum group temperature (deg C; one per '
+              'drums.groups); the initial temperature is the ambient.', 0.1, 500.0,
+              length=(1, 8), node=_EST),
+    ParamSpec('drum.initial_offset_c', 'double',
+              'Initial drum temperature above ambient (deg C).', -20.0, 400.0, node=_EST),
+    ParamSpec('drum.mass_std_fraction', 'double',
+              'Relative standard deviation of the vehicle mass (fraction).', 0.0, 0.5,
+              node=_EST),
+    ParamSpec('drum.engine_brake_std_fraction', 'double',
+              'Relative standard deviation of the Table 6 engine braking force (fraction; the '
+              'paper reports 5.84 % against simulation, 7-9 % against literature).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('drum.retarder_std_fraction', 'double',
+              'Relative standard deviation of the retarder force (fraction).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('drum.resistance_std_fraction', 'double',
+              'Relative standard deviation of rolling + air resistance (Eq. 3-5) (fraction).',
+              0.0, 1.0, node=_EST),
+    ParamSpec('drum.acceleration_std_mps2', 'double',
+              'Standard deviation of the acceleration from speed differences (m/s^2).', 0.0,
+              5.0, node=_EST),
+    ParamSpec('drum.force_error_time_constant_s', 'double',
+              'Correlation time of the service-brake force error state (s): grade and mass '
+              'errors persist.', 1.0, 36000.0, node=_EST),
+    ParamSpec('drum.share_std_fraction', 'double_array',
+              'Relative standard deviation of each group brake force share (one per '
+              'drums.groups).', 0.0, 1.0, length=(1, 8), node=_EST),
+    ParamSpec('drum.share_drift_per_sqrt_h', 'double',
+              'Random walk of the share errors (fraction per sqrt(hour)).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('drum.convection_std_fraction', 'double',
+              'Relative standard deviation of the cooling rate (Eq. 9-10; radiation, 5-10 % '
+              'of the heat per the paper, is not modelled).', 0.0, 1.0, node=_EST),
+    ParamSpec('drum.temperature_noise_c_per_sqrt_s', 'double',
+              'Unmodelled temperature random walk (deg C per sqrt(s)).', 0.0, 10.0, node=_EST),
+    ParamSpec('drum.use_thermocouples', 'bool',
+              'Update with drum thermocouples (measurements drum_temperature_c.<name>).',
+              node=_EST),
+    ParamSpec('drum.thermocouple_std_c', 'double',
+              'Standard deviation of one thermocouple reading (deg C).', 0.05, 100.0,
+              node=_EST),
+    ParamSpec('drum.drum_spread_std_fraction', 'double',
+              'A thermocouple on one drum differs from its group by this fraction of the '
+              'rise above ambient (brake factor spread).', 0.0, 1.0, node=_EST),
+    ParamSpec('drum.gate_sigma', 'double',
+              'A thermocouple reading whose innovation exceeds this many standard deviations '
+              'is rejected.', 2.0, 1000.0, node=_EST),
+    ParamSpec('drum.require_brake_switch', 'bool',
+              'Service brake heat only while the brake switch (SPN 597/1121) or foundation '
+              'brake use (SPN 2919) says braking; when neither was received, from the force '
+              'balance alone.', node=_EST),
+)
+
+_ADV = 'advisor'
+_ADVISOR = _specs(
+    ParamSpec('horizon_s', 'double',
+              'Predicted drum temperature this far ahead at the current grade and speed (s).',
+              1.0, 7200.0, node=_ADV),
+    ParamSpec('max_distance_m', 'double',
+              'Safe distances beyond this are reported as unlimited (m).', 100.0, 1.0e7,
+              node=_ADV),
+    ParamSpec('min_speed_mps', 'double',
+              'Below this speed no gear is recommended and the safe distance is not computed '
+              '(m/s).', 0.1, 20.0, node=_ADV),
+    ParamSpec('confidence_sigma', 'double',
+              'The conservative safe distance starts from the drum temperature plus this many '
+              'standard deviations.', 0.0, 5.0, node=_ADV),
+    ParamSpec('gear.rpm_margin', 'double',
+              'A newly recommended gear keeps its engine speed this far inside '
+              '[vehicle.engine_idle_rpm, vehicle.engine_max_rpm] (rpm).', 0.0, 500.0,
+              node=_ADV),
+    ParamSpec('gear.hysteresis_fraction', 'double',
+              'The recommendation changes only for a gear with this much more engine braking '
+              'force, or when the engine speed of the current one leaves the range.', 0.0,
+              1.0, node=_ADV),
+    ParamSpec('frame_id', 'string', 'frame_id of the advice messages (REP 105).', node=_ADV),
+    ParamSpec('diagnostics.period_s', 'double', 'Period of /diagnostics (s, node clock).',
+              0.1, 60.0, node=_ADV),
+    ParamSpec('diagnostics.stale_s', 'double',
+              'Diagnostics report STALE when no estimate arrived for this long (s).', 0.1,
+              600.0, node=_ADV),
+    ParamSpec('hardware_id', 'string', 'hardware_id in /diagnostics (the vehicle).',
+              node=_ADV),
 )
 
 _J1939_NODE = 'can_ingest'
@@ -221,7 +443,9 @@ _J1939 = _specs(
 )
 
 SCHEMA = {}
-for _group in (_VEHICLE, _DRUMS, _ROAD, _PHYSICS, _J1939):
+for _group in (_VEHICLE, _DRUMS, _ROAD, _CAN_INGEST, _PHYSICS, _J1939):
+    SCHEMA.update(_group)
+for _group in (_ESTIMATOR, _ADVISOR):  # estimator and advisor nodes
     SCHEMA.update(_group)
 
 

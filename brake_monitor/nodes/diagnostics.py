@@ -1,0 +1,101 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics`` without diagnostic_updater.
+
+Statuses use the ``DiagnosticStatus.OK/WARN/ERROR/STALE`` constants (bytes), a non-empty
+``hardware_id`` and key/values whose keys carry their units (``frames_per_s``,
+``last_frame_age_s``). The array is stamped with the node's clock (``use_sim_time`` honoured).
+"""
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.qos import QoSProfile
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+STALE = DiagnosticStatus.STALE
+TOPIC = '/diagnostics'
+LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
+
+
+def level_value(level):
+    """Return a level (bytes or int) as an int 0..3."""
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+
+
+def as_level(value):
+    """Return an int 0..3 (or a level) as the bytes constant DiagnosticStatus uses."""
+    return bytes([level_value(value)])
+
+
+def worst(levels, default=OK):
+    """Return the most severe of ``levels`` (STALE > ERROR > WARN > OK), ``default`` if none."""
+    levels = [as_level(x) for x in levels]
+    return max(levels, key=level_value) if levels else default
+
+
+def format_value(value):
+    """Format one key/value value: bools lower-case, floats to 6 significant digits."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        if math.isnan(value):
+            return 'nan'
+        return f'{value:.6g}'
+    if value is None:
+        return ''
+    return str(value)
+
+
+def make_status(name, hardware_id, level, message, values=None):
+    """Return a DiagnosticStatus; ``values`` is a mapping of key (with unit) to value."""
+    if not hardware_id:
+        raise ValueError('diagnostics need a non-empty hardware_id')
+    return DiagnosticStatus(
+        level=as_level(level), name=name, message=message, hardware_id=hardware_id,
+        values=[KeyValue(key=str(k), value=format_value(v)) for k, v in (values or {}).items()])
+
+
+def status_values(status):
+    """Return the key/values of a DiagnosticStatus as a dict of strings (for consumers, tests)."""
+    return {kv.key: kv.value for kv in status.values}
+
+
+def make_array(stamp, statuses):
+    """Return a DiagnosticArray stamped ``stamp`` (a builtin_interfaces/Time)."""
+    array = DiagnosticArray()
+    array.header.stamp = stamp
+    array.status = list(statuses)
+    return array
+
+
+class DiagnosticsPublisher:
+    """Publish statuses on ``/diagnostics`` stamped with the node's clock."""
+
+    def __init__(self, node, qos=None):
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, TOPIC, qos or QoSProfile(depth=10))
+
+    @property
+    def publisher(self):
+        """Return the underlying rclpy publisher."""
+        return self._pub
+
+    def publish(self, statuses):
+        """Publish ``statuses`` (an iterable of DiagnosticStatus) as one array."""
+        stamp = self._node.get_clock().now().to_msg()
+        msg = make_array(stamp, statuses)
+        self._pub.publish(msg)
+        return msg
+
+
+def stale_check(age_s, timeout_s):
+    """Return (level, message) for a value ``age_s`` old (None: never received)."""
+    if age_s is None:
+        return STALE, 'no value received'
+    if age_s > timeout_s:
+        return STALE, f'stale: last value {age_s:.1f} s ago (timeout {timeout_s:g} s)'
+    return OK, 'fresh'

@@ -1,0 +1,35 @@
+# can_ingest: where J1939 frames come from, replay, staleness and diagnostics.
+# Start with another source: --ros-args -p source.type:=log -p source.log_path:=drive.log
+can_ingest:
+  ros__parameters:
+    source:
+      type: "live"                 # live | bag | log
+      interface: "socketcan"       # any python-can interface
+      channel: "can0"
+      bitrate: 250000              # J1939-11 (250 kbit/s); socketcan takes it from `ip link`
+      reconnect_min_s: 0.5         # back-off after a lost bus: 0.5, 1, 2, ... s
+      reconnect_max_s: 30.0
+      bag_path: ""
+      bag_topic: "from_can_bus"    # what ros2_socketcan publishes
+      log_path: ""
+    replay:
+      rate: 1.0                    # x real time; 0.0 = as fast as possible
+      loop: false
+      exit_at_end: false
+      publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
+      clock_period_s: 0.01
+    diagnostics:
+      period_s: 1.0
+      source_stale_s: 2.0
+    stale:
+      timeout_s: 2.5               # 10 Hz .. 1 Hz PGNs (EEC1, CCVS1, ETC2, VDS, AMB, ...)
+      # PGNs sent rarely or on request: CVW (10 s), EC1 / RC (5 s or on request), VDHR, TIRE1
+      slow_signals: ["gross_combination_weight_kg", "powered_vehicle_weight_kg",
+                     "engine_reference_torque_nm", "retarder_reference_torque_nm",
+                     "total_distance_m", "tire_temperature_c"]
+      slow_timeouts_s: [30.0, 30.0, 30.0, 30.0, 5.0, 30.0]
+    frame_id: "base_link"
+    fix_frame_id: "gnss"
+    hardware_id: ""
+    engine_reference_torque_nm: 0.0     # 0 = wait for EC1 (SPN 544)
+    retarder_reference_torque_nm: 0.0   # 0 = wait for RC (SPN 556)
