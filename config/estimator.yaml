@@ -1,0 +1,45 @@
+# estimator: road grade and drum temperatures from the vehicle's measurements (Kalman filters).
+# One estimate per speed sample (CCVS, 10 Hz), stamped with that sample's time.
+estimator:
+  ros__parameters:
+    speed_measurement: "wheel_speed_mps"   # CCVS SPN 84; nav_speed_mps | tacho_speed_mps
+    acceleration_window_s: 1.0             # a = speed difference over 1 s (10 samples)
+    input_timeout_s: 2.5                   # 10 Hz .. 1 Hz PGNs
+    fuel_cut_demand_fraction: 0.02         # SPN 512 <= 2 %: fuel cut, engine braking
+    reorder_window_s: 0.5                  # node: time-order measurements from many topics
+    frame_id: "base_link"
+    profile_frame_id: "road_profile"
+    hardware_id: "truck"
+    diagnostics:
+      period_s: 1.0
+      stale_s: 2.0
+    grade:
+      use_altitude: true
+      use_pitch: true
+      altitude_std_m: 2.0                  # GNSS altitude through VDS (0.125 m/bit)
+      pitch_std_rad: 0.01                  # body pitch and sensor bias, ~1 % grade
+      change_std_per_sqrt_km: 0.03         # expressway grades change a few % per km
+      max_std: 0.06                        # spread of road grades (+-6 %, 1 sigma)
+      initial_covariance: [100.0, 0.0, 0.0, 0.0025]   # 10 m, 5 % grade
+      gate_sigma: 5.0
+      reset_after_rejections: 5
+      outage_s: 3.0
+    drum:
+      thermal_model: "paper"
+      initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups
+      initial_offset_c: 0.0                # cold drums: ambient at start
+      mass_std_fraction: 0.05
+      engine_brake_std_fraction: 0.15      # paper: 5.84 % vs TruckSim, 7-9 % vs literature
+      retarder_std_fraction: 0.1
+      resistance_std_fraction: 0.2
+      acceleration_std_mps2: 0.05
+      force_error_time_constant_s: 300.0
+      share_std_fraction: [0.1, 0.1, 0.1]  # brake factor spread of the groups
+      share_drift_per_sqrt_h: 0.02
+      convection_std_fraction: 0.2         # radiation (5-10 %) is not in Eq. 9
+      temperature_noise_c_per_sqrt_s: 0.05
+      use_thermocouples: true
+      thermocouple_std_c: 3.0
+      drum_spread_std_fraction: 0.1
+      gate_sigma: 8.0
+      require_brake_switch: true
