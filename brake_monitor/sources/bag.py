@@ -103,17 +103,19 @@ def decode_frame_cdr(raw, log_time_ns=0):
     channel = _FRAME_IDS.get(fid)
     if channel is None:
         channel = _FRAME_IDS.setdefault(bytes(fid), bytes(fid).decode('utf-8', 'replace'))
-    stamp = sec + nsec * 1e-9 if (sec or nsec) else log_time_ns * 1e-9
+    stamp = (sec * 1_000_000_000 + nsec) / 1e9 if (sec or nsec) else log_time_ns / 1e9
+    if rtr:
+        return CanFrame(stamp, cid, ext != 0, b'', dlc, err != 0, True, channel)
     return CanFrame(stamp, cid, ext != 0, data[:dlc] if dlc < 8 else data, dlc,
-                    err != 0, rtr != 0, channel)
+                    err != 0, False, channel)
 
 
 def _from_message(msg, log_time_ns):
     """Return the CanFrame of a deserialized rosbags Frame message (generic path)."""
-    stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    stamp = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / 1e9
     if not stamp:
-        stamp = log_time_ns * 1e-9
-    data = bytes(msg.data)
+        stamp = log_time_ns / 1e9
+    data = b'' if msg.is_rtr else bytes(msg.data)
     return CanFrame(stamp, int(msg.id), bool(msg.is_extended), data[:min(msg.dlc, 8)],
                     int(msg.dlc), bool(msg.is_error), bool(msg.is_rtr), msg.header.frame_id)
 
@@ -164,7 +166,8 @@ class BagFrameReader:
         except InputError:
             raise
         except Exception as err:  # rosbags, sqlite3, yaml and struct errors alike
-            raise InputError(f'{self.path}: cannot open bag: {one_line(err)}') from None
+            raise InputError(f'{self.path}: cannot open bag (truncated or damaged?): '
+                             f'{one_line(err)}') from None
         return reader
 
     def _connection(self, reader):
@@ -209,7 +212,7 @@ class BagFrameReader:
                 for _, t, raw in messages:
                     frame = convert(raw, t)
                     n += 1
-                    yield frame._replace(timestamp=t * 1e-9)
+                    yield frame._replace(timestamp=t / 1e9)
             else:
                 for _, t, raw in messages:
                     frame = convert(raw, t)

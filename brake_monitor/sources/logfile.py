@@ -348,10 +348,9 @@ class LogFrameReader:
     # -- python-can ---------------------------------------------------------------------------
 
     def _python_can(self):
-        import can
         n = 0
         try:
-            reader = can.LogReader(self.path)
+            reader = _python_can_reader(self.path)
         except ImportError as err:
             raise InputError(f'{self.path}: cannot read {self.format}: {err}') from None
         except Exception as err:
@@ -378,6 +377,29 @@ class LogFrameReader:
                     stop()
                 except Exception:  # closing a broken file must not mask the real error
                     pass
+
+
+def _python_can_reader(path):
+    """
+    Return python-can's reader for ``path`` (``.gz`` included).
+
+    Done here rather than by ``can.LogReader`` because that drops keyword arguments for
+    ``.gz`` files, and ASC needs ``relative_timestamp=False`` to keep absolute receive times.
+    """
+    import can
+    from can.io.generic import TextIOMessageReader
+    from can.io.player import MESSAGE_READERS
+    inner, gz = _suffixes(path)
+    cls = MESSAGE_READERS.get(inner)
+    if cls is None:
+        return can.LogReader(path)
+    kwargs = {'relative_timestamp': False} if inner == '.asc' else {}
+    if not gz:
+        return cls(file=path, **kwargs)
+    if inner == '.db':
+        raise InputError(f'{path}: a python-can sqlite log cannot be read gzipped')
+    text = issubclass(cls, TextIOMessageReader)
+    return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)
 
 
 def read_log(path, **kwargs):
