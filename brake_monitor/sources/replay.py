@@ -17,6 +17,8 @@ import math
 import threading
 import time
 
+from brake_monitor.errors import ConfigError
+
 
 class PacedReplay:
     """
@@ -29,7 +31,7 @@ class PacedReplay:
     def __init__(self, source, speed=1.0, loop=False, restamp_loops=True, max_gap_s=None,
                  stop=None, clock=time.monotonic):
         if speed is None or speed < 0 or (isinstance(speed, float) and math.isnan(speed)):
-            raise ValueError(f'replay speed must be >= 0 (0 = as fast as possible), not {speed}')
+            raise ConfigError('speed', f'must be >= 0 (0 = as fast as possible), not {speed}')
         self.source = source
         self.speed = math.inf if speed == 0 else float(speed)
         self.loop = loop
