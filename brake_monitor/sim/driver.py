@@ -1,0 +1,234 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The simulated driver and the ambient conditions of a descent.
+
+The driver holds a target speed as the paper's Simulink driver does (Figure 6: zero throttle,
+a PID on brake pressure from the speed error), with two things a field-test driver adds: a gear
+choice that lets the engine brake carry as much of the load as it can at the target speed
+(with look-ahead, hysteresis and shift time), and a little throttle where the road is too flat
+for the truck to keep its speed.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Ambient:
+    """
+    Ambient air along the road: temperature at the start, ISA lapse rate, sea-level pressure.
+
+    ``temperature_c(z)`` and ``pressure_kpa(z)`` follow the ICAO standard atmosphere shape
+    (lapse 6.5 K/km, barometric formula) anchored at the start of the road.
+    """
+
+    temperature_c: float = 18.0
+    start_elevation_m: float = 0.0
+    lapse_k_per_m: float = 0.0065
+    sea_level_pressure_kpa: float = 101.325
+
+    def temperature_at(self, elevation_m):
+        """Return the air temperature (deg C) at ``elevation_m``."""
+        return self.temperature_c - self.lapse_k_per_m * (elevation_m - self.start_elevation_m)
+
+    def pressure_kpa_at(self, elevation_m):
+        """Return the barometric pressure (kPa) at ``elevation_m`` (ISA barometric formula)."""
+        return self.sea_level_pressure_kpa * (1.0 - 2.25577e-5 * elevation_m) ** 5.25588
+
+
+@dataclass(frozen=True)
+class DriverSettings:
+    """
+    How the driver drives (all values chosen; the paper gives the controller structure only).
+
+    Brake PID gains are in kPa of brake pressure demand per m/s of overspeed (and its integral
+    and derivative). The gear rule looks ``lookahead_m`` ahead and keeps the engine between
+    ``min_engine_rpm`` and ``max_engine_rpm_fraction`` of ``vehicle.engine_max_rpm`` at the
+    target speed.
+    """
+
+    target_speed_kmh: float = 60.0
+    kp_kpa_per_mps: float = 40.0
+    ki_kpa_per_m: float = 8.0
+    kd_kpa_s_per_m: float = 5.0
+    max_pressure_kpa: float = 800.0
+    throttle_below_mps: float = 0.5
+    throttle_kp_per_mps: float = 0.3
+    throttle_ki_per_m: float = 0.05
+    lookahead_m: float = 300.0
+    min_engine_rpm: float = 1000.0
+    max_engine_rpm_fraction: float = 0.9
+    engine_brake_margin: float = 0.05
+    decision_period_s: float = 1.0
+    shift_dwell_s: float = 3.0
+    min_shift_interval_s: float = 10.0
+    shift_time_s: float = 1.0
+    max_gear_step: int = 2
+    speed_wander_kmh: float = 0.8
+    speed_wander_tau_s: float = 60.0
+
+    @property
+    def target_speed_mps(self):
+        """Return the target speed in m/s."""
+        return self.target_speed_kmh / 3.6
+
+
+class Pid:
+    """A PID controller with output limits and conditional-integration anti-windup."""
+
+    def __init__(self, kp, ki, kd, lo, hi):
+        self.kp, self.ki, self.kd, self.lo, self.hi = kp, ki, kd, lo, hi
+        self.integral = 0.0
+        self.previous = None
+
+    def update(self, error, dt):
+        """Return the clipped output for ``error`` after a step of ``dt`` s."""
+        de = 0.0 if self.previous is None else (error - self.previous) / dt
+        self.previous = error
+        trial = self.integral + error * dt
+        out = self.kp * error + self.ki * trial + self.kd * de
+        if self.lo < out < self.hi or (out >= self.hi and error < 0) or (
+                out <= self.lo and error > 0):
+            self.integral = trial
+        self.integral = max(self.integral, self.lo / self.ki if self.ki else 0.0)
+        return min(max(self.kp * error + self.ki * self.integral + self.kd * de, self.lo),
+                   self.hi)
+
+
+@dataclass
+class Controls:
+    """What the driver does in one step."""
+
+    throttle: float = 0.0           # 0..1 of the full-load torque
+    brake_demand_kpa: float = 0.0   # brake pressure demand (PID output)
+    retarder_demand_n: float = 0.0  # braking force asked of a retarder (N at the wheels)
+    engine_brake: bool = True       # fuel cut, engine (compression) brake engaged
+    shift_to: int = None            # start a shift to this gear
+
+
+class Driver:
+    """
+    A driver holding a target speed on a descent (Figure 6 of the paper plus gear choice).
+
+    ``truck`` provides ``engine_brake_force_n(speed, gear)``, ``road_load_n(speed, grade,
+    elevation)``, ``engine_speed_rpm(speed, gear)``, ``vehicle`` and ``retarder_force_max_n``.
+    """
+
+    def __init__(self, settings, truck, profile, rng):
+        self.s = settings
+        self.truck = truck
+        self.profile = profile
+        self.rng = rng
+        v = truck.vehicle
+        self.brake_pid = Pid(settings.kp_kpa_per_mps, settings.ki_kpa_per_m,
+                             settings.kd_kpa_s_per_m, 0.0, settings.max_pressure_kpa)
+        self.throttle_pid = Pid(settings.throttle_kp_per_mps, settings.throttle_ki_per_m, 0.0,
+                                0.0, 1.0)
+        self.driving = False
+        self.wander = 0.0
+        self.next_decision = 0.0
+        self.wanted = None
+        self.wanted_since = 0.0
+        self.last_shift = -1e9
+        self.max_rpm = settings.max_engine_rpm_fraction * v.engine_max_rpm
+
+    def target_mps(self, t, dt):
+        """Return the speed the driver aims at now (target plus a slow human wander)."""
+        s = self.s
+        if s.speed_wander_kmh > 0.0:
+            a = math.exp(-dt / s.speed_wander_tau_s)
+            self.wander = a * self.wander + math.sqrt(1 - a * a) * float(
+                self.rng.normal(0.0, s.speed_wander_kmh / 3.6))
+        return s.target_speed_mps + self.wander
+
+    def preferred_gear(self, distance_m, speed_mps=None):
+        """
+        Return the gear whose engine brake carries most of the load without exceeding it.
+
+        The load is the braking force needed to hold the target speed on the mean grade of the
+        next ``lookahead_m``; candidates keep the engine between ``min_engine_rpm`` and the
+        driver's maximum at the target speed. When every candidate brakes more than needed the
+        highest candidate is chosen (the truck then needs some throttle).
+        """
+        v = self.s.target_speed_mps if speed_mps is None else speed_mps
+        p = self.profile
+        end = min(distance_m + self.s.lookahead_m, p.length_m)
+        start = min(distance_m, end - 1.0)
+        z0, z1 = p.elevation_at(start), p.elevation_at(end)
+        grade = (z1 - z0) / (end - start)
+        need = -self.truck.road_load_n(v, grade, z0)
+        vehicle = self.truck.vehicle
+        candidates = [g for g in range(1, vehicle.gear_count + 1)
+                      if self.s.min_engine_rpm <= self.truck.engine_speed_rpm(v, g)
+                      <= self.max_rpm]
+        if not candidates:
+            rpm = [abs(self.truck.engine_speed_rpm(v, g) - self.max_rpm)
+                   for g in range(1, vehicle.gear_count + 1)]
+            return int(np.argmin(rpm)) + 1
+        for g in candidates:  # lowest gear (most engine braking) first
+            if self.truck.engine_brake_force_n(v, g) <= need * (1.0 + self.s.engine_brake_margin):
+                return g
+        return candidates[-1]
+
+    def initial_gear(self):
+        """Return the gear the truck starts the descent in."""
+        return self.preferred_gear(0.0)
+
+    def _gear_decision(self, t, distance_m, speed_mps, gear, shifting):
+        s = self.s
+        if shifting:
+            return None
+        rpm = self.truck.engine_speed_rpm(speed_mps, gear)
+        top = self.truck.vehicle.gear_count
+        if rpm > self.truck.vehicle.engine_max_rpm and gear < top:
+            self.last_shift = t
+            return gear + 1  # over-revving: up a gear now
+        if t < self.next_decision:
+            return None
+        self.next_decision = t + s.decision_period_s
+        want = self.preferred_gear(distance_m)
+        if want != self.wanted:
+            self.wanted, self.wanted_since = want, t
+        if want == gear or t - self.wanted_since < s.shift_dwell_s or \
+                t - self.last_shift < s.min_shift_interval_s:
+            return None
+        step = max(-s.max_gear_step, min(s.max_gear_step, want - gear))
+        new = gear + step
+        if self.truck.engine_speed_rpm(speed_mps, new) > self.truck.vehicle.engine_max_rpm:
+            return None
+        self.last_shift = t
+        return new
+
+    def step(self, t, dt, distance_m, speed_mps, gear, shifting):
+        """Return the Controls for this step."""
+        target = self.target_mps(t, dt)
+        error = speed_mps - target
+        c = Controls()
+        if not self.driving and error < -self.s.throttle_below_mps:
+            self.driving = True
+            self.throttle_pid.integral = 0.0
+        if self.driving and error > 0.0:
+            self.driving = False
+        if self.driving:
+            c.throttle = self.throttle_pid.update(-error, dt)
+            c.engine_brake = False
+        else:
+            self.throttle_pid.previous = None
+        demand = self.brake_pid.update(error, dt)
+        cap = self.truck.retarder_force_max_n(speed_mps)
+        if cap > 0.0:
+            # The retarder takes the first share of what the PID asks for (kPa -> N by the
+            # driver's feel of the brake: its nominal gain).
+            force = demand * self.truck.nominal_brake_gain_n_per_kpa
+            c.retarder_demand_n = min(force, cap)
+            demand = (force - c.retarder_demand_n) / self.truck.nominal_brake_gain_n_per_kpa
+        if demand > 0.0:
+            demand += self.truck.settings.brake_threshold_kpa  # push-out pressure first
+        c.brake_demand_kpa = min(demand, self.s.max_pressure_kpa)
+        if c.throttle > 0.0:
+            c.brake_demand_kpa = 0.0
+        c.shift_to = self._gear_decision(t, distance_m, speed_mps, gear, shifting)
+        return c

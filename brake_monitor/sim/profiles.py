@@ -1,0 +1,299 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Road profiles: horizontal chainage and elevation of a descent, built in or from a CSV file.
+
+Built-in profiles rebuild the paper's two G4218 test sections (Table 1) with seeded, realistic
+local grade variation, plus a short steep descent. Table 1 is not self-consistent: section 1 is
+listed at -2.06 % average over 18.23 km with a 436.983 m height difference, which is -2.397 %;
+section 2 at -2.40 % over 18.97 km with 384.01 m, which is -2.024 %. The average-slope column
+looks swapped between the rows. The lengths agree with the pile numbers (ZK81+930 to ZK63+700 is
+exactly 18.230 km; ZK52+510 to ZK33+545 is 18.965 km, printed rounded as 18.97 km) and the
+height differences are given to the millimetre, so the profiles keep **length and height
+difference** and their mean grades follow from them (-2.397 %, -2.025 %).
+
+Grade is signed rise over run (dz/dx): a descent is negative (docs/architecture.md).
+"""
+
+import csv
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import zlib
+
+import numpy as np
+
+from brake_monitor.errors import InputError
+
+#: Paper Table 1, section 1: ZK81+930 to ZK63+700 (m).
+SECTION1_LENGTH_M = 81930.0 - 63700.0
+#: Paper Table 1, section 1: relative height difference (m).
+SECTION1_DROP_M = 436.983
+#: Paper Table 1, section 2: ZK52+510 to ZK33+545 (m; the table prints 18.97 km).
+SECTION2_LENGTH_M = 52510.0 - 33545.0
+#: Paper Table 1, section 2: relative height difference (m).
+SECTION2_DROP_M = 384.01
+#: Paper Table 1: the average slopes as printed (%), kept for reference and documentation.
+TABLE1_AVERAGE_SLOPE_PERCENT = (-2.06, -2.40)
+#: Paper Table 1: spacing between the two continuous downhill sections (km).
+TABLE1_SECTION_SPACING_M = 11148.0
+
+#: Largest |grade| a CSV profile may have (the schema's ``road.max_abs_grade`` upper bound).
+MAX_ABS_GRADE = 0.30
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """
+    A road as horizontal chainage (m, increasing) and elevation (m) at points.
+
+    Between points the grade is constant.
+
+    ``start_lat_deg``, ``start_lon_deg`` and ``start_bearing_deg`` place the road on the map for
+    the simulated GNSS; ``tunnels_m`` lists ``(start, end)`` distances from the start where
+    GNSS has no fix (None: the simulator draws them from its seed).
+    """
+
+    name: str
+    chainage_m: np.ndarray
+    elevation_m: np.ndarray
+    source: str
+    description: str = ''
+    default_speed_kmh: float = 60.0
+    start_lat_deg: float = 30.0
+    start_lon_deg: float = 102.5
+    start_bearing_deg: float = 90.0
+    tunnels_m: tuple = None
+    segments: tuple = field(default=(), repr=False)  # (start_m, end_m, grade) design grades
+
+    def __post_init__(self):
+        """Compute the grade of each interval once."""
+        x = np.asarray(self.chainage_m, dtype=float)
+        z = np.asarray(self.elevation_m, dtype=float)
+        object.__setattr__(self, 'chainage_m', x)
+        object.__setattr__(self, 'elevation_m', z)
+        object.__setattr__(self, '_grades', np.diff(z) / np.diff(x))
+        object.__setattr__(self, '_x', x - x[0])
+
+    @property
+    def length_m(self):
+        """Return the horizontal length (m)."""
+        return float(self.chainage_m[-1] - self.chainage_m[0])
+
+    @property
+    def drop_m(self):
+        """Return the height lost from start to end (m; positive for a descent)."""
+        return float(self.elevation_m[0] - self.elevation_m[-1])
+
+    @property
+    def mean_grade(self):
+        """Return the average grade (elevation change over length; negative downhill)."""
+        return -self.drop_m / self.length_m
+
+    @property
+    def grades(self):
+        """Return the grade of each interval between points."""
+        return self._grades
+
+    @property
+    def distances_m(self):
+        """Return the chainage of each point measured from the start (m)."""
+        return self._x
+
+    def elevation_at(self, distance_m):
+        """Return the elevation (m) at horizontal distance(s) from the start (clamped)."""
+        return np.interp(distance_m, self._x, self.elevation_m)
+
+    def grade_at(self, distance_m):
+        """Return the grade of the interval holding each distance from the start (clamped)."""
+        i = np.searchsorted(self._x, distance_m, side='right') - 1
+        i = np.clip(i, 0, len(self._grades) - 1)
+        g = self._grades[i]
+        return float(g) if np.ndim(g) == 0 else g
+
+    def path_length_m(self):
+        """Return the length along the road surface (m), slightly more than the chainage."""
+        return float(np.sum(np.hypot(np.diff(self._x), np.diff(self.elevation_m))))
+
+
+def _segment_lengths(rng, total_m, lo_m, hi_m):
+    lengths = []
+    remaining = total_m
+    while remaining > hi_m:
+        n = float(rng.uniform(lo_m, hi_m))
+        lengths.append(n)
+        remaining -= n
+    if lengths and remaining < lo_m / 2:
+        lengths[-1] += remaining
+    else:
+        lengths.append(remaining)
+    return np.array(lengths)
+
+
+def synthetic_profile(name, length_m, drop_m, start_elevation_m, grade_spread, seed,
+                      segment_m=(300.0, 1200.0), k_value_m=6000.0, step_m=10.0, **info):
+    """
+    Return a seeded descent of ``length_m`` losing exactly ``drop_m``.
+
+    Piecewise constant design grades ``mean +- grade_spread`` (uniform, re-centred so the
+    height difference is exact) on segments of ``segment_m`` length, joined by parabolic
+    vertical curves of length ``k_value_m * |grade change|`` (the K value of JTG D20; at most
+    40 % of either adjacent segment). The curves are symmetric about their intersection
+    points, so they leave the total drop unchanged. Sampled every ``step_m``.
+    """
+    rng = np.random.default_rng([int(seed), zlib.crc32(name.encode())])
+    lengths = _segment_lengths(rng, length_m, *segment_m)
+    mean = -drop_m / length_m
+    dev = rng.uniform(-grade_spread, grade_spread, len(lengths))
+    for _ in range(100):  # re-centre, keep inside the band; converges in a few passes
+        dev -= np.dot(dev, lengths) / length_m
+        if np.all(np.abs(dev) <= grade_spread):
+            break
+        dev = np.clip(dev, -grade_spread, grade_spread)
+    grades = mean + dev
+    grades += (mean * length_m - np.dot(grades, lengths)) / length_m  # exact drop
+    pvi_x = np.concatenate(([0.0], np.cumsum(lengths)))
+    pvi_x[-1] = length_m
+    pvi_z = start_elevation_m + np.concatenate(([0.0], np.cumsum(grades * lengths)))
+    pvi_z[-1] = start_elevation_m - drop_m
+    n = int(math.ceil(length_m / step_m))
+    x = np.linspace(0.0, length_m, n + 1)
+    z = np.interp(x, pvi_x, pvi_z)
+    for k in range(1, len(lengths)):
+        dg = grades[k] - grades[k - 1]
+        half = min(k_value_m * abs(dg), 0.8 * lengths[k - 1], 0.8 * lengths[k]) / 2.0
+        if half <= 0.0:
+            continue
+        a, b = pvi_x[k] - half, pvi_x[k] + half
+        inside = (x > a) & (x < b)
+        u = x[inside] - a
+        z[inside] = pvi_z[k] - grades[k - 1] * (pvi_x[k] - x[inside]) + dg * u * u / (4 * half)
+    segments = tuple((float(pvi_x[i]), float(pvi_x[i + 1]), float(grades[i]))
+                     for i in range(len(lengths)))
+    return RoadProfile(name, x, z, source=f'built-in (seed {seed})', segments=segments, **info)
+
+
+def _g4218_section1(seed):
+    return synthetic_profile(
+        'g4218_section1', SECTION1_LENGTH_M, SECTION1_DROP_M, 1480.0, 0.02, seed,
+        description='G4218 Ya\'an-Kangding, test section 1 (paper Table 1): ZK81+930 to '
+                    'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
+        default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
+        start_bearing_deg=95.0)
+
+
+def _g4218_section2(seed):
+    return synthetic_profile(
+        'g4218_section2', SECTION2_LENGTH_M, SECTION2_DROP_M, 920.0, 0.02, seed,
+        description='G4218 Ya\'an-Kangding, test section 2 (paper Table 1): ZK52+510 to '
+                    'ZK33+545, 18.965 km, 384.01 m drop (mean -2.025 %)',
+        default_speed_kmh=60.0, start_lat_deg=29.9900, start_lon_deg=102.6500,
+        start_bearing_deg=80.0)
+
+
+def _steep_short(seed):
+    return synthetic_profile(
+        'steep_short', 4000.0, 280.0, 850.0, 0.01, seed, segment_m=(400.0, 900.0),
+        k_value_m=3000.0,
+        description='Short steep descent: 4.0 km at 6-8 % (mean -7.0 %, 280 m drop)',
+        default_speed_kmh=40.0, start_lat_deg=30.0500, start_lon_deg=102.9000,
+        start_bearing_deg=120.0)
+
+
+#: Built-in profiles: name -> factory(seed).
+BUILTIN_PROFILES = {
+    'g4218_section1': _g4218_section1,
+    'g4218_section2': _g4218_section2,
+    'steep_short': _steep_short,
+}
+
+
+def builtin_profile(name, seed=1):
+    """Return built-in profile ``name`` drawn with ``seed`` (InputError for an unknown name)."""
+    try:
+        factory = BUILTIN_PROFILES[name]
+    except KeyError:
+        raise InputError(f"unknown profile '{name}' (built-in: "
+                         f"{', '.join(BUILTIN_PROFILES)}; or give a CSV file)") from None
+    return factory(seed)
+
+
+def _number(text, path, lineno, column):
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise InputError(f'{path}: line {lineno}: {column} {text!r} is not a number') from None
+    if not math.isfinite(value):
+        raise InputError(f'{path}: line {lineno}: {column} {text!r} is not finite')
+    return value
+
+
+def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
+    """
+    Read a profile CSV with columns ``chainage_m`` and ``elevation_m`` (others ignored).
+
+    Lines starting with ``#`` are comments. Chainage must increase strictly and no interval may
+    be steeper than ``max_abs_grade``. Any problem raises InputError naming file and line.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise InputError(f'{path}: not a text CSV file') from None
+    except OSError as err:
+        raise InputError(f'{path}: cannot read profile: {err.strerror}') from None
+    rows = [(i + 1, line) for i, line in enumerate(text.splitlines())
+            if line.strip() and not line.lstrip().startswith('#')]
+    if not rows:
+        raise InputError(f'{path}: empty profile (want columns chainage_m, elevation_m)')
+    head_no, head = rows[0]
+    columns = [c.strip() for c in next(csv.reader([head]))]
+    for want in ('chainage_m', 'elevation_m'):
+        if want not in columns:
+            raise InputError(f'{path}: line {head_no}: header has no column {want!r} '
+                             f'(found: {", ".join(columns)})')
+    ci, ei = columns.index('chainage_m'), columns.index('elevation_m')
+    xs, zs = [], []
+    for lineno, line in rows[1:]:
+        cells = next(csv.reader([line]))
+        if len(cells) <= max(ci, ei):
+            raise InputError(f'{path}: line {lineno}: {len(cells)} columns, header has '
+                             f'{len(columns)}')
+        x = _number(cells[ci].strip(), path, lineno, 'chainage_m')
+        z = _number(cells[ei].strip(), path, lineno, 'elevation_m')
+        if xs and x <= xs[-1]:
+            raise InputError(f'{path}: line {lineno}: chainage_m {x:g} does not increase '
+                             f'(previous {xs[-1]:g})')
+        if xs and abs(z - zs[-1]) > max_abs_grade * (x - xs[-1]):
+            grade = (z - zs[-1]) / (x - xs[-1])
+            raise InputError(f'{path}: line {lineno}: grade {grade * 100:.1f} % is steeper '
+                             f'than +-{max_abs_grade * 100:.0f} %')
+        if not -500.0 <= z <= 9000.0:
+            raise InputError(f'{path}: line {lineno}: elevation_m {z:g} is not an elevation '
+                             'on earth')
+        xs.append(x)
+        zs.append(z)
+    if len(xs) < 2:
+        raise InputError(f'{path}: a profile needs at least two points, found {len(xs)}')
+    return RoadProfile(name or path.stem, np.array(xs), np.array(zs), source=str(path),
+                       description=f'profile from {path.name}')
+
+
+def write_profile_csv(profile, path):
+    """Write ``profile`` as a CSV with columns chainage_m, elevation_m."""
+    with open(path, 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['chainage_m', 'elevation_m'])
+        for x, z in zip(profile.chainage_m, profile.elevation_m):
+            w.writerow([f'{x:.3f}', f'{z:.4f}'])
+
+
+def get_profile(name_or_path, seed=1):
+    """Return the built-in profile of that name, or the profile read from that CSV file."""
+    text = str(name_or_path)
+    if text in BUILTIN_PROFILES:
+        return builtin_profile(text, seed)
+    path = Path(text)
+    if path.suffix.lower() == '.csv' or path.exists():
+        return load_profile_csv(path)
+    return builtin_profile(text, seed)

@@ -1,0 +1,514 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The truth truck: longitudinal dynamics on a road profile and a per-drum thermal model.
+
+Dynamics (Eq. 2 with inertia): ``delta m dv/dt = -m g sin(theta) - F_f - F_w - F_eb - F_ret
+- F_mb + F_drive`` with grade force and rolling resistance (Eq. 3-4) and air drag (Eq. 5) from
+:mod:`brake_monitor.resistances`, engine braking torque from Table 6 turned into a wheel force
+by Eq. 14 (:mod:`brake_monitor.engine_brake`), an optional driveline retarder, and service
+brakes driven by brake pressure through a chamber lag.
+
+The thermal truth is deliberately *not* the estimator's model (Eq. 7-11): every drum has its
+own mass, area, emissivity, airflow exposure, heat partition and a +-10 % brake-factor spread
+(seeded); it loses heat by forced convection (a Nusselt-type power law ``h = f (h_nat +
+k v^0.8)``) *and* radiation (``eps sigma A_r (T^4 - T_inf^4)``); the specific heat of grey
+iron rises with temperature. Its nominal values differ from ``config/vehicle.yaml``.
+
+Energy is booked step by step so the balance ``potential + drive = rolling + air + engine
+brake + retarder + service brake + kinetic change`` closes to rounding (trapezoidal distance).
+"""
+
+import bisect
+from dataclasses import asdict, dataclass, field
+import math
+
+import numpy as np
+
+from brake_monitor import engine_brake as eb
+from brake_monitor import resistances as res
+from brake_monitor.sim.driver import Ambient, Driver, DriverSettings
+
+#: Stefan-Boltzmann constant (W/(m^2 K^4)).
+SIGMA = 5.670374419e-8
+#: Reference temperature of the stored-energy integral (deg C).
+T_REF_C = 20.0
+
+
+@dataclass(frozen=True)
+class TruthDrumSettings:
+    """
+    How the truth drums differ from ``config/vehicle.yaml`` (all chosen, documented here).
+
+    Factors multiply the configured group values; ``*_spread`` are per-drum relative standard
+    deviations except ``brake_factor_spread`` (uniform +-) and the emissivity range.
+    """
+
+    mass_factor: float = 1.08            # real drums heavier than the catalogue value
+    mass_spread: float = 0.02
+    specific_heat_j_per_kg_k: float = 445.0   # grey iron at 20 deg C
+    specific_heat_slope_per_k: float = 5.4e-4  # c(T) = c20 (1 + a (T - 20)): ~+15 % at 300 C
+    area_factor: float = 1.15            # convective area incl. flange and fins
+    area_spread: float = 0.03
+    radiating_fraction: float = 0.6      # view factor of the outer surface to the open air
+    emissivity_range: tuple = (0.6, 0.8)  # oxidised cast iron
+    natural_h_w_per_m2k: float = 6.0
+    forced_h_coefficient: float = 4.0    # W/(m^2 K) per (m/s)^0.8
+    airflow_factor_by_group: dict = field(
+        default_factory=lambda: {'steer': 1.15, 'drive': 1.0, 'trailer': 0.9})
+    airflow_spread: float = 0.05
+    brake_factor_spread: float = 0.10    # uniform +-10 % (the issue's spread)
+    heat_fraction: float = 0.90          # share of friction heat into the drum (rest: linings)
+    heat_fraction_spread: float = 0.01
+    share_factor_by_group: dict = field(
+        default_factory=lambda: {'steer': 1.12, 'drive': 1.0, 'trailer': 0.965})
+
+
+@dataclass(frozen=True)
+class TruckSettings:
+    """Truth vehicle settings beyond the vehicle config (chosen unless stated)."""
+
+    mass_kg: float = None                # None: vehicle.mass_kg
+    powered_vehicle_mass_kg: float = 8800.0   # Table 2: complete vehicle (tractor) mass
+    rotating_mass_factor: float = 1.04
+    engine_brake_scale: float = 1.0      # x Table 6
+    engine_brake_idle_fraction: float = 0.3   # torque at idle / torque at 1,100 rpm
+    brake_gain_n_per_kpa: float = 420.0  # total tyre force per kPa above push-out, all drums
+    brake_threshold_kpa: float = 30.0    # push-out pressure of the chambers
+    brake_lag_s: float = 0.3             # chamber pressure time constant
+    retarder_max_torque_nm: float = 0.0  # driveline retarder at the propshaft; 0 = none
+    retarder_full_speed_mps: float = 8.0  # full retarder torque above this speed
+    initial_drum_rise_k: float = 10.0    # drums start this much above ambient
+    drums: TruthDrumSettings = TruthDrumSettings()
+
+
+@dataclass(frozen=True)
+class TruthDrums:
+    """Per-drum truth parameters (arrays over drums, seeded)."""
+
+    names: tuple
+    group: tuple
+    mass_kg: np.ndarray
+    specific_heat_j_per_kg_k: float
+    specific_heat_slope_per_k: float
+    conv_area_m2: np.ndarray
+    rad_area_m2: np.ndarray
+    emissivity: np.ndarray
+    airflow_factor: np.ndarray
+    brake_factor: np.ndarray
+    heat_fraction: np.ndarray
+    gain_n_per_kpa: np.ndarray
+    natural_h_w_per_m2k: float
+    forced_h_coefficient: float
+
+    @property
+    def count(self):
+        """Return the number of drums."""
+        return len(self.names)
+
+    def heat_capacity_j_per_k(self, temp_c):
+        """Return m c(T) of each drum (J/K)."""
+        return self.mass_kg * self.specific_heat_j_per_kg_k * (
+            1.0 + self.specific_heat_slope_per_k * (temp_c - T_REF_C))
+
+    def stored_energy_j(self, temp_c):
+        """Return the heat stored in each drum above 20 deg C, the integral of m c(T) dT (J)."""
+        d = temp_c - T_REF_C
+        return self.mass_kg * self.specific_heat_j_per_kg_k * (
+            d + 0.5 * self.specific_heat_slope_per_k * d * d)
+
+    def convection_h(self, speed_mps):
+        """Return the convective coefficient of each drum (W/(m^2 K))."""
+        return self.airflow_factor * (self.natural_h_w_per_m2k
+                                      + self.forced_h_coefficient * abs(speed_mps) ** 0.8)
+
+    def losses_w(self, temp_c, speed_mps, ambient_c):
+        """Return (convection, radiation) heat flow out of each drum (W)."""
+        conv = self.convection_h(speed_mps) * self.conv_area_m2 * (temp_c - ambient_c)
+        tk, ta = temp_c + 273.15, ambient_c + 273.15
+        rad = self.emissivity * SIGMA * self.rad_area_m2 * (tk ** 4 - ta ** 4)
+        return conv, rad
+
+    def as_dict(self):
+        """Return the parameters as plain lists (for the bag's truth/parameters)."""
+        out = {}
+        for k, v in asdict(self).items():
+            out[k] = [round(float(x), 6) for x in v] if isinstance(v, np.ndarray) else (
+                list(v) if isinstance(v, tuple) else v)
+        return out
+
+
+def drum_names(drums_config):
+    """Return the drum names ``<group>_<k>`` (k = 1..count) of a Drums config."""
+    return tuple(f'{g.name}_{k + 1}' for g in drums_config.groups for k in range(g.count))
+
+
+def make_truth_drums(config, settings, brake_gain_n_per_kpa, rng):
+    """Draw per-drum truth parameters around ``config.drums`` (see TruthDrumSettings)."""
+    s = settings
+    names, group, mass, area, airflow, share = [], [], [], [], [], []
+    shares = np.array([g.brake_force_share * s.share_factor_by_group.get(g.name, 1.0)
+                       for g in config.drums.groups])
+    shares /= shares.sum()
+    for gi, g in enumerate(config.drums.groups):
+        for k in range(g.count):
+            names.append(f'{g.name}_{k + 1}')
+            group.append(g.name)
+            mass.append(g.mass_kg * s.mass_factor)
+            area.append(g.outer_area_m2 * s.area_factor)
+            airflow.append(s.airflow_factor_by_group.get(g.name, 1.0))
+            share.append(shares[gi] / g.count)
+    n = len(names)
+    mass = np.array(mass) * (1.0 + s.mass_spread * rng.standard_normal(n))
+    area = np.array(area) * (1.0 + s.area_spread * rng.standard_normal(n))
+    airflow = np.array(airflow) * (1.0 + s.airflow_spread * rng.standard_normal(n))
+    bf = 1.0 + rng.uniform(-s.brake_factor_spread, s.brake_factor_spread, n)
+    emissivity = rng.uniform(*s.emissivity_range, n)
+    heat = np.clip(s.heat_fraction + s.heat_fraction_spread * rng.standard_normal(n), 0.8, 0.98)
+    gain = brake_gain_n_per_kpa * np.array(share) * bf
+    return TruthDrums(tuple(names), tuple(group), mass, s.specific_heat_j_per_kg_k,
+                      s.specific_heat_slope_per_k, area, area * s.radiating_fraction,
+                      emissivity, airflow, bf, heat, gain, s.natural_h_w_per_m2k,
+                      s.forced_h_coefficient)
+
+
+class Truck:
+    """The truth truck: forces and engine of ``config.vehicle`` under TruckSettings."""
+
+    def __init__(self, config, settings, ambient, rng):
+        self.config = config
+        self.vehicle = config.vehicle
+        self.road = config.road
+        self.settings = settings
+        self.ambient = ambient
+        self.mass_kg = settings.mass_kg or self.vehicle.mass_kg
+        self.drums = make_truth_drums(config, settings.drums, settings.brake_gain_n_per_kpa, rng)
+        self.nominal_brake_gain_n_per_kpa = settings.brake_gain_n_per_kpa
+        self.engine_brake_calibration = config.engine_brake
+        self._eb_curve = self._engine_brake_curve()
+        v = self.vehicle
+        rpm = np.linspace(v.engine_idle_rpm, v.engine_max_rpm, 50)
+        self.retarder_reference_torque_nm = float(
+            100.0 * math.ceil(max(self.engine_brake_torque_nm(r) for r in rpm) / 100.0))
+        self._wheel = {g: v.gear_ratio(g) * v.final_drive_ratio * v.driveline_efficiency
+                       / v.tyre_rolling_radius_m for g in range(1, v.gear_count + 1)}
+
+    # -- engine ------------------------------------------------------------------------------
+    def engine_speed_rpm(self, speed_mps, gear):
+        """Return the engine speed in ``gear`` (Eq. 15)."""
+        return eb.engine_speed_rpm(speed_mps, gear, self.vehicle)
+
+    def _engine_brake_curve(self):
+        """Tabulate the truth engine braking torque every 5 rpm (see engine_brake_torque_nm)."""
+        s = self.settings
+        v = self.vehicle
+        lo = eb.TABLE6_RPM[0]
+        rpm = np.arange(0.0, max(3000.0, v.engine_max_rpm + 500.0), 5.0)
+        t = np.asarray(eb.engine_brake_torque_nm(np.maximum(rpm, lo), v.rated_power_kw,
+                                                 self.engine_brake_calibration).torque_nm)
+        idle = v.engine_idle_rpm
+        frac = np.where(rpm <= idle, s.engine_brake_idle_fraction * rpm / idle,
+                        s.engine_brake_idle_fraction + (1 - s.engine_brake_idle_fraction)
+                        * (rpm - idle) / (lo - idle))
+        t = t * np.where(rpm < lo, frac, 1.0) * s.engine_brake_scale
+        return 5.0, t.tolist()
+
+    def engine_brake_torque_nm(self, rpm):
+        """
+        Return the truth engine braking torque (N m) at ``rpm``.
+
+        Table 6 at the rated power inside 1,100-2,200 rpm (times ``engine_brake_scale``),
+        held above; below 1,100 rpm it falls linearly to ``engine_brake_idle_fraction`` of
+        the 1,100 rpm value at idle, and to zero at standstill (the table's edge value is not
+        held, as it is for the estimator). Tabulated every 5 rpm, interpolated linearly.
+        """
+        step, table = self._eb_curve
+        k = rpm / step
+        i = int(k)
+        if i < 0:
+            return 0.0
+        if i >= len(table) - 1:
+            return table[-1]
+        f = k - i
+        return table[i] * (1.0 - f) + table[i + 1] * f
+
+    def engine_brake_force_n(self, speed_mps, gear):
+        """Return the engine braking force at the wheels (Eq. 14)."""
+        return self.engine_brake_torque_nm(self.engine_speed_rpm(speed_mps, gear)) * \
+            self._wheel[gear]
+
+    def max_engine_torque_nm(self, rpm):
+        """Return the full-load torque (N m): flat to 1,400 rpm, then rated power."""
+        v = self.vehicle
+        if rpm <= 0.0:
+            return 0.0
+        flat = v.max_torque_nm
+        power = v.rated_power_kw * 1000.0 / (rpm * 2.0 * math.pi / 60.0)
+        t = min(flat, power) if rpm > 1400.0 else flat
+        if rpm < 1000.0:
+            t *= 0.6 + 0.4 * max(rpm - v.engine_idle_rpm, 0.0) / (1000.0 - v.engine_idle_rpm)
+        return t
+
+    def wheel_factor(self, gear):
+        """Return i_g i_0 eta_T / r of ``gear`` (Eq. 14; wheel force per crank torque)."""
+        return self._wheel[gear]
+
+    # -- road --------------------------------------------------------------------------------
+    def air_density(self, elevation_m):
+        """Return the air density at ``elevation_m``."""
+        a = self.ambient
+        return res.air_density(a.temperature_at(elevation_m), a.pressure_kpa_at(elevation_m))
+
+    def road_load_n(self, speed_mps, grade, elevation_m):
+        """Return grade + rolling + air resistance (N; negative = the road pushes the truck)."""
+        return float(res.total_resistance_n(self.vehicle, self.road, speed_mps, grade,
+                                            self.air_density(elevation_m), self.mass_kg))
+
+    def retarder_force_max_n(self, speed_mps):
+        """Return the largest retarder force at the wheels (N; 0 without a retarder)."""
+        s = self.settings
+        if s.retarder_max_torque_nm <= 0.0:
+            return 0.0
+        v = self.vehicle
+        frac = min(1.0, max(speed_mps, 0.0) / s.retarder_full_speed_mps)
+        return s.retarder_max_torque_nm * frac * v.final_drive_ratio * \
+            v.driveline_efficiency / v.tyre_rolling_radius_m
+
+
+@dataclass
+class SimResult:
+    """
+    The recorded truth of one simulated descent: one row per physics step.
+
+    Arrays (length N): ``time_s``, ``distance_m`` (along the road), ``chainage_m``
+    (horizontal, from the start), ``elevation_m``, ``grade`` (dz/dx), ``speed_mps``,
+    ``accel_mps2``, ``target_speed_mps``, ``gear`` (engaged; 0 while shifting),
+    ``selected_gear``, ``gear_ratio`` (0 while shifting), ``clutch`` (1 = disengaged),
+    ``engine_speed_rpm``, ``engine_torque_nm`` (drive), ``engine_brake_torque_nm``,
+    ``throttle``, ``engine_brake_on``, ``brake_demand_kpa``, ``brake_pressure_kpa``,
+    ``service_brake_force_n``, ``engine_brake_force_n``, ``retarder_force_n``,
+    ``retarder_torque_nm``, ``drive_force_n``, ``grade_force_n``, ``rolling_force_n``,
+    ``air_force_n``, ``ambient_c``, ``pressure_kpa``; ``drum_temp_c`` and ``drum_heat_w``
+    are N x drums. ``energy`` holds the cumulative ledger in J (see :func:`simulate`).
+    """
+
+    profile: object
+    config: object
+    drums: TruthDrums
+    truck_settings: TruckSettings
+    driver_settings: DriverSettings
+    ambient: Ambient
+    seed: int
+    dt_s: float
+    mass_kg: float
+    retarder_reference_torque_nm: float
+    arrays: dict
+    energy: dict
+
+    def __getattr__(self, name):
+        """Give the recorded arrays as attributes."""
+        arrays = self.__dict__.get('arrays')
+        if arrays is not None and name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    @property
+    def duration_s(self):
+        """Return the simulated time (s)."""
+        return float(self.arrays['time_s'][-1])
+
+    def at(self, name, times_s):
+        """Return recorded signal ``name`` linearly interpolated at ``times_s``."""
+        a = self.arrays[name]
+        t = self.arrays['time_s']
+        if a.ndim == 1:
+            return np.interp(times_s, t, a)
+        return np.stack([np.interp(times_s, t, a[:, j]) for j in range(a.shape[1])], axis=-1)
+
+    def step_at(self, name, times_s):
+        """Return recorded signal ``name`` held from the last step at or before ``times_s``."""
+        t = self.arrays['time_s']
+        i = np.clip(np.searchsorted(t, times_s, side='right') - 1, 0, len(t) - 1)
+        return self.arrays[name][i]
+
+    def energy_residual_j(self):
+        """Return potential + drive - (all sinks + kinetic change) (J; ~0)."""
+        e = self.energy
+        return (e['potential'] + e['drive'] - e['rolling'] - e['air'] - e['engine_brake']
+                - e['retarder'] - e['service_brake'] - e['kinetic_change'])
+
+    def drum_energy_residual_j(self):
+        """Return heat into drums - (stored + convected + radiated) (J; ~0)."""
+        e = self.energy
+        return e['drum_heat_in'] - e['drum_stored'] - e['drum_convection'] - \
+            e['drum_radiation']
+
+
+_SCALARS = ('time_s', 'distance_m', 'chainage_m', 'elevation_m', 'grade', 'speed_mps',
+            'accel_mps2', 'target_speed_mps', 'gear', 'selected_gear', 'gear_ratio', 'clutch',
+            'engine_speed_rpm', 'engine_torque_nm', 'engine_brake_torque_nm', 'throttle',
+            'engine_brake_on', 'brake_demand_kpa', 'brake_pressure_kpa',
+            'service_brake_force_n', 'engine_brake_force_n', 'retarder_force_n',
+            'retarder_torque_nm', 'drive_force_n', 'grade_force_n', 'rolling_force_n',
+            'air_force_n', 'ambient_c', 'pressure_kpa')
+
+
+def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=None, seed=1,
+             dt_s=0.05, duration_s=None, progress=None):
+    """
+    Drive ``profile`` with the truck of ``config`` and return the SimResult.
+
+    ``speed_kmh`` overrides the driver's target (default: the profile's). The run ends at the
+    end of the profile or after ``duration_s``. ``progress(fraction)`` is called now and then.
+    Energy ledger (J): potential (m g sin(theta) ds released), drive, rolling, air,
+    engine_brake, retarder, service_brake (friction work), kinetic_change (1/2 delta m dv^2),
+    drum_heat_in, lining_heat, drum_stored, drum_convection, drum_radiation.
+    """
+    if speed_kmh is None:
+        speed_kmh = driver.target_speed_kmh if driver else profile.default_speed_kmh
+    driver_settings = DriverSettings(**{**(asdict(driver) if driver else {}),
+                                        'target_speed_kmh': float(speed_kmh)})
+    truck_settings = truck or TruckSettings()
+    z0 = float(profile.elevation_m[0])
+    ambient = ambient or Ambient(start_elevation_m=z0)
+    if ambient.start_elevation_m != z0:
+        ambient = Ambient(**{**asdict(ambient), 'start_elevation_m': z0})
+    tr = Truck(config, truck_settings, ambient, np.random.default_rng([seed, 1]))
+    drv = Driver(driver_settings, tr, profile, np.random.default_rng([seed, 2]))
+    drums = tr.drums
+    m = tr.mass_kg
+    m_eff = m * truck_settings.rotating_mass_factor
+    vehicle = tr.vehicle
+
+    # Per-interval grade, grade force and cos(theta) from the resistances module (Eq. 3).
+    grades = profile.grades
+    xs = profile.distances_m
+    f_grade = np.asarray(res.grade_force(m, grades, config.road)).tolist()
+    cos_t = np.cos(res.road_angle_rad(grades, config.road)).tolist()
+    xs_list = xs.tolist()
+    n_int = len(grades)
+    zs = profile.elevation_m.tolist()
+    grades_list = grades.tolist()
+    amb_pts = ambient.temperature_at(profile.elevation_m)
+    pres_pts = ambient.pressure_kpa_at(profile.elevation_m)
+    rho_pts = np.asarray(res.air_density(amb_pts, pres_pts)).tolist()
+    amb_pts, pres_pts = amb_pts.tolist(), pres_pts.tolist()
+
+    t, s, x = 0.0, 0.0, 0.0
+    v = driver_settings.target_speed_mps
+    gear = drv.initial_gear()
+    selected = gear
+    shift_end, shift_from_rpm = None, 0.0
+    p = 0.0
+    amb0 = ambient.temperature_at(z0)
+    temps = np.full(drums.count, amb0 + truck_settings.initial_drum_rise_k)
+    stored0 = drums.stored_energy_j(temps).sum()
+    ke0 = 0.5 * m_eff * v * v
+    ledger = dict.fromkeys(('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retarder',
+                            'service_brake', 'drum_heat_in', 'lining_heat', 'drum_convection',
+                            'drum_radiation'), 0.0)
+    rows, drum_t, drum_q = [], [], []
+    length = profile.length_m
+    i = 0
+    next_progress = 0.0
+    lag = truck_settings.brake_lag_s
+    p0 = truck_settings.brake_threshold_kpa
+    while x < length and (duration_s is None or t < duration_s):
+        if x >= xs_list[min(i + 1, n_int)] or x < xs_list[i]:
+            i = min(max(bisect.bisect_right(xs_list, x) - 1, 0), n_int - 1)
+        grade = grades_list[i]
+        f = (x - xs_list[i]) / (xs_list[i + 1] - xs_list[i])
+        z = zs[i] + (zs[i + 1] - zs[i]) * f
+        amb = amb_pts[i] + (amb_pts[i + 1] - amb_pts[i]) * f
+        pres = pres_pts[i] + (pres_pts[i + 1] - pres_pts[i]) * f
+        rho = rho_pts[i] + (rho_pts[i + 1] - rho_pts[i]) * f
+
+        shifting = shift_end is not None
+        ctl = drv.step(t, dt_s, s, v, gear, shifting)
+        if ctl.shift_to is not None and ctl.shift_to != gear:
+            shift_from_rpm = tr.engine_speed_rpm(v, gear)
+            selected = ctl.shift_to
+            shift_end = t + driver_settings.shift_time_s
+            shifting = True
+
+        # Engine and driveline.
+        if shifting:
+            frac = 1.0 - (shift_end - t) / driver_settings.shift_time_s
+            rpm = shift_from_rpm + (tr.engine_speed_rpm(v, selected) - shift_from_rpm) * frac
+            t_drive = t_eb = 0.0
+            f_drive = f_eb = 0.0
+            engaged = 0
+        else:
+            rpm = tr.engine_speed_rpm(v, gear)
+            engaged = gear
+            if ctl.throttle > 0.0:
+                t_drive = ctl.throttle * tr.max_engine_torque_nm(rpm)
+                t_eb = 0.0
+            else:
+                t_drive = 0.0
+                t_eb = tr.engine_brake_torque_nm(rpm) if ctl.engine_brake else 0.0
+            wf = tr.wheel_factor(gear)
+            f_drive, f_eb = t_drive * wf, t_eb * wf
+        f_ret = min(ctl.retarder_demand_n, tr.retarder_force_max_n(v))
+        t_ret = f_ret * vehicle.tyre_rolling_radius_m / (
+            vehicle.final_drive_ratio * vehicle.driveline_efficiency)
+        # Brake chamber pressure: first-order lag to the demand (exact for a constant demand).
+        p = ctl.brake_demand_kpa + (p - ctl.brake_demand_kpa) * math.exp(-dt_s / lag)
+        f_drums = drums.gain_n_per_kpa * max(p - p0, 0.0)
+        f_sb = float(f_drums.sum())
+        f_roll = float(res.rolling_resistance_coefficient(v, config.road)) * m * res.G * \
+            cos_t[i]  # Eq. 3
+        f_air = res.air_drag_force(v, vehicle, rho)
+        f_g = f_grade[i]
+        f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
+        a = f_net / m_eff
+        v_new = max(v + a * dt_s, 0.0)
+        ds = 0.5 * (v + v_new) * dt_s
+        v_mean = ds / dt_s
+
+        # Drums: heat in = share of friction power; losses by convection and radiation.
+        q = drums.heat_fraction * f_drums * v_mean
+        conv, rad = drums.losses_w(temps, v_mean, amb)
+        drum_t.append(temps)
+        drum_q.append(q)
+        temps = temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
+
+        rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
+                     selected, vehicle.gear_ratio(gear) if engaged else 0.0,
+                     1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
+                     1.0 if (ctl.engine_brake and not shifting) else 0.0,
+                     ctl.brake_demand_kpa, p, f_sb, f_eb, f_ret, t_ret, f_drive, f_g, f_roll,
+                     f_air, amb, pres))
+
+        ledger['potential'] -= f_g * ds
+        ledger['drive'] += f_drive * ds
+        ledger['rolling'] += f_roll * ds
+        ledger['air'] += f_air * ds
+        ledger['engine_brake'] += f_eb * ds
+        ledger['retarder'] += f_ret * ds
+        ledger['service_brake'] += f_sb * ds
+        ledger['drum_heat_in'] += float(q.sum()) * dt_s
+        ledger['lining_heat'] += float(((1.0 - drums.heat_fraction) * f_drums).sum()) * ds
+        ledger['drum_convection'] += float(conv.sum()) * dt_s
+        ledger['drum_radiation'] += float(rad.sum()) * dt_s
+
+        t += dt_s
+        s += ds
+        x += ds * cos_t[i]
+        v = v_new
+        if shifting and t >= shift_end - 1e-9:
+            gear, shift_end = selected, None
+        if progress is not None and x >= next_progress:
+            progress(min(x / length, 1.0))
+            next_progress = x + length / 100.0
+    ledger['kinetic_change'] = 0.5 * m_eff * v * v - ke0
+    ledger['drum_stored'] = float(drums.stored_energy_j(temps).sum() - stored0)
+    ledger['potential_profile'] = m * res.G * (z0 - float(profile.elevation_at(x)))
+    cols = list(zip(*rows))
+    arrays = {name: np.array(col, dtype=float) for name, col in zip(_SCALARS, cols)}
+    for name in ('gear', 'selected_gear'):
+        arrays[name] = arrays[name].astype(int)
+    arrays['drum_temp_c'] = np.array(drum_t)
+    arrays['drum_heat_w'] = np.array(drum_q)
+    return SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
+                     dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
