@@ -137,6 +137,9 @@ _CAN_INGEST = _specs(
     ParamSpec('replay.publish_clock', 'bool',
               'Publish /clock from the frame times of a bag or log, so that nodes run with '
               'use_sim_time.', node=_CI),
+    ParamSpec('replay.start_delay_s', 'double',
+              'Wall-clock wait before a bag or log starts, so that the other nodes of a launch '
+              'have subscribed (s).', 0.0, 60.0, node=_CI),
     ParamSpec('replay.clock_period_s', 'double',
               'Smallest step of frame time between two /clock messages (s).', 0.001, 1.0,
               node=_CI),
@@ -249,6 +252,11 @@ _ESTIMATOR = _specs(
               'ROS node only: measurements are buffered this long (measurement time) and fed '
               'to the core in time order, so the node matches offline replay (s).', 0.0, 5.0,
               node=_EST),
+    ParamSpec('retarder_location', 'string',
+              'Where the retarder of ERC1 (SPN 520 x 556) acts: on the engine (compression or '
+              'exhaust brake, through gearbox and final drive) or on the driveline (after the '
+              'gearbox, through the final drive).', choices=('engine', 'driveline'),
+              node=_EST),
     ParamSpec('frame_id', 'string', 'frame_id of the temperature estimates (REP 105).',
               node=_EST),
     ParamSpec('profile_frame_id', 'string',
@@ -322,9 +330,9 @@ _ESTIMATOR = _specs(
     ParamSpec('drum.share_std_fraction', 'double_array',
               'Relative standard deviation of each group brake force share (one per '
               'drums.groups).', 0.0, 1.0, length=(1, 8), node=_EST),
-    ParamSpec('drum.share_drift_per_sqrt_h', 'double',
-              'Random walk of the share errors (fraction per sqrt(hour)).', 0.0, 1.0,
-              node=_EST),
+    ParamSpec('drum.bias_drift_per_sqrt_h', 'double',
+              'Random walk of the share and cooling-rate errors (fraction per sqrt(hour)).',
+              0.0, 1.0, node=_EST),
     ParamSpec('drum.convection_std_fraction', 'double',
               'Relative standard deviation of the cooling rate (Eq. 9-10; radiation, 5-10 % '
               'of the heat per the paper, is not modelled).', 0.0, 1.0, node=_EST),

@@ -16,6 +16,7 @@ can_ingest:
       rate: 1.0                    # x real time; 0.0 = as fast as possible
       loop: false
       exit_at_end: false
+      start_delay_s: 1.0           # wall time for subscribers to appear first
       publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
       clock_period_s: 0.01
     diagnostics:

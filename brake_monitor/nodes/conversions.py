@@ -107,8 +107,11 @@ def topic_types(drum_names=()):
 
 def to_stamp(t):
     """Return builtin_interfaces/Time for ``t`` seconds (nanosecond resolution)."""
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec = math.floor(t)
+    nanosec = int(round((t - sec) * 1e9))  # t - sec is exact; t * 1e9 would lose digits
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nanosec)
 
 
 def from_stamp(stamp):
@@ -264,13 +267,13 @@ def _m(ts, name, value):
 
 def measurements_from_msg(topic, msg):
     """Return the Measurements a message of ``topic`` carries (NaN / -1 slots skipped)."""
+    spec = TOPICS.get(topic)
+    if spec is None and not topic.startswith(DRUM_TOPIC_PREFIX):
+        raise KeyError(f'{topic} is not a brake_monitor vehicle topic')
     ts = from_stamp(msg.header.stamp)
-    if topic.startswith(DRUM_TOPIC_PREFIX):
+    if spec is None:
         return [_m(ts, DRUM_TEMPERATURE_PREFIX + topic[len(DRUM_TOPIC_PREFIX):],
                    msg.temperature)]
-    spec = TOPICS.get(topic)
-    if spec is None:
-        raise KeyError(f'{topic} is not a brake_monitor vehicle topic')
     name = spec.names[0]
     kind = spec.msg_type
     if kind is TwistStamped:

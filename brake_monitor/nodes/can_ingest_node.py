@@ -1,0 +1,277 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Node ``can_ingest``: J1939 frames (live bus, bag or log) -> SI vehicle topics.
+
+A thin node around :class:`~brake_monitor.j1939.measurements.J1939Ingest` (decoding, source
+selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thread reads
+frames, decodes them and publishes the messages of :mod:`brake_monitor.nodes.conversions`,
+each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
+frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
+age of the last frame) and every signal (stale or not), on the node's clock. It never transmits
+on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`).
+"""
+
+import math
+import threading
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from brake_monitor.errors import BrakeMonitorError, ConfigError
+from brake_monitor.j1939.config import J1939Config
+from brake_monitor.j1939.measurements import (DRUM_TEMPERATURE_PREFIX, J1939Ingest,
+                                              SPN_MEASUREMENTS)
+from brake_monitor.nodes import conversions, diagnostics
+from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.ros_params import declare_node_parameters
+
+NODE_NAME = 'can_ingest'
+# REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
+SENSOR_QOS = QoSProfile(depth=10)
+_SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
+_LIVE_LEVELS = {'active': diagnostics.OK, 'connecting': diagnostics.WARN,
+                'error_warning': diagnostics.WARN, 'error_passive': diagnostics.WARN,
+                'bus_off': diagnostics.ERROR, 'disconnected': diagnostics.ERROR,
+                'closed': diagnostics.WARN}
+
+
+class CanIngestNode(Node):
+    """Decode J1939 frames from one source and publish vehicle measurements."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = declare_node_parameters(self, NODE_NAME)
+        p = self.params.values
+        self.source_type = p['source.type']
+        self.j1939_config = J1939Config.from_params(p)
+        self.ingest = J1939Ingest(self.j1939_config)
+        self.builder = conversions.MessageBuilder(
+            p['frame_id'], p['fix_frame_id'], p['engine_reference_torque_nm'],
+            p['retarder_reference_torque_nm'])
+        self.signal_names = self._signal_names()
+        drums = [n[len(DRUM_TEMPERATURE_PREFIX):] for n in self.signal_names
+                 if n.startswith(DRUM_TEMPERATURE_PREFIX)]
+        self.publishers_by_topic = {
+            topic: self.create_publisher(msg_type, topic, SENSOR_QOS)
+            for topic, msg_type in conversions.topic_types(drums).items()}
+        self.diagnostics = diagnostics.DiagnosticsPublisher(self)
+        self.replaying = self.source_type in ('bag', 'log')
+        self.clock_pub = None
+        if self.replaying and p['replay.publish_clock']:
+            self.clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=10))
+        slow = dict(zip(p['stale.slow_signals'], p['stale.slow_timeouts_s']))
+        self.stale_timeouts = {n: slow.get(n, p['stale.timeout_s']) for n in self.signal_names}
+
+        self._lock = threading.Lock()
+        self._last_value = {}  # name -> (frame timestamp, value, count)
+        self._last_frame_ts = None
+        self._frames = 0
+        self._rate = (None, 0)  # (node time s, frames) at the previous diagnostics
+        self._frames_per_s = 0.0
+        self._last_clock_ts = None
+        self._ended = False
+        self._end_reported = False
+        self._failure = None
+        self._stop = threading.Event()
+        self.source, self.frames, self.hardware_id = self._open_source(p)
+        self.done = Future()
+        self._exit_at_end = self.replaying and p['replay.exit_at_end']
+
+        if self.replaying and self.clock_pub is not None and \
+                not self.get_parameter('use_sim_time').value:
+            self.get_logger().info('replaying with /clock; run with use_sim_time:=true so that '
+                                   'diagnostic ages are measured in replay time')
+        self.create_timer(p['diagnostics.period_s'], self.publish_diagnostics)
+        # Wall-clock housekeeping: notices the end of a replay even when sim time stands still.
+        self.create_timer(0.1, self._housekeeping,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._thread = threading.Thread(target=self._run, name='can_ingest-source',
+                                        daemon=True)
+        self._thread.start()
+        self.get_logger().info(f'{self.source_type} source {self.hardware_id}: publishing '
+                               f'{len(self.publishers_by_topic)} vehicle topics')
+
+    # -- set-up -------------------------------------------------------------------------------
+
+    def _signal_names(self):
+        names = [n for n in (name for name, _ in SPN_MEASUREMENTS.values())
+                 if conversions.topic_for(n) is not None]
+        for d in self.j1939_config.proprietary:
+            names += [s.name for s in d.signals if conversions.topic_for(s.name)]
+        return names
+
+    def _open_source(self, p):
+        from brake_monitor.sources.replay import PacedReplay
+        kind = self.source_type
+        if kind == 'live':
+            from brake_monitor.sources.live import LiveFrameSource
+            try:
+                source = LiveFrameSource(
+                    p['source.interface'], p['source.channel'] or None, p['source.bitrate'],
+                    reconnect_initial_s=p['source.reconnect_min_s'],
+                    reconnect_max_s=max(p['source.reconnect_max_s'],
+                                        p['source.reconnect_min_s']))
+            except ConfigError as err:
+                name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter,
+                                                                      err.parameter)
+                raise ConfigError(f'source.{name}', err.problem) from None
+            hardware = p['hardware_id'] or f"{p['source.interface']}:{p['source.channel']}"
+            return source, source.frames(self._stop), hardware
+        key = 'source.bag_path' if kind == 'bag' else 'source.log_path'
+        path = p[key]
+        if not path:
+            raise ConfigError(key, f'empty: set it when source.type is {kind}')
+        if kind == 'bag':
+            from brake_monitor.sources.bag import BagFrameReader
+            source = BagFrameReader(path, topic=p['source.bag_topic'])
+        else:
+            from brake_monitor.sources.logfile import LogFrameReader
+            source = LogFrameReader(path)
+        replay = PacedReplay(source, speed=p['replay.rate'], loop=p['replay.loop'],
+                             stop=self._stop)
+        return source, replay, p['hardware_id'] or path
+
+    # -- the worker thread: frames in, messages out --------------------------------------------
+
+    def _run(self):
+        try:
+            if self.replaying and self._stop.wait(self.params['replay.start_delay_s']):
+                return
+            for frame in self.frames:
+                self._handle(frame)
+                if self._stop.is_set():
+                    break
+            with self._lock:
+                self.ingest.finish()
+        except BrakeMonitorError as err:
+            self._failure = str(err)
+        except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
+            self._failure = f'{type(err).__name__}: {err}'
+        self._ended = True
+
+    def _handle(self, frame):
+        ts = frame.timestamp
+        with self._lock:
+            measurements = self.ingest.feed(frame)
+            self._frames += 1
+            if self._last_frame_ts is None or ts > self._last_frame_ts:
+                self._last_frame_ts = ts
+            for m in measurements:
+                prev = self._last_value.get(m.name)
+                self._last_value[m.name] = (m.timestamp, m.value, (prev[2] if prev else 0) + 1)
+            messages = self.builder.build(measurements) if measurements else ()
+        if self.clock_pub is not None and (
+                self._last_clock_ts is None or ts - self._last_clock_ts >=
+                self.params['replay.clock_period_s'] or ts < self._last_clock_ts):
+            self._last_clock_ts = ts
+            self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(ts)))
+        for topic, msg in messages:
+            self.publishers_by_topic[topic].publish(msg)
+
+    def _housekeeping(self):
+        if self.done.done():
+            return
+        if self._failure is not None:
+            self.get_logger().fatal(self._failure)
+            self.publish_diagnostics()
+            self.done.set_result(1)
+        elif self._ended and self.replaying and not self._end_reported:
+            self._end_reported = True
+            self.publish_diagnostics()
+            self.get_logger().info(f'end of {self.hardware_id}: {self._frames} frames')
+            if self._exit_at_end:
+                self.done.set_result(0)
+
+    # -- diagnostics --------------------------------------------------------------------------
+
+    def publish_diagnostics(self):
+        """Publish the source status and one status per signal on /diagnostics."""
+        now = self.get_clock().now().nanoseconds * 1e-9
+        with self._lock:
+            stats = self.ingest.stats
+            frames = self._frames
+            last_ts = self._last_frame_ts
+            values = dict(self._last_value)
+        t0, f0 = self._rate
+        if t0 is not None and now > t0:
+            self._frames_per_s = (frames - f0) / (now - t0)
+        self._rate = (now, frames)
+        statuses = [self._source_status(now, stats, frames, last_ts)]
+        for name in self.signal_names:
+            statuses.append(self._signal_status(now, name, values.get(name), stats))
+        return self.diagnostics.publish(statuses)
+
+    def _source_status(self, now, stats, frames, last_ts):
+        age = None if last_ts is None else max(now - last_ts, 0.0)
+        values = {
+            'source_type': self.source_type, 'frames': frames,
+            'frames_per_s': self._frames_per_s, 'j1939_frames': stats.j1939_frames,
+            'malformed_frames': stats.malformed, 'error_frames': stats.error_frames,
+            'non_j1939_frames': stats.non_j1939, 'unknown_pgn_frames': stats.unknown_pgn,
+            'last_frame_age_s': math.nan if age is None else age,
+        }
+        level, message = diagnostics.OK, 'receiving'
+        if self.source_type == 'live':
+            st = self.source.state()
+            values.update({'bus_state': st.bus_state, 'connected': st.connected,
+                           'listen_only': st.listen_only, 'bus_off_count': st.bus_off_count,
+                           'reconnects': st.reconnects, 'retry_in_s': st.retry_in_s,
+                           'last_error': st.last_error})
+            level = _LIVE_LEVELS.get(st.bus_state, diagnostics.WARN)
+            message = f'bus {st.bus_state}' + (f': {st.last_error}' if level != diagnostics.OK
+                                               and st.last_error else '')
+        else:
+            values['bus_state'] = 'replay'
+            if self._ended:
+                message = 'end of file'
+        if self._failure is not None:
+            level, message = diagnostics.ERROR, self._failure
+        elif age is None:
+            level = diagnostics.worst([level, diagnostics.WARN])
+            if level == diagnostics.WARN and message == 'receiving':
+                message = 'no frame received yet'
+        elif age > self.params['diagnostics.source_stale_s'] and message != 'end of file':
+            level = diagnostics.ERROR
+            message = f'no frame for {age:.1f} s'
+        return diagnostics.make_status(f'{NODE_NAME}: source', self.hardware_id, level,
+                                       message, values)
+
+    def _signal_status(self, now, name, last, stats):
+        timeout = self.stale_timeouts[name]
+        age = None if last is None else max(now - last[0], 0.0)
+        level, message = diagnostics.stale_check(age, timeout)
+        spn = _SPN_OF.get(name, name)
+        values = {'topic': conversions.topic_for(name), 'stale_timeout_s': timeout,
+                  'last_value_age_s': math.nan if age is None else age,
+                  'values': 0 if last is None else last[2],
+                  'last_value': math.nan if last is None else float(last[1]),
+                  'spn': spn if isinstance(spn, int) else 'proprietary',
+                  'not_available': stats.spn_not_available.get(spn, 0),
+                  'error_codes': stats.spn_error.get(spn, 0),
+                  'truncated': stats.spn_truncated.get(spn, 0)}
+        source = stats.measurements.get(name, {}).get('source')
+        values['source_address'] = '' if source is None else source
+        return diagnostics.make_status(f'{NODE_NAME}: signal {name}', self.hardware_id,
+                                       level, message, values)
+
+    # -- shutdown -----------------------------------------------------------------------------
+
+    def close(self):
+        """Stop the worker thread and close the source (called by run_node)."""
+        self._stop.set()
+        close = getattr(self.source, 'close', None)
+        if close is not None:
+            close()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+
+
+main = main_for(CanIngestNode, NODE_NAME)
+
+
+if __name__ == '__main__':
+    main()
