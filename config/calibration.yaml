@@ -26,7 +26,7 @@
       mass_kg: 49000.0                    # paper: 49 t
       powers_kw: [245.0, 294.0, 343.0, 392.0]   # paper: 5, 6, 7, 8 kW/t at 49 t
       grades_percent: [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0]
-      gear: 12                            # chosen: top gear, as in the paper's Table 3 runs
+      gear: 11                            # chosen: keeps the engine in Table 6 rows at 42-80 km/h
       initial_speed_kmh: 40.0             # chosen: lowest minimum allowable speed of Table 8
       final_speed_kmh: 80.0               # chosen: highest slope-bottom speed of Table 8
       speed_step_kmh: 1.0
