@@ -79,7 +79,7 @@ def test_real_summary(shared_dir, capsys):
 
 
 def test_real_mf4_pgn_filter(shared_dir, capsys):
-    """CANedge MF4: EEC1 and CCVS from SA 0x47 (README); --pgn keeps only what is asked."""
+    """MF4 from a CANedge: EEC1 and CCVS from SA 0x47 (README); --pgn keeps what is asked."""
     path = shared_dir / REAL / 'css_canedge_FCBF0606.MF4'
     status, out, _ = decode([path, '--pgn', 'CCVS1', '--csv', '-'], capsys)
     rows = rows_of(out)
