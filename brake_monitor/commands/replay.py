@@ -1,0 +1,198 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``brake-monitor replay BAG``: run a recording through the whole pipeline offline, fast.
+
+Frames -> J1939 ingest -> estimator -> advisor, the same core objects the nodes use
+(:mod:`brake_monitor.pipeline`), as fast as the machine allows. ``--csv`` writes one row per
+output step, ``--out`` an MCAP with the decoded signals, estimates and advice (the nodes'
+topics and messages), ``--plot`` a PNG against distance travelled. A progress bar (stderr)
+appears on long replays when stderr is a terminal; a summary is printed at the end.
+"""
+
+import sys
+
+HELP = 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).'
+
+
+def add_arguments(parser):
+    """Add the replay options."""
+    parser.add_argument('bag', metavar='BAG',
+                        help='ROS 2 bag of can_msgs/msg/Frame (directory, .mcap, .db3) or a '
+                             'CAN log file')
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='ROS parameter file (vehicle, drums, node settings); repeatable, '
+                             'later files win over the package defaults')
+    parser.add_argument('--csv', metavar='OUT', help='write one row per output step to OUT')
+    parser.add_argument('--out', metavar='OUT.mcap',
+                        help='write decoded signals, estimates and advice to an MCAP file '
+                             '(a path without .mcap gives a ROS 2 bag directory)')
+    parser.add_argument('--plot', metavar='OUT.png', help='write the replay plot (PNG)')
+    parser.add_argument('--topic', default='from_can_bus',
+                        help='can_msgs/msg/Frame topic of the bag (default: from_can_bus)')
+    parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
+                        help='progress bar on stderr: auto = on a terminal, for replays '
+                             'longer than a second (default)')
+    parser.add_argument('--quiet', '-q', action='store_true', help='no summary')
+
+
+def open_source(path, topic='from_can_bus'):
+    """Return the frame source for a bag or log path (InputError when unusable)."""
+    from pathlib import Path
+
+    from brake_monitor.errors import InputError
+    from brake_monitor.sources import open_frame_source
+    from brake_monitor.sources.bag import is_bag_path
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f'{path}: no such bag or log file')
+    if is_bag_path(path):
+        return open_frame_source(path, topic=topic)
+    return open_frame_source(path)
+
+
+class _Progress:
+    """tqdm bar over frames, shown only when it will be useful."""
+
+    def __init__(self, total, mode):
+        self.bar = None
+        if mode == 'never' or (mode == 'auto' and not sys.stderr.isatty()):
+            return
+        from tqdm import tqdm
+        self.bar = tqdm(total=total, unit='frame', unit_scale=True, file=sys.stderr,
+                        delay=0.0 if mode == 'always' else 1.0, leave=False,
+                        dynamic_ncols=True, mininterval=0.25)
+        self._done = 0
+
+    def __call__(self, frames, timestamp):
+        """Advance the bar to ``frames``."""
+        self.bar.update(frames - self._done)
+        self._done = frames
+
+    @property
+    def callback(self):
+        """Return self as the pipeline's progress hook (None when there is no bar)."""
+        return self if self.bar is not None else None
+
+    def close(self):
+        """Remove the bar."""
+        if self.bar is not None:
+            self.bar.close()
+
+
+def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
+                      topic='from_can_bus', progress='never', keep_rows=False):
+    """
+    Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
+
+    ``rows`` are the Step rows (dicts) when a plot was requested or ``keep_rows``; else None.
+    The shared implementation of ``replay`` and ``run``.
+    """
+    from brake_monitor.errors import InputError
+    from brake_monitor.pipeline import ReplayPipeline
+    from brake_monitor.replay_output import (CsvOutput, Outputs, plot_replay, read_reference,
+                                             Reference, StepRecorder)
+    from brake_monitor.sources.bag import BagFrameReader
+
+    pipeline = ReplayPipeline(params)
+    source = open_source(bag, topic)
+    reference, reference_error = Reference(), None
+    if isinstance(source, BagFrameReader) and (csv_path or plot_path or keep_rows):
+        try:
+            reference = read_reference(bag)
+        except InputError as err:
+            # Reported after the frames: a truncated bag is reported as such by the reader.
+            reference_error = err
+    recorder = None
+    sinks = []
+    try:
+        if csv_path:
+            sinks.append(CsvOutput(csv_path, reference))
+        if plot_path or keep_rows:
+            recorder = StepRecorder(reference)
+            sinks.append(recorder)
+        if out_path:
+            sinks.append(_mcap_output(out_path, pipeline))
+        bar = _Progress(getattr(source, 'message_count', None), progress)
+        try:
+            summary = pipeline.run(source, Outputs(sinks) if sinks else None, bar.callback)
+        finally:
+            bar.close()
+    finally:
+        Outputs(sinks).close()
+    if reference_error is not None:
+        raise reference_error
+    summary.reference = reference
+    if csv_path:
+        summary.outputs['csv'] = str(csv_path)
+    if out_path:
+        summary.outputs['mcap'] = str(out_path)
+    rows = recorder.rows if recorder is not None else None
+    if plot_path:
+        groups = pipeline.config.drums.names if pipeline.config else ()
+        fade = pipeline.config.drums.fade_temperature_c if pipeline.config else None
+        plot_replay(rows, plot_path, groups, title=f'brake-monitor replay {bag}',
+                    fade_temperature_c=fade)
+        summary.outputs['plot'] = str(plot_path)
+    return summary, pipeline, rows
+
+
+def _mcap_output(path, pipeline):
+    from brake_monitor.replay_output import McapOutput
+    ingest = pipeline.parameters.for_node('can_ingest')
+    est_msgs = adv_msgs = None
+    try:
+        from brake_monitor.nodes import estimate_messages
+        est_msgs = estimate_messages.estimate_messages
+        adv_msgs = estimate_messages.advice_messages
+    except ImportError:
+        pass
+    return McapOutput(path, ingest, pipeline.drum_groups, est_msgs, adv_msgs)
+
+
+def format_summary(summary, pipeline, rows=None):
+    """Return the end-of-replay summary as text lines."""
+    lines = []
+    st = summary.ingest_stats
+    lines.append(f'frames: {summary.frames} over {summary.duration_s:.1f} s of recording, '
+                 f'replayed in {summary.wall_s:.2f} s ({summary.real_time_factor:.0f}x real '
+                 'time)')
+    if st is not None:
+        lines.append(f'J1939 frames: {st.j1939_frames}, malformed {st.malformed}, error '
+                     f'frames {st.error_frames}, non-J1939 {st.non_j1939}, unknown PGN '
+                     f'{st.unknown_pgn}')
+    lines.append(f'measurements: {summary.measurements} '
+                 f'({len(summary.measurement_counts)} signals)')
+    lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')
+    est = pipeline.estimator.last_estimate if pipeline.estimator is not None else None
+    if est is not None:
+        lines.append(f'distance travelled: {est.distance_m / 1000.0:.2f} km, final speed '
+                     f'{est.speed_mps * 3.6:.1f} km/h, grade {est.grade * 100:.2f} % '
+                     f'(+- {est.grade_std * 100:.2f})')
+        temps = ', '.join(f'{g} {t:.0f} +- {s:.0f}' for g, t, s in zip(
+            est.group_names, est.drum_temperature_c, est.drum_temperature_std_c))
+        lines.append(f'final drum temperatures (deg C): {temps}')
+    if rows:
+        peaks = []
+        for g in (est.group_names if est is not None else ()):
+            values = [r.get(f'drum_{g}_c') for r in rows if r.get(f'drum_{g}_c') is not None]
+            if values:
+                peaks.append(f'{g} {max(values):.0f}')
+        if peaks:
+            lines.append(f'peak drum temperatures (deg C): {", ".join(peaks)}')
+    ref = getattr(summary, 'reference', None)
+    if ref:
+        lines.append(f'reference signals in the bag: {", ".join(ref.names)}')
+    for kind, path in summary.outputs.items():
+        lines.append(f'{kind}: {path}')
+    return lines
+
+
+def run(args):
+    """Replay, write the outputs, print the summary."""
+    summary, pipeline, rows = replay_to_outputs(
+        args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress)
+    if not args.quiet:
+        for line in format_summary(summary, pipeline, rows):
+            print(line)
+    return 0

@@ -1,0 +1,212 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The offline pipeline: CAN frames -> measurements -> estimates -> advice, in one process.
+
+The same core objects the ROS nodes wrap, built from the same parameter files, on one code path:
+:class:`~brake_monitor.j1939.measurements.J1939Ingest` (what ``can_ingest`` feeds),
+the estimator core (what ``estimator`` feeds with the Measurements it converts back from
+can_ingest's messages) and the advisor core (what ``advisor`` feeds with the estimates).
+Nothing here imports rclpy; the frames may come from any source of
+:mod:`brake_monitor.sources` (a bag, a log, a live bus).
+
+``ReplayPipeline(param_files).feed(frame)`` returns the :class:`Step` s the frame completed;
+:meth:`ReplayPipeline.run` drives a whole source into a sink (CSV, MCAP, plot:
+:mod:`brake_monitor.replay_output`) and returns a :class:`ReplaySummary`.
+"""
+
+from dataclasses import dataclass, field
+import time
+from typing import NamedTuple
+
+from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
+from brake_monitor.j1939.measurements import J1939Ingest
+from brake_monitor.parameters import load_parameters
+
+ESTIMATOR_NODE = 'estimator'
+ADVISOR_NODE = 'advisor'
+
+
+class Step(NamedTuple):
+    """One output step: the estimate the estimator core produced and the advice on it."""
+
+    timestamp: float
+    estimate: object
+    advice: object
+
+
+@dataclass
+class ReplaySummary:
+    """What a replay did: counts, time span, speed, and the ingest's statistics."""
+
+    frames: int = 0
+    measurements: int = 0
+    steps: int = 0
+    advice: int = 0
+    first_timestamp: float = None
+    last_timestamp: float = None
+    wall_s: float = 0.0
+    measurement_counts: dict = field(default_factory=dict)
+    ingest_stats: object = None
+    outputs: dict = field(default_factory=dict)  # kind -> path written
+
+    @property
+    def duration_s(self):
+        """Return the recording time replayed (first to last frame, s)."""
+        if self.first_timestamp is None:
+            return 0.0
+        return max(0.0, self.last_timestamp - self.first_timestamp)
+
+    @property
+    def real_time_factor(self):
+        """Return recording time per wall-clock time (how many times faster than real time)."""
+        return self.duration_s / self.wall_s if self.wall_s > 0 else float('inf')
+
+
+def _core_factories():
+    """Return (estimator factory, advisor factory); None where a core does not exist yet."""
+    try:
+        from brake_monitor.estimator import Estimator
+    except ImportError:
+        Estimator = None
+    try:
+        from brake_monitor.advisor import Advisor
+    except ImportError:
+        Advisor = None
+    return Estimator, Advisor
+
+
+class ReplayPipeline:
+    """
+    Frames in, Steps out, through the cores the nodes use.
+
+    ``param_files``: ROS ``--params-file`` YAML files (later win over the package defaults),
+    read exactly as the nodes read them: the ``can_ingest`` section configures the J1939 ingest,
+    ``estimator`` the estimator, ``advisor`` the advisor, ``/**`` all of them.
+    ``estimate=False`` stops after decoding (measurements only).
+    """
+
+    def __init__(self, param_files=(), estimate=True):
+        self.param_files = tuple(str(f) for f in param_files)
+        source = ', '.join(self.param_files) or None
+        self.parameters = load_parameters(self.param_files, complete_groups=('vehicle', 'drums'))
+        self.ingest = J1939Ingest(J1939Config.from_params(
+            self.parameters.for_node(INGEST_NODE), source=source))
+        self.estimator = self.advisor = None
+        self.config = None
+        if estimate:
+            self._build_cores(source)
+        self.measurement_counts = {}
+        self.frames = 0
+        self.first_timestamp = self.last_timestamp = None
+
+    def _build_cores(self, source):
+        from brake_monitor.config import config_from_params
+        Estimator, Advisor = _core_factories()
+        if Estimator is not None:
+            params = self.parameters.for_node(ESTIMATOR_NODE)
+            self.config = config_from_params(params, source)
+            self.estimator = Estimator(self.config, params, source)
+        if Advisor is not None and self.estimator is not None:
+            params = self.parameters.for_node(ADVISOR_NODE)
+            self.advisor = Advisor(config_from_params(params, source), params, source)
+
+    @property
+    def drum_groups(self):
+        """Return the drum group names of the vehicle (estimate columns)."""
+        from brake_monitor.config import config_from_params
+        return config_from_params(self.parameters.shared()).drums.names
+
+    def feed(self, frame):
+        """
+        Feed one frame; return ``(measurements, steps)`` it produced (often both empty).
+
+        ``measurements``: the Measurements the frame carried (what can_ingest publishes);
+        ``steps``: the :class:`Step` s the estimator completed with them.
+        """
+        ts = frame.timestamp
+        if self.first_timestamp is None:
+            self.first_timestamp = ts
+        self.last_timestamp = ts
+        self.frames += 1
+        measurements = self.ingest.feed(frame)
+        if not measurements:
+            return measurements, ()
+        counts = self.measurement_counts
+        for m in measurements:
+            counts[m.name] = counts.get(m.name, 0) + 1
+        if self.estimator is None:
+            return measurements, ()
+        return measurements, self._estimate(measurements)
+
+    def _estimate(self, measurements):
+        steps = []
+        update = self.estimator.update
+        for m in measurements:
+            for est in update(m):
+                steps.append(self._step(est))
+        return steps
+
+    def _step(self, est):
+        advice = self.advisor.update(est) if self.advisor is not None else None
+        return Step(est.timestamp, est, advice)
+
+    def finish(self):
+        """End of input: close unfinished transport sessions; return the last Steps (if any)."""
+        self.ingest.finish()
+        if self.estimator is None:
+            return []
+        return [self._step(est) for est in self.estimator.flush()]
+
+    def run(self, frames, sink=None, progress=None):
+        """
+        Replay every frame of ``frames`` as fast as possible; return a ReplaySummary.
+
+        ``sink`` (optional) receives ``sink.measurements(list)`` for every frame that carried
+        some and ``sink.step(step)`` for every Step; ``progress`` (optional) is called as
+        ``progress(frames_done, frame_timestamp)`` every 4096 frames. Errors of the source
+        (InputError) propagate unchanged.
+        """
+        summary = ReplaySummary()
+        t0 = time.perf_counter()
+        feed = self.feed
+        on_measurements = sink.measurements if sink is not None else None
+        on_step = sink.step if sink is not None else None
+        n_meas = n_steps = n_advice = 0
+        n = 0
+        try:
+            for frame in frames:
+                n += 1
+                measurements, steps = feed(frame)
+                if measurements:
+                    n_meas += len(measurements)
+                    if on_measurements is not None:
+                        on_measurements(measurements)
+                    for step in steps:
+                        n_steps += 1
+                        if step.advice is not None:
+                            n_advice += 1
+                        if on_step is not None:
+                            on_step(step)
+                if progress is not None and not n & 4095:
+                    progress(n, frame.timestamp)
+            for step in self.finish():
+                n_steps += 1
+                if on_step is not None:
+                    on_step(step)
+        finally:
+            summary.wall_s = time.perf_counter() - t0
+            summary.frames = n
+            summary.measurements = n_meas
+            summary.steps = n_steps
+            summary.advice = n_advice
+            summary.first_timestamp = self.first_timestamp
+            summary.last_timestamp = self.last_timestamp
+            summary.measurement_counts = dict(self.measurement_counts)
+        summary.ingest_stats = self.ingest.stats
+        return summary
+
+
+def replay(frames, param_files=(), sink=None, progress=None, estimate=True):
+    """Build a ReplayPipeline and run it over ``frames``; return the ReplaySummary."""
+    return ReplayPipeline(param_files, estimate=estimate).run(frames, sink, progress)
