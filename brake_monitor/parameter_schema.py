@@ -139,7 +139,11 @@ _CAN_INGEST = _specs(
               'use_sim_time.', node=_CI),
     ParamSpec('replay.start_delay_s', 'double',
               'Wall-clock wait before a bag or log starts, so that the other nodes of a launch '
-              'have subscribed (s).', 0.0, 60.0, node=_CI),
+              'have subscribed (s).', 0.0, 600.0, node=_CI),
+    ParamSpec('replay.wait_for_subscribers', 'integer',
+              'Before a bag or log starts, wait (at most replay.start_delay_s) until every '
+              'topic of the node has this many subscribers; 0 = wait replay.start_delay_s.',
+              0, 100, node=_CI),
     ParamSpec('replay.clock_period_s', 'double',
               'Smallest step of frame time between two /clock messages (s).', 0.001, 1.0,
               node=_CI),

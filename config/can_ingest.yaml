@@ -16,7 +16,8 @@ can_ingest:
       rate: 1.0                    # x real time; 0.0 = as fast as possible
       loop: false
       exit_at_end: false
-      start_delay_s: 1.0           # wall time for subscribers to appear first
+      start_delay_s: 1.0           # wall time for subscribers to appear first ...
+      wait_for_subscribers: 0      # ... or (> 0) until every topic has this many, at most that
       publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
       clock_period_s: 0.01
     diagnostics:

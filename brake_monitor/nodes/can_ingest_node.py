@@ -14,8 +14,10 @@ on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.
 
 import math
 import threading
+import time
 
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
@@ -32,6 +34,8 @@ from brake_monitor.nodes.ros_params import declare_node_parameters
 NODE_NAME = 'can_ingest'
 # REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
 SENSOR_QOS = QoSProfile(depth=10)
+# A replay faster than real time bursts: a deeper writer history keeps reliable delivery.
+REPLAY_QOS = QoSProfile(depth=1000)
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
 _LIVE_LEVELS = {'active': diagnostics.OK, 'connecting': diagnostics.WARN,
                 'error_warning': diagnostics.WARN, 'error_passive': diagnostics.WARN,
@@ -55,14 +59,15 @@ class CanIngestNode(Node):
         self.signal_names = self._signal_names()
         drums = [n[len(DRUM_TEMPERATURE_PREFIX):] for n in self.signal_names
                  if n.startswith(DRUM_TEMPERATURE_PREFIX)]
+        self.replaying = self.source_type in ('bag', 'log')
+        qos = REPLAY_QOS if self.replaying else SENSOR_QOS
         self.publishers_by_topic = {
-            topic: self.create_publisher(msg_type, topic, SENSOR_QOS)
+            topic: self.create_publisher(msg_type, topic, qos)
             for topic, msg_type in conversions.topic_types(drums).items()}
         self.diagnostics = diagnostics.DiagnosticsPublisher(self)
-        self.replaying = self.source_type in ('bag', 'log')
         self.clock_pub = None
         if self.replaying and p['replay.publish_clock']:
-            self.clock_pub = self.create_publisher(ClockMsg, '/clock', QoSProfile(depth=10))
+            self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos)
         slow = dict(zip(p['stale.slow_signals'], p['stale.slow_timeouts_s']))
         self.stale_timeouts = {n: slow.get(n, p['stale.timeout_s']) for n in self.signal_names}
 
@@ -139,7 +144,7 @@ class CanIngestNode(Node):
 
     def _run(self):
         try:
-            if self.replaying and self._stop.wait(self.params['replay.start_delay_s']):
+            if self.replaying and not self._wait_before_replay():
                 return
             for frame in self.frames:
                 self._handle(frame)
@@ -152,6 +157,26 @@ class CanIngestNode(Node):
         except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
             self._failure = f'{type(err).__name__}: {err}'
         self._ended = True
+
+    def _all_publishers(self):
+        pubs = list(self.publishers_by_topic.values()) + [self.diagnostics.publisher]
+        return pubs + ([self.clock_pub] if self.clock_pub is not None else [])
+
+    def _wait_before_replay(self):
+        """Wait start_delay_s, or until every topic has wait_for_subscribers; False: stop."""
+        delay = self.params['replay.start_delay_s']
+        need = self.params['replay.wait_for_subscribers']
+        if need <= 0:
+            return not self._stop.wait(delay)
+        deadline = time.monotonic() + delay
+        while not all(p.get_subscription_count() >= need for p in self._all_publishers()):
+            if time.monotonic() >= deadline:
+                self.get_logger().warning(f'starting the replay after {delay:g} s without '
+                                          f'{need} subscriber(s) on every topic')
+                break
+            if self._stop.wait(0.02):
+                return False
+        return True
 
     def _handle(self, frame):
         ts = frame.timestamp
@@ -184,7 +209,13 @@ class CanIngestNode(Node):
             self.publish_diagnostics()
             self.get_logger().info(f'end of {self.hardware_id}: {self._frames} frames')
             if self._exit_at_end:
+                self.flush()
                 self.done.set_result(0)
+
+    def flush(self, timeout_s=2.0):
+        """Wait until every subscriber acknowledged what was published (before exiting)."""
+        deadline = Duration(seconds=timeout_s)
+        return all([pub.wait_for_all_acked(deadline) for pub in self._all_publishers()])
 
     # -- diagnostics --------------------------------------------------------------------------
 

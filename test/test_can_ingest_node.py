@@ -1,0 +1,156 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The real can_ingest node over DDS, fed from a real candump log and a real MCAP bag.
+
+The node runs as its own process (``python -m brake_monitor.nodes.can_ingest_node``); an
+rclpy recorder in this process subscribes before the replay starts
+(``replay.wait_for_subscribers``)
+and checks values (SI, against the scenario's known inputs), stamps (= frame receive times),
+/clock and /diagnostics.
+"""
+
+import math
+import subprocess
+
+from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
+                                wheel_speed_kmh, write_bag, write_log)
+import pytest
+
+from brake_monitor.j1939.config import load_j1939_config
+from brake_monitor.j1939.measurements import J1939Ingest
+from brake_monitor.nodes import conversions as cv
+from brake_monitor.nodes.diagnostics import status_values
+
+ROS = ('-p', 'replay.exit_at_end:=true', '-p', 'use_sim_time:=true',
+       '-p', 'replay.start_delay_s:=20.0', '-p', 'replay.wait_for_subscribers:=1')
+
+
+def _replay(source_args, frames):
+    rec = Recorder()
+    proc = start_node(*source_args, *ROS)
+    try:
+        rec.spin_for(30.0, until=lambda: proc.poll() is not None)
+        rec.spin_for(0.5)  # the last messages in flight
+        out = proc.communicate(timeout=10)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        rec.close()
+    assert proc.returncode == 0, out
+    return rec.messages, out
+
+
+def _stamp(msg):
+    return cv.from_stamp(msg.header.stamp)
+
+
+def _check_run(messages, frames, time_resolution):
+    exp = expected_si()
+    frame_times = sorted({f.timestamp for f in frames})
+
+    def is_frame_time(t):
+        return any(abs(t - ft) <= time_resolution for ft in frame_times)
+
+    # every message is stamped with the receive time of a frame, never with now()
+    for topic, msgs in messages.items():
+        if topic.startswith('vehicle/') or topic == 'sensor_data_qos':
+            assert msgs, topic
+            assert all(is_frame_time(_stamp(m)) for m in msgs), topic
+
+    # vehicle/velocity: one message per CCVS1 frame, SPN 84 in m/s, stamped with that frame
+    ccvs = [f.timestamp for f in frames if (f.arbitration_id >> 8) & 0x3FFFF == 0xFEF1]
+    vel = messages['vehicle/velocity']
+    assert len(vel) == len(ccvs)  # reliable QoS: none lost
+    for i, (msg, t) in enumerate(zip(vel, ccvs)):
+        assert msg.twist.linear.x == pytest.approx(wheel_speed_kmh(i) / 3.6, abs=1 / 256 / 3.6)
+        assert _stamp(msg) == pytest.approx(t, abs=time_resolution)
+        assert msg.header.frame_id == 'base_link'
+    assert len(messages['sensor_data_qos']) > 0  # a qos_profile_sensor_data consumer matches
+
+    engine = [m for m in messages['vehicle/engine'] if not math.isnan(m.velocity[0])]
+    assert engine[0].velocity[0] == pytest.approx(exp['engine_speed_rad_s'], abs=0.125 * 0.11)
+    assert engine[0].effort[0] == pytest.approx(exp['engine_torque_nm'])  # SPN 513 x 544
+    retarder = messages['vehicle/retarder'][-1]
+    assert retarder.effort[0] == pytest.approx(exp['retarder_torque_nm'])  # SPN 520 x 556
+    gear = [m for m in messages['vehicle/gear'] if not math.isnan(m.axes[0])][0]
+    assert list(gear.axes) == pytest.approx([INPUT['current_gear'], INPUT['selected_gear'],
+                                             INPUT['gear_ratio']], abs=1e-3)
+    fix = messages['vehicle/fix'][-1]
+    assert fix.latitude == pytest.approx(INPUT['latitude_deg'], abs=1e-7)
+    assert fix.longitude == pytest.approx(INPUT['longitude_deg'], abs=1e-7)
+    assert fix.altitude == pytest.approx(INPUT['altitude_m'], abs=0.125)
+    assert fix.header.frame_id == 'gnss'
+    att = messages['vehicle/attitude'][-1]
+    assert att.vector.y == pytest.approx(-exp['pitch_rad'], abs=math.radians(1 / 128))
+    assert messages['vehicle/barometric_pressure'][-1].fluid_pressure == exp['pressure_pa']
+    assert messages['vehicle/ambient_temperature'][-1].temperature == INPUT['ambient_c']
+    assert messages['vehicle/mass/combination'][-1].inertia.m == INPUT['gcw_kg']
+    assert messages['vehicle/odometer'][-1].position[0] == INPUT['distance_m']
+    for name, value in zip(('steer', 'drive', 'trailer'), INPUT['drum_c']):
+        assert messages[f'vehicle/drum_temperature/{name}'][-1].temperature == value
+
+    # the inverse gives back what the decoder produced from the same frames (estimator path)
+    decoded = J1939Ingest(load_j1939_config()).feed_all(frames)
+    back = {}
+    for topic, msgs in messages.items():
+        if topic.startswith('vehicle/'):
+            for msg in msgs:
+                for m in cv.measurements_from_msg(topic, msg):
+                    back.setdefault(m.name, []).append(m)
+    for m in decoded:
+        got = [b for b in back[m.name] if abs(b.timestamp - m.timestamp) <= time_resolution]
+        assert got, (m.name, m.timestamp)
+        assert any(b.value == pytest.approx(m.value, rel=1e-6, abs=1e-9) for b in got), m
+
+    # /clock: frame times, in order, over the whole recording
+    clock = [cv.from_stamp(c.clock) for c in messages['/clock']]
+    assert clock == sorted(clock)
+    assert clock[0] == pytest.approx(frame_times[0], abs=time_resolution)
+    assert clock[-1] >= frame_times[-1] - 0.011
+
+    # /diagnostics on the node clock (sim time = frame times), source and signal statuses
+    diag = messages['/diagnostics']
+    assert all(frame_times[0] - 1e-3 <= _stamp(d) <= frame_times[-1] + 1e-3 for d in diag)
+    last = {s.name: s for s in diag[-1].status}
+    source = last['can_ingest: source']
+    values = status_values(source)
+    assert source.hardware_id
+    assert int(values['frames']) == len(frames)
+    assert int(values['malformed_frames']) >= 1  # the truncated EEC1
+    assert int(values['error_frames']) == 1
+    assert source.message == 'end of file'
+    assert last['can_ingest: signal wheel_speed_mps'].level == b'\x00'  # fresh
+    stale = last['can_ingest: signal tacho_speed_mps']  # TCO1 is not in the recording
+    assert stale.level == b'\x03' and status_values(stale)['values'] == '0'
+
+
+def test_log_file_replay(tmp_path):
+    log = tmp_path / 'drive.log'
+    frames = write_log(log)
+    messages, _ = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'], frames)
+    _check_run(messages, frames, time_resolution=1e-6)  # candump -l: microseconds
+
+
+def test_bag_replay_as_fast_as_possible(tmp_path):
+    bag = tmp_path / 'drive_bag'
+    frames = write_bag(bag)
+    messages, _ = _replay(['-p', 'source.type:=bag', '-p', f'source.bag_path:={bag}',
+                           '-p', 'replay.rate:=0.0'], frames)
+    # header stamps in ns; a double holds epoch seconds to ~0.24 us
+    _check_run(messages, frames, time_resolution=5e-7)
+
+
+@pytest.mark.parametrize('args, needle', [
+    (['-p', 'replay.rate:=2'], "parameter 'replay.rate': expected a double, got 2; write 2.0"),
+    (['-p', 'source.type:=log', '-p', 'source.log_path:=/nonexistent/drive.log'],
+     '/nonexistent/drive.log: no such file'),
+    (['-p', 'source.type:=bag'], "parameter 'source.bag_path': empty"),
+])
+def test_bad_parameter_exits_with_one_line(args, needle):
+    proc = subprocess.run(node_command(*args), capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
+    assert len(lines) == 1, lines
+    assert '[FATAL]' in lines[0] and needle in lines[0]
+    assert 'Traceback' not in proc.stderr
