@@ -23,26 +23,16 @@ and a frame costs one ``int.from_bytes`` plus a shift-and-mask per SPN.
 """
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
+from brake_monitor.j1939.plan import compile_group, DecodedValue, decode_generic
 from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT, pgn_of, SignalTable
 from brake_monitor.j1939.transport import BamReassembler, T1_S
 
-_MAX_ROUTES = 1 << 16  # distinct identifiers cached; beyond this, parsed every time
+__all__ = ['DecodedValue', 'DecoderStats', 'J1939Decoder']
+
+_MAX_ROUTES = 1 << 16  # distinct identifiers cached; then the counts are folded and it restarts
 
 _UNKNOWN, _DECODE, _TP_CM, _TP_DT, _BAD_ID = range(5)
-
-
-class DecodedValue(NamedTuple):
-    """One decoded SPN value in the SPN's J1939 unit (``unit``), from one frame or message."""
-
-    timestamp: float
-    pgn: int
-    source_address: int
-    spn: object  # int, or None for a proprietary signal
-    name: str
-    value: float
-    unit: str
 
 
 @dataclass
@@ -52,7 +42,10 @@ class DecoderStats:
 
     Per-SPN dictionaries are keyed by SPN (by name for proprietary signals) and list only
     SPNs with a non-zero count. ``per_pgn`` counts every J1939 frame by PGN (TP.CM/TP.DT
-    included) and ``reassembled`` the messages completed by the transport protocol.
+    included), ``per_source`` by source address, ``reassembled`` the messages completed by
+    the transport protocol; ``unknown_pgn`` counts J1939 frames of PGNs not in the table.
+    ``malformed`` counts frames (and reassembled messages) too short for an SPN, plus TP
+    frames shorter than 8 bytes.
     """
 
     frames: int = 0
@@ -73,6 +66,7 @@ class DecoderStats:
     spn_invalid: dict = field(default_factory=dict)
     spn_truncated: dict = field(default_factory=dict)
     transport: dict = field(default_factory=dict)
+    measurements: dict = field(default_factory=dict)
 
     @property
     def duration_s(self):
@@ -82,22 +76,9 @@ class DecoderStats:
         return max(0.0, self.last_timestamp - self.first_timestamp)
 
 
-def compile_plan(definition):
-    """
-    Return the decode plan of one definition: a tuple with one entry per signal.
-
-    Entry: ``(shift, mask, end_bit, raw_lo, raw_hi, err_lo, err_hi, na_lo, scale, offset,
-    spn, name, unit, counters, sign_bits)``; ``counters`` is ``[not_available, error,
-    invalid, truncated]``, updated in place.
-    """
-    plan = []
-    for s in definition.signals:
-        _, err_lo, err_hi, na_lo = s.raw_ranges()
-        raw_lo, raw_hi = s.raw_limits()
-        plan.append((s.start_bit, (1 << s.length) - 1, s.end_bit, raw_lo, raw_hi, err_lo,
-                     err_hi, na_lo, s.scale, s.offset, s.spn, s.name, s.unit, [0, 0, 0, 0],
-                     s.length if s.codes == 'SIGNED' else 0))
-    return tuple(plan)
+def _add(target, key, n):
+    if n:
+        target[key] = target.get(key, 0) + n
 
 
 class J1939Decoder:
@@ -106,173 +87,152 @@ class J1939Decoder:
 
     ``table`` is a :class:`~brake_monitor.j1939.signals.SignalTable` (default: the standard
     table); ``bam_timeout_s`` is the BAM inter-packet timeout (J1939-21 T1, 750 ms).
+    :meth:`decode` handles one frame; :meth:`decode_batch` a whole recording at once (numpy,
+    same rules, same counters).
     """
 
     def __init__(self, table=None, bam_timeout_s=T1_S):
         self.table = table if table is not None else SignalTable()
         self.transport = BamReassembler(bam_timeout_s)
-        self._plans = {}
-        for d in self.table.definitions():
-            self._plans[id(d)] = (d, compile_plan(d))
-        self._routes = {}
-        self._uncached = {}  # can_id -> [count, malformed] once the cache is full
+        self._groups = {id(d): compile_group(d) for d in self.table.definitions()}
+        self._routes = {}  # can_id -> [count, fast, pgn, sa, kind, malformed, da, group]
+        self._totals = {'per_pgn': {}, 'per_source': {}, 'malformed_per_source': {},
+                        'unknown_pgn': 0, 'bad_id': 0}
         self._non_j1939 = 0
         self._error_frames = 0
         self._remote = 0
         self._first_ts = None
         self._last_ts = None
         self._reassembled = {}
-        self._reassembled_route = {}
+        self._reassembled_routes = {}
 
-    def _plan_for(self, pgn, sa):
+    def group(self, pgn, sa):
+        """Return the :class:`~brake_monitor.j1939.plan.CompiledGroup` for PGN + SA, or None."""
         d = self.table.lookup(pgn, sa)
-        return None if d is None else self._plans[id(d)][1]
+        return None if d is None else self._groups[id(d)]
+
+    def groups(self):
+        """Return every compiled group."""
+        return list(self._groups.values())
 
     def _route(self, can_id):
-        """Parse an identifier once: ``[count, plan, pgn, sa, kind, malformed, da]``."""
+        """Parse an identifier once: ``[count, fast, pgn, sa, kind, malformed, da, group]``."""
+        if self._first_ts is None:
+            self._first_ts = self._last_ts
+        if len(self._routes) >= _MAX_ROUTES:
+            self._fold_routes(self._totals)
+            self._routes.clear()
         if can_id >> 29 or can_id < 0:
-            route = [0, None, None, None, _BAD_ID, 0, None]
+            route = [0, None, None, None, _BAD_ID, 0, None, None]
         else:
             pgn, sa, da, _ = pgn_of(can_id)
-            plan = self._plan_for(pgn, sa)
-            kind = _DECODE if plan is not None else (
+            g = self.group(pgn, sa)
+            kind = _DECODE if g is not None else (
                 _TP_CM if pgn == PGN_TP_CM else _TP_DT if pgn == PGN_TP_DT else _UNKNOWN)
-            route = [0, plan, pgn, sa, kind, 0, da]
-        if len(self._routes) < _MAX_ROUTES:
-            self._routes[can_id] = route
-        else:
-            held = self._uncached.setdefault(can_id, [0, 0])
-            route[0], route[5] = held[0], held[1]
-            route.append(held)
+            route = [0, g.fast if g else None, pgn, sa, kind, 0, da, g]
+        self._routes[can_id] = route
         return route
 
     def decode(self, frame):
         """Return the valid values in ``frame`` (empty for skipped or unknown frames)."""
-        ts = frame.timestamp
+        self._last_ts = frame.timestamp
+        if frame.is_extended and not frame.is_error and not frame.is_remote:
+            route = self._routes.get(frame.arbitration_id)
+            if route is None:
+                route = self._route(frame.arbitration_id)
+            route[0] += 1
+            fast = route[1]
+            if fast is not None:
+                return fast(frame.timestamp, route[3], frame.data, route)
+            kind = route[4]
+            if kind == _TP_DT:
+                done = self.transport.data(frame.timestamp, route[3], route[6], frame.data)
+                if done is not None:
+                    return self._reassembled_message(frame.timestamp, route[3], *done)
+            elif kind == _TP_CM:
+                self.transport.connection(frame.timestamp, route[3], route[6], frame.data)
+            return []
         if self._first_ts is None:
-            self._first_ts = ts
-        self._last_ts = ts
+            self._first_ts = frame.timestamp
         if frame.is_error:
             self._error_frames += 1
-            return []
-        if not frame.is_extended:
+        elif not frame.is_extended:
             self._non_j1939 += 1
-            return []
-        if frame.is_remote:
+        else:
             self._remote += 1
-            return []
-        route = self._routes.get(frame.arbitration_id)
-        if route is None:
-            route = self._route(frame.arbitration_id)
-            if len(route) > 7:  # cache full: keep the count in the overflow table
-                route[7][0] += 1
-        route[0] += 1
-        plan = route[1]
-        if plan is not None:
-            return self._run(plan, ts, route[2], route[3], frame.data, route)
-        kind = route[4]
-        if kind == _TP_DT:
-            done = self.transport.data(ts, route[3], route[6], frame.data)
-            if done is not None:
-                return self._reassembled_message(ts, route[3], done[0], done[1])
-        elif kind == _TP_CM:
-            self.transport.connection(ts, route[3], route[6], frame.data)
         return []
 
     def _reassembled_message(self, ts, sa, pgn, payload):
+        """Decode a message completed by BAM; it has its own route (counts, malformed)."""
         self._reassembled[pgn] = self._reassembled.get(pgn, 0) + 1
-        plan = self._plan_for(pgn, sa)
-        if plan is None:
+        g = self.group(pgn, sa)
+        if g is None:
             return []
-        key = (pgn, sa)
-        route = self._reassembled_route.get(key)
+        route = self._reassembled_routes.get((pgn, sa))
         if route is None:
-            route = self._reassembled_route[key] = [0, plan, pgn, sa, _DECODE, 0, 0xFF]
-        return self._run(plan, ts, pgn, sa, payload, route)
-
-    @staticmethod
-    def _run(plan, ts, pgn, sa, data, route):
-        n_bits = len(data) << 3
-        v = int.from_bytes(data, 'little')
-        out = []
-        truncated = False
-        for (shift, mask, end, rlo, rhi, elo, ehi, nalo, scale, offset, spn, name, unit, cnt,
-             sbits) in plan:
-            if end > n_bits:
-                cnt[3] += 1
-                truncated = True
-                continue
-            raw = (v >> shift) & mask
-            if sbits and raw >> (sbits - 1):
-                raw -= 1 << sbits
-            if rlo <= raw <= rhi:
-                out.append(DecodedValue(ts, pgn, sa, spn, name, raw * scale + offset, unit))
-            elif raw >= nalo:
-                cnt[0] += 1
-            elif elo <= raw <= ehi:
-                cnt[1] += 1
-            else:
-                cnt[2] += 1
-        if truncated:
-            route[5] += 1
-            if len(route) > 7:
-                route[7][1] += 1
-        return out
+            route = self._reassembled_routes[(pgn, sa)] = [0, g.fast, pgn, sa, _DECODE, 0,
+                                                           0xFF, g]
+        route[0] += 1
+        return decode_generic(g.plan, ts, pgn, sa, payload, route)
 
     def decode_all(self, frames):
-        """Decode an iterable of frames; return every value, in order."""
+        """Decode an iterable of frames one by one; return every value, in order."""
         out = []
         decode = self.decode
         for f in frames:
             out.extend(decode(f))
         return out
 
+    def decode_batch(self, frames):
+        """
+        Decode a sequence of frames at once (numpy); return a :class:`~.batch.DecodedBatch`.
+
+        Same rules and counters as :meth:`decode` frame by frame; for bag replay and the CLI.
+        """
+        from brake_monitor.j1939.batch import decode_batch
+        return decode_batch(self, frames)
+
     def finish(self):
         """End of input: count BAM sessions still open as incomplete."""
         self.transport.finish()
 
-    @property
-    def stats(self):
-        """Return a :class:`DecoderStats` snapshot."""
-        st = DecoderStats(non_j1939=self._non_j1939, error_frames=self._error_frames,
-                          remote_frames=self._remote, first_timestamp=self._first_ts,
-                          last_timestamp=self._last_ts, reassembled=dict(self._reassembled),
-                          transport=dict(self.transport.stats))
-        st.transport['open_sessions'] = self.transport.open_sessions
-        routes = [(cid, r) for cid, r in self._routes.items()]
-        for cid, held in self._uncached.items():
-            routes.append((cid, [held[0], None, None, None, None, held[1], None]))
-        for cid, r in routes:
-            if r[2] is None:
-                pgn, sa, _, _ = pgn_of(cid & 0x1FFFFFFF)
-                if cid >> 29 or cid < 0:
-                    st.non_j1939 += r[0]
-                    continue
-                plan = self._plan_for(pgn, sa)
-            else:
-                pgn, sa, plan = r[2], r[3], r[1]
+    def _fold_routes(self, totals):
+        """Add the per-identifier counts of the route cache to ``totals``."""
+        for cid, r in self._routes.items():
             count = r[0]
             if not count:
                 continue
-            st.j1939_frames += count
-            st.per_pgn[pgn] = st.per_pgn.get(pgn, 0) + count
-            st.per_source[sa] = st.per_source.get(sa, 0) + count
-            if plan is None and pgn not in (PGN_TP_CM, PGN_TP_DT):
-                st.unknown_pgn += count
-            if r[5]:
-                st.malformed += r[5]
-                st.malformed_per_source[sa] = st.malformed_per_source.get(sa, 0) + r[5]
-        for r in self._reassembled_route.values():
-            if r[5]:
-                st.malformed += r[5]
-                st.malformed_per_source[r[3]] = st.malformed_per_source.get(r[3], 0) + r[5]
-        st.malformed += self.transport.stats['malformed']
+            if r[4] == _BAD_ID:
+                totals['bad_id'] += count
+                continue
+            pgn, sa = r[2], r[3]
+            _add(totals['per_pgn'], pgn, count)
+            _add(totals['per_source'], sa, count)
+            if r[4] == _UNKNOWN:
+                totals['unknown_pgn'] += count
+            _add(totals['malformed_per_source'], sa, r[5])
+
+    @property
+    def stats(self):
+        """Return a :class:`DecoderStats` snapshot."""
+        totals = {k: (dict(v) if isinstance(v, dict) else v) for k, v in self._totals.items()}
+        self._fold_routes(totals)
+        st = DecoderStats(non_j1939=self._non_j1939 + totals['bad_id'],
+                          error_frames=self._error_frames, remote_frames=self._remote,
+                          first_timestamp=self._first_ts, last_timestamp=self._last_ts,
+                          reassembled=dict(self._reassembled),
+                          transport=dict(self.transport.stats), per_pgn=totals['per_pgn'],
+                          per_source=totals['per_source'], unknown_pgn=totals['unknown_pgn'],
+                          malformed_per_source=totals['malformed_per_source'])
+        st.transport['open_sessions'] = self.transport.open_sessions
+        st.j1939_frames = sum(st.per_pgn.values())
+        for r in self._reassembled_routes.values():
+            _add(st.malformed_per_source, r[3], r[5])
+        st.malformed = sum(st.malformed_per_source.values()) + self.transport.stats['malformed']
         st.frames = st.j1939_frames + st.non_j1939 + st.error_frames + st.remote_frames
-        for _, plan in self._plans.values():
-            for entry in plan:
-                key = entry[10] if entry[10] is not None else entry[11]
+        for g in self._groups.values():
+            for e in g.plan:
                 for target, n in zip((st.spn_not_available, st.spn_error, st.spn_invalid,
-                                      st.spn_truncated), entry[13]):
-                    if n:
-                        target[key] = target.get(key, 0) + n
+                                      st.spn_truncated), e.counters):
+                    _add(target, e.key, n)
         return st

@@ -87,17 +87,14 @@ class MeasurementMapper:
     def __init__(self, config=None, table=None):
         self.config = config if config is not None else J1939Config()
         table = table if table is not None else self.config.table()
-        self._map = {}  # SPN or proprietary name -> [name, factor, state]
-        periods = {}
-        for d in table.definitions():
-            for s in d.signals:
-                periods[s.key] = d.period_s
-        for spn, (name, factor) in SPN_MEASUREMENTS.items():
-            self._map[spn] = self._entry(name, factor, periods.get(spn, 1.0))
+        self._map = {}  # signal name -> (measurement name, factor, state)
         for d in table.definitions():
             for s in d.signals:
                 if s.spn is None:
                     self._map[s.name] = self._entry(s.name, 1.0, d.period_s)
+                elif s.spn in SPN_MEASUREMENTS:
+                    name, factor = SPN_MEASUREMENTS[s.spn]
+                    self._map[s.name] = self._entry(name, factor, d.period_s)
 
     def _entry(self, name, factor, period_s):
         cfg = self.config
@@ -109,29 +106,35 @@ class MeasurementMapper:
     def convert(self, values):
         """Return the Measurements for ``values`` (DecodedValues) from the selected sources."""
         out = []
+        append = out.append
         get = self._map.get
+        new = tuple.__new__
         for dv in values:
-            entry = get(dv.spn if dv.spn is not None else dv.name)
+            entry = get(dv[4])  # by signal name (unique in the table)
             if entry is None:
                 continue
             name, factor, st = entry
-            sa = dv.source_address
-            ts = dv.timestamp
-            last = st[1]
-            sel = st[0]
-            if sa != sel:
-                if sa != st[2] and sel is not None and ts - last[sel] <= st[3]:
-                    # another source is in use and not silent: drop this one
-                    last[sa] = ts
-                    st[5] += 1
-                    continue
-                st[0] = sa  # preferred source, first source, or the one in use fell silent
-                if sel is not None:
-                    st[6] += 1
-            last[sa] = ts
+            sa = dv[2]
+            ts = dv[0]
+            if sa != st[0] and not self._switch(st, sa, ts):
+                continue
+            st[1][sa] = ts
             st[4] += 1
-            out.append(Measurement(ts, name, dv.value * factor, sa))
+            append(new(Measurement, (ts, name, dv[5] * factor, sa)))
         return out
+
+    @staticmethod
+    def _switch(st, sa, ts):
+        """Value from ``sa``, not the source in use: return True (and switch) to use it."""
+        sel = st[0]
+        if sa != st[2] and sel is not None and ts - st[1][sel] <= st[3]:
+            st[1][sa] = ts  # another source is in use and not silent: drop this value
+            st[5] += 1
+            return False
+        st[0] = sa  # the preferred source, the first source, or the one in use fell silent
+        if sel is not None:
+            st[6] += 1
+        return True
 
     def stats(self):
         """Return ``{name: {'source', 'emitted', 'dropped', 'switches'}}`` for used names."""
