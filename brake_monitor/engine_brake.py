@@ -24,6 +24,7 @@ of the 1,100-2,100 rows' coefficients evaluated at 2,200 rpm. ``as_published`` k
 printed row; ``omitted`` ends the fitted range at 2,100 rpm.
 """
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -82,28 +83,32 @@ class EngineBrakeForce(NamedTuple):
 
 def table6_rows(row_2200='extrapolated'):
     """
-    Return Table 6 as arrays ``(rpm, a, b)`` with the 2,200 rpm row treated as chosen.
+    Return Table 6 as read-only arrays ``(rpm, a, b)`` with the 2,200 rpm row treated as chosen.
 
     ``extrapolated``: the 2,200 row is replaced by the least-squares lines a(n), b(n) through
     the rows 1,100-2,100 evaluated at 2,200 rpm. ``as_published``: the printed row.
-    ``omitted``: the table ends at 2,100 rpm.
+    ``omitted``: the table ends at 2,100 rpm. Computed once per choice (cached).
     """
+    if row_2200 not in ROW_2200_CHOICES:
+        from brake_monitor.errors import ConfigError
+        raise ConfigError('engine_brake.table6_2200_row',
+                          f'{row_2200!r} is not one of {", ".join(ROW_2200_CHOICES)}')
+    return _table6_rows(row_2200)
+
+
+@functools.lru_cache(maxsize=None)
+def _table6_rows(row_2200):
     rpm = np.array(TABLE6_RPM)
     a = np.array(TABLE6_SLOPE)
     b = np.array(TABLE6_INTERCEPT)
-    if row_2200 == 'as_published':
-        return rpm, a, b
     if row_2200 == 'omitted':
-        return rpm[:-1], a[:-1], b[:-1]
-    if row_2200 == 'extrapolated':
-        a = a.copy()
-        b = b.copy()
+        rpm, a, b = rpm[:-1], a[:-1], b[:-1]
+    elif row_2200 == 'extrapolated':
         a[-1] = np.polyval(np.polyfit(rpm[:-1], a[:-1], 1), rpm[-1])
         b[-1] = np.polyval(np.polyfit(rpm[:-1], b[:-1], 1), rpm[-1])
-        return rpm, a, b
-    from brake_monitor.errors import ConfigError
-    raise ConfigError('engine_brake.table6_2200_row',
-                      f'{row_2200!r} is not one of {", ".join(ROW_2200_CHOICES)}')
+    for arr in (rpm, a, b):
+        arr.setflags(write=False)
+    return rpm, a, b
 
 
 def linear_400kw_torque_nm(engine_speed_rpm):
