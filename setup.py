@@ -3,6 +3,7 @@
 """ament_python package set-up for brake_monitor."""
 
 from glob import glob
+import os
 
 from setuptools import find_packages, setup
 
@@ -17,8 +18,11 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
-    ],
+        # bundled field-test bags: single files (.mcap, .db3, README.md) and bag folders
+        ('share/' + package_name + '/bags', [f for f in glob('bags/*') if os.path.isfile(f)]),
+    ] + [('share/' + package_name + '/' + d.rstrip('/'), glob(d + '*')) for d in glob('bags/*/')],
     install_requires=['setuptools'],
+    extras_require={'test': ['pytest']},  # colcon test runs pytest (ros2 pkg create)
     zip_safe=True,
     maintainer='brake_monitor developers',
     maintainer_email='brake-monitor@example.com',
