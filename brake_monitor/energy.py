@@ -238,7 +238,8 @@ def simulate_descent(config, profile, speed_mps, gear, dt_s=1.0, initial_speed_m
     led.engine_brake_j = float(np.sum(result.engine_brake_force_n * ds))
     led.traction_j = float(np.sum(result.traction_force_n * ds))
     led.service_brake_j = float(np.sum(f_sb * ds))
-    led.kinetic_change_j = 0.5 * m * (result.speed_end_mps[-1] ** 2 - result.speed_mps[0] ** 2)
+    led.kinetic_change_j = float(0.5 * m * (result.speed_end_mps[-1] ** 2
+                                            - result.speed_mps[0] ** 2))
     model = PaperDrumModel(config) if thermal_model is None else thermal_model
     start = ambient if initial_temp_c is None else initial_temp_c
     run_thermal(result, model, drums, start)

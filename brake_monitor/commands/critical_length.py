@@ -186,7 +186,7 @@ def plot(path, results):
         ax.set_zlabel('distance (m)')
         ax.set_title(title)
     ax_b.legend(loc='upper left', fontsize=8)
-    fig.colorbar(sc, ax=ax_b, shrink=0.6, label='distance (m)')
+    fig.colorbar(sc, ax=ax_b, shrink=0.6, pad=0.12, label='distance (m)')
     fig.suptitle('Truck downhill distance-speed-slope model on engine braking alone')
     try:
         fig.savefig(path, dpi=110)
