@@ -194,18 +194,19 @@ def test_truncated_bag(tmp_path, storage):
     assert '\n' not in str(err.value)
 
 
-def test_message_that_is_not_a_frame(tmp_path):
+def test_message_that_is_not_a_frame(tmp_path, storage):
     """A Frame-typed topic whose bytes are cut short names the frame number."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     bag = tmp_path / 'bag'
     good = encode_frame_cdr(sample_frames(1)[0])
-    with Writer(bag, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(bag, version=9, storage_plugin=plugin) as writer:
         conn = writer.add_connection('from_can_bus', FRAME_TYPE, typestore=typestore())
         writer.write(conn, 1, good)
         writer.write(conn, 2, good[:20])
-    reader = BagFrameReader(bag)
-    with pytest.raises(InputError, match='frame 2'):
-        list(reader)
+    for decoder in ('struct', 'rosbags'):
+        with pytest.raises(InputError, match='unreadable at frame 2'):
+            list(BagFrameReader(bag, decoder=decoder))
 
 
 def test_not_a_bag_directory(tmp_path):
@@ -221,3 +222,57 @@ def test_writer_refuses_to_overwrite(tmp_path):
         BagFrameWriter(bag)
     with pytest.raises(InputError, match='storage'):
         BagFrameWriter(tmp_path / 'other', storage='rosbag1')
+
+
+# --- MCAP written by the independent mcap_ros2 writer: chunk compression and order ----------
+
+def write_mcap_ros2(path, frames, compression, chunk_size, log_times=None):
+    """Write Frames with mcap_ros2 (not rosbags): its own CDR encoder and chunking."""
+    from mcap.writer import CompressionType
+    from mcap_ros2.writer import Writer
+    msgdef, _ = typestore().generate_msgdef(FRAME_TYPE, ros_version=2)
+    with open(path, 'wb') as f:
+        writer = Writer(f, chunk_size=chunk_size, compression=getattr(CompressionType,
+                                                                      compression))
+        schema = writer.register_msgdef(FRAME_TYPE, msgdef)
+        for i, frame in enumerate(frames):
+            ns = round(frame.timestamp * 1e9)
+            msg = {'header': {'stamp': {'sec': ns // 10**9, 'nanosec': ns % 10**9},
+                              'frame_id': 'can0'},
+                   'id': frame.arbitration_id, 'is_rtr': frame.is_remote,
+                   'is_extended': frame.is_extended, 'is_error': frame.is_error,
+                   'dlc': frame.dlc, 'data': list(frame.data.ljust(8, b'\0'))}
+            t = ns if log_times is None else log_times[i]
+            writer.write_message('from_can_bus', schema, msg, log_time=t, publish_time=t)
+        writer.finish()
+
+
+@pytest.mark.parametrize('compression', ['NONE', 'ZSTD', 'LZ4'])
+def test_mcap_from_mcap_ros2_writer(tmp_path, compression):
+    frames = [f._replace(channel='can0') for f in sample_frames(600)]
+    path = tmp_path / 'other_tool.mcap'
+    write_mcap_ros2(path, frames, compression, chunk_size=4000)  # many chunks
+    fast = list(BagFrameReader(path))
+    assert_same(fast, frames)
+    assert fast == list(BagFrameReader(path, decoder='rosbags'))
+
+
+def test_mcap_out_of_order_matches_rosbags_order(tmp_path):
+    """Overlapping chunks fall back to rosbags; disorder inside a chunk is sorted."""
+    from brake_monitor.sources.bag_storage import mcap_in_order
+    frames = [f._replace(channel='can0') for f in sample_frames(400)]
+    base = [round(f.timestamp * 1e9) for f in frames]
+    swapped = base[:]
+    for i in range(0, 398, 7):  # neighbours swapped: disorder inside chunks
+        swapped[i], swapped[i + 1] = swapped[i + 1], swapped[i]
+    late = base[:]
+    late[300] = base[10] + 1  # one message logged long after: chunks overlap
+    for name, log_times, chunk in (('inside', swapped, 10**6), ('overlap', late, 3000)):
+        path = tmp_path / f'{name}.mcap'
+        write_mcap_ros2(path, frames, 'NONE', chunk_size=chunk, log_times=log_times)
+        assert mcap_in_order(path) == (name == 'inside')
+        for mode in ('header', 'log'):
+            fast = list(BagFrameReader(path, timestamps=mode))
+            assert fast == list(BagFrameReader(path, timestamps=mode, decoder='rosbags'))
+        by_log = [f.timestamp for f in BagFrameReader(path, timestamps='log')]
+        assert by_log == sorted(by_log)

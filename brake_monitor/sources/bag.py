@@ -11,15 +11,19 @@ generic path stays available (``decoder='rosbags'``) as a cross-check.
 """
 
 from pathlib import Path
-import struct
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.sources import bag_storage
 from brake_monitor.sources.base import FrameWriter, one_line
+from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
+from brake_monitor.sources.frame_cdr import encode_frame_cdr
+
+__all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
+           'FRAME_MSG', 'FRAME_TYPE', 'is_bag_path', 'read_bag', 'typestore', 'write_bag']
 
 FRAME_TYPE = 'can_msgs/msg/Frame'
 DEFAULT_TOPIC = 'from_can_bus'
-DEFAULT_FRAME_ID = 'can'
 STORAGES = ('mcap', 'sqlite3')
 BAG_SUFFIXES = ('.mcap', '.db3')
 
@@ -55,59 +59,6 @@ def is_bag_path(path):
         return (path / 'metadata.yaml').exists() or any(
             p.suffix in BAG_SUFFIXES for p in path.iterdir())
     return path.suffix.lower() in BAG_SUFFIXES
-
-
-# ---------------------------------------------------------------------------------------------
-# CDR encoding of can_msgs/msg/Frame (XCDR1, little endian, 4-byte encapsulation header).
-# Layout after the header: int32 sec, uint32 nanosec, uint32 len(frame_id)+1, frame_id, NUL,
-# pad to 4, uint32 id, bool is_rtr, bool is_extended, bool is_error, uint8 dlc, uint8[8] data.
-# ---------------------------------------------------------------------------------------------
-
-_LE_HEAD = struct.Struct('<iII')
-_BE_HEAD = struct.Struct('>iII')
-_LE_BODY = struct.Struct('<I4B8s')
-_BE_BODY = struct.Struct('>I4B8s')
-_FRAME_IDS = {}  # frame_id bytes -> str, so each distinct frame_id is decoded once
-
-
-def encode_frame_cdr(frame, frame_id=DEFAULT_FRAME_ID):
-    """Return the CDR bytes of ``frame`` as a can_msgs/msg/Frame stamped with its timestamp."""
-    ns = int(round(frame.timestamp * 1e9))
-    sec, nsec = divmod(ns, 1_000_000_000)
-    fid = frame_id.encode() + b'\0'
-    head = b'\x00\x01\x00\x00' + _LE_HEAD.pack(sec, nsec, len(fid)) + fid
-    head += b'\0' * (-(len(head) - 4) & 3)
-    data = bytes(frame.data[:8])
-    dlc = frame.dlc if frame.dlc is not None else len(data)
-    return head + _LE_BODY.pack(frame.arbitration_id & 0xFFFFFFFF, bool(frame.is_remote),
-                                bool(frame.is_extended), bool(frame.is_error), dlc & 0xFF,
-                                data.ljust(8, b'\0'))
-
-
-def decode_frame_cdr(raw, log_time_ns=0):
-    """
-    Return the CanFrame held in the CDR bytes ``raw`` of one can_msgs/msg/Frame.
-
-    The timestamp is the header stamp (receive time); a zero stamp falls back to the bag log
-    time ``log_time_ns``. Raises ValueError/struct.error on bytes too short for a Frame.
-    """
-    if raw[1] & 1:
-        head, body = _LE_HEAD, _LE_BODY
-    else:
-        head, body = _BE_HEAD, _BE_BODY
-    sec, nsec, slen = head.unpack_from(raw, 4)
-    off = 16 + slen
-    off += -(off - 4) & 3
-    cid, rtr, ext, err, dlc, data = body.unpack_from(raw, off)
-    fid = raw[16:15 + slen]
-    channel = _FRAME_IDS.get(fid)
-    if channel is None:
-        channel = _FRAME_IDS.setdefault(bytes(fid), bytes(fid).decode('utf-8', 'replace'))
-    stamp = (sec * 1_000_000_000 + nsec) / 1e9 if (sec or nsec) else log_time_ns / 1e9
-    if rtr:
-        return CanFrame(stamp, cid, ext != 0, b'', dlc, err != 0, True, channel)
-    return CanFrame(stamp, cid, ext != 0, data[:dlc] if dlc < 8 else data, dlc,
-                    err != 0, False, channel)
 
 
 def _from_message(msg, log_time_ns):
@@ -196,28 +147,35 @@ class BagFrameReader:
             except Exception:  # closing a broken bag must not mask the real error
                 pass
 
-    def _frames(self, reader, conns):
+    def _messages(self, reader, conns):
+        """Return an iterator of CanFrames: the direct storage path, else rosbags'."""
         use_log = self.timestamps == 'log'
-        n = 0
-        messages = reader.messages(connections=conns)
-        if self.decoder == 'rosbags':
+        if self.decoder == 'struct':
+            found = bag_storage.storage_files(self.path)
+            if found is not None:
+                storage, files = found
+                if storage == 'sqlite3':
+                    return bag_storage.frames_from_rows(
+                        bag_storage.sqlite_rows(files, self.topic), use_log)
+                if storage == 'mcap' and all(bag_storage.mcap_in_order(f) for f in files):
+                    return bag_storage.mcap_frames(files, self.topic, use_log)
+            convert = decode_frame_cdr
+        else:
             store = typestore()
 
             def convert(raw, t):
                 return _from_message(store.deserialize_cdr(raw, FRAME_TYPE), t)
-        else:
-            convert = decode_frame_cdr
+        messages = reader.messages(connections=conns)
+        if use_log:
+            return (convert(raw, t)._replace(timestamp=t / 1e9) for _, t, raw in messages)
+        return (convert(raw, t) for _, t, raw in messages)
+
+    def _frames(self, reader, conns):
+        n = 0
         try:
-            if use_log:
-                for _, t, raw in messages:
-                    frame = convert(raw, t)
-                    n += 1
-                    yield frame._replace(timestamp=t / 1e9)
-            else:
-                for _, t, raw in messages:
-                    frame = convert(raw, t)
-                    n += 1
-                    yield frame
+            for frame in self._messages(reader, conns):
+                n += 1
+                yield frame
         except InputError:
             raise
         except GeneratorExit:
