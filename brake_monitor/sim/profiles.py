@@ -117,6 +117,7 @@ class RoadProfile:
 
 
 def _segment_lengths(rng, total_m, lo_m, hi_m):
+    """Return segment lengths in ``[lo_m, hi_m]`` summing to ``total_m``."""
     lengths = []
     remaining = total_m
     while remaining > hi_m:
@@ -130,34 +131,59 @@ def _segment_lengths(rng, total_m, lo_m, hi_m):
     return np.array(lengths)
 
 
-def synthetic_profile(name, length_m, drop_m, start_elevation_m, grade_spread, seed,
-                      segment_m=(300.0, 1200.0), k_value_m=6000.0, step_m=10.0, **info):
-    """
-    Return a seeded descent of ``length_m`` losing exactly ``drop_m``.
+@dataclass(frozen=True)
+class Block:
+    """One stretch of a synthetic profile: length, exact drop, grade spread, segment lengths."""
 
-    Piecewise constant design grades ``mean +- grade_spread`` (uniform, re-centred so the
-    height difference is exact) on segments of ``segment_m`` length, joined by parabolic
-    vertical curves of length ``k_value_m * |grade change|`` (the K value of JTG D20; at most
-    40 % of either adjacent segment). The curves are symmetric about their intersection
-    points, so they leave the total drop unchanged. Sampled every ``step_m``.
-    """
-    rng = np.random.default_rng([int(seed), zlib.crc32(name.encode())])
-    lengths = _segment_lengths(rng, length_m, *segment_m)
-    mean = -drop_m / length_m
-    dev = rng.uniform(-grade_spread, grade_spread, len(lengths))
+    name: str
+    length_m: float
+    drop_m: float
+    grade_spread: float
+    segment_m: tuple = (300.0, 1200.0)
+
+
+def _block_grades(block, seed):
+    """Return (segment lengths, grades) of one block: mean +- spread, exact drop."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(block.name.encode())])
+    lengths = _segment_lengths(rng, block.length_m, *block.segment_m)
+    mean = -block.drop_m / block.length_m
+    spread = block.grade_spread
+    dev = rng.uniform(-spread, spread, len(lengths))
     for _ in range(100):  # re-centre, keep inside the band; converges in a few passes
-        dev -= np.dot(dev, lengths) / length_m
-        if np.all(np.abs(dev) <= grade_spread):
+        dev -= np.dot(dev, lengths) / block.length_m
+        if np.all(np.abs(dev) <= spread):
             break
-        dev = np.clip(dev, -grade_spread, grade_spread)
+        dev = np.clip(dev, -spread, spread)
     grades = mean + dev
-    grades += (mean * length_m - np.dot(grades, lengths)) / length_m  # exact drop
+    grades += (mean * block.length_m - np.dot(grades, lengths)) / block.length_m  # exact drop
+    return lengths, grades
+
+
+def synthetic_profile(name, blocks, start_elevation_m, seed, k_value_m=6000.0, step_m=10.0,
+                      **info):
+    """
+    Return a seeded profile made of ``blocks`` (:class:`Block`), each losing exactly its drop.
+
+    Each block has piecewise constant design grades ``mean +- grade_spread`` (uniform,
+    re-centred so its height difference is exact) on segments of ``segment_m`` length; all
+    segments are joined by parabolic vertical curves of length ``k_value_m * |grade change|``
+    (the K value of JTG D20; at most 40 % of either adjacent segment). The curves are
+    symmetric about their intersection points, so they leave every block's drop unchanged.
+    Sampled every ``step_m``. A block's grades depend only on the seed and its name.
+    """
+    parts = [_block_grades(b, seed) for b in blocks]
+    lengths = np.concatenate([p[0] for p in parts])
+    grades = np.concatenate([p[1] for p in parts])
+    length_m = float(sum(b.length_m for b in blocks))
     pvi_x = np.concatenate(([0.0], np.cumsum(lengths)))
-    pvi_x[-1] = length_m
     pvi_z = start_elevation_m + np.concatenate(([0.0], np.cumsum(grades * lengths)))
-    pvi_z[-1] = start_elevation_m - drop_m
+    # Block ends exactly where the blocks say (no rounding drift).
+    ends_x = np.cumsum([b.length_m for b in blocks])
+    ends_z = start_elevation_m - np.cumsum([b.drop_m for b in blocks])
+    ends_i = np.cumsum([len(p[0]) for p in parts])
+    pvi_x[ends_i], pvi_z[ends_i] = ends_x, ends_z
     n = int(math.ceil(length_m / step_m))
-    x = np.linspace(0.0, length_m, n + 1)
+    x = np.unique(np.concatenate((np.linspace(0.0, length_m, n + 1), ends_x)))
     z = np.interp(x, pvi_x, pvi_z)
     for k in range(1, len(lengths)):
         dg = grades[k] - grades[k - 1]
@@ -173,9 +199,20 @@ def synthetic_profile(name, length_m, drop_m, start_elevation_m, grade_spread, s
     return RoadProfile(name, x, z, source=f'built-in (seed {seed})', segments=segments, **info)
 
 
+#: Paper Table 1 blocks (chosen spreads: +-2 % around the mean on the test sections; the
+#: stretch between them, 11.148 km of gentler road, +-1.5 % around -1.1 %).
+SECTION1 = Block('g4218_section1', SECTION1_LENGTH_M, SECTION1_DROP_M, 0.02)
+SECTION2 = Block('g4218_section2', SECTION2_LENGTH_M, SECTION2_DROP_M, 0.02)
+SECTION1_START_ELEVATION_M = 1480.0  # chosen; G4218 climbs ~1,800 m from Ya'an to Kangding
+SECTION2_START_ELEVATION_M = 920.0   # chosen
+CONNECTOR = Block('g4218_between', TABLE1_SECTION_SPACING_M,
+                  SECTION1_START_ELEVATION_M - SECTION1_DROP_M - SECTION2_START_ELEVATION_M,
+                  0.015)
+
+
 def _g4218_section1(seed):
     return synthetic_profile(
-        'g4218_section1', SECTION1_LENGTH_M, SECTION1_DROP_M, 1480.0, 0.02, seed,
+        'g4218_section1', (SECTION1,), SECTION1_START_ELEVATION_M, seed,
         description='G4218 Ya\'an-Kangding, test section 1 (paper Table 1): ZK81+930 to '
                     'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
         default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
@@ -184,17 +221,26 @@ def _g4218_section1(seed):
 
 def _g4218_section2(seed):
     return synthetic_profile(
-        'g4218_section2', SECTION2_LENGTH_M, SECTION2_DROP_M, 920.0, 0.02, seed,
+        'g4218_section2', (SECTION2,), SECTION2_START_ELEVATION_M, seed,
         description='G4218 Ya\'an-Kangding, test section 2 (paper Table 1): ZK52+510 to '
                     'ZK33+545, 18.965 km, 384.01 m drop (mean -2.025 %)',
         default_speed_kmh=60.0, start_lat_deg=29.9900, start_lon_deg=102.6500,
         start_bearing_deg=80.0)
 
 
+def _g4218(seed):
+    return synthetic_profile(
+        'g4218', (SECTION1, CONNECTOR, SECTION2), SECTION1_START_ELEVATION_M, seed,
+        description='G4218 Ya\'an-Kangding, both test sections of paper Table 1 and the '
+                    '11.148 km between them: 48.343 km, 943 m drop',
+        default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
+        start_bearing_deg=95.0)
+
+
 def _steep_short(seed):
     return synthetic_profile(
-        'steep_short', 4000.0, 280.0, 850.0, 0.01, seed, segment_m=(400.0, 900.0),
-        k_value_m=3000.0,
+        'steep_short', (Block('steep_short', 4000.0, 280.0, 0.01, (400.0, 900.0)),), 850.0,
+        seed, k_value_m=3000.0,
         description='Short steep descent: 4.0 km at 6-8 % (mean -7.0 %, 280 m drop)',
         default_speed_kmh=40.0, start_lat_deg=30.0500, start_lon_deg=102.9000,
         start_bearing_deg=120.0)
@@ -204,6 +250,7 @@ def _steep_short(seed):
 BUILTIN_PROFILES = {
     'g4218_section1': _g4218_section1,
     'g4218_section2': _g4218_section2,
+    'g4218': _g4218,
     'steep_short': _steep_short,
 }
 

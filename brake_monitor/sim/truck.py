@@ -288,7 +288,8 @@ class SimResult:
     ``throttle``, ``engine_brake_on``, ``brake_demand_kpa``, ``brake_pressure_kpa``,
     ``service_brake_force_n``, ``engine_brake_force_n``, ``retarder_force_n``,
     ``retarder_torque_nm``, ``drive_force_n``, ``grade_force_n``, ``rolling_force_n``,
-    ``air_force_n``, ``ambient_c``, ``pressure_kpa``; ``drum_temp_c`` and ``drum_heat_w``
+    ``air_force_n``, ``ambient_c``, ``pressure_kpa``, ``engine_brake_available_nm``;
+    ``drum_temp_c`` and ``drum_heat_w``
     are N x drums. ``energy`` holds the cumulative ledger in J (see :func:`simulate`).
     """
 
@@ -350,7 +351,7 @@ _SCALARS = ('time_s', 'distance_m', 'chainage_m', 'elevation_m', 'grade', 'speed
             'engine_brake_on', 'brake_demand_kpa', 'brake_pressure_kpa',
             'service_brake_force_n', 'engine_brake_force_n', 'retarder_force_n',
             'retarder_torque_nm', 'drive_force_n', 'grade_force_n', 'rolling_force_n',
-            'air_force_n', 'ambient_c', 'pressure_kpa')
+            'air_force_n', 'ambient_c', 'pressure_kpa', 'engine_brake_available_nm')
 
 
 def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=None, seed=1,
@@ -435,18 +436,19 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
         if shifting:
             frac = 1.0 - (shift_end - t) / driver_settings.shift_time_s
             rpm = shift_from_rpm + (tr.engine_speed_rpm(v, selected) - shift_from_rpm) * frac
-            t_drive = t_eb = 0.0
+            t_drive = t_eb = t_avail = 0.0
             f_drive = f_eb = 0.0
             engaged = 0
         else:
             rpm = tr.engine_speed_rpm(v, gear)
             engaged = gear
+            t_avail = tr.engine_brake_torque_nm(rpm)
             if ctl.throttle > 0.0:
                 t_drive = ctl.throttle * tr.max_engine_torque_nm(rpm)
                 t_eb = 0.0
             else:
                 t_drive = 0.0
-                t_eb = tr.engine_brake_torque_nm(rpm) if ctl.engine_brake else 0.0
+                t_eb = t_avail if ctl.engine_brake else 0.0
             wf = tr.wheel_factor(gear)
             f_drive, f_eb = t_drive * wf, t_eb * wf
         f_ret = min(ctl.retarder_demand_n, tr.retarder_force_max_n(v))
@@ -478,7 +480,7 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
                      1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
                      1.0 if (ctl.engine_brake and not shifting) else 0.0,
                      ctl.brake_demand_kpa, p, f_sb, f_eb, f_ret, t_ret, f_drive, f_g, f_roll,
-                     f_air, amb, pres))
+                     f_air, amb, pres, t_avail))
 
         ledger['potential'] -= f_g * ds
         ledger['drive'] += f_drive * ds
