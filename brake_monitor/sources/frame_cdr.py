@@ -16,11 +16,10 @@ from brake_monitor.can_frame import CanFrame
 
 DEFAULT_FRAME_ID = 'can'
 
-_LE_HEAD = struct.Struct('<iII')
-_LE_BODY = struct.Struct('<I4B8s')
 LE_U32 = struct.Struct('<I')
 BE_U32 = struct.Struct('>I')
 _FRAME_IDS = {}  # frame_id bytes (with NUL) -> str: each distinct frame_id is decoded once
+_PACKERS = {}  # frame_id -> (Struct, frame_id bytes) for encoding
 _LAYOUTS = {}  # (little endian, len(frame_id) + 1) -> Struct of the message after its header
 new_frame = tuple.__new__  # CanFrame without its Python-level __new__ (hot path)
 
@@ -71,15 +70,22 @@ def decode_frame_cdr(raw, log_time_ns=0):
     return frame_from_fields(layout(little, slen).unpack_from(raw, 4), log_time_ns)
 
 
+def _packer(frame_id):
+    """Return (Struct, frame_id bytes with NUL) packing a whole Frame message (cached)."""
+    found = _PACKERS.get(frame_id)
+    if found is None:
+        fid = frame_id.encode() + b'\0'
+        found = (struct.Struct(f'<4siII{len(fid)}s{-(12 + len(fid)) & 3}xI4B8s'), fid)
+        _PACKERS[frame_id] = found
+    return found
+
+
 def encode_frame_cdr(frame, frame_id=DEFAULT_FRAME_ID):
     """Return the CDR bytes of ``frame`` as a can_msgs/msg/Frame stamped with its timestamp."""
-    ns = int(round(frame.timestamp * 1e9))
-    sec, nsec = divmod(ns, 1_000_000_000)
-    fid = frame_id.encode() + b'\0'
-    head = b'\x00\x01\x00\x00' + _LE_HEAD.pack(sec, nsec, len(fid)) + fid
-    head += b'\0' * (-(len(head) - 4) & 3)
-    data = bytes(frame.data[:8])
+    packer, fid = _packer(frame_id)
+    sec, nsec = divmod(round(frame.timestamp * 1e9), 1_000_000_000)
+    data = frame.data
     dlc = frame.dlc if frame.dlc is not None else len(data)
-    return head + _LE_BODY.pack(frame.arbitration_id & 0xFFFFFFFF, bool(frame.is_remote),
-                                bool(frame.is_extended), bool(frame.is_error), dlc & 0xFF,
-                                data.ljust(8, b'\0'))
+    return packer.pack(b'\x00\x01\x00\x00', sec, nsec, len(fid), fid,
+                       frame.arbitration_id & 0xFFFFFFFF, frame.is_remote, frame.is_extended,
+                       frame.is_error, dlc & 0xFF, bytes(data[:8]))
