@@ -29,10 +29,12 @@ class BamReassembler:
     Per-source-address BAM sessions; feed TP.CM and TP.DT frames, get whole messages back.
 
     ``stats`` counts: announcements, completed, timeouts, sequence_errors, replaced (a new
-    announcement before the previous message was complete), aborts (connection abort seen),
-    incomplete (sessions still open at :meth:`finish`), orphan_packets (TP.DT without a
-    session), invalid_announcements, connection_mode (RTS/CTS traffic, not reassembled),
-    malformed (TP frames shorter than 8 bytes).
+    announcement before the previous message was complete), aborts (a connection abort from
+    the sender for the PGN in transfer), incomplete (sessions still open at :meth:`finish`),
+    orphan_packets (TP.DT without a session), invalid_announcements, connection_mode (RTS/CTS
+    traffic, not reassembled), malformed (TP frames shorter than 8 bytes). Every announced
+    session ends exactly once: announcements = completed + timeouts + sequence_errors +
+    replaced + aborts + incomplete + open sessions.
     """
 
     def __init__(self, timeout_s=T1_S):
@@ -62,10 +64,12 @@ class BamReassembler:
             st['announcements'] += 1
             self._sessions[source_address] = [pgn, size, packets, 1, bytearray(), timestamp]
         elif control == ABORT:
-            st['aborts'] += 1
             s = self._sessions.get(source_address)
             if s is not None and s[0] == data[5] | (data[6] << 8) | (data[7] << 16):
                 del self._sessions[source_address]
+                st['aborts'] += 1
+            else:
+                st['connection_mode'] += 1
         else:
             st['connection_mode'] += 1
 

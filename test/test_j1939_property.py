@@ -1,0 +1,121 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Property-based tests (hypothesis) of the J1939 decoder and BAM reassembly.
+
+No frame content makes the decoder raise or emit a value outside its SPN's range; BAM
+reassembly survives loss, reordering and duplication.
+"""
+
+import math
+
+from hypothesis import given, HealthCheck, settings, strategies as st
+
+from brake_monitor.can_frame import CanFrame
+from brake_monitor.j1939.decoder import J1939Decoder
+from brake_monitor.j1939.encoder import J1939Encoder
+from brake_monitor.j1939.signals import make_id, PgnDef, Signal, STANDARD_PGNS, SignalTable
+
+# A configured proprietary group with the code families the standard table lacks.
+PROP = PgnDef(0xFF42, 'PROP', 'test', 6, 1.0, 8, (
+    Signal(None, 'drum_temperature_c.signed', 0, 12, 0.25, 0.0, -300.0, 500.0, 'degC',
+           'SIGNED'),
+    Signal(None, 'drum_temperature_c.raw', 12, 20, 0.01, -10.0, -10.0, 1000.0, 'degC', 'NONE'),
+    Signal(None, 'drum_temperature_c.j1939', 32, 16, 0.03125, -273.0, -273.0, 1734.96875,
+           'degC', 'B'),
+    Signal(None, 'drum_temperature_c.full', 48, 16, 1.0, 0.0, 0.0, 65535.0, 'degC', 'NONE'),
+), source_address=0x80)
+TABLE = SignalTable(STANDARD_PGNS, (PROP,))
+SIGNALS = {(d.pgn, s.key): s for d in TABLE.definitions() for s in d.signals}
+PGNS = [d.pgn for d in TABLE.definitions()] + [0xEC00, 0xEB00, 0xEA00, 0xFEEE]
+
+known_id = st.builds(lambda pgn, sa, prio, da: make_id(pgn, sa, prio, da),
+                     st.sampled_from(PGNS), st.sampled_from([0x00, 0x80, 0x0B, 0x21]) |
+                     st.integers(0, 255), st.integers(0, 7), st.integers(0, 255))
+any_id = known_id | st.integers(0, (1 << 29) - 1) | st.integers(0, (1 << 64))
+frame = st.builds(CanFrame, st.floats(0, 1e9, allow_nan=False), any_id,
+                  st.booleans() | st.just(True),
+                  st.binary(min_size=0, max_size=8) | st.binary(min_size=9, max_size=64),
+                  st.integers(0, 64), st.booleans() | st.just(False),
+                  st.booleans() | st.just(False))
+
+
+def _check(values):
+    for v in values:
+        s = SIGNALS[(v.pgn, v.spn if v.spn is not None else v.name)]
+        assert math.isfinite(v.value) and s.minimum <= v.value <= s.maximum, (v, s)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(frame, max_size=40))
+def test_random_frames_never_raise_never_out_of_range(frames):
+    one = J1939Decoder(TABLE)
+    values = one.decode_all(frames)
+    _check(values)
+    many = J1939Decoder(TABLE)
+    assert many.decode_batch(frames).to_values() == values  # same rules in the batch path
+    assert many.stats == one.stats
+    st_ = one.stats
+    assert st_.frames == len(frames)
+
+
+def _bam_frames(encoder, pgn, sa, payload_values, t0):
+    return encoder.encode(pgn, payload_values, sa, timestamp=t0, packet_interval_s=0.05)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_bam_loss_reordering_duplication(data):
+    enc = J1939Encoder(TABLE)
+    sessions = []
+    for sa in data.draw(st.lists(st.sampled_from([0x00, 0x0F, 0x10, 0x29]), min_size=1,
+                                 max_size=3, unique=True)):
+        pgn = data.draw(st.sampled_from([65249, 65251]))
+        key = 556 if pgn == 65249 else 544
+        value = float(data.draw(st.integers(0, 64255)))
+        frames = _bam_frames(enc, pgn, sa, {key: value}, data.draw(st.floats(0, 2)))
+        sessions.append((sa, key, value, frames))
+    stream = [f for _, _, _, fr in sessions for f in fr]
+    ops = data.draw(st.lists(st.tuples(st.sampled_from(['drop', 'swap', 'dup', 'late']),
+                                       st.integers(0, 10 ** 6)), max_size=6))
+    for op, k in ops:
+        if not stream:
+            break
+        i = k % len(stream)
+        if op == 'drop':
+            del stream[i]
+        elif op == 'swap' and len(stream) > 1:
+            j = (i + 1) % len(stream)
+            stream[i], stream[j] = stream[j], stream[i]
+        elif op == 'dup':
+            stream.insert(i, stream[i])
+        elif op == 'late':  # a gap longer than T1 (750 ms)
+            stream[i:] = [f._replace(timestamp=f.timestamp + 1.0) for f in stream[i:]]
+    dec = J1939Decoder(TABLE)
+    values = dec.decode_all(stream)
+    _check(values)
+    sent = {(sa, key): value for sa, key, value, _ in sessions}
+    for v in values:  # whatever completes carries exactly what was sent
+        assert sent[(v.source_address, v.spn)] == v.value
+    if not ops:
+        assert len(values) == len(sessions)
+    dec.finish()
+    tp = dec.stats.transport
+    assert tp['announcements'] == (tp['completed'] + tp['timeouts'] + tp['sequence_errors'] +
+                                   tp['replaced'] + tp['aborts'] + tp['incomplete'] +
+                                   tp['open_sessions'])
+    assert tp['completed'] == len(values)  # one value per completed message
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 3), st.binary(min_size=8, max_size=8), st.lists(
+    st.binary(min_size=0, max_size=8), max_size=20))
+def test_random_tp_traffic_never_raises(sa, cm, dts):
+    cm_frame = CanFrame(0.0, make_id(0xEC00, sa, 7, 0xFF), True, bytes([32]) + cm[1:], 8)
+    frames = [cm_frame] + [CanFrame(0.01 * (i + 1), make_id(0xEB00, sa, 7, 0xFF), True, d,
+                                    len(d)) for i, d in enumerate(dts)]
+    dec = J1939Decoder(TABLE)
+    _check(dec.decode_all(frames))
+    many = J1939Decoder(TABLE)
+    many.decode_batch(frames)
+    assert many.stats == dec.stats
