@@ -181,3 +181,131 @@ class Recorder:
         self.executor.shutdown()
         self.node.destroy_node()
         self.rclpy.try_shutdown(context=self.context)
+
+
+# -- live buses: a sender process and the checks of what can_ingest publishes ----------------
+
+def send_scenario(interface, channel, speedup=3.0):
+    """
+    Send the scenario on a python-can bus, paced (``speedup`` x real time).
+
+    Return ``[(wall time just before the send, frame index)]``. Used in a process of its own.
+    """
+    import can
+    frames = scenario_frames()
+    sent = []
+    with can.Bus(interface=interface, channel=channel) as bus:
+        start = time.time()
+        for i, f in enumerate(frames):
+            due = start + (f.timestamp - frames[0].timestamp) / speedup
+            wait = due - time.time()
+            if wait > 0:
+                time.sleep(wait)
+            # python-can: an error frame's arbitration_id is the error class, without the
+            # CAN_ERR_FLAG that candump writes
+            ident = f.arbitration_id & 0x1FFFFFFF
+            before = time.time()
+            bus.send(can.Message(arbitration_id=ident, is_extended_id=f.is_extended,
+                                 data=f.data, dlc=f.dlc, is_error_frame=f.is_error))
+            sent.append((before, i))
+    return sent
+
+
+def sender_command(interface, channel, speedup=3.0):
+    """Return the command line of a sender process (prints its send log as JSON)."""
+    code = ('import json, sys; sys.path.insert(0, %r); import can_ingest_helpers as h; '
+            'print(json.dumps(h.send_scenario(%r, %r, %r)))'
+            % (str(Path(__file__).parent), interface, channel, speedup))
+    return [sys.executable, '-c', code]
+
+
+def run_live(interface, channel, speedup=3.0, timeout_s=60.0):
+    """
+    Run can_ingest on a live bus fed by a sender process; record what comes out.
+
+    Returns a dict: ``messages`` (recorder), ``sent`` (send log), ``frames`` (scenario),
+    ``bus_frames`` (frames a separate listener saw on the bus: the sender's and any the node
+    might have sent), ``node_rc`` and ``node_output``.
+    """
+    import json
+    import can
+    rec = Recorder()
+    node = start_node('-p', 'source.type:=live', '-p', f'source.interface:={interface}',
+                      '-p', f'source.channel:={channel}', '-p', 'diagnostics.period_s:=0.2')
+    listener = can.Bus(interface=interface, channel=channel)
+    bus_frames = []
+    try:
+        def connected():
+            for arr in rec.messages.get('/diagnostics', []):
+                for st in arr.status:
+                    if st.name == 'can_ingest: source' and \
+                            {kv.key: kv.value for kv in st.values}.get('connected') == 'true':
+                        return rec.publishers_matched(rec.topics)
+            return False
+        assert rec.spin_for(timeout_s, until=connected), 'can_ingest did not connect'
+        sender = subprocess.Popen(sender_command(interface, channel, speedup),
+                                  stdout=subprocess.PIPE, text=True)
+        end = time.monotonic() + timeout_s
+        while sender.poll() is None and time.monotonic() < end:
+            rec.spin_for(0.05)
+            msg = listener.recv(0)
+            while msg is not None:
+                bus_frames.append(msg)
+                msg = listener.recv(0)
+        sent = json.loads(sender.communicate(timeout=10)[0])
+        rec.spin_for(1.0)  # in flight, and a few more diagnostics
+        msg = listener.recv(0.2)
+        while msg is not None:
+            bus_frames.append(msg)
+            msg = listener.recv(0.2)
+    finally:
+        listener.shutdown()
+        if node.poll() is None:
+            node.send_signal(__import__('signal').SIGINT)
+        try:
+            out = node.communicate(timeout=15)[0]
+        except subprocess.TimeoutExpired:
+            node.kill()
+            out = node.communicate()[0]
+        rec.close()
+    return {'messages': rec.messages, 'sent': sent, 'frames': scenario_frames(),
+            'bus_frames': bus_frames, 'node_rc': node.returncode, 'node_output': out}
+
+
+def check_live_run(run):
+    """Assert what a live run must show (shared by the udp_multicast and vcan tests)."""
+    import pytest
+    from brake_monitor.nodes.conversions import from_stamp
+    from brake_monitor.nodes.diagnostics import status_values
+    frames, sent, messages = run['frames'], run['sent'], run['messages']
+    assert run['node_rc'] == 0, run['node_output']  # clean shutdown on SIGINT
+    # the node never transmits: the listener saw exactly the sender's frames
+    assert len(run['bus_frames']) == len(frames)
+    # wheel speeds in order, in m/s (SPN 84), stamped with kernel receive times
+    send_time = {i: t for t, i in sent}
+    ccvs = [i for i, f in enumerate(frames) if (f.arbitration_id >> 8) & 0x3FFFF == 0xFEF1]
+    vel = messages['vehicle/velocity']
+    assert len(vel) == len(ccvs)
+    for k, (msg, i) in enumerate(zip(vel, ccvs)):
+        assert msg.twist.linear.x == pytest.approx(wheel_speed_kmh(k) / 3.6, abs=1 / 256 / 3.6)
+        stamp = from_stamp(msg.header.stamp)
+        assert 0.0 <= stamp - send_time[i] < 0.05, (stamp, send_time[i])  # just after sending
+    exp = expected_si()
+    engine = [m for m in messages['vehicle/engine'] if m.velocity[0] == m.velocity[0]]
+    assert engine[-1].velocity[0] == pytest.approx(exp['engine_speed_rad_s'], abs=0.02)
+    assert engine[-1].effort[0] == pytest.approx(exp['engine_torque_nm'])  # EC1 via BAM
+    for name, value in zip(('steer', 'drive', 'trailer'), INPUT['drum_c']):
+        assert messages[f'vehicle/drum_temperature/{name}'][-1].temperature == value
+    fix = messages['vehicle/fix'][-1]
+    assert fix.latitude == pytest.approx(INPUT['latitude_deg'], abs=1e-7)
+    # diagnostics: the live source with its counters; the bus state from python-can
+    last = {s.name: s for s in messages['/diagnostics'][-1].status}
+    values = status_values(last['can_ingest: source'])
+    assert int(values['frames']) == len(frames)
+    assert int(values['error_frames']) == 1
+    assert int(values['malformed_frames']) >= 1
+    assert values['bus_state'] == 'active'
+    ages = [float(status_values(a.status[0])['last_frame_age_s'])
+            for a in messages['/diagnostics'] if a.status[0].name == 'can_ingest: source'
+            and status_values(a.status[0])['last_frame_age_s'] != 'nan']
+    assert ages and min(ages) < 0.5  # age on the node's (wall) clock
