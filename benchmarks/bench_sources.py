@@ -20,11 +20,11 @@ Usage: ``python benchmarks/bench_sources.py [--frames 360000] [--repeat 3] [--bu
 """
 
 import argparse
+from pathlib import Path
 import platform
 import random
 import tempfile
 import time
-from pathlib import Path
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.sources.bag import BagFrameReader, write_bag

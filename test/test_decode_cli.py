@@ -157,6 +157,30 @@ def test_console_log_with_damaged_line(tmp_path, capsys):
     assert status == 1 and 'capture.log:6: malformed' in err
 
 
+def test_proprietary_drum_temperatures_from_configuration(tmp_path, capsys):
+    """The drum-temperature PGN of config/j1939.yaml decodes by name; --params can drop it."""
+    from brake_monitor.j1939.config import load_j1939_config
+    table = load_j1939_config(()).table()
+    frames = []
+    for i in range(20):
+        frames += encode(0xFF10, {'drum_temperature_c.drive': 100.0 + i,
+                                  'drum_temperature_c.steer': None},
+                         source_address=0x80, timestamp=1_700_000_000.0 + i, table=table)
+    bag = tmp_path / 'drums'
+    write_bag(bag, frames, storage='sqlite3')
+    _, out, _ = decode([bag, '--csv', '-'], capsys)
+    rows = rows_of(out)
+    drive = [r for r in rows if r['name'] == 'drum_temperature_c.drive']
+    assert [float(r['value']) for r in drive] == [100.0 + i for i in range(20)]
+    assert {r['spn'] for r in drive} == {''} and {r['pgn'] for r in drive} == {'65296'}
+    assert not [r for r in rows if r['name'] == 'drum_temperature_c.steer']  # not available
+    off = tmp_path / 'off.yaml'
+    off.write_text('can_ingest:\n  ros__parameters:\n    j1939:\n'
+                   '      proprietary:\n        enabled: false\n')
+    _, out, _ = decode([bag, '--params', off, '--csv', '-'], capsys)
+    assert rows_of(out) == []
+
+
 # --- bad input: exit 1, one line on stderr, no traceback -------------------------------------
 
 def bad_inputs(tmp_path):

@@ -31,17 +31,16 @@ def add_arguments(parser):
     parser.add_argument('--topic', default='from_can_bus',
                         help='can_msgs/msg/Frame topic in a bag (default: from_can_bus)')
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
-                        help='ROS parameter file with can_ingest j1939.* settings '
-                             '(proprietary PGNs); repeatable')
+                        help='ROS parameter file with can_ingest j1939.* settings (proprietary '
+                             'PGNs) over the package defaults; repeatable')
     parser.add_argument('--strict', action='store_true',
                         help='a malformed log line is fatal (default: counted and skipped)')
 
 
 def _decoder(param_files):
-    from brake_monitor.j1939.decoder import J1939Decoder
-    if not param_files:
-        return J1939Decoder()
+    """Return the decoder of the package's j1939 settings plus ``param_files`` (as can_ingest)."""
     from brake_monitor.j1939.config import load_j1939_config
+    from brake_monitor.j1939.decoder import J1939Decoder
     cfg = load_j1939_config(param_files)
     return J1939Decoder(cfg.table(), bam_timeout_s=cfg.bam_timeout_s)
 

@@ -228,7 +228,7 @@ class LogFrameReader:
             raise InputError(f"{self.path}: unknown log format '{fmt}' "
                              f"(known: {', '.join(FORMATS)})")
         if console_time not in ('auto', 'absolute', 'delta'):
-            raise InputError(f"{self.path}: console_time must be auto, absolute or delta, "
+            raise InputError(f'{self.path}: console_time must be auto, absolute or delta, '
                              f'not {console_time!r}')
         self.format = fmt or detect_format(self.path)
         self.strict = strict
