@@ -362,6 +362,9 @@ _ESTIMATOR = _specs(
 
 _ADV = 'advisor'
 _ADVISOR = _specs(
+    ParamSpec('thermal_model', 'string',
+              'Thermal model of the predictions (as the estimator\'s drum.thermal_model).',
+              choices=('paper', 'gsrs'), node=_ADV),
     ParamSpec('horizon_s', 'double',
               'Predicted drum temperature this far ahead at the current grade and speed (s).',
               1.0, 7200.0, node=_ADV),

@@ -1,6 +1,7 @@
 # advisor: drum temperature ahead, safe distance before fade, recommended gear.
 advisor:
   ros__parameters:
+    thermal_model: "paper"          # as the estimator's drum.thermal_model
     horizon_s: 300.0                # predicted drum temperature 5 min ahead
     max_distance_m: 100000.0        # a safe distance beyond 100 km is reported as unlimited
     min_speed_mps: 2.0

@@ -1,0 +1,284 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Advice from an Estimate: drum temperature ahead, safe distance before fade, gear to select.
+
+All three assume the truck goes on at the current speed on the current grade (a = 0), so the
+service brakes take what the resistances (Eq. 3-5) and engine braking (Table 6, Eq. 14-15)
+leave of the grade force (Eq. 2, 6, 13); each drum then follows the thermal model's exact
+solution for constant inputs (Eq. 11), ``T(t) = T_ss + (T0 - T_ss) exp(-a t)``:
+
+- predicted temperature: T after ``horizon_s`` in the engaged gear (:meth:`~brake_monitor.
+  drum_model.DrumThermalModel.step`), with a standard deviation from the estimate's and the
+  brake force's uncertainty;
+- safe distance: ``v t_fade`` for the group that reaches ``drums.fade_temperature_c`` first,
+  ``t_fade = ln((T_ss - T0) / (T_ss - T_fade)) / a``; infinite when ``T_ss <= T_fade`` (the
+  paper's cooling case below the critical grade i0); a conservative one starts from
+  ``T0 + k sigma`` with the brake power ``+ k sigma`` (``confidence_sigma``);
+- recommended gear: among the gears whose engine speed (Eq. 15) lies in [engine_idle_rpm,
+  engine_max_rpm] (a new one ``gear.rpm_margin`` inside), the one with the largest engine
+  braking force, so that the engine brake carries the load whenever any gear can; the
+  previous recommendation is kept unless another gives ``gear.hysteresis_fraction`` more
+  force or its engine speed leaves the range.
+"""
+
+from dataclasses import dataclass
+import math
+
+from brake_monitor.drum_estimator import make_thermal_model
+from brake_monitor.drum_model import drum_power_split_w
+from brake_monitor.errors import ConfigError
+from brake_monitor.estimator import EngineBrakeCurve
+from brake_monitor.resistances import air_drag_force, G, grade_force, rolling_force
+import numpy as np
+
+NODE = 'advisor'
+
+
+@dataclass(frozen=True)
+class AdvisorSettings:
+    """Parameters of node ``advisor``."""
+
+    thermal_model: str = 'paper'
+    horizon_s: float = 300.0
+    max_distance_m: float = 100000.0
+    min_speed_mps: float = 2.0
+    confidence_sigma: float = 2.0
+    gear_rpm_margin: float = 50.0
+    gear_hysteresis_fraction: float = 0.05
+
+    @classmethod
+    def from_params(cls, params, source=None):
+        """Build from the flat parameter dict of node ``advisor`` and check it."""
+        names = {'gear.rpm_margin': 'gear_rpm_margin',
+                 'gear.hysteresis_fraction': 'gear_hysteresis_fraction'}
+        values = {}
+        for key, value in params.items():
+            field = names.get(key, key)
+            if field in cls.__dataclass_fields__:
+                values[field] = value
+        s = cls(**values)
+        for name in ('horizon_s', 'max_distance_m', 'min_speed_mps'):
+            if not getattr(s, name) > 0.0:
+                raise ConfigError(name, 'must be positive', source)
+        for name, key in (('confidence_sigma', 'confidence_sigma'),
+                          ('gear_rpm_margin', 'gear.rpm_margin'),
+                          ('gear_hysteresis_fraction', 'gear.hysteresis_fraction')):
+            if not getattr(s, name) >= 0.0:
+                raise ConfigError(key, 'must not be negative', source)
+        return s
+
+
+@dataclass(frozen=True)
+class Advice:
+    """
+    Advice at one estimate, stamped with its time (SI; per-group tuples in group order).
+
+    ``safe_distance_m`` is ``math.inf`` when no drum ever reaches the fade temperature at the
+    current grade and speed, NaN below ``min_speed_mps``; ``recommended_gear`` None when no
+    gear keeps the engine speed in range.
+    """
+
+    timestamp: float
+    group_names: tuple
+    horizon_s: float
+    predicted_temperature_c: tuple
+    predicted_std_c: tuple
+    fade_temperature_c: float
+    hottest_group: str
+    time_to_fade_s: float
+    safe_distance_m: float
+    safe_distance_conservative_m: float
+    required_brake_force_n: float
+    service_brake_power_w: float
+    current_gear: object
+    recommended_gear: object
+    recommended_engine_speed_rpm: float
+    recommended_engine_brake_force_n: float
+    engine_brake_carries_load: bool
+    safe_distance_recommended_m: float
+
+    def row(self):
+        """Return the replay CSV columns of the advice (SI, units in the names)."""
+        out = {}
+        for name, t, s in zip(self.group_names, self.predicted_temperature_c,
+                              self.predicted_std_c):
+            out[f'drum_{name}_predicted_c'] = t
+            out[f'drum_{name}_predicted_std_c'] = s
+        out.update({'safe_distance_m': self.safe_distance_m,
+                    'safe_distance_conservative_m': self.safe_distance_conservative_m,
+                    'time_to_fade_s': self.time_to_fade_s,
+                    'required_brake_force_n': self.required_brake_force_n,
+                    'recommended_gear': self.recommended_gear or 0,
+                    'recommended_engine_speed_rpm': self.recommended_engine_speed_rpm,
+                    'safe_distance_recommended_m': self.safe_distance_recommended_m})
+        return out
+
+
+def time_to_reach_s(temp_c, target_c, rate_per_s, steady_c):
+    """
+    Return the time for ``T(t) = T_ss + (T0 - T_ss) exp(-a t)`` to reach ``target_c`` (s).
+
+    0 when already there, ``math.inf`` when the steady state ``T_ss`` does not exceed it.
+    Vectorised (numpy).
+    """
+    t0 = np.asarray(temp_c, dtype=float)
+    ss = np.asarray(steady_c, dtype=float)
+    a = np.asarray(rate_per_s, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = np.log((ss - t0) / (ss - target_c)) / a
+    t = np.where(ss > target_c, t, math.inf)
+    return np.where(t0 >= target_c, 0.0, t)
+
+
+def _time_to_reach(t0, target, rate, steady):
+    """Scalar :func:`time_to_reach_s`."""
+    if t0 >= target:
+        return 0.0
+    if steady <= target:
+        return math.inf
+    return math.log((steady - t0) / (steady - target)) / rate
+
+
+class Advisor:
+    """
+    Turn Estimates into Advice (offline and in the ``advisor`` node).
+
+    ``advise(estimate) -> Advice``; keeps the previous gear recommendation for hysteresis.
+    ``config`` is a Config; ``params`` the flat parameter dict of node ``advisor``.
+    """
+
+    def __init__(self, config, params=None, source=None):
+        if params is None:
+            from brake_monitor.parameters import load_parameters
+            params = load_parameters().for_node(NODE)
+        self.config = config
+        self.settings = AdvisorSettings.from_params(params, source)
+        self.model = make_thermal_model(self.settings.thermal_model, config)
+        self.vehicle = config.vehicle
+        self.drums = config.drums
+        self.engine_curve = EngineBrakeCurve(config)
+        self.recommended = None
+
+    @classmethod
+    def from_files(cls, files=()):
+        """Build from the default config plus parameter ``files`` (later files win)."""
+        from brake_monitor.config import config_from_params
+        from brake_monitor.parameters import load_parameters
+        params = load_parameters(files, complete_groups=('vehicle', 'drums')).for_node(NODE)
+        return cls(config_from_params(params), params)
+
+    def required_force_n(self, estimate):
+        """Return the braking force that holds the current speed on the current grade (N)."""
+        road, e = self.config.road, estimate
+        grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
+        return float(-grade_force(e.mass_kg, grade, road)
+                     - rolling_force(e.mass_kg, e.speed_mps, grade, road)
+                     - air_drag_force(e.speed_mps, self.vehicle, e.air_density_kg_m3))
+
+    def engine_brake_force(self, speed_mps, gear):
+        """Return ``(force N, engine speed rpm)`` of engine braking in ``gear`` (Eq. 14-15)."""
+        if gear is None:
+            return 0.0, math.nan
+        force, rpm, _ = self.engine_curve.force_n(speed_mps, gear)
+        return force, rpm
+
+    def recommend_gear(self, speed_mps):
+        """
+        Return ``(gear, engine rpm, engine brake force N)``: the strongest braking gear in range.
+
+        Hysteresis: the previous recommendation stays while its engine speed is within
+        [idle, max] and no new candidate (``gear.rpm_margin`` inside the range) brakes
+        ``gear.hysteresis_fraction`` harder.
+        """
+        veh, s = self.vehicle, self.settings
+        lo, hi = veh.engine_idle_rpm, veh.engine_max_rpm
+        best = None
+        keep = None
+        curve = self.engine_curve
+        for gear in range(1, veh.gear_count + 1):
+            rpm = curve.rpm_per_mps[gear - 1] * speed_mps
+            if not lo <= rpm <= hi:
+                continue
+            force = curve.torque_nm(rpm)[0] * curve.force_per_nm[gear - 1]
+            if gear == self.recommended:
+                keep = (gear, rpm, force)
+            if lo + s.gear_rpm_margin <= rpm <= hi - s.gear_rpm_margin and \
+                    (best is None or force > best[2]):
+                best = (gear, rpm, force)
+        if keep is not None and (best is None or
+                                 best[2] <= keep[2] * (1.0 + s.gear_hysteresis_fraction)):
+            best = keep
+        self.recommended = best[0] if best is not None else None
+        return best if best is not None else (None, math.nan, 0.0)
+
+    def _prediction(self, estimate, brake_force_n, sigma):
+        """Return per-group ``(a, T_ss, T_ss_conservative, gain, sigma_power)`` at a = 0."""
+        e = estimate
+        power = drum_power_split_w(brake_force_n * e.speed_mps, self.drums)
+        a, t_ss = self.model.rate_coefficients(power, e.speed_mps, e.ambient_c)
+        gain = np.asarray(self.model.power_gain_k_per_w(e.speed_mps), dtype=float)
+        # Brake force uncertainty: the estimator's persistent errors and the grade's.
+        force_std = math.hypot(e.force_std_n, e.mass_kg * G * e.grade_std)
+        power_std = drum_power_split_w(force_std * e.speed_mps, self.drums)
+        t_ss_cons = t_ss + gain * sigma * power_std
+        return (np.asarray(a, dtype=float) * np.ones(len(power)), np.asarray(t_ss, dtype=float),
+                t_ss_cons, gain, power_std)
+
+    def _safe_distance(self, estimate, temps, a, t_ss):
+        """Return per group ``(time to fade s, distance m)``; inf beyond max_distance_m."""
+        fade, limit = self.drums.fade_temperature_c, self.settings.max_distance_m
+        times, dists = [], []
+        for t0, rate, ss in zip(temps, a, t_ss):
+            t = _time_to_reach(float(t0), fade, float(rate), float(ss))
+            d = t * estimate.speed_mps
+            times.append(t)
+            dists.append(math.inf if d > limit else d)
+        return np.array(times), np.array(dists)
+
+    def advise(self, estimate):
+        """Return the Advice for ``estimate`` (an :class:`~brake_monitor.estimator.Estimate`)."""
+        e, s = estimate, self.settings
+        temps = np.asarray(e.drum_temperature_c, dtype=float)
+        stds = np.asarray(e.drum_temperature_std_c, dtype=float)
+        required = self.required_force_n(e)
+        moving = e.speed_mps >= s.min_speed_mps
+        gear = e.gear
+        f_eb, _ = self.engine_brake_force(e.speed_mps, gear) if moving else (0.0, math.nan)
+        service = max(required - f_eb - e.retarder_force_n, 0.0)
+        a, t_ss, t_ss_cons, gain, power_std = self._prediction(e, service, s.confidence_sigma)
+        h = s.horizon_s
+        phi = np.exp(-a * h)
+        predicted = t_ss + (temps - t_ss) * phi
+        predicted_std = np.hypot(phi * stds, (1.0 - phi) * gain * power_std)
+        if moving:
+            t_fade, dist = self._safe_distance(e, temps, a, t_ss)
+            _, dist_cons = self._safe_distance(e, temps + s.confidence_sigma * stds, a,
+                                               t_ss_cons)
+            first = int(np.argmin(t_fade)) if np.isfinite(t_fade).any() else \
+                int(np.argmax(predicted))
+            rec_gear, rec_rpm, rec_force = self.recommend_gear(e.speed_mps)
+            rec_service = max(required - rec_force - e.retarder_force_n, 0.0)
+            ra, rt_ss, _, _, _ = self._prediction(e, rec_service, 0.0)
+            _, rec_dist = self._safe_distance(e, temps, ra, rt_ss)
+            safe, safe_cons, rec_safe = (float(np.min(dist)), float(np.min(dist_cons)),
+                                         float(np.min(rec_dist)))
+            ttf = float(t_fade[first])
+        else:
+            first = int(np.argmax(predicted))
+            rec_gear, rec_rpm, rec_force = None, math.nan, 0.0
+            self.recommended = None
+            safe = safe_cons = rec_safe = ttf = math.nan
+        return Advice(
+            timestamp=e.timestamp, group_names=e.group_names, horizon_s=h,
+            predicted_temperature_c=tuple(float(x) for x in predicted),
+            predicted_std_c=tuple(float(x) for x in predicted_std),
+            fade_temperature_c=self.drums.fade_temperature_c,
+            hottest_group=e.group_names[first], time_to_fade_s=ttf, safe_distance_m=safe,
+            safe_distance_conservative_m=safe_cons, required_brake_force_n=required,
+            service_brake_power_w=service * e.speed_mps, current_gear=gear,
+            recommended_gear=rec_gear, recommended_engine_speed_rpm=rec_rpm,
+            recommended_engine_brake_force_n=rec_force,
+            engine_brake_carries_load=bool(moving and rec_gear is not None and
+                                           rec_force + e.retarder_force_n >= required),
+            safe_distance_recommended_m=rec_safe)

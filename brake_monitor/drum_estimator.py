@@ -1,0 +1,388 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Drum temperature of each drum group: the calibrated thermal model inside a Kalman filter.
+
+Process model: the paper's drum model (Eq. 7-11, :class:`~brake_monitor.drum_model.
+PaperDrumModel`, or GSRS behind the same interface), exact over a step with the inputs held::
+
+    m_d c_d dT/dt = eta P - h A (1 + eps) (T - T_inf)
+    T(t + dt) = T_ss + (T - T_ss) exp(-a (1 + eps) dt),   T_ss = T_inf + g P / (1 + eps)
+
+with ``a = h A / (m_d c_d)`` and ``g = eta / (h A)`` from the model. The friction power at one
+drum of group j is ``P_j = beta_j / n_j (F_sb + dF) v (1 + b_j)`` (Eq. 11's beta): F_sb is the
+service-brake force of the energy balance (Eq. 2, 6, 13, :func:`~brake_monitor.drum_model.
+service_brake_force_n`) from speed, acceleration, grade, engine braking (Eq. 14, Table 6) and
+retarder.
+
+State ``[T_1..T_G, b_1..b_G, dF, eps]``: the group temperatures, and the input errors that
+persist (so that their effect on the temperature accumulates instead of averaging out):
+
+- ``b_j`` relative error of group j's brake force share (brake factor spread), random walk;
+- ``dF`` error of the service-brake force (N), first-order Gauss-Markov in time with the
+  stationary spread ``sigma_F`` the inputs imply: ``m g cos(theta) grade_std`` (the grade
+  filter's uncertainty propagated), mass, engine brake, retarder and resistance errors; its
+  variance is capped at ``sigma_F^2``;
+- ``eps`` relative error of the cooling rate (Eq. 10; radiation is not modelled), random walk.
+
+Fast input errors (acceleration from speed differences) and unmodelled effects enter as white
+process noise. The filter is a linearised (extended) Kalman filter: filterpy's
+``KalmanFilter.predict`` with the Jacobian as F and the exact mean step as the input term.
+Thermocouples (``drum_temperature_c.<name>``) update the group whose name ``<name>`` is or
+starts with; a sensor on a single drum gets a persistent offset state of its own (the
+drum-to-drum spread), so that it cannot make its group more certain than the spread allows.
+"""
+
+from dataclasses import dataclass
+import math
+import re
+
+from brake_monitor.drum_model import PaperDrumModel
+from brake_monitor.errors import ConfigError
+from filterpy.kalman import KalmanFilter
+import numpy as np
+
+_FIELDS_PER_GROUP = ('initial_temperature_std_c', 'share_std_fraction')
+
+
+@dataclass(frozen=True)
+class DrumFilterParams:
+    """Parameters of the drum filter (node ``estimator``, ``drum.*``)."""
+
+    thermal_model: str = 'paper'
+    initial_temperature_std_c: tuple = (10.0, 10.0, 10.0)
+    initial_offset_c: float = 0.0
+    mass_std_fraction: float = 0.05
+    engine_brake_std_fraction: float = 0.1
+    retarder_std_fraction: float = 0.1
+    resistance_std_fraction: float = 0.2
+    acceleration_std_mps2: float = 0.05
+    force_error_time_constant_s: float = 300.0
+    share_std_fraction: tuple = (0.1, 0.1, 0.1)
+    bias_drift_per_sqrt_h: float = 0.02
+    convection_std_fraction: float = 0.2
+    temperature_noise_c_per_sqrt_s: float = 0.05
+    use_thermocouples: bool = True
+    thermocouple_std_c: float = 3.0
+    drum_spread_std_fraction: float = 0.1
+    gate_sigma: float = 8.0
+    require_brake_switch: bool = True
+
+    def check(self, drums, source=None):
+        """Check per-group lists against ``drums.groups``; return self (ConfigError if not)."""
+        n = len(drums.groups)
+        for field in _FIELDS_PER_GROUP:
+            values = getattr(self, field)
+            if len(values) != n:
+                raise ConfigError(f'drum.{field}', f'has {len(values)} items but drums.groups '
+                                  f'has {n}', source)
+            if any(not (v >= 0.0 and math.isfinite(v)) for v in values):
+                raise ConfigError(f'drum.{field}', f'{list(values)} must be finite and >= 0',
+                                  source)
+        if any(v <= 0.0 for v in self.initial_temperature_std_c):
+            raise ConfigError('drum.initial_temperature_std_c', 'every item must be positive',
+                              source)
+        for field in ('force_error_time_constant_s', 'thermocouple_std_c', 'gate_sigma'):
+            if not getattr(self, field) > 0.0:
+                raise ConfigError(f'drum.{field}', 'must be positive', source)
+        if self.thermal_model not in ('paper', 'gsrs'):
+            raise ConfigError('drum.thermal_model', f'{self.thermal_model!r} is not one of '
+                              'paper, gsrs', source)
+        return self
+
+    @classmethod
+    def from_params(cls, params, drums, source=None):
+        """Build from a flat node parameter dict (``drum.*`` keys) and check it."""
+        values = {k[len('drum.'):]: v for k, v in params.items() if k.startswith('drum.')}
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ConfigError(f'drum.{sorted(unknown)[0]}', 'unknown parameter', source)
+        for field in _FIELDS_PER_GROUP:
+            if field in values:
+                values[field] = tuple(values[field])
+        return cls(**values).check(drums, source)
+
+
+@dataclass
+class DrumInputs:
+    """
+    Inputs held over the next step.
+
+    ``service_force_n`` is the service-brake force of the energy balance (>= 0); ``coupled``
+    says whether the service brakes act (brake switch on, or force > 0 without a switch), so
+    that the force error dF reaches the drums; ``force_std_n`` is the stationary spread of dF,
+    ``white_force_psd_n2s`` the spectral density of fast force errors (N^2 s).
+    """
+
+    speed_mps: float = 0.0
+    ambient_c: float = 20.0
+    service_force_n: float = 0.0
+    coupled: bool = False
+    force_std_n: float = 0.0
+    white_force_psd_n2s: float = 0.0
+
+
+def make_thermal_model(name, config):
+    """Return the DrumThermalModel called ``name`` ('paper' or 'gsrs') for ``config``."""
+    if name == 'paper':
+        return PaperDrumModel(config)
+    if name == 'gsrs':
+        from brake_monitor.gsrs import GsrsDrumModel
+        return GsrsDrumModel(config)
+    raise ConfigError('drum.thermal_model', f'{name!r} is not one of paper, gsrs')
+
+
+class DrumEstimator:
+    """
+    Kalman filter of the drum group temperatures (filterpy ``KalmanFilter``).
+
+    Use: :meth:`initialise` once (ambient), then per output step :meth:`predict_to` the step's
+    time and :meth:`set_inputs` for the next interval; :meth:`update_thermocouple` at any
+    time. :attr:`temperatures_c` and :attr:`stds_c` are per group, in ``drums.groups`` order.
+    """
+
+    def __init__(self, config, params=None, model=None):
+        self.config = config
+        self.drums = config.drums
+        self.params = (params or DrumFilterParams(
+            initial_temperature_std_c=(10.0,) * len(self.drums.groups),
+            share_std_fraction=(0.1,) * len(self.drums.groups))).check(self.drums)
+        self.model = model or make_thermal_model(self.params.thermal_model, config)
+        self.names = self.drums.names
+        g = len(self.names)
+        self.n_groups = g
+        self._i_force = 2 * g
+        self._i_eps = 2 * g + 1
+        self.kf = KalmanFilter(dim_x=2 * g + 2, dim_z=1)
+        self._per_drum_share = np.array([grp.brake_force_share / grp.count
+                                         for grp in self.drums.groups])
+        self._heat_capacity = np.array([grp.heat_capacity_j_per_k for grp in self.drums.groups])
+        self.inputs = DrumInputs()
+        self.time = None
+        self.counters = {'thermocouple_updates': 0, 'thermocouple_rejected': 0,
+                         'thermocouple_unmatched': 0}
+        self._group_of = {}
+        self._sensor_index = {}  # single-drum thermocouple -> index of its offset state
+        self._resize(2 * g + 2)
+        self._idx = np.arange(g)
+        self._zero_power = np.zeros(g)
+        self._share_list = self._per_drum_share.tolist()
+        self._coef_key = self._coef = None
+        self._drift_var_per_s = self.params.bias_drift_per_sqrt_h ** 2 / 3600.0
+        self._temp_var_per_s = self.params.temperature_noise_c_per_sqrt_s ** 2
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def initialised(self):
+        """Return True once :meth:`initialise` ran."""
+        return self.time is not None
+
+    @property
+    def temperatures_c(self):
+        """Return the group temperatures (deg C); before :meth:`initialise` the prior."""
+        if not self.initialised:
+            return np.full(self.n_groups, self.inputs.ambient_c + self.params.initial_offset_c)
+        return self.kf.x[:self.n_groups, 0].copy()
+
+    @property
+    def stds_c(self):
+        """Return the group temperature standard deviations (deg C)."""
+        if not self.initialised:
+            return np.array(self.params.initial_temperature_std_c, dtype=float)
+        return np.sqrt(np.maximum(np.diag(self.kf.P)[:self.n_groups], 0.0))
+
+    @property
+    def covariance(self):
+        """Return a copy of the full state covariance."""
+        return self.kf.P.copy()
+
+    @property
+    def force_error_n(self):
+        """Return the estimated service-brake force error dF (N)."""
+        return float(self.kf.x[self._i_force, 0])
+
+    def initialise(self, time_s, ambient_c, force_std_n=0.0):
+        """Start at ``ambient + drum.initial_offset_c`` with the initial covariance."""
+        p = self.params
+        g = self.n_groups
+        x = np.zeros((2 * g + 2, 1))
+        x[:g, 0] = ambient_c + p.initial_offset_c
+        var = np.concatenate([np.square(p.initial_temperature_std_c),
+                              np.square(p.share_std_fraction),
+                              [force_std_n ** 2, p.convection_std_fraction ** 2]])
+        self.kf = KalmanFilter(dim_x=2 * g + 2, dim_z=1)
+        self.kf.x = x
+        self.kf.P = np.diag(var)
+        self._sensor_index = {}
+        self._resize(2 * g + 2)
+        self.time = float(time_s)
+        self.inputs = DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n)
+
+    def set_inputs(self, inputs):
+        """Hold ``inputs`` (a DrumInputs) from now until the next step."""
+        self.inputs = inputs
+
+    # -- process ----------------------------------------------------------------------------
+    def per_drum_power_w(self, inputs=None):
+        """Return the nominal friction power at one drum of each group (W) for ``inputs``."""
+        u = inputs or self.inputs
+        return self._per_drum_share * u.service_force_n * abs(u.speed_mps)
+
+    def predict_to(self, time_s):
+        """Advance to ``time_s`` with the held inputs (no-op when not ahead)."""
+        dt = time_s - self.time
+        if not dt > 0.0:
+            return
+        f, x_new, q = self.transition(dt)
+        # Linearised step: P = F P F' + Q; the mean follows the exact solution (B u term).
+        self.kf.predict(u=x_new[:, None] - f @ self.kf.x, B=self._eye, F=f, Q=q)
+        self._cap_force_variance()
+        self.time = float(time_s)
+
+    def transition(self, dt):
+        """Return ``(F, x_new, Q)`` of a step of ``dt`` seconds with the held inputs."""
+        # Scalar loop over the few groups: much faster than numpy on arrays of three.
+        u = self.inputs
+        g = self.n_groups
+        x = self.kf.x[:, 0].tolist()
+        i_f, i_e = self._i_force, self._i_eps
+        force_err, eps = x[i_f], x[i_e]
+        one_eps = max(1.0 + eps, 0.2)
+        speed = abs(u.speed_mps)
+        a0s, gains = self._coefficients(speed, u.ambient_c)
+        rho = math.exp(-dt / self.params.force_error_time_constant_s)
+        x_new = list(x)
+        x_new[i_f] = force_err * rho
+        f = self._eye.copy()
+        q = self._zeros.copy()
+        f[i_f, i_f] = rho
+        jw = []
+        temp_var = self._temp_var_per_s * dt
+        for j in range(g):
+            a0, gain, share = a0s[j], gains[j], self._share_list[j]
+            coupling = share * speed if u.coupled else 0.0  # W per N
+            nominal = share * u.service_force_n * speed
+            power = nominal * (1.0 + x[g + j]) + coupling * force_err
+            phi = math.exp(-a0 * one_eps * dt)
+            t_ss = u.ambient_c + gain * power / one_eps
+            temp = x[j]
+            x_new[j] = t_ss + (temp - t_ss) * phi
+            k = (1.0 - phi) * gain / one_eps
+            f[j, j] = phi
+            f[j, g + j] = k * nominal
+            f[j, i_f] = k * coupling
+            f[j, i_e] = -k * power / one_eps - (temp - t_ss) * a0 * dt * phi
+            q[j, j] = temp_var
+            jw.append(a0 * gain * coupling)
+        # Fast force errors: dT = (eta / (m c)) beta/n v int(F_w dt); white with density S.
+        white = u.white_force_psd_n2s * dt
+        if white > 0.0 and u.coupled:
+            jw = np.array(jw)
+            q[:g, :g] += np.outer(jw, jw) * white
+        drift = self._drift_var_per_s * dt
+        for j in range(g, 2 * g):
+            q[j, j] = drift
+        q[i_e, i_e] = drift
+        for j in range(i_e + 1, len(x)):  # single-drum sensor offsets
+            q[j, j] = drift
+        q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
+        return f, np.array(x_new), q
+
+    def _resize(self, n):
+        self._eye = np.eye(n)
+        self._zeros = np.zeros((n, n))
+
+    def _coefficients(self, speed, ambient_c):
+        """Return ``(a, g)`` per group at ``speed``: cooling rate (1/s) and dT_ss/dP (K/W)."""
+        key = (speed, ambient_c)
+        if key != self._coef_key:
+            g = self.n_groups
+            a0, _ = self.model.rate_coefficients(self._zero_power, speed, ambient_c)
+            gain = self.model.power_gain_k_per_w(speed)
+            self._coef = ((np.asarray(a0, dtype=float) * np.ones(g)).tolist(),
+                          (np.asarray(gain, dtype=float) * np.ones(g)).tolist())
+            self._coef_key = key
+        return self._coef
+
+    def _cap_force_variance(self):
+        i = self._i_force
+        cap = self.inputs.force_std_n ** 2
+        var = float(self.kf.P[i, i])
+        if var > cap and var > 0.0:
+            scale = np.ones(self.kf.P.shape[0])
+            scale[i] = math.sqrt(cap / var)
+            self.kf.P = self.kf.P * np.outer(scale, scale)
+            self.kf.x[i, 0] *= scale[i]
+
+    # -- thermocouples ----------------------------------------------------------------------
+    def group_of(self, sensor):
+        """Return ``(group index, is_single_drum)`` of a thermocouple name, or None."""
+        if sensor in self._group_of:
+            return self._group_of[sensor]
+        found = None
+        for i, name in sorted(enumerate(self.names), key=lambda p: -len(p[1])):
+            if sensor == name:
+                found = (i, False)
+                break
+            if sensor.startswith(name) and re.match(r'[^A-Za-z]', sensor[len(name):]):
+                found = (i, True)
+                break
+        self._group_of[sensor] = found
+        return found
+
+    def _sensor_state(self, sensor):
+        """Return the state index of a single-drum sensor's offset, adding it when new."""
+        index = self._sensor_index.get(sensor)
+        if index is None:
+            n = self.kf.dim_x
+            kf = KalmanFilter(dim_x=n + 1, dim_z=1)
+            kf.x = np.vstack([self.kf.x, [[0.0]]])
+            p = np.zeros((n + 1, n + 1))
+            p[:n, :n] = self.kf.P
+            p[n, n] = self.params.drum_spread_std_fraction ** 2
+            kf.P = p
+            self.kf = kf
+            self._resize(n + 1)
+            index = self._sensor_index[sensor] = n
+        return index
+
+    def update_thermocouple(self, sensor, temp_c, time_s):
+        """
+        Apply a thermocouple reading of ``sensor`` at ``time_s``; return True if used.
+
+        A sensor named like its group measures the group; one on a single drum (``<group>_1``)
+        measures ``T_j + d (T_j - T_inf)`` with its own persistent offset ``d`` (a state,
+        prior ``drum.drum_spread_std_fraction``), so repeated readings of one drum cannot
+        make the group more certain than the drum-to-drum spread allows.
+        """
+        p = self.params
+        if not p.use_thermocouples or not self.initialised or not math.isfinite(temp_c):
+            return False
+        where = self.group_of(sensor)
+        if where is None:
+            self.counters['thermocouple_unmatched'] += 1
+            return False
+        self.predict_to(time_s)
+        i, single = where
+        h = np.zeros((1, self.kf.dim_x))
+        h[0, i] = 1.0
+        predicted = float(self.kf.x[i, 0])
+        if single:
+            k = self._sensor_state(sensor)
+            h = np.zeros((1, self.kf.dim_x))
+            offset = float(self.kf.x[k, 0])
+            rise = predicted - self.inputs.ambient_c
+            h[0, i] = 1.0 + offset
+            h[0, k] = rise
+            predicted += offset * rise
+        r = p.thermocouple_std_c ** 2
+        innovation = temp_c - predicted
+        s = float((h @ self.kf.P @ h.T)[0, 0]) + r
+        if innovation * innovation > p.gate_sigma ** 2 * s:
+            self.counters['thermocouple_rejected'] += 1
+            return False
+        # Extended Kalman update: filterpy forms z - H x, so pass z - h(x) + H x.
+        z = innovation + float((h @ self.kf.x)[0, 0])
+        self.kf.update(np.array([[z]]), R=np.array([[r]]), H=h)
+        self.counters['thermocouple_updates'] += 1
+        return True

@@ -1,0 +1,425 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The estimator core: Measurements in, time order; one :class:`Estimate` per speed sample out.
+
+One object serves offline replay and the ``estimator`` node, so both produce the same
+sequence. Semantics (deterministic whatever the order of measurements sharing a timestamp):
+
+- Every input (gear, brake switch, engine speed, ...) is held at its latest value; a value
+  older than ``input_timeout_s`` counts as not received.
+- The output step is a sample of ``speed_measurement`` (CCVS SPN 84 wheel speed, 10 Hz). The
+  step at time t is computed when the first measurement later than t arrives (or at
+  :meth:`Estimator.flush`), so it sees every measurement stamped <= t. Its Estimate is stamped
+  t, the measurement time.
+- Distance travelled integrates the speed held from the previous step (zero-order hold), so
+  the distance at any instant is known and the grade filter can place each altitude fix.
+- Altitude and pitch update the grade filter (:mod:`brake_monitor.grade_estimator`) at their
+  own time; thermocouples update the drum filter (:mod:`brake_monitor.drum_estimator`) at
+  theirs. An altitude equal to the previous one is not a new fix (VDS repeats the last GNSS
+  altitude between updates).
+- Measurements older than the last one processed are counted (``late``) and ignored: feed in
+  time order (the node sorts within a reorder window).
+
+At each step the service-brake force follows from the energy balance (Eq. 2, 6, 13): grade
+force with the estimated grade, rolling and air resistance (Eq. 3-5, air density from AMB),
+engine braking (Table 6 at the measured engine speed or Eq. 15, Eq. 14 to the wheels) while
+the fuel is cut, retarder (ERC1), and m a with a from speed differences.
+"""
+
+from collections import deque
+from dataclasses import dataclass, field
+import math
+
+from brake_monitor.drum_estimator import DrumEstimator, DrumFilterParams, DrumInputs
+from brake_monitor.engine_brake import (engine_brake_torque_nm, engine_speed_rpm, table6_rows,
+                                        torque_to_wheel_force_n)
+from brake_monitor.errors import ConfigError
+from brake_monitor.grade_estimator import GradeEstimator, GradeFilterParams
+from brake_monitor.j1939.measurements import DRUM_TEMPERATURE_PREFIX
+from brake_monitor.resistances import air_density, air_drag_force, G, grade_force, \
+    rolling_force
+import numpy as np
+
+NODE = 'estimator'
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+_BRAKE_SIGNALS = ('brake_switch', 'ebs_brake_switch', 'foundation_brake_in_use')
+_SPEED_CHOICES = ('wheel_speed_mps', 'nav_speed_mps', 'tacho_speed_mps')
+
+
+class EngineBrakeCurve:
+    """
+    Table 6 engine braking torque of the configured engine, fast enough for 10 Hz.
+
+    :func:`~brake_monitor.engine_brake.engine_brake_torque_nm` interpolates linearly between
+    the rows of Table 6 and holds the edge rows; it is evaluated once at the rows, and the same
+    piecewise-linear curve is interpolated per call (the function refits the 2,200 rpm row on
+    every call).
+    """
+
+    def __init__(self, config):
+        self.vehicle = config.vehicle
+        cal = getattr(config, 'engine_brake', None)
+        rpm = table6_rows(getattr(cal, 'table6_2200_row', 'extrapolated'))[0]
+        at_rows = engine_brake_torque_nm(rpm, self.vehicle.rated_power_kw, cal)
+        self._rpm = rpm.tolist()
+        self._torque = np.asarray(at_rows.torque_nm, dtype=float).tolist()
+        self._power_ok = bool(at_rows.power_in_range)
+        # Eq. 15 and Eq. 14 are linear in speed and torque: per-gear factors, computed once.
+        gears = range(1, self.vehicle.gear_count + 1)
+        self.rpm_per_mps = [engine_speed_rpm(1.0, g, self.vehicle) for g in gears]
+        self.force_per_nm = [float(torque_to_wheel_force_n(1.0, g, self.vehicle))
+                             for g in gears]
+
+    def torque_nm(self, engine_rpm):
+        """Return ``(|T_eb| N m, in fitted range)`` at ``engine_rpm`` (Table 6)."""
+        value = float(np.interp(engine_rpm, self._rpm, self._torque))
+        return value, self._power_ok and self._rpm[0] <= engine_rpm <= self._rpm[-1]
+
+    def force_n(self, speed_mps, gear):
+        """Return ``(force N, engine rpm, in range)`` at the wheels in ``gear`` (Eq. 14-15)."""
+        self.vehicle.gear_ratio(gear)  # ConfigError for a gear the gearbox lacks
+        rpm = self.rpm_per_mps[gear - 1] * abs(speed_mps)
+        torque, in_range = self.torque_nm(rpm)
+        return torque * self.force_per_nm[gear - 1], rpm, in_range
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Top-level parameters of node ``estimator`` used by the core."""
+
+    speed_measurement: str = 'wheel_speed_mps'
+    acceleration_window_s: float = 1.0
+    input_timeout_s: float = 2.5
+    fuel_cut_demand_fraction: float = 0.02
+    retarder_location: str = 'engine'
+
+    @classmethod
+    def from_params(cls, params, source=None):
+        """Pick this group's keys from a flat node parameter dict and check them."""
+        values = {k: params[k] for k in cls.__dataclass_fields__ if k in params}
+        s = cls(**values)
+        if s.speed_measurement not in _SPEED_CHOICES:
+            raise ConfigError('speed_measurement', f'{s.speed_measurement!r} is not one of '
+                              f'{", ".join(_SPEED_CHOICES)}', source)
+        if s.retarder_location not in ('engine', 'driveline'):
+            raise ConfigError('retarder_location', f'{s.retarder_location!r} is not one of '
+                              'engine, driveline', source)
+        for name in ('acceleration_window_s', 'input_timeout_s'):
+            if not getattr(s, name) > 0.0:
+                raise ConfigError(name, 'must be positive', source)
+        return s
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """
+    The state at one output step, SI units, stamped with the speed sample's time.
+
+    Per-group tuples follow ``group_names`` (``drums.groups``). ``gear`` is None when unknown
+    or neutral; ``braking`` None when no brake switch was received.
+    """
+
+    timestamp: float
+    distance_m: float
+    speed_mps: float
+    acceleration_mps2: float
+    grade: float
+    grade_std: float
+    altitude_m: float
+    altitude_std_m: float
+    grade_outage: bool
+    group_names: tuple
+    drum_temperature_c: tuple
+    drum_temperature_std_c: tuple
+    drum_initialised: bool
+    ambient_c: float
+    ambient_known: bool
+    air_density_kg_m3: float
+    mass_kg: float
+    gear: object
+    engine_speed_rpm: float
+    engine_braking: bool
+    engine_brake_force_n: float
+    engine_brake_in_range: bool
+    retarder_force_n: float
+    braking: object
+    service_brake_force_n: float
+    service_brake_power_w: float
+    drum_power_w: tuple
+    force_std_n: float
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def temperature_of(self, group):
+        """Return ``(temperature_c, std_c)`` of drum group ``group``."""
+        i = self.group_names.index(group)
+        return self.drum_temperature_c[i], self.drum_temperature_std_c[i]
+
+    def row(self):
+        """Return the replay CSV columns (SI, units in the names) as an ordered dict."""
+        out = {'time_s': self.timestamp, 'distance_m': self.distance_m,
+               'speed_mps': self.speed_mps, 'acceleration_mps2': self.acceleration_mps2,
+               'grade': self.grade, 'grade_std': self.grade_std, 'altitude_m': self.altitude_m}
+        for name, t, s in zip(self.group_names, self.drum_temperature_c,
+                              self.drum_temperature_std_c):
+            out[f'drum_{name}_c'] = t
+            out[f'drum_{name}_std_c'] = s
+        for name, p in zip(self.group_names, self.drum_power_w):
+            out[f'drum_{name}_power_w'] = p
+        out.update({'ambient_c': self.ambient_c, 'mass_kg': self.mass_kg,
+                    'gear': self.gear if self.gear is not None else 0,
+                    'engine_speed_rpm': self.engine_speed_rpm,
+                    'engine_brake_force_n': self.engine_brake_force_n,
+                    'retarder_force_n': self.retarder_force_n,
+                    'braking': -1 if self.braking is None else int(self.braking),
+                    'service_brake_force_n': self.service_brake_force_n,
+                    'service_brake_power_w': self.service_brake_power_w})
+        return out
+
+
+class Estimator:
+    """
+    Grade and drum temperature estimation from Measurements (offline and in the node).
+
+    ``update(measurement) -> list[Estimate]`` (0 or 1 items: the finished previous step);
+    ``flush() -> list[Estimate]`` at the end of the input. ``config`` is a
+    :class:`~brake_monitor.config.Config` (vehicle, drums, road, thermal calibration);
+    ``params`` the flat parameter dict of node ``estimator`` (defaults: ``config/``).
+    """
+
+    def __init__(self, config, params=None, source=None):
+        if params is None:
+            from brake_monitor.parameters import load_parameters
+            params = load_parameters().for_node(NODE)
+        self.config = config
+        self.settings = EstimatorSettings.from_params(params, source)
+        self.grade = GradeEstimator(GradeFilterParams.from_params(params, source))
+        self.drum = DrumEstimator(config, DrumFilterParams.from_params(params, config.drums,
+                                                                       source))
+        self.vehicle = config.vehicle
+        self.road = config.road
+        self.engine_curve = EngineBrakeCurve(config)
+        self._density_key = self._density = None
+        self._latest = {}  # name -> (timestamp, value)
+        self._speed_history = deque()
+        self._pending = None  # (time, speed) of the step waiting for later measurements
+        self._step_time = None
+        self._step_speed = 0.0
+        self._first_time = None
+        self.distance_m = 0.0
+        self.last_time = None
+        self.last_estimate = None
+        self._last_altitude = None
+        self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
+                         'repeated_altitude': 0}
+
+    @classmethod
+    def from_files(cls, files=()):
+        """Build from the default config plus parameter ``files`` (later files win)."""
+        from brake_monitor.config import config_from_params
+        from brake_monitor.parameters import load_parameters
+        pset = load_parameters(files, complete_groups=('vehicle', 'drums'))
+        params = pset.for_node(NODE)
+        return cls(config_from_params(params), params)
+
+    # -- input ------------------------------------------------------------------------------
+    def update(self, m):
+        """Feed one Measurement (time order); return the Estimates finished by it."""
+        t = m.timestamp
+        out = []
+        if self.last_time is not None and t < self.last_time:
+            self.counters['late'] += 1
+            return out
+        if self._pending is not None and t > self._pending[0]:
+            out.append(self._finish_step())
+        self.last_time = t
+        self.counters['measurements'] += 1
+        name = m.name
+        value = m.value
+        if name == self.settings.speed_measurement:
+            self._pending = (t, value)
+        elif name == 'altitude_m':
+            if value == self._last_altitude:
+                self.counters['repeated_altitude'] += 1
+            else:
+                self._last_altitude = value
+                self.grade.predict_to(self.distance_at(t))
+                self.grade.update_altitude(value, t)
+        elif name == 'pitch_rad':
+            self.grade.predict_to(self.distance_at(t))
+            self.grade.update_pitch(value, t)
+        elif name.startswith(DRUM_TEMPERATURE_PREFIX):
+            if self.drum.initialised:
+                self.drum.update_thermocouple(name[len(DRUM_TEMPERATURE_PREFIX):], value, t)
+        else:
+            self._latest[name] = (t, value)
+        return out
+
+    def update_all(self, measurements):
+        """Feed many Measurements; return all Estimates finished, flush included."""
+        out = []
+        for m in measurements:
+            out.extend(self.update(m))
+        out.extend(self.flush())
+        return out
+
+    def flush(self):
+        """Finish the pending step (end of input); return its Estimate, if any."""
+        return [self._finish_step()] if self._pending is not None else []
+
+    def distance_at(self, t):
+        """Return the distance travelled at time ``t`` (m; speed held since the last step)."""
+        if self._step_time is None:
+            return self.distance_m
+        return self.distance_m + self._step_speed * max(t - self._step_time, 0.0)
+
+    def _fresh(self, name, now):
+        item = self._latest.get(name)
+        if item is None or now - item[0] > self.settings.input_timeout_s:
+            return None
+        return item[1]
+
+    def _held(self, name):
+        item = self._latest.get(name)
+        return None if item is None else item[1]
+
+    # -- the step ---------------------------------------------------------------------------
+    def _finish_step(self):
+        t, speed = self._pending
+        self._pending = None
+        speed = abs(speed)
+        if self._step_time is not None:
+            self.distance_m = self.distance_at(t)
+        self.grade.predict_to(self.distance_m)
+        accel = self._acceleration(t, speed)
+        inputs, info = self._inputs(t, speed, accel)
+        if self._first_time is None:
+            self._first_time = t
+        if self.drum.initialised:
+            self.drum.predict_to(t)
+        elif info['ambient_known'] or t - self._first_time >= self.settings.input_timeout_s:
+            # Start at the measured ambient (AMB, SPN 171) once known, else the road default.
+            self.drum.initialise(t, info['ambient_c'], inputs.force_std_n)
+        self.drum.set_inputs(inputs)
+        self._step_time = t
+        self._step_speed = speed
+        est = Estimate(
+            timestamp=t, distance_m=self.distance_m, speed_mps=speed, acceleration_mps2=accel,
+            grade=self.grade.grade, grade_std=self.grade.grade_std,
+            altitude_m=self.grade.altitude_m, altitude_std_m=self.grade.altitude_std_m,
+            grade_outage=self.grade.outage(t), group_names=self.drum.names,
+            drum_temperature_c=tuple(float(x) for x in self.drum.temperatures_c),
+            drum_temperature_std_c=tuple(float(x) for x in self.drum.stds_c),
+            drum_initialised=self.drum.initialised,
+            drum_power_w=tuple(float(x) for x in self.drum.per_drum_power_w(inputs)),
+            force_std_n=inputs.force_std_n, **info)
+        self.counters['estimates'] += 1
+        self.last_estimate = est
+        return est
+
+    def _acceleration(self, t, speed):
+        hist = self._speed_history
+        hist.append((t, speed))
+        window = self.settings.acceleration_window_s
+        while len(hist) > 2 and t - hist[1][0] >= window:
+            hist.popleft()
+        t0, v0 = hist[0]
+        return (speed - v0) / (t - t0) if t > t0 else 0.0
+
+    def gear_at(self, now, speed):
+        """Return the engaged gear (1..N) or None: SPN 523, else engine/wheel speed ratio."""
+        n_gears = self.vehicle.gear_count
+        current = self._fresh('current_gear', now)
+        if current is not None:
+            g = int(round(current))
+            return g if 1 <= g <= n_gears else None
+        ratio = self._fresh('gear_ratio', now)
+        engine = self._fresh('engine_speed_rad_s', now)
+        if ratio is None and engine is not None and speed > 1.0:
+            wheel_rad_s = speed / self.vehicle.tyre_rolling_radius_m
+            ratio = engine / wheel_rad_s / self.vehicle.final_drive_ratio
+        if ratio is None or not ratio > 0.0:
+            return None
+        best = min(range(1, n_gears + 1),
+                   key=lambda g: abs(math.log(self.vehicle.gear_ratio(g) / ratio)))
+        return best if abs(math.log(self.vehicle.gear_ratio(best) / ratio)) < 0.1 else None
+
+    def _inputs(self, t, speed, accel):
+        veh, road, s = self.vehicle, self.road, self.settings
+        p = self.drum.params
+        mass = self._held('gross_combination_weight_kg') or veh.mass_kg
+        ambient = self._fresh('ambient_temperature_c', t)
+        ambient_known = ambient is not None
+        ambient = road.ambient_temperature_c if ambient is None else ambient
+        pressure = self._fresh('barometric_pressure_pa', t)
+        if (ambient, pressure) != self._density_key:
+            self._density_key = (ambient, pressure)
+            self._density = air_density(ambient, None if pressure is None else
+                                        pressure / 1000.0, road)
+        rho = self._density
+        grade = min(max(self.grade.grade, -road.max_abs_grade), road.max_abs_grade)
+        gear = self.gear_at(t, speed)
+        engine_rad_s = self._fresh('engine_speed_rad_s', t)
+        engine_rpm = engine_rad_s * RAD_S_TO_RPM if engine_rad_s is not None else math.nan
+        demand = self._fresh('driver_demand_torque_fraction', t)
+        clutch = self._fresh('clutch_switch', t)
+        engine_braking = (gear is not None and clutch != 1.0
+                          and (demand is None or demand <= s.fuel_cut_demand_fraction))
+        f_eb, in_range = 0.0, True
+        if engine_braking:
+            if engine_rad_s is None:
+                engine_rpm = engine_speed_rpm(speed, gear, veh)  # Eq. 15
+            torque, in_range = self.engine_curve.torque_nm(engine_rpm)
+            f_eb = float(torque_to_wheel_force_n(torque, gear, veh))
+        f_ret = self._retarder_force(t, gear)
+        # Energy balance, as drum_model.service_brake_force_n (Eq. 2, 6, 13), by its parts.
+        resist = (float(rolling_force(mass, speed, grade, road))
+                  + float(air_drag_force(speed, veh, rho)))
+        f_raw = max(-float(grade_force(mass, grade, road)) - resist - f_eb - f_ret
+                    - mass * accel, 0.0)
+        switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
+        known = [x for x in switches if x is not None]
+        braking = any(x == 1.0 for x in known) if known else None
+        if p.require_brake_switch and braking is False:
+            f_sb, coupled = 0.0, False
+        else:
+            f_sb = f_raw
+            coupled = bool(braking) or f_raw > 0.0
+        theta = math.atan(grade)
+        mass_sens = abs(G * math.sin(theta) + resist / mass + accel)
+        # Persistent errors (the force-error state): mass, engine brake, retarder, resistances.
+        force_var = ((p.mass_std_fraction * mass * mass_sens) ** 2
+                     + (p.engine_brake_std_fraction * f_eb) ** 2
+                     + (p.retarder_std_fraction * f_ret) ** 2
+                     + (p.resistance_std_fraction * resist) ** 2)
+        # The grade filter's error decorrelates over its memory, tau = P_gg / (q v) (a random
+        # walk tracked by a Kalman filter); as white noise its density is 2 sigma^2 tau.
+        grade_force_std = mass * G * math.cos(theta) * self.grade.grade_std
+        tau_grade = min(self.grade.memory_s(speed), p.force_error_time_constant_s)
+        white = (2.0 * grade_force_std ** 2 * tau_grade
+                 + (mass * p.acceleration_std_mps2) ** 2 * s.acceleration_window_s)
+        inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
+                            coupled=coupled, force_std_n=math.sqrt(force_var),
+                            white_force_psd_n2s=white)
+        info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
+                'mass_kg': mass, 'gear': gear,
+                'engine_speed_rpm': engine_rpm, 'engine_braking': engine_braking,
+                'engine_brake_force_n': f_eb, 'engine_brake_in_range': in_range,
+                'retarder_force_n': f_ret, 'braking': braking, 'service_brake_force_n': f_sb,
+                'service_brake_power_w': f_sb * speed}
+        return inputs, info
+
+    def _retarder_force(self, t, gear):
+        fraction = self._fresh('retarder_torque_fraction', t)
+        reference = self._held('retarder_reference_torque_nm')
+        if fraction is None or not reference or fraction >= 0.0:
+            return 0.0
+        torque = -fraction * reference
+        veh = self.vehicle
+        if self.settings.retarder_location == 'driveline':
+            ratio = veh.final_drive_ratio
+        elif gear is not None:
+            ratio = veh.gear_ratio(gear) * veh.final_drive_ratio
+        else:
+            return 0.0
+        return torque * ratio * veh.driveline_efficiency / veh.tyre_rolling_radius_m

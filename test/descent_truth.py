@@ -1,0 +1,193 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+A ground-truth descent for the estimator tests, deliberately not the estimator's own model.
+
+Each drum is simulated separately with its own mass, area and brake factor (a spread around
+the configured groups), convection with a different coefficient than Eq. 10's and radiation
+(emissivity 0.6), integrated with RK4 substeps; the truck's mass, rolling resistance and
+engine braking differ from the configuration too. The result is the truth and the
+Measurements a J1939 logger would deliver (names of docs/architecture.md), with sensor noise,
+quantisation and GNSS outages.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+from brake_monitor.engine_brake import engine_brake_force_n, engine_speed_rpm
+from brake_monitor.j1939.measurements import Measurement
+from brake_monitor.resistances import air_density, air_drag_force, grade_force, rolling_force
+import numpy as np
+
+SIGMA_SB = 5.670374419e-8  # Stefan-Boltzmann (W/(m^2 K^4))
+
+
+@dataclass
+class Profile:
+    """A road: grade as a function of distance (piecewise constant segments)."""
+
+    segments: tuple  # ((length_m, grade), ...)
+
+    def grade_at(self, x):
+        """Return the grade at distance ``x``."""
+        end = 0.0
+        for length, grade in self.segments:
+            end += length
+            if x < end:
+                return grade
+        return self.segments[-1][1]
+
+    def altitude_at(self, x, start=1500.0):
+        """Return the altitude at distance ``x``."""
+        z, done = start, 0.0
+        for length, grade in self.segments:
+            step = min(length, max(x - done, 0.0))
+            z += grade * step
+            done += length
+        if x > done:
+            z += self.segments[-1][1] * (x - done)
+        return z
+
+    @property
+    def length_m(self):
+        """Return the profile length."""
+        return sum(s[0] for s in self.segments)
+
+
+@dataclass
+class Truth:
+    """Truth time series (10 Hz) and the measurements."""
+
+    time: np.ndarray
+    distance: np.ndarray
+    speed: np.ndarray
+    grade: np.ndarray
+    group_temps: np.ndarray  # (steps, groups): mean of the drums of each group
+    drum_temps: np.ndarray   # (steps, drums)
+    brake_power: np.ndarray  # total friction power (W)
+    measurements: list = field(default_factory=list)
+    drum_names: tuple = ()
+
+
+def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
+             ambient_c=15.0, mass_factor=1.03, outages=(), thermocouples=(),
+             thermocouple_period_s=1.0, altitude_std_m=1.5, pitch_std_rad=0.006,
+             altitude=True, pitch=True, start_temp_c=None, speed_steps=None,
+             engine_factor=1.05, rolling_factor=1.1, convection_factor=1.15, emissivity=0.6,
+             spread=0.1):
+    """
+    Drive ``profile`` at ``speed_kmh`` in ``gear``, holding speed with the service brakes.
+
+    ``outages``: ``((t0, t1), ...)`` without altitude/pitch. ``thermocouples``: drum names
+    (``<group>_<k>``, k from 1) whose temperature is measured. ``speed_steps``: ``((t, kmh),
+    ...)`` target speed changes (ramped at 0.3 m/s^2).
+    """
+    rng = np.random.default_rng(seed)
+    veh, road, drums = config.vehicle, config.road, config.drums
+    mass = veh.mass_kg * mass_factor
+    rho = air_density(ambient_c, 95.0)
+    # Per-drum truth parameters: spread around the configuration.
+    groups = drums.groups
+    g_index = np.array([i for i, g in enumerate(groups) for _ in range(g.count)])
+    names = tuple(f'{g.name}_{k + 1}' for g in groups for k in range(g.count))
+    n = len(g_index)
+    d_mass = np.array([groups[i].mass_kg for i in g_index]) * rng.uniform(0.95, 1.05, n)
+    d_c = np.array([groups[i].specific_heat_j_per_kg_k for i in g_index])
+    d_area = np.array([groups[i].outer_area_m2 for i in g_index]) * rng.uniform(0.93, 1.07, n)
+    factor = rng.uniform(1.0 - spread, 1.0 + spread, n)
+    share = np.array([groups[i].brake_force_share / groups[i].count for i in g_index]) * factor
+    share /= share.sum()  # the brakes take all of the service-brake force
+    dt = 0.1
+    v = speed_kmh / 3.6
+    target = v
+    length = profile.length_m
+    steps = int((duration_s if duration_s else length / v) / dt)
+    temps = np.full(n, ambient_c if start_temp_c is None else start_temp_c, dtype=float)
+    out_t, out_x, out_v, out_g, out_tg, out_td, out_p = [], [], [], [], [], [], []
+    meas = []
+    x = 0.0
+    speed_steps = list(speed_steps or ())
+    tc_set = set(thermocouples)
+
+    def h_true(speed):
+        vk = speed * 3.6
+        return convection_factor * (5.5 + 1.4 * vk * math.exp(-0.0025 * vk))  # not Eq. 10
+
+    def in_outage(t):
+        return any(a <= t < b for a, b in outages)
+
+    for k in range(steps):
+        t = k * dt
+        while speed_steps and t >= speed_steps[0][0]:
+            target = speed_steps.pop(0)[1] / 3.6
+        accel = max(min((target - v) / 2.0, 0.3), -0.3)
+        grade = profile.grade_at(x)
+        f_eb = engine_factor * engine_brake_force_n(v, gear, veh).force_n
+        resist = (grade_force(mass, grade) + rolling_factor * rolling_force(mass, v, grade, road)
+                  + air_drag_force(v, veh, rho))
+        f_sb = max(-resist - f_eb - mass * accel, 0.0)
+        demand = 0.0
+        if f_sb == 0.0:
+            # Engine braking alone is too strong: the driver gives some fuel (no fuel cut).
+            demand = 0.05 + 0.1 * rng.random()
+        power = f_sb * v * share * 0.95
+        group_t = np.array([temps[g_index == i].mean() for i in range(len(groups))])
+        out_t.append(t)
+        out_x.append(x)
+        out_v.append(v)
+        out_g.append(grade)
+        out_tg.append(group_t)
+        out_td.append(temps.copy())
+        out_p.append(f_sb * v)
+        # RK4 on each drum: m c dT/dt = P - h A (T - Tinf) - eps sigma A (T^4 - Tinf^4)
+        h = h_true(v)
+        amb_k = ambient_c + 273.15
+
+        def rate(temp):
+            tk = temp + 273.15
+            return (power - h * d_area * (temp - ambient_c)
+                    - emissivity * SIGMA_SB * d_area * (tk ** 4 - amb_k ** 4)) / (d_mass * d_c)
+        sub = 2
+        hs = dt / sub
+        for _ in range(sub):
+            k1 = rate(temps)
+            k2 = rate(temps + 0.5 * hs * k1)
+            k3 = rate(temps + 0.5 * hs * k2)
+            k4 = rate(temps + hs * k3)
+            temps = temps + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        # Measurements at t (CCVS, ETC2, EEC1, EBC1 at 10 Hz; VDS, AMB at 1 Hz).
+        vq = round((v + rng.normal(0, 0.02)) * 3.6 * 256) / 256 / 3.6
+        meas.append(Measurement(t, 'wheel_speed_mps', vq, 0))
+        meas.append(Measurement(t, 'brake_switch', 1.0 if f_sb > 50.0 else 0.0, 0))
+        meas.append(Measurement(t, 'clutch_switch', 0.0, 0))
+        meas.append(Measurement(t + 0.003, 'current_gear', float(gear), 3))
+        rpm = engine_speed_rpm(v, gear, veh)
+        meas.append(Measurement(t + 0.005, 'engine_speed_rad_s',
+                                round(rpm * 8) / 8 * 2 * math.pi / 60, 0))
+        meas.append(Measurement(t + 0.005, 'driver_demand_torque_fraction', demand, 0))
+        if k % 10 == 0:
+            meas.append(Measurement(t + 0.007, 'ambient_temperature_c', ambient_c, 0))
+            meas.append(Measurement(t + 0.007, 'barometric_pressure_pa', 95000.0, 0))
+            if not in_outage(t):
+                if altitude:
+                    z = profile.altitude_at(x) + rng.normal(0, altitude_std_m)
+                    meas.append(Measurement(t + 0.008, 'altitude_m', round(z * 8) / 8, 28))
+                if pitch:
+                    pr = math.atan(grade) + rng.normal(0, pitch_std_rad)
+                    meas.append(Measurement(t + 0.008, 'pitch_rad', pr, 28))
+        if tc_set and k % max(int(round(thermocouple_period_s / dt)), 1) == 0:
+            for i, name in enumerate(names):
+                if name in tc_set:
+                    meas.append(Measurement(t + 0.009, 'drum_temperature_c.' + name,
+                                            temps[i] + rng.normal(0, 1.0), 0x90))
+        x += v * dt
+        v = max(v + accel * dt, 0.0)
+    meas.sort(key=lambda m: m.timestamp)
+    return Truth(np.array(out_t), np.array(out_x), np.array(out_v), np.array(out_g),
+                 np.array(out_tg), np.array(out_td), np.array(out_p), meas, names)
+
+
+def default_config():
+    """Return the package's default Config (Table 2 truck, config/*.yaml)."""
+    from brake_monitor.config import load_config
+    return load_config()
