@@ -276,3 +276,21 @@ def test_mcap_out_of_order_matches_rosbags_order(tmp_path):
             assert fast == list(BagFrameReader(path, timestamps=mode, decoder='rosbags'))
         by_log = [f.timestamp for f in BagFrameReader(path, timestamps='log')]
         assert by_log == sorted(by_log)
+
+
+@pytest.mark.parametrize('mode', ['STORAGE', 'MESSAGE', 'FILE'])
+def test_rosbags_compressed_bags(tmp_path, mode):
+    """Storage (zstd MCAP chunks) is read directly; message/file compression via rosbags."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+    from brake_monitor.sources.bag_storage import storage_files
+    frames = sample_frames(500)
+    bag = tmp_path / 'bag'
+    writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(getattr(CompressionMode, mode), CompressionFormat.ZSTD)
+    writer.open()
+    conn = writer.add_connection('from_can_bus', FRAME_TYPE, typestore=typestore())
+    for frame in frames:
+        writer.write(conn, round(frame.timestamp * 1e9), encode_frame_cdr(frame))
+    writer.close()
+    assert (storage_files(bag) is not None) == (mode == 'STORAGE')
+    assert_same(list(BagFrameReader(bag)), frames)
