@@ -452,7 +452,7 @@ _J1939 = _specs(
               length=(1, 64), same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
     ParamSpec('j1939.proprietary.encoding', 'string_array',
               _J1939_PROP + 'j1939 (unsigned, J1939-71 not-available/error codes; 2, 4, 8, '
-              '16 or 32 bits), unsigned (no codes) or signed (two\'s complement, no codes).',
+              "16 or 32 bits), unsigned (no codes) or signed (two's complement, no codes).",
               choices=('j1939', 'unsigned', 'signed'), length=(1, 64),
               same_length_as='j1939.proprietary.measurements', node=_J1939_NODE),
 )

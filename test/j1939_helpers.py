@@ -2,9 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Helpers of the test_j1939_* tests: python-can messages <-> CanFrame."""
 
-import can
-
 from brake_monitor.can_frame import CanFrame
+import can
 
 
 def frame_from_message(m):

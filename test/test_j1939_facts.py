@@ -11,9 +11,8 @@ protocol) as collected from the SAE J1939 Digital Annex (2018) in
 from fractions import Fraction
 import re
 
-import pytest
-
 from brake_monitor.j1939.signals import make_id, pgn_of, STANDARD_PGNS
+import pytest
 
 BY_SPN = {s.spn: (d, s) for d in STANDARD_PGNS for s in d.signals}
 

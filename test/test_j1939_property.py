@@ -9,12 +9,11 @@ reassembly survives loss, reordering and duplication.
 
 import math
 
-from hypothesis import given, HealthCheck, settings, strategies as st
-
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import J1939Encoder
-from brake_monitor.j1939.signals import make_id, PgnDef, Signal, STANDARD_PGNS, SignalTable
+from brake_monitor.j1939.signals import make_id, PgnDef, Signal, SignalTable, STANDARD_PGNS
+from hypothesis import given, HealthCheck, settings, strategies as st
 
 # A configured proprietary group with the code families the standard table lacks.
 PROP = PgnDef(0xFF42, 'PROP', 'test', 6, 1.0, 8, (

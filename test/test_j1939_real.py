@@ -9,11 +9,10 @@ Expected speeds and engine speeds are those stated in ../shared/data/j1939_real/
 import math
 import re
 
-import pytest
-
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.measurements import J1939Ingest
 from j1939_helpers import read_log
+import pytest
 
 RPM = 60.0 / (2 * math.pi)
 

@@ -11,14 +11,13 @@ come back as missing values, counted per SPN.
 import math
 import random
 
-import can
-import pytest
-
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import encode, ERROR, J1939Encoder
-from brake_monitor.j1939.signals import pgn_of, STANDARD_PGNS, SignalTable
+from brake_monitor.j1939.signals import pgn_of, SignalTable, STANDARD_PGNS
+import can
 from j1939_helpers import message_from_frame, read_log
+import pytest
 
 TABLE = SignalTable(STANDARD_PGNS, load_j1939_config().proprietary)
 DEFS = TABLE.definitions()

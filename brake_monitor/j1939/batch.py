@@ -14,11 +14,10 @@ TP.DT (BAM reassembly is sequential) and groups longer than 8 bytes.
 from operator import itemgetter
 from typing import NamedTuple
 
-import numpy as np
-
-from brake_monitor.j1939.plan import DecodedValue, decode_generic, ERR, INVALID, NA
+from brake_monitor.j1939.plan import decode_generic, DecodedValue, ERR, INVALID, NA
 from brake_monitor.j1939.plan import TRUNCATED
 from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT
+import numpy as np
 
 
 class SignalColumn(NamedTuple):
@@ -172,23 +171,27 @@ def decode_batch(decoder, frames):
     _count_into(totals['per_source'], sa)
 
     sa_all = ids & 0xFF
+    defs, lut = _lookup(decoder)
+    gid = lut[pgn]
+    tp_id, sa_id = len(defs), len(defs) + 1
+    if decoder.table.by_pgn_sa:
+        _resolve_source_specific(decoder.table, defs, gid, pgn, sa, sa_id)
+    counts = np.bincount(gid + 1, minlength=len(defs) + 3)
+    order = np.argsort(gid, kind='stable')  # radix sort of int16: O(n), keeps frame order
+    starts = np.cumsum(counts) - counts
+    totals['unknown_pgn'] += int(counts[0])
     out = {}
-    claimed = np.zeros(j.size, dtype=bool)
     sequential = []  # positions in j handled frame by frame
-    table = decoder.table
-    for (p, s), d in table.by_pgn_sa.items():
-        m = (pgn == p) & (sa == s)
-        _vector_or_sequential(decoder, d, m, j, words, lens, ts, sa_all=sa_all,
-                              out=out, totals=totals, sequential=sequential)
-        claimed |= m
-    for p, d in table.by_pgn.items():
-        m = (pgn == p) & ~claimed
-        _vector_or_sequential(decoder, d, m, j, words, lens, ts, sa_all=sa_all,
-                              out=out, totals=totals, sequential=sequential)
-        claimed |= m
-    tp = (pgn == PGN_TP_CM) | (pgn == PGN_TP_DT)
-    totals['unknown_pgn'] += int(np.count_nonzero(~claimed & ~tp))
-    sequential.extend(np.flatnonzero(tp).tolist())
+    for i in np.flatnonzero(counts[1:]).tolist():
+        pos = order[starts[i + 1]:starts[i + 1] + counts[i + 1]]
+        if i == tp_id:
+            sequential.extend(pos.tolist())
+            continue
+        g = decoder._groups[id(defs[i])]
+        if g.needed_bytes > 8:
+            sequential.extend(pos.tolist())
+        else:
+            _decode_group(g, j[pos], words, lens, ts, sa_all, out, totals)
     extra = []
     if sequential:
         sequential.sort()
@@ -196,14 +199,45 @@ def decode_batch(decoder, frames):
     return _assemble(out, extra, n)
 
 
-def _vector_or_sequential(decoder, d, m, j, words, lens, ts, sa_all, out, totals, sequential):
-    if not m.any():
+def _lookup(decoder):
+    """
+    Return ``(defs, lut)``: the definitions and a PGN -> group index table (int16).
+
+    -1 = not in the table; ``len(defs)`` = TP.CM / TP.DT; ``len(defs) + 1`` = a PGN with
+    source-specific definitions, resolved per frame by :func:`_resolve_source_specific`.
+    """
+    cached = getattr(decoder, '_batch_lookup', None)
+    if cached is not None:
+        return cached
+    defs = decoder.table.definitions()
+    lut = np.full(1 << 18, -1, dtype=np.int16)
+    for i, d in enumerate(defs):
+        if d.source_address is None:
+            lut[d.pgn] = i
+    lut[PGN_TP_CM] = lut[PGN_TP_DT] = len(defs)
+    for (p, _) in decoder.table.by_pgn_sa:
+        lut[p] = len(defs) + 1
+    decoder._batch_lookup = defs, lut
+    return defs, lut
+
+
+def _resolve_source_specific(table, defs, gid, pgn, sa, marker):
+    """Give frames of PGNs with source-specific definitions their group (PGN + SA)."""
+    sub = np.flatnonzero(gid == marker)
+    if not sub.size:
         return
-    g = decoder._groups[id(d)]
-    if g.needed_bytes > 8:
-        sequential.extend(np.flatnonzero(m).tolist())
-    else:
-        _decode_group(g, j[m], words, lens, ts, sa_all, out, totals)
+    index = {id(d): i for i, d in enumerate(defs)}
+    p, s = pgn[sub], sa[sub]
+    resolved = np.full(sub.size, -1, dtype=np.int16)
+    for pgn_value in np.unique(p).tolist():
+        m = p == pgn_value
+        general = table.by_pgn.get(pgn_value)
+        if general is not None:
+            resolved[m] = index[id(general)]
+        for (dp, ds), d in table.by_pgn_sa.items():
+            if dp == pgn_value:
+                resolved[m & (s == ds)] = index[id(d)]
+    gid[sub] = resolved
 
 
 def _sequential(decoder, frames, j, pgn, sa, positions):
@@ -268,5 +302,5 @@ def _assemble(out, extra, n_frames):
             order = np.argsort(idx, kind='stable')
             idx, t, a, v = idx[order], t[order], a[order], v[order]
         if idx.size:
-            columns[key] = SignalColumn(pgn, spn, name, unit, idx, t, a.astype(np.int64), v)
+            columns[key] = SignalColumn(pgn, spn, name, unit, idx, t, a, v)
     return DecodedBatch(columns, n_frames)

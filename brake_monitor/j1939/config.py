@@ -15,7 +15,7 @@ name (e.g. ``drum_temperature_c.drive``); its scaling must give SI units directl
 from dataclasses import dataclass, field
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.j1939.signals import PgnDef, Signal, SignalTable, check_definition
+from brake_monitor.j1939.signals import check_definition, PgnDef, Signal, SignalTable
 from brake_monitor.j1939.signals import STANDARD_PGNS
 from brake_monitor.j1939.transport import T1_S
 

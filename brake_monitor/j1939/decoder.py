@@ -24,8 +24,8 @@ and a frame costs one ``int.from_bytes`` plus a shift-and-mask per SPN.
 
 from dataclasses import dataclass, field
 
-from brake_monitor.j1939.plan import compile_group, DecodedValue, decode_generic
-from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT, pgn_of, SignalTable
+from brake_monitor.j1939.plan import compile_group, decode_generic, DecodedValue
+from brake_monitor.j1939.signals import pgn_of, PGN_TP_CM, PGN_TP_DT, SignalTable
 from brake_monitor.j1939.transport import BamReassembler, T1_S
 
 __all__ = ['DecodedValue', 'DecoderStats', 'J1939Decoder']
