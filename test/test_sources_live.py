@@ -176,3 +176,26 @@ def test_bad_parameters():
         LiveFrameSource('virtual', reconnect_initial_s=5.0, reconnect_max_s=1.0)
     with pytest.raises(ConfigError, match='bitrate'):
         LiveFrameSource('virtual', bitrate=-1)
+
+
+def test_silent_interface_is_reopened(channel):
+    """An adapter that goes quiet instead of failing: reopened after silence_reopen_s."""
+    source = LiveFrameSource('virtual', channel=channel, silence_reopen_s=0.1,
+                             reconnect_initial_s=0.02)
+    col = Collector(source)
+    with can.Bus(interface='virtual', channel=channel) as tx:
+        assert wait_until(lambda: source.connected)
+        tx.send(can.Message(arbitration_id=0x18FEF100, data=b'\x01'))
+        assert col.wait_for(1)
+        assert wait_until(lambda: source.state().reconnects >= 1, timeout=2.0)
+        assert 'no frame for 0.1 s' in source.state().last_error
+        # the reopened bus receives again (resent: the source reopens every 0.1 s of silence,
+        # and a virtual bus only delivers to buses open at the time)
+        for _ in range(50):
+            tx.send(can.Message(arbitration_id=0x18FEF100, data=b'\x02'))
+            if col.wait_for(2, timeout=0.02):
+                break
+        assert col.frames[1].data == b'\x02'
+    col.close()
+    with pytest.raises(ConfigError, match='silence_reopen_s'):
+        LiveFrameSource('virtual', silence_reopen_s=0)

@@ -6,7 +6,7 @@ Live CAN: any python-can interface chosen by parameters, opened so that nothing 
 A monitor never transmits on the vehicle bus. Two layers make sure of it:
 
 1. The python-can bus is wrapped in :class:`ReceiveOnlyBus`, whose ``send`` and
-   ``send_periodic`` raise :class:`SendForbiddenError`; the raw bus is not reachable through it.
+   ``send_periodic`` raise :class:`SendForbiddenError`; the raw bus is not exposed.
 2. Where the interface has a listen-only (silent) mode, it is requested (``listen_only=True``,
    the default): pcan and systec ``state=BusState.PASSIVE``, kvaser ``driver_mode=False``,
    vector / slcan / nixnet ``listen_only=True``, cantact ``monitor=True``, seeedstudio
@@ -151,14 +151,17 @@ class LiveFrameSource:
 
     ``LiveFrameSource(interface='socketcan', channel='can0', bitrate=250000,
     listen_only=True, can_filters=None, kwargs={...}, reconnect_initial_s=0.5,
-    reconnect_max_s=30.0)``; extra keyword arguments go to ``can.Bus`` too. Iterate over
+    reconnect_max_s=30.0, silence_reopen_s=None)``; extra keyword arguments go to ``can.Bus``
+    too. ``silence_reopen_s``: reopen the bus after that long without any frame (adapters
+    that go quiet instead of failing when unplugged); None = only on errors. Iterate over
     ``frames(stop_event)`` (blocking, runs until stopped or closed), or call
     ``receive(timeout)`` in your own loop; ``state()`` from any thread.
     """
 
     def __init__(self, interface, channel=None, bitrate=None, listen_only=True,
                  can_filters=None, kwargs=None, reconnect_initial_s=0.5,
-                 reconnect_max_s=30.0, rate_window_s=5.0, clock=time.monotonic, **extra):
+                 reconnect_max_s=30.0, rate_window_s=5.0, silence_reopen_s=None,
+                 clock=time.monotonic, **extra):
         import can
         if not interface or interface not in can.interfaces.VALID_INTERFACES:
             raise ConfigError('interface', f'unknown python-can interface {interface!r} '
@@ -166,6 +169,8 @@ class LiveFrameSource:
         if not 0 < reconnect_initial_s <= reconnect_max_s:
             raise ConfigError('reconnect_initial_s',
                               f'must be > 0 and <= reconnect_max_s ({reconnect_max_s})')
+        if silence_reopen_s is not None and silence_reopen_s <= 0:
+            raise ConfigError('silence_reopen_s', f'must be > 0 (or None), not {silence_reopen_s}')
         if bitrate is not None and bitrate <= 0:
             raise ConfigError('bitrate', f'must be > 0, not {bitrate}')
         self.interface = interface
@@ -177,6 +182,8 @@ class LiveFrameSource:
         self.reconnect_initial_s = reconnect_initial_s
         self.reconnect_max_s = reconnect_max_s
         self.rate_window_s = rate_window_s
+        self.silence_reopen_s = silence_reopen_s
+        self._opened_at = 0.0
         self.clock = clock
         self._bus = None
         self._lock = threading.Lock()
@@ -227,6 +234,7 @@ class LiveFrameSource:
             self._ever_connected = True
             self._bus_state = 'active'
             self._backoff = self.reconnect_initial_s
+            self._opened_at = self.clock()
         return True
 
     def _failed(self, err):
@@ -278,6 +286,12 @@ class LiveFrameSource:
             self._lost(err)
             return None
         if msg is None:
+            if self.silence_reopen_s is not None:
+                since = self._last_rx if self._last_rx is not None else self._opened_at
+                if self._last_rx is not None and self._last_rx < self._opened_at:
+                    since = self._opened_at
+                if self.clock() - since > self.silence_reopen_s:
+                    self._lost(TimeoutError(f'no frame for {self.silence_reopen_s} s'))
             return None
         return self._accept(msg)
 
