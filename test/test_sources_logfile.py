@@ -94,7 +94,7 @@ def test_real_mf4_canedge(shared_dir):
 
 # --- round trips through python-can writers --------------------------------------------------
 
-@pytest.mark.parametrize('suffix', ['.log', '.asc', '.blf', '.trc', '.csv', '.mf4',
+@pytest.mark.parametrize('suffix', ['.log', '.asc', '.blf', '.trc', '.csv', '.mf4', '.db',
                                     '.log.gz', '.asc.gz', '.trc.gz', '.csv.gz'])
 def test_python_can_writer_round_trip(tmp_path, suffix):
     fmt = suffix.split('.')[1]
