@@ -148,7 +148,7 @@ class ReplayPipeline:
         return steps
 
     def _step(self, est):
-        advice = self.advisor.update(est) if self.advisor is not None else None
+        advice = self.advisor.advise(est) if self.advisor is not None else None
         return Step(est.timestamp, est, advice)
 
     def finish(self):

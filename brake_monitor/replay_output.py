@@ -9,7 +9,7 @@ and ``step(step)``); :class:`Outputs` fans out to the ones requested.
 - :class:`CsvOutput`: one row per output step (estimate + advice), SI units in the column
   names (``time_s, distance_m, speed_mps, grade, grade_std, drum_<group>_c,
   drum_<group>_std_c, ..., safe_distance_m, recommended_gear``), then the bag's reference
-  signals held at the step time (``ref_<name>``: simulator truth, test-rig thermocouples).
+  signals at the step time (``truth_*`` from the simulator, ``thermocouple_<drum>_c``).
 - :class:`McapOutput`: the decoded signals as the standard messages ``can_ingest`` publishes
   (same topics, :mod:`brake_monitor.nodes.conversions`), every estimate and every advice as the
   ``estimator`` and ``advisor`` nodes publish them; log time = header stamp = measurement time.
@@ -26,14 +26,26 @@ import csv
 import math
 from pathlib import Path
 import shutil
+import warnings
 
 from brake_monitor.errors import InputError
 
-#: Where a bag keeps reference signals: (topic prefix, reference name prefix, message field).
+#: Reference signals a bag may hold (simulator truth, test-rig thermocouples): topic (a prefix
+#: when it ends with ``/``), column name (``{}`` = the rest of the topic), message field,
+#: and whether to interpolate between samples (else the last sample is held).
 REFERENCE_TOPICS = (
-    ('test_rig/drum_temperature/', 'thermocouple_', 'temperature'),
+    ('test_rig/drum_temperature/', 'thermocouple_{}_c', 'temperature', False),
+    ('truth/drum_temperature/', 'truth_drum_{}_c', 'temperature', True),
+    ('truth/speed', 'truth_speed_mps', 'data', True),
+    ('truth/distance', 'truth_distance_m', 'data', True),
+    ('truth/elevation', 'truth_elevation_m', 'data', True),
+    ('truth/grade', 'truth_grade', 'data', False),
+    ('truth/gear', 'truth_gear', 'data', False),
+    ('truth/engine_speed', 'truth_engine_speed_rad_s', 'data', True),
+    ('truth/brake_power', 'truth_brake_power_w', 'data', True),
+    ('truth/ambient_temperature', 'truth_ambient_c', 'temperature', True),
 )
-#: A reference sample older than this (s) is not held into a step (sensor outage).
+#: A reference sample older than this (s) is not carried into a step (sensor outage).
 REFERENCE_MAX_AGE_S = 5.0
 
 
@@ -45,12 +57,14 @@ class Reference:
     """
     Time series of reference signals: ``series[name] = (times, values)``, both sorted lists.
 
-    ``at(name, t)`` holds the last sample at or before ``t`` (None when there is none, or it is
-    older than ``max_age_s``).
+    ``at(name, t)``: linear interpolation between the samples around ``t`` for interpolated
+    signals, else the last sample at or before ``t``; None when there is no sample within
+    ``max_age_s``.
     """
 
-    def __init__(self, series=None, max_age_s=REFERENCE_MAX_AGE_S):
-        self.series = dict(series or {})
+    def __init__(self, max_age_s=REFERENCE_MAX_AGE_S):
+        self.series = {}
+        self.interpolate = {}
         self.max_age_s = max_age_s
 
     def __bool__(self):
@@ -63,32 +77,51 @@ class Reference:
         return sorted(self.series)
 
     def at(self, name, t):
-        """Return the value of ``name`` held at time ``t`` (None when too old or absent)."""
+        """Return the value of ``name`` at time ``t`` (None when too old or absent)."""
         times, values = self.series[name]
         i = bisect.bisect_right(times, t) - 1
         if i < 0 or t - times[i] > self.max_age_s:
             return None
+        if self.interpolate.get(name) and i + 1 < len(times):
+            t0, t1 = times[i], times[i + 1]
+            if t1 - t0 <= self.max_age_s and t1 > t0:
+                w = (t - t0) / (t1 - t0)
+                return values[i] + w * (values[i + 1] - values[i])
         return values[i]
 
-    def add(self, name, t, value):
-        """Append one sample (times must not decrease)."""
+    def add(self, name, t, value, interpolate=False):
+        """Append one sample (sorted by :meth:`sort` afterwards)."""
         times, values = self.series.setdefault(name, ([], []))
         times.append(t)
         values.append(value)
+        self.interpolate[name] = interpolate
+
+    def sort(self):
+        """Sort every series by time."""
+        for times, values in self.series.values():
+            if any(b < a for a, b in zip(times, times[1:])):
+                order = sorted(range(len(times)), key=times.__getitem__)
+                times[:] = [times[i] for i in order]
+                values[:] = [values[i] for i in order]
 
 
-def _field(msg, path):
-    for part in path.split('.'):
-        msg = getattr(msg, part)
-    return float(msg)
+def reference_name(topic, topics=REFERENCE_TOPICS):
+    """Return ``(column name, field, interpolate)`` for a reference topic, or None."""
+    for pattern, name, fld, interp in topics:
+        if pattern.endswith('/'):
+            if topic.startswith(pattern) and len(topic) > len(pattern):
+                return name.format(topic[len(pattern):].replace('/', '_')), fld, interp
+        elif topic == pattern:
+            return name, fld, interp
+    return None
 
 
 def read_reference(bag_path, topics=REFERENCE_TOPICS):
     """
     Return the :class:`Reference` signals recorded in the bag at ``bag_path``.
 
-    Reads only the topics matching ``topics`` (prefix, name prefix, field); a bag without any
-    gives an empty Reference. Time is the header stamp (else the log time).
+    Reads only the topics of ``topics``; a bag without any gives an empty Reference. Time is
+    the header stamp where the message has one, else the bag's log time.
     """
     from rosbags.highlevel import AnyReader
     path = Path(bag_path)
@@ -100,28 +133,24 @@ def read_reference(bag_path, topics=REFERENCE_TOPICS):
         with AnyReader(paths) as reader:
             wanted = {}
             for conn in reader.connections:
-                for prefix, name_prefix, fld in topics:
-                    if conn.topic.startswith(prefix):
-                        wanted[conn.id] = (name_prefix + conn.topic[len(prefix):]
-                                           .replace('/', '_'), fld)
+                found = reference_name(conn.topic, topics)
+                if found is not None:
+                    wanted[conn.id] = found
             conns = [c for c in reader.connections if c.id in wanted]
             if not conns:
                 return ref
             for conn, t_ns, raw in reader.messages(connections=conns):
                 msg = reader.deserialize(raw, conn.msgtype)
-                name, fld = wanted[conn.id]
+                name, fld, interp = wanted[conn.id]
                 stamp = getattr(getattr(msg, 'header', None), 'stamp', None)
                 t = stamp.sec + stamp.nanosec * 1e-9 if stamp is not None and (
                     stamp.sec or stamp.nanosec) else t_ns * 1e-9
-                ref.add(name, t, _field(msg, fld))
-    except Exception as err:  # rosbags / storage errors: the frames were readable already
-        raise InputError(f'{path}: cannot read reference topics: '
-                         f'{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ""}'
-                         ) from None
-    for times, values in ref.series.values():
-        order = sorted(range(len(times)), key=times.__getitem__)
-        times[:] = [times[i] for i in order]
-        values[:] = [values[i] for i in order]
+                ref.add(name, t, float(getattr(msg, fld)), interp)
+    except Exception as err:  # rosbags / storage errors: reported after the frames' own
+        text = str(err).strip().splitlines()
+        raise InputError(f'{path}: cannot read reference topics: {type(err).__name__}'
+                         f'{": " + text[0] if text else ""}') from None
+    ref.sort()
     return ref
 
 
@@ -139,14 +168,33 @@ def advice_row(advice):
     return {}
 
 
+#: The columns a replay CSV starts with, in this order (the drum columns follow ``grade_std``).
+LEADING_COLUMNS = ('time_s', 'distance_m', 'speed_mps', 'grade', 'grade_std')
+ADVICE_COLUMNS = ('safe_distance_m', 'recommended_gear')
+
+
 def step_row(step, reference=None):
-    """Return the CSV row of one pipeline Step: estimate, advice, then reference columns."""
-    row = step.estimate.row()
-    row.update(advice_row(step.advice))
+    """
+    Return the CSV row of one pipeline Step as an ordered dict.
+
+    Order: :data:`LEADING_COLUMNS`, ``drum_<group>_c, drum_<group>_std_c`` per group, safe
+    distance and recommended gear, the estimate's other columns, the advice's other columns,
+    then the reference signals.
+    """
+    est = step.estimate.row()
+    adv = advice_row(step.advice)
+    row = {k: est[k] for k in LEADING_COLUMNS if k in est}
+    for g in step.estimate.group_names:
+        for k in (f'drum_{g}_c', f'drum_{g}_std_c'):
+            if k in est:
+                row[k] = est[k]
+    row.update((k, adv[k]) for k in ADVICE_COLUMNS if k in adv)
+    row.update((k, v) for k, v in est.items() if k not in row)
+    row.update((k, v) for k, v in adv.items() if k not in row)
     if reference:
         t = step.timestamp
         for name in reference.names:
-            row['ref_' + name] = reference.at(name, t)
+            row[name] = reference.at(name, t)
     return row
 
 
@@ -160,6 +208,8 @@ def _format(value):
     if isinstance(value, float):
         if math.isnan(value):
             return ''
+        if math.isinf(value):
+            return 'inf' if value > 0 else '-inf'
         return repr(value) if value == int(value) and abs(value) < 1e15 else f'{value:.9g}'
     return str(value)
 
@@ -207,6 +257,11 @@ class CsvOutput:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+    def discard(self):
+        """Close and delete the file (the replay failed)."""
+        self.close()
+        self.path.unlink(missing_ok=True)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -269,9 +324,11 @@ class McapOutput:
         return conn
 
     def write(self, topic, msg, timestamp):
-        """Write one rclpy message on ``topic`` at ``timestamp`` (s)."""
-        self._writer.write(self._connection(topic, msg), int(round(timestamp * 1e9)),
-                           self._serialize(msg))
+        """Write one rclpy message on ``topic``; log time: its header stamp, else ``timestamp``."""
+        header = getattr(msg, 'header', None)
+        stamp = header.stamp if header is not None else self._conversions.to_stamp(timestamp)
+        self._writer.write(self._connection(topic, msg),
+                           stamp.sec * 1_000_000_000 + stamp.nanosec, self._serialize(msg))
         self.messages += 1
 
     def measurements(self, measurements):
@@ -288,6 +345,18 @@ class McapOutput:
         if self._advice_messages is not None and step.advice is not None:
             for topic, msg in self._advice_messages(step.advice):
                 self.write(topic, msg, step.timestamp)
+
+    def discard(self):
+        """Close and delete what was written (the replay failed)."""
+        try:
+            if self._writer is not None:
+                self._writer.close()
+        except Exception:  # noqa: BLE001 - the output is deleted anyway
+            pass
+        self._writer = None
+        shutil.rmtree(self._bag_dir, ignore_errors=True)
+        if self.single_file:
+            self.path.unlink(missing_ok=True)
 
     def close(self):
         """Finish the bag; move the storage file to ``path`` for a single-file output."""
@@ -322,95 +391,146 @@ class StepRecorder:
     def close(self):
         """Nothing to close."""
 
+    def discard(self):
+        """Forget the rows."""
+        self.rows = []
+
 
 def _column(rows, name):
     return [math.nan if r.get(name) is None else float(r[name]) for r in rows]
 
 
-def plot_replay(rows, path, groups, title=None, fade_temperature_c=None):
-    """
-    Write the replay plot (PNG) of ``rows`` (Step rows) to ``path``.
+def thermocouples_of(group, names):
+    """Return the thermocouple columns of drum group ``group`` (``thermocouple_<drum>_c``)."""
+    out = []
+    for n in names:
+        if not (n.startswith('thermocouple_') and n.endswith('_c')):
+            continue
+        drum = n[len('thermocouple_'):-2]
+        if drum == group or (drum.startswith(group) and not drum[len(group)].isalpha()):
+            out.append(n)
+    return out
 
-    Panels against distance travelled (km): speed (km/h); grade (%) +- 2 sigma; drum
-    temperature of each group +- 2 sigma with the truth or thermocouples of that group; safe
-    distance (km) and recommended vs engaged gear.
+
+def _robust_limits(lo, hi, pad=0.1):
+    """Return y limits covering the 1st..99th percentile of a band (ignores start-up spread)."""
+    import numpy as np
+    both = np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]])
+    if both.size == 0:
+        return None
+    a, b = np.percentile(both, [1.0, 99.0])
+    span = max(b - a, 1e-6)
+    return a - pad * span, b + pad * span
+
+
+def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
+                unlimited_m=100000.0):
+    """
+    Write the replay plot (PNG) of ``rows`` (Step rows) to ``path``; return ``path``.
+
+    Panels against distance travelled (km): speed (km/h, with the truth); grade (%) with its
+    +- 2 sigma band and the truth; each drum group's temperature with its +- 2 sigma band, the
+    group's true mean temperature and its thermocouples' mean; safe distance (km) with
+    recommended and engaged gear. An unlimited safe distance (the drums never reach the fade
+    temperature) is drawn at ``unlimited_m``.
     """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     import numpy as np
 
     path = Path(path)
     if not rows:
         raise InputError(f'{path}: nothing to plot (the replay produced no output step)')
+    names = list(rows[0])
     x = np.array(_column(rows, 'distance_m')) / 1000.0
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
-    has_advice = 'safe_distance_m' in rows[0] or 'recommended_gear' in rows[0]
+    has_advice = 'safe_distance_m' in names or 'recommended_gear' in names
     n_panels = 4 if has_advice else 3
-    fig, axes = plt.subplots(n_panels, 1, sharex=True, figsize=(11, 2.6 * n_panels + 1),
+    fig, axes = plt.subplots(n_panels, 1, sharex=True, figsize=(11, 2.4 * n_panels + 1),
                              constrained_layout=True)
+
     ax = axes[0]
-    ax.plot(x, np.array(_column(rows, 'speed_mps')) * 3.6, lw=1.0, label='speed')
-    ref_speed = [k for k in rows[0] if k.startswith('ref_') and 'speed' in k]
-    for k in ref_speed:
-        ax.plot(x, np.array(_column(rows, k)) * 3.6, lw=0.8, ls='--', label=k[4:])
+    ax.plot(x, np.array(_column(rows, 'speed_mps')) * 3.6, lw=1.0, label='speed (CCVS1)')
+    if 'truth_speed_mps' in names:
+        ax.plot(x, np.array(_column(rows, 'truth_speed_mps')) * 3.6, lw=0.8, ls='--',
+                color='k', label='truth')
     ax.set_ylabel('speed (km/h)')
-    ax.legend(loc='best', fontsize=8)
-    ax.grid(alpha=0.3)
 
     ax = axes[1]
     g = np.array(_column(rows, 'grade')) * 100.0
     gs = np.array(_column(rows, 'grade_std')) * 100.0
-    ax.fill_between(x, g - 2 * gs, g + 2 * gs, alpha=0.25, lw=0, label='estimate +- 2 sigma')
+    ax.fill_between(x, g - 2 * gs, g + 2 * gs, alpha=0.25, lw=0, label='+- 2 sigma')
     ax.plot(x, g, lw=1.0, label='grade estimate')
-    for k in [k for k in rows[0] if k.startswith('ref_') and k.endswith('grade')]:
-        ax.plot(x, np.array(_column(rows, k)) * 100.0, lw=0.8, ls='--', color='k',
-                label=k[4:])
+    limits = _robust_limits(g - 2 * gs, g + 2 * gs)
+    if 'truth_grade' in names:
+        truth = np.array(_column(rows, 'truth_grade')) * 100.0
+        ax.plot(x, truth, lw=0.8, ls='--', color='k', label='truth')
+        limits = _robust_limits(np.minimum(g - 2 * gs, truth), np.maximum(g + 2 * gs, truth))
+    if limits is not None:
+        ax.set_ylim(*limits)
     ax.set_ylabel('grade (%)')
-    ax.legend(loc='best', fontsize=8)
-    ax.grid(alpha=0.3)
 
     ax = axes[2]
     for i, group in enumerate(groups):
         c = colours[i % len(colours)]
         t = np.array(_column(rows, f'drum_{group}_c'))
-        s = np.array(_column(rows, f'drum_{group}_std_c'))
-        ax.fill_between(x, t - 2 * s, t + 2 * s, color=c, alpha=0.2, lw=0)
-        ax.plot(x, t, color=c, lw=1.2, label=f'{group} estimate +- 2 sigma')
-        refs = [k for k in rows[0] if k.startswith('ref_') and group in k
-                and k.endswith('_c')]
-        for j, k in enumerate(refs):
-            ax.plot(x, _column(rows, k), color=c, lw=0.7, ls=('--', ':', '-.')[j % 3],
-                    label=k[4:] if j < 3 else None)
+        sd = np.array(_column(rows, f'drum_{group}_std_c'))
+        ax.fill_between(x, t - 2 * sd, t + 2 * sd, color=c, alpha=0.2, lw=0)
+        ax.plot(x, t, color=c, lw=1.3, label=f'{group}: estimate +- 2 sigma')
+        if f'truth_drum_{group}_c' in names:
+            ax.plot(x, _column(rows, f'truth_drum_{group}_c'), color=c, lw=0.8, ls='--',
+                    label=f'{group}: truth (mean)')
+        tcs = thermocouples_of(group, names)
+        if tcs:
+            with warnings.catch_warnings():  # all thermocouples of a group out: NaN
+                warnings.simplefilter('ignore', RuntimeWarning)
+                mean = np.nanmean(np.array([_column(rows, n) for n in tcs]), axis=0)
+            ax.plot(x, mean, color=c, lw=0.8, ls=':',
+                    label=f'{group}: thermocouples (mean of {len(tcs)})')
     if fade_temperature_c is not None:
-        ax.axhline(fade_temperature_c, color='r', lw=0.8, ls=':', label='fade limit')
+        ax.axhline(fade_temperature_c, color='r', lw=0.8, ls='-.', label='fade limit')
     ax.set_ylabel('drum temperature (deg C)')
-    ax.legend(loc='best', fontsize=7, ncol=2)
-    ax.grid(alpha=0.3)
 
     if has_advice:
         ax = axes[3]
-        if 'safe_distance_m' in rows[0]:
-            ax.plot(x, np.array(_column(rows, 'safe_distance_m')) / 1000.0, lw=1.0,
-                    color=colours[0], label='safe distance')
+        lines = []
+        if 'safe_distance_m' in names:
+            safe = np.minimum(np.array(_column(rows, 'safe_distance_m')), unlimited_m)
+            lines += ax.plot(x, safe / 1000.0, lw=1.0, color=colours[0],
+                             label=f'safe distance (unlimited at {unlimited_m / 1000:g} km)')
+            if 'safe_distance_conservative_m' in names:
+                cons = np.minimum(np.array(_column(rows, 'safe_distance_conservative_m')),
+                                  unlimited_m)
+                lines += ax.plot(x, cons / 1000.0, lw=0.8, ls='--', color=colours[0],
+                                 label='conservative (+2 sigma)')
             ax.set_ylabel('safe distance (km)')
-        ax.grid(alpha=0.3)
+            ax.set_yscale('log')
+            ax.set_ylim(0.05, unlimited_m / 1000.0 * 1.5)
         ax2 = ax.twinx()
-        if 'recommended_gear' in rows[0]:
-            ax2.step(x, _column(rows, 'recommended_gear'), where='post', lw=1.0,
-                     color=colours[1], label='recommended gear')
-        if 'gear' in rows[0]:
-            ax2.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
-                     color=colours[2], label='engaged gear')
+        if 'recommended_gear' in names:
+            lines += ax2.step(x, _column(rows, 'recommended_gear'), where='post', lw=1.0,
+                              color=colours[1], label='recommended gear')
+        if 'gear' in names:
+            lines += ax2.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
+                              color=colours[2], label='engaged gear')
         ax2.set_ylabel('gear')
-        lines = ax.get_legend_handles_labels()
-        lines2 = ax2.get_legend_handles_labels()
-        ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc='best', fontsize=8)
+        ax2.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+        gears = [v for n in ('recommended_gear', 'gear') if n in names
+                 for v in _column(rows, n) if v > 0]
+        if gears:
+            ax2.set_ylim(min(gears) - 1.5, max(gears) + 1.5)
+        ax.legend(lines, [ln.get_label() for ln in lines], loc='best', fontsize=8)
+    for ax in axes[:3]:
+        ax.legend(loc='best', fontsize=7, ncol=2)
+    for ax in axes:
+        ax.grid(alpha=0.3)
     axes[-1].set_xlabel('distance travelled (km)')
     if title:
         fig.suptitle(title, fontsize=10)
     try:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=100)
     except OSError as err:
         raise InputError(f'{path}: cannot write plot: {err.strerror}') from None
     finally:
@@ -439,6 +559,14 @@ class Outputs:
         """Pass one Step on."""
         for s in self.sinks:
             s.step(step)
+
+    def discard(self):
+        """Delete every sink's output (the replay failed); never raises."""
+        for s in self.sinks:
+            try:
+                s.discard()
+            except Exception:  # noqa: BLE001 - best effort, the replay's error matters
+                pass
 
     def close(self):
         """Close every sink, even if one fails; re-raise the first failure."""

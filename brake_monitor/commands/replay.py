@@ -10,6 +10,7 @@ topics and messages), ``--plot`` a PNG against distance travelled. A progress ba
 appears on long replays when stderr is a terminal; a summary is printed at the end.
 """
 
+import itertools
 import sys
 
 HELP = 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).'
@@ -96,6 +97,13 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
     pipeline = ReplayPipeline(params)
     source = open_source(bag, topic)
+    frames = iter(source)
+    try:
+        # The first frame opens the source: a bag without the topic or of the wrong type
+        # fails here, before any output file is created.
+        first = [next(frames)]
+    except StopIteration:
+        first = []
     reference, reference_error = Reference(), None
     if isinstance(source, BagFrameReader) and (csv_path or plot_path or keep_rows):
         try:
@@ -115,11 +123,14 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
             sinks.append(_mcap_output(out_path, pipeline))
         bar = _Progress(getattr(source, 'message_count', None), progress)
         try:
-            summary = pipeline.run(source, Outputs(sinks) if sinks else None, bar.callback)
+            summary = pipeline.run(itertools.chain(first, frames),
+                                   Outputs(sinks) if sinks else None, bar.callback)
         finally:
             bar.close()
-    finally:
-        Outputs(sinks).close()
+    except BaseException:
+        Outputs(sinks).discard()  # no half-written output of a failed replay
+        raise
+    Outputs(sinks).close()
     if reference_error is not None:
         raise reference_error
     summary.reference = reference
