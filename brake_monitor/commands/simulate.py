@@ -149,9 +149,9 @@ def run(args):
                       seed=args.seed, dt_s=args.dt, duration_s=args.duration, progress=update)
     if bar is not None:
         bar.close()
-    overrides = dict(start_time_s=_start_time(args.start_time),
-                     eec1_period_s=args.eec1_period, rate_scale=args.frame_rate_scale,
-                     extra_rate_fps=args.rate, thermocouple_pgn=not args.no_thermocouple_pgn)
+    overrides = {'start_time_s': _start_time(args.start_time),
+                 'eec1_period_s': args.eec1_period, 'rate_scale': args.frame_rate_scale,
+                 'extra_rate_fps': args.rate, 'thermocouple_pgn': not args.no_thermocouple_pgn}
     if args.no_gnss_outages:
         overrides['gnss_outages'] = False
     settings = LoggerSettings.ideal(**overrides) if args.ideal_sensors else \

@@ -45,7 +45,9 @@ class DriverSettings:
     How the driver drives (all values chosen; the paper gives the controller structure only).
 
     Brake PID gains are in kPa of brake pressure demand per m/s of overspeed (and its integral
-    and derivative). The gear rule looks ``lookahead_m`` ahead and keeps the engine between
+    and derivative). Below ``target - throttle_below_mps`` the driver switches the engine
+    brake off and drives with a PI on the throttle until the truck is ``throttle_until_mps``
+    too fast. The gear rule looks ``lookahead_m`` ahead and keeps the engine between
     ``min_engine_rpm`` and ``max_engine_rpm_fraction`` of ``vehicle.engine_max_rpm`` at the
     target speed.
     """
@@ -55,9 +57,10 @@ class DriverSettings:
     ki_kpa_per_m: float = 8.0
     kd_kpa_s_per_m: float = 5.0
     max_pressure_kpa: float = 800.0
-    throttle_below_mps: float = 0.5
-    throttle_kp_per_mps: float = 0.3
-    throttle_ki_per_m: float = 0.05
+    throttle_below_mps: float = 0.4
+    throttle_until_mps: float = 0.3
+    throttle_kp_per_mps: float = 0.6
+    throttle_ki_per_m: float = 0.15
     lookahead_m: float = 300.0
     min_engine_rpm: float = 1000.0
     max_engine_rpm_fraction: float = 0.9
@@ -210,13 +213,16 @@ class Driver:
         if not self.driving and error < -self.s.throttle_below_mps:
             self.driving = True
             self.throttle_pid.integral = 0.0
-        if self.driving and error > 0.0:
+        if self.driving and error > self.s.throttle_until_mps:
             self.driving = False
         if self.driving:
+            # Off the brakes: throttle (or coast, engine brake switched off) until too fast.
             c.throttle = self.throttle_pid.update(-error, dt)
             c.engine_brake = False
-        else:
-            self.throttle_pid.previous = None
+            self.brake_pid.integral, self.brake_pid.previous = 0.0, None
+            c.shift_to = self._gear_decision(t, distance_m, speed_mps, gear, shifting)
+            return c
+        self.throttle_pid.previous = None
         demand = self.brake_pid.update(error, dt)
         cap = self.truck.retarder_force_max_n(speed_mps)
         if cap > 0.0:
@@ -228,7 +234,5 @@ class Driver:
         if demand > 0.0:
             demand += self.truck.settings.brake_threshold_kpa  # push-out pressure first
         c.brake_demand_kpa = min(demand, self.s.max_pressure_kpa)
-        if c.throttle > 0.0:
-            c.brake_demand_kpa = 0.0
         c.shift_to = self._gear_decision(t, distance_m, speed_mps, gear, shifting)
         return c

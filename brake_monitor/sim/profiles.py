@@ -21,9 +21,8 @@ import math
 from pathlib import Path
 import zlib
 
-import numpy as np
-
 from brake_monitor.errors import InputError
+import numpy as np
 
 #: Paper Table 1, section 1: ZK81+930 to ZK63+700 (m).
 SECTION1_LENGTH_M = 81930.0 - 63700.0
@@ -213,7 +212,7 @@ CONNECTOR = Block('g4218_between', TABLE1_SECTION_SPACING_M,
 def _g4218_section1(seed):
     return synthetic_profile(
         'g4218_section1', (SECTION1,), SECTION1_START_ELEVATION_M, seed,
-        description='G4218 Ya\'an-Kangding, test section 1 (paper Table 1): ZK81+930 to '
+        description="G4218 Ya'an-Kangding, test section 1 (paper Table 1): ZK81+930 to "
                     'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
         default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
         start_bearing_deg=95.0)
@@ -222,7 +221,7 @@ def _g4218_section1(seed):
 def _g4218_section2(seed):
     return synthetic_profile(
         'g4218_section2', (SECTION2,), SECTION2_START_ELEVATION_M, seed,
-        description='G4218 Ya\'an-Kangding, test section 2 (paper Table 1): ZK52+510 to '
+        description="G4218 Ya'an-Kangding, test section 2 (paper Table 1): ZK52+510 to "
                     'ZK33+545, 18.965 km, 384.01 m drop (mean -2.025 %)',
         default_speed_kmh=60.0, start_lat_deg=29.9900, start_lon_deg=102.6500,
         start_bearing_deg=80.0)
@@ -231,7 +230,7 @@ def _g4218_section2(seed):
 def _g4218(seed):
     return synthetic_profile(
         'g4218', (SECTION1, CONNECTOR, SECTION2), SECTION1_START_ELEVATION_M, seed,
-        description='G4218 Ya\'an-Kangding, both test sections of paper Table 1 and the '
+        description="G4218 Ya'an-Kangding, both test sections of paper Table 1 and the "
                     '11.148 km between them: 48.343 km, 943 m drop',
         default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
         start_bearing_deg=95.0)

@@ -23,11 +23,10 @@ import bisect
 from dataclasses import asdict, dataclass, field
 import math
 
-import numpy as np
-
 from brake_monitor import engine_brake as eb
 from brake_monitor import resistances as res
 from brake_monitor.sim.driver import Ambient, Driver, DriverSettings
+import numpy as np
 
 #: Stefan-Boltzmann constant (W/(m^2 K^4)).
 SIGMA = 5.670374419e-8

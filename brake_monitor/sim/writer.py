@@ -28,12 +28,11 @@ from dataclasses import asdict, dataclass, replace
 import math
 from pathlib import Path
 
-import numpy as np
-import yaml
-
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
 from brake_monitor.j1939.signals import make_id
+import numpy as np
+import yaml
 
 #: 2025-05-20T02:00:00Z, a morning test drive in Sichuan (UTC+8): default bag start time.
 DEFAULT_START_TIME_S = 1747706400.0
@@ -102,12 +101,13 @@ class LoggerSettings:
     @classmethod
     def ideal(cls, **overrides):
         """Return settings with perfect sensors (no errors, noise, lag or outages)."""
-        zero = dict(wheel_speed_error=0.0, tacho_speed_error=0.0, ambient_offset_c=0.0,
-                    ambient_noise_c=0.0, mass_estimate_error=0.0, gnss_latency_s=0.0,
-                    gnss_horizontal_sigma_m=0.0, gnss_vertical_sigma_m=0.0, gnss_white_m=0.0,
-                    gnss_speed_sigma_mps=0.0, gnss_bearing_sigma_deg=0.0, gnss_outages=False,
-                    thermocouple_tau_s=0.0, thermocouple_offset_sigma_c=0.0,
-                    thermocouple_noise_c=0.0)
+        zero = dict.fromkeys((
+            'wheel_speed_error', 'tacho_speed_error', 'ambient_offset_c', 'ambient_noise_c',
+            'mass_estimate_error', 'gnss_latency_s', 'gnss_horizontal_sigma_m',
+            'gnss_vertical_sigma_m', 'gnss_white_m', 'gnss_speed_sigma_mps',
+            'gnss_bearing_sigma_deg', 'thermocouple_tau_s', 'thermocouple_offset_sigma_c',
+            'thermocouple_noise_c'), 0.0)
+        zero['gnss_outages'] = False
         zero.update(overrides)
         return cls(**zero)
 
