@@ -118,3 +118,25 @@ def test_random_tp_traffic_never_raises(sa, cm, dts):
     many = J1939Decoder(TABLE)
     many.decode_batch(frames)
     assert many.stats == dec.stats
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_random_values_round_trip_within_resolution(data):
+    d = data.draw(st.sampled_from(TABLE.definitions()))
+    values = {}
+    for s in d.signals:
+        if data.draw(st.booleans()):
+            values[s.key] = data.draw(st.floats(s.minimum, s.maximum))
+        else:
+            values[s.key] = None  # not available
+    enc = J1939Encoder(TABLE)
+    sa = d.source_address if d.source_address is not None else data.draw(st.integers(0, 253))
+    frames = enc.encode(d.pgn, values, sa, timestamp=1.0)  # any value in range encodes
+    dec = J1939Decoder(TABLE)
+    got = {v.spn if v.spn is not None else v.name: v.value for v in dec.decode_all(frames)}
+    for s in d.signals:
+        if values[s.key] is None:
+            assert s.key not in got or s.codes in ('NONE', 'SIGNED')
+        else:
+            assert abs(got[s.key] - values[s.key]) <= s.resolution / 2 * (1 + 1e-9) + 1e-9
