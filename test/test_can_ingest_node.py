@@ -13,14 +13,13 @@ and checks values (SI, against the scenario's known inputs), stamps (= frame rec
 import math
 import subprocess
 
-from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
-                                wheel_speed_kmh, write_bag, write_log)
-import pytest
-
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.measurements import J1939Ingest
 from brake_monitor.nodes import conversions as cv
 from brake_monitor.nodes.diagnostics import status_values
+from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
+                                wheel_speed_kmh, write_bag, write_log)
+import pytest
 
 ROS = ('-p', 'replay.exit_at_end:=true', '-p', 'use_sim_time:=true',
        '-p', 'replay.start_delay_s:=20.0', '-p', 'replay.wait_for_subscribers:=1')

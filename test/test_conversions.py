@@ -4,10 +4,9 @@
 
 import math
 
-import pytest
-
 from brake_monitor.j1939.measurements import Measurement, measurement_names
 from brake_monitor.nodes import conversions as cv
+import pytest
 
 T = 1_700_000_123.456789
 

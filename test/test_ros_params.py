@@ -2,16 +2,15 @@
 # SPDX-License-Identifier: Apache-2.0
 """Node parameters: declared from the schema, defaults = the CLI's, same checks as the CLI."""
 
-import pytest
-import rclpy
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-
 from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
 from brake_monitor.nodes.ros_params import declare_node_parameters, descriptor_for
 from brake_monitor.parameter_schema import SCHEMA, specs_for_node
 from brake_monitor.parameters import check_value, load_parameters
+import pytest
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 NODE = 'can_ingest'
 

@@ -16,13 +16,6 @@ import math
 import threading
 import time
 
-from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
-from rclpy.node import Node
-from rclpy.qos import QoSProfile
-from rclpy.task import Future
-from rosgraph_msgs.msg import Clock as ClockMsg
-
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.measurements import (DRUM_TEMPERATURE_PREFIX, J1939Ingest,
@@ -30,6 +23,12 @@ from brake_monitor.j1939.measurements import (DRUM_TEMPERATURE_PREFIX, J1939Inge
 from brake_monitor.nodes import conversions, diagnostics
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 NODE_NAME = 'can_ingest'
 # REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
@@ -215,7 +214,8 @@ class CanIngestNode(Node):
     def flush(self, timeout_s=2.0):
         """Wait until every subscriber acknowledged what was published (before exiting)."""
         deadline = Duration(seconds=timeout_s)
-        return all([pub.wait_for_all_acked(deadline) for pub in self._all_publishers()])
+        acked = [pub.wait_for_all_acked(deadline) for pub in self._all_publishers()]
+        return all(acked)
 
     # -- diagnostics --------------------------------------------------------------------------
 

@@ -15,11 +15,10 @@ gives ``source_address=None``.
 import math
 from typing import NamedTuple
 
+from brake_monitor.j1939.measurements import DRUM_TEMPERATURE_PREFIX, Measurement
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import InertiaStamped, TwistStamped, Vector3Stamped
 from sensor_msgs.msg import FluidPressure, JointState, Joy, NavSatFix, NavSatStatus, Temperature
-
-from brake_monitor.j1939.measurements import DRUM_TEMPERATURE_PREFIX, Measurement
 
 NAN = math.nan
 UNKNOWN_BUTTON = -1
@@ -61,8 +60,8 @@ TOPICS = {t.topic: t for t in (
     TopicSpec('vehicle/engine', JointState,
               ('engine_speed_rad_s', 'actual_engine_torque_fraction',
                'driver_demand_torque_fraction', 'engine_reference_torque_nm'),
-              "joints engine (velocity rad/s SPN 190, effort N m SPN 513 x 544), "
-              "engine_demand (effort N m, SPN 512 x 544), engine_reference (effort N m, 544)"),
+              'joints engine (velocity rad/s SPN 190, effort N m SPN 513 x 544), '
+              'engine_demand (effort N m, SPN 512 x 544), engine_reference (effort N m, 544)'),
     TopicSpec('vehicle/retarder', JointState,
               ('retarder_torque_fraction', 'retarder_reference_torque_nm'),
               'joints retarder (effort N m, SPN 520 x 556, negative = braking), '

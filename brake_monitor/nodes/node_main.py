@@ -11,11 +11,10 @@ log line and exit status 1, without a traceback.
 
 import sys
 
+from brake_monitor.errors import BrakeMonitorError
 import rclpy
 from rclpy.executors import ExternalShutdownException
 import rclpy.logging
-
-from brake_monitor.errors import BrakeMonitorError
 
 
 class NodeExit(Exception):

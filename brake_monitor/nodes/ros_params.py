@@ -14,22 +14,21 @@ Any problem raises :class:`~brake_monitor.errors.ConfigError` naming the paramet
 :func:`brake_monitor.nodes.node_main.run_node` logs it as one fatal line and exits 1.
 """
 
+from dataclasses import dataclass
 import difflib
 import fnmatch
 import math
 import sys
-from dataclasses import dataclass
-
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterUninitializedException)
-from rclpy.parameter import Parameter
-import yaml
 
 from brake_monitor.config import config_from_params
 from brake_monitor.errors import ConfigError
 from brake_monitor.parameter_schema import SHARED, specs_for_node
 from brake_monitor.parameters import check_value, load_parameters
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
+                              ParameterUninitializedException)
+from rclpy.parameter import Parameter
+import yaml
 
 _TYPES = {
     'double': Parameter.Type.DOUBLE, 'integer': Parameter.Type.INTEGER,
@@ -144,7 +143,7 @@ def _check_complete_groups(files, node_fqn, specs):
             for spec in specs:
                 if spec.node == SHARED and spec.name.startswith(prefix) and \
                         spec.name not in names:
-                    raise ConfigError(spec.name, "missing (a file that defines "
+                    raise ConfigError(spec.name, 'missing (a file that defines '
                                       f"'{group}' must define all of it)", path)
 
 
