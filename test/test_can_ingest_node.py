@@ -11,6 +11,7 @@ and checks values (SI, against the scenario's known inputs), stamps (= frame rec
 """
 
 import math
+import signal
 import subprocess
 
 from brake_monitor.j1939.config import load_j1939_config
@@ -153,3 +154,34 @@ def test_bad_parameter_exits_with_one_line(args, needle):
     assert len(lines) == 1, lines
     assert '[FATAL]' in lines[0] and needle in lines[0]
     assert 'Traceback' not in proc.stderr
+
+
+def test_live_bus_that_cannot_be_opened_is_reported_and_retried():
+    # A SocketCAN channel that does not exist (or no SocketCAN at all, as on this machine):
+    # the node keeps running, reports the failure in /diagnostics and retries with back-off.
+    rec = Recorder()
+    proc = start_node('-p', 'source.type:=live', '-p', 'source.interface:=socketcan',
+                      '-p', 'source.channel:=bm_missing0', '-p', 'diagnostics.period_s:=0.2',
+                      '-p', 'source.reconnect_min_s:=0.1', '-p', 'source.reconnect_max_s:=0.4')
+    try:
+        def reported():
+            arrays = rec.messages.get('/diagnostics', [])
+            return len(arrays) >= 8
+        assert rec.spin_for(30.0, until=reported), 'no diagnostics from can_ingest'
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out = proc.communicate(timeout=15)[0]
+        rec.close()
+    assert proc.returncode == 0, out  # clean shutdown on SIGINT
+    source = [s for a in rec.messages['/diagnostics'] for s in a.status
+              if s.name == 'can_ingest: source'][-1]
+    values = status_values(source)
+    assert source.level in (b'\x01', b'\x02')  # WARN while connecting, ERROR once lost
+    assert source.hardware_id == 'socketcan:bm_missing0'
+    assert values['bus_state'] in ('connecting', 'disconnected')
+    assert values['connected'] == 'false' and values['last_error']
+    assert values['frames'] == '0' and values['last_frame_age_s'] == 'nan'
+    assert float(values['retry_in_s']) <= 0.4  # back-off capped by source.reconnect_max_s
+    signals = [s for s in rec.messages['/diagnostics'][-1].status
+               if s.name.startswith('can_ingest: signal ')]
+    assert signals and all(s.level == b'\x03' for s in signals)  # nothing received: STALE
