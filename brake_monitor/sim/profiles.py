@@ -209,59 +209,38 @@ CONNECTOR = Block('g4218_between', TABLE1_SECTION_SPACING_M,
                   0.015)
 
 
-def _g4218_section1(seed):
-    return synthetic_profile(
-        'g4218_section1', (SECTION1,), SECTION1_START_ELEVATION_M, seed,
-        description="G4218 Ya'an-Kangding, test section 1 (paper Table 1): ZK81+930 to "
-                    'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
-        default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
-        start_bearing_deg=95.0)
+_TOWARD_YAAN = {'start_lat_deg': 29.96, 'start_lon_deg': 102.33, 'start_bearing_deg': 95.0}
 
-
-def _g4218_section2(seed):
-    return synthetic_profile(
-        'g4218_section2', (SECTION2,), SECTION2_START_ELEVATION_M, seed,
-        description="G4218 Ya'an-Kangding, test section 2 (paper Table 1): ZK52+510 to "
-                    'ZK33+545, 18.965 km, 384.01 m drop (mean -2.025 %)',
-        default_speed_kmh=60.0, start_lat_deg=29.9900, start_lon_deg=102.6500,
-        start_bearing_deg=80.0)
-
-
-def _g4218(seed):
-    return synthetic_profile(
-        'g4218', (SECTION1, CONNECTOR, SECTION2), SECTION1_START_ELEVATION_M, seed,
-        description="G4218 Ya'an-Kangding, both test sections of paper Table 1 and the "
-                    '11.148 km between them: 48.343 km, 943 m drop',
-        default_speed_kmh=60.0, start_lat_deg=29.9600, start_lon_deg=102.3300,
-        start_bearing_deg=95.0)
-
-
-def _steep_short(seed):
-    return synthetic_profile(
-        'steep_short', (Block('steep_short', 4000.0, 280.0, 0.01, (400.0, 900.0)),), 850.0,
-        seed, k_value_m=3000.0,
-        description='Short steep descent: 4.0 km at 6-8 % (mean -7.0 %, 280 m drop)',
-        default_speed_kmh=40.0, start_lat_deg=30.0500, start_lon_deg=102.9000,
-        start_bearing_deg=120.0)
-
-
-#: Built-in profiles: name -> factory(seed).
+#: Built-in profiles: name -> (blocks, start elevation, synthetic_profile keywords). Map
+#: positions are chosen near the G4218 Ya'an-Kangding line.
 BUILTIN_PROFILES = {
-    'g4218_section1': _g4218_section1,
-    'g4218_section2': _g4218_section2,
-    'g4218': _g4218,
-    'steep_short': _steep_short,
+    'g4218_section1': ((SECTION1,), SECTION1_START_ELEVATION_M, {
+        'description': "G4218 Ya'an-Kangding, test section 1 (paper Table 1): ZK81+930 to "
+                       'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
+        **_TOWARD_YAAN}),
+    'g4218_section2': ((SECTION2,), SECTION2_START_ELEVATION_M, {
+        'description': "G4218 Ya'an-Kangding, test section 2 (paper Table 1): ZK52+510 to "
+                       'ZK33+545, 18.965 km, 384.01 m drop (mean -2.025 %)',
+        'start_lat_deg': 29.99, 'start_lon_deg': 102.65, 'start_bearing_deg': 80.0}),
+    'g4218': ((SECTION1, CONNECTOR, SECTION2), SECTION1_START_ELEVATION_M, {
+        'description': "G4218 Ya'an-Kangding, both test sections of paper Table 1 and the "
+                       '11.148 km between them: 48.343 km, 944 m drop',
+        **_TOWARD_YAAN}),
+    'steep_short': ((Block('steep_short', 4000.0, 280.0, 0.01, (400.0, 900.0)),), 850.0, {
+        'description': 'Short steep descent: 4.0 km at 6-8 % (mean -7.0 %, 280 m drop)',
+        'k_value_m': 3000.0, 'default_speed_kmh': 40.0,
+        'start_lat_deg': 30.05, 'start_lon_deg': 102.9, 'start_bearing_deg': 120.0}),
 }
 
 
 def builtin_profile(name, seed=1):
     """Return built-in profile ``name`` drawn with ``seed`` (InputError for an unknown name)."""
     try:
-        factory = BUILTIN_PROFILES[name]
+        blocks, start, options = BUILTIN_PROFILES[name]
     except KeyError:
         raise InputError(f"unknown profile '{name}' (built-in: "
                          f"{', '.join(BUILTIN_PROFILES)}; or give a CSV file)") from None
-    return factory(seed)
+    return synthetic_profile(name, blocks, start, seed, **options)
 
 
 def _number(text, path, lineno, column):
