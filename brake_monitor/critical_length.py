@@ -24,12 +24,11 @@ magnitude from one another.
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from brake_monitor.engine_brake import engine_brake_force_n
 from brake_monitor.errors import ConfigError
 from brake_monitor.resistances import air_density as density, air_drag_force, check_grade, \
     grade_force, rolling_force
+import numpy as np
 
 #: Table 8: design speed -> (slope-bottom average speed, minimum allowable speed, change), km/h.
 TABLE8 = {120: (80.0, 60.0, 20.0), 100: (75.0, 55.0, 20.0), 80: (70.0, 50.0, 20.0),

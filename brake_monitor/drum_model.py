@@ -27,10 +27,9 @@ W/(m^2 K) at 60 km/h, 5.2 at standstill, natural convection). All three numbers 
 calibration parameters (``thermal.*``).
 """
 
-import numpy as np
-
 from brake_monitor.errors import ConfigError
 from brake_monitor.resistances import air_drag_force, grade_force, rolling_force
+import numpy as np
 
 
 def per_drum_groups(drums):

@@ -19,13 +19,12 @@ closes to rounding error; :meth:`EnergyLedger.relative_error` reports it.
 from dataclasses import dataclass, field
 import math
 
-import numpy as np
-
 from brake_monitor.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.engine_brake import engine_brake_force_n
 from brake_monitor.errors import ConfigError
 from brake_monitor.resistances import air_density as density, air_drag_force, check_grade, G, \
     grade_force, rolling_force
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -315,7 +314,7 @@ def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None
 def _copy_steps(result):
     """Return a shallow copy of a Descent with a fresh ledger (for a second thermal run)."""
     from dataclasses import replace
-    ledger = EnergyLedger(**{k: v for k, v in vars(result.ledger).items()})
+    ledger = EnergyLedger(**vars(result.ledger))
     return replace(result, ledger=ledger, drum_temp_c=None)
 
 

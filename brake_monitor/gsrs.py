@@ -20,10 +20,9 @@ HP_B < 0 (drag and engine braking hold the truck) is taken as 0: brakes are not 
 import math
 from typing import NamedTuple
 
-import numpy as np
-
-from brake_monitor.drum_model import DrumThermalModel, _out
+from brake_monitor.drum_model import _out, DrumThermalModel
 from brake_monitor.errors import ConfigError
+import numpy as np
 
 LB_PER_KG = 1.0 / 0.45359237
 MPH_PER_MPS = 3600.0 / 1609.344

@@ -24,10 +24,9 @@ import difflib
 import os
 from pathlib import Path
 
-import yaml
-
 from brake_monitor.errors import ConfigError
 from brake_monitor.parameter_schema import SCHEMA, SHARED
+import yaml
 
 _ARRAY_ITEM = {'double_array': 'double', 'integer_array': 'integer',
                'string_array': 'string', 'bool_array': 'bool'}
@@ -79,7 +78,7 @@ def _suggest(node, name):
 
 def check_value(spec, value, source=None):
     """Check one value against its spec; return it (ints for integer, floats for double)."""
-    kind = spec.type
+    kind = spec.ros_type
     if kind in _ARRAY_ITEM:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(spec.name, f'expected a list ({kind}), got {value!r}', source)

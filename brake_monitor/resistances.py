@@ -10,9 +10,8 @@ pushes the truck on). The road angle is ``atan(grade)``.
 
 import math
 
-import numpy as np
-
 from brake_monitor.errors import ConfigError
+import numpy as np
 
 #: Standard gravity (m/s^2).
 G = 9.80665

@@ -6,12 +6,11 @@ import re
 import subprocess
 import sys
 
-import pytest
-import yaml
-
 from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
 from brake_monitor.parameters import default_config_dir
+import pytest
+import yaml
 
 PAPER = 'seed/000_cde6c8591bca35a3.txt'
 TABLE2_GEARS = (14.941, 11.611, 8.986, 6.987, 5.514, 4.318, 3.460, 2.689, 2.081, 1.618, 1.277,

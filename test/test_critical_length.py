@@ -8,11 +8,10 @@ import re
 import subprocess
 import sys
 
-import numpy as np
-import pytest
-
 from brake_monitor import critical_length as cl
 from brake_monitor.config import load_config
+import numpy as np
+import pytest
 
 PAPER = 'seed/000_cde6c8591bca35a3.txt'
 

@@ -4,13 +4,12 @@
 
 import math
 
-import numpy as np
-import pytest
-
 from brake_monitor import drum_model as dm
 from brake_monitor.config import load_config
 from brake_monitor.engine_brake import engine_brake_force_n
 from brake_monitor.resistances import air_density, air_drag_force, grade_force, rolling_force
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope='module')

@@ -2,14 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 """Energy bookkeeping of a simulated descent (paper Eq. 1, 13) closes to numerical precision."""
 
-import numpy as np
-import pytest
-
 from brake_monitor.config import load_config
 from brake_monitor.drum_model import service_brake_power_w
 from brake_monitor.energy import GradeProfile, potential_energy_j, simulate_descent
 from brake_monitor.errors import ConfigError
 from brake_monitor.gsrs import GsrsDrumModel
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope='module')
@@ -97,4 +96,4 @@ def test_ledger_rows_printable(config):
     d = simulate_descent(config, -0.05, 15.0, 12)
     rows = dict(d.ledger.rows())
     assert rows['potential_released'] > 0 and abs(rows['residual']) < 1e-6
-    assert np.isfinite(list(v for v in rows.values() if v is not None)).all()
+    assert np.isfinite([v for v in rows.values() if v is not None]).all()

@@ -4,11 +4,10 @@
 
 import math
 
-import numpy as np
-import pytest
-
 from brake_monitor import engine_brake as eb
 from brake_monitor.config import load_config
+import numpy as np
+import pytest
 
 # Paper Table 6 as printed: engine speed (r/min) -> T = a ln(P) + b (N m, P in kW).
 PAPER_TABLE6 = {

@@ -4,12 +4,11 @@
 
 import math
 
-import numpy as np
-import pytest
-
 from brake_monitor import gsrs
 from brake_monitor.config import load_config
 from brake_monitor.energy import compare_thermal_models, GradeProfile
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope='module')

@@ -4,12 +4,11 @@
 
 import math
 
-import numpy as np
-import pytest
-
+from brake_monitor import resistances as r
 from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
-from brake_monitor import resistances as r
+import numpy as np
+import pytest
 
 
 @pytest.fixture(scope='module')

@@ -12,11 +12,10 @@ import csv
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from brake_monitor import critical_length as cl
 from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError, InputError
+import numpy as np
 
 HELP = ('Critical slope length on engine braking alone (paper Eq. 16-19): table, CSV, '
         'Figure 10 plot, Eq. 19 fit beside Table 9.')

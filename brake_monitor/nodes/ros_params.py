@@ -58,11 +58,11 @@ class NodeParameters:
 
 def descriptor_for(spec, read_only=True):
     """Return the ParameterDescriptor of one schema entry (description, range, constraints)."""
-    desc = ParameterDescriptor(name=spec.name, type=_TYPES[spec.type].value,
+    desc = ParameterDescriptor(name=spec.name, type=_TYPES[spec.ros_type].value,
                                description=spec.description, read_only=read_only)
     constraints = []
-    scalar = not spec.type.endswith('_array')
-    item = spec.type[:-len('_array')] if not scalar else spec.type
+    scalar = not spec.ros_type.endswith('_array')
+    item = spec.ros_type[:-len('_array')] if not scalar else spec.ros_type
     if spec.minimum is not None or spec.maximum is not None:
         lo = spec.minimum if spec.minimum is not None else None
         hi = spec.maximum if spec.maximum is not None else None
@@ -152,7 +152,7 @@ def _override_source(files):
 
 
 def _to_python(spec, value):
-    if spec.type.endswith('_array'):
+    if spec.ros_type.endswith('_array'):
         return list(value)
     return value
 
@@ -191,7 +191,7 @@ def declare_node_parameters(node, node_name=None, writable=(), argv=None):
     for spec in specs:
         descriptor = descriptor_for(spec, read_only=spec.name not in writable)
         default = defaults.get(spec.name)
-        initial = default if default is not None else _TYPES[spec.type]
+        initial = default if default is not None else _TYPES[spec.ros_type]
         try:
             param = node.declare_parameter(spec.name, initial, descriptor)
         except (InvalidParameterTypeException, InvalidParameterValueException):
