@@ -21,7 +21,7 @@ class ParamSpec:
     """One parameter: ROS type name, description, and the checks its values must pass."""
 
     name: str
-    type: str  # double, integer, bool, string, double_array, integer_array, string_array
+    ros_type: str  # double, integer, bool, string, double_array, integer_array, string_array
     description: str
     minimum: float = None
     maximum: float = None
@@ -363,7 +363,7 @@ _ESTIMATOR = _specs(
 _ADV = 'advisor'
 _ADVISOR = _specs(
     ParamSpec('thermal_model', 'string',
-              'Thermal model of the predictions (as the estimator\'s drum.thermal_model).',
+              "Thermal model of the predictions (as the estimator's drum.thermal_model).",
               choices=('paper', 'gsrs'), node=_ADV),
     ParamSpec('horizon_s', 'double',
               'Predicted drum temperature this far ahead at the current grade and speed (s).',
