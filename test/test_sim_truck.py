@@ -4,6 +4,7 @@
 
 from brake_monitor.config import load_config
 from brake_monitor.engine_brake import engine_brake_torque_nm
+from brake_monitor.errors import InputError
 from brake_monitor.resistances import G
 from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.profiles import builtin_profile, BUILTIN_PROFILES, RoadProfile
@@ -176,3 +177,12 @@ def test_runs_are_reproducible(config):
     custom = simulate(p, config, speed_kmh=35.0, duration_s=60.0,
                       driver=DriverSettings(speed_wander_kmh=0.0))
     assert custom.target_speed_mps[-1] == pytest.approx(35.0 / 3.6)
+
+
+def test_a_climb_is_driven_in_low_gears_or_refused(config):
+    climb = RoadProfile('climb', np.array([0.0, 2000.0]), np.array([500.0, 620.0]), 'climb.csv')
+    r = simulate(climb, config, speed_kmh=60.0)
+    assert r.chainage_m[-1] > 1995.0 and r.gear[r.gear > 0].min() < 10    # downshifted
+    wall = RoadProfile('wall', np.array([0.0, 1000.0]), np.array([500.0, 650.0]), 'wall.csv')
+    with pytest.raises(InputError, match='wall.csv: the truck stalls'):
+        simulate(wall, config)

@@ -154,7 +154,8 @@ class Driver:
         The load is the braking force needed to hold the target speed on the mean grade of the
         next ``lookahead_m``; candidates keep the engine between ``min_engine_rpm`` and the
         driver's maximum at the target speed. When every candidate brakes more than needed the
-        highest candidate is chosen (the truck then needs some throttle).
+        highest candidate is chosen (the truck then needs some throttle); where the road needs
+        traction, the highest gear with 20 % torque in reserve.
         """
         v = self.s.target_speed_mps if speed_mps is None else speed_mps
         p = self.profile
@@ -171,6 +172,15 @@ class Driver:
             rpm = [abs(self.truck.engine_speed_rpm(v, g) - self.max_rpm)
                    for g in range(1, vehicle.gear_count + 1)]
             return int(np.argmin(rpm)) + 1
+        if need < 0.0:
+            # Uphill or flat: the road takes more than it gives; the highest gear that can
+            # still pull the load with a 20 % reserve.
+            for g in reversed(candidates):
+                rpm = self.truck.engine_speed_rpm(v, g)
+                if self.truck.max_engine_torque_nm(rpm) * self.truck.wheel_factor(g) >= \
+                        -1.2 * need:
+                    return g
+            return candidates[0]
         for g in candidates:  # lowest gear (most engine braking) first
             if self.truck.engine_brake_force_n(v, g) <= need * (1.0 + self.s.engine_brake_margin):
                 return g
@@ -189,6 +199,12 @@ class Driver:
         if rpm > self.truck.vehicle.engine_max_rpm and gear < top:
             self.last_shift = t
             return gear + 1  # over-revving: up a gear now
+        if rpm < s.min_engine_rpm and gear > 1 and t - self.last_shift > s.shift_time_s:
+            lower = [g for g in range(gear - 1, max(gear - 1 - s.max_gear_step, 0), -1)
+                     if self.truck.engine_speed_rpm(speed_mps, g) <= self.max_rpm]
+            if lower:  # lugging (a climb the truck cannot take at the target speed): down now
+                self.last_shift = t
+                return lower[-1]
         if t < self.next_decision:
             return None
         self.next_decision = t + s.decision_period_s

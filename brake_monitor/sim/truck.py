@@ -25,6 +25,7 @@ import math
 
 from brake_monitor import engine_brake as eb
 from brake_monitor import resistances as res
+from brake_monitor.errors import InputError
 from brake_monitor.sim.driver import Ambient, Driver, DriverSettings
 import numpy as np
 
@@ -413,6 +414,7 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
     next_progress = 0.0
     lag = truck_settings.brake_lag_s
     p0 = truck_settings.brake_threshold_kpa
+    stalled_since = None
     while x < length and (duration_s is None or t < duration_s):
         if x >= xs_list[min(i + 1, n_int)] or x < xs_list[i]:
             i = min(max(bisect.bisect_right(xs_list, x) - 1, 0), n_int - 1)
@@ -497,6 +499,13 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
         s += ds
         x += ds * cos_t[i]
         v = v_new
+        if v < 0.5:
+            stalled_since = t if stalled_since is None else stalled_since
+            if t - stalled_since > 30.0:
+                raise InputError(f'{profile.source}: the truck stalls at {x:.0f} m (grade '
+                                 f'{grade * 100:.1f} %); the simulator drives descents')
+        else:
+            stalled_since = None
         if shifting and t >= shift_end - 1e-9:
             gear, shift_end = selected, None
         if progress is not None and x >= next_progress:
