@@ -316,16 +316,20 @@ class DrumEstimator:
 
     # -- thermocouples ----------------------------------------------------------------------
     def group_of(self, sensor):
-        """Return ``(group index, is_single_drum)`` of a thermocouple name, or None."""
+        """
+        Return ``(group index, on one drum of several)`` of a thermocouple name, or None.
+
+        ``<group>`` or ``<group>_<k>`` (any non-letter after the group name). A sensor is a
+        thermocouple on one drum, also when named after its group (a test rig measures one
+        drum per group), so it has an offset state unless the group has a single drum.
+        """
         if sensor in self._group_of:
             return self._group_of[sensor]
         found = None
         for i, name in sorted(enumerate(self.names), key=lambda p: -len(p[1])):
-            if sensor == name:
-                found = (i, False)
-                break
-            if sensor.startswith(name) and re.match(r'[^A-Za-z]', sensor[len(name):]):
-                found = (i, True)
+            if sensor == name or (sensor.startswith(name)
+                                  and re.match(r'[^A-Za-z]', sensor[len(name):])):
+                found = (i, self.drums.groups[i].count > 1)
                 break
         self._group_of[sensor] = found
         return found
@@ -350,10 +354,10 @@ class DrumEstimator:
         """
         Apply a thermocouple reading of ``sensor`` at ``time_s``; return True if used.
 
-        A sensor named like its group measures the group; one on a single drum (``<group>_1``)
-        measures ``T_j + d (T_j - T_inf)`` with its own persistent offset ``d`` (a state,
-        prior ``drum.drum_spread_std_fraction``), so repeated readings of one drum cannot
-        make the group more certain than the drum-to-drum spread allows.
+        A thermocouple on one drum of a group measures ``T_j + d (T_j - T_inf)`` with its own
+        persistent offset ``d`` (a state, prior ``drum.drum_spread_std_fraction``), so that
+        repeated readings of one drum cannot make the group more certain than the
+        drum-to-drum spread allows.
         """
         p = self.params
         if not p.use_thermocouples or not self.initialised or not math.isfinite(temp_c):

@@ -28,7 +28,7 @@ the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 """
 
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 from brake_monitor.drum_estimator import DrumEstimator, DrumFilterParams, DrumInputs
@@ -148,7 +148,7 @@ class Estimate:
     service_brake_power_w: float
     drum_power_w: tuple
     force_std_n: float
-    extra: dict = field(default_factory=dict, compare=False)
+    altitude_grade_cov: float = 0.0
 
     def temperature_of(self, group):
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
@@ -312,7 +312,9 @@ class Estimator:
             drum_temperature_std_c=tuple(float(x) for x in self.drum.stds_c),
             drum_initialised=self.drum.initialised,
             drum_power_w=tuple(float(x) for x in self.drum.per_drum_power_w(inputs)),
-            force_std_n=inputs.force_std_n, **info)
+            force_std_n=inputs.force_std_n,
+            altitude_grade_cov=float(self.grade.covariance[0, 1]) if self.grade.initialised
+            else 0.0, **info)
         self.counters['estimates'] += 1
         self.last_estimate = est
         return est
@@ -320,7 +322,8 @@ class Estimator:
     def _acceleration(self, t, speed):
         hist = self._speed_history
         hist.append((t, speed))
-        window = self.settings.acceleration_window_s
+        # 1 us slack: stamps rounded to ns (ROS) must give the same window as float times.
+        window = self.settings.acceleration_window_s - 1e-6
         while len(hist) > 2 and t - hist[1][0] >= window:
             hist.popleft()
         t0, v0 = hist[0]

@@ -168,7 +168,11 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
         if k % 10 == 0:
             meas.append(Measurement(t + 0.007, 'ambient_temperature_c', ambient_c, 0))
             meas.append(Measurement(t + 0.007, 'barometric_pressure_pa', 95000.0, 0))
+            if k % 50 == 0:
+                meas.append(Measurement(t + 0.004, 'engine_reference_torque_nm', 2500.0, 0))
             if not in_outage(t):
+                meas.append(Measurement(t + 0.008, 'latitude_deg', 29.9 + x * 9e-6, 28))
+                meas.append(Measurement(t + 0.008, 'longitude_deg', 102.2, 28))
                 if altitude:
                     z = profile.altitude_at(x) + rng.normal(0, altitude_std_m)
                     meas.append(Measurement(t + 0.008, 'altitude_m', round(z * 8) / 8, 28))

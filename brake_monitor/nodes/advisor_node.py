@@ -3,31 +3,102 @@
 """
 ``advisor`` node: drum temperature ahead, safe distance before fade, recommended gear.
 
-Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`), diagnostics on
-``/diagnostics``; the algorithms are in :mod:`brake_monitor.advisor` (no rclpy).
+Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscribes to the
+estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds the exact
+:class:`~brake_monitor.estimator.Estimate` and feeds the same
+:class:`~brake_monitor.advisor.Advisor` offline replay uses; publishes
+``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance`` and
+``advice/recommended_gear`` (:mod:`brake_monitor.nodes.estimate_messages`) stamped with the
+estimate's time. ``/diagnostics`` carries the brake state for the driver's display: WARN when
+a drum group is predicted above the fade temperature within the horizon, ERROR above it now.
 """
 
+import math
+
+from brake_monitor.advisor import Advisor
 from brake_monitor.nodes import diagnostics as diag
+from brake_monitor.nodes import estimate_messages
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import JointState
 
 NODE_NAME = 'advisor'
 
 
 class AdvisorNode(Node):
-    """Declare parameters, publish diagnostics (the advisor core is wired in next)."""
+    """Estimates in, advice out, through :class:`~brake_monitor.advisor.Advisor`."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.params = declare_node_parameters(self, NODE_NAME)
+        p = self.params
+        self.core = Advisor(p.config, p.values, source='ROS parameters')
+        self._frame_id = p['frame_id']
+        self._hardware_id = p['hardware_id'] or 'truck'
+        self._stale_s = p['diagnostics.stale_s']
+        self.last_advice = None
+        self.last_estimate = None
+        self._last_clock = None
+        self.advised = 0
+        self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+                      for topic, kind in estimate_messages.advice_topics(
+                          p.config.drums.names).items()}
+        self._sub = self.create_subscription(
+            JointState, estimate_messages.ESTIMATE_TOPIC, self._on_estimate,
+            qos_profile_sensor_data,
+            qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._diag = diag.DiagnosticsPublisher(self)
-        self._hardware_id = self.params['hardware_id'] or 'truck'
-        self.create_timer(self.params['diagnostics.period_s'], self._publish_diagnostics)
+        self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
+
+    def _on_estimate(self, msg):
+        try:
+            estimate = estimate_messages.estimate_from_joint_state(msg)
+        except (KeyError, ValueError) as err:
+            self.get_logger().warn(f'brake/estimate: {err}', throttle_duration_sec=5.0)
+            return
+        advice = self.core.advise(estimate)
+        s = self.core.settings
+        for topic, out in estimate_messages.advice_messages(advice, self._frame_id,
+                                                            s.max_distance_m,
+                                                            s.confidence_sigma):
+            self._pubs[topic].publish(out)
+        self.last_estimate, self.last_advice = estimate, advice
+        self.advised += 1
+        self._last_clock = self.get_clock().now()
 
     def _publish_diagnostics(self):
-        status = diag.make_status(f'{self.get_name()}: advisor', self._hardware_id, diag.STALE,
-                                  'no estimate received')
+        age = None
+        if self._last_clock is not None:
+            age = (self.get_clock().now() - self._last_clock).nanoseconds * 1e-9
+        level, message = diag.stale_check(age, self._stale_s)
+        values = {'advice': self.advised}
+        a, e = self.last_advice, self.last_estimate
+        if a is not None:
+            fade = a.fade_temperature_c
+            hottest = max(e.drum_temperature_c)
+            predicted = max(a.predicted_temperature_c)
+            values.update({
+                'hottest_group': a.hottest_group, 'drum_max_c': hottest,
+                'drum_predicted_max_c': predicted, 'horizon_s': a.horizon_s,
+                'fade_temperature_c': fade, 'safe_distance_m': a.safe_distance_m,
+                'safe_distance_conservative_m': a.safe_distance_conservative_m,
+                'current_gear': a.current_gear if a.current_gear is not None else 'unknown',
+                'recommended_gear': a.recommended_gear or 'none',
+                'engine_brake_carries_load': a.engine_brake_carries_load})
+            if level == diag.OK:
+                if hottest >= fade:
+                    level, message = diag.ERROR, f'{a.hottest_group} drums above fade'
+                elif predicted >= fade or (math.isfinite(a.time_to_fade_s)
+                                           and a.time_to_fade_s <= a.horizon_s):
+                    level, message = diag.WARN, (f'{a.hottest_group} drums reach fade in '
+                                                 f'{a.safe_distance_m / 1000.0:.1f} km')
+                else:
+                    message = 'drums within limits'
+        status = diag.make_status(f'{self.get_name()}: brake advice', self._hardware_id,
+                                  level, message, values)
         self._diag.publish([status])
 
 

@@ -3,32 +3,197 @@
 """
 ``estimator`` node: road grade and drum temperatures from can_ingest's measurements.
 
-Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`), diagnostics on
-``/diagnostics``; the algorithms are in :mod:`brake_monitor.estimator` (no rclpy).
+Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscriptions to
+can_ingest's topics (:data:`brake_monitor.nodes.conversions.TOPICS`, drum thermocouples on
+``vehicle/drum_temperature/<group>`` and ``<group>_<k>``) with ``qos_profile_sensor_data``
+(REP 2003, depth and reliability overridable through ``qos_overrides``); the messages become
+:class:`~brake_monitor.j1939.measurements.Measurement` s again and go, in measurement-time
+order, to the same :class:`~brake_monitor.estimator.Estimator` offline replay uses.
+
+Time order across topics: DDS keeps each topic in order, not the topics among themselves.
+Measurements wait in a buffer and go to the core sorted by time once they are
+``reorder_window_s`` (measurement time) older than the newest one received *and* no fast
+topic (period within the window) that is still delivering can bring an older one: the
+release point never passes the last stamp of such a topic (a watermark). So a replay faster
+than real time, where the executor serves a backlog topic by topic, still feeds the core in
+the offline order. A topic silent for :data:`SILENT_WALL_S` of wall time stops holding the
+others back; when nothing arrives for :data:`IDLE_FLUSH_S` (a replay ended) the buffer is
+drained and the pending step finished. Outputs (:mod:`brake_monitor.nodes.estimate_messages`) are
+stamped with the time of the speed measurement they came from; diagnostics use the node's
+clock (``use_sim_time`` honoured).
 """
 
+import heapq
+import itertools
+import math
+import time
+
+from brake_monitor.estimator import Estimator
+from brake_monitor.nodes import conversions, estimate_messages
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos_overriding_options import QoSOverridingOptions
 
 NODE_NAME = 'estimator'
+#: Wall time without input after which the reorder buffer is drained (s).
+IDLE_FLUSH_S = 1.0
+#: Wall time after which a silent topic no longer holds back the release point (s).
+SILENT_WALL_S = 0.5
+
+
+class _TopicClock:
+    """Last stamp, smallest stamp interval and last wall arrival of one input topic."""
+
+    __slots__ = ('last', 'interval', 'wall')
+
+    def __init__(self):
+        self.last = -math.inf
+        self.interval = None
+        self.wall = 0.0
+
+
+def thermocouple_names(drums):
+    """Return the thermocouple names subscribed: each group and its drums ``<group>_<k>``."""
+    names = []
+    for g in drums.groups:
+        names.append(g.name)
+        names.extend(f'{g.name}_{k + 1}' for k in range(g.count))
+    return names
 
 
 class EstimatorNode(Node):
-    """Declare parameters, publish diagnostics (the estimator core is wired in next)."""
+    """Measurements in, estimates out, through :class:`~brake_monitor.estimator.Estimator`."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.params = declare_node_parameters(self, NODE_NAME)
+        p = self.params
+        self.core = Estimator(p.config, p.values, source='ROS parameters')
+        self._frame_id = p['frame_id']
+        self._profile_frame_id = p['profile_frame_id']
+        self._window = p['reorder_window_s']
+        self._hardware_id = p['hardware_id'] or 'truck'
+        self._stale_s = p['diagnostics.stale_s']
+        self._buffer = []
+        self._seq = itertools.count()
+        self._newest = -math.inf
+        self._last_input_wall = None
+        self._last_estimate_clock = None
+        self.published = 0
+        self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+                      for topic, kind in estimate_messages.estimate_topics(
+                          p.config.drums.names).items()}
+        topics = conversions.topic_types(thermocouple_names(p.config.drums))
+        self._clocks = {topic: _TopicClock() for topic in topics}
+        overrides = QoSOverridingOptions.with_default_policies()
+        self._subs = [self.create_subscription(kind, topic, self._callback(topic),
+                                               qos_profile_sensor_data,
+                                               qos_overriding_options=overrides)
+                      for topic, kind in topics.items()]
         self._diag = diag.DiagnosticsPublisher(self)
-        self._hardware_id = self.params['hardware_id'] or 'truck'
-        self.create_timer(self.params['diagnostics.period_s'], self._publish_diagnostics)
+        self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
+        self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # -- input ------------------------------------------------------------------------------
+    def _callback(self, topic):
+        def on_message(msg):
+            try:
+                measurements = conversions.measurements_from_msg(topic, msg)
+            except (KeyError, ValueError) as err:
+                self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+                return
+            now = time.monotonic()
+            clock = self._clocks[topic]
+            for m in measurements:
+                heapq.heappush(self._buffer, (m.timestamp, next(self._seq), m))
+                if m.timestamp > self._newest:
+                    self._newest = m.timestamp
+                step = m.timestamp - clock.last
+                if step > 0.0 and math.isfinite(step):
+                    known = clock.interval
+                    clock.interval = step if known is None else min(known, step)
+                clock.last = max(clock.last, m.timestamp)
+            clock.wall = now
+            self._last_input_wall = now
+            self._drain(self.release_point(now))
+        return on_message
+
+    def release_point(self, now):
+        """Return the measurement time up to which the buffer can go to the core."""
+        release = self._newest - self._window
+        for clock in self._clocks.values():
+            fast = clock.interval is None or clock.interval <= self._window
+            if fast and now - clock.wall < SILENT_WALL_S and clock.last < release:
+                release = clock.last
+        return release
+
+    def _drain(self, until):
+        buffer = self._buffer
+        while buffer and buffer[0][0] <= until:
+            _, _, m = heapq.heappop(buffer)
+            self._publish(self.core.update(m))
+
+    def _idle_flush(self):
+        last = self._last_input_wall
+        if last is None or time.monotonic() - last < IDLE_FLUSH_S:
+            return
+        self._drain(math.inf)
+        self._publish(self.core.flush())
+        self._last_input_wall = None
+
+    # -- output -----------------------------------------------------------------------------
+    def _publish(self, estimates):
+        for est in estimates:
+            for topic, msg in estimate_messages.estimate_messages(est, self._frame_id,
+                                                                  self._profile_frame_id):
+                self._pubs[topic].publish(msg)
+            self.published += 1
+            self._last_estimate_clock = self.get_clock().now()
 
     def _publish_diagnostics(self):
-        status = diag.make_status(f'{self.get_name()}: estimator', self._hardware_id, diag.STALE,
-                                  'no speed measurement received')
+        core = self.core
+        est = core.last_estimate
+        values = {'estimates': core.counters['estimates'],
+                  'measurements': core.counters['measurements'],
+                  'late_measurements': core.counters['late'],
+                  'reorder_buffer_measurements': len(self._buffer)}
+        age = None
+        if self._last_estimate_clock is not None:
+            age = (self.get_clock().now() - self._last_estimate_clock).nanoseconds * 1e-9
+        level, message = diag.stale_check(age, self._stale_s)
+        if est is not None:
+            values.update({'speed_mps': est.speed_mps, 'grade': est.grade,
+                           'grade_std': est.grade_std, 'grade_outage': est.grade_outage,
+                           'gear': est.gear if est.gear is not None else 'unknown',
+                           'engine_brake_force_n': est.engine_brake_force_n,
+                           'service_brake_power_w': est.service_brake_power_w})
+            for g, t, s in zip(est.group_names, est.drum_temperature_c,
+                               est.drum_temperature_std_c):
+                values[f'drum_{g}_c'] = t
+                values[f'drum_{g}_std_c'] = s
+            values.update({f'thermocouple_{k}': v for k, v in core.drum.counters.items()})
+            if level == diag.OK:
+                if est.grade_outage:
+                    level, message = diag.WARN, 'grade sensors (altitude, pitch) silent'
+                elif not est.engine_brake_in_range:
+                    level, message = diag.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
+                else:
+                    message = 'estimating'
+        status = diag.make_status(f'{self.get_name()}: estimator', self._hardware_id, level,
+                                  message, values)
         self._diag.publish([status])
+
+    def close(self):
+        """Finish what is buffered (called by run_node before destroy_node)."""
+        try:
+            self._drain(math.inf)
+            self._publish(self.core.flush())
+        except Exception:  # noqa: BLE001 - the context may be shut down already (Ctrl-C)
+            pass
 
 
 main = main_for(EstimatorNode, NODE_NAME)

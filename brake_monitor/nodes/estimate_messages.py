@@ -1,0 +1,215 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Estimates and advice <-> standard ROS messages (common_interfaces only), both ways.
+
+The ``estimator`` and ``advisor`` nodes publish with these builders and offline replay writes
+the same messages into its MCAP, so both carry identical content; the parsers turn messages
+back into numbers (tests, replay comparisons). Every message is stamped with the estimate's
+time, the time of the speed measurement it came from. Topics are relative (REP 2003
+consumers subscribe with ``qos_profile_sensor_data``):
+
+- ``brake/drum_temperature/<group>``: sensor_msgs/Temperature, deg C, variance = std^2.
+- ``brake/estimate``: sensor_msgs/JointState used as a stamped, named vector of float64: every
+  field of the Estimate by name (``name[i]``, ``position[i]``; per group ``<field>.<group>``;
+  booleans 0/1, unknown NaN). The advisor node rebuilds the exact Estimate from it, so it
+  advises on the same numbers as offline replay.
+- ``road/grade``: geometry_msgs/PoseWithCovarianceStamped: the truck's place on the road's
+  longitudinal profile (frame ``profile_frame_id``): ``position.x`` = distance travelled (m),
+  ``position.z`` = altitude (m), orientation = road inclination as a pitch about y (REP 103,
+  FLU: pitch = -atan(grade), nose down positive), covariance of z and pitch (rows 2 and 4);
+  the components not estimated (x, y, roll, yaw) carry variance :data:`NOT_ESTIMATED`.
+  Common interfaces have no stamped scalar with a variance; this is the standard stamped type
+  whose fields mean exactly a profile position and inclination with covariance.
+- ``advice/drum_temperature_predicted/<group>``: sensor_msgs/Temperature, the temperature
+  ``horizon_s`` after the stamp at the current grade and speed, variance = std^2.
+- ``advice/safe_distance``: sensor_msgs/Range: distance the hottest group can still go before
+  ``drums.fade_temperature_c``; +Inf when it never gets there (REP 117: nothing within
+  range), NaN below the advisor's minimum speed; ``max_range`` = ``max_distance_m``,
+  variance from the conservative distance.
+- ``advice/recommended_gear``: std_msgs/UInt8, the gear (1 = lowest), 0 = no recommendation.
+"""
+
+import dataclasses
+import math
+
+from brake_monitor.estimator import Estimate
+from brake_monitor.nodes.conversions import from_stamp, to_stamp
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from sensor_msgs.msg import JointState, Range, Temperature
+from std_msgs.msg import UInt8
+
+DRUM_TOPIC = 'brake/drum_temperature/'
+ESTIMATE_TOPIC = 'brake/estimate'
+GRADE_TOPIC = 'road/grade'
+PREDICTED_TOPIC = 'advice/drum_temperature_predicted/'
+SAFE_DISTANCE_TOPIC = 'advice/safe_distance'
+GEAR_TOPIC = 'advice/recommended_gear'
+#: Variance of the pose components road/grade does not estimate (x, y, roll, yaw).
+NOT_ESTIMATED = 1.0e9
+_Z, _PITCH = 2, 4  # indices in the 6x6 pose covariance (x, y, z, roll, pitch, yaw)
+
+
+def estimate_topics(group_names):
+    """Return ``{topic: msg_type}`` the estimator publishes for ``group_names``."""
+    out = {DRUM_TOPIC + g: Temperature for g in group_names}
+    out[GRADE_TOPIC] = PoseWithCovarianceStamped
+    out[ESTIMATE_TOPIC] = JointState
+    return out
+
+
+def advice_topics(group_names):
+    """Return ``{topic: msg_type}`` the advisor publishes for ``group_names``."""
+    out = {PREDICTED_TOPIC + g: Temperature for g in group_names}
+    out[SAFE_DISTANCE_TOPIC] = Range
+    out[GEAR_TOPIC] = UInt8
+    return out
+
+
+def _temperature(stamp, frame_id, temp_c, std_c):
+    msg = Temperature(temperature=float(temp_c), variance=float(std_c) ** 2)
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    return msg
+
+
+def grade_msg(estimate, frame_id='road_profile'):
+    """Return road/grade (PoseWithCovarianceStamped) of an Estimate."""
+    msg = PoseWithCovarianceStamped()
+    msg.header.stamp = to_stamp(estimate.timestamp)
+    msg.header.frame_id = frame_id
+    grade = estimate.grade
+    pitch = -math.atan(grade)
+    msg.pose.pose.position.x = float(estimate.distance_m)
+    altitude = estimate.altitude_m
+    known_altitude = altitude is not None and math.isfinite(altitude)
+    msg.pose.pose.position.z = float(altitude) if known_altitude else 0.0
+    msg.pose.pose.orientation.y = math.sin(pitch / 2.0)
+    msg.pose.pose.orientation.w = math.cos(pitch / 2.0)
+    cov = [0.0] * 36
+    for i in range(6):
+        cov[7 * i] = NOT_ESTIMATED
+    dpitch = 1.0 / (1.0 + grade * grade)  # d(-pitch)/d(grade)
+    cov[7 * _PITCH] = (estimate.grade_std * dpitch) ** 2
+    if known_altitude:
+        cov[7 * _Z] = estimate.altitude_std_m ** 2
+        cross = estimate.altitude_grade_cov
+        cov[6 * _Z + _PITCH] = cov[6 * _PITCH + _Z] = -cross * dpitch
+    msg.pose.covariance = cov
+    return msg
+
+
+def grade_from_msg(msg):
+    """Return ``(grade, grade_std, distance_m, altitude_m)`` of a road/grade message."""
+    q = msg.pose.pose.orientation
+    pitch = 2.0 * math.atan2(q.y, q.w)
+    grade = math.tan(-pitch)
+    std = math.sqrt(max(msg.pose.covariance[7 * _PITCH], 0.0)) * (1.0 + grade * grade)
+    z_var = msg.pose.covariance[7 * _Z]
+    altitude = msg.pose.pose.position.z if z_var < NOT_ESTIMATED else math.nan
+    return grade, std, msg.pose.pose.position.x, altitude
+
+
+def estimate_messages(estimate, frame_id='base_link', profile_frame_id='road_profile'):
+    """Return ``[(topic, msg)]`` the estimator publishes for one Estimate."""
+    stamp = to_stamp(estimate.timestamp)
+    out = [(DRUM_TOPIC + g, _temperature(stamp, frame_id, t, s))
+           for g, t, s in zip(estimate.group_names, estimate.drum_temperature_c,
+                              estimate.drum_temperature_std_c)]
+    out.append((GRADE_TOPIC, grade_msg(estimate, profile_frame_id)))
+    out.append((ESTIMATE_TOPIC, estimate_to_joint_state(estimate, frame_id)))
+    return out
+
+
+_PER_GROUP = ('drum_temperature_c', 'drum_temperature_std_c', 'drum_power_w')
+_BOOL = ('grade_outage', 'drum_initialised', 'ambient_known', 'engine_braking',
+         'engine_brake_in_range')
+_SKIP = ('timestamp', 'group_names')
+
+
+def estimate_to_joint_state(estimate, frame_id='base_link'):
+    """Return brake/estimate: the whole Estimate as a JointState (names, float64 positions)."""
+    msg = JointState()
+    msg.header.stamp = to_stamp(estimate.timestamp)
+    msg.header.frame_id = frame_id
+    names, values = [], []
+    for f in dataclasses.fields(Estimate):
+        if f.name in _SKIP:
+            continue
+        value = getattr(estimate, f.name)
+        if f.name in _PER_GROUP:
+            for g, v in zip(estimate.group_names, value):
+                names.append(f'{f.name}.{g}')
+                values.append(float(v))
+            continue
+        names.append(f.name)
+        values.append(math.nan if value is None else float(value))
+    msg.name = names
+    msg.position = values
+    return msg
+
+
+def estimate_from_joint_state(msg):
+    """Return the Estimate carried by a brake/estimate JointState (inverse of the builder)."""
+    values = dict(zip(msg.name, msg.position))
+    groups = []
+    for name in msg.name:
+        if name.startswith(_PER_GROUP[0] + '.'):
+            groups.append(name[len(_PER_GROUP[0]) + 1:])
+    kwargs = {'timestamp': from_stamp(msg.header.stamp), 'group_names': tuple(groups)}
+    for f in dataclasses.fields(Estimate):
+        name = f.name
+        if name in _SKIP:
+            continue
+        if name in _PER_GROUP:
+            kwargs[name] = tuple(values[f'{name}.{g}'] for g in groups)
+            continue
+        if name not in values:
+            raise KeyError(f'brake/estimate has no {name!r}')
+        v = values[name]
+        if name in _BOOL:
+            v = bool(v)
+        elif name == 'braking':
+            v = None if math.isnan(v) else bool(v)
+        elif name == 'gear':
+            v = None if math.isnan(v) else int(v)
+        kwargs[name] = v
+    return Estimate(**kwargs)
+
+
+def safe_distance_msg(advice, frame_id='base_link', max_distance_m=1.0e5,
+                      confidence_sigma=2.0):
+    """Return advice/safe_distance (sensor_msgs/Range) of an Advice."""
+    msg = Range()
+    msg.header.stamp = to_stamp(advice.timestamp)
+    msg.header.frame_id = frame_id
+    msg.radiation_type = Range.ULTRASOUND  # not a ranger: the field has no meaning here
+    msg.field_of_view = 0.0
+    msg.min_range = 0.0
+    msg.max_range = float(max_distance_m)
+    d = advice.safe_distance_m
+    msg.range = float(d)
+    cons = advice.safe_distance_conservative_m
+    if math.isfinite(d) and math.isfinite(cons) and confidence_sigma > 0.0:
+        msg.variance = float(((d - cons) / confidence_sigma) ** 2)
+    else:
+        msg.variance = 0.0  # unknown
+    return msg
+
+
+def advice_messages(advice, frame_id='base_link', max_distance_m=1.0e5, confidence_sigma=2.0):
+    """Return ``[(topic, msg)]`` the advisor publishes for one Advice."""
+    stamp = to_stamp(advice.timestamp)
+    out = [(PREDICTED_TOPIC + g, _temperature(stamp, frame_id, t, s))
+           for g, t, s in zip(advice.group_names, advice.predicted_temperature_c,
+                              advice.predicted_std_c)]
+    out.append((SAFE_DISTANCE_TOPIC, safe_distance_msg(advice, frame_id, max_distance_m,
+                                                       confidence_sigma)))
+    out.append((GEAR_TOPIC, UInt8(data=int(advice.recommended_gear or 0))))
+    return out
+
+
+def stamp_of(msg):
+    """Return the header stamp of a message in seconds (None for unstamped messages)."""
+    header = getattr(msg, 'header', None)
+    return from_stamp(header.stamp) if header is not None else None
