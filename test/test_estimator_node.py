@@ -59,7 +59,7 @@ def _stop(proc):
 
 @pytest.fixture(scope='module')
 def descent():
-    """Return a 60 s steep descent (one drive drum thermocouple) and its offline result."""
+    """Return a steep 60 s downgrade, one drive drum thermocouple, and the offline result."""
     cfg = default_config()
     truth = simulate(cfg, Profile(((300.0, -0.01), (2000.0, -0.07))), speed_kmh=55.0,
                      gear=9, duration_s=60.0, thermocouples=('drive_1',), seed=3)
