@@ -58,6 +58,9 @@ class AdvisorSettings:
             if field in cls.__dataclass_fields__:
                 values[field] = value
         s = cls(**values)
+        if s.thermal_model not in ('paper', 'gsrs'):
+            raise ConfigError('thermal_model', f'{s.thermal_model!r} is not one of paper, gsrs',
+                              source)
         for name in ('horizon_s', 'max_distance_m', 'min_speed_mps'):
             if not getattr(s, name) > 0.0:
                 raise ConfigError(name, 'must be positive', source)

@@ -9,9 +9,10 @@ sequence. Semantics (deterministic whatever the order of measurements sharing a 
 - Every input (gear, brake switch, engine speed, ...) is held at its latest value; a value
   older than ``input_timeout_s`` counts as not received.
 - The output step is a sample of ``speed_measurement`` (CCVS SPN 84 wheel speed, 10 Hz). The
-  step at time t is computed when the first measurement later than t arrives (or at
-  :meth:`Estimator.flush`), so it sees every measurement stamped <= t. Its Estimate is stamped
-  t, the measurement time.
+  measurements sharing a timestamp are applied together, in a canonical order (by name), when
+  the first later measurement arrives (or at :meth:`Estimator.flush`); a step at time t thus
+  sees every measurement stamped <= t, whatever the arrival order of those stamped t. Its
+  Estimate is stamped t, the measurement time.
 - Distance travelled integrates the speed held from the previous step (zero-order hold), so
   the distance at any instant is known and the grade filter can place each altitude fix.
 - Altitude and pitch update the grade filter (:mod:`brake_monitor.grade_estimator`) at their
@@ -53,8 +54,8 @@ class EngineBrakeCurve:
 
     :func:`~brake_monitor.engine_brake.engine_brake_torque_nm` interpolates linearly between
     the rows of Table 6 and holds the edge rows; it is evaluated once at the rows, and the same
-    piecewise-linear curve is interpolated per call (the function refits the 2,200 rpm row on
-    every call).
+    piecewise-linear curve is interpolated per call, with Eq. 14 and 15 as per-gear factors
+    (the estimator at 10 Hz and the advisor's gear search call it often).
     """
 
     def __init__(self, config):
@@ -177,6 +178,10 @@ class Estimate:
         return out
 
 
+def _canonical(m):
+    return (m.name, m.value)
+
+
 class Estimator:
     """
     Grade and drum temperature estimation from Measurements (offline and in the node).
@@ -202,7 +207,9 @@ class Estimator:
         self._density_key = self._density = None
         self._latest = {}  # name -> (timestamp, value)
         self._speed_history = deque()
-        self._pending = None  # (time, speed) of the step waiting for later measurements
+        self._pending = None  # (time, speed) of the step of the current batch
+        self._batch = []  # measurements sharing the latest timestamp
+        self._batch_time = None
         self._step_time = None
         self._step_speed = 0.0
         self._first_time = None
@@ -226,14 +233,46 @@ class Estimator:
     def update(self, m):
         """Feed one Measurement (time order); return the Estimates finished by it."""
         t = m.timestamp
-        out = []
-        if self.last_time is not None and t < self.last_time:
+        batch = self._batch
+        if batch and t == self._batch_time:
+            batch.append(m)
+            return []
+        if self._batch_time is not None and t < self._batch_time:
             self.counters['late'] += 1
-            return out
-        if self._pending is not None and t > self._pending[0]:
-            out.append(self._finish_step())
+            return []
+        out = self._process_batch() if batch else []
+        self._batch = [m]
+        self._batch_time = t
         self.last_time = t
-        self.counters['measurements'] += 1
+        return out
+
+    def update_all(self, measurements):
+        """Feed many Measurements; return all Estimates finished, flush included."""
+        out = []
+        for m in measurements:
+            out.extend(self.update(m))
+        out.extend(self.flush())
+        return out
+
+    def flush(self):
+        """Finish what is buffered (end of input); return the Estimates it completes."""
+        return self._process_batch() if self._batch else []
+
+    def _process_batch(self):
+        """Apply the measurements of one timestamp in a canonical order, then step."""
+        batch = self._batch
+        if len(batch) > 1:
+            batch.sort(key=_canonical)
+        self._batch = []
+        for m in batch:
+            self._apply(m)
+        self.counters['measurements'] += len(batch)
+        if self._pending is not None:
+            return [self._finish_step()]
+        return []
+
+    def _apply(self, m):
+        t = m.timestamp
         name = m.name
         value = m.value
         if name == self.settings.speed_measurement:
@@ -253,19 +292,6 @@ class Estimator:
                 self.drum.update_thermocouple(name[len(DRUM_TEMPERATURE_PREFIX):], value, t)
         else:
             self._latest[name] = (t, value)
-        return out
-
-    def update_all(self, measurements):
-        """Feed many Measurements; return all Estimates finished, flush included."""
-        out = []
-        for m in measurements:
-            out.extend(self.update(m))
-        out.extend(self.flush())
-        return out
-
-    def flush(self):
-        """Finish the pending step (end of input); return its Estimate, if any."""
-        return [self._finish_step()] if self._pending is not None else []
 
     def distance_at(self, t):
         """Return the distance travelled at time ``t`` (m; speed held since the last step)."""
