@@ -17,6 +17,7 @@ from bag_replay_helpers import ROOT, simulate_bag, truncated_copy, write_other_b
 from brake_monitor import cli
 from brake_monitor.config import load_config
 from brake_monitor.nodes import conversions
+from brake_monitor.nodes import estimate_messages as em
 import pytest
 
 #: Column name endings that carry the unit (SI), and the dimensionless names.
@@ -94,10 +95,14 @@ def test_mcap_read_back_by_mcap_ros2(replayed):
             assert ch.message_encoding == 'cdr'
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-            stamp = decoded.header.stamp
+            header = getattr(decoded, 'header', None)
+            if header is None:
+                assert channel.topic == em.GEAR_TOPIC  # std_msgs/UInt8: no header
+                continue
+            stamp = header.stamp
             if stamp.sec * 1_000_000_000 + stamp.nanosec != message.log_time:
                 mismatched += 1
-    assert mismatched == 0  # log time = header stamp = the frame's receive time
+    assert mismatched == 0  # log time = header stamp = the measurement's receive time
     groups = load_config().drums.names
     expected = {'vehicle/velocity': 'geometry_msgs/msg/TwistStamped',
                 'vehicle/fix': 'sensor_msgs/msg/NavSatFix',
@@ -105,6 +110,10 @@ def test_mcap_read_back_by_mcap_ros2(replayed):
                 'vehicle/gear': 'sensor_msgs/msg/Joy'}
     expected.update({conversions.DRUM_TOPIC_PREFIX + g: 'sensor_msgs/msg/Temperature'
                      for g in groups})
+    # the estimator's and the advisor's topics, with the nodes' message types
+    for topic, kind in {**em.estimate_topics(groups), **em.advice_topics(groups)}.items():
+        expected[topic] = f'{kind.__module__.split(".")[0]}/msg/{kind.__name__}'
+        assert counts[topic] == len(rows), topic  # one of each per output step
     for topic, msgtype in expected.items():
         assert types.get(topic) == msgtype, topic
     # every type is a standard (common_interfaces) one

@@ -149,16 +149,22 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
 
 def _mcap_output(path, pipeline):
+    """Return the MCAP sink writing what can_ingest, estimator and advisor would publish."""
+    from brake_monitor.nodes import estimate_messages as em
     from brake_monitor.replay_output import McapOutput
-    ingest = pipeline.parameters.for_node('can_ingest')
-    est_msgs = adv_msgs = None
-    try:
-        from brake_monitor.nodes import estimate_messages
-        est_msgs = estimate_messages.estimate_messages
-        adv_msgs = estimate_messages.advice_messages
-    except ImportError:
-        pass
-    return McapOutput(path, ingest, pipeline.drum_groups, est_msgs, adv_msgs)
+    pset = pipeline.parameters
+    est = pset.for_node('estimator')
+    adv = pset.for_node('advisor')
+    frame, profile_frame = est['frame_id'], est['profile_frame_id']
+    adv_frame, max_m, sigma = adv['frame_id'], adv['max_distance_m'], adv['confidence_sigma']
+
+    def estimate_messages(estimate):
+        return em.estimate_messages(estimate, frame, profile_frame)
+
+    def advice_messages(advice):
+        return em.advice_messages(advice, adv_frame, max_m, sigma)
+    return McapOutput(path, pset.for_node('can_ingest'), pipeline.drum_groups,
+                      estimate_messages, advice_messages)
 
 
 def format_summary(summary, pipeline, rows=None):
