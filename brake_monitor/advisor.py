@@ -4,9 +4,10 @@
 Advice from an Estimate: drum temperature ahead, safe distance before fade, gear to select.
 
 All three assume the truck goes on at the current speed on the current grade (a = 0), so the
-service brakes take what the resistances (Eq. 3-5) and engine braking (Table 6, Eq. 14-15)
-leave of the grade force (Eq. 2, 6, 13); each drum then follows the thermal model's exact
-solution for constant inputs (Eq. 11), ``T(t) = T_ss + (T0 - T_ss) exp(-a t)``:
+service brakes take what the resistances (Eq. 3-5) and engine braking (Table 6, Eq. 14-15, or
+the engine braking ERC1 reports in the engaged gear) leave of the grade force (Eq. 2, 6, 13);
+each drum then follows the thermal model's exact solution for constant inputs (Eq. 11),
+``T(t) = T_ss + (T0 - T_ss) exp(-a t)``:
 
 - predicted temperature: T after ``horizon_s`` in the engaged gear (:meth:`~brake_monitor.
   drum_model.DrumThermalModel.step`), with a standard deviation from the estimate's and the
@@ -247,7 +248,12 @@ class Advisor:
         required = self.required_force_n(e)
         moving = e.speed_mps >= s.min_speed_mps
         gear = e.gear
-        f_eb, _ = self.engine_brake_force(e.speed_mps, gear) if moving else (0.0, math.nan)
+        if not moving:
+            f_eb = 0.0
+        elif e.engine_brake_measured:  # ERC1 reports the engine braking now: keep it
+            f_eb = e.engine_brake_force_n
+        else:
+            f_eb, _ = self.engine_brake_force(e.speed_mps, gear)
         service = max(required - f_eb - e.retarder_force_n, 0.0)
         a, t_ss, t_ss_cons, gain, power_std = self._prediction(e, service, s.confidence_sigma)
         h = s.horizon_s

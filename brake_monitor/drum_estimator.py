@@ -58,13 +58,13 @@ class DrumFilterParams:
     resistance_std_fraction: float = 0.2
     acceleration_std_mps2: float = 0.05
     force_error_time_constant_s: float = 300.0
-    share_std_fraction: tuple = (0.1, 0.1, 0.1)
+    share_std_fraction: tuple = (0.2, 0.2, 0.2)
     bias_drift_per_sqrt_h: float = 0.02
     convection_std_fraction: float = 0.2
     temperature_noise_c_per_sqrt_s: float = 0.05
     use_thermocouples: bool = True
     thermocouple_std_c: float = 3.0
-    drum_spread_std_fraction: float = 0.1
+    drum_spread_std_fraction: float = 0.06
     gate_sigma: float = 8.0
     require_brake_switch: bool = True
 
@@ -146,7 +146,7 @@ class DrumEstimator:
         self.drums = config.drums
         self.params = (params or DrumFilterParams(
             initial_temperature_std_c=(10.0,) * len(self.drums.groups),
-            share_std_fraction=(0.1,) * len(self.drums.groups))).check(self.drums)
+            share_std_fraction=(0.2,) * len(self.drums.groups))).check(self.drums)
         self.model = model or make_thermal_model(self.params.thermal_model, config)
         self.names = self.drums.names
         g = len(self.names)
@@ -343,7 +343,9 @@ class DrumEstimator:
             kf.x = np.vstack([self.kf.x, [[0.0]]])
             p = np.zeros((n + 1, n + 1))
             p[:n, :n] = self.kf.P
-            p[n, n] = self.params.drum_spread_std_fraction ** 2
+            count = self.drums.groups[self.group_of(sensor)[0]].count
+            # A drum's deviation from the mean of n drums: spread sqrt(1 - 1/n).
+            p[n, n] = self.params.drum_spread_std_fraction ** 2 * (1.0 - 1.0 / count)
             kf.P = p
             self.kf = kf
             self._resize(n + 1)
@@ -355,9 +357,9 @@ class DrumEstimator:
         Apply a thermocouple reading of ``sensor`` at ``time_s``; return True if used.
 
         A thermocouple on one drum of a group measures ``T_j + d (T_j - T_inf)`` with its own
-        persistent offset ``d`` (a state, prior ``drum.drum_spread_std_fraction``), so that
-        repeated readings of one drum cannot make the group more certain than the
-        drum-to-drum spread allows.
+        persistent offset ``d`` (a state, prior ``drum.drum_spread_std_fraction`` times
+        sqrt(1 - 1/n) for n drums), so that repeated readings of one drum cannot make the
+        group more certain than the drum-to-drum spread allows.
         """
         p = self.params
         if not p.use_thermocouples or not self.initialised or not math.isfinite(temp_c):

@@ -141,6 +141,7 @@ class Estimate:
     gear: object
     engine_speed_rpm: float
     engine_braking: bool
+    engine_brake_measured: bool
     engine_brake_force_n: float
     engine_brake_in_range: bool
     retarder_force_n: float
@@ -392,15 +393,26 @@ class Estimator:
         engine_rpm = engine_rad_s * RAD_S_TO_RPM if engine_rad_s is not None else math.nan
         demand = self._fresh('driver_demand_torque_fraction', t)
         clutch = self._fresh('clutch_switch', t)
-        engine_braking = (gear is not None and clutch != 1.0
-                          and (demand is None or demand <= s.fuel_cut_demand_fraction))
-        f_eb, in_range = 0.0, True
-        if engine_braking:
-            if engine_rad_s is None:
-                engine_rpm = engine_speed_rpm(speed, gear, veh)  # Eq. 15
-            torque, in_range = self.engine_curve.torque_nm(engine_rpm)
-            f_eb = float(torque_to_wheel_force_n(torque, gear, veh))
-        f_ret = self._retarder_force(t, gear)
+        coupled_engine = gear is not None and clutch != 1.0
+        retarder = self._retarder_torque_nm(t)
+        f_eb, f_ret, in_range, measured = 0.0, 0.0, True, False
+        if s.retarder_location == 'engine' and retarder is not None:
+            # ERC1 of the engine retarder reports the engine's braking torque: a measurement
+            # of what Table 6 models, so it replaces the model while it is received.
+            engine_braking = measured = coupled_engine
+            if engine_braking:
+                f_eb = float(torque_to_wheel_force_n(retarder, gear, veh))  # Eq. 14
+        else:
+            engine_braking = coupled_engine and (demand is None
+                                                 or demand <= s.fuel_cut_demand_fraction)
+            if engine_braking:
+                if engine_rad_s is None:
+                    engine_rpm = engine_speed_rpm(speed, gear, veh)  # Eq. 15
+                torque, in_range = self.engine_curve.torque_nm(engine_rpm)
+                f_eb = float(torque_to_wheel_force_n(torque, gear, veh))
+            if retarder is not None:  # a driveline retarder: after the gearbox
+                f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
+                         / veh.tyre_rolling_radius_m)
         # Energy balance, as drum_model.service_brake_force_n (Eq. 2, 6, 13), by its parts.
         resist = (float(rolling_force(mass, speed, grade, road))
                   + float(air_drag_force(speed, veh, rho)))
@@ -417,8 +429,9 @@ class Estimator:
         theta = math.atan(grade)
         mass_sens = abs(G * math.sin(theta) + resist / mass + accel)
         # Persistent errors (the force-error state): mass, engine brake, retarder, resistances.
+        eb_std = p.retarder_std_fraction if measured else p.engine_brake_std_fraction
         force_var = ((p.mass_std_fraction * mass * mass_sens) ** 2
-                     + (p.engine_brake_std_fraction * f_eb) ** 2
+                     + (eb_std * f_eb) ** 2
                      + (p.retarder_std_fraction * f_ret) ** 2
                      + (p.resistance_std_fraction * resist) ** 2)
         # The grade filter's error decorrelates over its memory, tau = P_gg / (q v) (a random
@@ -433,22 +446,16 @@ class Estimator:
         info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
                 'mass_kg': mass, 'gear': gear,
                 'engine_speed_rpm': engine_rpm, 'engine_braking': engine_braking,
+                'engine_brake_measured': measured,
                 'engine_brake_force_n': f_eb, 'engine_brake_in_range': in_range,
                 'retarder_force_n': f_ret, 'braking': braking, 'service_brake_force_n': f_sb,
                 'service_brake_power_w': f_sb * speed}
         return inputs, info
 
-    def _retarder_force(self, t, gear):
+    def _retarder_torque_nm(self, t):
+        """Return the retarder braking torque |SPN 520 x 556| (N m), None when not received."""
         fraction = self._fresh('retarder_torque_fraction', t)
         reference = self._held('retarder_reference_torque_nm')
-        if fraction is None or not reference or fraction >= 0.0:
-            return 0.0
-        torque = -fraction * reference
-        veh = self.vehicle
-        if self.settings.retarder_location == 'driveline':
-            ratio = veh.final_drive_ratio
-        elif gear is not None:
-            ratio = veh.gear_ratio(gear) * veh.final_drive_ratio
-        else:
-            return 0.0
-        return torque * ratio * veh.driveline_efficiency / veh.tyre_rolling_radius_m
+        if fraction is None or not reference:
+            return None
+        return max(-fraction, 0.0) * reference

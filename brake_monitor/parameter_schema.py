@@ -257,10 +257,11 @@ _ESTIMATOR = _specs(
               'to the core in time order, so the node matches offline replay (s).', 0.0, 5.0,
               node=_EST),
     ParamSpec('retarder_location', 'string',
-              'Where the retarder of ERC1 (SPN 520 x 556) acts: on the engine (compression or '
-              'exhaust brake, through gearbox and final drive) or on the driveline (after the '
-              'gearbox, through the final drive).', choices=('engine', 'driveline'),
-              node=_EST),
+              'What ERC1 (SPN 520 x 556) reports: engine = the engine retarder (SA 0x0F), i.e. '
+              'the engine braking torque, which then replaces the Table 6 model (through '
+              'gearbox and final drive, Eq. 14); driveline = a retarder after the gearbox, '
+              'added to Table 6 engine braking (through the final drive).',
+              choices=('engine', 'driveline'), node=_EST),
     ParamSpec('frame_id', 'string', 'frame_id of the temperature estimates (REP 105).',
               node=_EST),
     ParamSpec('profile_frame_id', 'string',
@@ -332,8 +333,9 @@ _ESTIMATOR = _specs(
               'Correlation time of the service-brake force error state (s): grade and mass '
               'errors persist.', 1.0, 36000.0, node=_EST),
     ParamSpec('drum.share_std_fraction', 'double_array',
-              'Relative standard deviation of each group brake force share (one per '
-              'drums.groups).', 0.0, 1.0, length=(1, 8), node=_EST),
+              "Relative standard deviation of each group's heating: brake force share, heat "
+              'capacity and heat fraction (one per drums.groups).', 0.0, 1.0, length=(1, 8),
+              node=_EST),
     ParamSpec('drum.bias_drift_per_sqrt_h', 'double',
               'Random walk of the share and cooling-rate errors (fraction per sqrt(hour)).',
               0.0, 1.0, node=_EST),
@@ -349,8 +351,9 @@ _ESTIMATOR = _specs(
               'Standard deviation of one thermocouple reading (deg C).', 0.05, 100.0,
               node=_EST),
     ParamSpec('drum.drum_spread_std_fraction', 'double',
-              'A thermocouple on one drum differs from its group by this fraction of the '
-              'rise above ambient (brake factor spread).', 0.0, 1.0, node=_EST),
+              'Drum-to-drum spread of the rise above ambient (brake factor, mass, airflow); a '
+              'thermocouple on one of n drums differs from the group mean by this times '
+              'sqrt(1 - 1/n).', 0.0, 1.0, node=_EST),
     ParamSpec('drum.gate_sigma', 'double',
               'A thermocouple reading whose innovation exceeds this many standard deviations '
               'is rejected.', 2.0, 1000.0, node=_EST),

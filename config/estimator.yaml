@@ -6,7 +6,7 @@ estimator:
     acceleration_window_s: 1.0             # a = speed difference over 1 s (10 samples)
     input_timeout_s: 2.5                   # 10 Hz .. 1 Hz PGNs
     fuel_cut_demand_fraction: 0.02         # SPN 512 <= 2 %: fuel cut, engine braking
-    retarder_location: "engine"            # ERC1 from SA 0x0F / 0x29; "driveline" for 0x10
+    retarder_location: "engine"            # ERC1 of SA 0x0F = engine braking; "driveline": 0x10
     reorder_window_s: 0.5                  # node: time-order measurements from many topics
     frame_id: "base_link"
     profile_frame_id: "road_profile"
@@ -35,12 +35,12 @@ estimator:
       resistance_std_fraction: 0.2
       acceleration_std_mps2: 0.05
       force_error_time_constant_s: 300.0
-      share_std_fraction: [0.1, 0.1, 0.1]  # brake factor spread of the groups
+      share_std_fraction: [0.2, 0.2, 0.2]  # force share, heat capacity, heat fraction per group
       bias_drift_per_sqrt_h: 0.02          # share and cooling errors drift slowly
       convection_std_fraction: 0.2         # radiation (5-10 %) is not in Eq. 9
       temperature_noise_c_per_sqrt_s: 0.05
       use_thermocouples: true
       thermocouple_std_c: 3.0
-      drum_spread_std_fraction: 0.1
+      drum_spread_std_fraction: 0.06       # +-10 % uniform brake factor spread: 5.8 %
       gate_sigma: 8.0
       require_brake_switch: true

@@ -33,6 +33,7 @@ def estimate(cfg, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=
         'drum_initialised': True, 'ambient_c': 15.0, 'ambient_known': True,
         'air_density_kg_m3': air_density(15.0, 101.325), 'mass_kg': cfg.vehicle.mass_kg,
         'gear': gear, 'engine_speed_rpm': math.nan, 'engine_braking': True,
+        'engine_brake_measured': False,
         'engine_brake_force_n': 0.0, 'engine_brake_in_range': True, 'retarder_force_n': 0.0,
         'braking': True, 'service_brake_force_n': 0.0, 'service_brake_power_w': 0.0,
         'drum_power_w': (0.0, 0.0, 0.0), 'force_std_n': 0.0}

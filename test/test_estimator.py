@@ -163,21 +163,41 @@ def test_gear_from_engine_and_wheel_speed_when_etc2_is_missing(cfg):
     assert all(e.gear == 8 for e in estimates[3:])
 
 
-def test_retarder_takes_load_off_the_service_brakes(cfg):
-    """ERC1 retarder torque (SPN 520 x 556) reduces the service-brake power."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
-    extra = [Measurement(0.001, 'retarder_reference_torque_nm', 2000.0, 15)]
-    extra += [Measurement(m.timestamp, 'retarder_torque_fraction', -0.5, 15)
+def _with_retarder(truth, fraction=-0.5, reference=2000.0, sa=15):
+    extra = [Measurement(0.001, 'retarder_reference_torque_nm', reference, sa)]
+    extra += [Measurement(m.timestamp, 'retarder_torque_fraction', fraction, sa)
               for m in truth.measurements if m.name == 'wheel_speed_mps']
-    with_ret = Estimator(cfg).update_all(sorted(truth.measurements + extra,
-                                                key=lambda m: m.timestamp))
-    without = Estimator(cfg).update_all(truth.measurements)
+    return sorted(truth.measurements + extra, key=lambda m: m.timestamp)
+
+
+def test_engine_retarder_torque_replaces_the_table6_model(cfg):
+    """ERC1 of the engine retarder is the engine braking torque: Eq. 14 of 1,000 N m."""
+    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
+    est = Estimator(cfg).update_all(_with_retarder(truth))[-1]
     veh = cfg.vehicle
-    expected = 1000.0 * veh.gear_ratio(9) * veh.final_drive_ratio * \
-        veh.driveline_efficiency / veh.tyre_rolling_radius_m  # Eq. 14 with 1,000 N m
-    assert with_ret[-1].retarder_force_n == pytest.approx(expected)
-    assert with_ret[-1].service_brake_force_n == pytest.approx(
-        max(without[-1].service_brake_force_n - expected, 0.0), rel=0.05, abs=50.0)
+    eq14 = 1000.0 * veh.gear_ratio(9) * veh.final_drive_ratio * veh.driveline_efficiency / \
+        veh.tyre_rolling_radius_m
+    assert est.engine_brake_measured and est.retarder_force_n == 0.0
+    assert est.engine_brake_force_n == pytest.approx(eq14)
+    table6 = Estimator(cfg).update_all(truth.measurements)[-1]
+    assert not table6.engine_brake_measured
+    assert est.service_brake_force_n == pytest.approx(
+        table6.service_brake_force_n + table6.engine_brake_force_n - eq14, rel=0.05, abs=50.0)
+
+
+def test_driveline_retarder_takes_load_off_the_service_brakes(cfg):
+    """retarder_location driveline: ERC1 torque through the final drive adds to Table 6."""
+    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
+    params = dict(load_parameters().for_node('estimator'), retarder_location='driveline')
+    with_ret = Estimator(cfg, params).update_all(_with_retarder(truth, sa=16))[-1]
+    without = Estimator(cfg, params).update_all(truth.measurements)[-1]
+    veh = cfg.vehicle
+    expected = 1000.0 * veh.final_drive_ratio * veh.driveline_efficiency / \
+        veh.tyre_rolling_radius_m
+    assert with_ret.retarder_force_n == pytest.approx(expected)
+    assert with_ret.engine_brake_force_n == pytest.approx(without.engine_brake_force_n)
+    assert with_ret.service_brake_force_n == pytest.approx(
+        max(without.service_brake_force_n - expected, 0.0), rel=0.05, abs=50.0)
 
 
 def test_estimate_row_has_the_replay_columns(cfg):

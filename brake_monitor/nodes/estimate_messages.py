@@ -123,7 +123,7 @@ def estimate_messages(estimate, frame_id='base_link', profile_frame_id='road_pro
 
 _PER_GROUP = ('drum_temperature_c', 'drum_temperature_std_c', 'drum_power_w')
 _BOOL = ('grade_outage', 'drum_initialised', 'ambient_known', 'engine_braking',
-         'engine_brake_in_range')
+         'engine_brake_measured', 'engine_brake_in_range')
 _SKIP = ('timestamp', 'group_names')
 
 
