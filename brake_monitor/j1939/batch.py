@@ -6,18 +6,22 @@ Vectorised J1939 decoding of a whole recording (bag replay, ``brake-monitor deco
 Same rules and counters as :meth:`J1939Decoder.decode` frame by frame (J1939-21 PGN from the
 identifier, match on PGN + source address, J1939-71 not-available / error / range checks,
 truncated SPNs counted, 11-bit / error / remote frames skipped and counted), applied with numpy
-to all frames of a group at once. Payloads are read as little-endian 64-bit words. Frames the
-vectorised path does not cover go through the frame-by-frame code in frame order: TP.CM /
-TP.DT (BAM reassembly is sequential) and groups longer than 8 bytes.
+to all frames of a group at once. Input is columnar (:class:`FrameArrays`, what
+``BagFrameReader.read_arrays`` yields) or a sequence of CanFrame (packed into arrays first).
+Payloads are read as little-endian 64-bit words. Frames the vectorised path does not cover go
+through the frame-by-frame code in frame order: TP.CM / TP.DT (BAM reassembly is sequential)
+and groups longer than 8 bytes.
 """
 
-from operator import itemgetter
 from typing import NamedTuple
 
 from brake_monitor.j1939.plan import decode_generic, DecodedValue, ERR, INVALID, NA
 from brake_monitor.j1939.plan import TRUNCATED
 from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT
+from brake_monitor.sources.frame_cdr import FrameArrays
 import numpy as np
+
+__all__ = ['decode_arrays', 'decode_batch', 'DecodedBatch', 'FrameArrays', 'SignalColumn']
 
 
 class SignalColumn(NamedTuple):
@@ -37,9 +41,9 @@ class DecodedBatch:
     """
     The result of :func:`decode_batch`: one :class:`SignalColumn` per signal with values.
 
-    ``columns`` maps SPN (name for proprietary signals) to its column; ``n_frames`` is the
-    number of frames decoded; :meth:`to_values` gives the DecodedValues in the order
-    frame-by-frame decoding would have produced them.
+    ``columns`` maps SPN (name for proprietary signals) to its column, in signal-table order;
+    ``n_frames`` is the number of frames decoded; :meth:`to_values` gives the DecodedValues in
+    the order frame-by-frame decoding would have produced them.
     """
 
     def __init__(self, columns, n_frames):
@@ -69,35 +73,35 @@ def _count_into(target, keys):
             target[k] = target.get(k, 0) + int(counts[k])
 
 
-def _payload_words(datas, lens):
-    """Return the first 8 bytes of every payload as little-endian uint64 (zero-padded)."""
-    if lens.size and lens.min() == 8 and lens.max() == 8:
-        return np.frombuffer(b''.join(datas), dtype='<u8')
-    fixed = [bytes(d[:8]).ljust(8, b'\0') for d in datas]
-    return np.frombuffer(b''.join(fixed), dtype='<u8')
-
-
 def _decode_group(g, k, words, lens, ts, sa, out, totals):
-    """Vectorised decode of the frames ``k`` of compiled group ``g``."""
+    """Vectorised decode of the frames ``k`` (positions, in frame order) of group ``g``."""
     w = words[k]
+    n = k.size
     bits = None if lens is None else lens[k] * 8
     t = ts[k]
     a = sa[k]
-    malformed = np.zeros(k.size, dtype=bool)
-    pgn = g.definition.pgn
+    malformed = None
     for e in g.plan:
-        present = np.ones(k.size, dtype=bool) if bits is None else bits >= e.end_bit
-        if e.shift:
-            raw = (w >> np.uint64(e.shift)) & np.uint64(e.mask)
-        else:
-            raw = w & np.uint64(e.mask)
+        raw = (w >> np.uint64(e.shift)) & np.uint64(e.mask) if e.shift else w & np.uint64(e.mask)
         if e.sign_bits:
             raw = raw.view(np.int64) if e.sign_bits == 64 else raw.astype(np.int64)
             if e.sign_bits < 64:
                 raw = np.where(raw >= 1 << (e.sign_bits - 1), raw - (1 << e.sign_bits), raw)
-        valid = present & (raw >= e.raw_lo) & (raw <= e.raw_hi) if e.raw_lo <= e.raw_hi \
-            else np.zeros(k.size, dtype=bool)
-        rest = present & ~valid
+        if e.raw_lo > e.raw_hi:
+            valid = np.zeros(n, dtype=bool)
+        elif e.raw_lo <= (-(1 << (e.sign_bits - 1)) if e.sign_bits else 0):
+            valid = raw <= e.raw_hi
+        else:
+            valid = (raw >= e.raw_lo) & (raw <= e.raw_hi)
+        present = None
+        if bits is not None:
+            present = bits >= e.end_bit
+            valid &= present
+        n_valid = int(np.count_nonzero(valid))
+        if n_valid == n:
+            out[e.key][2].append((k, t, a, raw.astype(np.float64) * e.scale + e.offset))
+            continue
+        rest = ~valid if present is None else present & ~valid
         if not e.sign_bits and e.na_lo <= e.mask:
             na = rest & (raw >= e.na_lo)
             rest &= ~na
@@ -107,63 +111,69 @@ def _decode_group(g, k, words, lens, ts, sa, out, totals):
             rest &= ~er
             e.counters[ERR] += int(np.count_nonzero(er))
         e.counters[INVALID] += int(np.count_nonzero(rest))
-        missing = ~present
-        n_missing = int(np.count_nonzero(missing))
-        if n_missing:
-            e.counters[TRUNCATED] += n_missing
-            malformed |= missing
-        values = raw[valid].astype(np.float64) * e.scale + e.offset
-        out.setdefault(e.key, [g, e, []])[2].append((k[valid], t[valid], a[valid], values))
-    if malformed.any():
+        if present is not None:
+            missing = ~present
+            n_missing = int(np.count_nonzero(missing))
+            if n_missing:
+                e.counters[TRUNCATED] += n_missing
+                malformed = missing if malformed is None else malformed | missing
+        if n_valid:
+            values = raw[valid].astype(np.float64) * e.scale + e.offset
+            out[e.key][2].append((k[valid], t[valid], a[valid], values))
+    if malformed is not None:
         _count_into(totals['malformed_per_source'], a[malformed])
-    return pgn
-
-
-_TS, _ID, _EXT, _DATA, _ERR, _REM = (itemgetter(i) for i in (0, 1, 2, 3, 5, 6))
-
-
-def _flags(frames, getter, n, default):
-    """Return a bool array of one flag, built only when some frame differs from ``default``."""
-    differs = not all(map(getter, frames)) if default else any(map(getter, frames))
-    if not differs:
-        return np.ones(n, dtype=bool) if default else np.zeros(n, dtype=bool)
-    return np.fromiter(map(bool, map(getter, frames)), dtype=bool, count=n)
 
 
 def decode_batch(decoder, frames):
     """Decode ``frames`` (a sequence of CanFrame) with ``decoder``; return a DecodedBatch."""
     frames = frames if isinstance(frames, (list, tuple)) else list(frames)
-    n = len(frames)
-    if not n:
+    if not frames:
         return DecodedBatch({}, 0)
     try:
-        ts = np.fromiter(map(_TS, frames), dtype=np.float64, count=n)
-        ids = np.fromiter(map(_ID, frames), dtype=np.int64, count=n)
-        datas = list(map(_DATA, frames))
-        ext = _flags(frames, _EXT, n, True)
-        err = _flags(frames, _ERR, n, False)
-        rem = _flags(frames, _REM, n, False)
-        if set(map(len, datas)) == {8}:
-            lens = None  # every payload is 8 bytes: nothing is truncated
-            words = np.frombuffer(b''.join(datas), dtype='<u8')
-        else:
-            lens = np.fromiter(map(len, datas), dtype=np.int64, count=n)
-            words = _payload_words(datas, lens)
+        arrays = FrameArrays.from_frames(frames, keep_dlc=False, keep_channel=False)
     except (OverflowError, TypeError, ValueError, IndexError):
         return _frame_by_frame(decoder, frames)
+    return decode_arrays(decoder, arrays, frames)
+
+
+def decode_arrays(decoder, arrays, frames=None):
+    """
+    Decode :class:`FrameArrays` with ``decoder``; return a DecodedBatch.
+
+    ``frames``: the same frames as CanFrames when at hand (the sequential part reads them
+    instead of rebuilding rows). Consecutive calls continue one stream (BAM sessions and
+    counters carry over), as frame-by-frame decoding would.
+    """
+    n = len(arrays)
+    if not n:
+        return DecodedBatch({}, 0)
+    ts = arrays.timestamp
+    ids = arrays.arbitration_id.astype(np.int64)
+    ext, err, rem = arrays.is_extended, arrays.is_error, arrays.is_remote
+    lens = arrays.length
+    lens = None if lens.min() >= 8 else lens.astype(np.int64)  # None: nothing truncated
+    words = arrays.payload_words()
 
     if decoder._first_ts is None:
         decoder._first_ts = float(ts[0])
     decoder._last_ts = float(ts[-1])
     j1939 = ext & ~err & ~rem
-    decoder._error_frames += int(np.count_nonzero(err))
-    decoder._non_j1939 += int(np.count_nonzero(~err & ~ext))
-    decoder._remote += int(np.count_nonzero(~err & ext & rem))
-    good_id = (ids >= 0) & (ids < (1 << 29))
+    n_err = int(np.count_nonzero(err))
+    n_j = int(np.count_nonzero(j1939))
+    n_ext_ok = int(np.count_nonzero(ext & ~err))
+    decoder._error_frames += n_err
+    decoder._non_j1939 += n - n_err - n_ext_ok
+    decoder._remote += n_ext_ok - n_j
+    good_id = ids < (1 << 29)
+    if ids.min() < 0:
+        good_id &= ids >= 0
     totals = decoder._totals
-    totals['bad_id'] += int(np.count_nonzero(j1939 & ~good_id))
     j = np.flatnonzero(j1939 & good_id)
-    jid = ids[j]
+    totals['bad_id'] += n_j - j.size
+    if j.size == n:
+        jid = ids
+    else:
+        jid = ids[j]
     pf = (jid >> 16) & 0xFF
     pgn = np.where(pf < 240, (jid >> 8) & 0x3FF00, (jid >> 8) & 0x3FFFF)
     sa = jid & 0xFF
@@ -178,25 +188,34 @@ def decode_batch(decoder, frames):
         _resolve_source_specific(decoder.table, defs, gid, pgn, sa, sa_id)
     counts = np.bincount(gid + 1, minlength=len(defs) + 3)
     order = np.argsort(gid, kind='stable')  # radix sort of int16: O(n), keeps frame order
-    starts = np.cumsum(counts) - counts
-    totals['unknown_pgn'] += int(counts[0])
-    out = {}
+    starts = (np.cumsum(counts) - counts).tolist()
+    counts = counts.tolist()
+    totals['unknown_pgn'] += counts[0]
+    out = _columns(decoder)
     sequential = []  # positions in j handled frame by frame
-    for i in np.flatnonzero(counts[1:]).tolist():
-        pos = order[starts[i + 1]:starts[i + 1] + counts[i + 1]]
+    for i in range(len(defs) + 1):
+        c = counts[i + 1]
+        if not c:
+            continue
+        pos = order[starts[i + 1]:starts[i + 1] + c]
         if i == tp_id:
-            sequential.extend(pos.tolist())
+            sequential.append(pos)
             continue
         g = decoder._groups[id(defs[i])]
         if g.needed_bytes > 8:
-            sequential.extend(pos.tolist())
+            sequential.append(pos)
         else:
             _decode_group(g, j[pos], words, lens, ts, sa_all, out, totals)
     extra = []
     if sequential:
-        sequential.sort()
-        extra = _sequential(decoder, frames, j, pgn, sa, sequential)
+        positions = np.sort(np.concatenate(sequential)).tolist()
+        extra = _sequential(decoder, arrays, frames, j, pgn, sa, positions)
     return _assemble(out, extra, n)
+
+
+def _columns(decoder):
+    """Return ``{key: [group, entry, parts]}`` for every signal, in signal-table order."""
+    return {e.key: [g, e, []] for g in decoder._groups.values() for e in g.plan}
 
 
 def _lookup(decoder):
@@ -240,28 +259,33 @@ def _resolve_source_specific(table, defs, gid, pgn, sa, marker):
     gid[sub] = resolved
 
 
-def _sequential(decoder, frames, j, pgn, sa, positions):
+def _sequential(decoder, arrays, frames, j, pgn, sa, positions):
     """Frame-by-frame part: TP frames (BAM) and long groups; return [(index, value)]."""
     extra = []
     transport = decoder.transport
     totals = decoder._totals
     for pos in positions:
         i = int(j[pos])
-        f = frames[i]
+        if frames is not None:
+            f = frames[i]
+            ts, cid, data = f.timestamp, f.arbitration_id, f.data
+        else:
+            ts, cid = float(arrays.timestamp[i]), int(arrays.arbitration_id[i])
+            data = arrays.data[i, :arrays.length[i]].tobytes()
         p, s = int(pgn[pos]), int(sa[pos])
         if p == PGN_TP_DT or p == PGN_TP_CM:
-            da = (f.arbitration_id >> 8) & 0xFF
+            da = (cid >> 8) & 0xFF
             if p == PGN_TP_CM:
-                transport.connection(f.timestamp, s, da, f.data)
+                transport.connection(ts, s, da, data)
                 continue
-            done = transport.data(f.timestamp, s, da, f.data)
+            done = transport.data(ts, s, da, data)
             if done is not None:
-                for v in decoder._reassembled_message(f.timestamp, s, *done):
+                for v in decoder._reassembled_message(ts, s, *done):
                     extra.append((i, v))
             continue
         g = decoder.group(p, s)
         route = [0, None, p, s, None, 0, 0xFF, g]
-        for v in decode_generic(g.plan, f.timestamp, p, s, f.data, route):
+        for v in decode_generic(g.plan, ts, p, s, data, route):
             extra.append((i, v))
         if route[5]:
             totals['malformed_per_source'][s] = totals['malformed_per_source'].get(s, 0) + 1
@@ -269,32 +293,31 @@ def _sequential(decoder, frames, j, pgn, sa, positions):
 
 
 def _frame_by_frame(decoder, frames):
-    """Fallback for inputs numpy cannot hold (identifiers beyond 64 bits): decode one by one."""
+    """Fallback for inputs numpy cannot hold (identifiers beyond 63 bits): decode one by one."""
     extra = []
     for i, f in enumerate(frames):
         for v in decoder.decode(f):
             extra.append((i, v))
-    return _assemble({}, extra, len(frames))
+    return _assemble(_columns(decoder), extra, len(frames))
 
 
 def _assemble(out, extra, n_frames):
     """Concatenate the per-signal pieces (and the frame-by-frame values) into columns."""
-    by_key = {}
-    for key, (g, e, parts) in out.items():
-        by_key[key] = [g.definition.pgn, e.spn, e.name, e.unit, parts]
     if extra:
         grouped = {}
         for i, v in extra:
             key = v.spn if v.spn is not None else v.name
-            grouped.setdefault(key, (v, []))[1].append((i, v))
-        for key, (v0, items) in grouped.items():
-            part = (np.array([i for i, _ in items], dtype=np.int64),
-                    np.array([v.timestamp for _, v in items], dtype=np.float64),
-                    np.array([v.source_address for _, v in items], dtype=np.int64),
-                    np.array([v.value for _, v in items], dtype=np.float64))
-            by_key.setdefault(key, [v0.pgn, v0.spn, v0.name, v0.unit, []])[4].append(part)
+            grouped.setdefault(key, []).append((i, v))
+        for key, items in grouped.items():
+            out[key][2].append((
+                np.array([i for i, _ in items], dtype=np.int64),
+                np.array([v.timestamp for _, v in items], dtype=np.float64),
+                np.array([v.source_address for _, v in items], dtype=np.int64),
+                np.array([v.value for _, v in items], dtype=np.float64)))
     columns = {}
-    for key, (pgn, spn, name, unit, parts) in by_key.items():
+    for key, (g, e, parts) in out.items():
+        if not parts:
+            continue
         if len(parts) == 1:
             idx, t, a, v = parts[0]
         else:
@@ -302,5 +325,5 @@ def _assemble(out, extra, n_frames):
             order = np.argsort(idx, kind='stable')
             idx, t, a, v = idx[order], t[order], a[order], v[order]
         if idx.size:
-            columns[key] = SignalColumn(pgn, spn, name, unit, idx, t, a, v)
+            columns[key] = SignalColumn(g.definition.pgn, e.spn, e.name, e.unit, idx, t, a, v)
     return DecodedBatch(columns, n_frames)

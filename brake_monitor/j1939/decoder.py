@@ -24,7 +24,8 @@ and a frame costs one ``int.from_bytes`` plus a shift-and-mask per SPN.
 
 from dataclasses import dataclass, field
 
-from brake_monitor.j1939.plan import compile_group, decode_generic, DecodedValue
+from brake_monitor.j1939.plan import compile_group, compile_measure, decode_generic
+from brake_monitor.j1939.plan import DecodedValue
 from brake_monitor.j1939.signals import pgn_of, PGN_TP_CM, PGN_TP_DT, SignalTable
 from brake_monitor.j1939.transport import BamReassembler, T1_S
 
@@ -95,7 +96,10 @@ class J1939Decoder:
         self.table = table if table is not None else SignalTable()
         self.transport = BamReassembler(bam_timeout_s)
         self._groups = {id(d): compile_group(d) for d in self.table.definitions()}
-        self._routes = {}  # can_id -> [count, fast, pgn, sa, kind, malformed, da, group]
+        self._measure = {}  # id(definition) -> fused decode + measure function (attached)
+        self._convert = None
+        # can_id -> [count, fast, pgn, sa, kind, malformed, da, group, measure]
+        self._routes = {}
         self._totals = {'per_pgn': {}, 'per_source': {}, 'malformed_per_source': {},
                         'unknown_pgn': 0, 'bad_id': 0}
         self._non_j1939 = 0
@@ -115,27 +119,44 @@ class J1939Decoder:
         """Return every compiled group."""
         return list(self._groups.values())
 
+    def attach_measurements(self, targets, measurement, switch, convert):
+        """
+        Compile the fused decode + measure path used by :meth:`decode_measure`.
+
+        ``targets``: signal name -> ``(measurement name, factor, state)`` of a
+        :class:`~brake_monitor.j1939.measurements.MeasurementMapper`, ``switch`` its source
+        switch rule, ``convert`` its ``convert`` (for values that take the general path).
+        """
+        self._measure = {key: compile_measure(g, targets, measurement, switch, convert)
+                         for key, g in self._groups.items()}
+        self._convert = convert
+        for route in self._routes.values():
+            g = route[7]
+            route[8] = self._measure[id(g.definition)] if g is not None else None
+
     def _route(self, can_id):
-        """Parse an identifier once: ``[count, fast, pgn, sa, kind, malformed, da, group]``."""
+        """Parse an identifier once: ``[count, fast, pgn, sa, kind, malformed, da, group, m]``."""
         if self._first_ts is None:
             self._first_ts = self._last_ts
         if len(self._routes) >= _MAX_ROUTES:
             self._fold_routes(self._totals)
             self._routes.clear()
         if can_id >> 29 or can_id < 0:
-            route = [0, None, None, None, _BAD_ID, 0, None, None]
+            route = [0, None, None, None, _BAD_ID, 0, None, None, None]
         else:
             pgn, sa, da, _ = pgn_of(can_id)
             g = self.group(pgn, sa)
             kind = _DECODE if g is not None else (
                 _TP_CM if pgn == PGN_TP_CM else _TP_DT if pgn == PGN_TP_DT else _UNKNOWN)
-            route = [0, g.fast if g else None, pgn, sa, kind, 0, da, g]
+            route = [0, g.fast if g else None, pgn, sa, kind, 0, da, g,
+                     self._measure.get(id(g.definition)) if g else None]
         self._routes[can_id] = route
         return route
 
     def decode(self, frame):
         """Return the valid values in ``frame`` (empty for skipped or unknown frames)."""
-        self._last_ts = frame.timestamp
+        ts = frame.timestamp
+        self._last_ts = ts
         if frame.is_extended and not frame.is_error and not frame.is_remote:
             route = self._routes.get(frame.arbitration_id)
             if route is None:
@@ -143,15 +164,46 @@ class J1939Decoder:
             route[0] += 1
             fast = route[1]
             if fast is not None:
-                return fast(frame.timestamp, route[3], frame.data, route)
-            kind = route[4]
-            if kind == _TP_DT:
-                done = self.transport.data(frame.timestamp, route[3], route[6], frame.data)
-                if done is not None:
-                    return self._reassembled_message(frame.timestamp, route[3], *done)
-            elif kind == _TP_CM:
-                self.transport.connection(frame.timestamp, route[3], route[6], frame.data)
-            return []
+                return fast(ts, route[3], frame.data, route)
+            return self._transport_frame(route, ts, frame.data)
+        self._skipped(frame)
+        return []
+
+    def decode_measure(self, frame):
+        """
+        Return the Measurements in ``frame`` (:meth:`attach_measurements` first).
+
+        The same as ``convert(decode(frame))``, values, counters and source selection alike,
+        without the DecodedValues in between (the fused functions of the groups).
+        """
+        ts = frame.timestamp
+        self._last_ts = ts
+        if frame.is_extended and not frame.is_error and not frame.is_remote:
+            route = self._routes.get(frame.arbitration_id)
+            if route is None:
+                route = self._route(frame.arbitration_id)
+            route[0] += 1
+            measure = route[8]
+            if measure is not None:
+                return measure(ts, route[3], frame.data, route)
+            values = self._transport_frame(route, ts, frame.data)
+            return self._convert(values) if values else values
+        self._skipped(frame)
+        return []
+
+    def _transport_frame(self, route, ts, data):
+        """Handle a J1939 frame of no decoded group: TP.CM / TP.DT go to BAM reassembly."""
+        kind = route[4]
+        if kind == _TP_DT:
+            done = self.transport.data(ts, route[3], route[6], data)
+            if done is not None:
+                return self._reassembled_message(ts, route[3], *done)
+        elif kind == _TP_CM:
+            self.transport.connection(ts, route[3], route[6], data)
+        return []
+
+    def _skipped(self, frame):
+        """Count a frame that is not J1939 data: error, 11-bit or remote."""
         if self._first_ts is None:
             self._first_ts = frame.timestamp
         if frame.is_error:
@@ -160,7 +212,6 @@ class J1939Decoder:
             self._non_j1939 += 1
         else:
             self._remote += 1
-        return []
 
     def _reassembled_message(self, ts, sa, pgn, payload):
         """Decode a message completed by BAM; it has its own route (counts, malformed)."""
@@ -171,7 +222,7 @@ class J1939Decoder:
         route = self._reassembled_routes.get((pgn, sa))
         if route is None:
             route = self._reassembled_routes[(pgn, sa)] = [0, g.fast, pgn, sa, _DECODE, 0,
-                                                           0xFF, g]
+                                                           0xFF, g, None]
         route[0] += 1
         return decode_generic(g.plan, ts, pgn, sa, payload, route)
 
@@ -191,6 +242,17 @@ class J1939Decoder:
         """
         from brake_monitor.j1939.batch import decode_batch
         return decode_batch(self, frames)
+
+    def decode_arrays(self, arrays):
+        """
+        Decode columnar frames at once; return a :class:`~.batch.DecodedBatch`.
+
+        ``arrays``: :class:`~brake_monitor.sources.frame_cdr.FrameArrays` (what
+        ``BagFrameReader.read_arrays`` yields). The fastest path: no CanFrame objects. Same
+        rules and counters as :meth:`decode`; consecutive chunks continue one stream.
+        """
+        from brake_monitor.j1939.batch import decode_arrays
+        return decode_arrays(self, arrays)
 
     def finish(self):
         """End of input: count BAM sessions still open as incomplete."""

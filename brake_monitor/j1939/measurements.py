@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.decoder import J1939Decoder
+import numpy as np
 
 _KMH = 1 / 3.6
 _DEG = math.pi / 180.0
@@ -136,6 +137,34 @@ class MeasurementMapper:
             st[6] += 1
         return True
 
+    def targets(self):
+        """Return ``{signal name: (measurement name, factor, state)}`` (the live state)."""
+        return self._map
+
+    def convert_batch(self, batch):
+        """
+        Return the :class:`MeasurementBatch` of a :class:`~.batch.DecodedBatch`.
+
+        The same Measurements, in the same order, and the same source-selection state after
+        it, as :meth:`convert` of the batch's values frame by frame; the selection runs per
+        signal column with numpy (one pass per source switch).
+        """
+        parts = []
+        names = []
+        for rank, col in enumerate(batch.columns.values()):
+            entry = self._map.get(col.name)
+            if entry is None:
+                continue
+            name, factor, st = entry
+            accept = _select(st, col.timestamp, col.source_address)
+            idx, ts, sa, value = col.index, col.timestamp, col.source_address, col.value
+            if accept is not None:
+                idx, ts, sa, value = idx[accept], ts[accept], sa[accept], value[accept]
+            if idx.size:
+                parts.append((idx, rank, ts, value * factor, sa, len(names)))
+                names.append(name)
+        return MeasurementBatch.merge(parts, tuple(names), len(batch.columns))
+
     def stats(self):
         """Return ``{name: {'source', 'emitted', 'dropped', 'switches'}}`` for used names."""
         out = {}
@@ -153,6 +182,140 @@ class MeasurementMapper:
         return None
 
 
+_MAX_PASSES = 16  # source switches in one column handled with numpy; more: value by value
+
+
+def _select(st, ts, sa):
+    """
+    Run the source selection over one column (frame order); return the accepted mask.
+
+    None means every value is accepted. ``st`` is the mapper state of the measurement
+    (updated as :meth:`MeasurementMapper.convert` would update it value by value).
+    """
+    n = ts.size
+    sel, last, preferred, timeout = st[0], st[1], st[2], st[3]
+    lo, hi = int(sa.min()), int(sa.max())
+    if lo == hi and (sel == lo or sel is None):  # one sender, the one in use (or the first)
+        if sel is None:
+            st[0] = lo
+        last[lo] = float(ts[-1])
+        st[4] += n
+        return None
+    accept = np.zeros(n, dtype=bool)
+    positions = np.arange(n)
+    i = switches = 0
+    while i < n:
+        if sel is None:  # the first value ever: taken, no switch
+            sel = int(sa[i])
+            accept[i] = True
+            i += 1
+            continue
+        if switches >= _MAX_PASSES:
+            return _select_one_by_one(st, ts, sa)
+        mine = sa == sel
+        prev = np.maximum.accumulate(np.where(mine, positions, -1))
+        last_sel = np.where(prev >= 0, ts[prev], last.get(sel, -np.inf))
+        switch = ~mine & ~(ts - last_sel <= timeout)
+        if preferred is not None:
+            switch |= ~mine & (sa == preferred)
+        hits = np.flatnonzero(switch[i:])
+        j = i + int(hits[0]) if hits.size else n
+        accept[i:j] = mine[i:j]
+        if j == n:
+            break
+        accept[j] = True
+        switches += 1
+        sel = int(sa[j])
+        i = j + 1
+    n_accept = int(np.count_nonzero(accept))
+    st[0] = sel
+    st[4] += n_accept
+    st[5] += n - n_accept
+    st[6] += switches
+    senders, first_from_end = np.unique(sa[::-1], return_index=True)
+    for s_, k in zip(senders.tolist(), (n - 1 - first_from_end).tolist()):
+        last[s_] = float(ts[k])
+    return accept
+
+
+def _select_one_by_one(st, ts, sa):
+    """Value-by-value selection (many source switches); the same rule as ``convert``."""
+    accept = np.zeros(ts.size, dtype=bool)
+    switch = MeasurementMapper._switch
+    for k, (t, a) in enumerate(zip(ts.tolist(), sa.tolist())):
+        if a != st[0] and not switch(st, a, t):
+            continue
+        st[1][a] = t
+        st[4] += 1
+        accept[k] = True
+    return accept
+
+
+class MeasurementBatch:
+    """
+    Measurements as columns, in the order :meth:`J1939Ingest.feed` frame by frame gives them.
+
+    ``frame_index`` (position of the carrying frame in the decoded batch), ``timestamp``,
+    ``value``, ``source_address`` and ``name_code`` (index into ``names``) are numpy arrays;
+    iterating yields :class:`Measurement` objects; :meth:`column` gives one measurement's
+    arrays.
+    """
+
+    def __init__(self, frame_index, timestamp, value, source_address, name_code, names):
+        self.frame_index = frame_index
+        self.timestamp = timestamp
+        self.value = value
+        self.source_address = source_address
+        self.name_code = name_code
+        self.names = names
+
+    @classmethod
+    def merge(cls, parts, names, n_ranks):
+        """Merge per-column parts ``(index, rank, ts, value, sa, code)`` into frame order."""
+        if not parts:
+            empty = np.zeros(0)
+            return cls(empty.astype(np.int64), empty, empty, empty.astype(np.int64),
+                       empty.astype(np.int16), names)
+        idx = np.concatenate([p[0] for p in parts])
+        key = idx * n_ranks + np.concatenate([np.full(p[0].size, p[1], np.int64)
+                                              for p in parts])
+        order = np.argsort(key, kind='stable')  # merges the sorted runs of the columns
+        code = np.concatenate([np.full(p[0].size, p[5], np.int16) for p in parts])
+        return cls(idx[order], np.concatenate([p[2] for p in parts])[order],
+                   np.concatenate([p[3] for p in parts])[order],
+                   np.concatenate([p[4] for p in parts])[order], code[order], names)
+
+    def __len__(self):
+        """Return the number of measurements."""
+        return self.timestamp.size
+
+    def __iter__(self):
+        """Yield the Measurements in order."""
+        return iter(self.to_list())
+
+    def to_list(self):
+        """Return the Measurements in order (what ``feed`` would have returned, joined)."""
+        names = np.array(self.names, dtype=object)[self.name_code].tolist() \
+            if self.names else []
+        new = tuple.__new__
+        return [new(Measurement, m) for m in zip(self.timestamp.tolist(), names,
+                                                 self.value.tolist(),
+                                                 self.source_address.tolist())]
+
+    def column(self, name):
+        """Return ``(timestamp, value, source_address)`` arrays of measurement ``name``."""
+        if name not in self.names:
+            empty = np.zeros(0)
+            return empty, empty, empty.astype(np.int64)
+        m = self.name_code == self.names.index(name)
+        return self.timestamp[m], self.value[m], self.source_address[m]
+
+    def counts(self):
+        """Return ``{name: number of measurements}``."""
+        counts = np.bincount(self.name_code, minlength=len(self.names)) if len(self) else []
+        return {name: int(c) for name, c in zip(self.names, counts) if c}
+
+
 class J1939Ingest:
     """
     Frames in, Measurements out: decoder + BAM reassembly + source selection.
@@ -168,13 +331,39 @@ class J1939Ingest:
         self.table = self.config.table()
         self.decoder = J1939Decoder(self.table, self.config.bam_timeout_s)
         self.mapper = MeasurementMapper(self.config, self.table)
+        self.decoder.attach_measurements(self.mapper.targets(), Measurement,
+                                         MeasurementMapper._switch, self.mapper.convert)
         self.decode = self.decoder.decode
         self.measure = self.mapper.convert
+        self.feed = self.decoder.decode_measure  # the bound fused path, one call less
 
-    def feed(self, frame):
-        """Return the Measurements carried by one frame (often none)."""
-        values = self.decoder.decode(frame)
-        return self.mapper.convert(values) if values else []
+    def feed(self, frame):  # noqa: F811 - documents the attribute set in __init__
+        """
+        Return the Measurements carried by one frame (often none).
+
+        ``measure(decode(frame))`` with the decoding and the source selection fused per
+        parameter group (generated code, no DecodedValues in between).
+        """
+        return self.decoder.decode_measure(frame)
+
+    def feed_arrays(self, arrays):
+        """
+        Return the :class:`MeasurementBatch` of columnar frames (the bag-replay hot path).
+
+        ``arrays``: :class:`~brake_monitor.sources.frame_cdr.FrameArrays`, e.g. a chunk of
+        ``BagFrameReader.read_arrays()``. The same Measurements in the same order, and the
+        same counters, as ``feed`` frame by frame; chunks continue one stream, and the two
+        paths can be mixed.
+        """
+        return self.mapper.convert_batch(self.decoder.decode_arrays(arrays))
+
+    def feed_batch(self, frames):
+        """Return the :class:`MeasurementBatch` of a sequence of CanFrame (numpy decoding)."""
+        return self.mapper.convert_batch(self.decoder.decode_batch(frames))
+
+    def measure_batch(self, batch):
+        """Return the :class:`MeasurementBatch` of a :class:`~.batch.DecodedBatch`."""
+        return self.mapper.convert_batch(batch)
 
     def feed_all(self, frames):
         """Feed an iterable of frames; return all Measurements in order."""

@@ -14,6 +14,7 @@ Decode plans: a parameter group's signal table entries compiled for the decoder'
   facts; the generated text is derived from it, never written by hand.
 """
 
+import struct
 from typing import NamedTuple
 
 from brake_monitor.j1939.signals import Signal
@@ -107,31 +108,158 @@ def decode_generic(plan, ts, pgn, sa, data, route):
     return out
 
 
-def _signal_source(i, e, pgn):
-    """Return the generated lines for entry ``i`` (indented for the function body)."""
-    lines = [f'    raw = (v >> {e.shift}) & {e.mask}' if e.shift else f'    raw = v & {e.mask}']
-    if e.sign_bits:
-        lines.append(f'    if raw >> {e.sign_bits - 1}:')
-        lines.append(f'        raw -= {1 << e.sign_bits}')
-    value = f'raw * {e.scale!r}' + (f' + {e.offset!r}' if e.offset else '')
-    item = f'_new(_DV, (ts, {pgn}, sa, {e.spn!r}, {e.name!r}, {value}, {e.unit!r}))'
+_FIELD_CODES = {1: 'B', 2: 'H', 4: 'I', 8: 'Q'}
+
+
+def _fields(plan, needed):
+    """
+    Return ``(struct format, field of each entry, uses_int)`` for unpacking a payload.
+
+    A byte-aligned 8/16/32/64-bit signal is a struct field of its own; a signal inside one byte
+    shares that byte's field; anything else (spanning bytes unaligned) reads a shift of the
+    whole payload as one int (``uses_int``). Entry field: ``(name, shift)``.
+    """
+    starts = {}  # first byte -> number of bytes
+    where = []
+    for e in plan:
+        b0, b1 = e.shift // 8, (e.end_bit - 1) // 8
+        n_bits = e.end_bit - e.shift
+        if e.shift % 8 == 0 and n_bits in (8, 16, 32, 64):
+            starts[b0] = n_bits // 8
+            where.append((b0, 0))
+        elif b0 == b1:
+            starts.setdefault(b0, 1)
+            where.append((b0, e.shift % 8))
+        else:
+            where.append((None, e.shift))
+    fmt = ['<']
+    b = 0
+    while b < needed:
+        if b in starts:
+            fmt.append(_FIELD_CODES[starts[b]])
+            b += starts[b]
+        else:
+            fmt.append('x')
+            b += 1
+    names = [(None if b0 is None else f'f{b0}', shift) for b0, shift in where]
+    return ''.join(fmt), sorted(starts), names, any(b0 is None for b0, _ in where)
+
+
+def _raw_lines(plan, needed):
+    """Return the lines that set ``r0``, ``r1``, ... (the raw value of each entry)."""
+    fmt, field_bytes, where, uses_int = _fields(plan, needed)
+    lines = []
+    if field_bytes:
+        targets = ', '.join(f'f{b}' for b in field_bytes)
+        lines.append(f'    {targets}{"," if len(field_bytes) == 1 else ""} = _unpack(data)')
+    if uses_int:
+        lines.append("    v = _from_bytes(data, 'little')")
+    for i, (e, (field, shift)) in enumerate(zip(plan, where)):
+        src = field if field is not None else 'v'
+        full = field is not None and shift == 0 and e.mask == (1 << (8 * _width(e))) - 1
+        if full:
+            lines.append(f'    r{i} = {src}')
+        elif shift:
+            lines.append(f'    r{i} = ({src} >> {shift}) & {e.mask}')
+        else:
+            lines.append(f'    r{i} = {src} & {e.mask}')
+        if e.sign_bits:
+            lines.append(f'    if r{i} >> {e.sign_bits - 1}:')
+            lines.append(f'        r{i} -= {1 << e.sign_bits}')
+    return fmt if field_bytes else None, lines
+
+
+def _width(e):
+    """Return the bytes of an entry that is a whole struct field (1, 2, 4 or 8)."""
+    return (e.end_bit - e.shift) // 8
+
+
+def _valid_condition(i, e):
+    """Return the test that raw ``r{i}`` decodes to a valid value ('' = always valid)."""
     signed_floor = -(1 << (e.sign_bits - 1)) if e.sign_bits else 0
-    if e.raw_lo <= signed_floor and e.raw_hi >= (e.mask >> 1 if e.sign_bits else e.mask):
-        lines.append(f'    append({item})')  # every raw value is valid
-        return lines
-    cond = f'raw <= {e.raw_hi}' if e.raw_lo <= signed_floor else \
-        f'{e.raw_lo} <= raw <= {e.raw_hi}'
-    lines.append(f'    if {cond}:')
-    lines.append(f'        append({item})')
+    top = e.mask >> 1 if e.sign_bits else e.mask
+    if e.raw_lo > e.raw_hi:
+        return 'False'
+    if e.raw_lo <= signed_floor and e.raw_hi >= top:
+        return ''
+    if e.raw_lo <= signed_floor:
+        return f'r{i} <= {e.raw_hi}'
+    return f'{e.raw_lo} <= r{i} <= {e.raw_hi}'
+
+
+def _value(i, e):
+    """Return the expression of entry ``i``'s value in its J1939 unit."""
+    return f'r{i} * {e.scale!r}' + (f' + {e.offset!r}' if e.offset else '')
+
+
+def _count_lines(i, e, indent):
+    """Return the elif/else lines that count a code or an invalid raw value of entry ``i``."""
+    pad = ' ' * indent
+    lines = []
     if not e.sign_bits and e.na_lo <= e.mask:
-        lines.append(f'    elif raw >= {e.na_lo}:')
-        lines.append(f'        _c{i}[{NA}] += 1')
-    if e.err_lo <= e.err_hi:
-        lines.append(f'    elif {e.err_lo} <= raw <= {e.err_hi}:')
-        lines.append(f'        _c{i}[{ERR}] += 1')
-    lines.append('    else:')
-    lines.append(f'        _c{i}[{INVALID}] += 1')
+        lines.append(f'{pad}elif r{i} >= {e.na_lo}:')
+        lines.append(f'{pad}    _c{i}[{NA}] += 1')
+    if e.err_lo == e.err_hi:
+        lines.append(f'{pad}elif r{i} == {e.err_lo}:')
+        lines.append(f'{pad}    _c{i}[{ERR}] += 1')
+    elif e.err_lo < e.err_hi:
+        lines.append(f'{pad}elif {e.err_lo} <= r{i} <= {e.err_hi}:')
+        lines.append(f'{pad}    _c{i}[{ERR}] += 1')
+    lines.append(f'{pad}else:')
+    lines.append(f'{pad}    _c{i}[{INVALID}] += 1')
     return lines
+
+
+def _checked(i, e, emit):
+    """Return the lines of entry ``i``: range check, ``emit`` (lines) when valid, counters."""
+    cond = _valid_condition(i, e)
+    if cond == '':
+        return ['    ' + line for line in emit]
+    return [f'    if {cond}:'] + ['        ' + line for line in emit] + _count_lines(i, e, 4)
+
+
+def _function(name, plan, pgn, needed, emit, fallback, namespace, label):
+    """
+    Generate ``name(ts, sa, data, route)`` for ``plan`` and return it.
+
+    ``emit(i, e)``: the lines run for a valid entry (None: nothing to emit). When every entry
+    is valid (the usual frame) one combined test leads to ``fast_return`` (a list display);
+    otherwise each entry is checked and counted on its own. Short payloads go to ``fallback``.
+    """
+    fmt, raw = _raw_lines(plan, needed)
+    body = [f'def {name}(ts, sa, data, route):',
+            f'    if len(data) < {needed}:',
+            f'        return {fallback}(_plan, ts, {pgn}, sa, data, route)']
+    body += raw
+    conds = [c for c in (_valid_condition(i, e) for i, e in enumerate(plan)) if c]
+    items = [(i, e, emit(i, e)) for i, e in enumerate(plan)]
+    direct = all(lines is None or lines[0].startswith('append(') and len(lines) == 1
+                 for _, _, lines in items)
+    if direct:  # the values go straight into the result: one list display when all are valid
+        shown = ', '.join(lines[0][len('append('):-1] for _, _, lines in items if lines)
+        if conds:
+            body.append(f'    if {" and ".join(conds)}:')
+            body.append(f'        return [{shown}]')
+        else:
+            body.append(f'    return [{shown}]')
+    if conds or not direct:
+        body += ['    out = []', '    append = out.append']
+        for i, e, lines in items:
+            if lines is None:
+                cond = _valid_condition(i, e)
+                if cond:  # nothing to emit: count the codes only
+                    body += [f'    if {cond}:', '        pass'] + _count_lines(i, e, 4)
+            else:
+                body += _checked(i, e, lines)
+        body.append('    return out')
+    namespace.update({'_plan': plan, '_from_bytes': int.from_bytes, '_new': tuple.__new__})
+    if fmt is not None:
+        namespace['_unpack'] = struct.Struct(fmt).unpack_from
+    for i, e in enumerate(plan):
+        namespace[f'_c{i}'] = e.counters
+    code = compile('\n'.join(body) + '\n', f'<j1939 {label}>', 'exec')
+    exec(code, namespace)  # noqa: S102 - text generated from the signal table
+    return namespace[name]
 
 
 def compile_group(definition):
@@ -139,19 +267,46 @@ def compile_group(definition):
     plan = tuple(compile_entry(s) for s in definition.signals)
     needed = max((e.end_bit + 7) // 8 for e in plan) if plan else 0
     pgn = definition.pgn
-    body = ['def fast(ts, sa, data, route):',
-            f'    if len(data) < {needed}:',
-            f'        return _generic(_plan, ts, {pgn}, sa, data, route)',
-            "    v = _from_bytes(data, 'little')",
-            '    out = []',
-            '    append = out.append']
-    for i, e in enumerate(plan):
-        body.extend(_signal_source(i, e, pgn))
-    body.append('    return out')
-    namespace = {'_generic': decode_generic, '_plan': plan, '_from_bytes': int.from_bytes,
-                 '_new': tuple.__new__, '_DV': DecodedValue}
-    for i, e in enumerate(plan):
-        namespace[f'_c{i}'] = e.counters
-    code = compile('\n'.join(body) + '\n', f'<j1939 plan {definition.acronym}>', 'exec')
-    exec(code, namespace)  # noqa: S102 - text generated from the signal table above
-    return CompiledGroup(definition, plan, namespace['fast'], needed)
+
+    def emit(i, e):
+        return [f'append(_new(_DV, (ts, {pgn}, sa, {e.spn!r}, {e.name!r}, {_value(i, e)}, '
+                f'{e.unit!r})))']
+    namespace = {'_generic': decode_generic, '_DV': DecodedValue}
+    fast = _function('fast', plan, pgn, needed, emit, '_generic', namespace,
+                     f'plan {definition.acronym}')
+    return CompiledGroup(definition, plan, fast, needed)
+
+
+def compile_measure(group, targets, measurement, switch, convert):
+    """
+    Return ``measure(ts, sa, data, route) -> [Measurement]`` for a compiled group.
+
+    Decoding, checks and counters exactly as ``group.fast``; then, per signal with a target
+    ``(measurement name, factor, state)`` in ``targets`` (by signal name), the source selection
+    of :class:`~brake_monitor.j1939.measurements.MeasurementMapper` (``switch`` is its
+    ``_switch``) and ``measurement(ts, name, value * factor, sa)``, without DecodedValues in
+    between. Short payloads: ``convert(group.fast(...))``.
+    """
+    d = group.definition
+    namespace = {'_M': measurement, '_sw': switch}
+    for i, e in enumerate(group.plan):
+        target = targets.get(e.name)
+        if target is not None:
+            namespace[f'_s{i}'] = target[2]
+
+    def emit(i, e):
+        target = targets.get(e.name)
+        if target is None:
+            return None
+        name, factor, _ = target
+        return [f'if sa == _s{i}[0] or _sw(_s{i}, sa, ts):',
+                f'    _s{i}[1][sa] = ts',
+                f'    _s{i}[4] += 1',
+                f'    append(_new(_M, (ts, {name!r}, ({_value(i, e)}) * {factor!r}, sa)))']
+
+    def slow(plan, ts, pgn, sa, data, route):
+        values = decode_generic(plan, ts, pgn, sa, data, route)
+        return convert(values) if values else values
+    namespace['_slow'] = slow
+    return _function('measure', group.plan, d.pgn, group.needed_bytes, emit, '_slow',
+                     namespace, f'measure {d.acronym}')

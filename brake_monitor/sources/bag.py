@@ -17,10 +17,11 @@ from brake_monitor.errors import InputError
 from brake_monitor.sources import bag_storage
 from brake_monitor.sources.base import FrameWriter, one_line
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
-from brake_monitor.sources.frame_cdr import encode_frame_cdr
+from brake_monitor.sources.frame_cdr import encode_frame_cdr, FrameArrays, iter_frame_arrays
 
 __all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
-           'FRAME_MSG', 'FRAME_TYPE', 'is_bag_path', 'read_bag', 'typestore', 'write_bag']
+           'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag', 'typestore',
+           'write_bag']
 
 FRAME_TYPE = 'can_msgs/msg/Frame'
 DEFAULT_TOPIC = 'from_can_bus'
@@ -170,6 +171,68 @@ class BagFrameReader:
             return (convert(raw, t)._replace(timestamp=t / 1e9) for _, t, raw in messages)
         return (convert(raw, t) for _, t, raw in messages)
 
+    def read_arrays(self, chunk_size=65536):
+        """
+        Yield the frames on the topic as :class:`FrameArrays` (columns), in bag order.
+
+        The columnar hot path of bag replay: chunks of ``chunk_size`` rows (the last fewer).
+        The same frames, order, time stamps and errors as iterating (InputError for a missing,
+        damaged or truncated bag, naming the first unreadable frame), but the Frame messages
+        are decoded with numpy straight out of the storage (sqlite3 pages, MCAP chunks)
+        instead of one CanFrame each. Bags the direct path does not read (message or file
+        compression, overlapping MCAP chunks, ``decoder='rosbags'``) are read frame by frame
+        and packed into arrays.
+        """
+        if chunk_size < 1:
+            raise InputError(f'{self.path}: chunk_size must be at least 1, not {chunk_size}')
+        reader = self._open()
+        try:
+            conns = self._connection(reader)
+            pieces = self._array_pieces(reader, conns, chunk_size)
+            yield from _rechunk(self._counted(pieces), chunk_size)
+        finally:
+            try:
+                reader.close()
+            except Exception:  # closing a broken bag must not mask the real error
+                pass
+
+    def _array_pieces(self, reader, conns, chunk_size):
+        """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
+        use_log = self.timestamps == 'log'
+        if self.decoder == 'struct':
+            found = bag_storage.storage_files(self.path)
+            if found is not None:
+                storage, files = found
+                if storage == 'sqlite3':
+                    return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size)
+                if storage == 'mcap' and all(bag_storage.mcap_in_order(f) for f in files):
+                    return bag_storage.mcap_arrays(files, self.topic, use_log)
+        frames = self._frames(reader, conns)  # counts and raises InputError itself
+        return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
+
+    def _counted(self, pieces):
+        """Yield the arrays of ``pieces``; turn errors and short counts into InputError."""
+        n = 0
+        try:
+            for arrays, error in pieces:
+                n += len(arrays)
+                if len(arrays):
+                    yield arrays
+                if error is not None:
+                    raise error
+        except InputError:
+            raise
+        except GeneratorExit:
+            raise
+        except Exception as err:
+            raise InputError(f'{self.path}: unreadable at frame {n + 1} on '
+                             f"'{self.topic}': {one_line(err)}") from None
+        finally:
+            self.frames_read = n
+        if self.message_count is not None and n < self.message_count:
+            raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
+                             f"on '{self.topic}' readable")
+
     def _frames(self, reader, conns):
         n = 0
         try:
@@ -188,6 +251,25 @@ class BagFrameReader:
         if self.message_count is not None and n < self.message_count:
             raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
                              f"on '{self.topic}' readable")
+
+
+def _rechunk(parts, chunk_size):
+    """Yield FrameArrays of exactly ``chunk_size`` rows (the last fewer) from ``parts``."""
+    held = []
+    count = 0
+    for part in parts:
+        held.append(part)
+        count += len(part)
+        if count >= chunk_size:
+            merged = FrameArrays.concatenate(held)
+            start = 0
+            while count - start >= chunk_size:
+                yield merged.take(slice(start, start + chunk_size))
+                start += chunk_size
+            held = [merged.take(slice(start, None))] if start < count else []
+            count -= start
+    if count:
+        yield FrameArrays.concatenate(held)
 
 
 def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):

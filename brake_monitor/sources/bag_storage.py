@@ -18,13 +18,15 @@ Every message is decoded with :mod:`brake_monitor.sources.frame_cdr` layouts; by
 form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
-from operator import gt
+from operator import gt, itemgetter
 from pathlib import Path
 import sqlite3
 import struct
 
 from brake_monitor.can_frame import CanFrame
-from brake_monitor.sources.frame_cdr import BE_U32, channel_name, layout, LE_U32, new_frame
+from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, FrameArrays
+from brake_monitor.sources.frame_cdr import layout, LE_U32, new_frame
+import numpy as np
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 _REC = struct.Struct('<BQ')
@@ -259,3 +261,218 @@ def _parse(buf, off, end, rec, msg, wanted, topic, use_log, out, logs):
             cid, name = _channel_topic(buf, body)
             if name == topic:
                 wanted.add(cid)
+
+
+# --- columnar reading (FrameArrays): many frames per numpy call ------------------------------
+
+def sqlite_arrays(files, topic, use_log, chunk_size):
+    """
+    Yield ``(FrameArrays, error)`` of ``topic`` from rosbag2 sqlite3 files, in order.
+
+    Rows are fetched ``chunk_size`` at a time and decoded together. ``error`` is None, or the
+    exception for the first message that is not a Frame (the arrays then end before it, and
+    nothing follows).
+    """
+    for file in files:
+        con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
+        try:
+            ids = [row[0] for row in con.execute('SELECT id FROM topics WHERE name = ?',
+                                                 (topic,))]
+            if not ids:
+                continue
+            marks = ','.join('?' * len(ids))
+            cursor = con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
+                                 f'({marks}) ORDER BY timestamp', ids)
+            while True:
+                rows = cursor.fetchmany(chunk_size)
+                if not rows:
+                    break
+                arrays, error = _blob_arrays(rows, use_log)
+                yield arrays, error
+                if error is not None:
+                    return
+        finally:
+            con.close()
+
+
+def _blob_arrays(rows, use_log):
+    """Return ``(FrameArrays, error)`` of sqlite ``(log_time_ns, cdr)`` rows (one query page)."""
+    n = len(rows)
+    log_ns = np.fromiter(map(_FIRST, rows), dtype=np.int64, count=n)
+    blobs = list(map(_SECOND, rows))
+    sizes = np.fromiter(map(len, blobs), dtype=np.int64, count=n)
+    joined = np.frombuffer(b''.join(blobs), np.uint8)
+    if sizes.min() == sizes.max():
+        arrays, bad = cdr_frame_arrays(joined.reshape(n, int(sizes[0])), log_ns, use_log)
+    else:
+        starts = np.cumsum(sizes) - sizes
+        arrays, bad = _gathered(joined, starts, sizes, log_ns, use_log)
+    return arrays, (None if bad is None else ValueError(
+        f'message of {int(sizes[bad])} bytes is not a Frame'))
+
+
+_FIRST, _SECOND = itemgetter(0), itemgetter(1)
+
+
+def _gathered(u, starts, sizes, log_ns, use_log):
+    """Return ``(FrameArrays, bad)`` of messages at ``starts`` in buffer ``u`` (any sizes)."""
+    if sizes.min() == sizes.max():
+        size = int(sizes[0])
+        return cdr_frame_arrays(u[starts[:, None] + np.arange(size)], log_ns, use_log)
+    parts, order, bad = [], [], None
+    for size in np.unique(sizes).tolist():
+        idx = np.flatnonzero(sizes == size)
+        rows = u[starts[idx][:, None] + np.arange(size)]
+        arrays, bad_here = cdr_frame_arrays(rows, log_ns[idx], use_log)
+        if bad_here is not None:
+            bad = int(idx[bad_here]) if bad is None else min(bad, int(idx[bad_here]))
+        parts.append(arrays)
+        order.append(idx[:len(arrays)])
+    merged = FrameArrays.concatenate(parts)
+    merged = merged.take(np.argsort(np.concatenate(order), kind='stable'))
+    if bad is not None:  # keep only the messages before the first bad one
+        merged = merged.take(slice(0, int(np.count_nonzero(np.concatenate(order) < bad))))
+    return merged, bad
+
+
+def mcap_arrays(files, topic, use_log):
+    """
+    Yield ``(FrameArrays, error)`` of ``topic`` from MCAP files, one item per chunk.
+
+    Same order as :func:`mcap_frames` (chunk by chunk, sorted by log time inside a chunk).
+    Message records are located by a scan that jumps over runs of equal-sized records with
+    numpy; the Frames are decoded column-wise. ``error`` (after the good frames of a chunk)
+    ends the file.
+    """
+    for file in files:
+        wanted = set()
+        pending = bytearray()  # records outside chunks, parsed together
+        with open(file, 'rb') as f:
+            for op, content in _top_level(f):
+                if op != _OP_CHUNK:
+                    pending += bytes((op,)) + _U64.pack(len(content)) + bytes(content)
+                    continue
+                if pending:
+                    arrays, error = _chunk_arrays(memoryview(bytes(pending)), wanted, topic,
+                                                  use_log)
+                    pending = bytearray()
+                    yield arrays, error
+                    if error is not None:
+                        return
+                arrays, error = _chunk_arrays(_chunk_records(content), wanted, topic,
+                                              use_log)
+                yield arrays, error
+                if error is not None:
+                    return
+            if pending:
+                yield _chunk_arrays(memoryview(bytes(pending)), wanted, topic, use_log)
+
+
+_RUN_MIN = 16  # equal records needed before a run is taken with numpy
+_WALK = 256  # records walked one by one after a failed run check
+
+
+def _scan(buf, u, wanted, topic):
+    """
+    Return ``(starts, sizes, log_ns, error)`` of the wanted Message records in ``buf``.
+
+    ``starts`` / ``sizes``: offsets and lengths of the CDR bytes; ``error`` stops the scan
+    (the arrays hold the records before it). The walk notes only where Message records
+    start; runs of records with the same 9-byte head (one topic recorded back to back) are
+    checked and jumped over with numpy; channel, log time and size are then read with numpy.
+    """
+    offs = []
+    runs = []  # (first record, stride, count)
+    end = len(buf)
+    off = 0
+    rec = _REC.unpack_from
+    append = offs.append
+    walk = 0
+    error = None
+    try:
+        while off < end:
+            op, size = rec(buf, off)
+            if op == _OP_MESSAGE:
+                if not walk:
+                    k = _run(u, off, size + 9, end)
+                    if k:
+                        runs.append((len(offs), off, size + 9, k))
+                        off += k * (size + 9)
+                        continue
+                    walk = _WALK
+                walk -= 1
+                append(off)
+            elif op == _OP_CHANNEL:
+                cid, name = _channel_topic(buf, off + 9)
+                if name == topic:
+                    wanted.add(cid)
+            off += 9 + size
+        if off > end:
+            raise ValueError('MCAP record runs past the end of its chunk')
+    except (struct.error, ValueError, UnicodeDecodeError) as err:
+        error = err
+    pos = np.array(offs, np.int64)
+    if runs:
+        parts, last = [], 0
+        for at, first, stride, k in runs:
+            parts.append(pos[last:at])
+            parts.append(first + stride * np.arange(k, dtype=np.int64))
+            last = at
+        parts.append(pos[last:])
+        pos = np.concatenate(parts)
+    if pos.size and pos[-1] + 31 > end:  # a last record cut inside its header
+        error = error or ValueError('MCAP message record runs past the end of its chunk')
+        pos = pos[pos + 31 <= end]
+    if not pos.size or not wanted:
+        return pos[:0], pos[:0], pos[:0], error
+    size = _gather(u, pos + 1, 8, '<u8').astype(np.int64)
+    if error is None and (pos + 9 + size > end).any():  # the last record, cut short
+        error = ValueError('MCAP message record runs past the end of its chunk')
+    keep = np.isin(_gather(u, pos + 9, 2, '<u2'), np.fromiter(wanted, np.int64, len(wanted)))
+    pos, size = pos[keep], size[keep]
+    short = np.flatnonzero((size < 22) | (pos + 9 + size > end))
+    if short.size:
+        error = error or ValueError(f'message record of {int(size[short[0]])} bytes')
+        pos, size = pos[:short[0]], size[:short[0]]
+    log_ns = _gather(u, pos + 15, 8, '<u8').astype(np.int64)
+    return pos + 31, size - 22, log_ns, error
+
+
+def _gather(u, pos, nbytes, dtype):
+    """Return the ``dtype`` numbers of ``nbytes`` bytes at each of ``pos`` in ``u``."""
+    return u[pos[:, None] + np.arange(nbytes)].view(dtype)[:, 0]
+
+
+def _run(u, off, stride, end):
+    """Return how many records from ``off`` on, ``stride`` apart, share the first's head."""
+    total = (end - off) // stride
+    if total < _RUN_MIN:
+        return 0
+    head = u[off:off + 9]
+    k = 0
+    window = _RUN_MIN
+    while k < total:
+        m = min(window, total - k)
+        block = u[off + k * stride:off + (k + m) * stride].reshape(m, stride)[:, :9]
+        same = (block == head).all(axis=1)
+        if not same.all():
+            k += int(np.argmin(same))
+            break
+        k += m
+        window *= 4
+    return k if k >= _RUN_MIN else 0
+
+
+def _chunk_arrays(buf, wanted, topic, use_log):
+    """Return ``(FrameArrays, error)`` of the wanted messages of one chunk (log-time order)."""
+    u = np.frombuffer(buf, np.uint8)
+    starts, sizes, log_ns, error = _scan(buf, u, wanted, topic)
+    if not starts.size:
+        return FrameArrays.empty(), error
+    arrays, bad = _gathered(u, starts, sizes, log_ns, use_log)
+    if bad is not None:
+        error = ValueError(f'message of {int(sizes[bad])} bytes is too short for a Frame')
+        log_ns = log_ns[:bad]
+    if log_ns.size > 1 and (log_ns[1:] < log_ns[:-1]).any():
+        arrays = arrays.take(np.argsort(log_ns, kind='stable'))
+    return arrays, error
