@@ -16,6 +16,7 @@ Nothing here imports rclpy; the frames may come from any source of
 """
 
 from dataclasses import dataclass, field
+import itertools
 import time
 from typing import NamedTuple
 
@@ -96,7 +97,6 @@ class ReplayPipeline:
         self.config = None
         if estimate:
             self._build_cores(source)
-        self.measurement_counts = {}
         self.frames = 0
         self.first_timestamp = self.last_timestamp = None
 
@@ -122,7 +122,8 @@ class ReplayPipeline:
         Feed one frame; return ``(measurements, steps)`` it produced (often both empty).
 
         ``measurements``: the Measurements the frame carried (what can_ingest publishes);
-        ``steps``: the :class:`Step` s the estimator completed with them.
+        ``steps``: the :class:`Step` s the estimator completed with them. :meth:`run` does the
+        same for a whole source, faster.
         """
         ts = frame.timestamp
         if self.first_timestamp is None:
@@ -130,22 +131,14 @@ class ReplayPipeline:
         self.last_timestamp = ts
         self.frames += 1
         measurements = self.ingest.feed(frame)
-        if not measurements:
+        if not measurements or self.estimator is None:
             return measurements, ()
-        counts = self.measurement_counts
-        for m in measurements:
-            counts[m.name] = counts.get(m.name, 0) + 1
-        if self.estimator is None:
-            return measurements, ()
-        return measurements, self._estimate(measurements)
-
-    def _estimate(self, measurements):
         steps = []
         update = self.estimator.update
         for m in measurements:
             for est in update(m):
                 steps.append(self._step(est))
-        return steps
+        return measurements, steps
 
     def _step(self, est):
         advice = self.advisor.advise(est) if self.advisor is not None else None
@@ -158,10 +151,17 @@ class ReplayPipeline:
             return []
         return [self._step(est) for est in self.estimator.flush()]
 
+    @property
+    def measurement_counts(self):
+        """Return ``{measurement name: values emitted}`` so far (the ingest's own counters)."""
+        return {name: st['emitted'] for name, st in self.ingest.mapper.stats().items()
+                if st['emitted']}
+
     def run(self, frames, sink=None, progress=None):
         """
         Replay every frame of ``frames`` as fast as possible; return a ReplaySummary.
 
+        The same as :meth:`feed` for each frame then :meth:`finish`, in one tight loop.
         ``sink`` (optional) receives ``sink.measurements(list)`` for every frame that carried
         some and ``sink.step(step)`` for every Step; ``progress`` (optional) is called as
         ``progress(frames_done, frame_timestamp)`` every 4096 frames. Errors of the source
@@ -169,29 +169,45 @@ class ReplayPipeline:
         """
         summary = ReplaySummary()
         t0 = time.perf_counter()
-        feed = self.feed
+        ingest = self.ingest.feed
+        update = self.estimator.update if self.estimator is not None else None
+        make_step = self._step
         on_measurements = sink.measurements if sink is not None else None
         on_step = sink.step if sink is not None else None
         n_meas = n_steps = n_advice = 0
-        n = 0
+        n = self.frames
+        frame = None
         try:
-            for frame in frames:
-                n += 1
-                measurements, steps = feed(frame)
+            frames = iter(frames)
+            first = next(frames, None)
+            if first is not None:
+                frames = itertools.chain((first,), frames)
+                if self.first_timestamp is None:
+                    self.first_timestamp = first.timestamp
+            for n, frame in enumerate(frames, self.frames + 1):
+                measurements = ingest(frame)
                 if measurements:
                     n_meas += len(measurements)
                     if on_measurements is not None:
                         on_measurements(measurements)
-                    for step in steps:
-                        n_steps += 1
-                        if step.advice is not None:
-                            n_advice += 1
-                        if on_step is not None:
-                            on_step(step)
+                    if update is not None:
+                        for m in measurements:
+                            for est in update(m):
+                                step = make_step(est)
+                                n_steps += 1
+                                if step.advice is not None:
+                                    n_advice += 1
+                                if on_step is not None:
+                                    on_step(step)
                 if progress is not None and not n & 4095:
                     progress(n, frame.timestamp)
+            if frame is not None:
+                self.last_timestamp = frame.timestamp
+            self.frames = n
             for step in self.finish():
                 n_steps += 1
+                if step.advice is not None:
+                    n_advice += 1
                 if on_step is not None:
                     on_step(step)
         finally:
@@ -201,9 +217,10 @@ class ReplayPipeline:
             summary.steps = n_steps
             summary.advice = n_advice
             summary.first_timestamp = self.first_timestamp
-            summary.last_timestamp = self.last_timestamp
-            summary.measurement_counts = dict(self.measurement_counts)
+            summary.last_timestamp = frame.timestamp if frame is not None else \
+                self.last_timestamp
         summary.ingest_stats = self.ingest.stats
+        summary.measurement_counts = self.measurement_counts
         return summary
 
 
