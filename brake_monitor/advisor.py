@@ -119,29 +119,22 @@ class Advice:
         return out
 
 
-def time_to_reach_s(temp_c, target_c, rate_per_s, steady_c):
-    """
-    Return the time for ``T(t) = T_ss + (T0 - T_ss) exp(-a t)`` to reach ``target_c`` (s).
-
-    0 when already there, ``math.inf`` when the steady state ``T_ss`` does not exceed it.
-    Vectorised (numpy).
-    """
-    t0 = np.asarray(temp_c, dtype=float)
-    ss = np.asarray(steady_c, dtype=float)
-    a = np.asarray(rate_per_s, dtype=float)
-    with np.errstate(divide='ignore', invalid='ignore'):
-        t = np.log((ss - t0) / (ss - target_c)) / a
-    t = np.where(ss > target_c, t, math.inf)
-    return np.where(t0 >= target_c, 0.0, t)
-
-
 def _time_to_reach(t0, target, rate, steady):
-    """Scalar :func:`time_to_reach_s`."""
     if t0 >= target:
         return 0.0
     if steady <= target:
         return math.inf
     return math.log((steady - t0) / (steady - target)) / rate
+
+
+def time_to_reach_s(temp_c, target_c, rate_per_s, steady_c):
+    """
+    Return the time for ``T(t) = T_ss + (T0 - T_ss) exp(-a t)`` to reach ``target_c`` (s).
+
+    ``t = ln((T_ss - T0) / (T_ss - T_f)) / a``; 0 when already there, ``math.inf`` when the
+    steady state ``T_ss`` does not exceed it. Vectorised (numpy).
+    """
+    return np.vectorize(_time_to_reach, otypes=[float])(temp_c, target_c, rate_per_s, steady_c)
 
 
 class Advisor:
@@ -163,6 +156,8 @@ class Advisor:
         self.drums = config.drums
         self.engine_curve = EngineBrakeCurve(config)
         self.recommended = None
+        self._unit_share = np.asarray(drum_power_split_w(1.0, self.drums), dtype=float)
+        self._coef_key = self._coef = None
 
     @classmethod
     def from_files(cls, files=()):
@@ -216,76 +211,85 @@ class Advisor:
         self.recommended = best[0] if best is not None else None
         return best if best is not None else (None, math.nan, 0.0)
 
-    def _prediction(self, estimate, brake_force_n, sigma):
-        """Return per-group ``(a, T_ss, T_ss_conservative, gain, sigma_power)`` at a = 0."""
-        e = estimate
-        power = drum_power_split_w(brake_force_n * e.speed_mps, self.drums)
-        a, t_ss = self.model.rate_coefficients(power, e.speed_mps, e.ambient_c)
-        gain = np.asarray(self.model.power_gain_k_per_w(e.speed_mps), dtype=float)
-        # Brake force uncertainty: the estimator's persistent errors and the grade's.
-        force_std = math.hypot(e.force_std_n, e.mass_kg * G * e.grade_std)
-        power_std = drum_power_split_w(force_std * e.speed_mps, self.drums)
-        t_ss_cons = t_ss + gain * sigma * power_std
-        return (np.asarray(a, dtype=float) * np.ones(len(power)), np.asarray(t_ss, dtype=float),
-                t_ss_cons, gain, power_std)
+    def _coefficients(self, speed_mps, ambient_c):
+        """
+        Return per group ``(a 1/s, g K/W per W of total brake power)`` at ``speed_mps``.
 
-    def _safe_distance(self, estimate, temps, a, t_ss):
+        Both models have ``T_ss = T_inf + g_drum P_drum`` with ``a`` independent of P, so one
+        call per speed serves every brake power; ``P_drum = beta / n P`` (Eq. 11's beta).
+        """
+        key = (speed_mps, ambient_c)
+        if key != self._coef_key:
+            n = len(self.drums.groups)
+            a, _ = self.model.rate_coefficients(np.zeros(n), speed_mps, ambient_c)
+            gain = self.model.power_gain_k_per_w(speed_mps)
+            self._coef = ((np.asarray(a, dtype=float) * np.ones(n)).tolist(),
+                          (np.asarray(gain, dtype=float) * self._unit_share).tolist())
+            self._coef_key = key
+        return self._coef
+
+    def _safe_distance(self, speed, temps, a, t_ss):
         """Return per group ``(time to fade s, distance m)``; inf beyond max_distance_m."""
         fade, limit = self.drums.fade_temperature_c, self.settings.max_distance_m
         times, dists = [], []
         for t0, rate, ss in zip(temps, a, t_ss):
-            t = _time_to_reach(float(t0), fade, float(rate), float(ss))
-            d = t * estimate.speed_mps
+            t = _time_to_reach(t0, fade, rate, ss)
+            d = t * speed
             times.append(t)
             dists.append(math.inf if d > limit else d)
-        return np.array(times), np.array(dists)
+        return times, dists
 
     def advise(self, estimate):
         """Return the Advice for ``estimate`` (an :class:`~brake_monitor.estimator.Estimate`)."""
         e, s = estimate, self.settings
-        temps = np.asarray(e.drum_temperature_c, dtype=float)
-        stds = np.asarray(e.drum_temperature_std_c, dtype=float)
+        v, amb, k = e.speed_mps, e.ambient_c, s.confidence_sigma
+        temps = [float(x) for x in e.drum_temperature_c]
+        stds = [float(x) for x in e.drum_temperature_std_c]
         required = self.required_force_n(e)
-        moving = e.speed_mps >= s.min_speed_mps
+        moving = v >= s.min_speed_mps
         gear = e.gear
         if not moving:
             f_eb = 0.0
         elif e.engine_brake_measured:  # ERC1 reports the engine braking now: keep it
             f_eb = e.engine_brake_force_n
         else:
-            f_eb, _ = self.engine_brake_force(e.speed_mps, gear)
+            f_eb, _ = self.engine_brake_force(v, gear)
         service = max(required - f_eb - e.retarder_force_n, 0.0)
-        a, t_ss, t_ss_cons, gain, power_std = self._prediction(e, service, s.confidence_sigma)
+        a, gain = self._coefficients(v, amb)
+        # Brake power uncertainty: the estimator's persistent errors and the grade's.
+        power_std = math.hypot(e.force_std_n, e.mass_kg * G * e.grade_std) * v
+        t_ss = [amb + g * service * v for g in gain]
+        t_ss_cons = [ss + g * k * power_std for ss, g in zip(t_ss, gain)]
         h = s.horizon_s
-        phi = np.exp(-a * h)
-        predicted = t_ss + (temps - t_ss) * phi
-        predicted_std = np.hypot(phi * stds, (1.0 - phi) * gain * power_std)
+        phi = [math.exp(-rate * h) for rate in a]
+        predicted = [ss + (t0 - ss) * f for ss, t0, f in zip(t_ss, temps, phi)]
+        predicted_std = [math.hypot(f * sd, (1.0 - f) * g * power_std)
+                         for f, sd, g in zip(phi, stds, gain)]
+        hottest = max(range(len(temps)), key=predicted.__getitem__)
         if moving:
-            t_fade, dist = self._safe_distance(e, temps, a, t_ss)
-            _, dist_cons = self._safe_distance(e, temps + s.confidence_sigma * stds, a,
-                                               t_ss_cons)
-            first = int(np.argmin(t_fade)) if np.isfinite(t_fade).any() else \
-                int(np.argmax(predicted))
-            rec_gear, rec_rpm, rec_force = self.recommend_gear(e.speed_mps)
+            t_fade, dist = self._safe_distance(v, temps, a, t_ss)
+            _, dist_cons = self._safe_distance(
+                v, [t0 + k * sd for t0, sd in zip(temps, stds)], a, t_ss_cons)
+            if any(math.isfinite(x) for x in t_fade):
+                hottest = min(range(len(temps)), key=t_fade.__getitem__)
+            rec_gear, rec_rpm, rec_force = self.recommend_gear(v)
             rec_service = max(required - rec_force - e.retarder_force_n, 0.0)
-            ra, rt_ss, _, _, _ = self._prediction(e, rec_service, 0.0)
-            _, rec_dist = self._safe_distance(e, temps, ra, rt_ss)
-            safe, safe_cons, rec_safe = (float(np.min(dist)), float(np.min(dist_cons)),
-                                         float(np.min(rec_dist)))
-            ttf = float(t_fade[first])
+            _, rec_dist = self._safe_distance(v, temps, a,
+                                              [amb + g * rec_service * v for g in gain])
+            safe, safe_cons, rec_safe = min(dist), min(dist_cons), min(rec_dist)
+            ttf = t_fade[hottest]
         else:
-            first = int(np.argmax(predicted))
             rec_gear, rec_rpm, rec_force = None, math.nan, 0.0
             self.recommended = None
             safe = safe_cons = rec_safe = ttf = math.nan
+        first = hottest
         return Advice(
             timestamp=e.timestamp, group_names=e.group_names, horizon_s=h,
-            predicted_temperature_c=tuple(float(x) for x in predicted),
-            predicted_std_c=tuple(float(x) for x in predicted_std),
+            predicted_temperature_c=tuple(predicted), predicted_std_c=tuple(predicted_std),
             fade_temperature_c=self.drums.fade_temperature_c,
             hottest_group=e.group_names[first], time_to_fade_s=ttf, safe_distance_m=safe,
             safe_distance_conservative_m=safe_cons, required_brake_force_n=required,
-            service_brake_power_w=service * e.speed_mps, current_gear=gear,
+            service_brake_power_w=service * v, current_gear=gear,
             recommended_gear=rec_gear, recommended_engine_speed_rpm=rec_rpm,
             recommended_engine_brake_force_n=rec_force,
             engine_brake_carries_load=bool(moving and rec_gear is not None and
