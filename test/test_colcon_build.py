@@ -17,6 +17,7 @@ from pathlib import Path
 import shutil
 import subprocess
 import sys
+from xml.etree import ElementTree
 
 from can_ingest_helpers import write_log
 import pytest
@@ -111,8 +112,9 @@ def test_colcon_test_runs_the_lint_tests(workspace):
     env = _env(**{GUARD: '1'})
     _run([colcon, 'test', '--event-handlers', 'console_direct-', '--pytest-args', '-m',
           'linter'], ws, env, 240)
-    result = _run([colcon, 'test-result', '--all'], ws, env, 60)
-    assert 'test_flake8' in result.stdout and 'test_pep257' in result.stdout
+    report = ws / 'build' / PKG / 'pytest.xml'
+    ran = {case.get('name') for case in ElementTree.parse(report).iter('testcase')}
+    assert {'test_flake8', 'test_pep257', 'test_copyright'} <= ran, ran
     summary = subprocess.run([colcon, 'test-result'], cwd=ws, env=env, capture_output=True,
                              text=True, timeout=60)
     assert summary.returncode == 0, summary.stdout + summary.stderr
