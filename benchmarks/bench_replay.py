@@ -11,7 +11,7 @@ MCAP. It is cached (``--cache``) and reused.
 
 Stages, each timed on the whole bag (best of ``--repeat``):
 
-1. read: the bag's CAN frames through :class:`~brake_monitor.sources.bag.BagFrameReader`;
+1. read: the bag's CAN frames in columns (``BagFrameReader.read_arrays``, what replay reads);
 2. ingest: + J1939 decoding and source selection (``ReplayPipeline(estimate=False)``);
 3. replay: + estimator and advisor, the whole offline pipeline (``ReplayPipeline``), what
    ``brake-monitor replay BAG`` runs without outputs: the benchmarked figure;
@@ -63,13 +63,13 @@ def best(fn, repeat):
 
 
 def read_only(bag):
-    """Iterate over every frame; return (frames, first, last timestamp)."""
+    """Read every frame in columns (what replay reads); return (frames, first, last time)."""
     n, first, last = 0, None, None
-    for frame in BagFrameReader(bag):
-        if first is None:
-            first = frame.timestamp
-        last = frame.timestamp
-        n += 1
+    for arrays in BagFrameReader(bag).read_arrays():
+        if len(arrays):
+            first = float(arrays.timestamp[0]) if first is None else first
+            last = float(arrays.timestamp[-1])
+            n += len(arrays)
     return n, first, last
 
 
@@ -80,7 +80,7 @@ def profile_replay(bag, top=25):
     prof = cProfile.Profile()
     pipeline = ReplayPipeline()
     prof.enable()
-    pipeline.run(BagFrameReader(bag))
+    pipeline.run_source(BagFrameReader(bag))
     prof.disable()
     stats = pstats.Stats(prof)
     per_module = {}
@@ -129,11 +129,11 @@ def main():
     t_read, (frames, first, last) = best(lambda: read_only(bag), args.repeat)
     span = last - first
     print(f'recording: {frames} frames over {span:.1f} s ({frames / span:.0f} frames/s)\n')
-    rows = [('read frames (BagFrameReader)', t_read)]
-    t_ingest, s_ingest = best(lambda: ReplayPipeline(estimate=False).run(BagFrameReader(bag)),
-                              args.repeat)
+    rows = [('read frames (BagFrameReader.read_arrays)', t_read)]
+    t_ingest, s_ingest = best(
+        lambda: ReplayPipeline(estimate=False).run_source(BagFrameReader(bag)), args.repeat)
     rows.append(('+ J1939 ingest (decode, source selection)', t_ingest))
-    t_full, s_full = best(lambda: ReplayPipeline().run(BagFrameReader(bag)), args.repeat)
+    t_full, s_full = best(lambda: ReplayPipeline().run_source(BagFrameReader(bag)), args.repeat)
     rows.append(('+ estimator + advisor = replay', t_full))
     if args.outputs:
         out = Path(tempfile.mkdtemp(prefix='bench_replay_'))

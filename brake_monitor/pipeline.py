@@ -16,7 +16,6 @@ Nothing here imports rclpy; the frames may come from any source of
 """
 
 from dataclasses import dataclass, field
-import itertools
 import time
 from typing import NamedTuple
 
@@ -159,7 +158,7 @@ class ReplayPipeline:
 
     def run(self, frames, sink=None, progress=None):
         """
-        Replay every frame of ``frames`` as fast as possible; return a ReplaySummary.
+        Replay every frame of ``frames`` (CanFrames) as fast as possible; return a ReplaySummary.
 
         The same as :meth:`feed` for each frame then :meth:`finish`, in one tight loop.
         ``sink`` (optional) receives ``sink.measurements(list)`` for every frame that carried
@@ -167,43 +166,96 @@ class ReplayPipeline:
         ``progress(frames_done, frame_timestamp)`` every 4096 frames. Errors of the source
         (InputError) propagate unchanged.
         """
+        ingest = self.ingest.feed
+
+        def chunks():
+            frame = None
+            n = self.frames
+            for n, frame in enumerate(frames, self.frames + 1):
+                measurements = ingest(frame)
+                if self.first_timestamp is None:
+                    self.first_timestamp = frame.timestamp
+                if measurements:
+                    yield n, frame.timestamp, measurements, None
+                if progress is not None and not n & 4095:
+                    progress(n, frame.timestamp)
+            if frame is not None:
+                yield n, frame.timestamp, (), None
+        return self._consume(chunks(), sink)
+
+    def run_arrays(self, chunks, sink=None, progress=None):
+        """
+        Replay columnar frames (an iterable of FrameArrays) as fast as possible.
+
+        The bag hot path: ``BagFrameReader.read_arrays()`` chunks through
+        :meth:`J1939Ingest.feed_arrays` (numpy decoding, the same Measurements in the same
+        order as frame by frame), then the same estimator and advisor, one measurement at a
+        time. Same sink, progress (once per chunk) and summary as :meth:`run`.
+        """
+        feed_arrays = self.ingest.feed_arrays
+        per_frame = sink is not None
+
+        def batches():
+            n = self.frames
+            for arrays in chunks:
+                k = len(arrays)
+                if not k:
+                    continue
+                n += k
+                last = float(arrays.timestamp[-1])
+                if self.first_timestamp is None:
+                    self.first_timestamp = float(arrays.timestamp[0])
+                batch = feed_arrays(arrays)
+                measurements = batch.to_list() if len(batch) else ()
+                yield n, last, measurements, batch.frame_index if per_frame else None
+                if progress is not None:
+                    progress(n, last)
+        return self._consume(batches(), sink)
+
+    def run_source(self, source, sink=None, progress=None):
+        """Replay a frame source: columnar when it offers ``read_arrays`` (bags), else frames."""
+        read_arrays = getattr(source, 'read_arrays', None)
+        if read_arrays is not None:
+            return self.run_arrays(read_arrays(), sink, progress)
+        return self.run(source, sink, progress)
+
+    def _consume(self, batches, sink):
+        """
+        Run the estimator and advisor over batches of measurements; return the ReplaySummary.
+
+        A batch is ``(frames so far, last timestamp, measurements, frame_index)``;
+        ``frame_index`` (numpy, or None when the measurements are one frame's) splits a batch
+        into the frames the measurements came from, for the sink.
+        """
         summary = ReplaySummary()
         t0 = time.perf_counter()
-        ingest = self.ingest.feed
         update = self.estimator.update if self.estimator is not None else None
         make_step = self._step
         on_measurements = sink.measurements if sink is not None else None
         on_step = sink.step if sink is not None else None
         n_meas = n_steps = n_advice = 0
-        n = self.frames
-        frame = None
+        n, last = self.frames, self.last_timestamp
         try:
-            frames = iter(frames)
-            first = next(frames, None)
-            if first is not None:
-                frames = itertools.chain((first,), frames)
-                if self.first_timestamp is None:
-                    self.first_timestamp = first.timestamp
-            for n, frame in enumerate(frames, self.frames + 1):
-                measurements = ingest(frame)
-                if measurements:
-                    n_meas += len(measurements)
-                    if on_measurements is not None:
+            for n, last, measurements, frame_index in batches:
+                if not measurements:
+                    continue
+                n_meas += len(measurements)
+                if on_measurements is not None:
+                    if frame_index is None:
                         on_measurements(measurements)
-                    if update is not None:
-                        for m in measurements:
-                            for est in update(m):
-                                step = make_step(est)
-                                n_steps += 1
-                                if step.advice is not None:
-                                    n_advice += 1
-                                if on_step is not None:
-                                    on_step(step)
-                if progress is not None and not n & 4095:
-                    progress(n, frame.timestamp)
-            if frame is not None:
-                self.last_timestamp = frame.timestamp
-            self.frames = n
+                    else:
+                        for part in _split_by_frame(measurements, frame_index):
+                            on_measurements(part)
+                if update is not None:
+                    for m in measurements:
+                        for est in update(m):
+                            step = make_step(est)
+                            n_steps += 1
+                            if step.advice is not None:
+                                n_advice += 1
+                            if on_step is not None:
+                                on_step(step)
+            self.frames, self.last_timestamp = n, last
             for step in self.finish():
                 n_steps += 1
                 if step.advice is not None:
@@ -217,13 +269,19 @@ class ReplayPipeline:
             summary.steps = n_steps
             summary.advice = n_advice
             summary.first_timestamp = self.first_timestamp
-            summary.last_timestamp = frame.timestamp if frame is not None else \
-                self.last_timestamp
+            summary.last_timestamp = last
         summary.ingest_stats = self.ingest.stats
         summary.measurement_counts = self.measurement_counts
         return summary
 
 
-def replay(frames, param_files=(), sink=None, progress=None, estimate=True):
-    """Build a ReplayPipeline and run it over ``frames``; return the ReplaySummary."""
-    return ReplayPipeline(param_files, estimate=estimate).run(frames, sink, progress)
+def _split_by_frame(measurements, frame_index):
+    """Split a batch's measurements into one list per carrying frame (frame order)."""
+    import numpy as np
+    cuts = (np.flatnonzero(np.diff(frame_index)) + 1).tolist()
+    return [measurements[a:b] for a, b in zip([0] + cuts, cuts + [len(measurements)])]
+
+
+def replay(source, param_files=(), sink=None, progress=None, estimate=True):
+    """Build a ReplayPipeline and replay ``source`` (see run_source); return the summary."""
+    return ReplayPipeline(param_files, estimate=estimate).run_source(source, sink, progress)

@@ -66,6 +66,8 @@ class Reference:
         self.series = {}
         self.interpolate = {}
         self.max_age_s = max_age_s
+        self._hint = {}  # name -> index of the last lookup (steps come in time order)
+        self._names = None
 
     def __bool__(self):
         """Return True when there is at least one reference signal."""
@@ -74,12 +76,26 @@ class Reference:
     @property
     def names(self):
         """Return the reference signal names, sorted."""
-        return sorted(self.series)
+        if self._names is None:
+            self._names = sorted(self.series)
+        return self._names
+
+    def _index(self, name, times, t):
+        """Return the index of the last sample at or before ``t`` (-1: none)."""
+        i = self._hint.get(name, 0)
+        n = len(times)
+        if 0 <= i < n and times[i] <= t:
+            while i + 1 < n and times[i + 1] <= t:  # a step or two forward in time order
+                i += 1
+        else:
+            i = bisect.bisect_right(times, t) - 1
+        self._hint[name] = i
+        return i
 
     def at(self, name, t):
         """Return the value of ``name`` at time ``t`` (None when too old or absent)."""
         times, values = self.series[name]
-        i = bisect.bisect_right(times, t) - 1
+        i = self._index(name, times, t)
         if i < 0 or t - times[i] > self.max_age_s:
             return None
         if self.interpolate.get(name) and i + 1 < len(times):
@@ -95,6 +111,7 @@ class Reference:
         times.append(t)
         values.append(value)
         self.interpolate[name] = interpolate
+        self._names = None
 
     def sort(self):
         """Sort every series by time."""
@@ -199,18 +216,19 @@ def step_row(step, reference=None):
 
 
 def _format(value):
+    """Return the CSV cell of one value: 9 significant digits, '' when missing (None, NaN)."""
+    if value.__class__ is float:
+        if value != value:
+            return ''
+        if value == math.inf or value == -math.inf:
+            return 'inf' if value > 0 else '-inf'
+        return '%.9g' % value
     if value is None:
         return ''
     if isinstance(value, bool):
         return str(int(value))
-    if isinstance(value, int):
-        return str(value)
     if isinstance(value, float):
-        if math.isnan(value):
-            return ''
-        if math.isinf(value):
-            return 'inf' if value > 0 else '-inf'
-        return repr(value) if value == int(value) and abs(value) < 1e15 else f'{value:.9g}'
+        return _format(float(value))
     return str(value)
 
 
@@ -219,7 +237,7 @@ class CsvOutput:
     Write one CSV row per Step; columns fixed by the first row (SI units in the names).
 
     ``time_s`` keeps microseconds; other numbers 9 significant digits; a missing value
-    (NaN, None) is an empty cell.
+    (NaN, None) is an empty cell; an unlimited safe distance is ``inf``.
     """
 
     def __init__(self, path, reference=None):
@@ -396,6 +414,10 @@ class StepRecorder:
         self.rows = []
 
 
+#: Steps drawn at most per line of the plot (longer replays are thinned evenly).
+MAX_PLOT_POINTS = 6000
+
+
 def _column(rows, name):
     return [math.nan if r.get(name) is None else float(r[name]) for r in rows]
 
@@ -443,6 +465,9 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
     path = Path(path)
     if not rows:
         raise InputError(f'{path}: nothing to plot (the replay produced no output step)')
+    if len(rows) > MAX_PLOT_POINTS:  # an hour at 10 Hz: every k-th step is plenty on paper
+        k = -(-len(rows) // MAX_PLOT_POINTS)
+        rows = rows[::k] + ([rows[-1]] if (len(rows) - 1) % k else [])
     names = list(rows[0])
     x = np.array(_column(rows, 'distance_m')) / 1000.0
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']

@@ -77,9 +77,38 @@ def test_pipeline_chains_the_node_cores_unchanged(bag):
         assert [s.advice for s in got.steps] == [advisor.advise(e) for e in expected_e]
 
 
+def test_columnar_and_frame_by_frame_replay_agree(bag):
+    """run_source reads a bag in columns; the result is the frame-by-frame result."""
+    by_frame, columnar = Collect(), Collect()
+    s1 = ReplayPipeline().run(BagFrameReader(bag), by_frame)
+    s2 = ReplayPipeline().run_source(BagFrameReader(bag), columnar)
+    assert columnar.values == by_frame.values
+    assert columnar.steps == by_frame.steps
+    assert (s2.frames, s2.measurements, s2.steps, s2.first_timestamp, s2.last_timestamp) == \
+        (s1.frames, s1.measurements, s1.steps, s1.first_timestamp, s1.last_timestamp)
+    assert s2.measurement_counts == s1.measurement_counts
+
+
+def test_sink_gets_each_frames_measurements_separately(bag):
+    """The columnar path hands the sink one frame's measurements at a time, as can_ingest."""
+    calls = []
+
+    class Sink:
+        def measurements(self, ms):
+            calls.append(ms)
+
+        def step(self, step):
+            pass
+    ReplayPipeline(estimate=False).run_source(BagFrameReader(bag), Sink())
+    frames = list(BagFrameReader(bag))
+    ingest = ReplayPipeline(estimate=False).ingest
+    expected = [ms for ms in (ingest.feed(f) for f in frames) if ms]
+    assert calls == expected
+
+
 def test_steps_come_in_time_order_one_per_speed_sample(bag):
     got = Collect()
-    ReplayPipeline().run(BagFrameReader(bag), got)
+    ReplayPipeline().run_source(BagFrameReader(bag), got)
     times = [s.timestamp for s in got.steps]
     assert times == sorted(times) and len(set(times)) == len(times)
     speed_times = [m.timestamp for m in got.values if m.name == 'wheel_speed_mps']

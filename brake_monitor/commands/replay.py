@@ -97,13 +97,14 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
     pipeline = ReplayPipeline(params)
     source = open_source(bag, topic)
-    frames = iter(source)
-    try:
-        # The first frame opens the source: a bag without the topic or of the wrong type
-        # fails here, before any output file is created.
-        first = [next(frames)]
-    except StopIteration:
-        first = []
+    # Bags are read in columns (the fast path), other sources frame by frame. The first item
+    # opens the source: a bag without the topic or of the wrong type fails here, before any
+    # output file is created.
+    columnar = hasattr(source, 'read_arrays')
+    items = source.read_arrays() if columnar else iter(source)
+    items = itertools.chain([first] if (first := next(items, None)) is not None else [],
+                            items)
+    run_items = pipeline.run_arrays if columnar else pipeline.run
     reference, reference_error = Reference(), None
     if isinstance(source, BagFrameReader) and (csv_path or plot_path or keep_rows):
         try:
@@ -123,8 +124,7 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
             sinks.append(_mcap_output(out_path, pipeline))
         bar = _Progress(getattr(source, 'message_count', None), progress)
         try:
-            summary = pipeline.run(itertools.chain(first, frames),
-                                   Outputs(sinks) if sinks else None, bar.callback)
+            summary = run_items(items, Outputs(sinks) if sinks else None, bar.callback)
         finally:
             bar.close()
     except BaseException:
