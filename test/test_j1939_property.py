@@ -10,9 +10,12 @@ reassembly survives loss, reordering and duplication.
 import math
 
 from brake_monitor.can_frame import CanFrame
+from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import J1939Encoder
+from brake_monitor.j1939.measurements import J1939Ingest, measurement_names
 from brake_monitor.j1939.signals import make_id, PgnDef, Signal, SignalTable, STANDARD_PGNS
+from brake_monitor.sources.frame_cdr import FrameArrays
 from hypothesis import given, HealthCheck, settings, strategies as st
 
 # A configured proprietary group with the code families the standard table lacks.
@@ -140,3 +143,113 @@ def test_random_values_round_trip_within_resolution(data):
             assert s.key not in got or s.codes in ('NONE', 'SIGNED')
         else:
             assert abs(got[s.key] - values[s.key]) <= s.resolution / 2 * (1 + 1e-9) + 1e-9
+
+
+# --- the fast paths give what frame-by-frame decoding gives ---------------------------------
+
+SENDERS = [0x00, 0x17, 0x21, 0x31, 0x80]
+NAMES = measurement_names() + [s.name for s in PROP.signals]
+
+
+@st.composite
+def truck_streams(draw):
+    """A recording: time-ordered frames of known PGNs from a few senders, random payloads."""
+    n = draw(st.integers(0, 80))
+    t = draw(st.floats(0, 1e6))
+    frames = []
+    for _ in range(n):
+        t += draw(st.sampled_from([0.0, 0.001, 0.01, 0.3, 2.0]))  # gaps beyond the fallback
+        kind = draw(st.integers(0, 9))
+        if kind == 0:  # anything at all
+            frames.append(draw(frame))
+            continue
+        pgn = draw(st.sampled_from(PGNS))
+        sa = draw(st.sampled_from(SENDERS))
+        data = draw(st.binary(min_size=8, max_size=8) | st.binary(max_size=8) |
+                    st.just(b'\x00' * 8))
+        frames.append(CanFrame(t, make_id(pgn, sa, 6), True, data, len(data)))
+    return frames
+
+
+configs = st.builds(
+    lambda pref, after, periods: J1939Config(preferred_sources=pref, fallback_after_s=after,
+                                             fallback_periods=periods, proprietary=(PROP,)),
+    st.dictionaries(st.sampled_from(NAMES), st.sampled_from(SENDERS), max_size=6),
+    st.sampled_from([0.0, 0.05, 1.0]), st.sampled_from([0.0, 3.0]))
+
+
+def _reference(config, frames):
+    """Frame by frame, unfused: decoder.decode then mapper.convert (the definition)."""
+    ing = J1939Ingest(config)
+    out = []
+    for f in frames:
+        values = ing.decode(f)
+        if values:
+            out.extend(ing.measure(values))
+    return out, ing
+
+
+def _chunks(frames, cuts):
+    bounds = sorted({0, len(frames), *(c % (len(frames) + 1) for c in cuts)})
+    return [frames[a:b] for a, b in zip(bounds, bounds[1:])]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(truck_streams(), configs, st.lists(st.integers(0, 10 ** 6), max_size=4))
+def test_fast_paths_equal_frame_by_frame(frames, config, cuts):
+    want, ref = _reference(config, frames)
+    ref.finish()
+    fused = J1939Ingest(config)
+    assert [m for f in frames for m in fused.feed(f)] == want  # generated decode + measure
+    fused.finish()
+    assert fused.stats == ref.stats
+    try:
+        FrameArrays.from_frames(frames)
+    except OverflowError:
+        return  # identifiers beyond 63 bits have no arrays (bags carry 32-bit ones)
+    columnar = J1939Ingest(config)
+    got = []
+    for chunk in _chunks(frames, cuts):  # chunks continue one stream (BAM, selection)
+        batch = columnar.feed_arrays(FrameArrays.from_frames(chunk))
+        got.extend(batch.to_list())
+        assert len(batch) == len(batch.to_list()) == sum(batch.counts().values())
+    columnar.finish()
+    assert got == want
+    assert columnar.stats == ref.stats
+    decoder = J1939Decoder(TABLE)
+    values = [v for c in _chunks(frames, cuts)
+              for v in decoder.decode_arrays(FrameArrays.from_frames(c)).to_values()]
+    assert values == J1939Decoder(TABLE).decode_all(frames)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(frame, max_size=40))
+def test_frame_arrays_round_trip(frames):
+    try:
+        arrays = FrameArrays.from_frames(frames)
+    except OverflowError:
+        return
+    assert arrays.to_frames() == frames
+    assert [arrays.frame(i) for i in range(len(frames))] == frames
+    cut = len(frames) // 3
+    parts = [arrays.take(slice(0, cut)), arrays.take(slice(cut, None))]
+    assert FrameArrays.concatenate(parts).to_frames() == frames
+
+
+def test_many_source_switches_in_one_column():
+    """CCVS1 from SA 0x17 and 0x31 in turns, each silent beyond the fallback: every switch."""
+    config = J1939Config(fallback_after_s=0.5, fallback_periods=0.0)
+    enc = J1939Encoder()
+    frames = []
+    t = 0.0
+    for burst in range(60):  # more switches than the vectorised selection takes (16)
+        sa = (0x17, 0x31)[burst % 2]
+        for _ in range(5):
+            t += 0.1
+            frames += enc.encode(65265, {84: 10.0 + burst}, sa, timestamp=t)
+        t += 1.0
+    want, ref = _reference(config, frames)
+    columnar = J1939Ingest(config)
+    assert columnar.feed_arrays(FrameArrays.from_frames(frames)).to_list() == want
+    assert columnar.stats == ref.stats
+    assert ref.stats.measurements['wheel_speed_mps']['switches'] == 59

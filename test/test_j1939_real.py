@@ -123,3 +123,26 @@ def test_batch_equals_frame_by_frame(real, name):
     one, many = J1939Decoder(), J1939Decoder()
     assert one.decode_all(frames) == many.decode_batch(frames).to_values()
     assert one.stats == many.stats
+
+
+@pytest.mark.parametrize('name', ['candump.log', 'candump_on_a_Kenworth.log',
+                                  'candump_for_CAN_Case_XL_on_Freightliner.log',
+                                  'css_canedge_FCBF0606.MF4'])
+def test_fast_ingest_paths_equal_frame_by_frame(real, name):
+    """Fused feed and columnar feed_arrays (in chunks that cut BAM sessions) = decode + map."""
+    from brake_monitor.sources.frame_cdr import FrameArrays, iter_frame_arrays
+    if name.endswith('.MF4'):
+        pytest.importorskip('asammdf')
+    frames = read_log(real / name)
+    ref, fused, columnar = J1939Ingest(), J1939Ingest(), J1939Ingest()
+    want = [m for f in frames for m in ref.measure(ref.decode(f))]
+    assert want  # the recordings carry measurements
+    assert [m for f in frames for m in fused.feed(f)] == want
+    got = [m for a in iter_frame_arrays(frames, 7) for m in columnar.feed_arrays(a)]
+    assert got == want
+    for ing in (ref, fused, columnar):
+        ing.finish()
+    assert fused.stats == ref.stats and columnar.stats == ref.stats
+    one = J1939Decoder()
+    assert one.decode_arrays(FrameArrays.from_frames(frames)).to_values() == \
+        J1939Decoder().decode_all(frames)

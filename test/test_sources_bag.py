@@ -226,7 +226,7 @@ def test_writer_refuses_to_overwrite(tmp_path):
 
 # --- MCAP written by the independent mcap_ros2 writer: chunk compression and order ----------
 
-def write_mcap_ros2(path, frames, compression, chunk_size, log_times=None):
+def write_mcap_ros2(path, frames, compression, chunk_size, log_times=None, frame_ids=None):
     """Write Frames with mcap_ros2 (not rosbags): its own CDR encoder and chunking."""
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
@@ -238,7 +238,7 @@ def write_mcap_ros2(path, frames, compression, chunk_size, log_times=None):
         for i, frame in enumerate(frames):
             ns = round(frame.timestamp * 1e9)
             msg = {'header': {'stamp': {'sec': ns // 10**9, 'nanosec': ns % 10**9},
-                              'frame_id': 'can0'},
+                              'frame_id': 'can0' if frame_ids is None else frame_ids[i]},
                    'id': frame.arbitration_id, 'is_rtr': frame.is_remote,
                    'is_extended': frame.is_extended, 'is_error': frame.is_error,
                    'dlc': frame.dlc, 'data': list(frame.data.ljust(8, b'\0'))}
@@ -294,3 +294,151 @@ def test_rosbags_compressed_bags(tmp_path, mode):
     writer.close()
     assert (storage_files(bag) is not None) == (mode == 'STORAGE')
     assert_same(list(BagFrameReader(bag)), frames)
+
+
+# --- columnar reading: read_arrays gives the frames iteration gives ---------------------------
+
+def arrays_frames(reader, chunk_size=65536):
+    """Return the frames of ``reader.read_arrays(chunk_size)`` as CanFrames, checking chunks."""
+    chunks = list(reader.read_arrays(chunk_size))
+    assert all(len(c) == chunk_size for c in chunks[:-1]) and all(len(c) for c in chunks)
+    for c in chunks:
+        assert c.data.shape == (len(c), 8) and c.arbitration_id.dtype == np.uint32
+    return [f for c in chunks for f in c.to_frames()]
+
+
+@pytest.mark.parametrize('mode', ['header', 'log'])
+def test_read_arrays_equals_iteration(tmp_path, storage, mode):
+    frames = sample_frames(3000)  # every flag combination; runs of equal records (MCAP)
+    bag = tmp_path / 'bag'
+    write_bag(bag, frames, storage=storage)
+    want = list(BagFrameReader(bag, timestamps=mode))
+    for chunk_size in (1, 7, 1000, 65536):
+        assert arrays_frames(BagFrameReader(bag, timestamps=mode), chunk_size) == want
+    reader = BagFrameReader(bag)
+    sum(map(len, reader.read_arrays()))
+    assert reader.frames_read == len(frames)
+    with pytest.raises(InputError, match='chunk_size'):
+        list(reader.read_arrays(0))
+
+
+def test_read_arrays_interleaved_topics(tmp_path, storage):
+    """Frames between other messages (the simulator's bags): the scan skips the others."""
+    bag = tmp_path / 'bag'
+    frames = sample_frames(700)
+    with BagFrameWriter(bag, storage=storage) as writer:
+        T = writer.types
+        writer.add_topic('brake/drum_temperature', 'sensor_msgs/msg/Temperature')
+        for i, frame in enumerate(frames):
+            writer.write(frame)
+            if i % 5 == 0 or 300 < i < 320:  # short runs, and a stretch of alternation
+                stamp = T['builtin_interfaces/msg/Time'](sec=1_700_000_000 + i, nanosec=5)
+                msg = T['sensor_msgs/msg/Temperature'](
+                    header=T['std_msgs/msg/Header'](stamp=stamp, frame_id='drum_' * (i % 4)),
+                    temperature=100.0 + i, variance=0.0)
+                writer.write_message('brake/drum_temperature', msg, frame.timestamp)
+    assert arrays_frames(BagFrameReader(bag)) == list(BagFrameReader(bag)) == \
+        list(BagFrameReader(bag, decoder='rosbags'))
+
+
+def test_read_arrays_bundled_field_test_bag():
+    """The bundled simulator bag (bags/steep_short, zstd MCAP, 9 topics) reads the same."""
+    from conftest import ROOT
+    bag = ROOT / 'bags' / 'steep_short'
+    if not bag.is_dir():
+        pytest.skip(f'{bag} is absent')
+    want = list(BagFrameReader(bag))
+    assert len(want) > 10000
+    assert arrays_frames(BagFrameReader(bag)) == want
+
+
+@pytest.mark.parametrize('compression', ['NONE', 'ZSTD', 'LZ4'])
+def test_read_arrays_mcap_ros2_writer(tmp_path, compression):
+    """Another tool's MCAP: chunking, compression, and frame_ids of several lengths."""
+    frames = sample_frames(600)
+    ids = [('can0', 'vcan12', 'x', 'can')[i % 7 % 4] for i in range(len(frames))]
+    frames = [f._replace(channel=c) for f, c in zip(frames, ids)]
+    path = tmp_path / 'other_tool.mcap'
+    write_mcap_ros2(path, frames, compression, chunk_size=4000, frame_ids=ids)
+    got = arrays_frames(BagFrameReader(path))
+    assert got == list(BagFrameReader(path)) == list(BagFrameReader(path, decoder='rosbags'))
+    assert_same(got, frames)
+
+
+def test_read_arrays_mcap_out_of_order(tmp_path):
+    """Disorder inside a chunk is sorted by log time; overlapping chunks go through rosbags."""
+    frames = [f._replace(channel='can0') for f in sample_frames(400)]
+    base = [round(f.timestamp * 1e9) for f in frames]
+    swapped = base[:]
+    for i in range(0, 398, 7):
+        swapped[i], swapped[i + 1] = swapped[i + 1], swapped[i]
+    late = base[:]
+    late[300] = base[10] + 1
+    for name, log_times, chunk in (('inside', swapped, 10**6), ('overlap', late, 3000)):
+        path = tmp_path / f'{name}.mcap'
+        write_mcap_ros2(path, frames, 'NONE', chunk_size=chunk, log_times=log_times)
+        for mode in ('header', 'log'):
+            assert arrays_frames(BagFrameReader(path, timestamps=mode), 97) == \
+                list(BagFrameReader(path, timestamps=mode, decoder='rosbags'))
+
+
+@pytest.mark.parametrize('mode', ['MESSAGE', 'FILE'])
+def test_read_arrays_rosbags_compressed(tmp_path, mode):
+    """Message / file compression: read through rosbags, packed into the same arrays."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+    frames = sample_frames(300)
+    bag = tmp_path / 'bag'
+    writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(getattr(CompressionMode, mode), CompressionFormat.ZSTD)
+    writer.open()
+    conn = writer.add_connection('from_can_bus', FRAME_TYPE, typestore=typestore())
+    for frame in frames:
+        writer.write(conn, round(frame.timestamp * 1e9), encode_frame_cdr(frame))
+    writer.close()
+    assert arrays_frames(BagFrameReader(bag), 128) == list(BagFrameReader(bag))
+
+
+def test_cdr_arrays_big_endian_and_mixed():
+    """Big- and little-endian messages, frame_ids of several lengths, in one batch."""
+    from brake_monitor.sources.frame_cdr import cdr_frame_arrays
+    store = typestore()
+    raws = []
+    for i, frame in enumerate(sample_frames(24)):
+        msg = store.deserialize_cdr(encode_frame_cdr(frame, ('can', 'can1', 'c')[i % 3]),
+                                    FRAME_TYPE)
+        raws.append(bytes(store.serialize_cdr(msg, FRAME_TYPE, little_endian=bool(i % 2))))
+    assert {r[1] for r in raws} == {0, 1}
+    size = max(map(len, raws))
+    rows = np.frombuffer(b''.join(r.ljust(size, b'\0') for r in raws), np.uint8)
+    arrays, bad = cdr_frame_arrays(rows.reshape(len(raws), size), np.arange(len(raws)), False)
+    assert bad is None
+    assert arrays.to_frames() == [decode_frame_cdr(r) for r in raws]
+
+
+def test_read_arrays_errors(tmp_path, storage):
+    """The same one-line InputErrors as iterating, after the frames before the bad one."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    bag = tmp_path / 'bag'
+    write_bag(bag, sample_frames(3000), storage=storage)
+    (data,) = [p for p in bag.iterdir() if p.suffix in ('.mcap', '.db3')]
+    with open(data, 'r+b') as f:
+        f.truncate(data.stat().st_size // 2)
+    with pytest.raises(InputError) as err:
+        list(BagFrameReader(bag).read_arrays())
+    assert str(bag) in str(err.value) and 'truncated' in str(err.value)
+    assert '\n' not in str(err.value)
+
+    bad = tmp_path / 'bad'
+    good = encode_frame_cdr(sample_frames(1)[0])
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(bad, version=9, storage_plugin=plugin) as writer:
+        conn = writer.add_connection('from_can_bus', FRAME_TYPE, typestore=typestore())
+        for t in range(1, 6):
+            writer.write(conn, t, good)
+        writer.write(conn, 6, good[:20])
+        writer.write(conn, 7, good)
+    got = []
+    with pytest.raises(InputError, match='unreadable at frame 6'):
+        for chunk in BagFrameReader(bad).read_arrays(2):
+            got.extend(chunk.to_frames())
+    assert got == [decode_frame_cdr(good)] * 5  # every frame before the bad message

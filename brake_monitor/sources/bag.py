@@ -254,20 +254,29 @@ class BagFrameReader:
 
 
 def _rechunk(parts, chunk_size):
-    """Yield FrameArrays of exactly ``chunk_size`` rows (the last fewer) from ``parts``."""
+    """
+    Yield FrameArrays of exactly ``chunk_size`` rows (the last fewer) from ``parts``.
+
+    An error of ``parts`` comes after the frames read before it, as when iterating.
+    """
     held = []
     count = 0
-    for part in parts:
-        held.append(part)
-        count += len(part)
-        if count >= chunk_size:
-            merged = FrameArrays.concatenate(held)
-            start = 0
-            while count - start >= chunk_size:
-                yield merged.take(slice(start, start + chunk_size))
-                start += chunk_size
-            held = [merged.take(slice(start, None))] if start < count else []
-            count -= start
+    try:
+        for part in parts:
+            held.append(part)
+            count += len(part)
+            if count >= chunk_size:
+                merged = FrameArrays.concatenate(held)
+                start = 0
+                while count - start >= chunk_size:
+                    yield merged.take(slice(start, start + chunk_size))
+                    start += chunk_size
+                held = [merged.take(slice(start, None))] if start < count else []
+                count -= start
+    except InputError:
+        if count:
+            yield FrameArrays.concatenate(held)
+        raise
     if count:
         yield FrameArrays.concatenate(held)
 

@@ -329,7 +329,7 @@ def _cdr_group(rows, log_ns, use_log, little, slen):
     rtr = rec['rtr'] != 0
     dlc = rec['dlc'].astype(np.int16)
     length = np.where(rtr, 0, np.minimum(dlc, 8)).astype(np.int16)
-    data = np.ascontiguousarray(rec['data'])
+    data = np.array(rec['data'])  # a copy: the rows may be a read-only buffer
     if length.min() < 8:
         data[np.arange(8) >= length[:, None]] = 0
     fid = rec['fid'].reshape(len(rec), slen)
