@@ -175,3 +175,18 @@ def test_bad_input_one_line_non_zero_exit(case, bag, tmp_path):
     assert 'Traceback' not in proc.stderr and needle in lines[0]
     assert lines[0].startswith(f'brake-monitor {args[0]}: error: ')
     assert not csv_out.exists()  # no half-written output
+
+
+def test_main_job_replays_the_bundled_bag(tmp_path):
+    """``brake-monitor run`` (what scripts/run_main.sh runs): bundled bag -> CSV, plot, summary."""
+    proc = subprocess.run(BRAKE_MONITOR + ['run', '--output-dir', str(tmp_path / 'out')],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (ROOT / 'bags' / 'steep_short').resolve().as_posix() in proc.stdout
+    header, rows = _rows(tmp_path / 'out' / 'replay.csv')
+    assert 3500 < len(rows) < 3700  # 362 s of CCVS1 at 10 Hz (bags/README.md)
+    assert 'truth_drum_steer_c' in header
+    assert (tmp_path / 'out' / 'replay.png').read_bytes()[:4] == b'\x89PNG'
+    for needle in ('x real time', 'final drum temperatures', 'within +- 2 sigma',
+                   'shortest safe distance'):
+        assert needle in proc.stdout, needle

@@ -11,6 +11,7 @@ appears on long replays when stderr is a terminal; a summary is printed at the e
 """
 
 import itertools
+import math
 import sys
 
 HELP = 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).'
@@ -199,10 +200,57 @@ def format_summary(summary, pipeline, rows=None):
             lines.append(f'peak drum temperatures (deg C): {", ".join(peaks)}')
     ref = getattr(summary, 'reference', None)
     if ref:
-        lines.append(f'reference signals in the bag: {", ".join(ref.names)}')
+        truth = [n for n in ref.names if n.startswith('truth_')]
+        tcs = [n for n in ref.names if n.startswith('thermocouple_')]
+        lines.append(f'reference signals in the bag: {len(truth)} truth, {len(tcs)} '
+                     'thermocouples (CSV columns truth_*, thermocouple_*)')
+    if rows and est is not None:
+        lines.extend(_accuracy_lines(rows, est.group_names))
+        lines.extend(_advice_lines(rows))
     for kind, path in summary.outputs.items():
         lines.append(f'{kind}: {path}')
     return lines
+
+
+def _accuracy_lines(rows, groups):
+    """Estimate against the bag's truth: RMS and worst error, share inside +- 2 sigma."""
+    out = []
+    for g in groups:
+        key, std_key, truth_key = f'drum_{g}_c', f'drum_{g}_std_c', f'truth_drum_{g}_c'
+        pairs = [(r[key], r[std_key], r[truth_key]) for r in rows
+                 if r.get(truth_key) is not None and r.get(key) is not None]
+        if not pairs:
+            continue
+        errors = [e - t for e, _, t in pairs]
+        rms = math.sqrt(sum(x * x for x in errors) / len(errors))
+        inside = sum(abs(e - t) <= 2.0 * s for e, s, t in pairs) / len(pairs)
+        out.append(f'  {g} drums vs truth (group mean): RMS {rms:.1f} K, worst '
+                   f'{max(errors, key=abs):+.1f} K, {100 * inside:.0f} % of steps within '
+                   '+- 2 sigma')
+    pairs = [(r['grade'], r['truth_grade']) for r in rows if r.get('truth_grade') is not None]
+    if pairs:
+        rms = math.sqrt(sum((a - b) ** 2 for a, b in pairs) / len(pairs))
+        out.append(f'  grade vs truth: RMS {100 * rms:.2f} % grade')
+    return ['accuracy:'] + out if out else []
+
+
+def _advice_lines(rows):
+    """Shortest safe distance and the gear advice of the replay."""
+    safe = [(r['safe_distance_m'], r['distance_m']) for r in rows
+            if r.get('safe_distance_m') is not None and math.isfinite(r['safe_distance_m'])]
+    out = []
+    if safe:
+        d, at = min(safe)
+        out.append(f'advice: shortest safe distance {d / 1000.0:.2f} km (at '
+                   f'{at / 1000.0:.2f} km travelled)')
+    else:
+        out.append('advice: safe distance unlimited throughout (the drums never reach fade)')
+    gears = [(r.get('recommended_gear'), r.get('gear')) for r in rows]
+    differ = sum(1 for rec, eng in gears if rec and eng and rec != eng)
+    out.append(f'  recommended gear at the end {gears[-1][0] or "none"} (engaged '
+               f'{gears[-1][1] or "unknown"}); a different gear advised in '
+               f'{100 * differ / len(gears):.0f} % of steps')
+    return out
 
 
 def run(args):
