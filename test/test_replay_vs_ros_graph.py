@@ -146,7 +146,7 @@ def graph_and_offline(tmp_path_factory):
             self.steps.append(step)
 
     offline = Collect()
-    ReplayPipeline().run(BagFrameReader(bag), offline)
+    ReplayPipeline().run_source(BagFrameReader(bag), offline)  # what replay runs
 
     topics = dict(cv.topic_types(groups))
     topics.update(em.estimate_topics(groups))
