@@ -20,6 +20,7 @@ import math
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -265,6 +266,11 @@ def _close(a, b, rel):
     return a == b or abs(a - b) <= rel * max(abs(a), abs(b), 1.0)
 
 
+def _float32(x):
+    """Return ``x`` rounded to float32, as a float32 message field carries it."""
+    return struct.unpack('<f', struct.pack('<f', x))[0]
+
+
 def _graph_estimates(recorded):
     return {_ns(m.header.stamp): em.estimate_from_joint_state(m)
             for m in recorded[em.ESTIMATE_TOPIC]}
@@ -315,7 +321,7 @@ def test_same_advice(graph_and_offline):
     assert len(got) == len(exact) == len(plain), outputs['advisor']
     for msg, e, p in zip(got, exact, plain):
         assert _ns(msg.header.stamp) == _ns(cv.to_stamp(e.timestamp))
-        assert _close(msg.range, e.safe_distance_m, 1e-9)
+        assert _close(msg.range, _float32(e.safe_distance_m), 0.0)  # Range.range: float32
         if math.isfinite(p.safe_distance_m):
             assert msg.range == pytest.approx(p.safe_distance_m, rel=1e-3)
         else:
