@@ -10,9 +10,12 @@ can_ingest's messages) and the advisor core (what ``advisor`` feeds with the est
 Nothing here imports rclpy; the frames may come from any source of
 :mod:`brake_monitor.sources` (a bag, a log, a live bus).
 
-``ReplayPipeline(param_files).feed(frame)`` returns the :class:`Step` s the frame completed;
-:meth:`ReplayPipeline.run` drives a whole source into a sink (CSV, MCAP, plot:
-:mod:`brake_monitor.replay_output`) and returns a :class:`ReplaySummary`.
+``ReplayPipeline(param_files).feed(frame)`` returns the measurements of a frame and the
+:class:`Step` s (estimate + advice) they completed; :meth:`ReplayPipeline.run_source` drives a
+whole source into a sink (CSV, MCAP, plot: :mod:`brake_monitor.replay_output`) and returns a
+:class:`ReplaySummary`. Bags are read in columns (:meth:`ReplayPipeline.run_arrays`:
+``BagFrameReader.read_arrays`` -> ``J1939Ingest.feed_arrays``, the same measurements in the
+same order as frame by frame); other sources frame by frame (:meth:`ReplayPipeline.run`).
 """
 
 from dataclasses import dataclass, field
@@ -63,19 +66,6 @@ class ReplaySummary:
         return self.duration_s / self.wall_s if self.wall_s > 0 else float('inf')
 
 
-def _core_factories():
-    """Return (estimator factory, advisor factory); None where a core does not exist yet."""
-    try:
-        from brake_monitor.estimator import Estimator
-    except ImportError:
-        Estimator = None
-    try:
-        from brake_monitor.advisor import Advisor
-    except ImportError:
-        Advisor = None
-    return Estimator, Advisor
-
-
 class ReplayPipeline:
     """
     Frames in, Steps out, through the cores the nodes use.
@@ -100,15 +90,15 @@ class ReplayPipeline:
         self.first_timestamp = self.last_timestamp = None
 
     def _build_cores(self, source):
+        """Build the estimator and advisor cores as their nodes do (their own sections)."""
+        from brake_monitor.advisor import Advisor
         from brake_monitor.config import config_from_params
-        Estimator, Advisor = _core_factories()
-        if Estimator is not None:
-            params = self.parameters.for_node(ESTIMATOR_NODE)
-            self.config = config_from_params(params, source)
-            self.estimator = Estimator(self.config, params, source)
-        if Advisor is not None and self.estimator is not None:
-            params = self.parameters.for_node(ADVISOR_NODE)
-            self.advisor = Advisor(config_from_params(params, source), params, source)
+        from brake_monitor.estimator import Estimator
+        params = self.parameters.for_node(ESTIMATOR_NODE)
+        self.config = config_from_params(params, source)
+        self.estimator = Estimator(self.config, params, source)
+        params = self.parameters.for_node(ADVISOR_NODE)
+        self.advisor = Advisor(config_from_params(params, source), params, source)
 
     @property
     def drum_groups(self):
