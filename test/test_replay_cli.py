@@ -157,12 +157,19 @@ def _bad_inputs(bag, tmp):
             ['simulate', '--profile', str(bad_profile), '--out', str(tmp / 'never')],
             'bad_profile.csv'),
         'missing bag': (['replay', str(tmp / 'nowhere')], 'nowhere'),
+        'bag without frames': (['replay', str(_empty_bag(tmp / 'empty'))], 'no CAN frames'),
     }
+
+
+def _empty_bag(path):
+    from brake_monitor.sources.bag import BagFrameWriter
+    BagFrameWriter(path).close()  # the from_can_bus topic, no message on it
+    return path
 
 
 @pytest.mark.parametrize('case', ['truncated bag', 'bag without the CAN topic',
                                   'CAN topic of the wrong type', 'unreadable profile CSV',
-                                  'missing bag'])
+                                  'missing bag', 'bag without frames'])
 def test_bad_input_one_line_non_zero_exit(case, bag, tmp_path):
     args, needle = _bad_inputs(bag, tmp_path)[case]
     csv_out = tmp_path / 'partial.csv'

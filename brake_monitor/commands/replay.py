@@ -103,8 +103,11 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     # output file is created.
     columnar = hasattr(source, 'read_arrays')
     items = source.read_arrays() if columnar else iter(source)
-    items = itertools.chain([first] if (first := next(items, None)) is not None else [],
-                            items)
+    first = next(items, None)
+    if first is None:
+        what = f"on '{topic}' " if columnar else ''
+        raise InputError(f'{bag}: no CAN frames {what}to replay')
+    items = itertools.chain([first], items)
     run_items = pipeline.run_arrays if columnar else pipeline.run
     reference, reference_error = Reference(), None
     if isinstance(source, BagFrameReader) and (csv_path or plot_path or keep_rows):
