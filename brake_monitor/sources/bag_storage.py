@@ -317,12 +317,11 @@ _FIRST, _SECOND = itemgetter(0), itemgetter(1)
 def _gathered(u, starts, sizes, log_ns, use_log):
     """Return ``(FrameArrays, bad)`` of messages at ``starts`` in buffer ``u`` (any sizes)."""
     if sizes.min() == sizes.max():
-        size = int(sizes[0])
-        return cdr_frame_arrays(u[starts[:, None] + np.arange(size)], log_ns, use_log)
+        return cdr_frame_arrays(_rows(u, starts, int(sizes[0])), log_ns, use_log)
     parts, order, bad = [], [], None
     for size in np.unique(sizes).tolist():
         idx = np.flatnonzero(sizes == size)
-        rows = u[starts[idx][:, None] + np.arange(size)]
+        rows = _rows(u, starts[idx], size)
         arrays, bad_here = cdr_frame_arrays(rows, log_ns[idx], use_log)
         if bad_here is not None:
             bad = int(idx[bad_here]) if bad is None else min(bad, int(idx[bad_here]))
@@ -440,7 +439,23 @@ def _scan(buf, u, wanted, topic):
 
 def _gather(u, pos, nbytes, dtype):
     """Return the ``dtype`` numbers of ``nbytes`` bytes at each of ``pos`` in ``u``."""
-    return u[pos[:, None] + np.arange(nbytes)].view(dtype)[:, 0]
+    return np.ascontiguousarray(_rows(u, pos, nbytes)).view(dtype)[:, 0]
+
+
+def _rows(u, pos, nbytes):
+    """
+    Return the ``nbytes`` bytes at each of ``pos`` in ``u`` as rows (``len(pos) x nbytes``).
+
+    Evenly spaced positions (one topic recorded back to back) give a strided view of ``u``,
+    without copying; others a gather.
+    """
+    if pos.size > 1:
+        step = int(pos[1] - pos[0])
+        if step >= nbytes and int(pos[-1] - pos[0]) == step * (pos.size - 1) and \
+                (np.diff(pos) == step).all():
+            return np.lib.stride_tricks.as_strided(u[int(pos[0]):], (pos.size, nbytes),
+                                                   (step, 1), writeable=False)
+    return u[pos[:, None] + np.arange(nbytes)]
 
 
 def _run(u, off, stride, end):
