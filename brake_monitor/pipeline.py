@@ -100,12 +100,6 @@ class ReplayPipeline:
         params = self.parameters.for_node(ADVISOR_NODE)
         self.advisor = Advisor(config_from_params(params, source), params, source)
 
-    @property
-    def drum_groups(self):
-        """Return the drum group names of the vehicle (estimate columns)."""
-        from brake_monitor.config import config_from_params
-        return config_from_params(self.parameters.shared()).drums.names
-
     def feed(self, frame):
         """
         Feed one frame; return ``(measurements, steps)`` it produced (often both empty).

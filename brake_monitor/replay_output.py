@@ -292,12 +292,13 @@ class McapOutput:
 
     ``path`` ending in ``.mcap`` gives one MCAP file (a bag directory is written beside it and
     its storage file moved into place); any other path gives a ROS 2 bag directory (MCAP
-    storage, with metadata.yaml). ``ingest_params``/``estimator_params``/``advisor_params``
-    are the nodes' flat parameter dicts (frame ids, reference torques).
+    storage, with metadata.yaml). ``ingest_params``: can_ingest's flat parameters (frame ids,
+    fallback reference torques) for its MessageBuilder; ``estimate_messages(estimate)`` and
+    ``advice_messages(advice)`` return the ``[(topic, msg)]`` the estimator and advisor nodes
+    publish (:mod:`brake_monitor.nodes.estimate_messages`).
     """
 
-    def __init__(self, path, ingest_params=None, drum_names=(), estimate_messages=None,
-                 advice_messages=None):
+    def __init__(self, path, ingest_params=None, estimate_messages=None, advice_messages=None):
         from rclpy.serialization import serialize_message
         from rosbags.rosbag2 import StoragePlugin, Writer
         from rosbags.typesys import get_typestore, Stores

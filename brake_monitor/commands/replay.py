@@ -167,8 +167,7 @@ def _mcap_output(path, pipeline):
 
     def advice_messages(advice):
         return em.advice_messages(advice, adv_frame, max_m, sigma)
-    return McapOutput(path, pset.for_node('can_ingest'), pipeline.drum_groups,
-                      estimate_messages, advice_messages)
+    return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages)
 
 
 def format_summary(summary, pipeline, rows=None):
