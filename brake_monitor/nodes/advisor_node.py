@@ -103,3 +103,7 @@ class AdvisorNode(Node):
 
 
 main = main_for(AdvisorNode, NODE_NAME)
+
+
+if __name__ == '__main__':
+    main()

@@ -197,3 +197,7 @@ class EstimatorNode(Node):
 
 
 main = main_for(EstimatorNode, NODE_NAME)
+
+
+if __name__ == '__main__':
+    main()
