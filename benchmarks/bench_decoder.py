@@ -201,7 +201,8 @@ def main(argv=None):
 
     rows = [('J1939Decoder.decode_arrays (columnar, bag replay)',
              lambda: dec_arrays.decode_arrays(arrays)),
-            ('J1939Decoder.decode_batch (list of CanFrame)', lambda: dec_batch.decode_batch(frames)),
+            ('J1939Decoder.decode_batch (list of CanFrame)',
+             lambda: dec_batch.decode_batch(frames)),
             ('J1939Decoder.decode (one frame at a time)', run_decode),
             ('J1939Ingest.feed_arrays (+ SI, columnar)', lambda: ing_arrays.feed_arrays(arrays)),
             ('J1939Ingest.feed_arrays().to_list() (+ objects)',
@@ -235,7 +236,7 @@ def bag_rows(frames, arrays, db, reference, repeat):
     with tempfile.TemporaryDirectory(prefix='bench_decoder_') as tmp:
         bag = Path(tmp) / 'bag'
         write_bag(bag, frames, storage='mcap')
-        read = [a for a in BagFrameReader(bag).read_arrays()]
+        read = list(BagFrameReader(bag).read_arrays())
         if FrameArrays.concatenate(read).to_frames() != list(BagFrameReader(bag)):
             sys.exit('read_arrays differs from iterating the bag')
         check_same_values(reference, 'bag read_arrays + decode_arrays', columns_per_frame(

@@ -153,7 +153,7 @@ NAMES = measurement_names() + [s.name for s in PROP.signals]
 
 @st.composite
 def truck_streams(draw):
-    """A recording: time-ordered frames of known PGNs from a few senders, random payloads."""
+    """Draw a recording: time-ordered frames of known PGNs from a few senders, any payload."""
     n = draw(st.integers(0, 80))
     t = draw(st.floats(0, 1e6))
     frames = []

@@ -15,6 +15,8 @@ from j1939_helpers import read_log
 import pytest
 
 RPM = 60.0 / (2 * math.pi)
+RECORDINGS = ['candump.log', 'candump_on_a_Kenworth.log',
+              'candump_for_CAN_Case_XL_on_Freightliner.log', 'css_canedge_FCBF0606.MF4']
 
 
 def _values(values, spn, sa=None):
@@ -113,9 +115,7 @@ def test_mf4_canedge(real):
     assert ref and all(200.0 <= m.value <= 4000.0 for m in ref)  # a plausible engine
 
 
-@pytest.mark.parametrize('name', ['candump.log', 'candump_on_a_Kenworth.log',
-                                  'candump_for_CAN_Case_XL_on_Freightliner.log',
-                                  'css_canedge_FCBF0606.MF4'])
+@pytest.mark.parametrize('name', RECORDINGS)
 def test_batch_equals_frame_by_frame(real, name):
     if name.endswith('.MF4'):
         pytest.importorskip('asammdf')
@@ -125,9 +125,7 @@ def test_batch_equals_frame_by_frame(real, name):
     assert one.stats == many.stats
 
 
-@pytest.mark.parametrize('name', ['candump.log', 'candump_on_a_Kenworth.log',
-                                  'candump_for_CAN_Case_XL_on_Freightliner.log',
-                                  'css_canedge_FCBF0606.MF4'])
+@pytest.mark.parametrize('name', RECORDINGS)
 def test_fast_ingest_paths_equal_frame_by_frame(real, name):
     """Fused feed and columnar feed_arrays (in chunks that cut BAM sessions) = decode + map."""
     from brake_monitor.sources.frame_cdr import FrameArrays, iter_frame_arrays

@@ -274,6 +274,7 @@ def test_mcap_out_of_order_matches_rosbags_order(tmp_path):
         for mode in ('header', 'log'):
             fast = list(BagFrameReader(path, timestamps=mode))
             assert fast == list(BagFrameReader(path, timestamps=mode, decoder='rosbags'))
+            assert arrays_frames(BagFrameReader(path, timestamps=mode), 97) == fast
         by_log = [f.timestamp for f in BagFrameReader(path, timestamps='log')]
         assert by_log == sorted(by_log)
 
@@ -294,6 +295,7 @@ def test_rosbags_compressed_bags(tmp_path, mode):
     writer.close()
     assert (storage_files(bag) is not None) == (mode == 'STORAGE')
     assert_same(list(BagFrameReader(bag)), frames)
+    assert arrays_frames(BagFrameReader(bag), 128) == list(BagFrameReader(bag))
 
 
 # --- columnar reading: read_arrays gives the frames iteration gives ---------------------------
@@ -363,39 +365,6 @@ def test_read_arrays_mcap_ros2_writer(tmp_path, compression):
     got = arrays_frames(BagFrameReader(path))
     assert got == list(BagFrameReader(path)) == list(BagFrameReader(path, decoder='rosbags'))
     assert_same(got, frames)
-
-
-def test_read_arrays_mcap_out_of_order(tmp_path):
-    """Disorder inside a chunk is sorted by log time; overlapping chunks go through rosbags."""
-    frames = [f._replace(channel='can0') for f in sample_frames(400)]
-    base = [round(f.timestamp * 1e9) for f in frames]
-    swapped = base[:]
-    for i in range(0, 398, 7):
-        swapped[i], swapped[i + 1] = swapped[i + 1], swapped[i]
-    late = base[:]
-    late[300] = base[10] + 1
-    for name, log_times, chunk in (('inside', swapped, 10**6), ('overlap', late, 3000)):
-        path = tmp_path / f'{name}.mcap'
-        write_mcap_ros2(path, frames, 'NONE', chunk_size=chunk, log_times=log_times)
-        for mode in ('header', 'log'):
-            assert arrays_frames(BagFrameReader(path, timestamps=mode), 97) == \
-                list(BagFrameReader(path, timestamps=mode, decoder='rosbags'))
-
-
-@pytest.mark.parametrize('mode', ['MESSAGE', 'FILE'])
-def test_read_arrays_rosbags_compressed(tmp_path, mode):
-    """Message / file compression: read through rosbags, packed into the same arrays."""
-    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-    frames = sample_frames(300)
-    bag = tmp_path / 'bag'
-    writer = Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP)
-    writer.set_compression(getattr(CompressionMode, mode), CompressionFormat.ZSTD)
-    writer.open()
-    conn = writer.add_connection('from_can_bus', FRAME_TYPE, typestore=typestore())
-    for frame in frames:
-        writer.write(conn, round(frame.timestamp * 1e9), encode_frame_cdr(frame))
-    writer.close()
-    assert arrays_frames(BagFrameReader(bag), 128) == list(BagFrameReader(bag))
 
 
 def test_cdr_arrays_big_endian_and_mixed():

@@ -18,8 +18,11 @@ Rules (J1939-21, J1939-71, ``../shared/j1939/signals.md``):
   (:mod:`brake_monitor.j1939.transport`).
 
 The hot path is bag replay: definitions are compiled once into per-PGN decode plans (tuples of
-shifts, masks and raw limits), the identifier is parsed once per distinct identifier and cached,
-and a frame costs one ``int.from_bytes`` plus a shift-and-mask per SPN.
+shifts, masks and raw limits) and generated functions (:mod:`brake_monitor.j1939.plan`), the
+identifier is parsed once per distinct identifier and cached, and a frame costs one
+``struct`` unpack plus a shift-and-mask and a range test per SPN.
+:meth:`J1939Decoder.decode_arrays` decodes columnar frames (``BagFrameReader.read_arrays``)
+with numpy, a parameter group at a time: the fastest path (``benchmarks/bench_decoder.py``).
 """
 
 from dataclasses import dataclass, field
@@ -153,43 +156,31 @@ class J1939Decoder:
         self._routes[can_id] = route
         return route
 
-    def decode(self, frame):
-        """Return the valid values in ``frame`` (empty for skipped or unknown frames)."""
-        ts = frame.timestamp
-        self._last_ts = ts
-        if frame.is_extended and not frame.is_error and not frame.is_remote:
-            route = self._routes.get(frame.arbitration_id)
-            if route is None:
-                route = self._route(frame.arbitration_id)
-            route[0] += 1
-            fast = route[1]
-            if fast is not None:
-                return fast(ts, route[3], frame.data, route)
-            return self._transport_frame(route, ts, frame.data)
-        self._skipped(frame)
-        return []
+    def _decoding(name, slot, general, doc):  # noqa: N805 - builds methods at class creation
+        """Return a per-frame method that calls route[``slot``] (the generated function)."""
+        def run(self, frame):
+            ts = frame.timestamp
+            self._last_ts = ts
+            if frame.is_extended and not frame.is_error and not frame.is_remote:
+                route = self._routes.get(frame.arbitration_id)
+                if route is None:
+                    route = self._route(frame.arbitration_id)
+                route[0] += 1
+                fn = route[slot]
+                if fn is not None:
+                    return fn(ts, route[3], frame.data, route)
+                return general(self, route, ts, frame.data)
+            self._skipped(frame)
+            return []
+        run.__name__ = name
+        run.__qualname__ = f'J1939Decoder.{name}'
+        run.__doc__ = doc
+        return run
 
-    def decode_measure(self, frame):
-        """
-        Return the Measurements in ``frame`` (:meth:`attach_measurements` first).
-
-        The same as ``convert(decode(frame))``, values, counters and source selection alike,
-        without the DecodedValues in between (the fused functions of the groups).
-        """
-        ts = frame.timestamp
-        self._last_ts = ts
-        if frame.is_extended and not frame.is_error and not frame.is_remote:
-            route = self._routes.get(frame.arbitration_id)
-            if route is None:
-                route = self._route(frame.arbitration_id)
-            route[0] += 1
-            measure = route[8]
-            if measure is not None:
-                return measure(ts, route[3], frame.data, route)
-            values = self._transport_frame(route, ts, frame.data)
-            return self._convert(values) if values else values
-        self._skipped(frame)
-        return []
+    def _transport_measure(self, route, ts, data):
+        """Handle a J1939 frame of no decoded group; return its Measurements (BAM)."""
+        values = self._transport_frame(route, ts, data)
+        return self._convert(values) if values else values
 
     def _transport_frame(self, route, ts, data):
         """Handle a J1939 frame of no decoded group: TP.CM / TP.DT go to BAM reassembly."""
@@ -212,6 +203,20 @@ class J1939Decoder:
             self._non_j1939 += 1
         else:
             self._remote += 1
+
+    decode = _decoding('decode', 1, _transport_frame, """
+        Return the valid values in ``frame`` (empty for skipped or unknown frames).
+
+        ``frame``: a :class:`~brake_monitor.can_frame.CanFrame`; the values are
+        :class:`DecodedValue` s in signal-table order.
+        """)
+    decode_measure = _decoding('decode_measure', 8, _transport_measure, """
+        Return the Measurements in ``frame`` (:meth:`attach_measurements` first).
+
+        The same as ``convert(decode(frame))``, values, counters and source selection alike,
+        without the DecodedValues in between (the fused functions of the groups).
+        """)
+    del _decoding
 
     def _reassembled_message(self, ts, sa, pgn, payload):
         """Decode a message completed by BAM; it has its own route (counts, malformed)."""

@@ -14,9 +14,12 @@ until it has been silent (no valid value) for ``max(fallback_after_s, fallback_p
 group's nominal period)``, and only then another one takes over.
 
 :class:`J1939Ingest` is the single object both the ``can_ingest`` node and offline replay use:
-``ingest.feed(frame) -> list[Measurement]``.
+``ingest.feed(frame) -> list[Measurement]`` (decoding and selection fused in generated code),
+or for a whole bag ``ingest.feed_arrays(chunk) -> MeasurementBatch`` per chunk of
+``BagFrameReader.read_arrays()`` (numpy; the same Measurements in the same order).
 """
 
+import gc
 import math
 from typing import NamedTuple
 
@@ -294,13 +297,24 @@ class MeasurementBatch:
         return iter(self.to_list())
 
     def to_list(self):
-        """Return the Measurements in order (what ``feed`` would have returned, joined)."""
+        """
+        Return the Measurements in order (what ``feed`` would have returned, joined).
+
+        The cyclic garbage collector is paused while the (acyclic) tuples are made: with many
+        objects alive, its passes over them would otherwise take most of the time.
+        """
         names = np.array(self.names, dtype=object)[self.name_code].tolist() \
             if self.names else []
         new = tuple.__new__
-        return [new(Measurement, m) for m in zip(self.timestamp.tolist(), names,
-                                                 self.value.tolist(),
-                                                 self.source_address.tolist())]
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return [new(Measurement, m) for m in zip(self.timestamp.tolist(), names,
+                                                     self.value.tolist(),
+                                                     self.source_address.tolist())]
+        finally:
+            if enabled:
+                gc.enable()
 
     def column(self, name):
         """Return ``(timestamp, value, source_address)`` arrays of measurement ``name``."""

@@ -9,9 +9,14 @@ Decode plans: a parameter group's signal table entries compiled for the decoder'
   not-available ranges, and the SPN's physical range) and scaling; read by the generic
   decoder (short frames) and the vectorised batch decoder;
 - ``fast``: a function generated from the same tuples (straight-line Python, constants
-  inlined) for payloads long enough for every signal: one ``int.from_bytes``, then per signal a
-  shift, a mask, a range comparison and the value. The table stays the only source of signal
-  facts; the generated text is derived from it, never written by hand.
+  inlined) for payloads long enough for every signal: one ``struct`` unpack of the payload's
+  byte-aligned fields (``int.from_bytes`` for signals spanning bytes unaligned), a shift and a
+  mask per signal, then one combined range test: when every signal is valid (the usual frame)
+  the result is a single list display, otherwise each signal is checked and its code counted.
+
+:func:`compile_measure` generates the same decoding fused with the SI measurement layer (source
+selection, unit factor) for ``J1939Ingest.feed``. The table stays the only source of signal
+facts; the generated text is derived from it, never written by hand.
 """
 
 import struct

@@ -8,6 +8,8 @@ header stamp = receive time. ``can_msgs`` need not be installed: the type is reg
 .msg text. The reader decodes the CDR bytes of each Frame by hand with :mod:`struct` (several
 times faster than the generic rosbags deserializer, see ``benchmarks/bench_sources.py``); the
 generic path stays available (``decoder='rosbags'``) as a cross-check.
+:meth:`BagFrameReader.read_arrays` yields the frames as columns (:class:`FrameArrays`), decoded
+with numpy a storage page or MCAP chunk at a time, for ``J1939Decoder.decode_arrays``.
 """
 
 from pathlib import Path
@@ -148,18 +150,30 @@ class BagFrameReader:
             except Exception:  # closing a broken bag must not mask the real error
                 pass
 
+    def _direct(self):
+        """Return ``(storage, files)`` when the storage files are read here, else None."""
+        if self.decoder != 'struct':
+            return None
+        found = bag_storage.storage_files(self.path)
+        if found is None:
+            return None
+        storage, files = found
+        if storage == 'sqlite3' or storage == 'mcap' and all(
+                bag_storage.mcap_in_order(f) for f in files):
+            return found
+        return None
+
     def _messages(self, reader, conns):
         """Return an iterator of CanFrames: the direct storage path, else rosbags'."""
         use_log = self.timestamps == 'log'
+        direct = self._direct()
+        if direct is not None:
+            storage, files = direct
+            if storage == 'sqlite3':
+                return bag_storage.frames_from_rows(
+                    bag_storage.sqlite_rows(files, self.topic), use_log)
+            return bag_storage.mcap_frames(files, self.topic, use_log)
         if self.decoder == 'struct':
-            found = bag_storage.storage_files(self.path)
-            if found is not None:
-                storage, files = found
-                if storage == 'sqlite3':
-                    return bag_storage.frames_from_rows(
-                        bag_storage.sqlite_rows(files, self.topic), use_log)
-                if storage == 'mcap' and all(bag_storage.mcap_in_order(f) for f in files):
-                    return bag_storage.mcap_frames(files, self.topic, use_log)
             convert = decode_frame_cdr
         else:
             store = typestore()
@@ -188,8 +202,9 @@ class BagFrameReader:
         reader = self._open()
         try:
             conns = self._connection(reader)
-            pieces = self._array_pieces(reader, conns, chunk_size)
-            yield from _rechunk(self._counted(pieces), chunk_size)
+            pieces = self._guarded(lambda: self._array_pieces(reader, conns, chunk_size),
+                                   columnar=True)
+            yield from _rechunk(pieces, chunk_size)
         finally:
             try:
                 reader.close()
@@ -199,46 +214,39 @@ class BagFrameReader:
     def _array_pieces(self, reader, conns, chunk_size):
         """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
         use_log = self.timestamps == 'log'
-        if self.decoder == 'struct':
-            found = bag_storage.storage_files(self.path)
-            if found is not None:
-                storage, files = found
-                if storage == 'sqlite3':
-                    return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size)
-                if storage == 'mcap' and all(bag_storage.mcap_in_order(f) for f in files):
-                    return bag_storage.mcap_arrays(files, self.topic, use_log)
+        direct = self._direct()
+        if direct is not None:
+            storage, files = direct
+            if storage == 'sqlite3':
+                return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size)
+            return bag_storage.mcap_arrays(files, self.topic, use_log)
         frames = self._frames(reader, conns)  # counts and raises InputError itself
         return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
 
-    def _counted(self, pieces):
-        """Yield the arrays of ``pieces``; turn errors and short counts into InputError."""
-        n = 0
-        try:
-            for arrays, error in pieces:
-                n += len(arrays)
-                if len(arrays):
-                    yield arrays
-                if error is not None:
-                    raise error
-        except InputError:
-            raise
-        except GeneratorExit:
-            raise
-        except Exception as err:
-            raise InputError(f'{self.path}: unreadable at frame {n + 1} on '
-                             f"'{self.topic}': {one_line(err)}") from None
-        finally:
-            self.frames_read = n
-        if self.message_count is not None and n < self.message_count:
-            raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
-                             f"on '{self.topic}' readable")
-
     def _frames(self, reader, conns):
+        return self._guarded(lambda: self._messages(reader, conns))
+
+    def _guarded(self, make_items, columnar=False):
+        """
+        Yield the items of ``make_items()``: CanFrames, or ``(FrameArrays, error)`` pairs.
+
+        Counts the frames (``frames_read``); a failure becomes a one-line InputError naming
+        the first unreadable frame, fewer frames than the bag's count a truncation error.
+        """
         n = 0
         try:
-            for frame in self._messages(reader, conns):
-                n += 1
-                yield frame
+            items = make_items()
+            if columnar:
+                for arrays, error in items:
+                    n += len(arrays)
+                    if len(arrays):
+                        yield arrays
+                    if error is not None:
+                        raise error
+            else:
+                for frame in items:
+                    n += 1
+                    yield frame
         except InputError:
             raise
         except GeneratorExit:

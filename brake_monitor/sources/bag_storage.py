@@ -62,8 +62,8 @@ def storage_files(path):
 
 # --- sqlite3 ---------------------------------------------------------------------------------
 
-def sqlite_rows(files, topic):
-    """Yield ``(log_time_ns, cdr_bytes)`` of ``topic`` from rosbag2 sqlite3 files, in order."""
+def _sqlite_cursors(files, topic):
+    """Yield, per file, a cursor over ``(log_time_ns, cdr_bytes)`` of ``topic`` in order."""
     for file in files:
         con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
         try:
@@ -72,10 +72,16 @@ def sqlite_rows(files, topic):
             if not ids:
                 continue
             marks = ','.join('?' * len(ids))
-            yield from con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
-                                   f'({marks}) ORDER BY timestamp', ids)
+            yield con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
+                              f'({marks}) ORDER BY timestamp', ids)
         finally:
             con.close()
+
+
+def sqlite_rows(files, topic):
+    """Yield ``(log_time_ns, cdr_bytes)`` of ``topic`` from rosbag2 sqlite3 files, in order."""
+    for cursor in _sqlite_cursors(files, topic):
+        yield from cursor
 
 
 def frames_from_rows(rows, use_log):
@@ -273,26 +279,15 @@ def sqlite_arrays(files, topic, use_log, chunk_size):
     exception for the first message that is not a Frame (the arrays then end before it, and
     nothing follows).
     """
-    for file in files:
-        con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
-        try:
-            ids = [row[0] for row in con.execute('SELECT id FROM topics WHERE name = ?',
-                                                 (topic,))]
-            if not ids:
-                continue
-            marks = ','.join('?' * len(ids))
-            cursor = con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
-                                 f'({marks}) ORDER BY timestamp', ids)
-            while True:
-                rows = cursor.fetchmany(chunk_size)
-                if not rows:
-                    break
-                arrays, error = _blob_arrays(rows, use_log)
-                yield arrays, error
-                if error is not None:
-                    return
-        finally:
-            con.close()
+    for cursor in _sqlite_cursors(files, topic):
+        while True:
+            rows = cursor.fetchmany(chunk_size)
+            if not rows:
+                break
+            arrays, error = _blob_arrays(rows, use_log)
+            yield arrays, error
+            if error is not None:
+                return
 
 
 def _blob_arrays(rows, use_log):

@@ -8,6 +8,9 @@ endian), offsets relative to the payload after that header: int32 sec, uint32 na
 uint32 len(frame_id)+1, frame_id bytes with NUL, pad to 4, uint32 id, bool is_rtr,
 bool is_extended, bool is_error, uint8 dlc, uint8[8] data. A whole message is one
 ``Struct.unpack_from`` once the frame_id length is known; the Struct is cached per length.
+
+Many messages at once: :func:`cdr_frame_arrays` decodes a matrix of messages with one numpy
+record view into :class:`FrameArrays` (columns: the bag-replay hot path, no CanFrame objects).
 """
 
 from operator import itemgetter
@@ -250,15 +253,24 @@ def _flags(frames, getter, n, default):
 
 
 def iter_frame_arrays(frames, chunk_size=65536, keep_channel=True):
-    """Yield FrameArrays of ``chunk_size`` frames (the last fewer) from an iterable of CanFrame."""
+    """
+    Yield FrameArrays of ``chunk_size`` frames (the last fewer) from an iterable of CanFrame.
+
+    An exception of ``frames`` is raised after the frames before it have been yielded.
+    """
     chunk = []
     append = chunk.append
-    for f in frames:
-        append(f)
-        if len(chunk) >= chunk_size:
+    try:
+        for f in frames:
+            append(f)
+            if len(chunk) >= chunk_size:
+                yield FrameArrays.from_frames(chunk, keep_channel=keep_channel)
+                chunk = []
+                append = chunk.append
+    except Exception:
+        if chunk:
             yield FrameArrays.from_frames(chunk, keep_channel=keep_channel)
-            chunk = []
-            append = chunk.append
+        raise
     if chunk:
         yield FrameArrays.from_frames(chunk, keep_channel=keep_channel)
 
