@@ -144,3 +144,11 @@ def test_fast_ingest_paths_equal_frame_by_frame(real, name):
     one = J1939Decoder()
     assert one.decode_arrays(FrameArrays.from_frames(frames)).to_values() == \
         J1939Decoder().decode_all(frames)
+    batch = J1939Ingest().feed_arrays(FrameArrays.from_frames(frames))  # columnar views
+    for name in {m.name for m in want}:
+        ts, value, sa = batch.column(name)
+        mine = [m for m in want if m.name == name]
+        assert (ts.tolist(), value.tolist(), sa.tolist()) == \
+            ([m.timestamp for m in mine], [m.value for m in mine],
+             [m.source_address for m in mine])
+        assert batch.counts()[name] == len(mine)
