@@ -79,6 +79,7 @@ class CanIngestNode(Node):
         self._last_clock_ts = None
         self._ended = False
         self._end_reported = False
+        self._end_wait_started = None
         self._failure = None
         self._stop = threading.Event()
         self.source, self.frames, self.hardware_id = self._open_source(p)
@@ -151,6 +152,11 @@ class CanIngestNode(Node):
                     break
             with self._lock:
                 self.ingest.finish()
+                last_ts = self._last_frame_ts
+            if self.clock_pub is not None and last_ts is not None and \
+                    last_ts != self._last_clock_ts:
+                self._last_clock_ts = last_ts  # the clock ends at the last frame
+                self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(last_ts)))
         except BrakeMonitorError as err:
             self._failure = str(err)
         except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
@@ -204,12 +210,31 @@ class CanIngestNode(Node):
             self.publish_diagnostics()
             self.done.set_result(1)
         elif self._ended and self.replaying and not self._end_reported:
+            if not self._clock_caught_up():
+                return
             self._end_reported = True
             self.publish_diagnostics()
             self.get_logger().info(f'end of {self.hardware_id}: {self._frames} frames')
             if self._exit_at_end:
                 self.flush()
                 self.done.set_result(0)
+
+    def _clock_caught_up(self, timeout_s=2.0):
+        """
+        Return True once this node's clock has seen the last /clock it published.
+
+        With use_sim_time the node's clock follows its own /clock through DDS; a replay as fast
+        as possible can end before that loop closes, and the final diagnostics would then be
+        stamped with time zero. Waits at most ``timeout_s`` of wall time.
+        """
+        if self.clock_pub is None or self._last_clock_ts is None or \
+                not self.get_parameter('use_sim_time').value:
+            return True
+        if self._end_wait_started is None:
+            self._end_wait_started = time.monotonic()
+        now = self.get_clock().now().nanoseconds * 1e-9
+        return now >= self._last_clock_ts - 1e-6 or \
+            time.monotonic() - self._end_wait_started > timeout_s
 
     def flush(self, timeout_s=2.0):
         """Wait until every subscriber acknowledged what was published (before exiting)."""
