@@ -10,22 +10,16 @@ and ``step(step)``); :class:`Outputs` fans out to the ones requested.
   names (``time_s, distance_m, speed_mps, grade, grade_std, drum_<group>_c,
   drum_<group>_std_c, ..., safe_distance_m, recommended_gear``), then the bag's reference
   signals at the step time (``truth_*`` from the simulator, ``thermocouple_<drum>_c``).
-- :class:`McapOutput`: the decoded signals as the standard messages ``can_ingest`` publishes
-  (same topics, :mod:`brake_monitor.nodes.conversions`), every estimate and every advice as the
-  ``estimator`` and ``advisor`` nodes publish them; log time = header stamp = measurement time.
-  Written with rosbags; readable by Foxglove, PlotJuggler and ``ros2 bag``.
+- MCAP: :class:`brake_monitor.nodes.replay_mcap.McapOutput`, kept beside the nodes because
+  it builds and serialises their rclpy messages; this module never imports rclpy.
 - :func:`plot_replay`: speed, grade, drum temperatures (estimate +- 2 sigma against truth or
   thermocouples), safe distance and recommended gear against distance travelled (Agg, PNG).
-
-Messages are built with rclpy's message classes (the nodes' own conversions) and serialised
-with ``rclpy.serialization``; rclpy is imported only when an MCAP is written.
 """
 
 import bisect
 import csv
 import math
 from pathlib import Path
-import shutil
 import warnings
 
 from brake_monitor.errors import InputError
@@ -280,113 +274,6 @@ class CsvOutput:
         """Close and delete the file (the replay failed)."""
         self.close()
         self.path.unlink(missing_ok=True)
-
-
-# ---------------------------------------------------------------------------------------------
-# MCAP
-# ---------------------------------------------------------------------------------------------
-
-class McapOutput:
-    """
-    Write decoded signals, estimates and advice to an MCAP file via rosbags.
-
-    ``path`` ending in ``.mcap`` gives one MCAP file (a bag directory is written beside it and
-    its storage file moved into place); any other path gives a ROS 2 bag directory (MCAP
-    storage, with metadata.yaml). ``ingest_params``: can_ingest's flat parameters (frame ids,
-    fallback reference torques) for its MessageBuilder; ``estimate_messages(estimate)`` and
-    ``advice_messages(advice)`` return the ``[(topic, msg)]`` the estimator and advisor nodes
-    publish (:mod:`brake_monitor.nodes.estimate_messages`).
-    """
-
-    def __init__(self, path, ingest_params=None, estimate_messages=None, advice_messages=None):
-        from rclpy.serialization import serialize_message
-        from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import get_typestore, Stores
-
-        from brake_monitor.nodes import conversions
-
-        self.path = Path(path)
-        self.single_file = self.path.suffix == '.mcap'
-        self._bag_dir = (self.path.with_name(self.path.name + '.partial')
-                         if self.single_file else self.path)
-        for target in {self.path, self._bag_dir}:
-            if target.exists():
-                raise InputError(f'{target}: exists already; an output bag is never '
-                                 'overwritten')
-        p = ingest_params or {}
-        self._serialize = serialize_message
-        self._conversions = conversions
-        self.builder = conversions.MessageBuilder(
-            p.get('frame_id', 'base_link'), p.get('fix_frame_id', 'gnss'),
-            p.get('engine_reference_torque_nm') or None,
-            p.get('retarder_reference_torque_nm') or None)
-        self._estimate_messages = estimate_messages
-        self._advice_messages = advice_messages
-        self._typestore = get_typestore(Stores.ROS2_JAZZY)
-        self._writer = Writer(self._bag_dir, version=9, storage_plugin=StoragePlugin.MCAP)
-        try:
-            self._writer.open()
-        except Exception as err:  # rosbags WriterError, OSError
-            raise InputError(f'{self.path}: cannot write MCAP: {err}') from None
-        self._connections = {}
-        self.messages = 0
-        self.topics = {}
-
-    def _connection(self, topic, msg):
-        conn = self._connections.get(topic)
-        if conn is None:
-            module = type(msg).__module__.split('.')[0]
-            msgtype = f'{module}/msg/{type(msg).__name__}'
-            conn = self._writer.add_connection(topic, msgtype, typestore=self._typestore)
-            self._connections[topic] = conn
-            self.topics[topic] = msgtype
-        return conn
-
-    def write(self, topic, msg, timestamp):
-        """Write one rclpy message on ``topic``; log time: its header stamp, else ``timestamp``."""
-        header = getattr(msg, 'header', None)
-        stamp = header.stamp if header is not None else self._conversions.to_stamp(timestamp)
-        self._writer.write(self._connection(topic, msg),
-                           stamp.sec * 1_000_000_000 + stamp.nanosec, self._serialize(msg))
-        self.messages += 1
-
-    def measurements(self, measurements):
-        """Write the messages can_ingest would publish for one frame's measurements."""
-        stamp = measurements[0].timestamp
-        for topic, msg in self.builder.build(measurements):
-            self.write(topic, msg, stamp)
-
-    def step(self, step):
-        """Write the estimator's and the advisor's messages of one Step."""
-        if self._estimate_messages is not None:
-            for topic, msg in self._estimate_messages(step.estimate):
-                self.write(topic, msg, step.timestamp)
-        if self._advice_messages is not None and step.advice is not None:
-            for topic, msg in self._advice_messages(step.advice):
-                self.write(topic, msg, step.timestamp)
-
-    def discard(self):
-        """Close and delete what was written (the replay failed)."""
-        try:
-            if self._writer is not None:
-                self._writer.close()
-        except Exception:  # noqa: BLE001 - the output is deleted anyway
-            pass
-        self._writer = None
-        shutil.rmtree(self._bag_dir, ignore_errors=True)
-        if self.single_file:
-            self.path.unlink(missing_ok=True)
-
-    def close(self):
-        """Finish the bag; move the storage file to ``path`` for a single-file output."""
-        if self._writer is None:
-            return
-        self._writer.close()
-        self._writer = None
-        if self.single_file:
-            inner = self._bag_dir / f'{self._bag_dir.name}.mcap'
-            shutil.move(str(inner), str(self.path))
-            shutil.rmtree(self._bag_dir)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -155,7 +155,7 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 def _mcap_output(path, pipeline):
     """Return the MCAP sink writing what can_ingest, estimator and advisor would publish."""
     from brake_monitor.nodes import estimate_messages as em
-    from brake_monitor.replay_output import McapOutput
+    from brake_monitor.nodes.replay_mcap import McapOutput
     pset = pipeline.parameters
     est = pset.for_node('estimator')
     adv = pset.for_node('advisor')
