@@ -83,6 +83,16 @@ def test_cli_bad_options_are_one_line_errors(tmp_path, args, words):
     assert not (tmp_path / 'bag').exists()
 
 
+def test_cli_out_ending_in_mcap_is_one_mcap_file(tmp_path):
+    out = tmp_path / 'descent.mcap'
+    proc = run_cli('--out', str(out), '--duration', '5')
+    assert proc.returncode == 0, proc.stderr
+    assert out.is_file() and sorted(p.name for p in tmp_path.iterdir()) == ['descent.mcap']
+    assert sum(1 for _ in read_bag(out)) > 5 * 150
+    proc = run_cli('--out', str(tmp_path / 'x.mcap'), '--duration', '5', '--storage', 'sqlite3')
+    assert proc.returncode == 1 and 'needs storage mcap' in proc.stderr
+
+
 def test_cli_never_overwrites(tmp_path):
     (tmp_path / 'bag').mkdir()
     proc = run_cli('--out', str(tmp_path / 'bag'), '--duration', '5')

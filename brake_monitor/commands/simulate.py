@@ -33,7 +33,8 @@ def add_arguments(parser):
                         help="driver's target speed (km/h; default: the profile's, 60 on "
                              'the G4218 sections, 40 on steep_short)')
     parser.add_argument('--out', required=True, metavar='PATH',
-                        help='bag folder to create, or log file with --format candump')
+                        help='bag folder to create (a path ending in .mcap: one MCAP file), '
+                             'or log file with --format candump')
     parser.add_argument('--format', choices=('bag', 'candump'), default='bag',
                         help='ROS 2 bag (default) or candump -l log file')
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',

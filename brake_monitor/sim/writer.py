@@ -27,6 +27,7 @@ Optional background traffic (``extra_rate_fps``) adds the other ECUs' PGNs of a 
 from dataclasses import asdict, dataclass, replace
 import math
 from pathlib import Path
+import shutil
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
@@ -647,12 +648,19 @@ class FieldLogger:
         if storage not in plugins:
             raise InputError(f"{path}: storage must be mcap or sqlite3, not '{storage}'")
         path = Path(path)
-        if path.exists():
-            raise InputError(f'{path}: exists already; a bag is never overwritten')
+        # A path ending in .mcap is one MCAP file (as `brake-monitor replay --out`): the bag
+        # folder is written beside it and its storage file moved into place.
+        single = path.suffix == '.mcap'
+        if single and storage != 'mcap':
+            raise InputError(f'{path}: a .mcap file needs storage mcap, not {storage}')
+        bag_dir = path.with_name(path.name + '.partial') if single else path
+        for target in {path, bag_dir}:
+            if target.exists():
+                raise InputError(f'{target}: exists already; a bag is never overwritten')
         store = typestore()
         frames = self.frames()
         others = self.messages(store.types)
-        writer = Writer(path, version=9, storage_plugin=plugins[storage])
+        writer = Writer(bag_dir, version=9, storage_plugin=plugins[storage])
         if compress and storage == 'mcap':
             writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         try:
@@ -682,6 +690,9 @@ class FieldLogger:
                 writer.write(conns[m[1]], ns, serialize(m[3], m[2]))
         finally:
             writer.close()
+        if single:
+            shutil.move(str(bag_dir / f'{bag_dir.name}.mcap'), str(path))
+            shutil.rmtree(bag_dir)
         return len(frames)
 
     def write_candump(self, path, progress=None):
