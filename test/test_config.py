@@ -128,3 +128,14 @@ def test_cli_bad_params_one_line_exit_1(tmp_path):
                           '--params', str(tmp_path / 'absent.yaml')],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 1 and 'absent.yaml' in res.stderr and 'Traceback' not in res.stderr
+
+
+def test_every_parameter_has_type_description_and_numeric_range():
+    """Design rule: every parameter declared with type, description and (numbers) a range."""
+    from brake_monitor.parameter_schema import SCHEMA
+    numeric = ('double', 'integer', 'double_array', 'integer_array')
+    for (node, name), spec in SCHEMA.items():
+        assert spec.description.strip(), name
+        if spec.ros_type in numeric:
+            assert spec.minimum is not None and spec.maximum is not None, (node, name)
+            assert spec.minimum <= spec.maximum, (node, name)
