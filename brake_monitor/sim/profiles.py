@@ -263,6 +263,8 @@ def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
     path = Path(path)
     try:
         text = path.read_text()
+        if '\x00' in text:
+            raise UnicodeDecodeError('utf-8', b'', 0, 1, 'NUL byte')
     except UnicodeDecodeError:
         raise InputError(f'{path}: not a text CSV file') from None
     except OSError as err:
@@ -276,7 +278,7 @@ def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
     for want in ('chainage_m', 'elevation_m'):
         if want not in columns:
             raise InputError(f'{path}: line {head_no}: header has no column {want!r} '
-                             f'(found: {", ".join(columns)})')
+                             f'(found: {", ".join(columns)[:200]!r})')
     ci, ei = columns.index('chainage_m'), columns.index('elevation_m')
     xs, zs = [], []
     for lineno, line in rows[1:]:
