@@ -176,7 +176,7 @@ def plot(path, results):
         gx, gy = np.meshgrid(xs, ys)
         ax_a.plot_surface(gx, gy, a.fit.predict(gx, gy), cmap=cmaps[k % 4], alpha=0.55,
                           linewidth=0)
-        sc = ax_b.scatter(x, y, f, c=f, cmap=cmaps[k % 4], s=6,
+        sc = ax_b.scatter(x, y, f, c=f, cmap=cmaps[k % 4], s=9, marker='o^sD'[k % 4],
                           label=f'{a.rated_power_kw:g} kW ({a.power_to_weight_kw_per_t:.0f} '
                           'kW/t)')
     for ax, title in ((ax_a, '(a) Eq. 19 fits'), (ax_b, '(b) computed points (Eq. 18)')):
