@@ -163,8 +163,8 @@ class Advisor:
     def from_files(cls, files=()):
         """Build from the default config plus parameter ``files`` (later files win)."""
         from brake_monitor.config import config_from_params
-        from brake_monitor.parameters import load_parameters
-        params = load_parameters(files, complete_groups=('vehicle', 'drums')).for_node(NODE)
+        from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+        params = load_parameters(files, complete_groups=COMPLETE_GROUPS).for_node(NODE)
         return cls(config_from_params(params), params)
 
     def required_force_n(self, estimate):

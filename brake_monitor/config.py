@@ -10,7 +10,7 @@ declared ROS parameters with :func:`config_from_params` so both paths give ident
 from dataclasses import dataclass
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameters import load_parameters
+from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
 
 
 @dataclass(frozen=True)
@@ -206,7 +206,7 @@ def _calibration(params, vehicle, source):
 
 def load_config(files=(), node=None):
     """Load defaults plus ``files`` and return a Config (ConfigError names file and parameter)."""
-    pset = load_parameters(files, complete_groups=('vehicle', 'drums'))
+    pset = load_parameters(files, complete_groups=COMPLETE_GROUPS)
     params = pset.for_node(node) if node else pset.shared()
     try:
         return config_from_params(params, source=', '.join(str(f) for f in files) or None)

@@ -225,8 +225,8 @@ class Estimator:
     def from_files(cls, files=()):
         """Build from the default config plus parameter ``files`` (later files win)."""
         from brake_monitor.config import config_from_params
-        from brake_monitor.parameters import load_parameters
-        pset = load_parameters(files, complete_groups=('vehicle', 'drums'))
+        from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+        pset = load_parameters(files, complete_groups=COMPLETE_GROUPS)
         params = pset.for_node(NODE)
         return cls(config_from_params(params), params)
 

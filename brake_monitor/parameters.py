@@ -28,6 +28,10 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.parameter_schema import SCHEMA, SHARED
 import yaml
 
+# Groups a user's file must define in full or not at all (a new truck is never silently
+# completed with the Table 2 truck's values).
+COMPLETE_GROUPS = ('vehicle', 'drums')
+
 _ARRAY_ITEM = {'double_array': 'double', 'integer_array': 'integer',
                'string_array': 'string', 'bool_array': 'bool'}
 
@@ -190,7 +194,7 @@ def load_parameters(files=(), with_defaults=True, complete_groups=()):
     for path in paths + user_files:
         content = read_parameter_file(path)
         if path in user_files:
-            _check_complete(content, complete_groups, path)
+            check_complete_groups(content.get(SHARED, {}), complete_groups, path)
         for node, values in content.items():
             sections.setdefault(node, {}).update(values)
             for name in values:
@@ -204,14 +208,19 @@ def load_parameters(files=(), with_defaults=True, complete_groups=()):
     return ParameterSet(sections, sources)
 
 
-def _check_complete(content, groups, path):
-    shared = content.get(SHARED, {})
+def check_complete_groups(names, groups, path):
+    """
+    Refuse ``path`` when it sets some but not all shared parameters of one of ``groups``.
+
+    ``names``: the parameter names the file sets. Used by :func:`load_parameters` and by the
+    nodes for their ``--params-file`` files.
+    """
     for group in groups:
         prefix = group + '.'
-        if not any(name.startswith(prefix) for name in shared):
+        if not any(name.startswith(prefix) for name in names):
             continue
-        for (node, name), _ in SCHEMA.items():
-            if node == SHARED and name.startswith(prefix) and name not in shared:
+        for (node, name) in SCHEMA:
+            if node == SHARED and name.startswith(prefix) and name not in names:
                 raise ConfigError(name, 'missing (a file that defines '
                                   f"'{group}' must define all of it)", path)
 

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.measurements import J1939Ingest
-from brake_monitor.parameters import load_parameters
+from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
 
 ESTIMATOR_NODE = 'estimator'
 ADVISOR_NODE = 'advisor'
@@ -79,7 +79,7 @@ class ReplayPipeline:
     def __init__(self, param_files=(), estimate=True):
         self.param_files = tuple(str(f) for f in param_files)
         source = ', '.join(self.param_files) or None
-        self.parameters = load_parameters(self.param_files, complete_groups=('vehicle', 'drums'))
+        self.parameters = load_parameters(self.param_files, complete_groups=COMPLETE_GROUPS)
         self.ingest = J1939Ingest(J1939Config.from_params(
             self.parameters.for_node(INGEST_NODE), source=source))
         self.estimator = self.advisor = None

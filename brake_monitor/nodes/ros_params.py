@@ -22,8 +22,9 @@ import sys
 
 from brake_monitor.config import config_from_params
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameter_schema import SHARED, specs_for_node
-from brake_monitor.parameters import check_value, load_parameters
+from brake_monitor.parameter_schema import specs_for_node
+from brake_monitor.parameters import check_complete_groups, check_value, COMPLETE_GROUPS, \
+    load_parameters
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
@@ -41,7 +42,6 @@ _INT64 = 2 ** 63 - 1
 _ROS_OWN = ('use_sim_time', 'start_type_description_service')
 _ROS_OWN_PREFIX = ('qos_overrides.',)
 # Groups a parameter file must define in full if it defines any of them (as the CLI requires).
-COMPLETE_GROUPS = ('vehicle', 'drums')
 
 
 @dataclass(frozen=True)
@@ -132,21 +132,6 @@ def _file_names(path, node_fqn):
     return names
 
 
-def _check_complete_groups(files, node_fqn, specs):
-    """Refuse a params file that sets part of vehicle.* or drums.* (as the CLI does)."""
-    for path in files:
-        names = _file_names(path, node_fqn)
-        for group in COMPLETE_GROUPS:
-            prefix = group + '.'
-            if not any(n.startswith(prefix) for n in names):
-                continue
-            for spec in specs:
-                if spec.node == SHARED and spec.name.startswith(prefix) and \
-                        spec.name not in names:
-                    raise ConfigError(spec.name, 'missing (a file that defines '
-                                      f"'{group}' must define all of it)", path)
-
-
 def _override_source(files):
     return ', '.join(files) if files else 'ROS arguments'
 
@@ -185,7 +170,9 @@ def declare_node_parameters(node, node_name=None, writable=(), argv=None):
         close = difflib.get_close_matches(name, sorted(known), n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ''
         raise ConfigError(name, f'unknown parameter of {node_name}{hint}', override_src)
-    _check_complete_groups(files, node.get_fully_qualified_name(), specs)
+    for path in files:  # as the CLI does: a file sets all of vehicle.* / drums.* or none
+        check_complete_groups(_file_names(path, node.get_fully_qualified_name()),
+                              COMPLETE_GROUPS, path)
 
     values = {}
     for spec in specs:
