@@ -69,15 +69,9 @@ def parse_pgns(items, table):
 
 
 def _open_source(args):
-    from pathlib import Path
     from brake_monitor.sources import open_frame_source
-    from brake_monitor.sources.bag import is_bag_path
-    path = Path(args.file)
-    if not path.exists():
-        raise InputError(f'{path}: no such file or bag')
-    if is_bag_path(path):
-        return open_frame_source(path, topic=args.topic)
-    return open_frame_source(path, strict=args.strict)
+    return open_frame_source(args.file, bag_options={'topic': args.topic},
+                             log_options={'strict': args.strict})
 
 
 def _frames(source, ids):

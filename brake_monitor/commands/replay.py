@@ -38,21 +38,6 @@ def add_arguments(parser):
     parser.add_argument('--quiet', '-q', action='store_true', help='no summary')
 
 
-def open_source(path, topic='from_can_bus'):
-    """Return the frame source for a bag or log path (InputError when unusable)."""
-    from pathlib import Path
-
-    from brake_monitor.errors import InputError
-    from brake_monitor.sources import open_frame_source
-    from brake_monitor.sources.bag import is_bag_path
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f'{path}: no such bag or log file')
-    if is_bag_path(path):
-        return open_frame_source(path, topic=topic)
-    return open_frame_source(path)
-
-
 class _Progress:
     """tqdm bar over frames, shown only when it will be useful."""
 
@@ -94,10 +79,11 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     from brake_monitor.pipeline import ReplayPipeline
     from brake_monitor.replay_output import (CsvOutput, Outputs, plot_replay, read_reference,
                                              Reference, StepRecorder)
+    from brake_monitor.sources import open_frame_source
     from brake_monitor.sources.bag import BagFrameReader
 
     pipeline = ReplayPipeline(params)
-    source = open_source(bag, topic)
+    source = open_frame_source(bag, bag_options={'topic': topic})
     # Bags are read in columns (the fast path), other sources frame by frame. The first item
     # opens the source: a bag without the topic or of the wrong type fails here, before any
     # output file is created.

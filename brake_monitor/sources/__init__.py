@@ -18,13 +18,15 @@ from brake_monitor.errors import InputError
 _FILE_KEYS = ('path', 'file', 'bag')
 
 
-def open_frame_source(path_or_params, **options):
+def open_frame_source(path_or_params, bag_options=None, log_options=None, **options):
     """
     Return an iterable of CanFrame for a file path or a parameter mapping.
 
     Paths: bag (directory, ``.mcap``, ``.db3``; option ``topic``, ``timestamps``) or log file
-    (options ``fmt``, ``strict``, ``console_time``). Mapping: ``{'interface': 'socketcan',
-    'channel': 'can0', 'bitrate': 250000, ...}`` -> live bus (see LiveFrameSource), or
+    (options ``fmt``, ``strict``, ``console_time``); ``bag_options`` / ``log_options`` apply
+    only when the path turns out to be a bag / a log (a command that takes either).
+    Mapping: ``{'interface': 'socketcan', 'channel': 'can0', 'bitrate': 250000, ...}`` -> live
+    bus (see LiveFrameSource), or
     ``{'path': FILE, ...options}``. Raises InputError / ConfigError with a one-line message.
     """
     if isinstance(path_or_params, Mapping):
@@ -43,6 +45,6 @@ def open_frame_source(path_or_params, **options):
     if not path.exists():
         raise InputError(f'{path}: no such file or bag')
     if is_bag_path(path):
-        return BagFrameReader(path, **options)
+        return BagFrameReader(path, **{**(bag_options or {}), **options})
     from brake_monitor.sources.logfile import LogFrameReader
-    return LogFrameReader(path, **options)
+    return LogFrameReader(path, **{**(log_options or {}), **options})
