@@ -9,9 +9,6 @@ messages (:mod:`brake_monitor.nodes.conversions`, :mod:`brake_monitor.nodes.esti
 """
 
 from pathlib import Path
-import shutil
-
-from brake_monitor.errors import InputError
 
 
 class McapOutput:
@@ -32,19 +29,11 @@ class McapOutput:
 
     def __init__(self, path, ingest_params=None, estimate_messages=None, advice_messages=None):
         from rclpy.serialization import serialize_message
-        from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import get_typestore, Stores
 
         from brake_monitor.nodes import conversions
+        from brake_monitor.sources.bag import BagFrameWriter
 
         self.path = Path(path)
-        self.single_file = self.path.suffix == '.mcap'
-        self._bag_dir = (self.path.with_name(self.path.name + '.partial')
-                         if self.single_file else self.path)
-        for target in {self.path, self._bag_dir}:
-            if target.exists():
-                raise InputError(f'{target}: exists already; an output bag is never '
-                                 'overwritten')
         p = ingest_params or {}
         self._serialize = serialize_message
         self._conversions = conversions
@@ -54,32 +43,23 @@ class McapOutput:
             p.get('retarder_reference_torque_nm') or None)
         self._estimate_messages = estimate_messages
         self._advice_messages = advice_messages
-        self._typestore = get_typestore(Stores.ROS2_JAZZY)
-        self._writer = Writer(self._bag_dir, version=9, storage_plugin=StoragePlugin.MCAP)
-        try:
-            self._writer.open()
-        except Exception as err:  # rosbags WriterError, OSError
-            raise InputError(f'{self.path}: cannot write MCAP: {err}') from None
-        self._connections = {}
+        self._bag = BagFrameWriter(self.path, storage='mcap', topic=None)
+        self._added = set()
         self.messages = 0
         self.topics = {}
 
-    def _connection(self, topic, msg):
-        conn = self._connections.get(topic)
-        if conn is None:
-            module = type(msg).__module__.split('.')[0]
-            msgtype = f'{module}/msg/{type(msg).__name__}'
-            conn = self._writer.add_connection(topic, msgtype, typestore=self._typestore)
-            self._connections[topic] = conn
-            self.topics[topic] = msgtype
-        return conn
-
     def write(self, topic, msg, timestamp):
         """Write one rclpy message on ``topic``; log time: its header stamp, else ``timestamp``."""
+        if topic not in self._added:
+            module = type(msg).__module__.split('.')[0]
+            msgtype = f'{module}/msg/{type(msg).__name__}'
+            self._bag.add_topic(topic, msgtype)
+            self._added.add(topic)
+            self.topics[topic] = msgtype
         header = getattr(msg, 'header', None)
         stamp = header.stamp if header is not None else self._conversions.to_stamp(timestamp)
-        self._writer.write(self._connection(topic, msg),
-                           stamp.sec * 1_000_000_000 + stamp.nanosec, self._serialize(msg))
+        self._bag.write_raw(topic, self._serialize(msg),
+                            stamp.sec * 1_000_000_000 + stamp.nanosec)
         self.messages += 1
 
     def measurements(self, measurements):
@@ -99,23 +79,8 @@ class McapOutput:
 
     def discard(self):
         """Close and delete what was written (the replay failed)."""
-        try:
-            if self._writer is not None:
-                self._writer.close()
-        except Exception:  # noqa: BLE001 - the output is deleted anyway
-            pass
-        self._writer = None
-        shutil.rmtree(self._bag_dir, ignore_errors=True)
-        if self.single_file:
-            self.path.unlink(missing_ok=True)
+        self._bag.discard()
 
     def close(self):
-        """Finish the bag; move the storage file to ``path`` for a single-file output."""
-        if self._writer is None:
-            return
-        self._writer.close()
-        self._writer = None
-        if self.single_file:
-            inner = self._bag_dir / f'{self._bag_dir.name}.mcap'
-            shutil.move(str(inner), str(self.path))
-            shutil.rmtree(self._bag_dir)
+        """Finish the bag; a ``.mcap`` path becomes one MCAP file."""
+        self._bag.close()

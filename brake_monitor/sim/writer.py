@@ -26,8 +26,6 @@ Optional background traffic (``extra_rate_fps``) adds the other ECUs' PGNs of a 
 
 from dataclasses import asdict, dataclass, replace
 import math
-from pathlib import Path
-import shutil
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
@@ -635,64 +633,37 @@ class FieldLogger:
         """
         Write the recording as a new ROS 2 bag at ``path``; return the number of CAN frames.
 
-        Frames are serialised by :func:`brake_monitor.sources.bag.encode_frame_cdr` as
-        ros2_socketcan records them. MCAP bags get zstd chunk compression unless ``compress``
-        is False (the sources' BagFrameWriter writes uncompressed bags only; compression keeps
-        the bundled bag small). Messages of all topics are written in time order.
+        Written by :class:`brake_monitor.sources.bag.BagFrameWriter`: frames as ros2_socketcan
+        records them, zstd chunk compression for MCAP unless ``compress`` is False (it keeps the
+        bundled bag small), a path ending in ``.mcap`` is one MCAP file. Messages of all topics
+        are written in time order.
         """
-        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-        from brake_monitor.errors import InputError
-        from brake_monitor.sources.bag import DEFAULT_TOPIC, encode_frame_cdr, FRAME_TYPE
-        from brake_monitor.sources.bag import typestore
-        plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
-        if storage not in plugins:
-            raise InputError(f"{path}: storage must be mcap or sqlite3, not '{storage}'")
-        path = Path(path)
-        # A path ending in .mcap is one MCAP file (as `brake-monitor replay --out`): the bag
-        # folder is written beside it and its storage file moved into place.
-        single = path.suffix == '.mcap'
-        if single and storage != 'mcap':
-            raise InputError(f'{path}: a .mcap file needs storage mcap, not {storage}')
-        bag_dir = path.with_name(path.name + '.partial') if single else path
-        for target in {path, bag_dir}:
-            if target.exists():
-                raise InputError(f'{target}: exists already; a bag is never overwritten')
-        store = typestore()
-        frames = self.frames()
-        others = self.messages(store.types)
-        writer = Writer(bag_dir, version=9, storage_plugin=plugins[storage])
-        if compress and storage == 'mcap':
-            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        from brake_monitor.sources.bag import BagFrameWriter
+        writer = BagFrameWriter(path, storage=storage, compress=compress)
         try:
-            writer.open()
-        except OSError as err:
-            raise InputError(f'{path}: cannot create bag: {err.strerror}') from None
-        try:
-            can = writer.add_connection(DEFAULT_TOPIC, FRAME_TYPE, typestore=store)
-            conns = {}
+            frames = self.frames()
+            others = self.messages(writer.types)
             for _, topic, msgtype, _ in others:
-                if topic not in conns:
-                    conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
-            serialize = store.serialize_cdr
+                writer.add_topic(topic, msgtype)
             other_ns = [int(round((self.t0 + m[0]) * 1e9)) for m in others]
+            serialize = writer.typestore.serialize_cdr
             j, n_other = 0, len(others)
             step = max(len(frames) // 100, 1)
             for k, frame in enumerate(frames):
                 ns = int(round(frame.timestamp * 1e9))
                 while j < n_other and other_ns[j] <= ns:
                     m = others[j]
-                    writer.write(conns[m[1]], other_ns[j], serialize(m[3], m[2]))
+                    writer.write_raw(m[1], serialize(m[3], m[2]), other_ns[j])
                     j += 1
-                writer.write(can, ns, encode_frame_cdr(frame))
+                writer.write(frame)
                 if progress is not None and k % step == 0:
                     progress(k / len(frames))
             for m, ns in zip(others[j:], other_ns[j:]):
-                writer.write(conns[m[1]], ns, serialize(m[3], m[2]))
-        finally:
-            writer.close()
-        if single:
-            shutil.move(str(bag_dir / f'{bag_dir.name}.mcap'), str(path))
-            shutil.rmtree(bag_dir)
+                writer.write_raw(m[1], serialize(m[3], m[2]), ns)
+        except BaseException:
+            writer.discard()  # no half-written bag is left behind
+            raise
+        writer.close()
         return len(frames)
 
     def write_candump(self, path, progress=None):

@@ -13,6 +13,7 @@ with numpy a storage page or MCAP chunk at a time, for ``J1939Decoder.decode_arr
 """
 
 from pathlib import Path
+import shutil
 
 from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
@@ -302,32 +303,48 @@ class BagFrameWriter(FrameWriter):
     """
     Write CAN frames (and optionally other messages) to a new ROS 2 bag.
 
-    ``BagFrameWriter(path, storage='mcap'|'sqlite3', topic='from_can_bus')``; ``write(frame)``
-    records a can_msgs/msg/Frame stamped with ``frame.timestamp`` (header stamp and bag log time
-    both = receive time). ``add_topic(topic, msgtype)`` + ``write_message(topic, msg, t)`` add
-    any other message of the Jazzy typestore (``self.types['sensor_msgs/msg/Temperature']``);
-    ``add_topic(..., msgdef=TEXT)`` registers a type from its .msg text. Use as a context
-    manager, or call ``close()``.
+    ``BagFrameWriter(path, storage='mcap'|'sqlite3', topic='from_can_bus', compress=False)``;
+    ``write(frame)`` records a can_msgs/msg/Frame stamped with ``frame.timestamp`` (header
+    stamp and bag log time both = receive time). ``add_topic(topic, msgtype)`` +
+    ``write_message(topic, msg, t)`` add any other message of the Jazzy typestore
+    (``self.types['sensor_msgs/msg/Temperature']``); ``add_topic(..., msgdef=TEXT)`` registers
+    a type from its .msg text; ``write_raw`` takes bytes serialised elsewhere (rclpy).
+    ``topic=None``: no CAN frame topic (a bag of other messages only).
+    ``compress``: zstd chunk compression (MCAP only). A ``path`` ending in ``.mcap`` gives one
+    MCAP file: the bag folder is written beside it and its storage file moved into place on
+    ``close()``. Use as a context manager, or call ``close()``; ``discard()`` deletes it all.
     """
 
-    def __init__(self, path, storage='mcap', topic=DEFAULT_TOPIC, frame_id=DEFAULT_FRAME_ID):
-        from rosbags.rosbag2 import StoragePlugin, Writer
+    def __init__(self, path, storage='mcap', topic=DEFAULT_TOPIC, frame_id=DEFAULT_FRAME_ID,
+                 compress=False):
+        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
         plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
         if storage not in plugins:
             raise InputError(f'{path}: storage must be one of {", ".join(STORAGES)}, '
                              f'not {storage!r}')
         self.path = Path(path)
-        if self.path.exists():
-            raise InputError(f'{self.path}: exists already; a bag is never overwritten')
+        self.single_file = self.path.suffix == '.mcap'
+        if self.single_file and storage != 'mcap':
+            raise InputError(f'{self.path}: a .mcap file needs storage mcap, not {storage}')
+        self._bag_dir = (self.path.with_name(self.path.name + '.partial')
+                         if self.single_file else self.path)
+        for target in {self.path, self._bag_dir}:
+            if target.exists():
+                raise InputError(f'{target}: exists already; a bag is never overwritten')
         self.storage = storage
         self.topic = topic
         self.frame_id = frame_id
         self.typestore = typestore()
         self.types = self.typestore.types
-        self._writer = Writer(self.path, version=9, storage_plugin=plugins[storage])
-        self._writer.open()
+        self._writer = Writer(self._bag_dir, version=9, storage_plugin=plugins[storage])
+        if compress and storage == 'mcap':
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        try:
+            self._writer.open()
+        except OSError as err:
+            raise InputError(f'{self.path}: cannot create bag: {err.strerror}') from None
         self._connections = {}
-        self._frames = self.add_topic(topic, FRAME_TYPE)
+        self._frames = self.add_topic(topic, FRAME_TYPE) if topic is not None else None
         self.frames_written = 0
 
     def add_topic(self, topic, msgtype, msgdef=None):
@@ -350,19 +367,43 @@ class BagFrameWriter(FrameWriter):
                            encode_frame_cdr(frame, self.frame_id))
         self.frames_written += 1
 
-    def write_message(self, topic, msg, timestamp):
-        """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
+    def _connection_of(self, topic):
         conn = self._connections.get(topic)
         if conn is None:
             raise InputError(f"{self.path}: topic '{topic}' was not added (use add_topic)")
+        return conn
+
+    def write_message(self, topic, msg, timestamp):
+        """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
+        conn = self._connection_of(topic)
         self._writer.write(conn, int(round(timestamp * 1e9)),
                            self.typestore.serialize_cdr(msg, conn.msgtype))
 
+    def write_raw(self, topic, data, timestamp_ns):
+        """Record CDR bytes ``data`` on ``topic`` (added before) at ``timestamp_ns``."""
+        self._writer.write(self._connection_of(topic), timestamp_ns, data)
+
     def close(self):
-        """Finish the bag (writes metadata.yaml and the MCAP summary)."""
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        """Finish the bag (writes metadata.yaml and the MCAP summary; moves a single file)."""
+        if self._writer is None:
+            return
+        self._writer.close()
+        self._writer = None
+        if self.single_file:
+            shutil.move(str(self._bag_dir / f'{self._bag_dir.name}.mcap'), str(self.path))
+            shutil.rmtree(self._bag_dir)
+
+    def discard(self):
+        """Close and delete everything written (the run that made it failed)."""
+        try:
+            if self._writer is not None:
+                self._writer.close()
+        except Exception:  # noqa: BLE001 - the output is deleted anyway
+            pass
+        self._writer = None
+        shutil.rmtree(self._bag_dir, ignore_errors=True)
+        if self.single_file:
+            self.path.unlink(missing_ok=True)
 
 
 def write_bag(path, frames, storage='mcap', topic=DEFAULT_TOPIC):
