@@ -225,14 +225,18 @@ def check_complete_groups(names, groups, path):
                                   f"'{group}' must define all of it)", path)
 
 
+def check_same_lengths(specs, values, source_of):
+    """Refuse an array parameter whose length differs from its ``same_length_as`` partner."""
+    for spec in specs:
+        other = spec.same_length_as
+        if other and spec.name in values and other in values and \
+                len(values[spec.name]) != len(values[other]):
+            raise ConfigError(spec.name, f'has {len(values[spec.name])} items but {other} has '
+                              f'{len(values[other])}', source_of(spec.name))
+
+
 def _check_cross(sections, sources):
     """Array parameters that must have the same length as another (drum groups)."""
-    for (node, name), spec in SCHEMA.items():
-        if not spec.same_length_as:
-            continue
-        values = sections.get(node, {})
-        if name in values and spec.same_length_as in values:
-            a, b = values[name], values[spec.same_length_as]
-            if len(a) != len(b):
-                raise ConfigError(name, f'has {len(a)} items but {spec.same_length_as} has '
-                                  f'{len(b)}', sources.get((node, name)))
+    for node, values in sections.items():
+        specs = [spec for (n, _), spec in SCHEMA.items() if n == node]
+        check_same_lengths(specs, values, lambda name, node=node: sources.get((node, name)))

@@ -23,8 +23,8 @@ import sys
 from brake_monitor.config import config_from_params
 from brake_monitor.errors import ConfigError
 from brake_monitor.parameter_schema import specs_for_node
-from brake_monitor.parameters import check_complete_groups, check_value, COMPLETE_GROUPS, \
-    load_parameters
+from brake_monitor.parameters import check_complete_groups, check_same_lengths, check_value, \
+    COMPLETE_GROUPS, load_parameters
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
@@ -196,11 +196,7 @@ def declare_node_parameters(node, node_name=None, writable=(), argv=None):
             raise ConfigError(spec.name, 'not set (no default in config/ and none given)',
                               override_src)
         values[spec.name] = check_value(spec, _to_python(spec, value), source_of(spec.name))
-    for spec in specs:
-        other = spec.same_length_as
-        if other and len(values[spec.name]) != len(values[other]):
-            raise ConfigError(spec.name, f'has {len(values[spec.name])} items but {other} has '
-                              f'{len(values[other])}', source_of(spec.name))
+    check_same_lengths(specs, values, source_of)
     try:
         config = config_from_params(values)
     except ConfigError as err:
