@@ -43,11 +43,11 @@ import sys
 import tempfile
 import time
 
+from brake_monitor.frames import FrameArrays
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import J1939Encoder
-from brake_monitor.j1939.measurements import J1939Ingest
+from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.j1939.signals import make_id, STANDARD_PGNS
-from brake_monitor.sources.frame_cdr import FrameArrays
 
 MASK = 0x03FFFF00  # PGN bits of a 29-bit identifier (EDP, DP, PF, PS): priority and SA ignored
 

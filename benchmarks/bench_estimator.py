@@ -4,8 +4,8 @@
 Benchmark: the estimator and advisor cores on the bundled field-test bag.
 
 Decodes ``bags/steep_short`` once (J1939 ingest, not timed), then times
-:class:`~brake_monitor.estimator.Estimator` over all its measurements and
-:class:`~brake_monitor.advisor.Advisor` over every estimate, and prints microseconds per
+:class:`~brake_monitor.estimation.estimator.Estimator` over all its measurements and
+:class:`~brake_monitor.advice.advisor.Advisor` over every estimate, and prints microseconds per
 estimate and per advice and the real-time factor of the two cores together (an hour of
 driving is 36,000 estimates at the CCVS 10 Hz output step).
 
@@ -20,9 +20,9 @@ import time
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from brake_monitor.advisor import Advisor  # noqa: E402
-from brake_monitor.estimator import Estimator  # noqa: E402
-from brake_monitor.pipeline import ReplayPipeline  # noqa: E402
+from brake_monitor.advice.advisor import Advisor  # noqa: E402
+from brake_monitor.estimation.estimator import Estimator  # noqa: E402
+from brake_monitor.replay.pipeline import ReplayPipeline  # noqa: E402
 from brake_monitor.sources import open_frame_source  # noqa: E402
 
 

@@ -33,7 +33,7 @@ import tempfile
 import time
 
 from brake_monitor import cli
-from brake_monitor.pipeline import ReplayPipeline
+from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.sources.bag import BagFrameReader
 
 TARGET_X = 200.0

@@ -20,7 +20,7 @@ import shutil
 import tempfile
 import time
 
-from brake_monitor.config import load_config
+from brake_monitor.settings.model import load_config
 from brake_monitor.sim.profiles import get_profile
 from brake_monitor.sim.truck import simulate
 from brake_monitor.sim.writer import FieldLogger, LoggerSettings

@@ -26,7 +26,7 @@ import random
 import tempfile
 import time
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources.bag import BagFrameReader, write_bag
 from brake_monitor.sources.logfile import LogFrameReader, write_candump
 from brake_monitor.sources.replay import PacedReplay

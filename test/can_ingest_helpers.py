@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.encoder import J1939Encoder
 
@@ -133,7 +133,7 @@ class Recorder:
         from rclpy.qos import qos_profile_sensor_data, QoSProfile
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
-        from brake_monitor.nodes.conversions import topic_types
+        from brake_monitor.ros_messages.conversions import topic_types
         self.rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
@@ -275,7 +275,7 @@ def run_live(interface, channel, speedup=3.0, timeout_s=60.0):
 def check_live_run(run):
     """Assert what a live run must show (shared by the udp_multicast and vcan tests)."""
     import pytest
-    from brake_monitor.nodes.conversions import from_stamp
+    from brake_monitor.ros_messages.conversions import from_stamp
     from brake_monitor.nodes.diagnostics import status_values
     frames, sent, messages = run['frames'], run['sent'], run['messages']
     assert run['node_rc'] == 0, run['node_output']  # clean shutdown on SIGINT

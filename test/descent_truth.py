@@ -14,9 +14,10 @@ quantisation and GNSS outages.
 from dataclasses import dataclass, field
 import math
 
-from brake_monitor.engine_brake import engine_brake_force_n, engine_speed_rpm
-from brake_monitor.j1939.measurements import Measurement
-from brake_monitor.resistances import air_density, air_drag_force, grade_force, rolling_force
+from brake_monitor.measurement import Measurement
+from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_speed_rpm
+from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
+    rolling_force
 import numpy as np
 
 SIGMA_SB = 5.670374419e-8  # Stefan-Boltzmann (W/(m^2 K^4))
@@ -193,5 +194,5 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
 
 def default_config():
     """Return the package's default Config (Table 2 truck, config/*.yaml)."""
-    from brake_monitor.config import load_config
+    from brake_monitor.settings.model import load_config
     return load_config()

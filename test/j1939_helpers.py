@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Helpers of the test_j1939_* tests: python-can messages <-> CanFrame."""
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
 import can
 
 

@@ -5,13 +5,14 @@
 import dataclasses
 import math
 
-from brake_monitor.advisor import Advisor, AdvisorSettings, time_to_reach_s
-from brake_monitor.drum_model import drum_power_split_w, PaperDrumModel
-from brake_monitor.engine_brake import engine_brake_force_n, engine_speed_rpm
+from brake_monitor.advice.advisor import Advisor, AdvisorSettings, time_to_reach_s
 from brake_monitor.errors import ConfigError
-from brake_monitor.estimator import Estimate
-from brake_monitor.parameters import load_parameters
-from brake_monitor.resistances import air_density, air_drag_force, grade_force, rolling_force
+from brake_monitor.estimation.estimator import Estimate
+from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
+from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_speed_rpm
+from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
+    rolling_force
+from brake_monitor.settings.files import load_parameters
 from descent_truth import default_config
 import numpy as np
 import pytest

@@ -15,9 +15,9 @@ import signal
 import subprocess
 
 from brake_monitor.j1939.config import load_j1939_config
-from brake_monitor.j1939.measurements import J1939Ingest
-from brake_monitor.nodes import conversions as cv
+from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.nodes.diagnostics import status_values
+from brake_monitor.ros_messages import conversions as cv
 from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
                                 wheel_speed_kmh, write_bag, write_log)
 import pytest

@@ -6,9 +6,9 @@ import re
 import subprocess
 import sys
 
-from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameters import default_config_dir
+from brake_monitor.settings.files import default_config_dir
+from brake_monitor.settings.model import load_config
 import pytest
 import yaml
 
@@ -132,7 +132,7 @@ def test_cli_bad_params_one_line_exit_1(tmp_path):
 
 def test_every_parameter_has_type_description_and_numeric_range():
     """Design rule: every parameter declared with type, description and (numbers) a range."""
-    from brake_monitor.parameter_schema import SCHEMA
+    from brake_monitor.settings.schema import SCHEMA
     numeric = ('double', 'integer', 'double_array', 'integer_array')
     for (node, name), spec in SCHEMA.items():
         assert spec.description.strip(), name

@@ -4,8 +4,8 @@
 
 import math
 
-from brake_monitor.j1939.measurements import Measurement, measurement_names
-from brake_monitor.nodes import conversions as cv
+from brake_monitor.measurement import Measurement, measurement_names
+from brake_monitor.ros_messages import conversions as cv
 import pytest
 
 T = 1_700_000_123.456789

@@ -19,7 +19,8 @@ def _core_modules():
 
 def test_core_modules_never_load_rclpy():
     modules = list(_core_modules())
-    assert 'brake_monitor.pipeline' in modules and 'brake_monitor.drum_estimator' in modules
+    assert 'brake_monitor.replay.pipeline' in modules
+    assert 'brake_monitor.estimation.drums' in modules
     code = ('import importlib, sys\n'
             f'for name in {modules!r}:\n'
             '    importlib.import_module(name)\n'

@@ -8,8 +8,8 @@ import re
 import subprocess
 import sys
 
-from brake_monitor import critical_length as cl
-from brake_monitor.config import load_config
+from brake_monitor.analysis import critical_length as cl
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 
@@ -43,8 +43,8 @@ def test_distance_integral_against_closed_form():
 
 
 def test_net_force_is_eq16(config):
-    from brake_monitor.engine_brake import engine_brake_force_n
-    from brake_monitor.resistances import air_density
+    from brake_monitor.physics.engine_brake import engine_brake_force_n
+    from brake_monitor.physics.resistances import air_density
     truck = cl.Truck.from_config(config, 294.0)
     v, grade = 60.0 / 3.6, -0.05
     theta = math.atan(0.05)

@@ -5,10 +5,10 @@
 import dataclasses
 import math
 
-from brake_monitor.drum_estimator import DrumEstimator, DrumFilterParams, DrumInputs
-from brake_monitor.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameters import load_parameters
+from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
+from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
+from brake_monitor.settings.files import load_parameters
 from descent_truth import default_config
 import numpy as np
 import pytest

@@ -4,10 +4,11 @@
 
 import math
 
-from brake_monitor import drum_model as dm
-from brake_monitor.config import load_config
-from brake_monitor.engine_brake import engine_brake_force_n
-from brake_monitor.resistances import air_density, air_drag_force, grade_force, rolling_force
+from brake_monitor.physics import drum_model as dm
+from brake_monitor.physics.engine_brake import engine_brake_force_n
+from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
+    rolling_force
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 

@@ -2,11 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Energy bookkeeping of a simulated descent (paper Eq. 1, 13) closes to numerical precision."""
 
-from brake_monitor.config import load_config
-from brake_monitor.drum_model import service_brake_power_w
-from brake_monitor.energy import GradeProfile, potential_energy_j, simulate_descent
+from brake_monitor.analysis.energy import GradeProfile, potential_energy_j, simulate_descent
 from brake_monitor.errors import ConfigError
-from brake_monitor.gsrs import GsrsDrumModel
+from brake_monitor.physics.drum_model import service_brake_power_w
+from brake_monitor.physics.gsrs import GsrsDrumModel
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 

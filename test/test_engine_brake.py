@@ -4,8 +4,8 @@
 
 import math
 
-from brake_monitor import engine_brake as eb
-from brake_monitor.config import load_config
+from brake_monitor.physics import engine_brake as eb
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 

@@ -14,9 +14,9 @@ import math
 import random
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.estimator import Estimator, EstimatorSettings
-from brake_monitor.j1939.measurements import Measurement
-from brake_monitor.parameters import load_parameters
+from brake_monitor.estimation.estimator import Estimator, EstimatorSettings
+from brake_monitor.measurement import Measurement
+from brake_monitor.settings.files import load_parameters
 from descent_truth import default_config, Profile, simulate
 import numpy as np
 import pytest
@@ -229,7 +229,7 @@ def test_bad_settings_are_refused(name, value, problem):
 
 def test_estimates_are_frozen_records():
     """Estimate is an immutable dataclass (safe to share between replay sinks)."""
-    from brake_monitor.estimator import Estimate
+    from brake_monitor.estimation.estimator import Estimate
     assert dataclasses.is_dataclass(Estimate)
     assert Estimate.__dataclass_params__.frozen
     assert math.isinf(float('inf'))

@@ -4,7 +4,7 @@
 The estimator and advisor nodes as separate processes over DDS, against the offline cores.
 
 A test node publishes a descent's measurements on can_ingest's topics (the messages
-:class:`~brake_monitor.nodes.conversions.MessageBuilder` makes, default reliable QoS as a
+:class:`~brake_monitor.ros_messages.conversions.MessageBuilder` makes, default reliable QoS as a
 driver does, REP 2003); the ``estimator`` and ``advisor`` processes run exactly as
 ``ros2 run brake_monitor estimator`` would. Their estimates and advice must equal what the
 same cores compute offline from the same measurements.
@@ -18,10 +18,10 @@ import sys
 import threading
 import time
 
-from brake_monitor.advisor import Advisor
-from brake_monitor.estimator import Estimator
-from brake_monitor.nodes import conversions
-from brake_monitor.nodes import estimate_messages as em
+from brake_monitor.advice.advisor import Advisor
+from brake_monitor.estimation.estimator import Estimator
+from brake_monitor.ros_messages import conversions
+from brake_monitor.ros_messages import estimate_messages as em
 from descent_truth import default_config, Profile, simulate
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseWithCovarianceStamped

@@ -5,9 +5,9 @@
 import math
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.grade_estimator import (GradeEstimator, GradeFilterParams,
-                                           random_walk_process)
-from brake_monitor.parameters import load_parameters
+from brake_monitor.estimation.grade import (GradeEstimator, GradeFilterParams,
+                                            random_walk_process)
+from brake_monitor.settings.files import load_parameters
 import numpy as np
 import pytest
 

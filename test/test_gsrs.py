@@ -4,9 +4,9 @@
 
 import math
 
-from brake_monitor import gsrs
-from brake_monitor.config import load_config
-from brake_monitor.energy import compare_thermal_models, GradeProfile
+from brake_monitor.analysis.energy import compare_thermal_models, GradeProfile
+from brake_monitor.physics import gsrs
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 

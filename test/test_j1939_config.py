@@ -10,13 +10,14 @@ T1 = 750 ms) and the SI conversions of the measurement layer (docs/architecture.
 import math
 from pathlib import Path
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import ConfigError
+from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.config import J1939Config, load_j1939_config
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import encode, J1939Encoder
-from brake_monitor.j1939.measurements import J1939Ingest, measurement_names
+from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.j1939.signals import make_id
+from brake_monitor.measurement import measurement_names
 import pytest
 
 PROP_YAML = """

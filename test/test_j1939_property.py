@@ -9,13 +9,14 @@ reassembly survives loss, reordering and duplication.
 
 import math
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
+from brake_monitor.frames import FrameArrays
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import J1939Encoder
-from brake_monitor.j1939.measurements import J1939Ingest, measurement_names
+from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.j1939.signals import make_id, PgnDef, Signal, SignalTable, STANDARD_PGNS
-from brake_monitor.sources.frame_cdr import FrameArrays
+from brake_monitor.measurement import measurement_names
 from hypothesis import given, HealthCheck, settings, strategies as st
 
 # A configured proprietary group with the code families the standard table lacks.

@@ -10,7 +10,7 @@ import math
 import re
 
 from brake_monitor.j1939.decoder import J1939Decoder
-from brake_monitor.j1939.measurements import J1939Ingest
+from brake_monitor.j1939.ingest import J1939Ingest
 from j1939_helpers import read_log
 import pytest
 
@@ -128,7 +128,7 @@ def test_batch_equals_frame_by_frame(real, name):
 @pytest.mark.parametrize('name', RECORDINGS)
 def test_fast_ingest_paths_equal_frame_by_frame(real, name):
     """Fused feed and columnar feed_arrays (in chunks that cut BAM sessions) = decode + map."""
-    from brake_monitor.sources.frame_cdr import FrameArrays, iter_frame_arrays
+    from brake_monitor.frames import FrameArrays, iter_frame_arrays
     if name.endswith('.MF4'):
         pytest.importorskip('asammdf')
     frames = read_log(real / name)

@@ -10,14 +10,14 @@ the simulator's truth and drum thermocouples on their own topics.
 import math
 
 from bag_replay_helpers import simulate_bag, truncated_copy
-from brake_monitor.config import config_from_params
 from brake_monitor.errors import InputError
-from brake_monitor.estimator import Estimator
+from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.j1939.config import J1939Config
-from brake_monitor.j1939.measurements import J1939Ingest
-from brake_monitor.parameters import load_parameters
-from brake_monitor.pipeline import ReplayPipeline
-from brake_monitor.replay_output import read_reference
+from brake_monitor.j1939.ingest import J1939Ingest
+from brake_monitor.replay.outputs import read_reference
+from brake_monitor.replay.pipeline import ReplayPipeline
+from brake_monitor.settings.files import load_parameters
+from brake_monitor.settings.model import config_from_params
 from brake_monitor.sources.bag import BagFrameReader
 import pytest
 
@@ -45,7 +45,7 @@ class Collect:
 
 def _advisor_class():
     try:
-        from brake_monitor.advisor import Advisor
+        from brake_monitor.advice.advisor import Advisor
     except ImportError:
         return None
     return Advisor

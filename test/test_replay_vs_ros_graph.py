@@ -7,7 +7,7 @@ The graph is the three nodes as separate processes (their console scripts, what 
 runs) over DDS: ``can_ingest`` replays a simulated field-test bag
 (bag source, ``/clock`` from the frame times, a multiple of real time) and ``estimator`` and
 ``advisor`` run with ``use_sim_time``. An rclpy recorder in this process subscribes to every
-topic. The same bag goes through :class:`brake_monitor.pipeline.ReplayPipeline` offline. The
+topic. The same bag goes through :class:`brake_monitor.replay.pipeline.ReplayPipeline` offline. The
 two are matched by header stamp (timing tolerance: 1 us; stamps carry nanoseconds).
 
 QoS: the consumers subscribe with ``qos_profile_sensor_data`` (best effort, REP 2003); for a
@@ -26,12 +26,12 @@ import sys
 import time
 
 from bag_replay_helpers import ROOT, simulate_bag
-from brake_monitor.config import load_config
-from brake_monitor.nodes import conversions as cv
-from brake_monitor.nodes import estimate_messages as em
 from brake_monitor.nodes.estimator_node import thermocouple_names
-from brake_monitor.parameters import load_parameters
-from brake_monitor.pipeline import ReplayPipeline
+from brake_monitor.replay.pipeline import ReplayPipeline
+from brake_monitor.ros_messages import conversions as cv
+from brake_monitor.ros_messages import estimate_messages as em
+from brake_monitor.settings.files import load_parameters
+from brake_monitor.settings.model import load_config
 from brake_monitor.sources.bag import BagFrameReader
 import pytest
 
@@ -226,9 +226,9 @@ def _as_the_graph_sees_it(offline, config_params):
     measurement-time order (the node's reorder buffer), into a fresh Estimator; each Estimate
     through brake/estimate and back into a fresh Advisor (what the advisor node does).
     """
-    from brake_monitor.advisor import Advisor
-    from brake_monitor.config import config_from_params
-    from brake_monitor.estimator import Estimator
+    from brake_monitor.advice.advisor import Advisor
+    from brake_monitor.settings.model import config_from_params
+    from brake_monitor.estimation.estimator import Estimator
     builder = cv.MessageBuilder()
     by_frame = {}
     for m in offline.values:

@@ -4,9 +4,9 @@
 
 import math
 
-from brake_monitor import resistances as r
-from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
+from brake_monitor.physics import resistances as r
+from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 

@@ -2,11 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Node parameters: declared from the schema, defaults = the CLI's, same checks as the CLI."""
 
-from brake_monitor.config import load_config
 from brake_monitor.errors import ConfigError
 from brake_monitor.nodes.ros_params import declare_node_parameters, descriptor_for
-from brake_monitor.parameter_schema import SCHEMA, specs_for_node
-from brake_monitor.parameters import check_value, load_parameters
+from brake_monitor.settings.files import check_value, load_parameters
+from brake_monitor.settings.model import load_config
+from brake_monitor.settings.schema import SCHEMA, specs_for_node
 import pytest
 import rclpy
 from rclpy.node import Node

@@ -108,7 +108,7 @@ def test_cli_vehicle_yaml(tmp_path):
     out = tmp_path / 'bag'
     assert cli.main(['simulate', '--vehicle', str(vehicle), '--duration', '12', '--quiet',
                      '--ideal-sensors', '--out', str(out)]) == 0
-    from brake_monitor.j1939.measurements import J1939Ingest
+    from brake_monitor.j1939.ingest import J1939Ingest
     ingest = J1939Ingest()
     weights = [m.value for f in read_bag(out) for m in ingest.feed(f)
                if m.name == 'gross_combination_weight_kg']

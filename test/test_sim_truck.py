@@ -2,10 +2,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """The truth truck and its driver: speed holding, gears, drum temperatures, energy balance."""
 
-from brake_monitor.config import load_config
-from brake_monitor.engine_brake import engine_brake_torque_nm
 from brake_monitor.errors import InputError
-from brake_monitor.resistances import G
+from brake_monitor.physics.engine_brake import engine_brake_torque_nm
+from brake_monitor.physics.resistances import G
+from brake_monitor.settings.model import load_config
 from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.profiles import builtin_profile, BUILTIN_PROFILES, RoadProfile
 from brake_monitor.sim.truck import simulate, TruckSettings

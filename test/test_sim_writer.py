@@ -12,11 +12,11 @@ from collections import Counter, defaultdict
 import math
 from pathlib import Path
 
-from brake_monitor.config import load_config
 from brake_monitor.errors import InputError
 from brake_monitor.j1939.config import load_j1939_config
-from brake_monitor.j1939.measurements import J1939Ingest
+from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.j1939.signals import pgn_of
+from brake_monitor.settings.model import load_config
 from brake_monitor.sim.profiles import builtin_profile
 from brake_monitor.sim.truck import simulate
 from brake_monitor.sim.writer import FieldLogger, LoggerSettings

@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """ROS 2 bag source: real sqlite3 and MCAP bags written with rosbags, read back three ways."""
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources import open_frame_source
 from brake_monitor.sources.bag import BagFrameReader, BagFrameWriter, decode_frame_cdr
 from brake_monitor.sources.bag import encode_frame_cdr, FRAME_TYPE, typestore, write_bag

@@ -4,8 +4,8 @@
 
 import gzip
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources import open_frame_source
 from brake_monitor.sources.logfile import CandumpWriter, detect_format, LogFrameReader
 from brake_monitor.sources.logfile import parse_candump_line, write_candump

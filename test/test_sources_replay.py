@@ -5,8 +5,8 @@
 import threading
 import time
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import ConfigError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources.bag import BagFrameReader, write_bag
 from brake_monitor.sources.replay import PacedReplay
 import pytest

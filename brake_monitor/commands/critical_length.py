@@ -12,9 +12,9 @@ import csv
 from dataclasses import replace
 from pathlib import Path
 
-from brake_monitor import critical_length as cl
-from brake_monitor.config import load_config
+from brake_monitor.analysis import critical_length as cl
 from brake_monitor.errors import ConfigError, InputError
+from brake_monitor.settings.model import load_config
 import numpy as np
 
 HELP = ('Critical slope length on engine braking alone (paper Eq. 16-19): table, CSV, '

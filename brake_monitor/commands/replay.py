@@ -4,7 +4,7 @@
 ``brake-monitor replay BAG``: run a recording through the whole pipeline offline, fast.
 
 Frames -> J1939 ingest -> estimator -> advisor, the same core objects the nodes use
-(:mod:`brake_monitor.pipeline`), as fast as the machine allows. ``--csv`` writes one row per
+(:mod:`brake_monitor.replay.pipeline`), as fast as the machine allows. ``--csv`` writes one row per
 output step, ``--out`` an MCAP with the decoded signals, estimates and advice (the nodes'
 topics and messages), ``--plot`` a PNG against distance travelled. A progress bar (stderr)
 appears on long replays when stderr is a terminal; a summary is printed at the end.
@@ -76,9 +76,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     The shared implementation of ``replay`` and ``run``.
     """
     from brake_monitor.errors import InputError
-    from brake_monitor.pipeline import ReplayPipeline
-    from brake_monitor.replay_output import (CsvOutput, Outputs, plot_replay, read_reference,
-                                             Reference, StepRecorder)
+    from brake_monitor.replay.pipeline import ReplayPipeline
+    from brake_monitor.replay.outputs import (CsvOutput, Outputs, plot_replay, read_reference,
+                                              Reference, StepRecorder)
     from brake_monitor.sources import open_frame_source
     from brake_monitor.sources.bag import BagFrameReader
 
@@ -140,8 +140,8 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
 def _mcap_output(path, pipeline):
     """Return the MCAP sink writing what can_ingest, estimator and advisor would publish."""
-    from brake_monitor.nodes import estimate_messages as em
-    from brake_monitor.nodes.replay_mcap import McapOutput
+    from brake_monitor.ros_messages import estimate_messages as em
+    from brake_monitor.ros_messages.mcap_output import McapOutput
     pset = pipeline.parameters
     est = pset.for_node('estimator')
     adv = pset.for_node('advisor')

@@ -125,7 +125,7 @@ def _progress(label, quiet):
 
 def run(args):
     """Simulate, then write the bag or log; print a one-line summary."""
-    from brake_monitor.config import load_config
+    from brake_monitor.settings.model import load_config
     from brake_monitor.j1939.config import load_j1939_config
     from brake_monitor.sim.driver import Ambient
     from brake_monitor.sim.profiles import get_profile

@@ -15,10 +15,10 @@ and groups longer than 8 bytes.
 
 from typing import NamedTuple
 
+from brake_monitor.frames import FrameArrays
 from brake_monitor.j1939.plan import decode_generic, DecodedValue, ERR, INVALID, NA
 from brake_monitor.j1939.plan import TRUNCATED
 from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT
-from brake_monitor.sources.frame_cdr import FrameArrays
 import numpy as np
 
 __all__ = ['decode_arrays', 'decode_batch', 'DecodedBatch', 'FrameArrays', 'SignalColumn']

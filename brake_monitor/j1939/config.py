@@ -18,6 +18,7 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.j1939.signals import check_definition, PgnDef, Signal, SignalTable
 from brake_monitor.j1939.signals import STANDARD_PGNS
 from brake_monitor.j1939.transport import T1_S
+from brake_monitor.measurement import measurement_names
 
 NODE = 'can_ingest'
 _P = 'j1939.proprietary.'
@@ -58,7 +59,6 @@ class J1939Config:
         proprietary = ()
         if get('j1939.proprietary.enabled', False):
             proprietary = _proprietary(params, source)
-        from brake_monitor.j1939.measurements import measurement_names
         known = set(measurement_names()) | {s.name for d in proprietary for s in d.signals}
         preferred = {}
         for name, sa in zip(names, addresses):
@@ -132,6 +132,6 @@ def _proprietary(params, source):
 
 def load_j1939_config(files=()):
     """Load the package defaults plus ``files`` (ROS params YAML) into a J1939Config."""
-    from brake_monitor.parameters import load_parameters
+    from brake_monitor.settings.files import load_parameters
     params = load_parameters(files).for_node(NODE)
     return J1939Config.from_params(params, source=', '.join(str(f) for f in files) or None)

@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-J1939 decoder: :class:`~brake_monitor.can_frame.CanFrame` -> :class:`DecodedValue` per SPN.
+J1939 decoder: :class:`~brake_monitor.frames.CanFrame` -> :class:`DecodedValue` per SPN.
 
 Rules (J1939-21, J1939-71, ``../shared/j1939/signals.md``):
 
@@ -127,7 +127,7 @@ class J1939Decoder:
         Compile the fused decode + measure path used by :meth:`decode_measure`.
 
         ``targets``: signal name -> ``(measurement name, factor, state)`` of a
-        :class:`~brake_monitor.j1939.measurements.MeasurementMapper`, ``switch`` its source
+        :class:`~brake_monitor.j1939.ingest.MeasurementMapper`, ``switch`` its source
         switch rule, ``convert`` its ``convert`` (for values that take the general path).
         """
         self._measure = {key: compile_measure(g, targets, measurement, switch, convert)
@@ -207,7 +207,7 @@ class J1939Decoder:
     decode = _decoding('decode', 1, _transport_frame, """
         Return the valid values in ``frame`` (empty for skipped or unknown frames).
 
-        ``frame``: a :class:`~brake_monitor.can_frame.CanFrame`; the values are
+        ``frame``: a :class:`~brake_monitor.frames.CanFrame`; the values are
         :class:`DecodedValue` s in signal-table order.
         """)
     decode_measure = _decoding('decode_measure', 8, _transport_measure, """
@@ -252,7 +252,7 @@ class J1939Decoder:
         """
         Decode columnar frames at once; return a :class:`~.batch.DecodedBatch`.
 
-        ``arrays``: :class:`~brake_monitor.sources.frame_cdr.FrameArrays` (what
+        ``arrays``: :class:`~brake_monitor.frames.FrameArrays` (what
         ``BagFrameReader.read_arrays`` yields). The fastest path: no CanFrame objects. Same
         rules and counters as :meth:`decode`; consecutive chunks continue one stream.
         """

@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-J1939 encoder: values -> :class:`~brake_monitor.can_frame.CanFrame` s, from the same signal table.
+J1939 encoder: values -> :class:`~brake_monitor.frames.CanFrame` s, from the same signal table.
 
 For tests and the simulator (the monitor itself never transmits). A value is written as
 ``round((value - offset) / scale)``; ``None`` writes the not-available code (all ones,
@@ -12,7 +12,7 @@ packets (J1939-21), ``packet_interval_s`` apart (J1939-21 asks 50..200 ms).
 
 import math
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT
 from brake_monitor.j1939.signals import SignalTable
 from brake_monitor.j1939.transport import BAM

@@ -288,7 +288,7 @@ def compile_measure(group, targets, measurement, switch, convert):
 
     Decoding, checks and counters exactly as ``group.fast``; then, per signal with a target
     ``(measurement name, factor, state)`` in ``targets`` (by signal name), the source selection
-    of :class:`~brake_monitor.j1939.measurements.MeasurementMapper` (``switch`` is its
+    of :class:`~brake_monitor.j1939.ingest.MeasurementMapper` (``switch`` is its
     ``_switch``) and ``measurement(ts, name, value * factor, sa)``, without DecodedValues in
     between. Short payloads: ``convert(group.fast(...))``.
     """

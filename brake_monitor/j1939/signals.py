@@ -171,6 +171,14 @@ STANDARD_PGNS = (
         _s(1717, 'actual_maximum_available_retarder_percent_torque', 56, 8, 1, -125, -125,
            125, '%', 'A'),
     )),
+    # EEC3: engine friction as the engine reports it (signals.md "Engine braking as the bus
+    # reports it"); 250 ms, some engines 20 ms.
+    PgnDef(65247, 'EEC3', 'Electronic Engine Controller 3', 6, 0.25, 8, (
+        _s(514, 'nominal_friction_percent_torque', 0, 8, 1, -125, -125, 125, '%', 'A'),
+        _s(515, 'engines_desired_operating_speed', 8, 16, 0.125, 0, 0, 8031.875, 'rpm', 'B'),
+        _s(2978, 'estimated_engine_parasitic_losses_percent_torque', 32, 8, 1, -125, -125, 125,
+           '%', 'A'),
+    )),
     PgnDef(65249, 'RC', 'Retarder Configuration', 6, 5.0, 19, (
         _s(556, 'retarder_reference_torque', 128, 16, 1, 0, 0, 64255, 'N.m', 'B'),
     )),

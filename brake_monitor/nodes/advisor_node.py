@@ -5,21 +5,21 @@
 
 Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscribes to the
 estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds the exact
-:class:`~brake_monitor.estimator.Estimate` and feeds the same
-:class:`~brake_monitor.advisor.Advisor` offline replay uses; publishes
+:class:`~brake_monitor.estimation.estimator.Estimate` and feeds the same
+:class:`~brake_monitor.advice.advisor.Advisor` offline replay uses; publishes
 ``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance`` and
-``advice/recommended_gear`` (:mod:`brake_monitor.nodes.estimate_messages`) stamped with the
+``advice/recommended_gear`` (:mod:`brake_monitor.ros_messages.estimate_messages`) stamped with the
 estimate's time. ``/diagnostics`` carries the brake state for the driver's display: WARN when
 a drum group is predicted above the fade temperature within the horizon, ERROR above it now.
 """
 
 import math
 
-from brake_monitor.advisor import Advisor
+from brake_monitor.advice.advisor import Advisor
 from brake_monitor.nodes import diagnostics as diag
-from brake_monitor.nodes import estimate_messages
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.ros_messages import estimate_messages
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
@@ -29,7 +29,7 @@ NODE_NAME = 'advisor'
 
 
 class AdvisorNode(Node):
-    """Estimates in, advice out, through :class:`~brake_monitor.advisor.Advisor`."""
+    """Estimates in, advice out, through :class:`~brake_monitor.advice.advisor.Advisor`."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)

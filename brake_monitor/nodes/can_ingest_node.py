@@ -3,9 +3,9 @@
 """
 Node ``can_ingest``: J1939 frames (live bus, bag or log) -> SI vehicle topics.
 
-A thin node around :class:`~brake_monitor.j1939.measurements.J1939Ingest` (decoding, source
+A thin node around :class:`~brake_monitor.j1939.ingest.J1939Ingest` (decoding, source
 selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thread reads
-frames, decodes them and publishes the messages of :mod:`brake_monitor.nodes.conversions`,
+frames, decodes them and publishes the messages of :mod:`brake_monitor.ros_messages.conversions`,
 each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
 frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
 age of the last frame) and every signal (stale or not), on the node's clock. It never transmits
@@ -18,11 +18,12 @@ import time
 
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.j1939.config import J1939Config
-from brake_monitor.j1939.measurements import (DRUM_TEMPERATURE_PREFIX, J1939Ingest,
-                                              SPN_MEASUREMENTS)
-from brake_monitor.nodes import conversions, diagnostics
+from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
+from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.ros_messages import conversions
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node

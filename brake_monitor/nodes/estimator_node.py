@@ -4,11 +4,11 @@
 ``estimator`` node: road grade and drum temperatures from can_ingest's measurements.
 
 Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscriptions to
-can_ingest's topics (:data:`brake_monitor.nodes.conversions.TOPICS`, drum thermocouples on
+can_ingest's topics (:data:`brake_monitor.ros_messages.conversions.TOPICS`, drum thermocouples on
 ``vehicle/drum_temperature/<group>`` and ``<group>_<k>``) with ``qos_profile_sensor_data``
 (REP 2003, depth and reliability overridable through ``qos_overrides``); the messages become
-:class:`~brake_monitor.j1939.measurements.Measurement` s again and go, in measurement-time
-order, to the same :class:`~brake_monitor.estimator.Estimator` offline replay uses.
+:class:`~brake_monitor.j1939.ingest.Measurement` s again and go, in measurement-time
+order, to the same :class:`~brake_monitor.estimation.estimator.Estimator` offline replay uses.
 
 Time order across topics: DDS keeps each topic in order, not the topics among themselves.
 Measurements wait in a buffer and go to the core sorted by time once they are
@@ -18,9 +18,9 @@ release point never passes the last stamp of such a topic (a watermark). So a re
 than real time, where the executor serves a backlog topic by topic, still feeds the core in
 the offline order. A topic silent for :data:`SILENT_WALL_S` of wall time stops holding the
 others back; when nothing arrives for :data:`IDLE_FLUSH_S` (a replay ended) the buffer is
-drained and the pending step finished. Outputs (:mod:`brake_monitor.nodes.estimate_messages`) are
-stamped with the time of the speed measurement they came from; diagnostics use the node's
-clock (``use_sim_time`` honoured).
+drained and the pending step finished. Outputs
+(:mod:`brake_monitor.ros_messages.estimate_messages`) are stamped with the time of the speed
+measurement they came from; diagnostics use the node's clock (``use_sim_time`` honoured).
 """
 
 import heapq
@@ -28,11 +28,11 @@ import itertools
 import math
 import time
 
-from brake_monitor.estimator import Estimator
-from brake_monitor.nodes import conversions, estimate_messages
+from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.ros_messages import conversions, estimate_messages
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
@@ -66,7 +66,7 @@ def thermocouple_names(drums):
 
 
 class EstimatorNode(Node):
-    """Measurements in, estimates out, through :class:`~brake_monitor.estimator.Estimator`."""
+    """Measurements in, estimates out, through the core :class:`~.estimator.Estimator`."""
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)

@@ -6,10 +6,10 @@ Declare a node's parameters from the schema and check them exactly as the CLI do
 Every parameter of ``parameter_schema.specs_for_node(node)`` is declared with its type and a
 ``ParameterDescriptor`` (description, range, constraints, read-only: the nodes read their
 parameters once at start-up). Defaults are the package's ``config/*.yaml``
-(:mod:`brake_monitor.parameters`), so a node started without ``--params-file`` has the values
+(:mod:`brake_monitor.settings.files`), so a node started without ``--params-file`` has the values
 the command-line tools have. Values are then read back into a flat dict and run through the
-CLI's checks (:func:`brake_monitor.parameters.check_value`, array lengths, ``same_length_as``,
-complete vehicle/drum groups per file, :func:`brake_monitor.config.config_from_params`).
+CLI's checks (:func:`brake_monitor.settings.files.check_value`, array lengths, ``same_length_as``,
+complete vehicle/drum groups per file, :func:`brake_monitor.settings.model.config_from_params`).
 Any problem raises :class:`~brake_monitor.errors.ConfigError` naming the parameter and the file;
 :func:`brake_monitor.nodes.node_main.run_node` logs it as one fatal line and exits 1.
 """
@@ -20,11 +20,11 @@ import fnmatch
 import math
 import sys
 
-from brake_monitor.config import config_from_params
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameter_schema import specs_for_node
-from brake_monitor.parameters import check_complete_groups, check_same_lengths, check_value, \
+from brake_monitor.settings.files import check_complete_groups, check_same_lengths, check_value, \
     COMPLETE_GROUPS, load_parameters
+from brake_monitor.settings.model import config_from_params
+from brake_monitor.settings.schema import specs_for_node
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
@@ -49,7 +49,7 @@ class NodeParameters:
     """A node's checked parameters: ``values`` (flat ``{name: value}``) and ``config``."""
 
     values: dict
-    config: object  # brake_monitor.config.Config
+    config: object  # brake_monitor.settings.model.Config
 
     def __getitem__(self, name):
         """Return the value of parameter ``name``."""

@@ -5,9 +5,9 @@ The truth truck: longitudinal dynamics on a road profile and a per-drum thermal 
 
 Dynamics (Eq. 2 with inertia): ``delta m dv/dt = -m g sin(theta) - F_f - F_w - F_eb - F_ret
 - F_mb + F_drive`` with grade force and rolling resistance (Eq. 3-4) and air drag (Eq. 5) from
-:mod:`brake_monitor.resistances`, engine braking torque from Table 6 turned into a wheel force
-by Eq. 14 (:mod:`brake_monitor.engine_brake`), an optional driveline retarder, and service
-brakes driven by brake pressure through a chamber lag.
+:mod:`brake_monitor.physics.resistances`, engine braking torque from Table 6 turned into a
+wheel force by Eq. 14 (:mod:`brake_monitor.physics.engine_brake`), an optional driveline
+retarder, and service brakes driven by brake pressure through a chamber lag.
 
 The thermal truth is deliberately *not* the estimator's model (Eq. 7-11): every drum has its
 own mass, area, emissivity, airflow exposure, heat partition and a +-10 % brake-factor spread
@@ -23,9 +23,9 @@ import bisect
 from dataclasses import asdict, dataclass, field
 import math
 
-from brake_monitor import engine_brake as eb
-from brake_monitor import resistances as res
 from brake_monitor.errors import InputError
+from brake_monitor.physics import engine_brake as eb
+from brake_monitor.physics import resistances as res
 from brake_monitor.sim.driver import Ambient, Driver, DriverSettings
 import numpy as np
 

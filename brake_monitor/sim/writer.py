@@ -27,7 +27,7 @@ Optional background traffic (``extra_rate_fps``) adds the other ECUs' PGNs of a 
 from dataclasses import asdict, dataclass, replace
 import math
 
-from brake_monitor.can_frame import CanFrame
+from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
 from brake_monitor.j1939.signals import make_id
 import numpy as np

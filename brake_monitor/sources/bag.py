@@ -15,12 +15,12 @@ with numpy a storage page or MCAP chunk at a time, for ``J1939Decoder.decode_arr
 from pathlib import Path
 import shutil
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
 from brake_monitor.sources import bag_storage
 from brake_monitor.sources.base import FrameWriter, one_line
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
-from brake_monitor.sources.frame_cdr import encode_frame_cdr, FrameArrays, iter_frame_arrays
+from brake_monitor.sources.frame_cdr import encode_frame_cdr
 
 __all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
            'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag', 'typestore',

@@ -23,9 +23,9 @@ from pathlib import Path
 import sqlite3
 import struct
 
-from brake_monitor.can_frame import CanFrame
-from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, FrameArrays
-from brake_monitor.sources.frame_cdr import layout, LE_U32, new_frame
+from brake_monitor.frames import CanFrame, FrameArrays, new_frame
+from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, layout
+from brake_monitor.sources.frame_cdr import LE_U32
 import numpy as np
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'

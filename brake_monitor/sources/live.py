@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import threading
 import time
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import BrakeMonitorError, ConfigError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources.base import one_line
 
 # linux/can/error.h

@@ -32,8 +32,8 @@ import io
 from pathlib import Path
 import re
 
-from brake_monitor.can_frame import CanFrame
 from brake_monitor.errors import InputError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources.base import FrameWriter, one_line
 
 CAN_ERR_FLAG = 0x20000000

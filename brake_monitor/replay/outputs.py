@@ -3,14 +3,14 @@
 """
 Outputs of an offline replay: CSV table, MCAP bag, PNG plot; reference signals of a bag.
 
-All three are sinks of :meth:`brake_monitor.pipeline.ReplayPipeline.run` (``measurements(list)``
-and ``step(step)``); :class:`Outputs` fans out to the ones requested.
+All three are sinks of :meth:`brake_monitor.replay.pipeline.ReplayPipeline.run`
+(``measurements(list)`` and ``step(step)``); :class:`Outputs` fans out to the ones requested.
 
 - :class:`CsvOutput`: one row per output step (estimate + advice), SI units in the column
   names (``time_s, distance_m, speed_mps, grade, grade_std, drum_<group>_c,
   drum_<group>_std_c, ..., safe_distance_m, recommended_gear``), then the bag's reference
   signals at the step time (``truth_*`` from the simulator, ``thermocouple_<drum>_c``).
-- MCAP: :class:`brake_monitor.nodes.replay_mcap.McapOutput`, kept beside the nodes because
+- MCAP: :class:`brake_monitor.ros_messages.mcap_output.McapOutput`, kept beside the nodes because
   it builds and serialises their rclpy messages; this module never imports rclpy.
 - :func:`plot_replay`: speed, grade, drum temperatures (estimate +- 2 sigma against truth or
   thermocouples), safe distance and recommended gear against distance travelled (Agg, PNG).

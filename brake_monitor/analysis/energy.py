@@ -19,11 +19,11 @@ closes to rounding error; :meth:`EnergyLedger.relative_error` reports it.
 from dataclasses import dataclass, field
 import math
 
-from brake_monitor.drum_model import drum_power_split_w, PaperDrumModel
-from brake_monitor.engine_brake import engine_brake_force_n
 from brake_monitor.errors import ConfigError
-from brake_monitor.resistances import air_density as density, air_drag_force, check_grade, G, \
-    grade_force, rolling_force
+from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
+from brake_monitor.physics.engine_brake import engine_brake_force_n
+from brake_monitor.physics.resistances import air_density as density, air_drag_force, \
+    check_grade, G, grade_force, rolling_force
 import numpy as np
 
 
@@ -288,8 +288,8 @@ def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None
     The dict also holds GSRS's own closed-form check of the whole truck (its own drag and
     63.3 hp engine braking) at the held speed: ``gsrs_native``.
     """
-    from brake_monitor.gsrs import c_to_f, check_descent, f_to_c, GsrsDrumModel, LB_PER_KG, \
-        MPH_PER_MPS, segments_to_us
+    from brake_monitor.physics.gsrs import c_to_f, check_descent, f_to_c, GsrsDrumModel, \
+        LB_PER_KG, MPH_PER_MPS, segments_to_us
     if not isinstance(profile, GradeProfile):
         profile = GradeProfile.constant(10000.0, profile)
     paper = simulate_descent(config, profile, speed_mps, gear, dt_s=dt_s,

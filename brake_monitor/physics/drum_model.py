@@ -28,7 +28,7 @@ calibration parameters (``thermal.*``).
 """
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.resistances import air_drag_force, grade_force, rolling_force
+from brake_monitor.physics.resistances import air_drag_force, grade_force, rolling_force
 import numpy as np
 
 
@@ -52,7 +52,8 @@ def _as_groups(group, default):
             np.array([g.outer_area_m2 for g in groups]))
 
 
-def _out(x):
+def scalar_or_array(x):
+    """Return ``x`` as a float when it is 0-d, else as a float array (vectorised results)."""
     x = np.asarray(x, dtype=float)
     return float(x) if x.ndim == 0 else x
 
@@ -83,19 +84,19 @@ class DrumThermalModel:
     def temperature_rate(self, temp_c, brake_power_w, speed_mps, ambient_c, group=None):
         """Return dT/dt (K/s) of each drum."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
-        return _out(a * (t_ss - np.asarray(temp_c, dtype=float)))
+        return scalar_or_array(a * (t_ss - np.asarray(temp_c, dtype=float)))
 
     def step(self, temp_c, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
         """Return the temperature after ``dt_s`` with constant inputs (exact, Eq. 11 form)."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
         decay = np.exp(-a * np.asarray(dt_s, dtype=float))
-        return _out(t_ss + (np.asarray(temp_c, dtype=float) - t_ss) * decay)
+        return scalar_or_array(t_ss + (np.asarray(temp_c, dtype=float) - t_ss) * decay)
 
     def transition(self, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
         """Return ``(F, u)`` with T1 = F T0 + u for a step (F = exp(-a dt), u = (1 - F) T_ss)."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
         f = np.exp(-a * np.asarray(dt_s, dtype=float))
-        return _out(f), _out((1.0 - f) * t_ss)
+        return scalar_or_array(f), scalar_or_array((1.0 - f) * t_ss)
 
 
 class PaperDrumModel(DrumThermalModel):
@@ -117,8 +118,8 @@ class PaperDrumModel(DrumThermalModel):
         """Return h (W/(m^2 K)) of Eq. 10, h = h0 + h1 V exp(-decay V), V in km/h."""
         t = self.thermal
         v = np.abs(np.asarray(speed_mps, dtype=float)) * 3.6
-        return _out(t.convection_h0_w_per_m2k
-                    + t.convection_h1_per_kmh * v * np.exp(-t.convection_decay_per_kmh * v))
+        h1 = t.convection_h1_per_kmh * v * np.exp(-t.convection_decay_per_kmh * v)
+        return scalar_or_array(t.convection_h0_w_per_m2k + h1)
 
     def conductance_w_per_k(self, speed_mps, group=None):
         """Return h A of one drum (W/K)."""
@@ -128,7 +129,7 @@ class PaperDrumModel(DrumThermalModel):
     def heat_capacity_j_per_k(self, group=None):
         """Return m_d c_d of one drum (J/K, Eq. 8)."""
         mass, c, _ = _as_groups(group, self.drums)
-        return _out(np.asarray(mass) * c)
+        return scalar_or_array(np.asarray(mass) * c)
 
     def rate_coefficients(self, brake_power_w, speed_mps, ambient_c, group=None):
         """Return ``(a, T_ss)``: a = h A / (m c), T_ss = T_inf + eta P / (h A) (Eq. 11)."""
@@ -137,11 +138,11 @@ class PaperDrumModel(DrumThermalModel):
         a = ha / (np.asarray(mass) * c)
         t_ss = (np.asarray(ambient_c, dtype=float)
                 + self.heat_fraction * np.asarray(brake_power_w, dtype=float) / ha)
-        return _out(a), _out(t_ss)
+        return scalar_or_array(a), scalar_or_array(t_ss)
 
     def power_gain_k_per_w(self, speed_mps, group=None):
         """Return dT_ss/dP = eta / (h A) (K/W)."""
-        return _out(self.heat_fraction / self.conductance_w_per_k(speed_mps, group))
+        return scalar_or_array(self.heat_fraction / self.conductance_w_per_k(speed_mps, group))
 
     def convected_heat_j(self, temp_c, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
         """
@@ -155,7 +156,7 @@ class PaperDrumModel(DrumThermalModel):
         dt = np.asarray(dt_s, dtype=float)
         t0 = np.asarray(temp_c, dtype=float)
         amb = np.asarray(ambient_c, dtype=float)
-        return _out(ha * ((t_ss - amb) * dt - (t0 - t_ss) * np.expm1(-a * dt) / a))
+        return scalar_or_array(ha * ((t_ss - amb) * dt - (t0 - t_ss) * np.expm1(-a * dt) / a))
 
 
 def service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade, engine_brake_force_n,
@@ -168,7 +169,7 @@ def service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade, engine_br
     Rotating inertia is neglected, as in the paper.
     """
     if air_density is None:
-        from brake_monitor.resistances import air_density as density
+        from brake_monitor.physics.resistances import air_density as density
         air_density = density(road=road)
     m = vehicle.mass_kg if mass_kg is None else mass_kg
     force = (-grade_force(m, grade, road) - rolling_force(m, speed_mps, grade, road)
@@ -176,7 +177,7 @@ def service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade, engine_br
              - np.asarray(engine_brake_force_n, dtype=float)
              - np.asarray(retarder_force_n, dtype=float)
              - m * np.asarray(accel_mps2, dtype=float))
-    return _out(np.maximum(force, 0.0))
+    return scalar_or_array(np.maximum(force, 0.0))
 
 
 def service_brake_power_w(vehicle, road, speed_mps, accel_mps2, grade, engine_brake_force_n,
@@ -184,7 +185,7 @@ def service_brake_power_w(vehicle, road, speed_mps, accel_mps2, grade, engine_br
     """Return the friction power all service brakes turn into heat (W, >= 0): F_mb * V."""
     force = service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade,
                                   engine_brake_force_n, retarder_force_n, air_density, mass_kg)
-    return _out(force * np.abs(np.asarray(speed_mps, dtype=float)))
+    return scalar_or_array(force * np.abs(np.asarray(speed_mps, dtype=float)))
 
 
 def drum_power_split_w(total_power_w, drums):
@@ -207,8 +208,8 @@ def critical_grade(vehicle, road, speed_mps, gear, air_density=None, engine_brak
     F_eb for the descent angle phi: phi = atan(f) + asin(q / sqrt(1 + f^2)),
     q = (F_w + F_eb) / (m g). Vectorised over ``speed_mps``; NaN where no grade balances.
     """
-    from brake_monitor.engine_brake import engine_brake_force_n
-    from brake_monitor.resistances import G, air_density as density, \
+    from brake_monitor.physics.engine_brake import engine_brake_force_n
+    from brake_monitor.physics.resistances import G, air_density as density, \
         rolling_resistance_coefficient
     if air_density is None:
         air_density = density(road=road)
@@ -219,4 +220,4 @@ def critical_grade(vehicle, road, speed_mps, gear, air_density=None, engine_brak
     ratio = q / np.sqrt(1.0 + f * f)
     with np.errstate(invalid='ignore'):
         phi = np.arctan(f) + np.arcsin(np.where(ratio <= 1.0, ratio, np.nan))
-    return _out(-np.tan(phi))
+    return scalar_or_array(-np.tan(phi))

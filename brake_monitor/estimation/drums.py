@@ -3,7 +3,7 @@
 """
 Drum temperature of each drum group: the calibrated thermal model inside a Kalman filter.
 
-Process model: the paper's drum model (Eq. 7-11, :class:`~brake_monitor.drum_model.
+Process model: the paper's drum model (Eq. 7-11, :class:`~brake_monitor.physics.drum_model.
 PaperDrumModel`, or GSRS behind the same interface), exact over a step with the inputs held::
 
     m_d c_d dT/dt = eta P - h A (1 + eps) (T - T_inf)
@@ -11,7 +11,7 @@ PaperDrumModel`, or GSRS behind the same interface), exact over a step with the 
 
 with ``a = h A / (m_d c_d)`` and ``g = eta / (h A)`` from the model. The friction power at one
 drum of group j is ``P_j = beta_j / n_j (F_sb + dF) v (1 + b_j)`` (Eq. 11's beta): F_sb is the
-service-brake force of the energy balance (Eq. 2, 6, 13, :func:`~brake_monitor.drum_model.
+service-brake force of the energy balance (Eq. 2, 6, 13, :func:`~brake_monitor.physics.drum_model.
 service_brake_force_n`) from speed, acceleration, grade, engine braking (Eq. 14, Table 6) and
 retarder.
 
@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import math
 import re
 
-from brake_monitor.drum_model import PaperDrumModel
 from brake_monitor.errors import ConfigError
+from brake_monitor.physics.thermal_model import make_thermal_model
 from filterpy.kalman import KalmanFilter
 import numpy as np
 
@@ -120,16 +120,6 @@ class DrumInputs:
     coupled: bool = False
     force_std_n: float = 0.0
     white_force_psd_n2s: float = 0.0
-
-
-def make_thermal_model(name, config):
-    """Return the DrumThermalModel called ``name`` ('paper' or 'gsrs') for ``config``."""
-    if name == 'paper':
-        return PaperDrumModel(config)
-    if name == 'gsrs':
-        from brake_monitor.gsrs import GsrsDrumModel
-        return GsrsDrumModel(config)
-    raise ConfigError('drum.thermal_model', f'{name!r} is not one of paper, gsrs')
 
 
 class DrumEstimator:

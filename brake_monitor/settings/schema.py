@@ -5,7 +5,7 @@ Every parameter of brake_monitor: name, type, description, range.
 
 One schema serves both consumers: the nodes declare each parameter from it (type and
 ``ParameterDescriptor`` with its range), and the command-line tools check YAML files against it
-(:mod:`brake_monitor.parameters`). Default values are not here: they live in ``config/*.yaml``.
+(:mod:`brake_monitor.settings.files`). Default values are not here: they live in ``config/*.yaml``.
 
 Keys are ``(node, name)``; ``node`` is :data:`SHARED` for parameters every node reads from the
 ``/**`` section (vehicle, drums, road, calibration), else the node's name.

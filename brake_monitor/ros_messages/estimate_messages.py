@@ -33,8 +33,8 @@ consumers subscribe with ``qos_profile_sensor_data``):
 import dataclasses
 import math
 
-from brake_monitor.estimator import Estimate
-from brake_monitor.nodes.conversions import from_stamp, to_stamp
+from brake_monitor.estimation.estimator import Estimate
+from brake_monitor.ros_messages.conversions import from_stamp, to_stamp
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from sensor_msgs.msg import JointState, Range, Temperature
 from std_msgs.msg import UInt8

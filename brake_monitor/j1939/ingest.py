@@ -3,7 +3,7 @@
 """
 Decoded J1939 values -> named SI :class:`Measurement` s, one source address per measurement.
 
-The names are the contract of ``docs/architecture.md`` ("Measurements"). Units: km/h -> m/s,
+The names are those of :mod:`brake_monitor.measurement`. Units: km/h -> m/s,
 rpm -> rad/s, % -> fraction, kPa -> Pa, deg -> rad for pitch and bearing; latitude and
 longitude stay in degrees, temperatures in deg C; states are 0.0 / 1.0, gears whole numbers.
 
@@ -21,10 +21,10 @@ or for a whole bag ``ingest.feed_arrays(chunk) -> MeasurementBatch`` per chunk o
 
 import gc
 import math
-from typing import NamedTuple
 
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.decoder import J1939Decoder
+from brake_monitor.measurement import Measurement, MEASUREMENT_NAMES
 import numpy as np
 
 _KMH = 1 / 3.6
@@ -63,21 +63,7 @@ SPN_MEASUREMENTS = {
     917: ('total_distance_m', 1.0),
     242: ('tire_temperature_c', 1.0),
 }
-DRUM_TEMPERATURE_PREFIX = 'drum_temperature_c.'
-
-
-def measurement_names():
-    """Return the standard measurement names (proprietary ones come from configuration)."""
-    return [name for name, _ in SPN_MEASUREMENTS.values()]
-
-
-class Measurement(NamedTuple):
-    """One SI measurement from one source address, stamped with its frame's receive time."""
-
-    timestamp: float
-    name: str
-    value: float
-    source_address: int
+assert [n for n, _ in SPN_MEASUREMENTS.values()] == list(MEASUREMENT_NAMES)
 
 
 class MeasurementMapper:
@@ -364,7 +350,7 @@ class J1939Ingest:
         """
         Return the :class:`MeasurementBatch` of columnar frames (the bag-replay hot path).
 
-        ``arrays``: :class:`~brake_monitor.sources.frame_cdr.FrameArrays`, e.g. a chunk of
+        ``arrays``: :class:`~brake_monitor.frames.FrameArrays`, e.g. a chunk of
         ``BagFrameReader.read_arrays()``. The same Measurements in the same order, and the
         same counters, as ``feed`` frame by frame; chunks continue one stream, and the two
         paths can be mixed.

@@ -15,8 +15,8 @@ sequence. Semantics (deterministic whatever the order of measurements sharing a 
   Estimate is stamped t, the measurement time.
 - Distance travelled integrates the speed held from the previous step (zero-order hold), so
   the distance at any instant is known and the grade filter can place each altitude fix.
-- Altitude and pitch update the grade filter (:mod:`brake_monitor.grade_estimator`) at their
-  own time; thermocouples update the drum filter (:mod:`brake_monitor.drum_estimator`) at
+- Altitude and pitch update the grade filter (:mod:`brake_monitor.estimation.grade`) at their
+  own time; thermocouples update the drum filter (:mod:`brake_monitor.estimation.drums`) at
   theirs. An altitude equal to the previous one is not a new fix (VDS repeats the last GNSS
   altitude between updates).
 - Measurements older than the last one processed are counted (``late``) and ignored: feed in
@@ -32,57 +32,19 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
-from brake_monitor.drum_estimator import DrumEstimator, DrumFilterParams, DrumInputs
-from brake_monitor.engine_brake import (engine_brake_torque_nm, engine_speed_rpm, table6_rows,
-                                        torque_to_wheel_force_n)
 from brake_monitor.errors import ConfigError
-from brake_monitor.grade_estimator import GradeEstimator, GradeFilterParams
-from brake_monitor.j1939.measurements import DRUM_TEMPERATURE_PREFIX
-from brake_monitor.resistances import air_density, air_drag_force, G, grade_force, \
+from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
+from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
+from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
+    torque_to_wheel_force_n
+from brake_monitor.physics.resistances import air_density, air_drag_force, G, grade_force, \
     rolling_force
-import numpy as np
 
 NODE = 'estimator'
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 _BRAKE_SIGNALS = ('brake_switch', 'ebs_brake_switch', 'foundation_brake_in_use')
 _SPEED_CHOICES = ('wheel_speed_mps', 'nav_speed_mps', 'tacho_speed_mps')
-
-
-class EngineBrakeCurve:
-    """
-    Table 6 engine braking torque of the configured engine, fast enough for 10 Hz.
-
-    :func:`~brake_monitor.engine_brake.engine_brake_torque_nm` interpolates linearly between
-    the rows of Table 6 and holds the edge rows; it is evaluated once at the rows, and the same
-    piecewise-linear curve is interpolated per call, with Eq. 14 and 15 as per-gear factors
-    (the estimator at 10 Hz and the advisor's gear search call it often).
-    """
-
-    def __init__(self, config):
-        self.vehicle = config.vehicle
-        cal = getattr(config, 'engine_brake', None)
-        rpm = table6_rows(getattr(cal, 'table6_2200_row', 'extrapolated'))[0]
-        at_rows = engine_brake_torque_nm(rpm, self.vehicle.rated_power_kw, cal)
-        self._rpm = rpm.tolist()
-        self._torque = np.asarray(at_rows.torque_nm, dtype=float).tolist()
-        self._power_ok = bool(at_rows.power_in_range)
-        # Eq. 15 and Eq. 14 are linear in speed and torque: per-gear factors, computed once.
-        gears = range(1, self.vehicle.gear_count + 1)
-        self.rpm_per_mps = [engine_speed_rpm(1.0, g, self.vehicle) for g in gears]
-        self.force_per_nm = [float(torque_to_wheel_force_n(1.0, g, self.vehicle))
-                             for g in gears]
-
-    def torque_nm(self, engine_rpm):
-        """Return ``(|T_eb| N m, in fitted range)`` at ``engine_rpm`` (Table 6)."""
-        value = float(np.interp(engine_rpm, self._rpm, self._torque))
-        return value, self._power_ok and self._rpm[0] <= engine_rpm <= self._rpm[-1]
-
-    def force_n(self, speed_mps, gear):
-        """Return ``(force N, engine rpm, in range)`` at the wheels in ``gear`` (Eq. 14-15)."""
-        self.vehicle.gear_ratio(gear)  # ConfigError for a gear the gearbox lacks
-        rpm = self.rpm_per_mps[gear - 1] * abs(speed_mps)
-        torque, in_range = self.torque_nm(rpm)
-        return torque * self.force_per_nm[gear - 1], rpm, in_range
 
 
 @dataclass(frozen=True)
@@ -189,13 +151,13 @@ class Estimator:
 
     ``update(measurement) -> list[Estimate]`` (0 or 1 items: the finished previous step);
     ``flush() -> list[Estimate]`` at the end of the input. ``config`` is a
-    :class:`~brake_monitor.config.Config` (vehicle, drums, road, thermal calibration);
+    :class:`~brake_monitor.settings.model.Config` (vehicle, drums, road, thermal calibration);
     ``params`` the flat parameter dict of node ``estimator`` (defaults: ``config/``).
     """
 
     def __init__(self, config, params=None, source=None):
         if params is None:
-            from brake_monitor.parameters import load_parameters
+            from brake_monitor.settings.files import load_parameters
             params = load_parameters().for_node(NODE)
         self.config = config
         self.settings = EstimatorSettings.from_params(params, source)
@@ -224,8 +186,8 @@ class Estimator:
     @classmethod
     def from_files(cls, files=()):
         """Build from the default config plus parameter ``files`` (later files win)."""
-        from brake_monitor.config import config_from_params
-        from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+        from brake_monitor.settings.model import config_from_params
+        from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
         pset = load_parameters(files, complete_groups=COMPLETE_GROUPS)
         params = pset.for_node(NODE)
         return cls(config_from_params(params), params)

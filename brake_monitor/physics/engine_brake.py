@@ -180,3 +180,40 @@ def engine_brake_force_n(speed_mps, gear, vehicle, engine_brake=None, rated_powe
         force = float(force)
     return EngineBrakeForce(force, t.torque_nm, t.engine_speed_rpm, t.rpm_in_range,
                             t.power_in_range)
+
+
+class EngineBrakeCurve:
+    """
+    Table 6 engine braking torque of the configured engine, fast enough for 10 Hz.
+
+    :func:`engine_brake_torque_nm` interpolates linearly between
+    the rows of Table 6 and holds the edge rows; it is evaluated once at the rows, and the same
+    piecewise-linear curve is interpolated per call, with Eq. 14 and 15 as per-gear factors
+    (the estimator at 10 Hz and the advisor's gear search call it often).
+    """
+
+    def __init__(self, config):
+        self.vehicle = config.vehicle
+        cal = getattr(config, 'engine_brake', None)
+        rpm = table6_rows(getattr(cal, 'table6_2200_row', 'extrapolated'))[0]
+        at_rows = engine_brake_torque_nm(rpm, self.vehicle.rated_power_kw, cal)
+        self._rpm = rpm.tolist()
+        self._torque = np.asarray(at_rows.torque_nm, dtype=float).tolist()
+        self._power_ok = bool(at_rows.power_in_range)
+        # Eq. 15 and Eq. 14 are linear in speed and torque: per-gear factors, computed once.
+        gears = range(1, self.vehicle.gear_count + 1)
+        self.rpm_per_mps = [engine_speed_rpm(1.0, g, self.vehicle) for g in gears]
+        self.force_per_nm = [float(torque_to_wheel_force_n(1.0, g, self.vehicle))
+                             for g in gears]
+
+    def torque_nm(self, engine_rpm):
+        """Return ``(|T_eb| N m, in fitted range)`` at ``engine_rpm`` (Table 6)."""
+        value = float(np.interp(engine_rpm, self._rpm, self._torque))
+        return value, self._power_ok and self._rpm[0] <= engine_rpm <= self._rpm[-1]
+
+    def force_n(self, speed_mps, gear):
+        """Return ``(force N, engine rpm, in range)`` at the wheels in ``gear`` (Eq. 14-15)."""
+        self.vehicle.gear_ratio(gear)  # ConfigError for a gear the gearbox lacks
+        rpm = self.rpm_per_mps[gear - 1] * abs(speed_mps)
+        torque, in_range = self.torque_nm(rpm)
+        return torque * self.force_per_nm[gear - 1], rpm, in_range

@@ -10,7 +10,7 @@ declared ROS parameters with :func:`config_from_params` so both paths give ident
 from dataclasses import dataclass
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 
 
 @dataclass(frozen=True)

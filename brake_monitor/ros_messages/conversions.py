@@ -3,7 +3,7 @@
 """
 Measurements <-> standard ROS messages (common_interfaces only), both ways.
 
-``can_ingest`` turns the :class:`~brake_monitor.j1939.measurements.Measurement` s of one frame
+``can_ingest`` turns the :class:`~brake_monitor.j1939.ingest.Measurement` s of one frame
 into messages with :class:`MessageBuilder`; the estimator turns messages back into the same
 Measurements with :func:`measurements_from_msg`. The topic layout (README, section topics) is
 the table :data:`TOPICS`. Units are SI (REP 103); every message is stamped with the receive
@@ -15,7 +15,7 @@ gives ``source_address=None``.
 import math
 from typing import NamedTuple
 
-from brake_monitor.j1939.measurements import DRUM_TEMPERATURE_PREFIX, Measurement
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import InertiaStamped, TwistStamped, Vector3Stamped
 from sensor_msgs.msg import FluidPressure, JointState, Joy, NavSatFix, NavSatStatus, Temperature

@@ -20,8 +20,8 @@ HP_B < 0 (drag and engine braking hold the truck) is taken as 0: brakes are not 
 import math
 from typing import NamedTuple
 
-from brake_monitor.drum_model import _out, DrumThermalModel
 from brake_monitor.errors import ConfigError
+from brake_monitor.physics.drum_model import DrumThermalModel, scalar_or_array
 import numpy as np
 
 LB_PER_KG = 1.0 / 0.45359237
@@ -180,7 +180,7 @@ class GsrsDrumModel(DrumThermalModel):
         """Return dT_ss/dP = (5/9) K2 N / 745.7 (K/W)."""
         v = np.abs(np.asarray(speed_mps, dtype=float)) * MPH_PER_MPS
         gain = (5.0 / 9.0) * k2_f_per_hp(v, self.coeffs) * self.drum_count / W_PER_HP
-        return _out(gain * self._shape(group))
+        return scalar_or_array(gain * self._shape(group))
 
     def rate_coefficients(self, brake_power_w, speed_mps, ambient_c, group=None):
         """Return ``(a, T_ss)``: a = K1 / 3600 s, T_ss = T_inf + (5/9) K2 HP_B (deg C)."""
@@ -189,7 +189,7 @@ class GsrsDrumModel(DrumThermalModel):
         power = np.maximum(np.asarray(brake_power_w, dtype=float), 0.0)
         t_ss = np.asarray(ambient_c, dtype=float) + self.power_gain_k_per_w(speed_mps, group) \
             * power
-        return _out(a), _out(t_ss)
+        return scalar_or_array(a), scalar_or_array(t_ss)
 
 
 def _check_positive(name, value):

@@ -26,11 +26,11 @@ each drum then follows the thermal model's exact solution for constant inputs (E
 from dataclasses import dataclass
 import math
 
-from brake_monitor.drum_estimator import make_thermal_model
-from brake_monitor.drum_model import drum_power_split_w
 from brake_monitor.errors import ConfigError
-from brake_monitor.estimator import EngineBrakeCurve
-from brake_monitor.resistances import air_drag_force, G, grade_force, rolling_force
+from brake_monitor.physics.drum_model import drum_power_split_w
+from brake_monitor.physics.engine_brake import EngineBrakeCurve
+from brake_monitor.physics.resistances import air_drag_force, G, grade_force, rolling_force
+from brake_monitor.physics.thermal_model import make_thermal_model
 import numpy as np
 
 NODE = 'advisor'
@@ -147,7 +147,7 @@ class Advisor:
 
     def __init__(self, config, params=None, source=None):
         if params is None:
-            from brake_monitor.parameters import load_parameters
+            from brake_monitor.settings.files import load_parameters
             params = load_parameters().for_node(NODE)
         self.config = config
         self.settings = AdvisorSettings.from_params(params, source)
@@ -162,8 +162,8 @@ class Advisor:
     @classmethod
     def from_files(cls, files=()):
         """Build from the default config plus parameter ``files`` (later files win)."""
-        from brake_monitor.config import config_from_params
-        from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+        from brake_monitor.settings.model import config_from_params
+        from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
         params = load_parameters(files, complete_groups=COMPLETE_GROUPS).for_node(NODE)
         return cls(config_from_params(params), params)
 
@@ -240,7 +240,7 @@ class Advisor:
         return times, dists
 
     def advise(self, estimate):
-        """Return the Advice for ``estimate`` (an :class:`~brake_monitor.estimator.Estimate`)."""
+        """Return the Advice for ``estimate`` (an :class:`~.estimator.Estimate`)."""
         e, s = estimate, self.settings
         v, amb, k = e.speed_mps, e.ambient_c, s.confidence_sigma
         temps = [float(x) for x in e.drum_temperature_c]

@@ -4,7 +4,8 @@
 Replay output as MCAP: what can_ingest, the estimator and the advisor would publish.
 
 It lives beside the nodes, not in the core, because it builds and serialises their rclpy
-messages (:mod:`brake_monitor.nodes.conversions`, :mod:`brake_monitor.nodes.estimate_messages`);
+messages (:mod:`~brake_monitor.ros_messages.conversions`,
+:mod:`~brake_monitor.ros_messages.estimate_messages`);
 ``brake-monitor replay --out`` imports it only when an MCAP is asked for.
 """
 
@@ -17,20 +18,20 @@ class McapOutput:
 
     Topics and types are those the nodes publish; log time = header stamp = measurement time;
     readable by Foxglove, PlotJuggler and ``ros2 bag``. A sink of
-    :meth:`brake_monitor.pipeline.ReplayPipeline.run` like the CSV output.
+    :meth:`brake_monitor.replay.pipeline.ReplayPipeline.run` like the CSV output.
 
     ``path`` ending in ``.mcap`` gives one MCAP file (a bag directory is written beside it and
     its storage file moved into place); any other path gives a ROS 2 bag directory (MCAP
     storage, with metadata.yaml). ``ingest_params``: can_ingest's flat parameters (frame ids,
     fallback reference torques) for its MessageBuilder; ``estimate_messages(estimate)`` and
     ``advice_messages(advice)`` return the ``[(topic, msg)]`` the estimator and advisor nodes
-    publish (:mod:`brake_monitor.nodes.estimate_messages`).
+    publish (:mod:`brake_monitor.ros_messages.estimate_messages`).
     """
 
     def __init__(self, path, ingest_params=None, estimate_messages=None, advice_messages=None):
         from rclpy.serialization import serialize_message
 
-        from brake_monitor.nodes import conversions
+        from brake_monitor.ros_messages import conversions
         from brake_monitor.sources.bag import BagFrameWriter
 
         self.path = Path(path)

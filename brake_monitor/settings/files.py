@@ -15,7 +15,7 @@ A parameter file has the form the ROS 2 launch system and ``--params-file`` acce
           type: bag
 
 Nested keys flatten to dotted names (``vehicle.mass_kg``), as ROS does. Every name must be in
-:mod:`brake_monitor.parameter_schema`; values are type- and range-checked exactly as the nodes
+:mod:`brake_monitor.settings.schema`; values are type- and range-checked exactly as the nodes
 check them (a double written ``30`` instead of ``30.0`` is refused, as rclpy refuses it).
 Defaults come from the package's own ``config/*.yaml``; files given later override earlier ones.
 """
@@ -25,7 +25,7 @@ import os
 from pathlib import Path
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.parameter_schema import SCHEMA, SHARED
+from brake_monitor.settings.schema import SCHEMA, SHARED
 import yaml
 
 # Groups a user's file must define in full or not at all (a new truck is never silently
@@ -47,7 +47,7 @@ def default_config_dir():
     env = os.environ.get('BRAKE_MONITOR_CONFIG_DIR')
     if env:
         return Path(env)
-    here = Path(__file__).resolve().parent.parent / 'config'
+    here = Path(__file__).resolve().parents[2] / 'config'
     if here.is_dir():
         return here
     try:

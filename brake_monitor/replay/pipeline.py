@@ -4,7 +4,7 @@
 The offline pipeline: CAN frames -> measurements -> estimates -> advice, in one process.
 
 The same core objects the ROS nodes wrap, built from the same parameter files, on one code path:
-:class:`~brake_monitor.j1939.measurements.J1939Ingest` (what ``can_ingest`` feeds),
+:class:`~brake_monitor.j1939.ingest.J1939Ingest` (what ``can_ingest`` feeds),
 the estimator core (what ``estimator`` feeds with the Measurements it converts back from
 can_ingest's messages) and the advisor core (what ``advisor`` feeds with the estimates).
 Nothing here imports rclpy; the frames may come from any source of
@@ -12,7 +12,7 @@ Nothing here imports rclpy; the frames may come from any source of
 
 ``ReplayPipeline(param_files).feed(frame)`` returns the measurements of a frame and the
 :class:`Step` s (estimate + advice) they completed; :meth:`ReplayPipeline.run_source` drives a
-whole source into a sink (CSV, MCAP, plot: :mod:`brake_monitor.replay_output`) and returns a
+whole source into a sink (CSV, MCAP, plot: :mod:`brake_monitor.replay.outputs`) and returns a
 :class:`ReplaySummary`. Bags are read in columns (:meth:`ReplayPipeline.run_arrays`:
 ``BagFrameReader.read_arrays`` -> ``J1939Ingest.feed_arrays``, the same measurements in the
 same order as frame by frame); other sources frame by frame (:meth:`ReplayPipeline.run`).
@@ -23,8 +23,8 @@ import time
 from typing import NamedTuple
 
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
-from brake_monitor.j1939.measurements import J1939Ingest
-from brake_monitor.parameters import COMPLETE_GROUPS, load_parameters
+from brake_monitor.j1939.ingest import J1939Ingest
+from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 
 ESTIMATOR_NODE = 'estimator'
 ADVISOR_NODE = 'advisor'
@@ -91,9 +91,9 @@ class ReplayPipeline:
 
     def _build_cores(self, source):
         """Build the estimator and advisor cores as their nodes do (their own sections)."""
-        from brake_monitor.advisor import Advisor
-        from brake_monitor.config import config_from_params
-        from brake_monitor.estimator import Estimator
+        from brake_monitor.advice.advisor import Advisor
+        from brake_monitor.settings.model import config_from_params
+        from brake_monitor.estimation.estimator import Estimator
         params = self.parameters.for_node(ESTIMATOR_NODE)
         self.config = config_from_params(params, source)
         self.estimator = Estimator(self.config, params, source)

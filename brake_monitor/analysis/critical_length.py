@@ -24,10 +24,10 @@ magnitude from one another.
 
 from dataclasses import dataclass
 
-from brake_monitor.engine_brake import engine_brake_force_n
 from brake_monitor.errors import ConfigError
-from brake_monitor.resistances import air_density as density, air_drag_force, check_grade, \
-    grade_force, rolling_force
+from brake_monitor.physics.engine_brake import engine_brake_force_n
+from brake_monitor.physics.resistances import air_density as density, air_drag_force, \
+    check_grade, grade_force, rolling_force
 import numpy as np
 
 #: Table 8: design speed -> (slope-bottom average speed, minimum allowable speed, change), km/h.
