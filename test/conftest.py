@@ -5,6 +5,9 @@
 import os
 from pathlib import Path
 import random
+import re
+import subprocess
+import sys
 import tempfile
 
 import pytest
@@ -25,3 +28,36 @@ def shared_dir():
     if not SHARED.is_dir():
         pytest.skip(f'{SHARED} is absent')
     return SHARED
+
+
+# Node processes: ``python -m brake_monitor.nodes.<node>`` or an installed node executable.
+_NODE_COMMAND = re.compile(
+    r'brake_monitor\.nodes\.|lib/brake_monitor/(can_ingest|estimator|advisor)\b')
+
+
+@pytest.fixture(autouse=True)
+def _ros_marker_is_honest(request, monkeypatch):
+    """
+    Fail a test that starts ROS (rclpy.init, a node process) without the ``ros`` marker.
+
+    The fast tier (``-m "not ros and not slow"``) must not need DDS; this keeps the marker true.
+    """
+    if request.node.get_closest_marker('ros') is not None:
+        return
+
+    def refuse(what):
+        raise AssertionError(f'{request.node.nodeid} {what} but is not marked ros '
+                             '(pytestmark = pytest.mark.ros)')
+
+    rclpy = sys.modules.get('rclpy')
+    if rclpy is not None:
+        monkeypatch.setattr(rclpy, 'init', lambda *a, **k: refuse('calls rclpy.init'))
+    popen_init = subprocess.Popen.__init__
+
+    def checked_popen_init(self, args, *rest, **kwargs):
+        text = ' '.join(map(str, args)) if isinstance(args, (list, tuple)) else str(args)
+        if _NODE_COMMAND.search(text):
+            refuse(f'starts a node process ({text[:100]})')
+        popen_init(self, args, *rest, **kwargs)
+
+    monkeypatch.setattr(subprocess.Popen, '__init__', checked_popen_init)

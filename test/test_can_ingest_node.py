@@ -22,6 +22,8 @@ from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, star
                                 wheel_speed_kmh, write_bag, write_log)
 import pytest
 
+pytestmark = pytest.mark.ros  # the node runs as its own process
+
 ROS = ('-p', 'replay.exit_at_end:=true', '-p', 'use_sim_time:=true',
        '-p', 'replay.start_delay_s:=20.0', '-p', 'replay.wait_for_subscribers:=1')
 

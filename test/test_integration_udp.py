@@ -53,6 +53,7 @@ def test_udp_multicast_in_private_netns():
     assert '1 passed' in proc.stdout
 
 
+@pytest.mark.ros
 def test_inside_netns():
     if not os.environ.get(INNER):
         pytest.skip('runs inside the network namespace of test_udp_multicast_in_private_netns')

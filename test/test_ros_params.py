@@ -12,6 +12,8 @@ import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+pytestmark = pytest.mark.ros  # rclpy contexts and nodes
+
 NODE = 'can_ingest'
 
 
