@@ -1,12 +1,12 @@
 # Model calibration: paper drum model (Eq. 10-11), GSRS coefficients, engine braking (Table 6)
 # and the critical slope length analysis (Eq. 16-19, Table 8). Sources named per value;
-# "chosen" marks values the paper does not state (reasons in README, section physics).
+# "chosen" marks values the paper does not state (reasons: docs/paper_comparison.md).
 /**:
   ros__parameters:
     thermal:
       heat_fraction: 0.95                 # Eq. 11: 95 % of the friction heat enters the drum
       convection_h0_w_per_m2k: 5.224      # Eq. 10, read as h = h0 + h1 V exp(-decay V)
-      convection_h1_per_kmh: 1.55         # Eq. 10, V in km/h (reading: README physics)
+      convection_h1_per_kmh: 1.55         # Eq. 10, V in km/h (docs/paper_comparison.md)
       convection_decay_per_kmh: 0.002778  # Eq. 10: 2.778e-3 = 0.01 / 3.6, V in km/h
     gsrs:
       # Wyoming DOT update (WY-1901F, 2018) as in ../shared/models/gsrs.md; US units.
@@ -21,7 +21,7 @@
       emergency_stop_f_per_lb_mph2: 0.000000311
       max_temperature_f: 500.0
     engine_brake:
-      table6_2200_row: "extrapolated"     # the printed 2,200 rpm row is out of line (README)
+      table6_2200_row: "extrapolated"     # the printed 2,200 rpm row is out of line (docs/paper_comparison.md)
     critical_length:
       mass_kg: 49000.0                    # paper: 49 t
       powers_kw: [245.0, 294.0, 343.0, 392.0]   # paper: 5, 6, 7, 8 kW/t at 49 t
