@@ -183,8 +183,8 @@ def test_advice_row_columns(cfg):
 
 
 @pytest.mark.parametrize('name, value, problem', [
-    ('horizon_s', 0.0, 'must be positive'),
-    ('gear.hysteresis_fraction', -0.1, 'must not be negative'),
+    ('horizon_s', 0.0, 'is below the minimum 1.0'),
+    ('gear.hysteresis_fraction', -0.1, 'is below the minimum 0.0'),
     ('thermal_model', 'lumped', 'is not one of paper, gsrs'),
 ])
 def test_bad_settings_are_refused(cfg, name, value, problem):
@@ -196,7 +196,10 @@ def test_bad_settings_are_refused(cfg, name, value, problem):
     assert '\n' not in str(err.value)
 
 
-def test_settings_dataclass_defaults_match_config():
-    """config/advisor.yaml and AdvisorSettings agree on every setting the core uses."""
-    from_yaml = AdvisorSettings.from_params(load_parameters().for_node('advisor'))
-    assert dataclasses.asdict(from_yaml) == dataclasses.asdict(AdvisorSettings())
+def test_settings_defaults_are_config_advisor_yaml():
+    """AdvisorSettings.defaults() holds config/advisor.yaml's values (gear.* as gear_*)."""
+    params = load_parameters().for_node('advisor')
+    settings = dataclasses.asdict(AdvisorSettings.defaults())
+    assert settings['gear_rpm_margin'] == params['gear.rpm_margin'] == 50.0
+    assert settings == {field: params[name]
+                        for field, name in AdvisorSettings.parameter_names().items()}

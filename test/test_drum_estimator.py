@@ -161,8 +161,8 @@ def test_gsrs_model_runs_behind_the_same_interface(cfg):
      'has 2 items but drums.groups has 3'),
     ({'drum.share_std_fraction': [0.1, 0.1, 0.1, 0.1]}, 'drum.share_std_fraction',
      'has 4 items but drums.groups has 3'),
-    ({'drum.initial_temperature_std_c': [10.0, 0.0, 10.0]}, 'drum.initial_temperature_std_c',
-     'must be positive'),
+    ({'drum.initial_temperature_std_c': [10.0, 0.0, 10.0]}, 'drum.initial_temperature_std_c[1]',
+     'is below the minimum 0.1'),
     ({'drum.thermal_model': 'newton'}, 'drum.thermal_model', 'is not one of paper, gsrs'),
     ({'drum.brake_fraction': 0.5}, 'drum.brake_fraction', 'unknown parameter'),
 ])

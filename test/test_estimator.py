@@ -215,7 +215,7 @@ def test_estimate_row_has_the_replay_columns(cfg):
 @pytest.mark.parametrize('name, value, problem', [
     ('speed_measurement', 'gps_speed', 'is not one of'),
     ('retarder_location', 'gearbox', 'is not one of engine, driveline'),
-    ('acceleration_window_s', 0.0, 'must be positive'),
+    ('acceleration_window_s', 0.0, 'is below the minimum 0.1'),
 ])
 def test_bad_settings_are_refused(name, value, problem):
     """Impossible top-level settings: one-line ConfigError naming the parameter."""

@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Road grade filter: convergence, outages, datum jumps, exact process model, bad parameters."""
 
+import dataclasses
 import math
 
 from brake_monitor.errors import ConfigError
@@ -53,7 +54,7 @@ def test_converges_on_a_constant_grade():
 
 def test_pitch_alone_gives_the_grade():
     """No altitude: pitch (grade = tan(pitch)) alone converges too."""
-    params = GradeFilterParams(use_altitude=False)
+    params = dataclasses.replace(GradeFilterParams.defaults(), use_altitude=False)
     filt = GradeEstimator(params)
     rows = drive(filt, lambda x: 0.03, 200, pitch_std=0.01)
     assert math.isnan(filt.altitude_m)
@@ -79,8 +80,8 @@ def test_outage_grows_grade_std_and_keeps_the_estimate():
 
 def test_grade_std_is_capped_at_max_std_in_a_long_outage():
     """A long outage: the std stops at grade.max_std (the prior spread of road grades)."""
-    filt = GradeEstimator(GradeFilterParams(max_std=0.04,
-                                            initial_covariance=(100.0, 0.0, 0.0, 0.0009)))
+    filt = GradeEstimator(dataclasses.replace(GradeFilterParams.defaults(), max_std=0.04,
+                                              initial_covariance=(100.0, 0.0, 0.0, 0.0009)))
     drive(filt, lambda x: -0.02, 50)
     filt.predict_to(filt.distance_m + 200000.0)
     assert filt.grade_std == pytest.approx(0.04)
@@ -100,7 +101,7 @@ def test_standstill_learns_and_forgets_nothing():
 @pytest.mark.parametrize('outage_s', [3.0, 60.0])
 def test_altitude_datum_jump_is_reacquired_without_corrupting_the_grade(outage_s):
     """A 60 m altitude jump: rejected by the gate, then re-acquired; the grade stays right."""
-    filt = GradeEstimator(GradeFilterParams(outage_s=outage_s))
+    filt = GradeEstimator(dataclasses.replace(GradeFilterParams.defaults(), outage_s=outage_s))
     rng = np.random.default_rng(2)
     drive(filt, lambda x: -0.04, 200, rng=rng)
     drive(filt, lambda x: -0.04, 200, rng=rng, start=200, z0=1060.0)
@@ -149,7 +150,8 @@ def test_outlier_fix_is_gated():
 def test_bad_initial_covariance_is_refused(cov, problem):
     """A covariance of the wrong length or shape: one-line ConfigError naming it."""
     with pytest.raises(ConfigError) as err:
-        GradeFilterParams.from_params({'grade.initial_covariance': list(cov)}, 'my.yaml')
+        GradeFilterParams.from_params(dict(load_parameters().for_node('estimator'), **{
+            'grade.initial_covariance': list(cov)}), 'my.yaml')
     text = str(err.value)
     assert "parameter 'grade.initial_covariance'" in text and problem in text
     assert text.startswith('my.yaml: ') and '\n' not in text

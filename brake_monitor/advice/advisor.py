@@ -26,51 +26,35 @@ each drum then follows the thermal model's exact solution for constant inputs (E
 from dataclasses import dataclass
 import math
 
-from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.engine_brake import EngineBrakeCurve
 from brake_monitor.physics.resistances import air_drag_force, G, grade_force, rolling_force
 from brake_monitor.physics.thermal_model import make_thermal_model
+from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
 
 NODE = 'advisor'
 
 
 @dataclass(frozen=True)
-class AdvisorSettings:
-    """Parameters of node ``advisor``."""
+class AdvisorSettings(ParameterGroup):
+    """
+    Parameters of node ``advisor`` used by the core (defaults: config/advisor.yaml).
 
-    thermal_model: str = 'paper'
-    horizon_s: float = 300.0
-    max_distance_m: float = 100000.0
-    min_speed_mps: float = 2.0
-    confidence_sigma: float = 2.0
-    gear_rpm_margin: float = 50.0
-    gear_hysteresis_fraction: float = 0.05
+    Types, ranges and choices are the schema's (:mod:`brake_monitor.settings.typed`);
+    ``gear_rpm_margin`` is ``gear.rpm_margin``, ``gear_hysteresis_fraction``
+    ``gear.hysteresis_fraction``. No rule spans two fields: :meth:`validate` is the base's.
+    """
 
-    @classmethod
-    def from_params(cls, params, source=None):
-        """Build from the flat parameter dict of node ``advisor`` and check it."""
-        names = {'gear.rpm_margin': 'gear_rpm_margin',
-                 'gear.hysteresis_fraction': 'gear_hysteresis_fraction'}
-        values = {}
-        for key, value in params.items():
-            field = names.get(key, key)
-            if field in cls.__dataclass_fields__:
-                values[field] = value
-        s = cls(**values)
-        if s.thermal_model not in ('paper', 'gsrs'):
-            raise ConfigError('thermal_model', f'{s.thermal_model!r} is not one of paper, gsrs',
-                              source)
-        for name in ('horizon_s', 'max_distance_m', 'min_speed_mps'):
-            if not getattr(s, name) > 0.0:
-                raise ConfigError(name, 'must be positive', source)
-        for name, key in (('confidence_sigma', 'confidence_sigma'),
-                          ('gear_rpm_margin', 'gear.rpm_margin'),
-                          ('gear_hysteresis_fraction', 'gear.hysteresis_fraction')):
-            if not getattr(s, name) >= 0.0:
-                raise ConfigError(key, 'must not be negative', source)
-        return s
+    NODE = NODE
+
+    thermal_model: str
+    horizon_s: float
+    max_distance_m: float
+    min_speed_mps: float
+    confidence_sigma: float
+    gear_rpm_margin: float
+    gear_hysteresis_fraction: float
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,7 @@ import re
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.thermal_model import make_thermal_model
+from brake_monitor.settings.typed import ParameterGroup
 from filterpy.kalman import KalmanFilter
 import numpy as np
 
@@ -46,61 +47,50 @@ _FIELDS_PER_GROUP = ('initial_temperature_std_c', 'share_std_fraction')
 
 
 @dataclass(frozen=True)
-class DrumFilterParams:
-    """Parameters of the drum filter (node ``estimator``, ``drum.*``)."""
+class DrumFilterParams(ParameterGroup):
+    """Parameters of the drum filter (node ``estimator``, ``drum.*``; defaults: config/)."""
 
-    thermal_model: str = 'paper'
-    initial_temperature_std_c: tuple = (10.0, 10.0, 10.0)
-    initial_offset_c: float = 0.0
-    mass_std_fraction: float = 0.05
-    engine_brake_std_fraction: float = 0.1
-    retarder_std_fraction: float = 0.1
-    resistance_std_fraction: float = 0.2
-    acceleration_std_mps2: float = 0.05
-    force_error_time_constant_s: float = 300.0
-    share_std_fraction: tuple = (0.2, 0.2, 0.2)
-    bias_drift_per_sqrt_h: float = 0.02
-    convection_std_fraction: float = 0.2
-    temperature_noise_c_per_sqrt_s: float = 0.05
-    use_thermocouples: bool = True
-    thermocouple_std_c: float = 3.0
-    drum_spread_std_fraction: float = 0.06
-    gate_sigma: float = 8.0
-    require_brake_switch: bool = True
+    NODE = 'estimator'
+    PREFIX = 'drum.'
 
-    def check(self, drums, source=None):
-        """Check per-group lists against ``drums.groups``; return self (ConfigError if not)."""
+    thermal_model: str
+    initial_temperature_std_c: tuple
+    initial_offset_c: float
+    mass_std_fraction: float
+    engine_brake_std_fraction: float
+    retarder_std_fraction: float
+    resistance_std_fraction: float
+    acceleration_std_mps2: float
+    force_error_time_constant_s: float
+    share_std_fraction: tuple
+    bias_drift_per_sqrt_h: float
+    convection_std_fraction: float
+    temperature_noise_c_per_sqrt_s: float
+    use_thermocouples: bool
+    thermocouple_std_c: float
+    drum_spread_std_fraction: float
+    gate_sigma: float
+    require_brake_switch: bool
+
+    def validate(self, drums, source=None):
+        """Check the per-group lists against ``drums.groups``; return self (ConfigError if not)."""
         n = len(drums.groups)
         for field in _FIELDS_PER_GROUP:
             values = getattr(self, field)
             if len(values) != n:
                 raise ConfigError(f'drum.{field}', f'has {len(values)} items but drums.groups '
                                   f'has {n}', source)
-            if any(not (v >= 0.0 and math.isfinite(v)) for v in values):
-                raise ConfigError(f'drum.{field}', f'{list(values)} must be finite and >= 0',
-                                  source)
-        if any(v <= 0.0 for v in self.initial_temperature_std_c):
-            raise ConfigError('drum.initial_temperature_std_c', 'every item must be positive',
-                              source)
-        for field in ('force_error_time_constant_s', 'thermocouple_std_c', 'gate_sigma'):
-            if not getattr(self, field) > 0.0:
-                raise ConfigError(f'drum.{field}', 'must be positive', source)
-        if self.thermal_model not in ('paper', 'gsrs'):
-            raise ConfigError('drum.thermal_model', f'{self.thermal_model!r} is not one of '
-                              'paper, gsrs', source)
         return self
 
     @classmethod
     def from_params(cls, params, drums, source=None):
-        """Build from a flat node parameter dict (``drum.*`` keys) and check it."""
-        values = {k[len('drum.'):]: v for k, v in params.items() if k.startswith('drum.')}
-        unknown = set(values) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f'drum.{sorted(unknown)[0]}', 'unknown parameter', source)
-        for field in _FIELDS_PER_GROUP:
-            if field in values:
-                values[field] = tuple(values[field])
-        return cls(**values).check(drums, source)
+        """Build from a flat node parameter dict (``drum.*`` keys) and check it for ``drums``."""
+        return super().from_params(params, source, drums=drums)
+
+    @classmethod
+    def defaults(cls, drums):
+        """Build from the package's config/ and check it for ``drums`` (three groups there)."""
+        return super().defaults(drums=drums)
 
 
 @dataclass
@@ -129,14 +119,13 @@ class DrumEstimator:
     Use: :meth:`initialise` once (ambient), then per output step :meth:`predict_to` the step's
     time and :meth:`set_inputs` for the next interval; :meth:`update_thermocouple` at any
     time. :attr:`temperatures_c` and :attr:`stds_c` are per group, in ``drums.groups`` order.
+    ``params``: a :class:`DrumFilterParams` (None: :meth:`DrumFilterParams.defaults`).
     """
 
     def __init__(self, config, params=None, model=None):
         self.config = config
         self.drums = config.drums
-        self.params = (params or DrumFilterParams(
-            initial_temperature_std_c=(10.0,) * len(self.drums.groups),
-            share_std_fraction=(0.2,) * len(self.drums.groups))).check(self.drums)
+        self.params = (params or DrumFilterParams.defaults(self.drums)).validate(self.drums)
         self.model = model or make_thermal_model(self.params.thermal_model, config)
         self.names = self.drums.names
         g = len(self.names)

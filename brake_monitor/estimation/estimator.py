@@ -32,7 +32,6 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
-from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
@@ -40,38 +39,29 @@ from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurv
     torque_to_wheel_force_n
 from brake_monitor.physics.resistances import air_density, air_drag_force, G, grade_force, \
     rolling_force
+from brake_monitor.settings.typed import ParameterGroup
 
 NODE = 'estimator'
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 _BRAKE_SIGNALS = ('brake_switch', 'ebs_brake_switch', 'foundation_brake_in_use')
-_SPEED_CHOICES = ('wheel_speed_mps', 'nav_speed_mps', 'tacho_speed_mps')
 
 
 @dataclass(frozen=True)
-class EstimatorSettings:
-    """Top-level parameters of node ``estimator`` used by the core."""
+class EstimatorSettings(ParameterGroup):
+    """
+    Top-level parameters of node ``estimator`` used by the core (defaults: config/).
 
-    speed_measurement: str = 'wheel_speed_mps'
-    acceleration_window_s: float = 1.0
-    input_timeout_s: float = 2.5
-    fuel_cut_demand_fraction: float = 0.02
-    retarder_location: str = 'engine'
+    Types, ranges and choices are the schema's (:mod:`brake_monitor.settings.typed`); no rule
+    spans two of these fields, so :meth:`validate` is the base class's.
+    """
 
-    @classmethod
-    def from_params(cls, params, source=None):
-        """Pick this group's keys from a flat node parameter dict and check them."""
-        values = {k: params[k] for k in cls.__dataclass_fields__ if k in params}
-        s = cls(**values)
-        if s.speed_measurement not in _SPEED_CHOICES:
-            raise ConfigError('speed_measurement', f'{s.speed_measurement!r} is not one of '
-                              f'{", ".join(_SPEED_CHOICES)}', source)
-        if s.retarder_location not in ('engine', 'driveline'):
-            raise ConfigError('retarder_location', f'{s.retarder_location!r} is not one of '
-                              'engine, driveline', source)
-        for name in ('acceleration_window_s', 'input_timeout_s'):
-            if not getattr(s, name) > 0.0:
-                raise ConfigError(name, 'must be positive', source)
-        return s
+    NODE = NODE
+
+    speed_measurement: str
+    acceleration_window_s: float
+    input_timeout_s: float
+    fuel_cut_demand_fraction: float
+    retarder_location: str
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import math
 
 from brake_monitor.errors import ConfigError
+from brake_monitor.settings.typed import ParameterGroup
 from filterpy.kalman import KalmanFilter
 import numpy as np
 
@@ -31,55 +32,35 @@ _H_GRADE = np.array([[0.0, 1.0]])
 
 
 @dataclass(frozen=True)
-class GradeFilterParams:
-    """Parameters of the grade filter (node ``estimator``, ``grade.*``)."""
+class GradeFilterParams(ParameterGroup):
+    """Parameters of the grade filter (node ``estimator``, ``grade.*``; defaults: config/)."""
 
-    use_altitude: bool = True
-    use_pitch: bool = True
-    altitude_std_m: float = 2.0
-    pitch_std_rad: float = 0.01
-    change_std_per_sqrt_km: float = 0.03
-    max_std: float = 0.06
-    initial_covariance: tuple = (100.0, 0.0, 0.0, 0.0025)
-    gate_sigma: float = 5.0
-    reset_after_rejections: int = 5
-    outage_s: float = 3.0
+    NODE = 'estimator'
+    PREFIX = 'grade.'
 
-    def __post_init__(self):
-        """Check what the schema cannot: the 2x2 covariance and positive spreads."""
+    use_altitude: bool
+    use_pitch: bool
+    altitude_std_m: float
+    pitch_std_rad: float
+    change_std_per_sqrt_km: float
+    max_std: float
+    initial_covariance: tuple
+    gate_sigma: float
+    reset_after_rejections: int
+    outage_s: float
+
+    def validate(self, source=None):
+        """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
         cov = self.initial_covariance
         name = 'grade.initial_covariance'
-        if len(cov) != 4:
-            raise ConfigError(name, f'expected 4 items (row-major 2x2), got {len(cov)}')
         p = np.array(cov, dtype=float).reshape(2, 2)
         if not np.all(np.isfinite(p)) or p[0, 1] != p[1, 0]:
-            raise ConfigError(name, f'{list(cov)} is not a symmetric matrix')
+            raise ConfigError(name, f'{list(cov)} is not a symmetric matrix', source)
         if p[0, 0] <= 0.0 or np.linalg.det(p) <= 0.0:
-            raise ConfigError(name, f'{list(cov)} is not positive definite')
+            raise ConfigError(name, f'{list(cov)} is not positive definite', source)
         if p[1, 1] > self.max_std ** 2:
             raise ConfigError(name, f'grade variance {p[1, 1]:g} exceeds grade.max_std^2 '
-                              f'{self.max_std ** 2:g}')
-        for field in ('altitude_std_m', 'pitch_std_rad', 'change_std_per_sqrt_km', 'max_std',
-                      'gate_sigma', 'outage_s'):
-            value = getattr(self, field)
-            if not value > 0.0:
-                raise ConfigError(f'grade.{field}', f'{value} must be positive')
-        if int(self.reset_after_rejections) < 1:
-            raise ConfigError('grade.reset_after_rejections', 'must be at least 1')
-
-    @classmethod
-    def from_params(cls, params, source=None):
-        """Build from a flat node parameter dict (``grade.*`` keys); ConfigError names the file."""
-        values = {k[len('grade.'):]: v for k, v in params.items() if k.startswith('grade.')}
-        unknown = set(values) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ConfigError(f'grade.{sorted(unknown)[0]}', 'unknown parameter', source)
-        if 'initial_covariance' in values:
-            values['initial_covariance'] = tuple(values['initial_covariance'])
-        try:
-            return cls(**values)
-        except ConfigError as err:
-            raise ConfigError(err.parameter, err.problem, source) from None
+                              f'{self.max_std ** 2:g}', source)
 
 
 def random_walk_process(distance_m, q):
@@ -96,11 +77,16 @@ class GradeEstimator:
 
     Call :meth:`predict_to` with the distance travelled before each update; feed
     :meth:`update_altitude` and :meth:`update_pitch`. :attr:`grade` and :attr:`grade_std` are
-    valid at any time (prior ``0 +- sqrt(P0[1,1])`` before the first fix).
+    valid at any time (prior ``0 +- sqrt(P0[1,1])`` before the first fix). ``params``: a
+    :class:`GradeFilterParams` (None: :meth:`GradeFilterParams.defaults`, from config/).
     """
 
     def __init__(self, params=None):
-        self.params = params or GradeFilterParams()
+        if params is None:
+            params = GradeFilterParams.defaults()
+        else:
+            params.validate()
+        self.params = params
         p = self.params
         self._q = p.change_std_per_sqrt_km ** 2 / 1000.0
         self._max_var = p.max_std ** 2

@@ -4,21 +4,23 @@
 The drum thermal models by name: ``thermal_model: paper`` (Eq. 7-11) or ``gsrs``.
 
 A module of its own because :mod:`~brake_monitor.physics.gsrs` builds on
-:mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither.
+:mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither. The names
+are the schema's (``settings.schema.THERMAL_MODELS``), which checks the parameters that carry
+them; a name reaching :func:`make_thermal_model` unchecked is a programming error.
 """
 
-from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import DrumThermalModel, PaperDrumModel
 from brake_monitor.physics.gsrs import GsrsDrumModel
+from brake_monitor.settings.schema import THERMAL_MODELS
 
-#: The names ``drum.thermal_model`` / ``thermal_model`` accept.
-THERMAL_MODELS = ('paper', 'gsrs')
+_MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel}
 
 
 def make_thermal_model(name: str, config) -> DrumThermalModel:
-    """Return the DrumThermalModel called ``name`` ('paper' or 'gsrs') for ``config``."""
-    if name == 'paper':
-        return PaperDrumModel(config)
-    if name == 'gsrs':
-        return GsrsDrumModel(config)
-    raise ConfigError('drum.thermal_model', f'{name!r} is not one of {", ".join(THERMAL_MODELS)}')
+    """Return the DrumThermalModel called ``name`` (one of THERMAL_MODELS) for ``config``."""
+    try:
+        model = _MODELS[name]
+    except KeyError:
+        raise ValueError(f'unknown thermal model {name!r}; one of '
+                         f'{", ".join(THERMAL_MODELS)}') from None
+    return model(config)

@@ -15,6 +15,10 @@ from dataclasses import dataclass
 
 SHARED = '/**'
 
+#: Drum thermal models (``drum.thermal_model``, the advisor's ``thermal_model``): Eq. 7-11 or GSRS;
+#: :func:`brake_monitor.physics.thermal_model.make_thermal_model` builds them by these names.
+THERMAL_MODELS = ('paper', 'gsrs')
+
 
 @dataclass(frozen=True)
 class ParamSpec:
@@ -306,7 +310,7 @@ _ESTIMATOR = _specs(
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
-              choices=('paper', 'gsrs'), node=_EST),
+              choices=THERMAL_MODELS, node=_EST),
     ParamSpec('drum.initial_temperature_std_c', 'double_array',
               'Initial standard deviation of each drum group temperature (deg C; one per '
               'drums.groups); the initial temperature is the ambient.', 0.1, 500.0,
@@ -367,7 +371,7 @@ _ADV = 'advisor'
 _ADVISOR = _specs(
     ParamSpec('thermal_model', 'string',
               "Thermal model of the predictions (as the estimator's drum.thermal_model).",
-              choices=('paper', 'gsrs'), node=_ADV),
+              choices=THERMAL_MODELS, node=_ADV),
     ParamSpec('horizon_s', 'double',
               'Predicted drum temperature this far ahead at the current grade and speed (s).',
               1.0, 7200.0, node=_ADV),
