@@ -3,7 +3,7 @@
 """Node parameters: declared from the schema, defaults = the CLI's, same checks as the CLI."""
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.nodes.ros_params import declare_node_parameters, descriptor_for
+from brake_monitor.nodes.ros_params import declare_node_parameters, descriptor_for, NODE_OPTIONS
 from brake_monitor.settings.files import check_value, load_parameters
 from brake_monitor.settings.model import load_config
 from brake_monitor.settings.schema import SCHEMA, specs_for_node
@@ -25,7 +25,7 @@ def context():
 
 def _declare(context, *ros_args, name=NODE):
     cli = ['--ros-args', *ros_args] if ros_args else None
-    node = Node(name, context=context, cli_args=cli)
+    node = Node(name, context=context, cli_args=cli, **NODE_OPTIONS)
     try:
         return declare_node_parameters(node, NODE, argv=cli or []), node
     except Exception:
@@ -117,3 +117,37 @@ def test_sections_for_other_nodes_do_not_apply(context, tmp_path):
     params, node = _declare(context, '--params-file', str(f))
     node.destroy_node()
     assert params['vehicle.mass_kg'] == load_parameters().shared()['vehicle.mass_kg']
+
+
+def test_bad_or_unknown_value_in_a_params_file_names_the_file(context, tmp_path):
+    f = tmp_path / 'ingest.yaml'
+    f.write_text('can_ingest:\n  ros__parameters:\n    replay:\n      rate: -1.0\n')
+    with pytest.raises(ConfigError) as err:
+        _declare(context, '--params-file', str(f))
+    assert str(err.value) == (f"{f}: parameter 'replay.rate': -1.0 is below the minimum 0.0")
+    f.write_text('can_ingest:\n  ros__parameters:\n    replay:\n      rat: 2.0\n')
+    with pytest.raises(ConfigError) as err:
+        _declare(context, '--params-file', str(f))
+    assert str(err.value).startswith(f"{f}: parameter 'replay.rat': unknown parameter")
+
+
+def test_qos_overrides_are_left_to_rclpy(context):
+    """-p qos_overrides.* is not an unknown parameter and still reaches the publisher's QoS."""
+    from rclpy.qos_overriding_options import QoSOverridingOptions
+    from std_msgs.msg import Empty
+    params, node = _declare(context, '-p', 'qos_overrides./x.publisher.depth:=3')
+    try:
+        pub = node.create_publisher(Empty, '/x', 10,
+                                    qos_overriding_options=QoSOverridingOptions
+                                    .with_default_policies())
+        assert pub.qos_profile.depth == 3
+        assert params['replay.rate'] == load_parameters().for_node(NODE)['replay.rate']
+    finally:
+        node.destroy_node()
+
+
+def test_only_public_rclpy_api():
+    """No private rclpy state (``node._parameter_overrides``): overrides come from the node."""
+    import inspect
+    from brake_monitor.nodes import ros_params
+    assert '._parameter_overrides' not in inspect.getsource(ros_params)

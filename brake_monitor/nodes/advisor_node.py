@@ -18,7 +18,7 @@ import math
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import estimate_messages
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
@@ -32,7 +32,7 @@ class AdvisorNode(Node):
     """Estimates in, advice out, through :class:`~brake_monitor.advice.advisor.Advisor`."""
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{**NODE_OPTIONS, **kwargs})
         self.params = declare_node_parameters(self, NODE_NAME)
         p = self.params
         self.core = Advisor(p.config, p.values, source='ROS parameters')

@@ -22,7 +22,7 @@ from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import conversions
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -47,7 +47,7 @@ class CanIngestNode(Node):
     """Decode J1939 frames from one source and publish vehicle measurements."""
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{**NODE_OPTIONS, **kwargs})
         self.params = declare_node_parameters(self, NODE_NAME)
         p = self.params.values
         self.source_type = p['source.type']

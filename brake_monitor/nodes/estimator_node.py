@@ -31,7 +31,7 @@ import time
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.ros_params import declare_node_parameters
+from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import conversions, estimate_messages
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -69,7 +69,7 @@ class EstimatorNode(Node):
     """Measurements in, estimates out, through the core :class:`~.estimator.Estimator`."""
 
     def __init__(self, **kwargs):
-        super().__init__(NODE_NAME, **kwargs)
+        super().__init__(NODE_NAME, **{**NODE_OPTIONS, **kwargs})
         self.params = declare_node_parameters(self, NODE_NAME)
         p = self.params
         self.core = Estimator(p.config, p.values, source='ROS parameters')

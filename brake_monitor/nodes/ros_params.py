@@ -3,7 +3,7 @@
 """
 Declare a node's parameters from the schema and check them exactly as the CLI does.
 
-Every parameter of ``parameter_schema.specs_for_node(node)`` is declared with its type and a
+Every parameter of ``settings.schema.specs_for_node(node)`` is declared with its type and a
 ``ParameterDescriptor`` (description, range, constraints, read-only: the nodes read their
 parameters once at start-up). Defaults are the package's ``config/*.yaml``
 (:mod:`brake_monitor.settings.files`), so a node started without ``--params-file`` has the values
@@ -12,6 +12,15 @@ CLI's checks (:func:`brake_monitor.settings.files.check_value`, array lengths, `
 complete vehicle/drum groups per file, :func:`brake_monitor.settings.model.config_from_params`).
 Any problem raises :class:`~brake_monitor.errors.ConfigError` naming the parameter and the file;
 :func:`brake_monitor.nodes.node_main.run_node` logs it as one fatal line and exits 1.
+
+Only public rclpy API: a node is built with ``automatically_declare_parameters_from_overrides``
+(:data:`NODE_OPTIONS`), so every name given by ``--params-file`` or ``-p`` is declared at
+construction and readable with ``list_parameters`` / ``get_parameter`` (unknown names are found
+there); each schema name is then re-declared with its type and descriptor, and rclpy applies the
+override again. rclpy does not expose a node's command-line arguments, so the ``--params-file``
+paths are taken from the arguments the process was started with (``sys.argv``; tests pass
+``argv``); they only name the file in messages and feed the per-file completeness check, whose
+parameter names :func:`rclpy.parameter.parameter_dict_from_yaml_file` reads.
 """
 
 from dataclasses import dataclass
@@ -28,7 +37,7 @@ from brake_monitor.settings.schema import specs_for_node
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterUninitializedException)
-from rclpy.parameter import Parameter
+from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 import yaml
 
 _TYPES = {
@@ -41,7 +50,8 @@ _INT64 = 2 ** 63 - 1
 # Parameters rclpy itself declares or interprets; never reported as unknown.
 _ROS_OWN = ('use_sim_time', 'start_type_description_service')
 _ROS_OWN_PREFIX = ('qos_overrides.',)
-# Groups a parameter file must define in full if it defines any of them (as the CLI requires).
+#: Keyword arguments of ``rclpy.node.Node`` that :func:`declare_node_parameters` relies on.
+NODE_OPTIONS = {'automatically_declare_parameters_from_overrides': True}
 
 
 @dataclass(frozen=True)
@@ -115,20 +125,12 @@ def _file_names(path, node_fqn):
     try:
         with open(path) as stream:
             doc = yaml.safe_load(stream) or {}
-    except (OSError, yaml.YAMLError) as err:
+        names = set()
+        for key in doc if isinstance(doc, dict) else ():
+            if _section_applies(key, node_fqn):  # one section at a time: rclpy merges shallowly
+                names.update(parameter_dict_from_yaml_file(str(path), target_nodes=[key]))
+    except (OSError, RuntimeError, yaml.YAMLError) as err:
         raise ConfigError('file', f'cannot read parameter file: {err}', path) from None
-    names = set()
-
-    def walk(tree, prefix):
-        for k, v in tree.items():
-            if isinstance(v, dict):
-                walk(v, f'{prefix}{k}.')
-            else:
-                names.add(f'{prefix}{k}')
-    if isinstance(doc, dict):
-        for key, section in doc.items():
-            if _section_applies(key, node_fqn) and isinstance(section, dict):
-                walk(section.get('ros__parameters') or {}, '')
     return names
 
 
@@ -142,20 +144,37 @@ def _to_python(spec, value):
     return value
 
 
+def _take_overrides(node):
+    """
+    Return ``{name: value}`` of the overrides auto-declared on ``node``, and undeclare them.
+
+    ROS's own parameters (``use_sim_time``, ``qos_overrides.*``) stay declared for rclpy.
+    """
+    overrides = {}
+    for name in node.list_parameters([], 0).names:
+        if name in _ROS_OWN or name.startswith(_ROS_OWN_PREFIX):
+            continue
+        overrides[name] = node.get_parameter(name).value
+        node.undeclare_parameter(name)
+    return overrides
+
+
 def declare_node_parameters(node, node_name=None, writable=(), argv=None):
     """
     Declare every parameter of ``node_name`` on ``node``; return checked NodeParameters.
 
-    ``node_name`` is the schema's node key (default: ``node.get_name()``); parameters named in
-    ``writable`` are not read-only. Raises ConfigError naming the parameter and the file that
-    set it (a ``--params-file``, or the default config file).
+    ``node`` must be built with :data:`NODE_OPTIONS`. ``node_name`` is the schema's node key
+    (default: ``node.get_name()``); parameters named in ``writable`` are not read-only.
+    ``argv``: the ROS arguments holding the ``--params-file`` options (default ``sys.argv``).
+    Raises ConfigError naming the parameter and the file that set it (a ``--params-file``, or
+    the default config file).
     """
     node_name = node_name or node.get_name()
     specs = specs_for_node(node_name)
     pset = load_parameters()
     defaults = pset.for_node(node_name)
     files = params_files_from_args(argv)
-    overrides = dict(getattr(node, '_parameter_overrides', {}) or {})
+    overrides = _take_overrides(node)
     override_src = _override_source(files)
 
     def source_of(name):
@@ -165,7 +184,7 @@ def declare_node_parameters(node, node_name=None, writable=(), argv=None):
 
     known = {s.name for s in specs}
     for name in overrides:
-        if name in known or name in _ROS_OWN or name.startswith(_ROS_OWN_PREFIX):
+        if name in known:
             continue
         close = difflib.get_close_matches(name, sorted(known), n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ''
@@ -182,7 +201,7 @@ def declare_node_parameters(node, node_name=None, writable=(), argv=None):
         try:
             param = node.declare_parameter(spec.name, initial, descriptor)
         except (InvalidParameterTypeException, InvalidParameterValueException):
-            given = overrides[spec.name].value if spec.name in overrides else default
+            given = overrides[spec.name] if spec.name in overrides else default
             given = _to_python(spec, given) if isinstance(given, (list, tuple)) or \
                 hasattr(given, 'tolist') else given
             check_value(spec, given, source_of(spec.name))  # raises the CLI's message
