@@ -21,7 +21,8 @@ defaults:
 - ``validate`` holds the cross-field rules only (what one schema entry cannot say, e.g. a
   covariance matrix that must be positive definite).
 - :meth:`ParameterGroup.defaults` builds the group from the package's ``config/*.yaml``, for
-  tests, benchmarks and the simulator; change a field with :func:`dataclasses.replace`.
+  tests, benchmarks and the simulator; change a field with :func:`dataclasses.replace` (which
+  skips the schema's checks: the filters run ``validate`` again on what they are given).
 
 Why not dataclass defaults: they repeated the YAML values, and the two drifted apart unnoticed.
 """
