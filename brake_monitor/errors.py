@@ -2,6 +2,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """Exceptions for expected failures: each carries a one-line message for the user."""
 
+from os import PathLike
+from typing import Union
+
 
 class BrakeMonitorError(Exception):
     """An expected failure; command-line tools print ``str(err)`` and exit non-zero."""
@@ -14,7 +17,8 @@ class ConfigError(BrakeMonitorError):
     The message names the file (when there is one) and the parameter.
     """
 
-    def __init__(self, parameter, problem, source=None):
+    def __init__(self, parameter: str, problem: str,
+                 source: Union[str, 'PathLike[str]', None] = None) -> None:
         self.parameter = parameter
         self.problem = problem
         self.source = source

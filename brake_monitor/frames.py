@@ -9,9 +9,13 @@ frames as numpy columns (the bag-replay hot path).
 """
 
 from operator import itemgetter
-from typing import NamedTuple
+from typing import Any, Callable, Iterable, Iterator, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import NDArray
+
+#: What ``FrameArrays.take`` accepts: a slice, an index array or a bool mask.
+RowIndex = Union[slice, NDArray[np.integer], NDArray[np.bool_]]
 
 
 class CanFrame(NamedTuple):
@@ -26,13 +30,13 @@ class CanFrame(NamedTuple):
     arbitration_id: int
     is_extended: bool
     data: bytes
-    dlc: int = None
+    dlc: Optional[int] = None
     is_error: bool = False
     is_remote: bool = False
-    channel: str = None
+    channel: Optional[str] = None
 
     @property
-    def length(self):
+    def length(self) -> int:
         """Return the number of data bytes actually present."""
         return len(self.data)
 
@@ -55,27 +59,27 @@ class FrameArrays(NamedTuple):
     built from CanFrames with larger identifiers). ``channel`` may be None (not kept).
     """
 
-    timestamp: np.ndarray
-    arbitration_id: np.ndarray
-    is_extended: np.ndarray
-    is_error: np.ndarray
-    is_remote: np.ndarray
-    dlc: np.ndarray
-    length: np.ndarray
-    data: np.ndarray
-    channel: object = None
-    channels: tuple = ()
+    timestamp: NDArray[np.float64]
+    arbitration_id: NDArray[np.integer]  # uint32, or int64
+    is_extended: NDArray[np.bool_]
+    is_error: NDArray[np.bool_]
+    is_remote: NDArray[np.bool_]
+    dlc: NDArray[np.int16]
+    length: NDArray[np.int16]
+    data: NDArray[np.uint8]
+    channel: Optional[NDArray[np.int16]] = None  # index into channels
+    channels: tuple[Optional[str], ...] = ()
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Return the number of frames."""
         return len(self.timestamp)
 
     @property
-    def size(self):
+    def size(self) -> int:
         """Return the number of frames (as numpy's ``size``)."""
         return len(self.timestamp)
 
-    def frame(self, i):
+    def frame(self, i: int) -> CanFrame:
         """Return row ``i`` as a CanFrame."""
         dlc = int(self.dlc[i])
         chan = self.channels[int(self.channel[i])] if self.channel is not None else None
@@ -84,7 +88,7 @@ class FrameArrays(NamedTuple):
                         None if dlc < 0 else dlc, bool(self.is_error[i]),
                         bool(self.is_remote[i]), chan)
 
-    def to_frames(self):
+    def to_frames(self) -> list[CanFrame]:
         """Return every row as a CanFrame (tests, and sinks that need frame objects)."""
         rows = self.data.tobytes()
         width = self.data.shape[1]
@@ -97,7 +101,7 @@ class FrameArrays(NamedTuple):
                     self.is_extended.tolist(), self.length.tolist(), self.dlc.tolist(),
                     self.is_error.tolist(), self.is_remote.tolist(), chans))]
 
-    def take(self, index):
+    def take(self, index: RowIndex) -> 'FrameArrays':
         """Return the rows ``index`` (a slice, an index array or a bool mask)."""
         chan = None if self.channel is None else self.channel[index]
         return FrameArrays(self.timestamp[index], self.arbitration_id[index],
@@ -105,7 +109,7 @@ class FrameArrays(NamedTuple):
                            self.is_remote[index], self.dlc[index], self.length[index],
                            self.data[index], chan, self.channels)
 
-    def payload_words(self):
+    def payload_words(self) -> NDArray[np.uint64]:
         """Return the first 8 data bytes of every frame as little-endian uint64."""
         head = self.data[:, :8]
         if not head.flags.c_contiguous:
@@ -113,14 +117,14 @@ class FrameArrays(NamedTuple):
         return head.view('<u8').reshape(-1)
 
     @classmethod
-    def empty(cls):
+    def empty(cls) -> 'FrameArrays':
         """Return FrameArrays of no frames."""
         return cls(np.zeros(0), np.zeros(0, np.uint32), *(np.zeros(0, bool),) * 3,
                    np.zeros(0, np.int16), np.zeros(0, np.int16), np.zeros((0, 8), np.uint8),
                    np.zeros(0, np.int16), ())
 
     @classmethod
-    def concatenate(cls, parts):
+    def concatenate(cls, parts: Iterable['FrameArrays']) -> 'FrameArrays':
         """Return the rows of ``parts`` (FrameArrays) one after the other."""
         parts = [p for p in parts if len(p)]
         if not parts:
@@ -131,9 +135,10 @@ class FrameArrays(NamedTuple):
         data = np.concatenate([p.data if p.data.shape[1] == width else
                                np.pad(p.data, ((0, 0), (0, width - p.data.shape[1])))
                                for p in parts])
-        channel, channels = None, ()
+        channel: Optional[NDArray[np.int16]] = None
+        channels: tuple[Optional[str], ...] = ()
         if all(p.channel is not None for p in parts):
-            names = {}
+            names: dict[Optional[str], int] = {}
             for p in parts:
                 for c in p.channels:
                     names.setdefault(c, len(names))
@@ -141,11 +146,13 @@ class FrameArrays(NamedTuple):
             channel = np.concatenate([
                 np.array([names[c] for c in p.channels], np.int16)[p.channel]
                 if p.channels != channels else p.channel for p in parts])
-        cols = [np.concatenate([p[k] for p in parts]) for k in range(7)]
-        return cls(*cols, data, channel, channels)
+        ts, ids, ext, err, rem, dlc, lens = (np.concatenate([p[k] for p in parts])
+                                             for k in range(7))
+        return cls(ts, ids, ext, err, rem, dlc, lens, data, channel, channels)
 
     @classmethod
-    def from_frames(cls, frames, keep_dlc=True, keep_channel=True):
+    def from_frames(cls, frames: Iterable[CanFrame], keep_dlc: bool = True,
+                    keep_channel: bool = True) -> 'FrameArrays':
         """
         Return the FrameArrays of a sequence of CanFrame.
 
@@ -174,9 +181,10 @@ class FrameArrays(NamedTuple):
         if keep_dlc:
             dlc = np.fromiter((-1 if d is None else d for d in map(_DLC, frames)),
                               dtype=np.int16, count=n)
-        channel, channels = None, ()
+        channel: Optional[NDArray[np.int16]] = None
+        channels: tuple[Optional[str], ...] = ()
         if keep_channel:
-            names = {}
+            names: dict[Optional[str], int] = {}
             channel = np.fromiter((names.setdefault(c, len(names)) for c in
                                    map(_CHANNEL, frames)), dtype=np.int16, count=n)
             channels = tuple(names)
@@ -187,7 +195,8 @@ class FrameArrays(NamedTuple):
 _TS, _ID, _EXT, _DATA, _DLC, _ERR, _REM, _CHANNEL = (itemgetter(i) for i in range(8))
 
 
-def _flags(frames, getter, n, default):
+def _flags(frames: Sequence[CanFrame], getter: Callable[[CanFrame], Any], n: int,
+           default: bool) -> NDArray[np.bool_]:
     """Return a bool array of one flag, built only when some frame differs from ``default``."""
     differs = not all(map(getter, frames)) if default else any(map(getter, frames))
     if not differs:
@@ -195,13 +204,14 @@ def _flags(frames, getter, n, default):
     return np.fromiter(map(bool, map(getter, frames)), dtype=bool, count=n)
 
 
-def iter_frame_arrays(frames, chunk_size=65536, keep_channel=True):
+def iter_frame_arrays(frames: Iterable[CanFrame], chunk_size: int = 65536,
+                      keep_channel: bool = True) -> Iterator[FrameArrays]:
     """
     Yield FrameArrays of ``chunk_size`` frames (the last fewer) from an iterable of CanFrame.
 
     An exception of ``frames`` is raised after the frames before it have been yielded.
     """
-    chunk = []
+    chunk: list[CanFrame] = []
     append = chunk.append
     try:
         for f in frames:

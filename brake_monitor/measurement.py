@@ -49,7 +49,7 @@ MEASUREMENT_NAMES = (
 DRUM_TEMPERATURE_PREFIX = 'drum_temperature_c.'
 
 
-def measurement_names() -> list:
+def measurement_names() -> list[str]:
     """Return the standard measurement names (proprietary ones come from configuration)."""
     return list(MEASUREMENT_NAMES)
 
