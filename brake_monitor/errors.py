@@ -5,6 +5,9 @@
 from os import PathLike
 from typing import Union
 
+#: Where parameters came from, for messages: a file name or path (None: not from a file).
+ParameterSource = Union[str, 'PathLike[str]', None]
+
 
 class BrakeMonitorError(Exception):
     """An expected failure; command-line tools print ``str(err)`` and exit non-zero."""
@@ -17,8 +20,7 @@ class ConfigError(BrakeMonitorError):
     The message names the file (when there is one) and the parameter.
     """
 
-    def __init__(self, parameter: str, problem: str,
-                 source: Union[str, 'PathLike[str]', None] = None) -> None:
+    def __init__(self, parameter: str, problem: str, source: ParameterSource = None) -> None:
         self.parameter = parameter
         self.problem = problem
         self.source = source

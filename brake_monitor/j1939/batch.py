@@ -13,13 +13,22 @@ through the frame-by-frame code in frame order: TP.CM / TP.DT (BAM reassembly is
 and groups longer than 8 bytes.
 """
 
-from typing import NamedTuple
+from __future__ import annotations
 
-from brake_monitor.frames import FrameArrays
-from brake_monitor.j1939.plan import decode_generic, DecodedValue, ERR, INVALID, NA
-from brake_monitor.j1939.plan import TRUNCATED
-from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT
+from typing import Any, Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING
+
+from brake_monitor.frames import CanFrame, FrameArrays
+from brake_monitor.j1939.plan import CompiledGroup, decode_generic, DecodedValue, ERR, INVALID
+from brake_monitor.j1939.plan import NA, TRUNCATED
+from brake_monitor.j1939.signals import PGN_TP_CM, PGN_TP_DT, PgnDef, SignalTable, SpnKey
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.j1939.decoder import J1939Decoder
+
+#: Per signal key: ``[group, plan entry, parts]``, parts ``(index, ts, sa, value)`` arrays.
+_Columns = dict[SpnKey, list[Any]]
 
 __all__ = ['decode_arrays', 'decode_batch', 'DecodedBatch', 'FrameArrays', 'SignalColumn']
 
@@ -28,13 +37,13 @@ class SignalColumn(NamedTuple):
     """The valid values of one signal in a batch, in frame order (``index`` = frame position)."""
 
     pgn: int
-    spn: object
+    spn: Optional[int]
     name: str
     unit: str
-    index: np.ndarray
-    timestamp: np.ndarray
-    source_address: np.ndarray
-    value: np.ndarray
+    index: NDArray[np.int64]  # type: ignore[assignment]  # shadows tuple.index, as it did
+    timestamp: NDArray[np.float64]
+    source_address: NDArray[np.int64]
+    value: NDArray[np.float64]
 
 
 class DecodedBatch:
@@ -46,17 +55,17 @@ class DecodedBatch:
     the order frame-by-frame decoding would have produced them.
     """
 
-    def __init__(self, columns, n_frames):
+    def __init__(self, columns: dict[SpnKey, SignalColumn], n_frames: int) -> None:
         self.columns = columns
         self.n_frames = n_frames
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Return the number of decoded values."""
         return sum(len(c.value) for c in self.columns.values())
 
-    def to_values(self):
+    def to_values(self) -> list[DecodedValue]:
         """Return every value as a DecodedValue, in frame order (signal order within a frame)."""
-        items = []
+        items: list[tuple[int, int, DecodedValue]] = []
         for order, c in enumerate(self.columns.values()):
             for i, t, sa, v in zip(c.index.tolist(), c.timestamp.tolist(),
                                    c.source_address.tolist(), c.value.tolist()):
@@ -65,7 +74,7 @@ class DecodedBatch:
         return [x[2] for x in items]
 
 
-def _count_into(target, keys):
+def _count_into(target: dict[int, int], keys: NDArray[np.integer]) -> None:
     """Add the number of occurrences of each key (small non-negative ints) to ``target``."""
     if keys.size:
         counts = np.bincount(keys)
@@ -73,7 +82,9 @@ def _count_into(target, keys):
             target[k] = target.get(k, 0) + int(counts[k])
 
 
-def _decode_group(g, k, words, lens, ts, sa, out, totals):
+def _decode_group(g: CompiledGroup, k: NDArray[np.intp], words: NDArray[np.uint64],
+                  lens: Optional[NDArray[np.int64]], ts: NDArray[np.float64],
+                  sa: NDArray[np.int64], out: _Columns, totals: dict[str, Any]) -> None:
     """Vectorised decode of the frames ``k`` (positions, in frame order) of group ``g``."""
     w = words[k]
     n = k.size
@@ -124,7 +135,7 @@ def _decode_group(g, k, words, lens, ts, sa, out, totals):
         _count_into(totals['malformed_per_source'], a[malformed])
 
 
-def decode_batch(decoder, frames):
+def decode_batch(decoder: J1939Decoder, frames: Iterable[CanFrame]) -> DecodedBatch:
     """Decode ``frames`` (a sequence of CanFrame) with ``decoder``; return a DecodedBatch."""
     frames = frames if isinstance(frames, (list, tuple)) else list(frames)
     if not frames:
@@ -136,7 +147,8 @@ def decode_batch(decoder, frames):
     return decode_arrays(decoder, arrays, frames)
 
 
-def decode_arrays(decoder, arrays, frames=None):
+def decode_arrays(decoder: J1939Decoder, arrays: FrameArrays,
+                  frames: Optional[Sequence[CanFrame]] = None) -> DecodedBatch:
     """
     Decode :class:`FrameArrays` with ``decoder``; return a DecodedBatch.
 
@@ -150,8 +162,8 @@ def decode_arrays(decoder, arrays, frames=None):
     ts = arrays.timestamp
     ids = arrays.arbitration_id.astype(np.int64)
     ext, err, rem = arrays.is_extended, arrays.is_error, arrays.is_remote
-    lens = arrays.length
-    lens = None if lens.min() >= 8 else lens.astype(np.int64)  # None: nothing truncated
+    length = arrays.length
+    lens = None if length.min() >= 8 else length.astype(np.int64)  # None: nothing truncated
     words = arrays.payload_words()
 
     if decoder._first_ts is None:
@@ -192,7 +204,7 @@ def decode_arrays(decoder, arrays, frames=None):
     counts = counts.tolist()
     totals['unknown_pgn'] += counts[0]
     out = _columns(decoder)
-    sequential = []  # positions in j handled frame by frame
+    sequential: list[NDArray[np.intp]] = []  # positions in j handled frame by frame
     for i in range(len(defs) + 1):
         c = counts[i + 1]
         if not c:
@@ -206,19 +218,19 @@ def decode_arrays(decoder, arrays, frames=None):
             sequential.append(pos)
         else:
             _decode_group(g, j[pos], words, lens, ts, sa_all, out, totals)
-    extra = []
+    extra: list[tuple[int, DecodedValue]] = []
     if sequential:
         positions = np.sort(np.concatenate(sequential)).tolist()
         extra = _sequential(decoder, arrays, frames, j, pgn, sa, positions)
     return _assemble(out, extra, n)
 
 
-def _columns(decoder):
+def _columns(decoder: J1939Decoder) -> _Columns:
     """Return ``{key: [group, entry, parts]}`` for every signal, in signal-table order."""
     return {e.key: [g, e, []] for g in decoder._groups.values() for e in g.plan}
 
 
-def _lookup(decoder):
+def _lookup(decoder: J1939Decoder) -> tuple[list[PgnDef], NDArray[np.int16]]:
     """
     Return ``(defs, lut)``: the definitions and a PGN -> group index table (int16).
 
@@ -240,7 +252,9 @@ def _lookup(decoder):
     return defs, lut
 
 
-def _resolve_source_specific(table, defs, gid, pgn, sa, marker):
+def _resolve_source_specific(table: SignalTable, defs: list[PgnDef], gid: NDArray[np.int16],
+                             pgn: NDArray[np.int64], sa: NDArray[np.int64],
+                             marker: int) -> None:
     """Give frames of PGNs with source-specific definitions their group (PGN + SA)."""
     sub = np.flatnonzero(gid == marker)
     if not sub.size:
@@ -259,9 +273,11 @@ def _resolve_source_specific(table, defs, gid, pgn, sa, marker):
     gid[sub] = resolved
 
 
-def _sequential(decoder, arrays, frames, j, pgn, sa, positions):
+def _sequential(decoder: J1939Decoder, arrays: FrameArrays, frames: Optional[Sequence[CanFrame]],
+                j: NDArray[np.intp], pgn: NDArray[np.int64], sa: NDArray[np.int64],
+                positions: list[int]) -> list[tuple[int, DecodedValue]]:
     """Frame-by-frame part: TP frames (BAM) and long groups; return [(index, value)]."""
-    extra = []
+    extra: list[tuple[int, DecodedValue]] = []
     transport = decoder.transport
     totals = decoder._totals
     for pos in positions:
@@ -285,36 +301,38 @@ def _sequential(decoder, arrays, frames, j, pgn, sa, positions):
             continue
         g = decoder.group(p, s)
         route = [0, None, p, s, None, 0, 0xFF, g]
-        for v in decode_generic(g.plan, ts, p, s, data, route):
+        # positions are frames of known groups (or TP, above): g is never None
+        for v in decode_generic(g.plan, ts, p, s, data, route):  # type: ignore[union-attr]
             extra.append((i, v))
         if route[5]:
             totals['malformed_per_source'][s] = totals['malformed_per_source'].get(s, 0) + 1
     return extra
 
 
-def _frame_by_frame(decoder, frames):
+def _frame_by_frame(decoder: J1939Decoder, frames: Sequence[CanFrame]) -> DecodedBatch:
     """Fallback for inputs numpy cannot hold (identifiers beyond 63 bits): decode one by one."""
-    extra = []
+    extra: list[tuple[int, DecodedValue]] = []
     for i, f in enumerate(frames):
         for v in decoder.decode(f):
             extra.append((i, v))
     return _assemble(_columns(decoder), extra, len(frames))
 
 
-def _assemble(out, extra, n_frames):
+def _assemble(out: _Columns, extra: list[tuple[int, DecodedValue]],
+              n_frames: int) -> DecodedBatch:
     """Concatenate the per-signal pieces (and the frame-by-frame values) into columns."""
     if extra:
-        grouped = {}
-        for i, v in extra:
-            key = v.spn if v.spn is not None else v.name
-            grouped.setdefault(key, []).append((i, v))
+        grouped: dict[SpnKey, list[tuple[int, DecodedValue]]] = {}
+        for i, dv in extra:
+            key = dv.spn if dv.spn is not None else dv.name
+            grouped.setdefault(key, []).append((i, dv))
         for key, items in grouped.items():
             out[key][2].append((
                 np.array([i for i, _ in items], dtype=np.int64),
                 np.array([v.timestamp for _, v in items], dtype=np.float64),
                 np.array([v.source_address for _, v in items], dtype=np.int64),
                 np.array([v.value for _, v in items], dtype=np.float64)))
-    columns = {}
+    columns: dict[SpnKey, SignalColumn] = {}
     for key, (g, e, parts) in out.items():
         if not parts:
             continue

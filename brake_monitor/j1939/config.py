@@ -13,8 +13,10 @@ name (e.g. ``drum_temperature_c.drive``); its scaling must give SI units directl
 """
 
 from dataclasses import dataclass, field
+from os import PathLike
+from typing import Any, Mapping, Sequence, Union
 
-from brake_monitor.errors import ConfigError
+from brake_monitor.errors import ConfigError, ParameterSource
 from brake_monitor.j1939.signals import check_definition, PgnDef, Signal, SignalTable
 from brake_monitor.j1939.signals import STANDARD_PGNS
 from brake_monitor.j1939.transport import T1_S
@@ -32,18 +34,19 @@ _J1939_FAMILY = {2: 'D', 4: 'M', 8: 'A', 16: 'B', 32: 'C'}
 class J1939Config:
     """Settings of the J1939 layer; :meth:`table` builds the signal table they imply."""
 
-    preferred_sources: dict = field(default_factory=dict)  # measurement name -> SA
+    preferred_sources: dict[str, int] = field(default_factory=dict)  # measurement name -> SA
     fallback_after_s: float = 1.0
     fallback_periods: float = 3.0
     bam_timeout_s: float = T1_S
-    proprietary: tuple = ()  # PgnDef objects with source_address set
+    proprietary: tuple[PgnDef, ...] = ()  # with source_address set
 
-    def table(self):
+    def table(self) -> SignalTable:
         """Return the standard signal table plus the proprietary groups."""
         return SignalTable(STANDARD_PGNS, self.proprietary)
 
     @classmethod
-    def from_params(cls, params, source=None):
+    def from_params(cls, params: Mapping[str, Any],
+                    source: ParameterSource = None) -> 'J1939Config':
         """
         Build from flat ``can_ingest`` parameters (``{'j1939.fallback_after_s': 1.0, ...}``).
 
@@ -56,11 +59,11 @@ class J1939Config:
             raise ConfigError('j1939.preferred_source.addresses',
                               f'has {len(addresses)} items but '
                               f'j1939.preferred_source.measurements has {len(names)}', source)
-        proprietary = ()
+        proprietary: tuple[PgnDef, ...] = ()
         if get('j1939.proprietary.enabled', False):
             proprietary = _proprietary(params, source)
         known = set(measurement_names()) | {s.name for d in proprietary for s in d.signals}
-        preferred = {}
+        preferred: dict[str, int] = {}
         for name, sa in zip(names, addresses):
             if name not in known:
                 raise ConfigError('j1939.preferred_source.measurements',
@@ -76,8 +79,8 @@ class J1939Config:
                    proprietary=proprietary)
 
 
-def _proprietary(params, source):
-    cols = {}
+def _proprietary(params: Mapping[str, Any], source: ParameterSource) -> tuple[PgnDef, ...]:
+    cols: dict[str, list[Any]] = {}
     for key in PROPRIETARY_ARRAYS:
         if _P + key not in params:
             raise ConfigError(_P + key, 'missing (j1939.proprietary.enabled is true)', source)
@@ -89,7 +92,7 @@ def _proprietary(params, source):
                               source)
     standard = {d.pgn for d in STANDARD_PGNS}
     standard_names = {s.name for d in STANDARD_PGNS for s in d.signals}
-    groups = {}
+    groups: dict[tuple[int, int], list[Signal]] = {}
     seen = set()
     for i in range(n):
         item = {k: cols[k][i] for k in PROPRIETARY_ARRAYS}
@@ -130,7 +133,7 @@ def _proprietary(params, source):
     return tuple(defs)
 
 
-def load_j1939_config(files=()):
+def load_j1939_config(files: Sequence[Union[str, 'PathLike[str]']] = ()) -> J1939Config:
     """Load the package defaults plus ``files`` (ROS params YAML) into a J1939Config."""
     from brake_monitor.settings.files import load_parameters
     params = load_parameters(files).for_node(NODE)

@@ -25,18 +25,33 @@ identifier is parsed once per distinct identifier and cached, and a frame costs 
 with numpy, a parameter group at a time: the fastest path (``benchmarks/bench_decoder.py``).
 """
 
-from dataclasses import dataclass, field
+from __future__ import annotations
 
-from brake_monitor.j1939.plan import compile_group, compile_measure, decode_generic
-from brake_monitor.j1939.plan import DecodedValue
-from brake_monitor.j1939.signals import pgn_of, PGN_TP_CM, PGN_TP_DT, SignalTable
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Mapping, Optional, TYPE_CHECKING, TypeVar
+
+from brake_monitor.j1939.plan import compile_group, compile_measure, CompiledGroup
+from brake_monitor.j1939.plan import ConvertFn, decode_generic, DecodedValue, MeasureFn, Route
+from brake_monitor.j1939.plan import SwitchFn, Target
+from brake_monitor.j1939.signals import pgn_of, PGN_TP_CM, PGN_TP_DT, PgnDef, SignalTable
+from brake_monitor.j1939.signals import SpnKey
 from brake_monitor.j1939.transport import BamReassembler, T1_S
+from brake_monitor.measurement import Measurement
+
+if TYPE_CHECKING:
+    from brake_monitor.frames import CanFrame, FrameArrays
+    from brake_monitor.j1939.batch import DecodedBatch
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = ['DecodedValue', 'DecoderStats', 'J1939Decoder']
 
 _MAX_ROUTES = 1 << 16  # distinct identifiers cached; then the counts are folded and it restarts
 
 _UNKNOWN, _DECODE, _TP_CM, _TP_DT, _BAD_ID = range(5)
+
+_K = TypeVar('_K')
+_V = TypeVar('_V')
 
 
 @dataclass
@@ -59,28 +74,29 @@ class DecoderStats:
     remote_frames: int = 0
     malformed: int = 0
     unknown_pgn: int = 0
-    first_timestamp: float = None
-    last_timestamp: float = None
-    per_pgn: dict = field(default_factory=dict)
-    per_source: dict = field(default_factory=dict)
-    malformed_per_source: dict = field(default_factory=dict)
-    reassembled: dict = field(default_factory=dict)
-    spn_not_available: dict = field(default_factory=dict)
-    spn_error: dict = field(default_factory=dict)
-    spn_invalid: dict = field(default_factory=dict)
-    spn_truncated: dict = field(default_factory=dict)
-    transport: dict = field(default_factory=dict)
-    measurements: dict = field(default_factory=dict)
+    first_timestamp: Optional[float] = None
+    last_timestamp: Optional[float] = None
+    per_pgn: dict[int, int] = field(default_factory=dict)
+    per_source: dict[int, int] = field(default_factory=dict)
+    malformed_per_source: dict[int, int] = field(default_factory=dict)
+    reassembled: dict[int, int] = field(default_factory=dict)
+    spn_not_available: dict[SpnKey, int] = field(default_factory=dict)
+    spn_error: dict[SpnKey, int] = field(default_factory=dict)
+    spn_invalid: dict[SpnKey, int] = field(default_factory=dict)
+    spn_truncated: dict[SpnKey, int] = field(default_factory=dict)
+    transport: dict[str, int] = field(default_factory=dict)
+    # measurement name -> {'source', 'emitted', 'dropped', 'switches'} (J1939Ingest.stats)
+    measurements: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
-    def duration_s(self):
+    def duration_s(self) -> float:
         """Return the time between the first and the last frame (0 for fewer than two)."""
-        if self.first_timestamp is None:
+        if self.first_timestamp is None or self.last_timestamp is None:
             return 0.0
         return max(0.0, self.last_timestamp - self.first_timestamp)
 
 
-def _add(target, key, n):
+def _add(target: dict[_K, int], key: _K, n: int) -> None:
     if n:
         target[key] = target.get(key, 0) + n
 
@@ -95,34 +111,42 @@ class J1939Decoder:
     same rules, same counters).
     """
 
-    def __init__(self, table=None, bam_timeout_s=T1_S):
+    #: ``(definitions, PGN -> group index)`` of the batch decoder, set on first use
+    #: (:func:`brake_monitor.j1939.batch._lookup`).
+    _batch_lookup: tuple[list[PgnDef], NDArray[np.int16]]
+
+    def __init__(self, table: Optional[SignalTable] = None, bam_timeout_s: float = T1_S) -> None:
         self.table = table if table is not None else SignalTable()
         self.transport = BamReassembler(bam_timeout_s)
         self._groups = {id(d): compile_group(d) for d in self.table.definitions()}
-        self._measure = {}  # id(definition) -> fused decode + measure function (attached)
-        self._convert = None
+        # id(definition) -> fused decode + measure function (attached)
+        self._measure: dict[int, MeasureFn] = {}
+        self._convert: Optional[ConvertFn] = None
         # can_id -> [count, fast, pgn, sa, kind, malformed, da, group, measure]
-        self._routes = {}
-        self._totals = {'per_pgn': {}, 'per_source': {}, 'malformed_per_source': {},
-                        'unknown_pgn': 0, 'bad_id': 0}
+        self._routes: dict[int, Route] = {}
+        # per_pgn, per_source, malformed_per_source: {key: count}; unknown_pgn, bad_id: counts
+        self._totals: dict[str, Any] = {'per_pgn': {}, 'per_source': {},
+                                        'malformed_per_source': {}, 'unknown_pgn': 0,
+                                        'bad_id': 0}
         self._non_j1939 = 0
         self._error_frames = 0
         self._remote = 0
-        self._first_ts = None
-        self._last_ts = None
-        self._reassembled = {}
-        self._reassembled_routes = {}
+        self._first_ts: Optional[float] = None
+        self._last_ts: Optional[float] = None
+        self._reassembled: dict[int, int] = {}
+        self._reassembled_routes: dict[tuple[int, int], Route] = {}
 
-    def group(self, pgn, sa):
+    def group(self, pgn: int, sa: int) -> Optional[CompiledGroup]:
         """Return the :class:`~brake_monitor.j1939.plan.CompiledGroup` for PGN + SA, or None."""
         d = self.table.lookup(pgn, sa)
         return None if d is None else self._groups[id(d)]
 
-    def groups(self):
+    def groups(self) -> list[CompiledGroup]:
         """Return every compiled group."""
         return list(self._groups.values())
 
-    def attach_measurements(self, targets, measurement, switch, convert):
+    def attach_measurements(self, targets: Mapping[str, Target], measurement: type[Measurement],
+                            switch: SwitchFn, convert: ConvertFn) -> None:
         """
         Compile the fused decode + measure path used by :meth:`decode_measure`.
 
@@ -137,7 +161,7 @@ class J1939Decoder:
             g = route[7]
             route[8] = self._measure[id(g.definition)] if g is not None else None
 
-    def _route(self, can_id):
+    def _route(self, can_id: int) -> Route:
         """Parse an identifier once: ``[count, fast, pgn, sa, kind, malformed, da, group, m]``."""
         if self._first_ts is None:
             self._first_ts = self._last_ts
@@ -145,7 +169,7 @@ class J1939Decoder:
             self._fold_routes(self._totals)
             self._routes.clear()
         if can_id >> 29 or can_id < 0:
-            route = [0, None, None, None, _BAD_ID, 0, None, None, None]
+            route: Route = [0, None, None, None, _BAD_ID, 0, None, None, None]
         else:
             pgn, sa, da, _ = pgn_of(can_id)
             g = self.group(pgn, sa)
@@ -156,9 +180,12 @@ class J1939Decoder:
         self._routes[can_id] = route
         return route
 
-    def _decoding(name, slot, general, doc):  # noqa: N805 - builds methods at class creation
+    # Not a method (no self): builds the methods decode / decode_measure at class creation.
+    def _decoding(name: str, slot: int,  # type: ignore[misc]  # noqa: N805
+                  general: Callable[[J1939Decoder, Route, float, bytes], list[_V]],
+                  doc: str) -> Callable[[J1939Decoder, CanFrame], list[_V]]:
         """Return a per-frame method that calls route[``slot``] (the generated function)."""
-        def run(self, frame):
+        def run(self: J1939Decoder, frame: CanFrame) -> list[_V]:
             ts = frame.timestamp
             self._last_ts = ts
             if frame.is_extended and not frame.is_error and not frame.is_remote:
@@ -177,12 +204,13 @@ class J1939Decoder:
         run.__doc__ = doc
         return run
 
-    def _transport_measure(self, route, ts, data):
+    def _transport_measure(self, route: Route, ts: float, data: bytes) -> list[Measurement]:
         """Handle a J1939 frame of no decoded group; return its Measurements (BAM)."""
-        values = self._transport_frame(route, ts, data)
-        return self._convert(values) if values else values
+        values: list[Any] = self._transport_frame(route, ts, data)  # [] passes as is
+        # decode_measure runs after attach_measurements only, so _convert is set
+        return self._convert(values) if values else values  # type: ignore[misc]
 
-    def _transport_frame(self, route, ts, data):
+    def _transport_frame(self, route: Route, ts: float, data: bytes) -> list[DecodedValue]:
         """Handle a J1939 frame of no decoded group: TP.CM / TP.DT go to BAM reassembly."""
         kind = route[4]
         if kind == _TP_DT:
@@ -193,7 +221,7 @@ class J1939Decoder:
             self.transport.connection(ts, route[3], route[6], data)
         return []
 
-    def _skipped(self, frame):
+    def _skipped(self, frame: CanFrame) -> None:
         """Count a frame that is not J1939 data: error, 11-bit or remote."""
         if self._first_ts is None:
             self._first_ts = frame.timestamp
@@ -218,7 +246,8 @@ class J1939Decoder:
         """)
     del _decoding
 
-    def _reassembled_message(self, ts, sa, pgn, payload):
+    def _reassembled_message(self, ts: float, sa: int, pgn: int,
+                             payload: bytes) -> list[DecodedValue]:
         """Decode a message completed by BAM; it has its own route (counts, malformed)."""
         self._reassembled[pgn] = self._reassembled.get(pgn, 0) + 1
         g = self.group(pgn, sa)
@@ -231,15 +260,15 @@ class J1939Decoder:
         route[0] += 1
         return decode_generic(g.plan, ts, pgn, sa, payload, route)
 
-    def decode_all(self, frames):
+    def decode_all(self, frames: Iterable[CanFrame]) -> list[DecodedValue]:
         """Decode an iterable of frames one by one; return every value, in order."""
-        out = []
+        out: list[DecodedValue] = []
         decode = self.decode
         for f in frames:
             out.extend(decode(f))
         return out
 
-    def decode_batch(self, frames):
+    def decode_batch(self, frames: Iterable[CanFrame]) -> DecodedBatch:
         """
         Decode a sequence of frames at once (numpy); return a :class:`~.batch.DecodedBatch`.
 
@@ -248,7 +277,7 @@ class J1939Decoder:
         from brake_monitor.j1939.batch import decode_batch
         return decode_batch(self, frames)
 
-    def decode_arrays(self, arrays):
+    def decode_arrays(self, arrays: FrameArrays) -> DecodedBatch:
         """
         Decode columnar frames at once; return a :class:`~.batch.DecodedBatch`.
 
@@ -259,11 +288,11 @@ class J1939Decoder:
         from brake_monitor.j1939.batch import decode_arrays
         return decode_arrays(self, arrays)
 
-    def finish(self):
+    def finish(self) -> None:
         """End of input: count BAM sessions still open as incomplete."""
         self.transport.finish()
 
-    def _fold_routes(self, totals):
+    def _fold_routes(self, totals: dict[str, Any]) -> None:
         """Add the per-identifier counts of the route cache to ``totals``."""
         for cid, r in self._routes.items():
             count = r[0]
@@ -280,9 +309,10 @@ class J1939Decoder:
             _add(totals['malformed_per_source'], sa, r[5])
 
     @property
-    def stats(self):
+    def stats(self) -> DecoderStats:
         """Return a :class:`DecoderStats` snapshot."""
-        totals = {k: (dict(v) if isinstance(v, dict) else v) for k, v in self._totals.items()}
+        totals: dict[str, Any] = {k: (dict(v) if isinstance(v, dict) else v)
+                                  for k, v in self._totals.items()}
         self._fold_routes(totals)
         st = DecoderStats(non_j1939=self._non_j1939 + totals['bad_id'],
                           error_frames=self._error_frames, remote_frames=self._remote,

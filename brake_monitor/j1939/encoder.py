@@ -11,10 +11,11 @@ packets (J1939-21), ``packet_interval_s`` apart (J1939-21 asks 50..200 ms).
 """
 
 import math
+from typing import Any, Iterable, Mapping, Optional, Union
 
 from brake_monitor.frames import CanFrame
-from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT
-from brake_monitor.j1939.signals import SignalTable
+from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT, PgnDef
+from brake_monitor.j1939.signals import Signal, SignalTable, SpnKey
 from brake_monitor.j1939.transport import BAM
 
 TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
@@ -23,26 +24,35 @@ TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
 class _ErrorCode:
     """Sentinel: write the SPN's error indicator."""
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return 'ERROR'
 
 
 ERROR = _ErrorCode()
 
+#: What a signal can be given: a value in the SPN's unit, None (not available) or ERROR.
+EncodeValue = Union[float, None, _ErrorCode]
+#: ``{SPN (int) or signal name (str): value}``; keys typed Any because a Mapping's key type is
+#: invariant (a dict[int, float] is no Mapping[int | str, ...]).
+EncodeValues = Mapping[Any, EncodeValue]
+# one signal: (signal, raw limits, raw ranges)
+_Entry = tuple[Signal, tuple[int, int], tuple[int, int, int, int]]
+
 
 class J1939Encoder:
     """Encode values of one parameter group into frames (see :meth:`encode`)."""
 
-    def __init__(self, table=None):
+    def __init__(self, table: Optional[SignalTable] = None) -> None:
         self.table = table if table is not None else SignalTable()
-        self._cache = {}
+        self._cache: dict[tuple[int, Optional[int]], tuple[PgnDef, dict[SpnKey, _Entry]]] = {}
 
-    def _compiled(self, pgn, source_address):
+    def _compiled(self, pgn: int,
+                  source_address: Optional[int]) -> tuple[PgnDef, dict[SpnKey, _Entry]]:
         key = (pgn, source_address)
         c = self._cache.get(key)
         if c is None:
             d = self.table.find(pgn, source_address)
-            by_key = {}
+            by_key: dict[SpnKey, _Entry] = {}
             for s in d.signals:
                 entry = (s, s.raw_limits(), s.raw_ranges())
                 by_key[s.key] = entry
@@ -50,7 +60,8 @@ class J1939Encoder:
             c = self._cache[key] = (d, by_key)
         return c
 
-    def payload(self, pgn, values, source_address=None, errors=()):
+    def payload(self, pgn: int, values: EncodeValues, source_address: Optional[int] = None,
+                errors: Iterable[SpnKey] = ()) -> bytes:
         """
         Return the payload bytes of ``pgn`` with ``values`` ({SPN or name: value or None}).
 
@@ -59,7 +70,7 @@ class J1939Encoder:
         """
         d, by_key = self._compiled(pgn, source_address)
         v = (1 << (8 * d.length)) - 1
-        todo = dict(values)
+        todo: dict[SpnKey, EncodeValue] = dict(values)
         for k in errors:
             todo[k] = ERROR
         for k, value in todo.items():
@@ -70,7 +81,7 @@ class J1939Encoder:
             mask = (1 << s.length) - 1
             if value is None:
                 raw = mask
-            elif value is ERROR:
+            elif isinstance(value, _ErrorCode):  # ERROR (narrows the type, unlike `is`)
                 if err_lo > err_hi:
                     raise ValueError(f'{s.name} (SPN {s.spn}) has no error code')
                 raw = err_lo
@@ -86,8 +97,10 @@ class J1939Encoder:
             v = (v & ~(mask << s.start_bit)) | (raw << s.start_bit)
         return v.to_bytes(d.length, 'little')
 
-    def encode(self, pgn, values, source_address=0, priority=None, timestamp=0.0, errors=(),
-               packet_interval_s=0.05, channel=None):
+    def encode(self, pgn: int, values: EncodeValues, source_address: int = 0,
+               priority: Optional[int] = None, timestamp: float = 0.0,
+               errors: Iterable[SpnKey] = (), packet_interval_s: float = 0.05,
+               channel: Optional[str] = None) -> list[CanFrame]:
         """
         Return the frames carrying ``values`` of ``pgn`` sent by ``source_address``.
 
@@ -115,11 +128,13 @@ class J1939Encoder:
         return frames
 
 
-_DEFAULT = None
+_DEFAULT: Optional[J1939Encoder] = None
 
 
-def encode(pgn, values, source_address=0, priority=None, timestamp=0.0, errors=(),
-           packet_interval_s=0.05, table=None):
+def encode(pgn: int, values: EncodeValues, source_address: int = 0,
+           priority: Optional[int] = None, timestamp: float = 0.0,
+           errors: Iterable[SpnKey] = (), packet_interval_s: float = 0.05,
+           table: Optional[SignalTable] = None) -> list[CanFrame]:
     """Encode with the standard table (or ``table``); see :meth:`J1939Encoder.encode`."""
     global _DEFAULT
     if table is not None:

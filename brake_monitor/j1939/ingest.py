@@ -19,13 +19,28 @@ or for a whole bag ``ingest.feed_arrays(chunk) -> MeasurementBatch`` per chunk o
 ``BagFrameReader.read_arrays()`` (numpy; the same Measurements in the same order).
 """
 
+from __future__ import annotations
+
 import gc
 import math
+from typing import Iterable, Iterator, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.j1939.config import J1939Config
-from brake_monitor.j1939.decoder import J1939Decoder
+from brake_monitor.j1939.decoder import DecoderStats, J1939Decoder
+from brake_monitor.j1939.plan import DecodedValue, SourceState, Target
+from brake_monitor.j1939.signals import SignalTable
 from brake_monitor.measurement import Measurement, MEASUREMENT_NAMES
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.frames import CanFrame, FrameArrays
+    from brake_monitor.j1939.batch import DecodedBatch
+
+#: One signal column's part of a MeasurementBatch: ``(frame index, rank, timestamp, value,
+#: source address, name code)``.
+_Part = tuple[NDArray[np.int64], int, NDArray[np.float64], NDArray[np.float64],
+              NDArray[np.int64], int]
 
 _KMH = 1 / 3.6
 _DEG = math.pi / 180.0
@@ -74,10 +89,11 @@ class MeasurementMapper:
     because another source was in use, and how often the source changed.
     """
 
-    def __init__(self, config=None, table=None):
+    def __init__(self, config: Optional[J1939Config] = None,
+                 table: Optional[SignalTable] = None) -> None:
         self.config = config if config is not None else J1939Config()
         table = table if table is not None else self.config.table()
-        self._map = {}  # signal name -> (measurement name, factor, state)
+        self._map: dict[str, Target] = {}  # signal name -> (measurement name, factor, state)
         for d in table.definitions():
             for s in d.signals:
                 if s.spn is None:
@@ -86,16 +102,16 @@ class MeasurementMapper:
                     name, factor = SPN_MEASUREMENTS[s.spn]
                     self._map[s.name] = self._entry(name, factor, d.period_s)
 
-    def _entry(self, name, factor, period_s):
+    def _entry(self, name: str, factor: float, period_s: float) -> Target:
         cfg = self.config
         timeout = max(cfg.fallback_after_s, cfg.fallback_periods * period_s)
         # state: [selected SA, {sa: last valid ts}, preferred SA, timeout, emitted, dropped,
         #         switches]
         return (name, factor, [None, {}, cfg.preferred_sources.get(name), timeout, 0, 0, 0])
 
-    def convert(self, values):
+    def convert(self, values: Iterable[DecodedValue]) -> list[Measurement]:
         """Return the Measurements for ``values`` (DecodedValues) from the selected sources."""
-        out = []
+        out: list[Measurement] = []
         append = out.append
         get = self._map.get
         new = tuple.__new__
@@ -114,7 +130,7 @@ class MeasurementMapper:
         return out
 
     @staticmethod
-    def _switch(st, sa, ts):
+    def _switch(st: SourceState, sa: int, ts: float) -> bool:
         """Value from ``sa``, not the source in use: return True (and switch) to use it."""
         sel = st[0]
         if sa != st[2] and sel is not None and ts - st[1][sel] <= st[3]:
@@ -126,11 +142,11 @@ class MeasurementMapper:
             st[6] += 1
         return True
 
-    def targets(self):
+    def targets(self) -> dict[str, Target]:
         """Return ``{signal name: (measurement name, factor, state)}`` (the live state)."""
         return self._map
 
-    def convert_batch(self, batch):
+    def convert_batch(self, batch: DecodedBatch) -> MeasurementBatch:
         """
         Return the :class:`MeasurementBatch` of a :class:`~.batch.DecodedBatch`.
 
@@ -138,8 +154,8 @@ class MeasurementMapper:
         it, as :meth:`convert` of the batch's values frame by frame; the selection runs per
         signal column with numpy (one pass per source switch).
         """
-        parts = []
-        names = []
+        parts: list[_Part] = []
+        names: list[str] = []
         for rank, col in enumerate(batch.columns.values()):
             entry = self._map.get(col.name)
             if entry is None:
@@ -154,16 +170,16 @@ class MeasurementMapper:
                 names.append(name)
         return MeasurementBatch.merge(parts, tuple(names), len(batch.columns))
 
-    def stats(self):
+    def stats(self) -> dict[str, dict[str, int]]:
         """Return ``{name: {'source', 'emitted', 'dropped', 'switches'}}`` for used names."""
-        out = {}
+        out: dict[str, dict[str, int]] = {}
         for name, _, st in self._map.values():
             if st[4] or st[5]:
                 out[name] = {'source': st[0], 'emitted': st[4], 'dropped': st[5],
                              'switches': st[6]}
         return out
 
-    def selected_source(self, name):
+    def selected_source(self, name: str) -> Optional[int]:
         """Return the source address currently used for measurement ``name`` (or None)."""
         for n, _, st in self._map.values():
             if n == name:
@@ -174,7 +190,8 @@ class MeasurementMapper:
 _MAX_PASSES = 16  # source switches in one column handled with numpy; more: value by value
 
 
-def _select(st, ts, sa):
+def _select(st: SourceState, ts: NDArray[np.float64],
+            sa: NDArray[np.int64]) -> Optional[NDArray[np.bool_]]:
     """
     Run the source selection over one column (frame order); return the accepted mask.
 
@@ -227,7 +244,8 @@ def _select(st, ts, sa):
     return accept
 
 
-def _select_one_by_one(st, ts, sa):
+def _select_one_by_one(st: SourceState, ts: NDArray[np.float64],
+                       sa: NDArray[np.int64]) -> NDArray[np.bool_]:
     """Value-by-value selection (many source switches); the same rule as ``convert``."""
     accept = np.zeros(ts.size, dtype=bool)
     switch = MeasurementMapper._switch
@@ -250,7 +268,9 @@ class MeasurementBatch:
     arrays.
     """
 
-    def __init__(self, frame_index, timestamp, value, source_address, name_code, names):
+    def __init__(self, frame_index: NDArray[np.int64], timestamp: NDArray[np.float64],
+                 value: NDArray[np.float64], source_address: NDArray[np.int64],
+                 name_code: NDArray[np.int16], names: tuple[str, ...]) -> None:
         self.frame_index = frame_index
         self.timestamp = timestamp
         self.value = value
@@ -259,7 +279,8 @@ class MeasurementBatch:
         self.names = names
 
     @classmethod
-    def merge(cls, parts, names, n_ranks):
+    def merge(cls, parts: list[_Part], names: tuple[str, ...],
+              n_ranks: int) -> MeasurementBatch:
         """Merge per-column parts ``(index, rank, ts, value, sa, code)`` into frame order."""
         if not parts:
             empty = np.zeros(0)
@@ -274,15 +295,15 @@ class MeasurementBatch:
                    np.concatenate([p[3] for p in parts])[order],
                    np.concatenate([p[4] for p in parts])[order], code[order], names)
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Return the number of measurements."""
         return self.timestamp.size
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Measurement]:
         """Yield the Measurements in order."""
         return iter(self.to_list())
 
-    def to_list(self):
+    def to_list(self) -> list[Measurement]:
         """
         Return the Measurements in order (what ``feed`` would have returned, joined).
 
@@ -302,7 +323,8 @@ class MeasurementBatch:
             if enabled:
                 gc.enable()
 
-    def column(self, name):
+    def column(self, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                         NDArray[np.int64]]:
         """Return ``(timestamp, value, source_address)`` arrays of measurement ``name``."""
         if name not in self.names:
             empty = np.zeros(0)
@@ -310,9 +332,10 @@ class MeasurementBatch:
         m = self.name_code == self.names.index(name)
         return self.timestamp[m], self.value[m], self.source_address[m]
 
-    def counts(self):
+    def counts(self) -> dict[str, int]:
         """Return ``{name: number of measurements}``."""
-        counts = np.bincount(self.name_code, minlength=len(self.names)) if len(self) else []
+        counts: Union[NDArray[np.intp], list[int]] = \
+            np.bincount(self.name_code, minlength=len(self.names)) if len(self) else []
         return {name: int(c) for name, c in zip(self.names, counts) if c}
 
 
@@ -326,7 +349,7 @@ class J1939Ingest:
     per-measurement source statistics (``stats.measurements``).
     """
 
-    def __init__(self, config=None):
+    def __init__(self, config: Optional[J1939Config] = None) -> None:
         self.config = config if config is not None else J1939Config()
         self.table = self.config.table()
         self.decoder = J1939Decoder(self.table, self.config.bam_timeout_s)
@@ -335,9 +358,10 @@ class J1939Ingest:
                                          MeasurementMapper._switch, self.mapper.convert)
         self.decode = self.decoder.decode
         self.measure = self.mapper.convert
-        self.feed = self.decoder.decode_measure  # the bound fused path, one call less
+        # the bound fused path, one call less (replaces the method below)
+        self.feed = self.decoder.decode_measure  # type: ignore[method-assign, assignment]
 
-    def feed(self, frame):  # noqa: F811 - documents the attribute set in __init__
+    def feed(self, frame: CanFrame) -> list[Measurement]:  # noqa: F811 - the doc of self.feed
         """
         Return the Measurements carried by one frame (often none).
 
@@ -346,7 +370,7 @@ class J1939Ingest:
         """
         return self.decoder.decode_measure(frame)
 
-    def feed_arrays(self, arrays):
+    def feed_arrays(self, arrays: FrameArrays) -> MeasurementBatch:
         """
         Return the :class:`MeasurementBatch` of columnar frames (the bag-replay hot path).
 
@@ -357,27 +381,27 @@ class J1939Ingest:
         """
         return self.mapper.convert_batch(self.decoder.decode_arrays(arrays))
 
-    def feed_batch(self, frames):
+    def feed_batch(self, frames: Iterable[CanFrame]) -> MeasurementBatch:
         """Return the :class:`MeasurementBatch` of a sequence of CanFrame (numpy decoding)."""
         return self.mapper.convert_batch(self.decoder.decode_batch(frames))
 
-    def measure_batch(self, batch):
+    def measure_batch(self, batch: DecodedBatch) -> MeasurementBatch:
         """Return the :class:`MeasurementBatch` of a :class:`~.batch.DecodedBatch`."""
         return self.mapper.convert_batch(batch)
 
-    def feed_all(self, frames):
+    def feed_all(self, frames: Iterable[CanFrame]) -> list[Measurement]:
         """Feed an iterable of frames; return all Measurements in order."""
-        out = []
+        out: list[Measurement] = []
         for f in frames:
             out.extend(self.feed(f))
         return out
 
-    def finish(self):
+    def finish(self) -> None:
         """End of input (end of a log or bag): count unfinished BAM sessions."""
         self.decoder.finish()
 
     @property
-    def stats(self):
+    def stats(self) -> DecoderStats:
         """Return the decoder's stats with ``measurements`` (per-name source use) added."""
         st = self.decoder.stats
         st.measurements = self.mapper.stats()

@@ -20,9 +20,19 @@ facts; the generated text is derived from it, never written by hand.
 """
 
 import struct
-from typing import NamedTuple
+from typing import Any, Callable, Mapping, NamedTuple, Optional
 
-from brake_monitor.j1939.signals import Signal
+from brake_monitor.j1939.signals import PgnDef, Signal, SpnKey
+from brake_monitor.measurement import Measurement
+
+#: The decoder's per-identifier state: ``[count, fast, pgn, sa, kind, malformed, da, group,
+#: measure]`` (:meth:`~brake_monitor.j1939.decoder.J1939Decoder._route`).
+Route = list[Any]
+#: The source-selection state of one measurement: ``[selected SA, {sa: last valid ts},
+#: preferred SA, timeout, emitted, dropped, switches]`` (``MeasurementMapper``).
+SourceState = list[Any]
+#: ``(measurement name, factor, state)`` of one signal, by signal name.
+Target = tuple[str, float, SourceState]
 
 
 class DecodedValue(NamedTuple):
@@ -31,10 +41,20 @@ class DecodedValue(NamedTuple):
     timestamp: float
     pgn: int
     source_address: int
-    spn: object  # int, or None for a proprietary signal
+    spn: Optional[int]  # None for a proprietary signal
     name: str
     value: float
     unit: str
+
+
+#: A generated decoder: ``fast(ts, sa, data, route) -> [DecodedValue]`` of one group.
+DecodeFn = Callable[[float, int, bytes, Route], list[DecodedValue]]
+#: A generated fused decoder: ``measure(ts, sa, data, route) -> [Measurement]``.
+MeasureFn = Callable[[float, int, bytes, Route], list[Measurement]]
+#: The mapper's source switch rule ``switch(state, sa, ts) -> use it``.
+SwitchFn = Callable[[SourceState, int, float], bool]
+#: The mapper's ``convert``: DecodedValues -> Measurements.
+ConvertFn = Callable[[list[DecodedValue]], list[Measurement]]
 
 
 NA, ERR, INVALID, TRUNCATED = range(4)  # indices of a signal's counters
@@ -53,24 +73,24 @@ class PlanEntry(NamedTuple):
     na_lo: int
     scale: float
     offset: float
-    spn: object
+    spn: Optional[int]
     name: str
     unit: str
-    counters: list
+    counters: list[int]
     sign_bits: int
-    key: object
+    key: SpnKey
 
 
 class CompiledGroup(NamedTuple):
     """One parameter group ready to decode: definition, plan, generated fast function."""
 
-    definition: object
-    plan: tuple
-    fast: object  # fast(ts, sa, data, route) -> list[DecodedValue]
+    definition: PgnDef
+    plan: tuple[PlanEntry, ...]
+    fast: DecodeFn
     needed_bytes: int
 
 
-def compile_entry(s: Signal):
+def compile_entry(s: Signal) -> PlanEntry:
     """Return the :class:`PlanEntry` of one signal."""
     _, err_lo, err_hi, na_lo = s.raw_ranges()
     raw_lo, raw_hi = s.raw_limits()
@@ -79,7 +99,8 @@ def compile_entry(s: Signal):
                      s.length if s.codes == 'SIGNED' else 0, s.key)
 
 
-def decode_generic(plan, ts, pgn, sa, data, route):
+def decode_generic(plan: tuple[PlanEntry, ...], ts: float, pgn: int, sa: int, data: bytes,
+                   route: Route) -> list[DecodedValue]:
     """
     Decode ``data`` with ``plan`` whatever its length; count missing SPNs; return the values.
 
@@ -116,16 +137,17 @@ def decode_generic(plan, ts, pgn, sa, data, route):
 _FIELD_CODES = {1: 'B', 2: 'H', 4: 'I', 8: 'Q'}
 
 
-def _fields(plan, needed):
+def _fields(plan: tuple[PlanEntry, ...],
+            needed: int) -> tuple[str, list[int], list[tuple[Optional[str], int]], bool]:
     """
-    Return ``(struct format, field of each entry, uses_int)`` for unpacking a payload.
+    Return ``(struct format, field bytes, field of each entry, uses_int)`` for a payload.
 
     A byte-aligned 8/16/32/64-bit signal is a struct field of its own; a signal inside one byte
     shares that byte's field; anything else (spanning bytes unaligned) reads a shift of the
     whole payload as one int (``uses_int``). Entry field: ``(name, shift)``.
     """
-    starts = {}  # first byte -> number of bytes
-    where = []
+    starts: dict[int, int] = {}  # first byte -> number of bytes
+    where: list[tuple[Optional[int], int]] = []
     for e in plan:
         b0, b1 = e.shift // 8, (e.end_bit - 1) // 8
         n_bits = e.end_bit - e.shift
@@ -150,7 +172,7 @@ def _fields(plan, needed):
     return ''.join(fmt), sorted(starts), names, any(b0 is None for b0, _ in where)
 
 
-def _raw_lines(plan, needed):
+def _raw_lines(plan: tuple[PlanEntry, ...], needed: int) -> tuple[Optional[str], list[str]]:
     """Return the lines that set ``r0``, ``r1``, ... (the raw value of each entry)."""
     fmt, field_bytes, where, uses_int = _fields(plan, needed)
     lines = []
@@ -174,12 +196,12 @@ def _raw_lines(plan, needed):
     return fmt if field_bytes else None, lines
 
 
-def _width(e):
+def _width(e: PlanEntry) -> int:
     """Return the bytes of an entry that is a whole struct field (1, 2, 4 or 8)."""
     return (e.end_bit - e.shift) // 8
 
 
-def _valid_condition(i, e):
+def _valid_condition(i: int, e: PlanEntry) -> str:
     """Return the test that raw ``r{i}`` decodes to a valid value ('' = always valid)."""
     signed_floor = -(1 << (e.sign_bits - 1)) if e.sign_bits else 0
     top = e.mask >> 1 if e.sign_bits else e.mask
@@ -192,12 +214,12 @@ def _valid_condition(i, e):
     return f'{e.raw_lo} <= r{i} <= {e.raw_hi}'
 
 
-def _value(i, e):
+def _value(i: int, e: PlanEntry) -> str:
     """Return the expression of entry ``i``'s value in its J1939 unit."""
     return f'r{i} * {e.scale!r}' + (f' + {e.offset!r}' if e.offset else '')
 
 
-def _count_lines(i, e, indent):
+def _count_lines(i: int, e: PlanEntry, indent: int) -> list[str]:
     """Return the elif/else lines that count a code or an invalid raw value of entry ``i``."""
     pad = ' ' * indent
     lines = []
@@ -215,7 +237,7 @@ def _count_lines(i, e, indent):
     return lines
 
 
-def _checked(i, e, emit):
+def _checked(i: int, e: PlanEntry, emit: list[str]) -> list[str]:
     """Return the lines of entry ``i``: range check, ``emit`` (lines) when valid, counters."""
     cond = _valid_condition(i, e)
     if cond == '':
@@ -223,7 +245,9 @@ def _checked(i, e, emit):
     return [f'    if {cond}:'] + ['        ' + line for line in emit] + _count_lines(i, e, 4)
 
 
-def _function(name, plan, pgn, needed, emit, fallback, namespace, label):
+def _function(name: str, plan: tuple[PlanEntry, ...], pgn: int, needed: int,
+              emit: Callable[[int, PlanEntry], Optional[list[str]]], fallback: str,
+              namespace: dict[str, Any], label: str) -> Callable[..., Any]:
     """
     Generate ``name(ts, sa, data, route)`` for ``plan`` and return it.
 
@@ -267,22 +291,24 @@ def _function(name, plan, pgn, needed, emit, fallback, namespace, label):
     return namespace[name]
 
 
-def compile_group(definition):
+def compile_group(definition: PgnDef) -> CompiledGroup:
     """Return the :class:`CompiledGroup` of one parameter group."""
     plan = tuple(compile_entry(s) for s in definition.signals)
     needed = max((e.end_bit + 7) // 8 for e in plan) if plan else 0
     pgn = definition.pgn
 
-    def emit(i, e):
+    def emit(i: int, e: PlanEntry) -> list[str]:
         return [f'append(_new(_DV, (ts, {pgn}, sa, {e.spn!r}, {e.name!r}, {_value(i, e)}, '
                 f'{e.unit!r})))']
-    namespace = {'_generic': decode_generic, '_DV': DecodedValue}
+    namespace: dict[str, Any] = {'_generic': decode_generic, '_DV': DecodedValue}
     fast = _function('fast', plan, pgn, needed, emit, '_generic', namespace,
                      f'plan {definition.acronym}')
     return CompiledGroup(definition, plan, fast, needed)
 
 
-def compile_measure(group, targets, measurement, switch, convert):
+def compile_measure(group: CompiledGroup, targets: Mapping[str, Target],
+                    measurement: type[Measurement], switch: SwitchFn,
+                    convert: ConvertFn) -> MeasureFn:
     """
     Return ``measure(ts, sa, data, route) -> [Measurement]`` for a compiled group.
 
@@ -293,13 +319,13 @@ def compile_measure(group, targets, measurement, switch, convert):
     between. Short payloads: ``convert(group.fast(...))``.
     """
     d = group.definition
-    namespace = {'_M': measurement, '_sw': switch}
+    namespace: dict[str, Any] = {'_M': measurement, '_sw': switch}
     for i, e in enumerate(group.plan):
         target = targets.get(e.name)
         if target is not None:
             namespace[f'_s{i}'] = target[2]
 
-    def emit(i, e):
+    def emit(i: int, e: PlanEntry) -> Optional[list[str]]:
         target = targets.get(e.name)
         if target is None:
             return None
@@ -309,8 +335,9 @@ def compile_measure(group, targets, measurement, switch, convert):
                 f'    _s{i}[4] += 1',
                 f'    append(_new(_M, (ts, {name!r}, ({_value(i, e)}) * {factor!r}, sa)))']
 
-    def slow(plan, ts, pgn, sa, data, route):
-        values = decode_generic(plan, ts, pgn, sa, data, route)
+    def slow(plan: tuple[PlanEntry, ...], ts: float, pgn: int, sa: int, data: bytes,
+             route: Route) -> list[Measurement]:
+        values: list[Any] = decode_generic(plan, ts, pgn, sa, data, route)  # [] passes as is
         return convert(values) if values else values
     namespace['_slow'] = slow
     return _function('measure', group.plan, d.pgn, group.needed_bytes, emit, '_slow',

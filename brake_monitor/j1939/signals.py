@@ -14,6 +14,7 @@ Identifier layout (J1939-21): priority (3) | EDP (1) | DP (1) | PF (8) | PS (8) 
 
 from dataclasses import dataclass
 import math
+from typing import Iterable, Optional, Union
 
 PGN_TP_CM = 0xEC00  # J1939-21 transport protocol, connection management (BAM announce)
 PGN_TP_DT = 0xEB00  # J1939-21 transport protocol, data transfer
@@ -23,6 +24,9 @@ GLOBAL_ADDRESS = 0xFF
 #   A/B/C: 1/2/4-byte parameters; D: 2-bit state with 10 = error; E: 2-bit state with
 #   10 = reserved (EBC5); M: 4-bit mode, 1111 = not available; NONE: every raw value valid.
 CODE_FAMILIES = ('A', 'B', 'C', 'D', 'E', 'M', 'NONE', 'SIGNED')
+
+#: A signal's key in stats and the encoder: its SPN, or its name for a proprietary signal.
+SpnKey = Union[int, str]
 
 
 @dataclass(frozen=True)
@@ -35,7 +39,7 @@ class Signal:
     signals, which are identified by ``name`` (the measurement name) alone.
     """
 
-    spn: object
+    spn: Optional[int]
     name: str
     start_bit: int
     length: int
@@ -47,16 +51,16 @@ class Signal:
     codes: str
 
     @property
-    def key(self):
+    def key(self) -> SpnKey:
         """Return the SPN, or the name for a proprietary signal (stats and encoder keys)."""
         return self.spn if self.spn is not None else self.name
 
     @property
-    def end_bit(self):
+    def end_bit(self) -> int:
         """Return the first bit after this signal."""
         return self.start_bit + self.length
 
-    def raw_ranges(self):
+    def raw_ranges(self) -> tuple[int, int, int, int]:
         """
         Return ``(valid_max, error_lo, error_hi, na_lo)`` raw limits (J1939-71 Table 1).
 
@@ -77,7 +81,7 @@ class Signal:
             return 14, 1, 0, 15
         return full, 1, 0, full + 1  # NONE / SIGNED: no codes
 
-    def raw_limits(self):
+    def raw_limits(self) -> tuple[int, int]:
         """
         Return ``(raw_lo, raw_hi)``: the raw values that decode to a valid number.
 
@@ -101,7 +105,7 @@ class Signal:
         return lo, hi
 
     @property
-    def resolution(self):
+    def resolution(self) -> float:
         """Return the value of one raw step."""
         return abs(self.scale)
 
@@ -121,21 +125,22 @@ class PgnDef:
     priority: int
     period_s: float
     length: int
-    signals: tuple
-    source_address: object = None
+    signals: tuple[Signal, ...]
+    source_address: Optional[int] = None
 
     @property
-    def multipacket(self):
+    def multipacket(self) -> bool:
         """Return True when the group needs the transport protocol (more than 8 bytes)."""
         return self.length > 8
 
 
-def _s(spn, name, start_bit, length, scale, offset, minimum, maximum, unit, codes):
+def _s(spn: int, name: str, start_bit: int, length: int, scale: float, offset: float,
+       minimum: float, maximum: float, unit: str, codes: str) -> Signal:
     return Signal(spn, name, start_bit, length, float(scale), float(offset), float(minimum),
                   float(maximum), unit, codes)
 
 
-def _byte_max(length, scale, offset):
+def _byte_max(length: int, scale: float, offset: float) -> float:
     """Return the top of the valid range of an A/B/C parameter (raw 0xFA, 0xFAFF...)."""
     return ((0xFA << (length - 8)) | ((1 << (length - 8)) - 1)) * scale + offset
 
@@ -228,7 +233,7 @@ STANDARD_PGNS = (
 )
 
 
-def pgn_of(can_id):
+def pgn_of(can_id: int) -> tuple[int, int, int, int]:
     """
     Return ``(pgn, source_address, destination_address, priority)`` of a 29-bit identifier.
 
@@ -242,7 +247,8 @@ def pgn_of(can_id):
     return (can_id >> 8) & 0x3FFFF, can_id & 0xFF, GLOBAL_ADDRESS, (can_id >> 26) & 7
 
 
-def make_id(pgn, source_address, priority=6, destination=GLOBAL_ADDRESS):
+def make_id(pgn: int, source_address: int, priority: int = 6,
+            destination: int = GLOBAL_ADDRESS) -> int:
     """Return the 29-bit identifier for ``pgn`` sent by ``source_address`` (J1939-21)."""
     if not 0 <= pgn <= 0x3FFFF or not 0 <= source_address <= 0xFF or not 0 <= priority <= 7:
         raise ValueError(f'bad J1939 identifier fields pgn={pgn:#x} sa={source_address} '
@@ -260,15 +266,16 @@ class SignalTable:
     (proprietary) matches that sender only and takes precedence.
     """
 
-    def __init__(self, pgns=STANDARD_PGNS, extra=()):
-        self.by_pgn = {}
-        self.by_pgn_sa = {}
+    def __init__(self, pgns: Iterable[PgnDef] = STANDARD_PGNS,
+                 extra: Iterable[PgnDef] = ()) -> None:
+        self.by_pgn: dict[int, PgnDef] = {}
+        self.by_pgn_sa: dict[tuple[int, int], PgnDef] = {}
         for d in pgns:
             self._add(d)
         for d in extra:
             self._add(d)
 
-    def _add(self, d):
+    def _add(self, d: PgnDef) -> None:
         if d.source_address is None:
             if d.pgn in self.by_pgn:
                 raise ValueError(f'PGN {d.pgn:#x} defined twice')
@@ -279,16 +286,16 @@ class SignalTable:
                 raise ValueError(f'PGN {d.pgn:#x} from SA {d.source_address:#x} defined twice')
             self.by_pgn_sa[key] = d
 
-    def lookup(self, pgn, source_address):
+    def lookup(self, pgn: int, source_address: int) -> Optional[PgnDef]:
         """Return the definition for ``pgn`` from ``source_address``, or None."""
         d = self.by_pgn_sa.get((pgn, source_address))
         return d if d is not None else self.by_pgn.get(pgn)
 
-    def definitions(self):
+    def definitions(self) -> list[PgnDef]:
         """Return every definition: standard ones first, then source-specific ones."""
         return list(self.by_pgn.values()) + list(self.by_pgn_sa.values())
 
-    def find(self, pgn, source_address=None):
+    def find(self, pgn: int, source_address: Optional[int] = None) -> PgnDef:
         """Return the definition the encoder uses for ``pgn`` (and ``source_address``)."""
         d = None
         if source_address is not None:
@@ -303,12 +310,12 @@ class SignalTable:
             raise KeyError(f'PGN {pgn:#x} is not in the signal table')
         return d
 
-    def signals(self):
+    def signals(self) -> list[tuple[PgnDef, Signal]]:
         """Return ``(pgn_def, signal)`` for every signal."""
         return [(d, s) for d in self.definitions() for s in d.signals]
 
 
-def check_definition(d):
+def check_definition(d: PgnDef) -> None:
     """Raise ValueError when a definition's signals overlap or do not fit its length."""
     used = 0
     for s in d.signals:

@@ -11,6 +11,8 @@ J1939-21 5.12.3) or a new announcement before the last packet discards the sessi
 Connection-mode (RTS/CTS) transfers are addressed to one node and are only counted here.
 """
 
+from typing import Any, Optional
+
 BAM = 32
 RTS = 16
 CTS = 17
@@ -37,12 +39,14 @@ class BamReassembler:
     replaced + aborts + incomplete + open sessions.
     """
 
-    def __init__(self, timeout_s=T1_S):
+    def __init__(self, timeout_s: float = T1_S) -> None:
         self.timeout_s = float(timeout_s)
-        self._sessions = {}  # sa -> [pgn, size, packets, next_seq, bytearray, last_ts]
+        # sa -> [pgn, size, packets, next_seq, bytearray, last_ts]
+        self._sessions: dict[int, list[Any]] = {}
         self.stats = dict.fromkeys(COUNTERS, 0)
 
-    def connection(self, timestamp, source_address, destination, data):
+    def connection(self, timestamp: float, source_address: int, destination: int,
+                   data: bytes) -> None:
         """Handle one TP.CM frame."""
         st = self.stats
         if len(data) < 8:
@@ -73,7 +77,8 @@ class BamReassembler:
         else:
             st['connection_mode'] += 1
 
-    def data(self, timestamp, source_address, destination, data):
+    def data(self, timestamp: float, source_address: int, destination: int,
+             data: bytes) -> Optional[tuple[int, bytes]]:
         """Handle one TP.DT frame; return ``(pgn, payload)`` when a message is complete."""
         st = self.stats
         if destination != 0xFF:
@@ -104,7 +109,7 @@ class BamReassembler:
         s[3] += 1
         return None
 
-    def _expire(self, now):
+    def _expire(self, now: float) -> None:
         if not self._sessions:
             return
         for sa in [sa for sa, s in self._sessions.items() if now - s[5] > self.timeout_s]:
@@ -112,11 +117,11 @@ class BamReassembler:
             self.stats['timeouts'] += 1
 
     @property
-    def open_sessions(self):
+    def open_sessions(self) -> int:
         """Return the number of sessions waiting for packets."""
         return len(self._sessions)
 
-    def finish(self):
+    def finish(self) -> None:
         """Count sessions still open (end of a recording) as incomplete and drop them."""
         self.stats['incomplete'] += len(self._sessions)
         self._sessions.clear()
