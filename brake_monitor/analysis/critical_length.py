@@ -22,13 +22,24 @@ i = 0.03 of Figure 11b). A y in m/s or f in km would make Table 9's terms differ
 magnitude from one another.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
+from typing import Any, Callable, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.engine_brake import engine_brake_force_n
 from brake_monitor.physics.resistances import air_density as density, air_drag_force, \
-    check_grade, grade_force, rolling_force
+    check_grade, FloatOrArray, grade_force, rolling_force
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config, CriticalLengthSettings
+    from brake_monitor.settings.model import EngineBrakeCalibration, Road, Vehicle
+
+#: A Table 9 row: P00, P10, P01, P20, P11, R^2, RMSE.
+Table9Row = tuple[float, float, float, float, float, float, float]
 
 #: Table 8: design speed -> (slope-bottom average speed, minimum allowable speed, change), km/h.
 TABLE8 = {120: (80.0, 60.0, 20.0), 100: (75.0, 55.0, 20.0), 80: (70.0, 50.0, 20.0),
@@ -50,16 +61,18 @@ _FINE_STEP_MPS = 0.01 / 3.6  # integration grid: 0.01 km/h
 class Truck:
     """The inputs of Eq. 16 for one truck: vehicle (drag, driveline), mass, power and gear."""
 
-    vehicle: object
-    road: object
+    vehicle: Vehicle
+    road: Road
     mass_kg: float
     rated_power_kw: float
     gear: int
     air_density: float
-    engine_brake: object = None
+    engine_brake: Optional[EngineBrakeCalibration] = None
 
     @classmethod
-    def from_config(cls, config, rated_power_kw, gear=None, mass_kg=None, air_density=None):
+    def from_config(cls, config: Config, rated_power_kw: float, gear: Optional[int] = None,
+                    mass_kg: Optional[float] = None,
+                    air_density: Optional[float] = None) -> Truck:
         """Return the truck of the critical-length settings with ``rated_power_kw``."""
         settings = config.critical_length
         gear = settings.gear if gear is None else gear
@@ -85,12 +98,13 @@ def net_force_n(truck, grade, speed_mps):
     return force, eb.in_fitted_range
 
 
-def acceleration_mps2(truck, grade, speed_mps):
+def acceleration_mps2(truck: Truck, grade: FloatOrArray, speed_mps: ArrayLike) -> FloatOrArray:
     """Return the acceleration on engine braking alone (m/s^2, Eq. 16)."""
     return net_force_n(truck, grade, speed_mps)[0] / truck.mass_kg
 
 
-def steady_state_speed_mps(truck, grade, from_speed_mps, max_speed_mps=200.0 / 3.6):
+def steady_state_speed_mps(truck: Truck, grade: FloatOrArray, from_speed_mps: float,
+                           max_speed_mps: float = 200.0 / 3.6) -> Optional[float]:
     """
     Return the speed where the net force vanishes, reached from ``from_speed_mps``, or None.
 
@@ -121,7 +135,8 @@ def steady_state_speed_mps(truck, grade, from_speed_mps, max_speed_mps=200.0 / 3
     return float(0.5 * (lo + hi))
 
 
-def distance_curve_m(accel_fn, v1_mps, speeds_mps):
+def distance_curve_m(accel_fn: Callable[[NDArray[np.float64]], ArrayLike], v1_mps: float,
+                     speeds_mps: ArrayLike) -> NDArray[np.float64]:
     """
     Return x(V) = integral from v1 to V of v / a(v) dv at each of ``speeds_mps`` (Eq. 17).
 
@@ -143,7 +158,8 @@ def distance_curve_m(accel_fn, v1_mps, speeds_mps):
     return x
 
 
-def distance_between_speeds_m(truck, grade, v1_mps, v2_mps):
+def distance_between_speeds_m(truck: Truck, grade: FloatOrArray, v1_mps: float,
+                              v2_mps: float) -> Optional[float]:
     """Return the distance over which speed rises from v1 to v2 on engine braking (m) or None."""
     grade = check_grade(grade, truck.road)
     if v2_mps <= v1_mps:
@@ -152,7 +168,8 @@ def distance_between_speeds_m(truck, grade, v1_mps, v2_mps):
     return None if np.isnan(x) else float(x)
 
 
-def critical_length_m(truck, grade, design_speed_kmh=80):
+def critical_length_m(truck: Truck, grade: FloatOrArray,
+                      design_speed_kmh: int = 80) -> Optional[float]:
     """
     Return the critical slope length (m): speed rises by Table 8's change, or None.
 
@@ -170,17 +187,18 @@ def critical_length_m(truck, grade, design_speed_kmh=80):
 class SurfaceFit:
     """Eq. 19 least-squares fit of distance over (slope, speed) for one truck."""
 
-    coefficients: np.ndarray   # P00, P10, P01, P20, P11
+    coefficients: NDArray[np.float64]   # P00, P10, P01, P20, P11
     r2: float
     rmse_m: float
     points: int
 
-    def predict(self, slope, speed_kmh):
+    def predict(self, slope: ArrayLike, speed_kmh: ArrayLike) -> FloatOrArray:
         """Return f(x, y) of Eq. 19 (m) with x = descent slope fraction, y = speed in km/h."""
         return eq19(self.coefficients, slope, speed_kmh)
 
 
-def eq19(coefficients, slope, speed_kmh):
+def eq19(coefficients: Union[Sequence[float], NDArray[np.float64]], slope: ArrayLike,
+         speed_kmh: ArrayLike) -> FloatOrArray:
     """Return Eq. 19 f = P00 + P10 x + P01 y + P20 x^2 + P11 x y."""
     p00, p10, p01, p20, p11 = coefficients[:5]
     x = np.asarray(slope, dtype=float)
@@ -188,7 +206,7 @@ def eq19(coefficients, slope, speed_kmh):
     return p00 + p10 * x + p01 * y + p20 * x * x + p11 * x * y
 
 
-def fit_eq19(slope, speed_kmh, distance_m):
+def fit_eq19(slope: ArrayLike, speed_kmh: ArrayLike, distance_m: ArrayLike) -> SurfaceFit:
     """Return the SurfaceFit of Eq. 19 to the points (least squares, R^2, RMSE)."""
     x = np.asarray(slope, dtype=float)
     y = np.asarray(speed_kmh, dtype=float)
@@ -211,16 +229,18 @@ class TruckAnalysis:
 
     rated_power_kw: float
     power_to_weight_kw_per_t: float
-    slopes: np.ndarray                 # descent slope fractions (positive)
-    steady_state_kmh: list             # per slope, float or None
-    steady_state_in_range: list        # per slope: engine speed at V_ss inside Table 6 rows
-    critical_length_m: dict            # design speed -> list per slope (m or None)
-    points: np.ndarray                 # (k, 3): slope, speed km/h, distance m
+    slopes: NDArray[np.float64]        # descent slope fractions (positive)
+    steady_state_kmh: list[Optional[float]]
+    # per slope: engine speed at V_ss inside Table 6 rows (None: no steady state)
+    steady_state_in_range: list[Optional[bool]]
+    critical_length_m: dict[int, list[Optional[float]]]  # design speed -> per slope (m)
+    points: NDArray[np.float64]        # (k, 3): slope, speed km/h, distance m
     out_of_range_points: int           # surface points whose engine speed left Table 6
     fit: SurfaceFit
 
 
-def analyse_truck(config, rated_power_kw, slopes=None, settings=None):
+def analyse_truck(config: Config, rated_power_kw: float, slopes: Optional[ArrayLike] = None,
+                  settings: Optional[CriticalLengthSettings] = None) -> TruckAnalysis:
     """Return the TruckAnalysis of one rated power with the critical-length settings."""
     s = config.critical_length if settings is None else settings
     truck = Truck.from_config(config, rated_power_kw, gear=s.gear, mass_kg=s.mass_kg)
@@ -228,7 +248,7 @@ def analyse_truck(config, rated_power_kw, slopes=None, settings=None):
     v1 = s.initial_speed_kmh / 3.6
     speeds_kmh = np.arange(s.initial_speed_kmh, s.final_speed_kmh + 1e-9, s.speed_step_kmh)
     steady, steady_ok, points, outside = [], [], [], 0
-    lengths = {d: [] for d in TABLE8}
+    lengths: dict[int, list[Optional[float]]] = {d: [] for d in TABLE8}
     for slope in slopes:
         grade = -slope
         check_grade(grade, config.road)
@@ -241,8 +261,9 @@ def analyse_truck(config, rated_power_kw, slopes=None, settings=None):
         usable = usable[usable > s.initial_speed_kmh]
         if usable.size == 0:
             continue
-        x = distance_curve_m(lambda v, g=grade: acceleration_mps2(truck, g, v), v1,
-                             usable / 3.6)
+        x = distance_curve_m(
+            lambda v, g=grade: acceleration_mps2(truck, g, v),  # type: ignore[misc]
+            v1, usable / 3.6)
         keep = np.isfinite(x) & (x <= s.max_distance_m)
         rows = np.column_stack([np.full(keep.sum(), slope), usable[keep], x[keep]])
         points.append(rows)
@@ -254,7 +275,7 @@ def analyse_truck(config, rated_power_kw, slopes=None, settings=None):
                          steady, steady_ok, lengths, pts, outside, fit)
 
 
-def table9_row(power_to_weight_kw_per_t):
+def table9_row(power_to_weight_kw_per_t: float) -> Optional[Table9Row]:
     """Return Table 9's row for a power-to-weight ratio (5-8 kW/t, rounded) or None."""
     key = int(round(power_to_weight_kw_per_t))
     if abs(power_to_weight_kw_per_t - key) > 0.05:
@@ -262,7 +283,7 @@ def table9_row(power_to_weight_kw_per_t):
     return TABLE9.get(key)
 
 
-def compare_with_table9(analysis):
+def compare_with_table9(analysis: TruckAnalysis) -> Optional[dict[str, Any]]:
     """
     Return how far our surface is from Table 9's on our own points, or None without a row.
 

@@ -24,11 +24,18 @@ of the 1,100-2,100 rows' coefficients evaluated at 2,200 rpm. ``as_published`` k
 printed row; ``omitted`` ends the fitted range at 2,100 rpm.
 """
 
+from __future__ import annotations
+
 import functools
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Optional, TYPE_CHECKING, Union
 
+from brake_monitor.physics.resistances import FloatOrArray
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config, EngineBrakeCalibration, Vehicle
 
 #: Engine speed of the rows of Table 6 (rpm).
 TABLE6_RPM = (1100.0, 1200.0, 1300.0, 1400.0, 1500.0, 1600.0, 1700.0, 1800.0, 1900.0,
@@ -52,8 +59,15 @@ ROW_2200_CHOICES = ('extrapolated', 'as_published', 'omitted')
 #: Eq. 15 constant: V[km/h] = 0.377 r n / (i_g i_0); exactly 3.6 * 2 pi / 60 = 0.37699.
 EQ15_CONSTANT = 3.6 * 2.0 * math.pi / 60.0
 
+#: A bool or a bool array (vectorised range flags).
+BoolOrArray = Union[bool, np.bool_, NDArray[np.bool_]]
+#: The Table 6 2,200 rpm row choice: a calibration, a ROW_2200_CHOICES name or None (default).
+EngineBrakeChoice = Union['EngineBrakeCalibration', str, None]
+#: Table 6 as arrays: engine speed (rpm), slope a(n), intercept b(n).
+Table6 = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
-def _in_fitted_range(result):
+
+def _in_fitted_range(result: Union[EngineBrakeTorque, EngineBrakeForce]) -> BoolOrArray:
     """Return True where both engine speed and rated power are inside the fitted range."""
     return np.logical_and(result.rpm_in_range, result.power_in_range)
 
@@ -61,27 +75,33 @@ def _in_fitted_range(result):
 class EngineBrakeTorque(NamedTuple):
     """Braking torque magnitude at the crankshaft; whether the inputs were in Table 6's range."""
 
-    torque_nm: object
-    engine_speed_rpm: object
-    rpm_in_range: object
+    torque_nm: FloatOrArray
+    engine_speed_rpm: FloatOrArray
+    rpm_in_range: BoolOrArray
     power_in_range: bool
 
-    in_fitted_range = property(_in_fitted_range)
+    @property
+    def in_fitted_range(self) -> BoolOrArray:
+        """Return True where both engine speed and rated power are inside the fitted range."""
+        return _in_fitted_range(self)
 
 
 class EngineBrakeForce(NamedTuple):
     """Engine braking force at the wheels (Eq. 14) with the torque it came from."""
 
-    force_n: object
-    torque_nm: object
-    engine_speed_rpm: object
-    rpm_in_range: object
+    force_n: FloatOrArray
+    torque_nm: FloatOrArray
+    engine_speed_rpm: FloatOrArray
+    rpm_in_range: BoolOrArray
     power_in_range: bool
 
-    in_fitted_range = property(_in_fitted_range)
+    @property
+    def in_fitted_range(self) -> BoolOrArray:
+        """Return True where both engine speed and rated power are inside the fitted range."""
+        return _in_fitted_range(self)
 
 
-def table6_rows(row_2200='extrapolated'):
+def table6_rows(row_2200: str = 'extrapolated') -> Table6:
     """
     Return Table 6 as read-only arrays ``(rpm, a, b)`` with the 2,200 rpm row treated as chosen.
 
@@ -97,7 +117,7 @@ def table6_rows(row_2200='extrapolated'):
 
 
 @functools.lru_cache(maxsize=None)
-def _table6_rows(row_2200):
+def _table6_rows(row_2200: str) -> Table6:
     rpm = np.array(TABLE6_RPM)
     a = np.array(TABLE6_SLOPE)
     b = np.array(TABLE6_INTERCEPT)
@@ -111,13 +131,13 @@ def _table6_rows(row_2200):
     return rpm, a, b
 
 
-def linear_400kw_torque_nm(engine_speed_rpm):
+def linear_400kw_torque_nm(engine_speed_rpm: ArrayLike) -> FloatOrArray:
     """Return the paper's 400 kW relation T = 1.0702 n - 644.49 (N m magnitude)."""
     k, c = LINEAR_400KW
     return k * np.asarray(engine_speed_rpm, dtype=float) + c
 
 
-def _row_2200(engine_brake):
+def _row_2200(engine_brake: EngineBrakeChoice) -> str:
     if engine_brake is None:
         return 'extrapolated'
     if isinstance(engine_brake, str):
@@ -125,7 +145,8 @@ def _row_2200(engine_brake):
     return engine_brake.table6_2200_row
 
 
-def engine_brake_torque_nm(engine_speed_rpm, rated_power_kw, engine_brake=None):
+def engine_brake_torque_nm(engine_speed_rpm: ArrayLike, rated_power_kw: float,
+                           engine_brake: EngineBrakeChoice = None) -> EngineBrakeTorque:
     """
     Return the engine braking torque magnitude from Table 6 (N m) as an EngineBrakeTorque.
 
@@ -149,7 +170,7 @@ def engine_brake_torque_nm(engine_speed_rpm, rated_power_kw, engine_brake=None):
     return EngineBrakeTorque(torque, n, in_rpm, in_power)
 
 
-def engine_speed_rpm(speed_mps, gear, vehicle):
+def engine_speed_rpm(speed_mps: ArrayLike, gear: int, vehicle: Vehicle) -> FloatOrArray:
     """Return engine speed n (rpm) from vehicle speed and gear, Eq. 15 V = 0.377 r n/(i_g i_0)."""
     ratio = vehicle.gear_ratio(gear) * vehicle.final_drive_ratio
     speed_kmh = np.asarray(speed_mps, dtype=float) * 3.6
@@ -157,14 +178,16 @@ def engine_speed_rpm(speed_mps, gear, vehicle):
     return float(n) if n.ndim == 0 else n
 
 
-def torque_to_wheel_force_n(torque_nm, gear, vehicle):
+def torque_to_wheel_force_n(torque_nm: ArrayLike, gear: int, vehicle: Vehicle) -> FloatOrArray:
     """Return the force at the wheels of a crankshaft torque, Eq. 14 F = T i_g i_0 eta_T / r."""
     ratio = vehicle.gear_ratio(gear) * vehicle.final_drive_ratio
     return (np.asarray(torque_nm, dtype=float) * ratio * vehicle.driveline_efficiency
             / vehicle.tyre_rolling_radius_m)
 
 
-def engine_brake_force_n(speed_mps, gear, vehicle, engine_brake=None, rated_power_kw=None):
+def engine_brake_force_n(speed_mps: ArrayLike, gear: int, vehicle: Vehicle,
+                         engine_brake: EngineBrakeChoice = None,
+                         rated_power_kw: Optional[float] = None) -> EngineBrakeForce:
     """
     Return the engine braking force at the wheels (N, >= 0) as an EngineBrakeForce.
 
@@ -192,7 +215,7 @@ class EngineBrakeCurve:
     (the estimator at 10 Hz and the advisor's gear search call it often).
     """
 
-    def __init__(self, config):
+    def __init__(self, config: Config) -> None:
         self.vehicle = config.vehicle
         cal = getattr(config, 'engine_brake', None)
         rpm = table6_rows(getattr(cal, 'table6_2200_row', 'extrapolated'))[0]
@@ -202,16 +225,16 @@ class EngineBrakeCurve:
         self._power_ok = bool(at_rows.power_in_range)
         # Eq. 15 and Eq. 14 are linear in speed and torque: per-gear factors, computed once.
         gears = range(1, self.vehicle.gear_count + 1)
-        self.rpm_per_mps = [engine_speed_rpm(1.0, g, self.vehicle) for g in gears]
+        self.rpm_per_mps = [float(engine_speed_rpm(1.0, g, self.vehicle)) for g in gears]
         self.force_per_nm = [float(torque_to_wheel_force_n(1.0, g, self.vehicle))
                              for g in gears]
 
-    def torque_nm(self, engine_rpm):
+    def torque_nm(self, engine_rpm: float) -> tuple[float, bool]:
         """Return ``(|T_eb| N m, in fitted range)`` at ``engine_rpm`` (Table 6)."""
         value = float(np.interp(engine_rpm, self._rpm, self._torque))
         return value, self._power_ok and self._rpm[0] <= engine_rpm <= self._rpm[-1]
 
-    def force_n(self, speed_mps, gear):
+    def force_n(self, speed_mps: float, gear: int) -> tuple[float, float, bool]:
         """Return ``(force N, engine rpm, in range)`` at the wheels in ``gear`` (Eq. 14-15)."""
         self.vehicle.gear_ratio(gear)  # ConfigError for a gear the gearbox lacks
         rpm = self.rpm_per_mps[gear - 1] * abs(speed_mps)

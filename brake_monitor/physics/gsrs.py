@@ -17,12 +17,19 @@ T_f is the exact solution of dT/dt = K1 (T_inf + K2 HP_B - T) over a segment (t 
 HP_B < 0 (drag and engine braking hold the truck) is taken as 0: brakes are not a heat sink.
 """
 
+from __future__ import annotations
+
 import math
-from typing import NamedTuple
+from typing import Iterable, NamedTuple, Optional, Protocol, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import DrumThermalModel, scalar_or_array
+from brake_monitor.physics.resistances import FloatOrArray
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config, DrumGroup, Drums, GsrsCoefficients
 
 LB_PER_KG = 1.0 / 0.45359237
 MPH_PER_MPS = 3600.0 / 1609.344
@@ -30,43 +37,58 @@ M_PER_MILE = 1609.344
 W_PER_HP = 745.69987158227
 LB_MPH_PER_HP = 375.0  # 1 hp = 550 ft lb/s = 375 lb mph
 
+#: GSRS segments ``[(descent grade theta > 0, length), ...]``.
+Segments = Iterable[tuple[float, float]]
+#: The drums a DrumThermalModel method works on (see DrumThermalModel): one group, one group
+#: per array element, a Drums, or None for the model's own.
+DrumSelection = Union['DrumGroup', Sequence['DrumGroup'], 'Drums', None]
 
-def f_to_c(temp_f):
+
+class SegmentedProfile(Protocol):
+    """A grade profile: ``segments = ((length_m, signed grade), ...)`` (e.g. GradeProfile)."""
+
+    @property
+    def segments(self) -> Sequence[tuple[float, float]]:
+        """Return the segments in order."""
+
+
+def f_to_c(temp_f: ArrayLike) -> FloatOrArray:
     """Return degF as deg C."""
     return (np.asarray(temp_f, dtype=float) - 32.0) * (5.0 / 9.0)
 
 
-def c_to_f(temp_c):
+def c_to_f(temp_c: ArrayLike) -> FloatOrArray:
     """Return deg C as degF."""
     return np.asarray(temp_c, dtype=float) * 1.8 + 32.0
 
 
-def _coefficients(calibration):
+def _coefficients(calibration: Union[Config, GsrsCoefficients, None]) -> GsrsCoefficients:
     coeffs = getattr(calibration, 'gsrs', calibration)
     if coeffs is None or not hasattr(coeffs, 'k1_scale'):
         raise ConfigError('gsrs', 'no GSRS coefficients (config/calibration.yaml)')
-    return coeffs
+    return coeffs  # type: ignore[return-value]  # duck-typed: has the GSRS coefficients
 
 
-def k1_per_h(speed_mph, coeffs):
+def k1_per_h(speed_mph: ArrayLike, coeffs: GsrsCoefficients) -> FloatOrArray:
     """Return K1 = s (a + b V) (1/h)."""
     v = np.asarray(speed_mph, dtype=float)
     return coeffs.k1_scale * (coeffs.k1_a_per_h + coeffs.k1_b_per_h_mph * v)
 
 
-def k2_f_per_hp(speed_mph, coeffs):
+def k2_f_per_hp(speed_mph: ArrayLike, coeffs: GsrsCoefficients) -> FloatOrArray:
     """Return K2 = 1 / (a + b V) (degF per hp)."""
     v = np.asarray(speed_mph, dtype=float)
     return 1.0 / (coeffs.k2_a_hp_per_f + coeffs.k2_b_hp_per_f_mph * v)
 
 
-def drag_force_lb(speed_mph, coeffs):
+def drag_force_lb(speed_mph: ArrayLike, coeffs: GsrsCoefficients) -> FloatOrArray:
     """Return GSRS rolling + air drag F_drag = a + b V^2 (lb)."""
     v = np.asarray(speed_mph, dtype=float)
     return coeffs.drag_a_lb + coeffs.drag_b_lb_per_mph2 * v * v
 
 
-def brake_horsepower(weight_lb, descent_grade, speed_mph, coeffs, clamp=True):
+def brake_horsepower(weight_lb: FloatOrArray, descent_grade: ArrayLike, speed_mph: ArrayLike,
+                     coeffs: GsrsCoefficients, clamp: bool = True) -> FloatOrArray:
     """Return HP_B = (W theta - F_drag) V / 375 - HP_engine (hp), >= 0 unless ``clamp=False``."""
     v = np.asarray(speed_mph, dtype=float)
     hp = ((weight_lb * np.asarray(descent_grade, dtype=float) - drag_force_lb(v, coeffs)) * v
@@ -74,13 +96,16 @@ def brake_horsepower(weight_lb, descent_grade, speed_mph, coeffs, clamp=True):
     return np.maximum(hp, 0.0) if clamp else hp
 
 
-def emergency_stop_rise_f(weight_lb, speed_mph, coeffs):
+def emergency_stop_rise_f(weight_lb: FloatOrArray, speed_mph: ArrayLike,
+                          coeffs: GsrsCoefficients) -> FloatOrArray:
     """Return T_e = k W V^2 (degF), the rise of an emergency stop at the bottom."""
     v = np.asarray(speed_mph, dtype=float)
     return coeffs.emergency_stop_f_per_lb_mph2 * weight_lb * v * v
 
 
-def final_temperature_f(t0_f, t_inf_f, weight_lb, descent_grade, length_mi, speed_mph, coeffs):
+def final_temperature_f(t0_f: FloatOrArray, t_inf_f: FloatOrArray, weight_lb: FloatOrArray,
+                        descent_grade: ArrayLike, length_mi: FloatOrArray, speed_mph: ArrayLike,
+                        coeffs: GsrsCoefficients) -> FloatOrArray:
     """Return T_f of one constant-grade segment (degF), the closed form of gsrs.md."""
     v = np.asarray(speed_mph, dtype=float)
     hp = brake_horsepower(weight_lb, descent_grade, v, coeffs)
@@ -96,10 +121,11 @@ class GsrsCheck(NamedTuple):
     emergency_stop_rise_f: float
     limit_f: float
     passes: bool
-    segment_temperatures_f: tuple
+    segment_temperatures_f: tuple[float, ...]
 
 
-def check_descent(segments, weight_lb, speed_mph, t0_f, t_inf_f, coeffs):
+def check_descent(segments: Segments, weight_lb: float, speed_mph: float, t0_f: float,
+                  t_inf_f: float, coeffs: GsrsCoefficients) -> GsrsCheck:
     """
     Chain segments ``[(descent_grade, length_mi), ...]`` at one speed and check the limit.
 
@@ -116,8 +142,9 @@ def check_descent(segments, weight_lb, speed_mph, t0_f, t_inf_f, coeffs):
     return GsrsCheck(t, t_e, limit, t + t_e <= limit, tuple(temps))
 
 
-def weight_specific_speed_mph(segments, weight_lb, t0_f, t_inf_f, coeffs, min_mph=5.0,
-                              max_mph=80.0, step_mph=1.0):
+def weight_specific_speed_mph(segments: Segments, weight_lb: float, t0_f: float, t_inf_f: float,
+                              coeffs: GsrsCoefficients, min_mph: float = 5.0,
+                              max_mph: float = 80.0, step_mph: float = 1.0) -> Optional[float]:
     """
     Return the weight-specific speed: the highest speed of the grid that passes (or None).
 
@@ -131,13 +158,15 @@ def weight_specific_speed_mph(segments, weight_lb, t0_f, t_inf_f, coeffs, min_mp
     return best
 
 
-def segments_to_us(profile):
+def segments_to_us(profile: SegmentedProfile) -> list[tuple[float, float]]:
     """Return a GradeProfile's segments as GSRS ``[(theta, miles), ...]`` (theta > 0 down)."""
     return [(-grade, length / M_PER_MILE) for length, grade in profile.segments]
 
 
-def weight_specific_speed_si(profile, mass_kg, initial_temp_c, ambient_c, calibration,
-                             step_kmh=1.0, max_kmh=130.0):
+def weight_specific_speed_si(profile: SegmentedProfile, mass_kg: float, initial_temp_c: float,
+                             ambient_c: float,
+                             calibration: Union[Config, GsrsCoefficients, None],
+                             step_kmh: float = 1.0, max_kmh: float = 130.0) -> Optional[float]:
     """Return the GSRS weight-specific speed of a GradeProfile (km/h, or None)."""
     coeffs = _coefficients(calibration)
     mph = weight_specific_speed_mph(segments_to_us(profile), mass_kg * LB_PER_KG,
@@ -160,7 +189,8 @@ class GsrsDrumModel(DrumThermalModel):
 
     heat_fraction = 1.0
 
-    def __init__(self, calibration, drums=None, drum_count=None):
+    def __init__(self, calibration: Union[Config, GsrsCoefficients], drums: Optional[Drums] = None,
+                 drum_count: Optional[int] = None) -> None:
         super().__init__(drums if drums is not None else getattr(calibration, 'drums', None))
         self.coeffs = _coefficients(calibration)
         if drum_count is None:
@@ -169,20 +199,23 @@ class GsrsDrumModel(DrumThermalModel):
             drum_count = sum(g.count for g in self.drums.groups)
         self.drum_count = drum_count
 
-    def _shape(self, group):
+    def _shape(self, group: DrumSelection) -> FloatOrArray:
         group = self.drums if group is None else group
         if group is None or hasattr(group, 'mass_kg'):
             return 1.0
         groups = group.groups if hasattr(group, 'groups') else tuple(group)
         return np.ones(len(groups))
 
-    def power_gain_k_per_w(self, speed_mps, group=None):
+    def power_gain_k_per_w(self, speed_mps: ArrayLike,
+                           group: DrumSelection = None) -> FloatOrArray:
         """Return dT_ss/dP = (5/9) K2 N / 745.7 (K/W)."""
         v = np.abs(np.asarray(speed_mps, dtype=float)) * MPH_PER_MPS
         gain = (5.0 / 9.0) * k2_f_per_hp(v, self.coeffs) * self.drum_count / W_PER_HP
         return scalar_or_array(gain * self._shape(group))
 
-    def rate_coefficients(self, brake_power_w, speed_mps, ambient_c, group=None):
+    def rate_coefficients(self, brake_power_w: ArrayLike, speed_mps: ArrayLike,
+                          ambient_c: ArrayLike,
+                          group: DrumSelection = None) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(a, T_ss)``: a = K1 / 3600 s, T_ss = T_inf + (5/9) K2 HP_B (deg C)."""
         v = np.abs(np.asarray(speed_mps, dtype=float)) * MPH_PER_MPS
         a = k1_per_h(v, self.coeffs) / 3600.0 * self._shape(group)
@@ -192,6 +225,6 @@ class GsrsDrumModel(DrumThermalModel):
         return scalar_or_array(a), scalar_or_array(t_ss)
 
 
-def _check_positive(name, value):
+def _check_positive(name: str, value: float) -> None:
     if not value > 0 or math.isinf(value):
         raise ConfigError(name, f'{value} must be positive')

@@ -8,10 +8,17 @@ rise over run (dz/dx): a descent has a negative grade, so its grade force is neg
 pushes the truck on). The road angle is ``atan(grade)``.
 """
 
+from __future__ import annotations
+
 import math
+from typing import Optional, overload, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Road, Vehicle
 
 #: Standard gravity (m/s^2).
 G = 9.80665
@@ -21,8 +28,11 @@ R_DRY_AIR = 287.05
 #: ``road.max_abs_grade``).
 MAX_ABS_GRADE = 0.30
 
+#: A float or a float array: the inputs and results of the vectorised physics (0-d -> float).
+FloatOrArray = Union[float, NDArray[np.float64]]
 
-def check_grade(grade, road=None):
+
+def check_grade(grade: ArrayLike, road: Optional[Road] = None) -> FloatOrArray:
     """Return ``grade`` as float/array; ConfigError('grade') if |grade| > road.max_abs_grade."""
     limit = road.max_abs_grade if road is not None else MAX_ABS_GRADE
     g = np.asarray(grade, dtype=float)
@@ -34,36 +44,53 @@ def check_grade(grade, road=None):
     return float(g) if g.ndim == 0 else g
 
 
-def road_angle_rad(grade, road=None):
+def road_angle_rad(grade: ArrayLike, road: Optional[Road] = None) -> FloatOrArray:
     """Return the road angle theta = atan(grade) (rad; negative downhill), grade checked."""
     return np.arctan(check_grade(grade, road))
 
 
-def grade_force(mass_kg, grade, road=None):
+def grade_force(mass_kg: FloatOrArray, grade: ArrayLike,
+                road: Optional[Road] = None) -> FloatOrArray:
     """Return the grade resistance m g sin(theta) (N; negative on a descent)."""
     return mass_kg * G * np.sin(road_angle_rad(grade, road))
 
 
-def rolling_resistance_coefficient(speed_mps, road):
+def rolling_resistance_coefficient(speed_mps: ArrayLike, road: Road) -> FloatOrArray:
     """Return the rolling resistance coefficient f = c0 + c1 V, V in km/h (Eq. 4)."""
     speed_kmh = np.abs(np.asarray(speed_mps, dtype=float)) * 3.6
     return road.rolling_resistance_c0 + road.rolling_resistance_c1_per_kmh * speed_kmh
 
 
-def rolling_force(mass_kg, speed_mps, grade, road):
+def rolling_force(mass_kg: FloatOrArray, speed_mps: ArrayLike, grade: ArrayLike,
+                  road: Road) -> FloatOrArray:
     """Return the rolling resistance F_f = f m g cos(theta) (N, Eq. 3)."""
     theta = road_angle_rad(grade, road)
     return rolling_resistance_coefficient(speed_mps, road) * mass_kg * G * np.cos(theta)
 
 
-def air_density(temp_c=None, pressure_kpa=None, road=None):
+@overload
+def air_density(temp_c: Optional[float] = None, pressure_kpa: Optional[float] = None,
+                road: Optional[Road] = None) -> float:
+    ...  # scalars (or defaults) in: a float out
+
+
+@overload
+def air_density(temp_c: Optional[FloatOrArray] = None,
+                pressure_kpa: Optional[FloatOrArray] = None,
+                road: Optional[Road] = None) -> FloatOrArray:
+    ...
+
+
+def air_density(temp_c: Optional[FloatOrArray] = None,
+                pressure_kpa: Optional[FloatOrArray] = None,
+                road: Optional[Road] = None) -> FloatOrArray:
     """
     Return the density of dry air rho = p / (R T) (kg/m^3, ideal gas, R = 287.05 J/(kg K)).
 
     A missing temperature or pressure (None or NaN, e.g. SPN 171/108 not received) is taken
     from ``road.ambient_temperature_c`` / ``road.ambient_pressure_kpa``.
     """
-    def known(x):
+    def known(x: Optional[FloatOrArray]) -> bool:
         return x is not None and not (isinstance(x, float) and math.isnan(x))
 
     if not known(temp_c) or not known(pressure_kpa):
@@ -79,14 +106,17 @@ def air_density(temp_c=None, pressure_kpa=None, road=None):
     return float(rho) if rho.ndim == 0 else rho
 
 
-def air_drag_force(speed_mps, vehicle, air_density):
+def air_drag_force(speed_mps: ArrayLike, vehicle: Vehicle,
+                   air_density: FloatOrArray) -> FloatOrArray:
     """Return the air resistance F_w = 1/2 C S rho u^2 (N, Eq. 5; still air, u = speed)."""
     u = np.asarray(speed_mps, dtype=float)
     force = 0.5 * vehicle.drag_coefficient * vehicle.frontal_area_m2 * air_density * u * np.abs(u)
     return float(force) if force.ndim == 0 else force
 
 
-def total_resistance_n(vehicle, road, speed_mps, grade, air_density, mass_kg=None):
+def total_resistance_n(vehicle: Vehicle, road: Road, speed_mps: ArrayLike, grade: ArrayLike,
+                       air_density: FloatOrArray,
+                       mass_kg: Optional[FloatOrArray] = None) -> FloatOrArray:
     """Return grade + rolling + air resistance (N) of ``vehicle`` (mass override optional)."""
     m = vehicle.mass_kg if mass_kg is None else mass_kg
     return (grade_force(m, grade, road) + rolling_force(m, speed_mps, grade, road)
