@@ -1,0 +1,42 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""Static type check: mypy on the typed modules (``files`` of ``[mypy]`` in setup.cfg)."""
+
+from pathlib import Path
+
+from mypy import api
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = str(ROOT / 'setup.cfg')
+
+
+def _mypy(monkeypatch, *args):
+    """Run mypy in-process from the package root (setup.cfg's ``files`` are relative)."""
+    monkeypatch.chdir(ROOT)
+    stdout, stderr, status = api.run(['--config-file', CONFIG, *args])
+    return stdout + stderr, status
+
+
+@pytest.mark.linter
+def test_mypy(monkeypatch):
+    report, status = _mypy(monkeypatch)
+    assert status == 0, f'mypy found problems:\n{report}'
+    assert 'Success' in report, report
+
+
+@pytest.mark.linter
+def test_mypy_reports_a_misuse_of_the_typed_api(monkeypatch, tmp_path):
+    # the check has teeth: wrong argument types for the typed API are errors
+    misuse = tmp_path / 'misuse.py'
+    misuse.write_text('from brake_monitor.frames import CanFrame\n'
+                      'from brake_monitor.j1939.decoder import J1939Decoder\n'
+                      "CanFrame(0.0, 1, True, b'', dlc='8')\n"
+                      "J1939Decoder().decode(b'')\n")
+    report, status = _mypy(monkeypatch, str(misuse))
+    assert status == 1, report
+    assert 'misuse.py:3: error: Argument "dlc" to "CanFrame" has incompatible type "str"; ' \
+        'expected "int | None"' in report, report
+    assert 'misuse.py:4: error: Argument 1 has incompatible type "bytes"; expected "CanFrame"' \
+        in report, report
+    assert 'Found 2 errors' in report, report
