@@ -81,7 +81,7 @@ class J1939Encoder:
             mask = (1 << s.length) - 1
             if value is None:
                 raw = mask
-            elif isinstance(value, _ErrorCode):  # ERROR (narrows the type, unlike `is`)
+            elif isinstance(value, _ErrorCode):  # ERROR, its only instance (mypy narrows this)
                 if err_lo > err_hi:
                     raise ValueError(f'{s.name} (SPN {s.spn}) has no error code')
                 raw = err_lo
