@@ -10,25 +10,20 @@ can_ingest's topics (:data:`brake_monitor.ros_messages.conversions.TOPICS`, drum
 :class:`~brake_monitor.j1939.ingest.Measurement` s again and go, in measurement-time
 order, to the same :class:`~brake_monitor.estimation.estimator.Estimator` offline replay uses.
 
-Time order across topics: DDS keeps each topic in order, not the topics among themselves.
-Measurements wait in a buffer and go to the core sorted by time once they are
-``reorder_window_s`` (measurement time) older than the newest one received *and* no fast
-topic (period within the window) that is still delivering can bring an older one: the
-release point never passes the last stamp of such a topic (a watermark). So a replay faster
-than real time, where the executor serves a backlog topic by topic, still feeds the core in
-the offline order. A topic silent for :data:`SILENT_WALL_S` of wall time stops holding the
-others back; when nothing arrives for :data:`IDLE_FLUSH_S` (a replay ended) the buffer is
-drained and the pending step finished. Outputs
+Time order across topics: DDS keeps each topic in order, not the topics among themselves, so
+the measurements pass through the core's :class:`~brake_monitor.estimation.reorder.ReorderBuffer`
+(window ``reorder_window_s``, a watermark per fast topic, a silent topic stops holding the
+others back), fed with the node's monotonic wall clock; when it reports idle (nothing for
+:data:`~brake_monitor.estimation.reorder.IDLE_FLUSH_S`, a replay ended) the buffer is drained
+and the pending step finished. Outputs
 (:mod:`brake_monitor.ros_messages.estimate_messages`) are stamped with the time of the speed
 measurement they came from; diagnostics use the node's clock (``use_sim_time`` honoured).
 """
 
-import heapq
-import itertools
-import math
 import time
 
 from brake_monitor.estimation.estimator import Estimator
+from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
@@ -39,21 +34,6 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 
 NODE_NAME = 'estimator'
-#: Wall time without input after which the reorder buffer is drained (s).
-IDLE_FLUSH_S = 1.0
-#: Wall time after which a silent topic no longer holds back the release point (s).
-SILENT_WALL_S = 0.5
-
-
-class _TopicClock:
-    """Last stamp, smallest stamp interval and last wall arrival of one input topic."""
-
-    __slots__ = ('last', 'interval', 'wall')
-
-    def __init__(self):
-        self.last = -math.inf
-        self.interval = None
-        self.wall = 0.0
 
 
 def thermocouple_names(drums):
@@ -75,20 +55,15 @@ class EstimatorNode(Node):
         self.core = Estimator(p.config, p.values, source='ROS parameters')
         self._frame_id = p['frame_id']
         self._profile_frame_id = p['profile_frame_id']
-        self._window = p['reorder_window_s']
         self._hardware_id = p['hardware_id'] or 'truck'
         self._stale_s = p['diagnostics.stale_s']
-        self._buffer = []
-        self._seq = itertools.count()
-        self._newest = -math.inf
-        self._last_input_wall = None
+        self._reorder = ReorderBuffer(p['reorder_window_s'])
         self._last_estimate_clock = None
         self.published = 0
         self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.estimate_topics(
                           p.config.drums.names).items()}
         topics = conversions.topic_types(thermocouple_names(p.config.drums))
-        self._clocks = {topic: _TopicClock() for topic in topics}
         overrides = QoSOverridingOptions.with_default_policies()
         self._subs = [self.create_subscription(kind, topic, self._callback(topic),
                                                qos_profile_sensor_data,
@@ -107,43 +82,18 @@ class EstimatorNode(Node):
                 self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
                 return
             now = time.monotonic()
-            clock = self._clocks[topic]
-            for m in measurements:
-                heapq.heappush(self._buffer, (m.timestamp, next(self._seq), m))
-                if m.timestamp > self._newest:
-                    self._newest = m.timestamp
-                step = m.timestamp - clock.last
-                if step > 0.0 and math.isfinite(step):
-                    known = clock.interval
-                    clock.interval = step if known is None else min(known, step)
-                clock.last = max(clock.last, m.timestamp)
-            clock.wall = now
-            self._last_input_wall = now
-            self._drain(self.release_point(now))
+            self._reorder.push(topic, measurements, now)
+            self._feed(self._reorder.pop_ready(now))
         return on_message
 
-    def release_point(self, now):
-        """Return the measurement time up to which the buffer can go to the core."""
-        release = self._newest - self._window
-        for clock in self._clocks.values():
-            fast = clock.interval is None or clock.interval <= self._window
-            if fast and now - clock.wall < SILENT_WALL_S and clock.last < release:
-                release = clock.last
-        return release
-
-    def _drain(self, until):
-        buffer = self._buffer
-        while buffer and buffer[0][0] <= until:
-            _, _, m = heapq.heappop(buffer)
+    def _feed(self, measurements):
+        for m in measurements:
             self._publish(self.core.update(m))
 
     def _idle_flush(self):
-        last = self._last_input_wall
-        if last is None or time.monotonic() - last < IDLE_FLUSH_S:
-            return
-        self._drain(math.inf)
-        self._publish(self.core.flush())
-        self._last_input_wall = None
+        if self._reorder.idle_due(time.monotonic()):
+            self._feed(self._reorder.pop_all())
+            self._publish(self.core.flush())
 
     # -- output -----------------------------------------------------------------------------
     def _publish(self, estimates):
@@ -160,7 +110,7 @@ class EstimatorNode(Node):
         values = {'estimates': core.counters['estimates'],
                   'measurements': core.counters['measurements'],
                   'late_measurements': core.counters['late'],
-                  'reorder_buffer_measurements': len(self._buffer)}
+                  'reorder_buffer_measurements': len(self._reorder)}
         age = None
         if self._last_estimate_clock is not None:
             age = (self.get_clock().now() - self._last_estimate_clock).nanoseconds * 1e-9
@@ -190,7 +140,7 @@ class EstimatorNode(Node):
     def close(self):
         """Finish what is buffered (called by run_node before destroy_node)."""
         try:
-            self._drain(math.inf)
+            self._feed(self._reorder.pop_all())
             self._publish(self.core.flush())
         except Exception:  # noqa: BLE001 - the context may be shut down already (Ctrl-C)
             pass
