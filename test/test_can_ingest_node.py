@@ -14,8 +14,10 @@ import math
 import signal
 import subprocess
 
+from brake_monitor.errors import ConfigError, InputError
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.ingest import J1939Ingest
+from brake_monitor.nodes import can_ingest_node
 from brake_monitor.nodes.diagnostics import status_values
 from brake_monitor.ros_messages import conversions as cv
 from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
@@ -154,6 +156,47 @@ def test_bad_parameter_exits_with_one_line(args, needle):
     assert len(lines) == 1, lines
     assert '[FATAL]' in lines[0] and needle in lines[0]
     assert 'Traceback' not in proc.stderr
+
+
+def test_sources_open_through_open_frame_source(tmp_path):
+    """Bag and log paths open the readers open_frame_source picks; a live bus is receive-only."""
+    bag, log = tmp_path / 'drive_bag', tmp_path / 'drive.log'
+    frames = write_bag(bag)
+    write_log(log)
+    reader = can_ingest_node._open_file('bag', str(bag), 'from_can_bus')
+    assert type(reader).__name__ == 'BagFrameReader' and reader.topic == 'from_can_bus'
+    assert len(list(reader)) == len(frames)
+    reader = can_ingest_node._open_file('log', str(log), 'from_can_bus')
+    assert type(reader).__name__ == 'LogFrameReader' and len(list(reader)) == len(frames)
+    live = can_ingest_node._open_live({
+        'source.interface': 'virtual', 'source.channel': 'bm_h4_open', 'source.bitrate': 250000,
+        'source.reconnect_min_s': 0.2, 'source.reconnect_max_s': 0.1})
+    try:
+        assert type(live).__name__ == 'LiveFrameSource' and live.listen_only
+        assert live.reconnect_initial_s == live.reconnect_max_s == 0.2  # max <- min
+    finally:
+        live.close()
+
+
+@pytest.mark.parametrize('kind, name, needle', [
+    ('bag', 'drive.log', "parameter 'source.bag_path': "),
+    ('log', 'drive_bag', "parameter 'source.log_path': "),
+])
+def test_source_type_must_match_the_file(tmp_path, kind, name, needle):
+    write_bag(tmp_path / 'drive_bag')
+    write_log(tmp_path / 'drive.log')
+    with pytest.raises(ConfigError, match=needle) as err:
+        can_ingest_node._open_file(kind, str(tmp_path / name), 'from_can_bus')
+    assert f'but source.type is {kind}' in str(err.value)
+
+
+def test_missing_file_and_unknown_interface_are_one_line_errors(tmp_path):
+    with pytest.raises(InputError, match='no such file or bag'):
+        can_ingest_node._open_file('bag', str(tmp_path / 'nothing'), 'from_can_bus')
+    with pytest.raises(ConfigError, match="parameter 'source.interface': unknown python-can"):
+        can_ingest_node._open_live({'source.interface': 'nocan', 'source.channel': '',
+                                    'source.bitrate': 250000, 'source.reconnect_min_s': 0.5,
+                                    'source.reconnect_max_s': 30.0})
 
 
 def test_live_bus_that_cannot_be_opened_is_reported_and_retried():

@@ -24,6 +24,7 @@ from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters
 from brake_monitor.ros_messages import conversions
+from brake_monitor.sources import open_frame_source
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -41,6 +42,33 @@ _LIVE_LEVELS = {'active': diagnostics.OK, 'connecting': diagnostics.WARN,
                 'error_warning': diagnostics.WARN, 'error_passive': diagnostics.WARN,
                 'bus_off': diagnostics.ERROR, 'disconnected': diagnostics.ERROR,
                 'closed': diagnostics.WARN}
+
+
+def _open_live(p):
+    """Return the receive-only live bus of the ``source.*`` parameters (open_frame_source)."""
+    try:
+        return open_frame_source({
+            'interface': p['source.interface'], 'channel': p['source.channel'] or None,
+            'bitrate': p['source.bitrate'], 'reconnect_initial_s': p['source.reconnect_min_s'],
+            'reconnect_max_s': max(p['source.reconnect_max_s'], p['source.reconnect_min_s'])})
+    except ConfigError as err:
+        name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter, err.parameter)
+        raise ConfigError(f'source.{name}', err.problem) from None
+
+
+def _open_file(kind, path, bag_topic):
+    """Return the reader of ``source.<kind>_path`` (kind bag or log) from open_frame_source."""
+    key = f'source.{kind}_path'
+    if not path:
+        raise ConfigError(key, f'empty: set it when source.type is {kind}')
+    from brake_monitor.sources.bag import BagFrameReader
+    source = open_frame_source(path, bag_options={'topic': bag_topic})
+    is_bag = isinstance(source, BagFrameReader)
+    if is_bag != (kind == 'bag'):
+        found = 'a ROS 2 bag' if is_bag else \
+            'not a ROS 2 bag (a folder with metadata.yaml, a .mcap or .db3 file)'
+        raise ConfigError(key, f'{path} is {found}, but source.type is {kind}')
+    return source
 
 
 class CanIngestNode(Node):
@@ -111,32 +139,14 @@ class CanIngestNode(Node):
         return names
 
     def _open_source(self, p):
+        """Return (source, frames to iterate, hardware_id) through ``open_frame_source``."""
         from brake_monitor.sources.replay import PacedReplay
-        kind = self.source_type
-        if kind == 'live':
-            from brake_monitor.sources.live import LiveFrameSource
-            try:
-                source = LiveFrameSource(
-                    p['source.interface'], p['source.channel'] or None, p['source.bitrate'],
-                    reconnect_initial_s=p['source.reconnect_min_s'],
-                    reconnect_max_s=max(p['source.reconnect_max_s'],
-                                        p['source.reconnect_min_s']))
-            except ConfigError as err:
-                name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter,
-                                                                      err.parameter)
-                raise ConfigError(f'source.{name}', err.problem) from None
+        if self.source_type == 'live':
+            source = _open_live(p)
             hardware = p['hardware_id'] or f"{p['source.interface']}:{p['source.channel']}"
             return source, source.frames(self._stop), hardware
-        key = 'source.bag_path' if kind == 'bag' else 'source.log_path'
-        path = p[key]
-        if not path:
-            raise ConfigError(key, f'empty: set it when source.type is {kind}')
-        if kind == 'bag':
-            from brake_monitor.sources.bag import BagFrameReader
-            source = BagFrameReader(path, topic=p['source.bag_topic'])
-        else:
-            from brake_monitor.sources.logfile import LogFrameReader
-            source = LogFrameReader(path)
+        path = p[f'source.{self.source_type}_path']
+        source = _open_file(self.source_type, path, p['source.bag_topic'])
         replay = PacedReplay(source, speed=p['replay.rate'], loop=p['replay.loop'],
                              stop=self._stop)
         return source, replay, p['hardware_id'] or path
