@@ -9,12 +9,12 @@ estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds
 :class:`~brake_monitor.advice.advisor.Advisor` offline replay uses; publishes
 ``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance`` and
 ``advice/recommended_gear`` (:mod:`brake_monitor.ros_messages.estimate_messages`) stamped with the
-estimate's time. ``/diagnostics`` carries the brake state for the driver's display: WARN when
-a drum group is predicted above the fade temperature within the horizon, ERROR above it now.
+estimate's time. ``/diagnostics`` carries the brake state for the driver's display
+(:func:`brake_monitor.advice.status.advice_status`): WARN when a drum group is predicted above
+the fade temperature within the horizon, ERROR above it now.
 """
 
-import math
-
+from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
@@ -73,33 +73,10 @@ class AdvisorNode(Node):
         age = None
         if self._last_clock is not None:
             age = (self.get_clock().now() - self._last_clock).nanoseconds * 1e-9
-        level, message = diag.stale_check(age, self._stale_s)
-        values = {'advice': self.advised}
-        a, e = self.last_advice, self.last_estimate
-        if a is not None:
-            fade = a.fade_temperature_c
-            hottest = max(e.drum_temperature_c)
-            predicted = max(a.predicted_temperature_c)
-            values.update({
-                'hottest_group': a.hottest_group, 'drum_max_c': hottest,
-                'drum_predicted_max_c': predicted, 'horizon_s': a.horizon_s,
-                'fade_temperature_c': fade, 'safe_distance_m': a.safe_distance_m,
-                'safe_distance_conservative_m': a.safe_distance_conservative_m,
-                'current_gear': a.current_gear if a.current_gear is not None else 'unknown',
-                'recommended_gear': a.recommended_gear or 'none',
-                'engine_brake_carries_load': a.engine_brake_carries_load})
-            if level == diag.OK:
-                if hottest >= fade:
-                    level, message = diag.ERROR, f'{a.hottest_group} drums above fade'
-                elif predicted >= fade or (math.isfinite(a.time_to_fade_s)
-                                           and a.time_to_fade_s <= a.horizon_s):
-                    level, message = diag.WARN, (f'{a.hottest_group} drums reach fade in '
-                                                 f'{a.safe_distance_m / 1000.0:.1f} km')
-                else:
-                    message = 'drums within limits'
-        status = diag.make_status(f'{self.get_name()}: brake advice', self._hardware_id,
-                                  level, message, values)
-        self._diag.publish([status])
+        state = status.advice_status(self.last_advice, self.last_estimate, self.advised, age,
+                                     self._stale_s)
+        self._diag.publish([diag.from_status(f'{self.get_name()}: brake advice',
+                                             self._hardware_id, state)])
 
 
 main = main_for(AdvisorNode, NODE_NAME)

@@ -8,14 +8,16 @@ selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thr
 frames, decodes them and publishes the messages of :mod:`brake_monitor.ros_messages.conversions`,
 each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
 frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
-age of the last frame) and every signal (stale or not), on the node's clock. It never transmits
-on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`).
+age of the last frame; level from :func:`brake_monitor.advice.status.source_level`) and every
+signal (stale or not), on the node's clock. It never transmits on the CAN bus: live buses are
+opened receive-only (:mod:`brake_monitor.sources.live`).
 """
 
 import math
 import threading
 import time
 
+from brake_monitor.advice import status
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
@@ -38,10 +40,6 @@ SENSOR_QOS = QoSProfile(depth=10)
 # A replay faster than real time bursts: a deeper writer history keeps reliable delivery.
 REPLAY_QOS = QoSProfile(depth=1000)
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
-_LIVE_LEVELS = {'active': diagnostics.OK, 'connecting': diagnostics.WARN,
-                'error_warning': diagnostics.WARN, 'error_passive': diagnostics.WARN,
-                'bus_off': diagnostics.ERROR, 'disconnected': diagnostics.ERROR,
-                'closed': diagnostics.WARN}
 
 
 def _open_live(p):
@@ -281,29 +279,18 @@ class CanIngestNode(Node):
             'non_j1939_frames': stats.non_j1939, 'unknown_pgn_frames': stats.unknown_pgn,
             'last_frame_age_s': math.nan if age is None else age,
         }
-        level, message = diagnostics.OK, 'receiving'
+        bus_state, last_error = None, ''
         if self.source_type == 'live':
             st = self.source.state()
             values.update({'bus_state': st.bus_state, 'connected': st.connected,
                            'listen_only': st.listen_only, 'bus_off_count': st.bus_off_count,
                            'reconnects': st.reconnects, 'retry_in_s': st.retry_in_s,
                            'last_error': st.last_error})
-            level = _LIVE_LEVELS.get(st.bus_state, diagnostics.WARN)
-            message = f'bus {st.bus_state}' + (f': {st.last_error}' if level != diagnostics.OK
-                                               and st.last_error else '')
+            bus_state, last_error = st.bus_state, st.last_error
         else:
             values['bus_state'] = 'replay'
-            if self._ended:
-                message = 'end of file'
-        if self._failure is not None:
-            level, message = diagnostics.ERROR, self._failure
-        elif age is None:
-            level = diagnostics.worst([level, diagnostics.WARN])
-            if level == diagnostics.WARN and message == 'receiving':
-                message = 'no frame received yet'
-        elif age > self.params['diagnostics.source_stale_s'] and message != 'end of file':
-            level = diagnostics.ERROR
-            message = f'no frame for {age:.1f} s'
+        level, message = status.source_level(bus_state, last_error, self._ended, self._failure,
+                                             age, self.params['diagnostics.source_stale_s'])
         return diagnostics.make_status(f'{NODE_NAME}: source', self.hardware_id, level,
                                        message, values)
 

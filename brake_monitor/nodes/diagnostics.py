@@ -6,10 +6,13 @@
 Statuses use the ``DiagnosticStatus.OK/WARN/ERROR/STALE`` constants (bytes), a non-empty
 ``hardware_id`` and key/values whose keys carry their units (``frames_per_s``,
 ``last_frame_age_s``). The array is stamped with the node's clock (``use_sim_time`` honoured).
+Which level for which state is decided in :mod:`brake_monitor.advice.status` (plain Python);
+:func:`from_status` turns its :class:`~brake_monitor.advice.status.Status` into a message.
 """
 
 import math
 
+from brake_monitor.advice import status as policy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.qos import QoSProfile
 
@@ -59,6 +62,11 @@ def make_status(name, hardware_id, level, message, values=None):
         values=[KeyValue(key=str(k), value=format_value(v)) for k, v in (values or {}).items()])
 
 
+def from_status(name, hardware_id, status):
+    """Return the DiagnosticStatus of a :class:`~brake_monitor.advice.status.Status`."""
+    return make_status(name, hardware_id, status.level, status.message, status.values)
+
+
 def status_values(status):
     """Return the key/values of a DiagnosticStatus as a dict of strings (for consumers, tests)."""
     return {kv.key: kv.value for kv in status.values}
@@ -93,9 +101,6 @@ class DiagnosticsPublisher:
 
 
 def stale_check(age_s, timeout_s):
-    """Return (level, message) for a value ``age_s`` old (None: never received)."""
-    if age_s is None:
-        return STALE, 'no value received'
-    if age_s > timeout_s:
-        return STALE, f'stale: last value {age_s:.1f} s ago (timeout {timeout_s:g} s)'
-    return OK, 'fresh'
+    """Return (level as bytes, message) of :func:`brake_monitor.advice.status.stale_check`."""
+    level, message = policy.stale_check(age_s, timeout_s)
+    return as_level(level), message

@@ -17,11 +17,14 @@ others back), fed with the node's monotonic wall clock; when it reports idle (no
 :data:`~brake_monitor.estimation.reorder.IDLE_FLUSH_S`, a replay ended) the buffer is drained
 and the pending step finished. Outputs
 (:mod:`brake_monitor.ros_messages.estimate_messages`) are stamped with the time of the speed
-measurement they came from; diagnostics use the node's clock (``use_sim_time`` honoured).
+measurement they came from; diagnostics (levels from
+:func:`brake_monitor.advice.status.estimator_status`) use the node's clock (``use_sim_time``
+honoured).
 """
 
 import time
 
+from brake_monitor.advice import status
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.nodes import diagnostics as diag
@@ -105,37 +108,14 @@ class EstimatorNode(Node):
             self._last_estimate_clock = self.get_clock().now()
 
     def _publish_diagnostics(self):
-        core = self.core
-        est = core.last_estimate
-        values = {'estimates': core.counters['estimates'],
-                  'measurements': core.counters['measurements'],
-                  'late_measurements': core.counters['late'],
-                  'reorder_buffer_measurements': len(self._reorder)}
         age = None
         if self._last_estimate_clock is not None:
             age = (self.get_clock().now() - self._last_estimate_clock).nanoseconds * 1e-9
-        level, message = diag.stale_check(age, self._stale_s)
-        if est is not None:
-            values.update({'speed_mps': est.speed_mps, 'grade': est.grade,
-                           'grade_std': est.grade_std, 'grade_outage': est.grade_outage,
-                           'gear': est.gear if est.gear is not None else 'unknown',
-                           'engine_brake_force_n': est.engine_brake_force_n,
-                           'service_brake_power_w': est.service_brake_power_w})
-            for g, t, s in zip(est.group_names, est.drum_temperature_c,
-                               est.drum_temperature_std_c):
-                values[f'drum_{g}_c'] = t
-                values[f'drum_{g}_std_c'] = s
-            values.update({f'thermocouple_{k}': v for k, v in core.drum.counters.items()})
-            if level == diag.OK:
-                if est.grade_outage:
-                    level, message = diag.WARN, 'grade sensors (altitude, pitch) silent'
-                elif not est.engine_brake_in_range:
-                    level, message = diag.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
-                else:
-                    message = 'estimating'
-        status = diag.make_status(f'{self.get_name()}: estimator', self._hardware_id, level,
-                                  message, values)
-        self._diag.publish([status])
+        core = self.core
+        state = status.estimator_status(core.last_estimate, core.counters, core.drum.counters,
+                                        len(self._reorder), age, self._stale_s)
+        self._diag.publish([diag.from_status(f'{self.get_name()}: estimator',
+                                             self._hardware_id, state)])
 
     def close(self):
         """Finish what is buffered (called by run_node before destroy_node)."""

@@ -1,0 +1,139 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""Diagnostic level policy (advice/status.py): level and message for each node state."""
+
+import dataclasses
+import math
+
+from brake_monitor.advice import status
+from brake_monitor.advice.advisor import Advisor
+from brake_monitor.advice.status import Level
+from descent_truth import default_config
+import pytest
+from test_advisor import estimate
+
+COUNTERS = {'estimates': 12, 'measurements': 340, 'late': 2, 'repeated_altitude': 0}
+DRUM_COUNTERS = {'thermocouple_updates': 5}
+
+
+@pytest.fixture(scope='module')
+def cfg():
+    """Return the default Config (fade at 260 deg C)."""
+    return default_config()
+
+
+def test_levels_are_those_of_diagnostic_msgs():
+    msg = pytest.importorskip('diagnostic_msgs.msg')
+    for level in Level:
+        assert bytes([level]) == getattr(msg.DiagnosticStatus, level.name)
+
+
+@pytest.mark.parametrize('age, level, message', [
+    (None, Level.STALE, 'no value received'),
+    (2.5, Level.STALE, 'stale: last value 2.5 s ago (timeout 2 s)'),
+    (2.0, Level.OK, 'fresh'),
+])
+def test_stale_check(age, level, message):
+    assert status.stale_check(age, 2.0) == (level, message)
+
+
+def test_estimator_before_the_first_estimate_is_stale_with_counters():
+    st = status.estimator_status(None, COUNTERS, DRUM_COUNTERS, 7, None, 2.0)
+    assert st == (Level.STALE, 'no value received',
+                  {'estimates': 12, 'measurements': 340, 'late_measurements': 2,
+                   'reorder_buffer_measurements': 7})
+
+
+@pytest.mark.parametrize('changes, level, message', [
+    ({}, Level.OK, 'estimating'),
+    ({'grade_outage': True}, Level.WARN, 'grade sensors (altitude, pitch) silent'),
+    ({'engine_brake_in_range': False}, Level.WARN,
+     'engine speed outside Table 6 (1,100-2,200 rpm)'),
+    ({'grade_outage': True, 'engine_brake_in_range': False}, Level.WARN,
+     'grade sensors (altitude, pitch) silent'),
+])
+def test_estimator_level_follows_the_estimate(cfg, changes, level, message):
+    st = status.estimator_status(estimate(cfg, **changes), COUNTERS, DRUM_COUNTERS, 0, 0.1, 2.0)
+    assert (st.level, st.message) == (level, message)
+    assert st.values['drum_drive_c'] == 90.0 and st.values['drum_drive_std_c'] == 5.0
+    assert st.values['gear'] == 10 and st.values['thermocouple_thermocouple_updates'] == 5
+
+
+def test_a_stale_estimate_stays_stale_whatever_its_state(cfg):
+    e = estimate(cfg, grade_outage=True, gear=None)
+    st = status.estimator_status(e, COUNTERS, DRUM_COUNTERS, 0, 3.0, 2.0)
+    assert st.level == Level.STALE and st.message.startswith('stale: last value 3.0 s')
+    assert st.values['gear'] == 'unknown' and st.values['grade_outage'] is True
+
+
+def _advice(cfg, temps=(80.0, 90.0, 85.0), **changes):
+    e = estimate(cfg, temps=temps)
+    return dataclasses.replace(Advisor(cfg).advise(e), **changes), e
+
+
+def test_advice_before_the_first_estimate_is_stale():
+    assert status.advice_status(None, None, 0, None, 2.0) == (
+        Level.STALE, 'no value received', {'advice': 0})
+
+
+def test_cool_drums_far_from_fade_are_ok(cfg):
+    advice, e = _advice(cfg, predicted_temperature_c=(100.0, 110.0, 105.0),
+                        time_to_fade_s=math.inf, safe_distance_m=math.inf)
+    st = status.advice_status(advice, e, 3, 0.1, 2.0)
+    assert (st.level, st.message) == (Level.OK, 'drums within limits')
+    assert st.values['advice'] == 3 and st.values['drum_max_c'] == 90.0
+    assert st.values['drum_predicted_max_c'] == 110.0 and st.values['fade_temperature_c'] == 260.0
+
+
+def test_fade_predicted_within_the_horizon_warns(cfg):
+    advice, e = _advice(cfg, predicted_temperature_c=(200.0, 270.0, 230.0),
+                        hottest_group='drive', safe_distance_m=4250.0,
+                        time_to_fade_s=math.inf)
+    st = status.advice_status(advice, e, 1, 0.1, 2.0)
+    assert (st.level, st.message) == (Level.WARN, 'drive drums reach fade in 4.2 km')
+
+
+def test_time_to_fade_within_the_horizon_warns(cfg):
+    advice, e = _advice(cfg, predicted_temperature_c=(100.0, 110.0, 105.0),
+                        hottest_group='drive', safe_distance_m=1000.0)
+    advice = dataclasses.replace(advice, time_to_fade_s=advice.horizon_s)
+    assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.WARN
+    advice = dataclasses.replace(advice, time_to_fade_s=advice.horizon_s + 1.0)
+    assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.OK
+
+
+def test_a_drum_above_fade_now_is_an_error(cfg):
+    advice, e = _advice(cfg, temps=(100.0, 260.0, 150.0), hottest_group='drive')
+    st = status.advice_status(advice, e, 1, 0.1, 2.0)
+    assert (st.level, st.message) == (Level.ERROR, 'drive drums above fade')
+
+
+def test_stale_advice_is_stale_even_above_fade(cfg):
+    advice, e = _advice(cfg, temps=(100.0, 300.0, 150.0))
+    assert status.advice_status(advice, e, 1, 5.0, 2.0).level == Level.STALE
+
+
+@pytest.mark.parametrize('bus_state, error, level, message', [
+    ('active', 'old error', Level.OK, 'bus active'),
+    ('connecting', '', Level.WARN, 'bus connecting'),
+    ('error_passive', 'CRC errors', Level.WARN, 'bus error_passive: CRC errors'),
+    ('bus_off', 'bus off', Level.ERROR, 'bus bus_off: bus off'),
+    ('disconnected', 'No such device', Level.ERROR, 'bus disconnected: No such device'),
+    ('something new', '', Level.WARN, 'bus something new'),
+])
+def test_live_source_level_follows_the_bus_state(bus_state, error, level, message):
+    assert status.source_level(bus_state, error, False, None, 0.1, 2.0) == (level, message)
+
+
+@pytest.mark.parametrize('bus_state, ended, failure, age, level, message', [
+    (None, False, None, 0.1, Level.OK, 'receiving'),
+    (None, False, None, None, Level.WARN, 'no frame received yet'),
+    ('active', False, None, None, Level.WARN, 'bus active'),
+    ('bus_off', False, None, None, Level.ERROR, 'bus bus_off'),
+    (None, False, None, 2.5, Level.ERROR, 'no frame for 2.5 s'),
+    ('active', False, None, 2.5, Level.ERROR, 'no frame for 2.5 s'),
+    (None, True, None, 30.0, Level.OK, 'end of file'),
+    (None, True, 'x.mcap: cannot open bag', 0.1, Level.ERROR, 'x.mcap: cannot open bag'),
+])
+def test_source_level_failure_silence_and_end(bus_state, ended, failure, age, level, message):
+    assert status.source_level(bus_state, '', ended, failure, age, 2.0) == (level, message)
