@@ -8,14 +8,16 @@ selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thr
 frames, decodes them and publishes the messages of :mod:`brake_monitor.ros_messages.conversions`,
 each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
 frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
-age of the last frame) and every signal (stale or not), on the node's clock. It never transmits
-on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`).
+age of the last frame; level from :func:`brake_monitor.advice.status.source_level`) and every
+signal (stale or not), on the node's clock. It never transmits on the CAN bus: live buses are
+opened receive-only (:mod:`brake_monitor.sources.live`).
 """
 
 import math
 import threading
 import time
 
+from brake_monitor.advice import status
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
@@ -24,6 +26,7 @@ from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import conversions
+from brake_monitor.sources import open_frame_source
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -37,10 +40,33 @@ SENSOR_QOS = QoSProfile(depth=10)
 # A replay faster than real time bursts: a deeper writer history keeps reliable delivery.
 REPLAY_QOS = QoSProfile(depth=1000)
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
-_LIVE_LEVELS = {'active': diagnostics.OK, 'connecting': diagnostics.WARN,
-                'error_warning': diagnostics.WARN, 'error_passive': diagnostics.WARN,
-                'bus_off': diagnostics.ERROR, 'disconnected': diagnostics.ERROR,
-                'closed': diagnostics.WARN}
+
+
+def _open_live(p):
+    """Return the receive-only live bus of the ``source.*`` parameters (open_frame_source)."""
+    try:
+        return open_frame_source({
+            'interface': p['source.interface'], 'channel': p['source.channel'] or None,
+            'bitrate': p['source.bitrate'], 'reconnect_initial_s': p['source.reconnect_min_s'],
+            'reconnect_max_s': max(p['source.reconnect_max_s'], p['source.reconnect_min_s'])})
+    except ConfigError as err:
+        name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter, err.parameter)
+        raise ConfigError(f'source.{name}', err.problem) from None
+
+
+def _open_file(kind, path, bag_topic):
+    """Return the reader of ``source.<kind>_path`` (kind bag or log) from open_frame_source."""
+    key = f'source.{kind}_path'
+    if not path:
+        raise ConfigError(key, f'empty: set it when source.type is {kind}')
+    from brake_monitor.sources.bag import BagFrameReader
+    source = open_frame_source(path, bag_options={'topic': bag_topic})
+    is_bag = isinstance(source, BagFrameReader)
+    if is_bag != (kind == 'bag'):
+        found = 'a ROS 2 bag' if is_bag else \
+            'not a ROS 2 bag (a folder with metadata.yaml, a .mcap or .db3 file)'
+        raise ConfigError(key, f'{path} is {found}, but source.type is {kind}')
+    return source
 
 
 class CanIngestNode(Node):
@@ -111,32 +137,14 @@ class CanIngestNode(Node):
         return names
 
     def _open_source(self, p):
+        """Return (source, frames to iterate, hardware_id) through ``open_frame_source``."""
         from brake_monitor.sources.replay import PacedReplay
-        kind = self.source_type
-        if kind == 'live':
-            from brake_monitor.sources.live import LiveFrameSource
-            try:
-                source = LiveFrameSource(
-                    p['source.interface'], p['source.channel'] or None, p['source.bitrate'],
-                    reconnect_initial_s=p['source.reconnect_min_s'],
-                    reconnect_max_s=max(p['source.reconnect_max_s'],
-                                        p['source.reconnect_min_s']))
-            except ConfigError as err:
-                name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter,
-                                                                      err.parameter)
-                raise ConfigError(f'source.{name}', err.problem) from None
+        if self.source_type == 'live':
+            source = _open_live(p)
             hardware = p['hardware_id'] or f"{p['source.interface']}:{p['source.channel']}"
             return source, source.frames(self._stop), hardware
-        key = 'source.bag_path' if kind == 'bag' else 'source.log_path'
-        path = p[key]
-        if not path:
-            raise ConfigError(key, f'empty: set it when source.type is {kind}')
-        if kind == 'bag':
-            from brake_monitor.sources.bag import BagFrameReader
-            source = BagFrameReader(path, topic=p['source.bag_topic'])
-        else:
-            from brake_monitor.sources.logfile import LogFrameReader
-            source = LogFrameReader(path)
+        path = p[f'source.{self.source_type}_path']
+        source = _open_file(self.source_type, path, p['source.bag_topic'])
         replay = PacedReplay(source, speed=p['replay.rate'], loop=p['replay.loop'],
                              stop=self._stop)
         return source, replay, p['hardware_id'] or path
@@ -271,29 +279,18 @@ class CanIngestNode(Node):
             'non_j1939_frames': stats.non_j1939, 'unknown_pgn_frames': stats.unknown_pgn,
             'last_frame_age_s': math.nan if age is None else age,
         }
-        level, message = diagnostics.OK, 'receiving'
+        bus_state, last_error = None, ''
         if self.source_type == 'live':
             st = self.source.state()
             values.update({'bus_state': st.bus_state, 'connected': st.connected,
                            'listen_only': st.listen_only, 'bus_off_count': st.bus_off_count,
                            'reconnects': st.reconnects, 'retry_in_s': st.retry_in_s,
                            'last_error': st.last_error})
-            level = _LIVE_LEVELS.get(st.bus_state, diagnostics.WARN)
-            message = f'bus {st.bus_state}' + (f': {st.last_error}' if level != diagnostics.OK
-                                               and st.last_error else '')
+            bus_state, last_error = st.bus_state, st.last_error
         else:
             values['bus_state'] = 'replay'
-            if self._ended:
-                message = 'end of file'
-        if self._failure is not None:
-            level, message = diagnostics.ERROR, self._failure
-        elif age is None:
-            level = diagnostics.worst([level, diagnostics.WARN])
-            if level == diagnostics.WARN and message == 'receiving':
-                message = 'no frame received yet'
-        elif age > self.params['diagnostics.source_stale_s'] and message != 'end of file':
-            level = diagnostics.ERROR
-            message = f'no frame for {age:.1f} s'
+        level, message = status.source_level(bus_state, last_error, self._ended, self._failure,
+                                             age, self.params['diagnostics.source_stale_s'])
         return diagnostics.make_status(f'{NODE_NAME}: source', self.hardware_id, level,
                                        message, values)
 
