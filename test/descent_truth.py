@@ -1,7 +1,13 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-A ground-truth descent for the estimator tests, deliberately not the estimator's own model.
+A scripted ground-truth descent for the estimator tests, deliberately not the estimator's model.
+
+Its purpose is neither the exact energy ledger (:func:`brake_monitor.analysis.energy.
+simulate_descent`, the estimator's own model) nor the field-test truth
+(:func:`brake_monitor.sim.truck.simulate`, a driver choosing gears, written as J1939 frames):
+it scripts a scenario at the level of decoded Measurements (fixed gear, target speed steps,
+GNSS outages by time, chosen thermocouples) so that a unit test controls each input.
 
 Each drum is simulated separately with its own mass, area and brake factor (a spread around
 the configured groups), convection with a different coefficient than Eq. 10's and radiation
@@ -18,41 +24,10 @@ from brake_monitor.measurement import Measurement
 from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_speed_rpm
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
+from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
 
 SIGMA_SB = 5.670374419e-8  # Stefan-Boltzmann (W/(m^2 K^4))
-
-
-@dataclass
-class Profile:
-    """A road: grade as a function of distance (piecewise constant segments)."""
-
-    segments: tuple  # ((length_m, grade), ...)
-
-    def grade_at(self, x):
-        """Return the grade at distance ``x``."""
-        end = 0.0
-        for length, grade in self.segments:
-            end += length
-            if x < end:
-                return grade
-        return self.segments[-1][1]
-
-    def altitude_at(self, x, start=1500.0):
-        """Return the altitude at distance ``x``."""
-        z, done = start, 0.0
-        for length, grade in self.segments:
-            step = min(length, max(x - done, 0.0))
-            z += grade * step
-            done += length
-        if x > done:
-            z += self.segments[-1][1] * (x - done)
-        return z
-
-    @property
-    def length_m(self):
-        """Return the profile length."""
-        return sum(s[0] for s in self.segments)
 
 
 @dataclass
@@ -77,7 +52,7 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
              engine_factor=1.05, rolling_factor=1.1, convection_factor=1.15, emissivity=0.6,
              spread=0.1):
     """
-    Drive ``profile`` at ``speed_kmh`` in ``gear``, holding speed with the service brakes.
+    Drive ``profile`` (a RoadProfile) at ``speed_kmh`` in ``gear``, holding speed by braking.
 
     ``outages``: ``((t0, t1), ...)`` without altitude/pitch. ``thermocouples``: drum names
     (``<group>_<k>``, k from 1) whose temperature is measured. ``speed_steps``: ``((t, kmh),
@@ -101,7 +76,7 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
     dt = 0.1
     v = speed_kmh / 3.6
     target = v
-    length = profile.length_m
+    length = profile.path_length_m()
     steps = int((duration_s if duration_s else length / v) / dt)
     temps = np.full(n, ambient_c if start_temp_c is None else start_temp_c, dtype=float)
     out_t, out_x, out_v, out_g, out_tg, out_td, out_p = [], [], [], [], [], [], []
@@ -109,6 +84,7 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
     x = 0.0
     speed_steps = list(speed_steps or ())
     tc_set = set(thermocouples)
+    road_s, chainage = profile.path_distances_m, profile.distances_m
 
     def h_true(speed):
         vk = speed * 3.6
@@ -122,7 +98,8 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
         while speed_steps and t >= speed_steps[0][0]:
             target = speed_steps.pop(0)[1] / 3.6
         accel = max(min((target - v) / 2.0, 0.3), -0.3)
-        grade = profile.grade_at(x)
+        x_h = float(np.interp(x, road_s, chainage))  # x runs along the road
+        grade = profile.grade_at(x_h)
         f_eb = engine_factor * engine_brake_force_n(v, gear, veh).force_n
         resist = (grade_force(mass, grade) + rolling_factor * rolling_force(mass, v, grade, road)
                   + air_drag_force(v, veh, rho))
@@ -175,7 +152,7 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
                 meas.append(Measurement(t + 0.008, 'latitude_deg', 29.9 + x * 9e-6, 28))
                 meas.append(Measurement(t + 0.008, 'longitude_deg', 102.2, 28))
                 if altitude:
-                    z = profile.altitude_at(x) + rng.normal(0, altitude_std_m)
+                    z = float(profile.elevation_at(x_h)) + rng.normal(0, altitude_std_m)
                     meas.append(Measurement(t + 0.008, 'altitude_m', round(z * 8) / 8, 28))
                 if pitch:
                     pr = math.atan(grade) + rng.normal(0, pitch_std_rad)
@@ -190,6 +167,11 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
     meas.sort(key=lambda m: m.timestamp)
     return Truth(np.array(out_t), np.array(out_x), np.array(out_v), np.array(out_g),
                  np.array(out_tg), np.array(out_td), np.array(out_p), meas, names)
+
+
+def road(*segments, start_elevation_m=1500.0):
+    """Return the RoadProfile of ``(length_m along the road, grade)`` segments."""
+    return RoadProfile.from_grades(segments, start_elevation_m=start_elevation_m, name='test')
 
 
 def default_config():

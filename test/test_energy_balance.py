@@ -2,10 +2,11 @@
 # SPDX-License-Identifier: Apache-2.0
 """Energy bookkeeping of a simulated descent (paper Eq. 1, 13) closes to numerical precision."""
 
-from brake_monitor.analysis.energy import GradeProfile, potential_energy_j, simulate_descent
+from brake_monitor.analysis.energy import potential_energy_j, simulate_descent
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import service_brake_power_w
 from brake_monitor.physics.gsrs import GsrsDrumModel
+from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
@@ -31,7 +32,7 @@ def check_closes(d, profile=None):
 
 
 def test_constant_grade_descent(config):
-    profile = GradeProfile.constant(8000.0, -0.06)
+    profile = RoadProfile.constant(8000.0, -0.06)
     d = simulate_descent(config, profile, 60.0 / 3.6, 12, initial_temp_c=30.0, ambient_c=15.0)
     check_closes(d, profile)
     led = d.ledger
@@ -46,17 +47,17 @@ def test_constant_grade_descent(config):
 
 
 def test_profile_with_climb_speed_change_and_traction(config):
-    profile = GradeProfile(((2500.0, -0.04), (1500.0, -0.005), (3000.0, -0.07),
-                            (800.0, 0.02), (1200.0, -0.03)))
+    profile = RoadProfile.from_grades(((2500.0, -0.04), (1500.0, -0.005), (3000.0, -0.07),
+                                       (800.0, 0.02), (1200.0, -0.03)))
     d = simulate_descent(config, profile, 70.0 / 3.6, 11, initial_speed_mps=40.0 / 3.6,
                          dt_s=0.7, initial_temp_c=80.0)
     check_closes(d, profile)
     assert d.ledger.traction_j > 0  # the climb needs the engine
-    assert d.distance_m[-1] + d.ds_m[-1] == pytest.approx(profile.length_m, rel=1e-12)
+    assert d.distance_m[-1] + d.ds_m[-1] == pytest.approx(profile.path_length_m(), rel=1e-12)
 
 
 def test_full_engine_brake_slows_on_gentle_grade(config):
-    profile = GradeProfile.constant(3000.0, -0.01)
+    profile = RoadProfile.constant(3000.0, -0.01)
     d = simulate_descent(config, profile, 60.0 / 3.6, 10, engine_brake_mode='full',
                          allow_traction=False)
     check_closes(d)
@@ -67,7 +68,7 @@ def test_full_engine_brake_slows_on_gentle_grade(config):
 
 def test_service_power_matches_energy_balance_function(config):
     speed = 60.0 / 3.6
-    d = simulate_descent(config, GradeProfile.constant(2000.0, -0.05), speed, 12)
+    d = simulate_descent(config, RoadProfile.constant(2000.0, -0.05), speed, 12)
     i = len(d.dt_s) // 2
     p = service_brake_power_w(config.vehicle, config.road, speed, 0.0, -0.05,
                               d.engine_brake_force_n[i])
@@ -76,7 +77,7 @@ def test_service_power_matches_energy_balance_function(config):
 
 
 def test_gsrs_model_runs_same_descent(config):
-    profile = GradeProfile.constant(5000.0, -0.05)
+    profile = RoadProfile.constant(5000.0, -0.05)
     d = simulate_descent(config, profile, 50.0 / 3.6, 11, thermal_model=GsrsDrumModel(config))
     assert d.ledger.drum_stored_j is None  # GSRS has no heat capacity to book
     check_closes(d, profile)
@@ -85,11 +86,11 @@ def test_gsrs_model_runs_same_descent(config):
 
 def test_bad_inputs(config):
     with pytest.raises(ConfigError, match="'grade'"):
-        simulate_descent(config, GradeProfile.constant(1000.0, -0.4), 15.0, 12)
+        simulate_descent(config, RoadProfile.constant(1000.0, -0.4), 15.0, 12)
     with pytest.raises(ConfigError, match="'gear'"):
         simulate_descent(config, -0.05, 15.0, 14)
     with pytest.raises(ConfigError, match="'profile'"):
-        simulate_descent(config, GradeProfile(((-5.0, -0.02),)), 15.0, 12)
+        simulate_descent(config, RoadProfile.from_grades(((-5.0, -0.02),)), 15.0, 12)
 
 
 def test_ledger_rows_printable(config):

@@ -17,11 +17,11 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.estimator import Estimator, EstimatorSettings
 from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import load_parameters
-from descent_truth import default_config, Profile, simulate
+from descent_truth import default_config, road, simulate
 import numpy as np
 import pytest
 
-PROFILE = Profile(((1500.0, -0.01), (6000.0, -0.055), (1500.0, -0.02)))
+PROFILE = road((1500.0, -0.01), (6000.0, -0.055), (1500.0, -0.02))
 
 
 @pytest.fixture(scope='module')
@@ -128,7 +128,7 @@ def test_late_measurements_are_counted_and_ignored(cfg):
 
 def test_no_service_brake_heat_while_the_brake_switch_is_off(cfg):
     """On a steep descent with the brake switch off the drums get no friction heat."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=60.0)
+    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=60.0)
     off = [m._replace(value=0.0) if m.name == 'brake_switch' else m
            for m in truth.measurements]
     estimates = Estimator(cfg).update_all(off)
@@ -141,7 +141,7 @@ def test_no_service_brake_heat_while_the_brake_switch_is_off(cfg):
 
 def test_engine_braking_needs_gear_clutch_and_fuel_cut(cfg):
     """Clutch pressed or fuel on: no engine braking; else Table 6 at the engine speed."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
+    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
     base = Estimator(cfg).update_all(truth.measurements)
     assert all(e.engine_braking and e.gear == 9 for e in base[5:])
     assert base[-1].engine_brake_force_n > 10000.0
@@ -157,7 +157,7 @@ def test_engine_braking_needs_gear_clutch_and_fuel_cut(cfg):
 
 def test_gear_from_engine_and_wheel_speed_when_etc2_is_missing(cfg):
     """Without SPN 523 the gear follows from the engine/wheel speed ratio (Eq. 15)."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=10.0, gear=8)
+    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=10.0, gear=8)
     no_gear = [m for m in truth.measurements if m.name != 'current_gear']
     estimates = Estimator(cfg).update_all(no_gear)
     assert all(e.gear == 8 for e in estimates[3:])
@@ -172,7 +172,7 @@ def _with_retarder(truth, fraction=-0.5, reference=2000.0, sa=15):
 
 def test_engine_retarder_torque_replaces_the_table6_model(cfg):
     """ERC1 of the engine retarder is the engine braking torque: Eq. 14 of 1,000 N m."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
+    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
     est = Estimator(cfg).update_all(_with_retarder(truth))[-1]
     veh = cfg.vehicle
     eq14 = 1000.0 * veh.gear_ratio(9) * veh.final_drive_ratio * veh.driveline_efficiency / \
@@ -187,7 +187,7 @@ def test_engine_retarder_torque_replaces_the_table6_model(cfg):
 
 def test_driveline_retarder_takes_load_off_the_service_brakes(cfg):
     """retarder_location driveline: ERC1 torque through the final drive adds to Table 6."""
-    truth = simulate(cfg, Profile(((3000.0, -0.07),)), duration_s=20.0, gear=9)
+    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
     params = dict(load_parameters().for_node('estimator'), retarder_location='driveline')
     with_ret = Estimator(cfg, params).update_all(_with_retarder(truth, sa=16))[-1]
     without = Estimator(cfg, params).update_all(truth.measurements)[-1]

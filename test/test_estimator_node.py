@@ -22,7 +22,7 @@ from brake_monitor.advice.advisor import Advisor
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
-from descent_truth import default_config, Profile, simulate
+from descent_truth import default_config, road, simulate
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseWithCovarianceStamped
 import pytest
@@ -61,7 +61,7 @@ def _stop(proc):
 def descent():
     """Return a steep 60 s downgrade, one drive drum thermocouple, and the offline result."""
     cfg = default_config()
-    truth = simulate(cfg, Profile(((300.0, -0.01), (2000.0, -0.07))), speed_kmh=55.0,
+    truth = simulate(cfg, road((300.0, -0.01), (2000.0, -0.07)), speed_kmh=55.0,
                      gear=9, duration_s=60.0, thermocouples=('drive_1',), seed=3)
     estimates = Estimator(cfg).update_all(truth.measurements)
     advisor = Advisor(cfg)

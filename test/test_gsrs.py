@@ -4,8 +4,9 @@
 
 import math
 
-from brake_monitor.analysis.energy import compare_thermal_models, GradeProfile
+from brake_monitor.analysis.energy import compare_thermal_models
 from brake_monitor.physics import gsrs
+from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
@@ -121,7 +122,7 @@ def test_drum_model_interface_matches_formula(config, coeffs):
 
 
 def test_both_models_on_one_descent(config):
-    profile = GradeProfile(((3000.0, -0.05), (2000.0, -0.02), (3000.0, -0.06)))
+    profile = RoadProfile.from_grades(((3000.0, -0.05), (2000.0, -0.02), (3000.0, -0.06)))
     res = compare_thermal_models(config, profile, 60.0 / 3.6, 12, initial_temp_c=40.0,
                                  ambient_c=20.0)
     paper, other = res['paper_c'], res['gsrs_c']
@@ -131,3 +132,16 @@ def test_both_models_on_one_descent(config):
     np.testing.assert_array_equal(paper[0], other[0])
     assert paper.max() > 100.0 and other.max() > 60.0
     assert np.isfinite(res['gsrs_native_final_c'])
+
+
+def test_weight_specific_speed_of_a_road_profile(config):
+    profile = RoadProfile.from_grades(((3000.0, -0.06), (2000.0, -0.02)))
+    segs = gsrs.segments_to_us(profile)
+    np.testing.assert_allclose(segs, [(0.06, 3000.0 / gsrs.M_PER_MILE),
+                                      (0.02, 2000.0 / gsrs.M_PER_MILE)], rtol=1e-12)
+    mass = config.vehicle.mass_kg
+    kmh = gsrs.weight_specific_speed_si(profile, mass, 60.0, 25.0, config)
+    mph = gsrs.weight_specific_speed_mph(segs, mass * gsrs.LB_PER_KG, float(gsrs.c_to_f(60.0)),
+                                         float(gsrs.c_to_f(25.0)), config.gsrs, max_mph=130.0
+                                         / 1.609344, step_mph=1.0 / 1.609344)
+    assert kmh is not None and kmh == pytest.approx(mph * 1.609344)

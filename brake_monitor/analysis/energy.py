@@ -3,11 +3,12 @@
 """
 Descent simulation with energy bookkeeping (paper Eq. 1, 2, 6, 7, 13).
 
-A speed-holding driver descends a grade profile in a fixed gear using the engine brake and the
-service brakes (no throttle unless ``allow_traction``). Each step holds the forces constant, so
-the motion is uniformly accelerated and the energy of every force is ``F * ds`` exactly; the
-drums follow the exact step solution of their thermal model. The ledger (Eq. 1 extended by the
-terms the paper sets to zero)::
+The exact energy ledger of a descent with the estimator's own model: a speed-holding driver
+descends a :class:`~brake_monitor.physics.road_profile.RoadProfile` in a fixed gear using the
+engine brake and the service brakes (no throttle unless ``allow_traction``). Each step holds
+the forces constant, so the motion is uniformly accelerated and the energy of every force is
+``F * ds`` exactly; the drums follow the exact step solution of their thermal model. The
+ledger (Eq. 1 extended by the terms the paper sets to zero)::
 
     potential released + traction = rolling + air + engine braking + retarder
                                     + heat stored in drums + heat convected + heat to linings
@@ -22,41 +23,10 @@ import math
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.physics.engine_brake import engine_brake_force_n
-from brake_monitor.physics.resistances import air_density as density, air_drag_force, \
-    check_grade, G, grade_force, rolling_force
+from brake_monitor.physics.resistances import air_density as density, air_drag_force, G, \
+    grade_force, rolling_force
+from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
-
-
-@dataclass(frozen=True)
-class GradeProfile:
-    """Piecewise-constant grade: ``segments = ((length_m along the road, grade), ...)``."""
-
-    segments: tuple
-
-    @classmethod
-    def constant(cls, length_m, grade):
-        """Return a one-segment profile."""
-        return cls(((float(length_m), float(grade)),))
-
-    def checked(self, road):
-        """Return self after checking lengths (> 0) and grades (|grade| <= road limit)."""
-        if not self.segments:
-            raise ConfigError('profile', 'has no segments')
-        for length, grade in self.segments:
-            if not length > 0 or math.isinf(length):
-                raise ConfigError('profile', f'segment length {length} m must be positive')
-            check_grade(grade, road)
-        return self
-
-    @property
-    def length_m(self):
-        """Total length along the road (m)."""
-        return sum(length for length, _ in self.segments)
-
-    @property
-    def altitude_drop_m(self):
-        """Height lost over the profile, sum of L sin(atan(-grade)) (m; positive downhill)."""
-        return sum(length * math.sin(math.atan(-grade)) for length, grade in self.segments)
 
 
 @dataclass
@@ -141,24 +111,28 @@ class Descent:
         return self.ds_m / self.dt_s
 
 
-def simulate_descent(config, profile, speed_mps, gear, dt_s=1.0, initial_speed_mps=None,
-                     initial_temp_c=None, ambient_c=None, pressure_kpa=None, thermal_model=None,
-                     allow_traction=True, max_accel_mps2=0.5, engine_brake_mode='as_needed',
-                     mass_kg=None, rated_power_kw=None):
+def simulate_descent(config, profile, speed_mps: float, gear, dt_s: float = 1.0,
+                     initial_speed_mps: float = None, initial_temp_c: float = None,
+                     ambient_c: float = None, pressure_kpa: float = None, thermal_model=None,
+                     allow_traction: bool = True, max_accel_mps2: float = 0.5,
+                     engine_brake_mode: str = 'as_needed', mass_kg: float = None,
+                     rated_power_kw: float = None) -> 'Descent':
     """
-    Simulate a descent of ``profile`` (GradeProfile, or a float grade over 10 km).
+    Simulate a descent of ``profile`` (RoadProfile, or a float grade over 10 km of road).
+
+    This is the package's *exact energy ledger*: the estimator's own forces (Eq. 2-6, 14) and
+    drum model, integrated so that every term closes to rounding. It is not a field test: the
+    field-test truth, deliberately not the estimator's model, is ``sim.truck.simulate``.
 
     The driver aims at ``speed_mps`` with at most ``max_accel_mps2``. The braking force
     needed is taken from the engine brake first (``as_needed``: up to the Table 6 force of
     ``gear``; ``full``: always the full force, speed may drop) and the rest from the service
     brakes (Eq. 2, 6); with ``allow_traction`` the engine drives when gravity does not suffice.
-    The drums (one state per group, deg C) follow ``thermal_model`` (default: the paper's).
-    Returns a Descent with its EnergyLedger.
+    Distances run along the road surface. The drums (one state per group, deg C) follow
+    ``thermal_model`` (default: the paper's). Returns a Descent with its EnergyLedger.
     """
-    road, vehicle, drums = config.road, config.vehicle, config.drums
-    if not isinstance(profile, GradeProfile):
-        profile = GradeProfile.constant(10000.0, profile)
-    profile.checked(road)
+    road, vehicle = config.road, config.vehicle
+    profile = _as_profile(profile).checked(road)
     if gear is not None:
         vehicle.gear_ratio(gear)
     if engine_brake_mode not in ('as_needed', 'full'):
@@ -167,52 +141,103 @@ def simulate_descent(config, profile, speed_mps, gear, dt_s=1.0, initial_speed_m
         raise ConfigError('dt_s', f'{dt_s} must be positive')
     m = vehicle.mass_kg if mass_kg is None else mass_kg
     ambient = road.ambient_temperature_c if ambient_c is None else ambient_c
-    rho = density(ambient, pressure_kpa, road)
     v = float(speed_mps if initial_speed_mps is None else initial_speed_mps)
     if v < 0 or speed_mps < 0:
         raise ConfigError('speed_mps', 'speeds must not be negative')
-    eb_cal = config.engine_brake
+    truck = _Truck(config, m, density(ambient, pressure_kpa, road), gear, rated_power_kw)
+    rows, stopped = _drive(truck, profile, v, speed_mps, dt_s, max_accel_mps2,
+                           engine_brake_mode, allow_traction)
+    if not rows:
+        raise ConfigError('speed_mps', 'the truck does not move (zero speed, no traction)')
+    result = _descent(rows, config.drums, ambient, m, stopped)
+    model = PaperDrumModel(config) if thermal_model is None else thermal_model
+    start = ambient if initial_temp_c is None else initial_temp_c
+    run_thermal(result, model, config.drums, start)
+    return result
 
+
+def _as_profile(profile):
+    """Return ``profile``, or a 10 km (along the road) RoadProfile at that grade."""
+    if isinstance(profile, RoadProfile):
+        return profile
+    return RoadProfile.constant(10000.0, profile)
+
+
+@dataclass(frozen=True)
+class _Truck:
+    """What stays fixed over a descent: the truck, its mass, the air density and the gear."""
+
+    config: object
+    mass_kg: float
+    air_density: float
+    gear: int
+    rated_power_kw: float
+
+    def resistances(self, v, grade):
+        """Return (grade, rolling, air force, engine brake available, in range) (Eq. 3-5, 14)."""
+        c, m = self.config, self.mass_kg
+        f_g = float(grade_force(m, grade, c.road))
+        f_r = float(rolling_force(m, v, grade, c.road))
+        f_a = float(air_drag_force(v, c.vehicle, self.air_density))
+        if self.gear is None:
+            return f_g, f_r, f_a, 0.0, True
+        eb = engine_brake_force_n(v, self.gear, c.vehicle, c.engine_brake, self.rated_power_kw)
+        return f_g, f_r, f_a, eb.force_n, bool(eb.in_fitted_range)
+
+
+def _split_braking(need, f_eb_avail, engine_brake_mode, allow_traction):
+    """
+    Return (engine brake, service brake, traction) force (N) for the force ``need``ed.
+
+    Engine brake first, the rest from the service brakes (Eq. 6); ``need < 0``: traction.
+    """
+    if engine_brake_mode == 'full':
+        return f_eb_avail, max(need - f_eb_avail, 0.0), 0.0
+    if need >= 0.0:
+        f_eb = min(f_eb_avail, need)
+        return f_eb, need - f_eb, 0.0
+    return 0.0, 0.0, -need if allow_traction else 0.0
+
+
+def _step_duration(v, acc, dt_s, remaining_m):
+    """
+    Return (h, reaches the interval end) of one uniformly accelerated step, None if stopped.
+
+    The step is shortened to stop at zero speed or to end exactly at the interval's end.
+    """
+    h = dt_s
+    if v + acc * h <= 0.0:
+        if v <= 0.0:
+            return None
+        h = v / -acc
+    ds = 0.5 * (2.0 * v + acc * h) * h
+    if ds < remaining_m:
+        return h, False
+    disc = v * v + 2.0 * acc * remaining_m
+    return 2.0 * remaining_m / (v + math.sqrt(max(disc, 0.0))), True
+
+
+def _drive(truck, profile, v, speed_mps, dt_s, max_accel_mps2, engine_brake_mode,
+           allow_traction):
+    """Return (rows of the Descent columns, stopped) of the driven descent (Eq. 2)."""
+    m = truck.mass_kg
+    grades = profile.grades.tolist()
+    ends = profile.path_distances_m[1:]
     rows = []
     s, t = 0.0, 0.0
-    ends = np.cumsum([length for length, _ in profile.segments])
     k = 0
-    stopped = False
     while k < len(ends):
-        grade = profile.segments[k][1]
-        f_g = float(grade_force(m, grade, road))
-        f_r = float(rolling_force(m, v, grade, road))
-        f_a = float(air_drag_force(v, vehicle, rho))
-        if gear is None:
-            f_eb_avail, in_range = 0.0, True
-        else:
-            eb = engine_brake_force_n(v, gear, vehicle, eb_cal, rated_power_kw)
-            f_eb_avail, in_range = eb.force_n, bool(eb.in_fitted_range)
+        grade = grades[k]
+        f_g, f_r, f_a, f_eb_avail, in_range = truck.resistances(v, grade)
         a_des = min(max((speed_mps - v) / dt_s, -max_accel_mps2), max_accel_mps2)
         need = -f_g - f_r - f_a - m * a_des
-        f_tr = 0.0
-        if engine_brake_mode == 'full':
-            f_eb = f_eb_avail
-            f_sb = max(need - f_eb, 0.0)
-        elif need >= 0.0:
-            f_eb = min(f_eb_avail, need)
-            f_sb = need - f_eb
-        else:
-            f_eb = f_sb = 0.0
-            f_tr = -need if allow_traction else 0.0
+        f_eb, f_sb, f_tr = _split_braking(need, f_eb_avail, engine_brake_mode, allow_traction)
         acc = (-f_g - f_r - f_a - f_eb - f_sb + f_tr) / m
-        h = dt_s
-        if v + acc * h <= 0.0:
-            if v <= 0.0:
-                stopped = True
-                break
-            h = v / -acc
-        remaining = ends[k] - s
-        ds = 0.5 * (2.0 * v + acc * h) * h
-        if ds >= remaining:
-            disc = v * v + 2.0 * acc * remaining
-            h = 2.0 * remaining / (v + math.sqrt(max(disc, 0.0)))
-            k += 1
+        step = _step_duration(v, acc, dt_s, ends[k] - s)
+        if step is None:
+            return rows, True
+        h, reaches_end = step
+        k += reaches_end
         v1 = max(v + acc * h, 0.0)
         ds = 0.5 * (v + v1) * h
         rows.append((t, h, s, ds, v, v1, grade, f_g, f_r, f_a, f_eb, f_eb_avail, in_range,
@@ -221,15 +246,17 @@ def simulate_descent(config, profile, speed_mps, gear, dt_s=1.0, initial_speed_m
         t += h
         v = v1
         if v1 <= 0.0 and acc <= 0.0:
-            stopped = True
-            break
-    if not rows:
-        raise ConfigError('speed_mps', 'the truck does not move (zero speed, no traction)')
+            return rows, True
+    return rows, False
+
+
+def _descent(rows, drums, ambient_c, mass_kg, stopped):
+    """Return the Descent of ``rows`` with the mechanical terms of its ledger (F ds, Eq. 1)."""
     cols = [np.array(c) for c in zip(*rows)]
     f_sb, ds, dt = cols[13], cols[3], cols[1]
     power = np.where(dt > 0, f_sb * ds / dt, 0.0)
-    result = Descent(*cols, drum_power_w=drum_power_split_w(power, drums), ambient_c=ambient,
-                     mass_kg=m, stopped=stopped)
+    result = Descent(*cols, drum_power_w=drum_power_split_w(power, drums), ambient_c=ambient_c,
+                     mass_kg=mass_kg, stopped=stopped)
     led = result.ledger
     led.potential_released_j = float(-np.sum(result.grade_force_n * ds))
     led.rolling_j = float(np.sum(result.rolling_force_n * ds))
@@ -237,11 +264,8 @@ def simulate_descent(config, profile, speed_mps, gear, dt_s=1.0, initial_speed_m
     led.engine_brake_j = float(np.sum(result.engine_brake_force_n * ds))
     led.traction_j = float(np.sum(result.traction_force_n * ds))
     led.service_brake_j = float(np.sum(f_sb * ds))
-    led.kinetic_change_j = float(0.5 * m * (result.speed_end_mps[-1] ** 2
-                                            - result.speed_mps[0] ** 2))
-    model = PaperDrumModel(config) if thermal_model is None else thermal_model
-    start = ambient if initial_temp_c is None else initial_temp_c
-    run_thermal(result, model, drums, start)
+    led.kinetic_change_j = float(0.5 * mass_kg * (result.speed_end_mps[-1] ** 2
+                                                  - result.speed_mps[0] ** 2))
     return result
 
 
@@ -290,8 +314,7 @@ def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None
     """
     from brake_monitor.physics.gsrs import c_to_f, check_descent, f_to_c, GsrsDrumModel, \
         LB_PER_KG, MPH_PER_MPS, segments_to_us
-    if not isinstance(profile, GradeProfile):
-        profile = GradeProfile.constant(10000.0, profile)
+    profile = _as_profile(profile)
     paper = simulate_descent(config, profile, speed_mps, gear, dt_s=dt_s,
                              initial_temp_c=initial_temp_c, ambient_c=ambient_c, **kwargs)
     start = paper.drum_temp_c[0].copy()
@@ -318,6 +341,6 @@ def _copy_steps(result):
     return replace(result, ledger=ledger, drum_temp_c=None)
 
 
-def potential_energy_j(mass_kg, profile):
-    """Return m g times the profile's altitude drop (J), from geometry alone."""
-    return mass_kg * G * profile.altitude_drop_m
+def potential_energy_j(mass_kg: float, profile) -> float:
+    """Return m g times the RoadProfile's height drop (J), from geometry alone."""
+    return mass_kg * G * profile.drop_m

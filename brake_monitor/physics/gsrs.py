@@ -131,14 +131,19 @@ def weight_specific_speed_mph(segments, weight_lb, t0_f, t_inf_f, coeffs, min_mp
     return best
 
 
-def segments_to_us(profile):
-    """Return a GradeProfile's segments as GSRS ``[(theta, miles), ...]`` (theta > 0 down)."""
-    return [(-grade, length / M_PER_MILE) for length, grade in profile.segments]
+def segments_to_us(profile) -> list:
+    """
+    Return a RoadProfile's intervals as GSRS ``[(theta, miles), ...]`` (theta > 0 down).
+
+    The length of an interval is its length along the road surface (GSRS's L).
+    """
+    return [(-grade, length / M_PER_MILE)
+            for length, grade in zip(profile.path_lengths_m.tolist(), profile.grades.tolist())]
 
 
-def weight_specific_speed_si(profile, mass_kg, initial_temp_c, ambient_c, calibration,
-                             step_kmh=1.0, max_kmh=130.0):
-    """Return the GSRS weight-specific speed of a GradeProfile (km/h, or None)."""
+def weight_specific_speed_si(profile, mass_kg: float, initial_temp_c: float, ambient_c: float,
+                             calibration, step_kmh: float = 1.0, max_kmh: float = 130.0):
+    """Return the GSRS weight-specific speed of a RoadProfile (km/h, or None)."""
     coeffs = _coefficients(calibration)
     mph = weight_specific_speed_mph(segments_to_us(profile), mass_kg * LB_PER_KG,
                                     float(c_to_f(initial_temp_c)), float(c_to_f(ambient_c)),

@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-Road profiles: horizontal chainage and elevation of a descent, built in or from a CSV file.
+Road profiles of the field-test simulator: built in or from a CSV file.
 
 Built-in profiles rebuild the paper's two G4218 test sections (Table 1) with seeded, realistic
 local grade variation, plus a short steep descent. Table 1 is not self-consistent: section 1 is
@@ -12,16 +12,20 @@ exactly 18.230 km; ZK52+510 to ZK33+545 is 18.965 km, printed rounded as 18.97 k
 height differences are given to the millimetre, so the profiles keep **length and height
 difference** and their mean grades follow from them (-2.397 %, -2.025 %).
 
+The profile type itself, :class:`~brake_monitor.physics.road_profile.RoadProfile`, lives in
+:mod:`brake_monitor.physics.road_profile` (shared with the energy ledger and GSRS).
+
 Grade is signed rise over run (dz/dx): a descent is negative (docs/architecture.md).
 """
 
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 from pathlib import Path
 import zlib
 
 from brake_monitor.errors import InputError
+from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
 
 #: Paper Table 1, section 1: ZK81+930 to ZK63+700 (m).
@@ -39,80 +43,6 @@ TABLE1_SECTION_SPACING_M = 11148.0
 
 #: Largest |grade| a CSV profile may have (the schema's ``road.max_abs_grade`` upper bound).
 MAX_ABS_GRADE = 0.30
-
-
-@dataclass(frozen=True)
-class RoadProfile:
-    """
-    A road as horizontal chainage (m, increasing) and elevation (m) at points.
-
-    Between points the grade is constant.
-
-    ``start_lat_deg``, ``start_lon_deg`` and ``start_bearing_deg`` place the road on the map for
-    the simulated GNSS; ``tunnels_m`` lists ``(start, end)`` distances from the start where
-    GNSS has no fix (None: the simulator draws them from its seed).
-    """
-
-    name: str
-    chainage_m: np.ndarray
-    elevation_m: np.ndarray
-    source: str
-    description: str = ''
-    default_speed_kmh: float = 60.0
-    start_lat_deg: float = 30.0
-    start_lon_deg: float = 102.5
-    start_bearing_deg: float = 90.0
-    tunnels_m: tuple = None
-    segments: tuple = field(default=(), repr=False)  # (start_m, end_m, grade) design grades
-
-    def __post_init__(self):
-        """Compute the grade of each interval once."""
-        x = np.asarray(self.chainage_m, dtype=float)
-        z = np.asarray(self.elevation_m, dtype=float)
-        object.__setattr__(self, 'chainage_m', x)
-        object.__setattr__(self, 'elevation_m', z)
-        object.__setattr__(self, '_grades', np.diff(z) / np.diff(x))
-        object.__setattr__(self, '_x', x - x[0])
-
-    @property
-    def length_m(self):
-        """Return the horizontal length (m)."""
-        return float(self.chainage_m[-1] - self.chainage_m[0])
-
-    @property
-    def drop_m(self):
-        """Return the height lost from start to end (m; positive for a descent)."""
-        return float(self.elevation_m[0] - self.elevation_m[-1])
-
-    @property
-    def mean_grade(self):
-        """Return the average grade (elevation change over length; negative downhill)."""
-        return -self.drop_m / self.length_m
-
-    @property
-    def grades(self):
-        """Return the grade of each interval between points."""
-        return self._grades
-
-    @property
-    def distances_m(self):
-        """Return the chainage of each point measured from the start (m)."""
-        return self._x
-
-    def elevation_at(self, distance_m):
-        """Return the elevation (m) at horizontal distance(s) from the start (clamped)."""
-        return np.interp(distance_m, self._x, self.elevation_m)
-
-    def grade_at(self, distance_m):
-        """Return the grade of the interval holding each distance from the start (clamped)."""
-        i = np.searchsorted(self._x, distance_m, side='right') - 1
-        i = np.clip(i, 0, len(self._grades) - 1)
-        g = self._grades[i]
-        return float(g) if np.ndim(g) == 0 else g
-
-    def path_length_m(self):
-        """Return the length along the road surface (m), slightly more than the chainage."""
-        return float(np.sum(np.hypot(np.diff(self._x), np.diff(self.elevation_m))))
 
 
 def _segment_lengths(rng, total_m, lo_m, hi_m):

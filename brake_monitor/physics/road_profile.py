@@ -1,0 +1,138 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The road profile: horizontal chainage and elevation at points, constant grade between them.
+
+One type for every descent in the package: the field-test simulator
+(:mod:`brake_monitor.sim`, built-in and CSV profiles), the energy-ledger descent
+(:mod:`brake_monitor.analysis.energy`) and GSRS (:mod:`brake_monitor.physics.gsrs`).
+:meth:`RoadProfile.from_grades` builds one from ``((length_m along the road, grade), ...)``.
+
+Grade is signed rise over run (dz/dx, tan of the road angle of Eq. 3-4): a descent is negative
+(docs/architecture.md).
+"""
+
+from dataclasses import dataclass, field
+import math
+
+from brake_monitor.errors import ConfigError
+from brake_monitor.physics.resistances import check_grade
+import numpy as np
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """
+    A road as horizontal chainage (m, increasing) and elevation (m) at points.
+
+    Between points the grade is constant.
+
+    ``start_lat_deg``, ``start_lon_deg`` and ``start_bearing_deg`` place the road on the map for
+    the simulated GNSS; ``tunnels_m`` lists ``(start, end)`` distances from the start where
+    GNSS has no fix (None: the simulator draws them from its seed).
+    """
+
+    name: str
+    chainage_m: np.ndarray
+    elevation_m: np.ndarray
+    source: str
+    description: str = ''
+    default_speed_kmh: float = 60.0
+    start_lat_deg: float = 30.0
+    start_lon_deg: float = 102.5
+    start_bearing_deg: float = 90.0
+    tunnels_m: tuple = None
+    segments: tuple = field(default=(), repr=False)  # (start_m, end_m, grade) design grades
+
+    def __post_init__(self):
+        """Compute the grade of each interval once."""
+        x = np.asarray(self.chainage_m, dtype=float)
+        z = np.asarray(self.elevation_m, dtype=float)
+        object.__setattr__(self, 'chainage_m', x)
+        object.__setattr__(self, 'elevation_m', z)
+        object.__setattr__(self, '_grades', np.diff(z) / np.diff(x))
+        object.__setattr__(self, '_x', x - x[0])
+
+    @classmethod
+    def from_grades(cls, segments, start_elevation_m: float = 0.0, name: str = 'grades',
+                    **info) -> 'RoadProfile':
+        """
+        Return a profile of constant-grade intervals ``((length_m, grade), ...)``.
+
+        Lengths are along the road surface (the slope length of GSRS and Eq. 16-18): an
+        interval of length L at grade g spans L cos(atan g) of chainage and g times that of
+        height. ConfigError('profile') for no intervals or a length that is not positive.
+        """
+        if not segments:
+            raise ConfigError('profile', 'has no segments')
+        x, z = [0.0], [float(start_elevation_m)]
+        for length, grade in segments:
+            length, grade = float(length), float(grade)
+            if not length > 0 or math.isinf(length):
+                raise ConfigError('profile', f'segment length {length} m must be positive')
+            dx = length / math.hypot(1.0, grade)
+            x.append(x[-1] + dx)
+            z.append(z[-1] + grade * dx)
+        design = tuple((x[k], x[k + 1], float(g)) for k, (_, g) in enumerate(segments))
+        info.setdefault('source', 'grades')
+        return cls(name, np.array(x), np.array(z), segments=design, **info)
+
+    @classmethod
+    def constant(cls, length_m: float, grade: float, **info) -> 'RoadProfile':
+        """Return a one-interval profile: ``length_m`` along the road at ``grade``."""
+        return cls.from_grades(((length_m, grade),), **info)
+
+    def checked(self, road=None) -> 'RoadProfile':
+        """Return self after checking every grade against ``road.max_abs_grade`` (ConfigError)."""
+        check_grade(self._grades, road)
+        return self
+
+    @property
+    def length_m(self):
+        """Return the horizontal length (m)."""
+        return float(self.chainage_m[-1] - self.chainage_m[0])
+
+    @property
+    def drop_m(self):
+        """Return the height lost from start to end (m; positive for a descent)."""
+        return float(self.elevation_m[0] - self.elevation_m[-1])
+
+    @property
+    def mean_grade(self):
+        """Return the average grade (elevation change over length; negative downhill)."""
+        return -self.drop_m / self.length_m
+
+    @property
+    def grades(self):
+        """Return the grade of each interval between points."""
+        return self._grades
+
+    @property
+    def distances_m(self):
+        """Return the chainage of each point measured from the start (m)."""
+        return self._x
+
+    @property
+    def path_lengths_m(self) -> np.ndarray:
+        """Return the length of each interval along the road surface (m)."""
+        return np.hypot(np.diff(self._x), np.diff(self.elevation_m))
+
+    @property
+    def path_distances_m(self) -> np.ndarray:
+        """Return the distance of each point from the start along the road surface (m)."""
+        return np.concatenate(([0.0], np.cumsum(self.path_lengths_m)))
+
+    def elevation_at(self, distance_m):
+        """Return the elevation (m) at horizontal distance(s) from the start (clamped)."""
+        return np.interp(distance_m, self._x, self.elevation_m)
+
+    def grade_at(self, distance_m):
+        """Return the grade of the interval holding each distance from the start (clamped)."""
+        i = np.searchsorted(self._x, distance_m, side='right') - 1
+        i = np.clip(i, 0, len(self._grades) - 1)
+        g = self._grades[i]
+        return float(g) if np.ndim(g) == 0 else g
+
+    def path_length_m(self):
+        """Return the length along the road surface (m), slightly more than the chainage."""
+        return float(np.sum(np.hypot(np.diff(self._x), np.diff(self.elevation_m))))
