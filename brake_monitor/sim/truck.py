@@ -264,6 +264,16 @@ class Truck:
         return float(res.total_resistance_n(self.vehicle, self.road, speed_mps, grade,
                                             self.air_density(elevation_m), self.mass_kg))
 
+    def rolling_force_n(self, speed_mps, cos_theta):
+        """Return the rolling resistance f(v) m g cos(theta) (N; Eq. 3-4)."""
+        return float(res.rolling_resistance_coefficient(speed_mps, self.road)) * \
+            self.mass_kg * res.G * cos_theta
+
+    def retarder_torque_nm(self, force_n):
+        """Return the propshaft torque (N m) giving retarder force ``force_n`` at the wheels."""
+        v = self.vehicle
+        return force_n * v.tyre_rolling_radius_m / (v.final_drive_ratio * v.driveline_efficiency)
+
     def retarder_force_max_n(self, speed_mps):
         """Return the largest retarder force at the wheels (N; 0 without a retarder)."""
         s = self.settings
@@ -355,9 +365,14 @@ _SCALARS = ('time_s', 'distance_m', 'chainage_m', 'elevation_m', 'grade', 'speed
 
 
 def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=None, seed=1,
-             dt_s=0.05, duration_s=None, progress=None):
+             dt_s=0.05, duration_s=None, progress=None) -> SimResult:
     """
-    Drive ``profile`` with the truck of ``config`` and return the SimResult.
+    Drive ``profile`` (a RoadProfile) with the truck of ``config`` and return the SimResult.
+
+    This is the *field-test truth*: a driver choosing gears and a truck whose drums are
+    deliberately not the estimator's model (see the module docstring); FieldLogger records it
+    as J1939 frames. For the estimator's own model with an exact ledger see
+    ``analysis.energy.simulate_descent``.
 
     ``speed_kmh`` overrides the driver's target (default: the profile's). The run ends at the
     end of the profile or after ``duration_s``. ``progress(fraction)`` is called now and then.
@@ -365,6 +380,77 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
     engine_brake, retarder, service_brake (friction work), kinetic_change (1/2 delta m dv^2),
     drum_heat_in, lining_heat, drum_stored, drum_convection, drum_radiation.
     """
+    driver_settings, truck_settings, ambient = _run_settings(profile, speed_kmh, driver, truck,
+                                                             ambient)
+    tr = Truck(config, truck_settings, ambient, np.random.default_rng([seed, 1]))
+    drv = Driver(driver_settings, tr, profile, np.random.default_rng([seed, 2]))
+    drums, vehicle = tr.drums, tr.vehicle
+    m = tr.mass_kg
+    m_eff = m * truck_settings.rotating_mass_factor
+    road = _RoadTable(profile, config.road, ambient, m)
+    gearbox = _Gearbox(drv.initial_gear(), driver_settings.shift_time_s)
+    chamber = _BrakeChamber(truck_settings, drums)
+    stall = _StallWatch(profile.source)
+    report = _Progress(progress, profile.length_m)
+
+    t, s, x = 0.0, 0.0, 0.0
+    v = driver_settings.target_speed_mps
+    temps = np.full(drums.count, ambient.temperature_at(road.z0)
+                    + truck_settings.initial_drum_rise_k)
+    stored0 = drums.stored_energy_j(temps).sum()
+    ke0 = 0.5 * m_eff * v * v
+    ledger = dict.fromkeys(_LEDGER_TERMS, 0.0)
+    rows, drum_t, drum_q = [], [], []
+    length = profile.length_m
+    while x < length and (duration_s is None or t < duration_s):
+        i, grade, z, amb, pres, rho = road.at(x)
+        ctl = drv.step(t, dt_s, s, v, gearbox.gear, gearbox.shifting)
+        gearbox.request(tr, t, v, ctl.shift_to)
+        rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(tr, ctl, t, v)
+        f_ret = min(ctl.retarder_demand_n, tr.retarder_force_max_n(v))
+        t_ret = tr.retarder_torque_nm(f_ret)
+        f_drums = chamber.step(ctl.brake_demand_kpa, dt_s)
+        f_sb = float(f_drums.sum())
+        f_roll = tr.rolling_force_n(v, road.cos_t[i])
+        f_air = res.air_drag_force(v, vehicle, rho)
+        f_g = road.grade_force[i]
+        f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
+        a = f_net / m_eff
+        v_new = max(v + a * dt_s, 0.0)
+        ds = 0.5 * (v + v_new) * dt_s
+        v_mean = ds / dt_s
+
+        q, conv, rad = _drum_heat(drums, temps, f_drums, v_mean, amb)
+        drum_t.append(temps)
+        drum_q.append(q)
+        temps = temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
+        shifting = gearbox.shifting
+        rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
+                     gearbox.selected, vehicle.gear_ratio(gearbox.gear) if engaged else 0.0,
+                     1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
+                     1.0 if (ctl.engine_brake and not shifting) else 0.0,
+                     ctl.brake_demand_kpa, chamber.pressure_kpa, f_sb, f_eb, f_ret, t_ret,
+                     f_drive, f_g, f_roll, f_air, amb, pres, t_avail))
+        _book_step(ledger, ds, dt_s, (f_g, f_drive, f_roll, f_air, f_eb, f_ret, f_sb),
+                   drums, f_drums, q, conv, rad)
+
+        t += dt_s
+        s += ds
+        x += ds * road.cos_t[i]
+        v = v_new
+        stall.check(t, v, x, grade)
+        gearbox.finish(t)
+        report(x)
+    ledger['kinetic_change'] = 0.5 * m_eff * v * v - ke0
+    ledger['drum_stored'] = float(drums.stored_energy_j(temps).sum() - stored0)
+    ledger['potential_profile'] = m * res.G * (road.z0 - float(profile.elevation_at(x)))
+    arrays = _arrays(rows, drum_t, drum_q)
+    return SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
+                     dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
+
+
+def _run_settings(profile, speed_kmh, driver, truck, ambient):
+    """Return (DriverSettings, TruckSettings, Ambient) of a run; the air starts at the road."""
     if speed_kmh is None:
         speed_kmh = driver.target_speed_kmh if driver else profile.default_speed_kmh
     driver_settings = DriverSettings(**{**(asdict(driver) if driver else {}),
@@ -374,151 +460,170 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
     ambient = ambient or Ambient(start_elevation_m=z0)
     if ambient.start_elevation_m != z0:
         ambient = Ambient(**{**asdict(ambient), 'start_elevation_m': z0})
-    tr = Truck(config, truck_settings, ambient, np.random.default_rng([seed, 1]))
-    drv = Driver(driver_settings, tr, profile, np.random.default_rng([seed, 2]))
-    drums = tr.drums
-    m = tr.mass_kg
-    m_eff = m * truck_settings.rotating_mass_factor
-    vehicle = tr.vehicle
+    return driver_settings, truck_settings, ambient
 
-    # Per-interval grade, grade force and cos(theta) from the resistances module (Eq. 3).
-    grades = profile.grades
-    xs = profile.distances_m
-    f_grade = np.asarray(res.grade_force(m, grades, config.road)).tolist()
-    cos_t = np.cos(res.road_angle_rad(grades, config.road)).tolist()
-    xs_list = xs.tolist()
-    n_int = len(grades)
-    zs = profile.elevation_m.tolist()
-    grades_list = grades.tolist()
-    amb_pts = ambient.temperature_at(profile.elevation_m)
-    pres_pts = ambient.pressure_kpa_at(profile.elevation_m)
-    rho_pts = np.asarray(res.air_density(amb_pts, pres_pts)).tolist()
-    amb_pts, pres_pts = amb_pts.tolist(), pres_pts.tolist()
 
-    t, s, x = 0.0, 0.0, 0.0
-    v = driver_settings.target_speed_mps
-    gear = drv.initial_gear()
-    selected = gear
-    shift_end, shift_from_rpm = None, 0.0
-    p = 0.0
-    amb0 = ambient.temperature_at(z0)
-    temps = np.full(drums.count, amb0 + truck_settings.initial_drum_rise_k)
-    stored0 = drums.stored_energy_j(temps).sum()
-    ke0 = 0.5 * m_eff * v * v
-    ledger = dict.fromkeys(('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retarder',
-                            'service_brake', 'drum_heat_in', 'lining_heat', 'drum_convection',
-                            'drum_radiation'), 0.0)
-    rows, drum_t, drum_q = [], [], []
-    length = profile.length_m
-    i = 0
-    next_progress = 0.0
-    lag = truck_settings.brake_lag_s
-    p0 = truck_settings.brake_threshold_kpa
-    stalled_since = None
-    while x < length and (duration_s is None or t < duration_s):
-        if x >= xs_list[min(i + 1, n_int)] or x < xs_list[i]:
-            i = min(max(bisect.bisect_right(xs_list, x) - 1, 0), n_int - 1)
-        grade = grades_list[i]
-        f = (x - xs_list[i]) / (xs_list[i + 1] - xs_list[i])
-        z = zs[i] + (zs[i + 1] - zs[i]) * f
-        amb = amb_pts[i] + (amb_pts[i + 1] - amb_pts[i]) * f
-        pres = pres_pts[i] + (pres_pts[i + 1] - pres_pts[i]) * f
-        rho = rho_pts[i] + (rho_pts[i + 1] - rho_pts[i]) * f
+class _RoadTable:
+    """The profile's intervals as lists: grade, grade force and cos(theta) (Eq. 3), air."""
 
-        shifting = shift_end is not None
-        ctl = drv.step(t, dt_s, s, v, gear, shifting)
-        if ctl.shift_to is not None and ctl.shift_to != gear:
-            shift_from_rpm = tr.engine_speed_rpm(v, gear)
-            selected = ctl.shift_to
-            shift_end = t + driver_settings.shift_time_s
-            shifting = True
+    def __init__(self, profile, road, ambient, mass_kg):
+        grades = profile.grades
+        self.z0 = float(profile.elevation_m[0])
+        self.grade_force = np.asarray(res.grade_force(mass_kg, grades, road)).tolist()
+        self.cos_t = np.cos(res.road_angle_rad(grades, road)).tolist()
+        self.xs = profile.distances_m.tolist()
+        self.n = len(grades)
+        self.zs = profile.elevation_m.tolist()
+        self.grades = grades.tolist()
+        amb = ambient.temperature_at(profile.elevation_m)
+        pres = ambient.pressure_kpa_at(profile.elevation_m)
+        self.rho = np.asarray(res.air_density(amb, pres)).tolist()
+        self.amb, self.pres = amb.tolist(), pres.tolist()
+        self.i = 0
 
-        # Engine and driveline.
-        if shifting:
-            frac = 1.0 - (shift_end - t) / driver_settings.shift_time_s
-            rpm = shift_from_rpm + (tr.engine_speed_rpm(v, selected) - shift_from_rpm) * frac
-            t_drive = t_eb = t_avail = 0.0
-            f_drive = f_eb = 0.0
-            engaged = 0
+    def at(self, x):
+        """Return (interval, grade, elevation, ambient deg C, pressure kPa, air density) at x."""
+        xs, i = self.xs, self.i
+        if x >= xs[min(i + 1, self.n)] or x < xs[i]:
+            i = self.i = min(max(bisect.bisect_right(xs, x) - 1, 0), self.n - 1)
+        f = (x - xs[i]) / (xs[i + 1] - xs[i])
+        zs, amb, pres, rho = self.zs, self.amb, self.pres, self.rho
+        return (i, self.grades[i], zs[i] + (zs[i + 1] - zs[i]) * f,
+                amb[i] + (amb[i + 1] - amb[i]) * f, pres[i] + (pres[i + 1] - pres[i]) * f,
+                rho[i] + (rho[i + 1] - rho[i]) * f)
+
+
+class _Gearbox:
+    """The engaged and selected gear; during a shift the clutch is open for shift_time_s."""
+
+    def __init__(self, gear, shift_time_s):
+        self.gear = self.selected = gear
+        self.shift_time_s = shift_time_s
+        self.shift_end, self.shift_from_rpm = None, 0.0
+
+    @property
+    def shifting(self):
+        """Return True while a shift is under way."""
+        return self.shift_end is not None
+
+    def request(self, truck, t, v, shift_to):
+        """Start a shift to ``shift_to`` (None or the engaged gear: no shift)."""
+        if shift_to is not None and shift_to != self.gear:
+            self.shift_from_rpm = truck.engine_speed_rpm(v, self.gear)
+            self.selected = shift_to
+            self.shift_end = t + self.shift_time_s
+
+    def engine(self, truck, ctl, t, v):
+        """
+        Return (rpm, engaged gear, drive, engine brake, available torque, drive, eb force).
+
+        While shifting the engine speed moves linearly to the new gear's, with no torque;
+        otherwise throttle drives (Eq. 14 wheel factor) or the engine brake holds.
+        """
+        if self.shifting:
+            frac = 1.0 - (self.shift_end - t) / self.shift_time_s
+            rpm = self.shift_from_rpm + (truck.engine_speed_rpm(v, self.selected)
+                                         - self.shift_from_rpm) * frac
+            return rpm, 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        rpm = truck.engine_speed_rpm(v, self.gear)
+        t_avail = truck.engine_brake_torque_nm(rpm)
+        if ctl.throttle > 0.0:
+            t_drive = ctl.throttle * truck.max_engine_torque_nm(rpm)
+            t_eb = 0.0
         else:
-            rpm = tr.engine_speed_rpm(v, gear)
-            engaged = gear
-            t_avail = tr.engine_brake_torque_nm(rpm)
-            if ctl.throttle > 0.0:
-                t_drive = ctl.throttle * tr.max_engine_torque_nm(rpm)
-                t_eb = 0.0
-            else:
-                t_drive = 0.0
-                t_eb = t_avail if ctl.engine_brake else 0.0
-            wf = tr.wheel_factor(gear)
-            f_drive, f_eb = t_drive * wf, t_eb * wf
-        f_ret = min(ctl.retarder_demand_n, tr.retarder_force_max_n(v))
-        t_ret = f_ret * vehicle.tyre_rolling_radius_m / (
-            vehicle.final_drive_ratio * vehicle.driveline_efficiency)
-        # Brake chamber pressure: first-order lag to the demand (exact for a constant demand).
-        p = ctl.brake_demand_kpa + (p - ctl.brake_demand_kpa) * math.exp(-dt_s / lag)
-        f_drums = drums.gain_n_per_kpa * max(p - p0, 0.0)
-        f_sb = float(f_drums.sum())
-        f_roll = float(res.rolling_resistance_coefficient(v, config.road)) * m * res.G * \
-            cos_t[i]  # Eq. 3
-        f_air = res.air_drag_force(v, vehicle, rho)
-        f_g = f_grade[i]
-        f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
-        a = f_net / m_eff
-        v_new = max(v + a * dt_s, 0.0)
-        ds = 0.5 * (v + v_new) * dt_s
-        v_mean = ds / dt_s
+            t_drive = 0.0
+            t_eb = t_avail if ctl.engine_brake else 0.0
+        wf = truck.wheel_factor(self.gear)
+        return rpm, self.gear, t_drive, t_eb, t_avail, t_drive * wf, t_eb * wf
 
-        # Drums: heat in = share of friction power; losses by convection and radiation.
-        q = drums.heat_fraction * f_drums * v_mean
-        conv, rad = drums.losses_w(temps, v_mean, amb)
-        drum_t.append(temps)
-        drum_q.append(q)
-        temps = temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
+    def finish(self, t):
+        """Engage the selected gear once the shift time is over."""
+        if self.shifting and t >= self.shift_end - 1e-9:
+            self.gear, self.shift_end = self.selected, None
 
-        rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
-                     selected, vehicle.gear_ratio(gear) if engaged else 0.0,
-                     1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
-                     1.0 if (ctl.engine_brake and not shifting) else 0.0,
-                     ctl.brake_demand_kpa, p, f_sb, f_eb, f_ret, t_ret, f_drive, f_g, f_roll,
-                     f_air, amb, pres, t_avail))
 
-        ledger['potential'] -= f_g * ds
-        ledger['drive'] += f_drive * ds
-        ledger['rolling'] += f_roll * ds
-        ledger['air'] += f_air * ds
-        ledger['engine_brake'] += f_eb * ds
-        ledger['retarder'] += f_ret * ds
-        ledger['service_brake'] += f_sb * ds
-        ledger['drum_heat_in'] += float(q.sum()) * dt_s
-        ledger['lining_heat'] += float(((1.0 - drums.heat_fraction) * f_drums).sum()) * ds
-        ledger['drum_convection'] += float(conv.sum()) * dt_s
-        ledger['drum_radiation'] += float(rad.sum()) * dt_s
+class _BrakeChamber:
+    """Brake chamber pressure (first-order lag to the demand) and the force at each drum."""
 
-        t += dt_s
-        s += ds
-        x += ds * cos_t[i]
-        v = v_new
-        if v < 0.5:
-            stalled_since = t if stalled_since is None else stalled_since
-            if t - stalled_since > 30.0:
-                raise InputError(f'{profile.source}: the truck stalls at {x:.0f} m (grade '
-                                 f'{grade * 100:.1f} %); the simulator drives descents')
-        else:
-            stalled_since = None
-        if shifting and t >= shift_end - 1e-9:
-            gear, shift_end = selected, None
-        if progress is not None and x >= next_progress:
-            progress(min(x / length, 1.0))
-            next_progress = x + length / 100.0
-    ledger['kinetic_change'] = 0.5 * m_eff * v * v - ke0
-    ledger['drum_stored'] = float(drums.stored_energy_j(temps).sum() - stored0)
-    ledger['potential_profile'] = m * res.G * (z0 - float(profile.elevation_at(x)))
+    def __init__(self, truck_settings, drums):
+        self.pressure_kpa = 0.0
+        self.lag_s = truck_settings.brake_lag_s
+        self.threshold_kpa = truck_settings.brake_threshold_kpa
+        self.gain_n_per_kpa = drums.gain_n_per_kpa
+
+    def step(self, demand_kpa, dt_s):
+        """Return the tyre force of each drum (N) after ``dt_s`` (exact for a constant demand)."""
+        p = demand_kpa + (self.pressure_kpa - demand_kpa) * math.exp(-dt_s / self.lag_s)
+        self.pressure_kpa = p
+        return self.gain_n_per_kpa * max(p - self.threshold_kpa, 0.0)
+
+
+def _drum_heat(drums, temps, f_drums, v_mean, ambient_c):
+    """Return (heat in, convection, radiation) of each drum (W) over a step at ``v_mean``."""
+    q = drums.heat_fraction * f_drums * v_mean
+    conv, rad = drums.losses_w(temps, v_mean, ambient_c)
+    return q, conv, rad
+
+
+_LEDGER_TERMS = ('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retarder',
+                 'service_brake', 'drum_heat_in', 'lining_heat', 'drum_convection',
+                 'drum_radiation')
+
+
+def _book_step(ledger, ds, dt_s, forces, drums, f_drums, q, conv, rad):
+    """Add one step's work (F ds) and heat flows (W dt) to ``ledger`` (J)."""
+    f_g, f_drive, f_roll, f_air, f_eb, f_ret, f_sb = forces
+    ledger['potential'] -= f_g * ds
+    ledger['drive'] += f_drive * ds
+    ledger['rolling'] += f_roll * ds
+    ledger['air'] += f_air * ds
+    ledger['engine_brake'] += f_eb * ds
+    ledger['retarder'] += f_ret * ds
+    ledger['service_brake'] += f_sb * ds
+    ledger['drum_heat_in'] += float(q.sum()) * dt_s
+    ledger['lining_heat'] += float(((1.0 - drums.heat_fraction) * f_drums).sum()) * ds
+    ledger['drum_convection'] += float(conv.sum()) * dt_s
+    ledger['drum_radiation'] += float(rad.sum()) * dt_s
+
+
+class _StallWatch:
+    """InputError once the truck has been below 0.5 m/s for 30 s (it cannot climb this)."""
+
+    def __init__(self, source):
+        self.source = source
+        self.since = None
+
+    def check(self, t, v, x, grade):
+        """Watch the speed ``v`` at time ``t``, chainage ``x`` on ``grade``."""
+        if not v < 0.5:
+            self.since = None
+            return
+        self.since = t if self.since is None else self.since
+        if t - self.since > 30.0:
+            raise InputError(f'{self.source}: the truck stalls at {x:.0f} m (grade '
+                             f'{grade * 100:.1f} %); the simulator drives descents')
+
+
+class _Progress:
+    """Call ``progress(fraction)`` each time another 1 % of the road is behind the truck."""
+
+    def __init__(self, progress, length_m):
+        self.progress, self.length_m = progress, length_m
+        self.next_m = 0.0
+
+    def __call__(self, x):
+        """Report chainage ``x``."""
+        if self.progress is not None and x >= self.next_m:
+            self.progress(min(x / self.length_m, 1.0))
+            self.next_m = x + self.length_m / 100.0
+
+
+def _arrays(rows, drum_t, drum_q):
+    """Return the SimResult arrays of the recorded rows and drum states."""
     cols = list(zip(*rows))
     arrays = {name: np.array(col, dtype=float) for name, col in zip(_SCALARS, cols)}
     for name in ('gear', 'selected_gear'):
         arrays[name] = arrays[name].astype(int)
     arrays['drum_temp_c'] = np.array(drum_t)
     arrays['drum_heat_w'] = np.array(drum_q)
-    return SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
-                     dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
+    return arrays
