@@ -366,109 +366,141 @@ class FieldLogger:
 
     def streams(self):
         """Return every Stream of the recording (scheduled, not yet on the bus)."""
-        r, s = self.result, self.s
-        rng = self.rng
-        cfg = r.config
-        t = r.time_s
+        s = self.s
         streams = []
-
-        def at(name, times):
-            return np.interp(times, t, r.arrays[name])
-
-        def held(name, times):
-            return r.step_at(name, times)
-
-        ref_eng = float(cfg.vehicle.max_torque_nm)
-        ref_ret = float(r.retarder_reference_torque_nm)
-        p0 = r.truck_settings.brake_threshold_kpa
-
-        tm = self._eec1_times()
-        drive = at('engine_torque_nm', tm) / ref_eng * 100.0
-        streams.append(self._encode('EEC1', PGN['EEC1'], SA_ENGINE, tm, {
-            899: np.where(held('throttle', tm) > 0, 1.0, 0.0),
-            512: drive, 513: drive, 190: at('engine_speed_rpm', tm)}))
-
-        tm = self._periodic(0.1, SA_ENGINE)
-        streams.append(self._encode('CCVS1', PGN['CCVS1'], SA_ENGINE, tm, {
-            70: 0.0, 84: np.maximum(at('speed_mps', tm), 0) * 3.6 * (1 + s.wheel_speed_error),
-            595: 0.0, 596: 0.0, 597: np.where(held('brake_demand_kpa', tm) > 0, 1.0, 0.0),
-            598: held('clutch', tm)}))
-        tm = self._periodic(0.1, SA_BODY)
-        streams.append(self._encode('CCVS1_body', PGN['CCVS1'], SA_BODY, tm, {70: 0.0}))
-
-        tm = self._periodic(0.1, SA_TRANSMISSION)
-        ratio = held('gear_ratio', tm)
-        streams.append(self._encode('ETC2', PGN['ETC2'], SA_TRANSMISSION, tm, {
-            524: held('selected_gear', tm), 526: np.where(ratio > 0, ratio, np.nan),
-            523: held('gear', tm)}))
-
-        tm = self._periodic(0.1, SA_ENGINE_RETARDER)
-        t_eb = at('engine_brake_torque_nm', tm)
-        streams.append(self._encode('ERC1', PGN['ERC1'], SA_ENGINE_RETARDER, tm, {
-            900: np.where(held('engine_brake_on', tm) > 0, 1.0, 0.0),
-            520: -t_eb / ref_ret * 100.0, 1667: np.where(t_eb > 0.1 * ref_ret, 1.0, 0.0),
-            1717: -at('engine_brake_available_nm', tm) / ref_ret * 100.0}))
-        streams.append(self._bam('RC', PGN['RC'], SA_ENGINE_RETARDER, {556: ref_ret}, 2.9))
-        streams.append(self._bam('EC1', PGN['EC1'], SA_ENGINE, {544: ref_eng}, 0.7))
-        ret_max = r.truck_settings.retarder_max_torque_nm
-        if ret_max > 0.0:
-            tm = self._periodic(0.1, SA_DRIVELINE_RETARDER)
-            t_ret = at('retarder_torque_nm', tm)
-            streams.append(self._encode('ERC1_driveline', PGN['ERC1'], SA_DRIVELINE_RETARDER,
-                                        tm, {900: np.where(t_ret > 0, 1.0, 0.0),
-                                             520: -t_ret / ret_max * 100.0,
-                                             1667: np.where(t_ret > 0.1 * ret_max, 1.0, 0.0),
-                                             1717: -100.0}))
-            streams.append(self._bam('RC_driveline', PGN['RC'], SA_DRIVELINE_RETARDER,
-                                     {556: float(round(ret_max))}, 3.6))
-
-        tm = self._periodic(0.1, SA_BRAKES)
-        demand = held('brake_demand_kpa', tm)
-        max_p = r.driver_settings.max_pressure_kpa
-        streams.append(self._encode('EBC1', PGN['EBC1'], SA_BRAKES, tm, {
-            1121: np.where(demand > 0, 1.0, 0.0),
-            521: np.clip(demand / max_p * 100.0, 0.0, 100.0),
-            973: np.where(held('engine_brake_on', tm) > 0, 100.0, 0.0)}))
-        tm = self._periodic(0.1, SA_BRAKES)
-        streams.append(self._encode('EBC5', PGN['EBC5'], SA_BRAKES, tm, {
-            3839: np.nan,
-            2919: np.where(at('brake_pressure_kpa', tm) > p0 + 5.0, 1.0, 0.0)}))
-
-        tm = self._periodic(0.05, SA_TACHOGRAPH)
-        streams.append(self._encode('TCO1', PGN['TCO1'], SA_TACHOGRAPH, tm, {
-            1624: np.maximum(at('speed_mps', tm), 0) * 3.6 * (1 + s.tacho_speed_error)}))
-
-        tm = self._periodic(1.0, SA_NAVIGATION)
-        fix = self.gnss(tm)
-        streams.append(self._encode('VP', PGN['VP'], SA_NAVIGATION, tm, {
-            584: fix['latitude_deg'], 585: fix['longitude_deg']}))
-        tm_vds = tm + 0.002
-        streams.append(self._encode('VDS', PGN['VDS'], SA_NAVIGATION, tm_vds, {
-            165: np.degrees(fix['bearing_rad']), 517: fix['speed_mps'] * 3.6, 583: np.nan,
-            580: fix['altitude_m']}))
-
-        tm = self._periodic(1.0, SA_ENGINE)
-        amb = at('ambient_c', tm) + s.ambient_offset_c + s.ambient_noise_c * \
-            rng.standard_normal(len(tm))
-        streams.append(self._encode('AMB', PGN['AMB'], SA_ENGINE, tm, {
-            108: at('pressure_kpa', tm), 171: amb}))
-
-        tm = self._periodic(1.0, SA_ENGINE)
-        dist = at('distance_m', tm) * (1 + s.wheel_speed_error)
-        streams.append(self._encode('VDHR', PGN['VDHR'], SA_ENGINE, tm, {
-            917: s.odometer_start_m + dist, 918: dist}))
-
-        tm = self._periodic(s.cvw_period_s, SA_BRAKES, phase=0.5)
-        streams.append(self._encode('CVW', PGN['CVW'], SA_BRAKES, tm, {
-            1585: r.truck_settings.powered_vehicle_mass_kg,
-            1760: r.mass_kg * (1 + s.mass_estimate_error)}))
-
+        for part in (self._engine_streams, self._vehicle_speed_streams,
+                     self._transmission_streams, self._retarder_streams, self._brake_streams,
+                     self._tachograph_streams, self._navigation_streams,
+                     self._vehicle_state_streams):
+            streams.extend(part())
         if s.thermocouple_pgn:
             streams.extend(self._thermocouple_streams())
         if s.extra_rate_fps > 0.0:
             have = sum(len(x.times) for x in streams) / max(self.duration, 1e-9)
             streams.extend(background_streams(self, s.extra_rate_fps - have))
         return streams
+
+    def _at(self, name, times):
+        """Return recorded signal ``name`` interpolated at ``times``."""
+        return self.result.at(name, times)
+
+    def _held(self, name, times):
+        """Return recorded signal ``name`` held from the last step before ``times``."""
+        return self.result.step_at(name, times)
+
+    def _engine_streams(self):
+        """Return EEC1 (SPN 899, 512, 513, 190) at its engine-speed dependent rate."""
+        ref_eng = float(self.result.config.vehicle.max_torque_nm)
+        tm = self._eec1_times()
+        drive = self._at('engine_torque_nm', tm) / ref_eng * 100.0
+        return [self._encode('EEC1', PGN['EEC1'], SA_ENGINE, tm, {
+            899: np.where(self._held('throttle', tm) > 0, 1.0, 0.0),
+            512: drive, 513: drive, 190: self._at('engine_speed_rpm', tm)})]
+
+    def _vehicle_speed_streams(self):
+        """Return CCVS1 of the engine (SPN 84 wheel speed, 597 brake, 598 clutch) and body."""
+        at, held, s = self._at, self._held, self.s
+        tm = self._periodic(0.1, SA_ENGINE)
+        out = [self._encode('CCVS1', PGN['CCVS1'], SA_ENGINE, tm, {
+            70: 0.0, 84: np.maximum(at('speed_mps', tm), 0) * 3.6 * (1 + s.wheel_speed_error),
+            595: 0.0, 596: 0.0, 597: np.where(held('brake_demand_kpa', tm) > 0, 1.0, 0.0),
+            598: held('clutch', tm)})]
+        tm = self._periodic(0.1, SA_BODY)
+        out.append(self._encode('CCVS1_body', PGN['CCVS1'], SA_BODY, tm, {70: 0.0}))
+        return out
+
+    def _transmission_streams(self):
+        """Return ETC2 (SPN 524 selected, 526 actual ratio, 523 current gear)."""
+        held = self._held
+        tm = self._periodic(0.1, SA_TRANSMISSION)
+        ratio = held('gear_ratio', tm)
+        return [self._encode('ETC2', PGN['ETC2'], SA_TRANSMISSION, tm, {
+            524: held('selected_gear', tm), 526: np.where(ratio > 0, ratio, np.nan),
+            523: held('gear', tm)})]
+
+    def _retarder_streams(self):
+        """
+        Return ERC1 and RC of the engine retarder, EC1, and of a driveline retarder if any.
+
+        ERC1 SPN 520 / 1717 are percent of the RC reference torque (SPN 556); EC1 carries the
+        engine reference torque (SPN 544).
+        """
+        r, at, held = self.result, self._at, self._held
+        ref_eng = float(r.config.vehicle.max_torque_nm)
+        ref_ret = float(r.retarder_reference_torque_nm)
+        tm = self._periodic(0.1, SA_ENGINE_RETARDER)
+        t_eb = at('engine_brake_torque_nm', tm)
+        out = [self._encode('ERC1', PGN['ERC1'], SA_ENGINE_RETARDER, tm, {
+            900: np.where(held('engine_brake_on', tm) > 0, 1.0, 0.0),
+            520: -t_eb / ref_ret * 100.0, 1667: np.where(t_eb > 0.1 * ref_ret, 1.0, 0.0),
+            1717: -at('engine_brake_available_nm', tm) / ref_ret * 100.0})]
+        out.append(self._bam('RC', PGN['RC'], SA_ENGINE_RETARDER, {556: ref_ret}, 2.9))
+        out.append(self._bam('EC1', PGN['EC1'], SA_ENGINE, {544: ref_eng}, 0.7))
+        ret_max = r.truck_settings.retarder_max_torque_nm
+        if ret_max > 0.0:
+            tm = self._periodic(0.1, SA_DRIVELINE_RETARDER)
+            t_ret = at('retarder_torque_nm', tm)
+            out.append(self._encode('ERC1_driveline', PGN['ERC1'], SA_DRIVELINE_RETARDER,
+                                    tm, {900: np.where(t_ret > 0, 1.0, 0.0),
+                                         520: -t_ret / ret_max * 100.0,
+                                         1667: np.where(t_ret > 0.1 * ret_max, 1.0, 0.0),
+                                         1717: -100.0}))
+            out.append(self._bam('RC_driveline', PGN['RC'], SA_DRIVELINE_RETARDER,
+                                 {556: float(round(ret_max))}, 3.6))
+        return out
+
+    def _brake_streams(self):
+        """Return EBC1 (SPN 1121, 521 brake pedal, 973) and EBC5 (SPN 2919 foundation brake)."""
+        r, held = self.result, self._held
+        p0 = r.truck_settings.brake_threshold_kpa
+        tm = self._periodic(0.1, SA_BRAKES)
+        demand = held('brake_demand_kpa', tm)
+        max_p = r.driver_settings.max_pressure_kpa
+        out = [self._encode('EBC1', PGN['EBC1'], SA_BRAKES, tm, {
+            1121: np.where(demand > 0, 1.0, 0.0),
+            521: np.clip(demand / max_p * 100.0, 0.0, 100.0),
+            973: np.where(held('engine_brake_on', tm) > 0, 100.0, 0.0)})]
+        tm = self._periodic(0.1, SA_BRAKES)
+        out.append(self._encode('EBC5', PGN['EBC5'], SA_BRAKES, tm, {
+            3839: np.nan,
+            2919: np.where(self._at('brake_pressure_kpa', tm) > p0 + 5.0, 1.0, 0.0)}))
+        return out
+
+    def _tachograph_streams(self):
+        """Return TCO1 (SPN 1624 tachograph vehicle speed)."""
+        tm = self._periodic(0.05, SA_TACHOGRAPH)
+        speed_kmh = np.maximum(self._at('speed_mps', tm), 0) * 3.6 * (1 + self.s.tacho_speed_error)
+        return [self._encode('TCO1', PGN['TCO1'], SA_TACHOGRAPH, tm, {1624: speed_kmh})]
+
+    def _navigation_streams(self):
+        """Return VP (SPN 584, 585 position) and VDS (SPN 165, 517, 580 altitude) of the GNSS."""
+        tm = self._periodic(1.0, SA_NAVIGATION)
+        fix = self.gnss(tm)
+        out = [self._encode('VP', PGN['VP'], SA_NAVIGATION, tm, {
+            584: fix['latitude_deg'], 585: fix['longitude_deg']})]
+        tm_vds = tm + 0.002
+        out.append(self._encode('VDS', PGN['VDS'], SA_NAVIGATION, tm_vds, {
+            165: np.degrees(fix['bearing_rad']), 517: fix['speed_mps'] * 3.6, 583: np.nan,
+            580: fix['altitude_m']}))
+        return out
+
+    def _vehicle_state_streams(self):
+        """Return AMB (SPN 108, 171), VDHR (SPN 917, 918 distance) and CVW (SPN 1585, 1760)."""
+        r, s, at = self.result, self.s, self._at
+        tm = self._periodic(1.0, SA_ENGINE)
+        amb = at('ambient_c', tm) + s.ambient_offset_c + s.ambient_noise_c * \
+            self.rng.standard_normal(len(tm))
+        out = [self._encode('AMB', PGN['AMB'], SA_ENGINE, tm, {
+            108: at('pressure_kpa', tm), 171: amb})]
+        tm = self._periodic(1.0, SA_ENGINE)
+        dist = at('distance_m', tm) * (1 + s.wheel_speed_error)
+        out.append(self._encode('VDHR', PGN['VDHR'], SA_ENGINE, tm, {
+            917: s.odometer_start_m + dist, 918: dist}))
+        tm = self._periodic(s.cvw_period_s, SA_BRAKES, phase=0.5)
+        out.append(self._encode('CVW', PGN['CVW'], SA_BRAKES, tm, {
+            1585: r.truck_settings.powered_vehicle_mass_kg,
+            1760: r.mass_kg * (1 + s.mass_estimate_error)}))
+        return out
 
     def thermocouple_channel(self, key):
         """Return the drum index measured by proprietary signal ``drum_temperature_c.<key>``."""
