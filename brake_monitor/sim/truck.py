@@ -407,23 +407,17 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
         ctl = drv.step(t, dt_s, s, v, gearbox.gear, gearbox.shifting)
         gearbox.request(tr, t, v, ctl.shift_to)
         rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(tr, ctl, t, v)
-        f_ret = min(ctl.retarder_demand_n, tr.retarder_force_max_n(v))
-        t_ret = tr.retarder_torque_nm(f_ret)
-        f_drums = chamber.step(ctl.brake_demand_kpa, dt_s)
-        f_sb = float(f_drums.sum())
-        f_roll = tr.rolling_force_n(v, road.cos_t[i])
-        f_air = res.air_drag_force(v, vehicle, rho)
-        f_g = road.grade_force[i]
+        f_ret, t_ret, f_drums, f_sb, f_roll, f_air, f_g = _resisting_forces(
+            tr, road, i, v, rho, ctl, chamber, dt_s)
         f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
         a = f_net / m_eff
         v_new = max(v + a * dt_s, 0.0)
         ds = 0.5 * (v + v_new) * dt_s
         v_mean = ds / dt_s
 
-        q, conv, rad = _drum_heat(drums, temps, f_drums, v_mean, amb)
         drum_t.append(temps)
+        q, conv, rad, temps = _drum_step(drums, temps, f_drums, v_mean, amb, dt_s)
         drum_q.append(q)
-        temps = temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
         shifting = gearbox.shifting
         rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
                      gearbox.selected, vehicle.gear_ratio(gearbox.gear) if engaged else 0.0,
@@ -558,11 +552,31 @@ class _BrakeChamber:
         return self.gain_n_per_kpa * max(p - self.threshold_kpa, 0.0)
 
 
-def _drum_heat(drums, temps, f_drums, v_mean, ambient_c):
-    """Return (heat in, convection, radiation) of each drum (W) over a step at ``v_mean``."""
+def _resisting_forces(truck, road, i, v, rho, ctl, chamber, dt_s):
+    """
+    Return the forces against the motion in road interval ``i`` at speed ``v`` (N).
+
+    ``(retarder, retarder propshaft torque N m, service brake at each drum, service brake,
+    rolling (Eq. 3-4), air (Eq. 5), grade (Eq. 3))``; the brake chamber advances ``dt_s``.
+    """
+    f_ret = min(ctl.retarder_demand_n, truck.retarder_force_max_n(v))
+    t_ret = truck.retarder_torque_nm(f_ret)
+    f_drums = chamber.step(ctl.brake_demand_kpa, dt_s)
+    f_sb = float(f_drums.sum())
+    f_roll = truck.rolling_force_n(v, road.cos_t[i])
+    f_air = res.air_drag_force(v, truck.vehicle, rho)
+    return f_ret, t_ret, f_drums, f_sb, f_roll, f_air, road.grade_force[i]
+
+
+def _drum_step(drums, temps, f_drums, v_mean, ambient_c, dt_s):
+    """
+    Return (heat in, convection, radiation) of each drum (W) and its temperature after dt_s.
+
+    ``m c(T) dT/dt = q - h A (T - T_inf) - eps sigma A_r (T^4 - T_inf^4)``, explicit Euler.
+    """
     q = drums.heat_fraction * f_drums * v_mean
     conv, rad = drums.losses_w(temps, v_mean, ambient_c)
-    return q, conv, rad
+    return q, conv, rad, temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
 
 
 _LEDGER_TERMS = ('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retarder',
