@@ -62,37 +62,20 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
     veh, road, drums = config.vehicle, config.road, config.drums
     mass = veh.mass_kg * mass_factor
     rho = air_density(ambient_c, 95.0)
-    # Per-drum truth parameters: spread around the configuration.
-    groups = drums.groups
-    g_index = np.array([i for i, g in enumerate(groups) for _ in range(g.count)])
-    names = tuple(f'{g.name}_{k + 1}' for g in groups for k in range(g.count))
-    n = len(g_index)
-    d_mass = np.array([groups[i].mass_kg for i in g_index]) * rng.uniform(0.95, 1.05, n)
-    d_c = np.array([groups[i].specific_heat_j_per_kg_k for i in g_index])
-    d_area = np.array([groups[i].outer_area_m2 for i in g_index]) * rng.uniform(0.93, 1.07, n)
-    factor = rng.uniform(1.0 - spread, 1.0 + spread, n)
-    share = np.array([groups[i].brake_force_share / groups[i].count for i in g_index]) * factor
-    share /= share.sum()  # the brakes take all of the service-brake force
+    truth = _truth_drums(drums.groups, rng, spread)
     dt = 0.1
     v = speed_kmh / 3.6
     target = v
     length = profile.path_length_m()
     steps = int((duration_s if duration_s else length / v) / dt)
-    temps = np.full(n, ambient_c if start_temp_c is None else start_temp_c, dtype=float)
+    temps = np.full(len(truth.names), ambient_c if start_temp_c is None else start_temp_c,
+                    dtype=float)
     out_t, out_x, out_v, out_g, out_tg, out_td, out_p = [], [], [], [], [], [], []
     meas = []
     x = 0.0
     speed_steps = list(speed_steps or ())
     tc_set = set(thermocouples)
     road_s, chainage = profile.path_distances_m, profile.distances_m
-
-    def h_true(speed):
-        vk = speed * 3.6
-        return convection_factor * (5.5 + 1.4 * vk * math.exp(-0.0025 * vk))  # not Eq. 10
-
-    def in_outage(t):
-        return any(a <= t < b for a, b in outages)
-
     for k in range(steps):
         t = k * dt
         while speed_steps and t >= speed_steps[0][0]:
@@ -108,57 +91,24 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
         if f_sb == 0.0:
             # Engine braking alone is too strong: the driver gives some fuel (no fuel cut).
             demand = 0.05 + 0.1 * rng.random()
-        power = f_sb * v * share * 0.95
-        group_t = np.array([temps[g_index == i].mean() for i in range(len(groups))])
         out_t.append(t)
         out_x.append(x)
         out_v.append(v)
         out_g.append(grade)
-        out_tg.append(group_t)
+        out_tg.append(truth.group_means(temps, len(drums.groups)))
         out_td.append(temps.copy())
         out_p.append(f_sb * v)
-        # RK4 on each drum: m c dT/dt = P - h A (T - Tinf) - eps sigma A (T^4 - Tinf^4)
-        h = h_true(v)
-        amb_k = ambient_c + 273.15
-
-        def rate(temp):
-            tk = temp + 273.15
-            return (power - h * d_area * (temp - ambient_c)
-                    - emissivity * SIGMA_SB * d_area * (tk ** 4 - amb_k ** 4)) / (d_mass * d_c)
-        sub = 2
-        hs = dt / sub
-        for _ in range(sub):
-            k1 = rate(temps)
-            k2 = rate(temps + 0.5 * hs * k1)
-            k3 = rate(temps + 0.5 * hs * k2)
-            k4 = rate(temps + hs * k3)
-            temps = temps + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        temps = truth.rk4(temps, f_sb * v * truth.share * 0.95, _h_true(v, convection_factor),
+                          ambient_c, emissivity, dt)
         # Measurements at t (CCVS, ETC2, EEC1, EBC1 at 10 Hz; VDS, AMB at 1 Hz).
-        vq = round((v + rng.normal(0, 0.02)) * 3.6 * 256) / 256 / 3.6
-        meas.append(Measurement(t, 'wheel_speed_mps', vq, 0))
-        meas.append(Measurement(t, 'brake_switch', 1.0 if f_sb > 50.0 else 0.0, 0))
-        meas.append(Measurement(t, 'clutch_switch', 0.0, 0))
-        meas.append(Measurement(t + 0.003, 'current_gear', float(gear), 3))
-        rpm = engine_speed_rpm(v, gear, veh)
-        meas.append(Measurement(t + 0.005, 'engine_speed_rad_s',
-                                round(rpm * 8) / 8 * 2 * math.pi / 60, 0))
-        meas.append(Measurement(t + 0.005, 'driver_demand_torque_fraction', demand, 0))
+        _bus_measurements(meas, t, v, f_sb, demand, gear, veh, rng)
         if k % 10 == 0:
-            meas.append(Measurement(t + 0.007, 'ambient_temperature_c', ambient_c, 0))
-            meas.append(Measurement(t + 0.007, 'barometric_pressure_pa', 95000.0, 0))
-            if k % 50 == 0:
-                meas.append(Measurement(t + 0.004, 'engine_reference_torque_nm', 2500.0, 0))
-            if not in_outage(t):
-                meas.append(Measurement(t + 0.008, 'latitude_deg', 29.9 + x * 9e-6, 28))
-                meas.append(Measurement(t + 0.008, 'longitude_deg', 102.2, 28))
-                if altitude:
-                    z = float(profile.elevation_at(x_h)) + rng.normal(0, altitude_std_m)
-                    meas.append(Measurement(t + 0.008, 'altitude_m', round(z * 8) / 8, 28))
-                if pitch:
-                    pr = math.atan(grade) + rng.normal(0, pitch_std_rad)
-                    meas.append(Measurement(t + 0.008, 'pitch_rad', pr, 28))
+            meas += _slow_measurements(t, k, any(a <= t < b for a, b in outages), x,
+                                       profile.elevation_at(x_h), grade, rng,
+                                       altitude_std_m if altitude else None,
+                                       pitch_std_rad if pitch else None, ambient_c)
         if tc_set and k % max(int(round(thermocouple_period_s / dt)), 1) == 0:
-            for i, name in enumerate(names):
+            for i, name in enumerate(truth.names):
                 if name in tc_set:
                     meas.append(Measurement(t + 0.009, 'drum_temperature_c.' + name,
                                             temps[i] + rng.normal(0, 1.0), 0x90))
@@ -166,7 +116,102 @@ def simulate(config, profile, speed_kmh=60.0, gear=10, duration_s=None, seed=1,
         v = max(v + accel * dt, 0.0)
     meas.sort(key=lambda m: m.timestamp)
     return Truth(np.array(out_t), np.array(out_x), np.array(out_v), np.array(out_g),
-                 np.array(out_tg), np.array(out_td), np.array(out_p), meas, names)
+                 np.array(out_tg), np.array(out_td), np.array(out_p), meas, truth.names)
+
+
+@dataclass(frozen=True)
+class _TruthDrums:
+    """Per-drum truth: group index, name, mass, specific heat, area, brake-force share."""
+
+    group: np.ndarray
+    names: tuple
+    mass_kg: np.ndarray
+    specific_heat: np.ndarray
+    area_m2: np.ndarray
+    share: np.ndarray
+
+    def group_means(self, temps, n_groups):
+        """Return the mean temperature of the drums of each group."""
+        return np.array([temps[self.group == i].mean() for i in range(n_groups)])
+
+    def rk4(self, temps, power, h, ambient_c, emissivity, dt, sub=2):
+        """
+        Return ``temps`` after ``dt``, RK4 in ``sub`` substeps.
+
+        m c dT/dt = P - h A (T - Tinf) - eps sigma A (T^4 - Tinf^4).
+        """
+        amb_k = ambient_c + 273.15
+
+        def rate(temp):
+            tk = temp + 273.15
+            return (power - h * self.area_m2 * (temp - ambient_c)
+                    - emissivity * SIGMA_SB * self.area_m2 * (tk ** 4 - amb_k ** 4)) / (
+                        self.mass_kg * self.specific_heat)
+        hs = dt / sub
+        for _ in range(sub):
+            k1 = rate(temps)
+            k2 = rate(temps + 0.5 * hs * k1)
+            k3 = rate(temps + 0.5 * hs * k2)
+            k4 = rate(temps + hs * k3)
+            temps = temps + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return temps
+
+
+def _truth_drums(groups, rng, spread):
+    """Draw the per-drum truth: mass +-5 %, area +-7 %, brake factor +-``spread`` (uniform)."""
+    g_index = np.array([i for i, g in enumerate(groups) for _ in range(g.count)])
+    names = tuple(f'{g.name}_{k + 1}' for g in groups for k in range(g.count))
+    n = len(g_index)
+    d_mass = np.array([groups[i].mass_kg for i in g_index]) * rng.uniform(0.95, 1.05, n)
+    d_c = np.array([groups[i].specific_heat_j_per_kg_k for i in g_index])
+    d_area = np.array([groups[i].outer_area_m2 for i in g_index]) * rng.uniform(0.93, 1.07, n)
+    factor = rng.uniform(1.0 - spread, 1.0 + spread, n)
+    share = np.array([groups[i].brake_force_share / groups[i].count for i in g_index]) * factor
+    share /= share.sum()  # the brakes take all of the service-brake force
+    return _TruthDrums(g_index, names, d_mass, d_c, d_area, share)
+
+
+def _h_true(speed, convection_factor):
+    """Return the truth convection coefficient (W/(m^2 K)); not Eq. 10's."""
+    vk = speed * 3.6
+    return convection_factor * (5.5 + 1.4 * vk * math.exp(-0.0025 * vk))
+
+
+def _bus_measurements(meas, t, v, f_sb, demand, gear, veh, rng):
+    """Append the 10 Hz measurements (CCVS1, ETC2, EEC1) at ``t``, quantised as on the bus."""
+    vq = round((v + rng.normal(0, 0.02)) * 3.6 * 256) / 256 / 3.6
+    meas.append(Measurement(t, 'wheel_speed_mps', vq, 0))
+    meas.append(Measurement(t, 'brake_switch', 1.0 if f_sb > 50.0 else 0.0, 0))
+    meas.append(Measurement(t, 'clutch_switch', 0.0, 0))
+    meas.append(Measurement(t + 0.003, 'current_gear', float(gear), 3))
+    rpm = engine_speed_rpm(v, gear, veh)
+    meas.append(Measurement(t + 0.005, 'engine_speed_rad_s',
+                            round(rpm * 8) / 8 * 2 * math.pi / 60, 0))
+    meas.append(Measurement(t + 0.005, 'driver_demand_torque_fraction', demand, 0))
+
+
+def _slow_measurements(t, k, outage, x, elevation_m, grade, rng, altitude_std_m,
+                       pitch_std_rad, ambient_c):
+    """
+    Return the 1 Hz measurements at step ``k``: AMB, the engine reference torque, GNSS.
+
+    No GNSS during an ``outage``; ``altitude_std_m`` / ``pitch_std_rad`` None: not sent.
+    """
+    out = [Measurement(t + 0.007, 'ambient_temperature_c', ambient_c, 0),
+           Measurement(t + 0.007, 'barometric_pressure_pa', 95000.0, 0)]
+    if k % 50 == 0:
+        out.append(Measurement(t + 0.004, 'engine_reference_torque_nm', 2500.0, 0))
+    if outage:
+        return out
+    out.append(Measurement(t + 0.008, 'latitude_deg', 29.9 + x * 9e-6, 28))
+    out.append(Measurement(t + 0.008, 'longitude_deg', 102.2, 28))
+    if altitude_std_m is not None:
+        z = float(elevation_m) + rng.normal(0, altitude_std_m)
+        out.append(Measurement(t + 0.008, 'altitude_m', round(z * 8) / 8, 28))
+    if pitch_std_rad is not None:
+        pr = math.atan(grade) + rng.normal(0, pitch_std_rad)
+        out.append(Measurement(t + 0.008, 'pitch_rad', pr, 28))
+    return out
 
 
 def road(*segments, start_elevation_m=1500.0):
