@@ -8,6 +8,7 @@ from brake_monitor.physics.drum_model import service_brake_power_w
 from brake_monitor.physics.gsrs import GsrsDrumModel
 from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.model import load_config
+from brake_monitor.sim.profiles import builtin_profile
 import numpy as np
 import pytest
 
@@ -98,3 +99,13 @@ def test_ledger_rows_printable(config):
     rows = dict(d.ledger.rows())
     assert rows['potential_released'] > 0 and abs(rows['residual']) < 1e-6
     assert np.isfinite([v for v in rows.values() if v is not None]).all()
+
+
+def test_ledger_closes_on_a_simulator_profile(config):
+    # The simulator's built-in profiles are the same RoadProfile type.
+    profile = builtin_profile('steep_short')
+    d = simulate_descent(config, profile, 40.0 / 3.6, 9, initial_temp_c=40.0)
+    check_closes(d, profile)
+    assert len(d.dt_s) >= len(profile.grades)  # every step ends at or before an interval end
+    assert d.distance_m[-1] + d.ds_m[-1] == pytest.approx(profile.path_length_m(), rel=1e-12)
+    np.testing.assert_array_equal(np.unique(d.grade), np.unique(profile.grades))
