@@ -20,11 +20,12 @@ HP_B < 0 (drag and engine braking hold the truck) is taken as 0: brakes are not 
 from __future__ import annotations
 
 import math
-from typing import Iterable, NamedTuple, Optional, Protocol, Sequence, TYPE_CHECKING, Union
+from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import DrumThermalModel, scalar_or_array
 from brake_monitor.physics.resistances import FloatOrArray
+from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -42,14 +43,6 @@ Segments = Iterable[tuple[float, float]]
 #: The drums a DrumThermalModel method works on (see DrumThermalModel): one group, one group
 #: per array element, a Drums, or None for the model's own.
 DrumSelection = Union['DrumGroup', Sequence['DrumGroup'], 'Drums', None]
-
-
-class SegmentedProfile(Protocol):
-    """A grade profile: ``segments = ((length_m, signed grade), ...)`` (e.g. GradeProfile)."""
-
-    @property
-    def segments(self) -> Sequence[tuple[float, float]]:
-        """Return the segments in order."""
 
 
 def f_to_c(temp_f: ArrayLike) -> FloatOrArray:
@@ -158,16 +151,21 @@ def weight_specific_speed_mph(segments: Segments, weight_lb: float, t0_f: float,
     return best
 
 
-def segments_to_us(profile: SegmentedProfile) -> list[tuple[float, float]]:
-    """Return a GradeProfile's segments as GSRS ``[(theta, miles), ...]`` (theta > 0 down)."""
-    return [(-grade, length / M_PER_MILE) for length, grade in profile.segments]
+def segments_to_us(profile: RoadProfile) -> list[tuple[float, float]]:
+    """
+    Return a RoadProfile's intervals as GSRS ``[(theta, miles), ...]`` (theta > 0 down).
+
+    The length of an interval is its length along the road surface (GSRS's L).
+    """
+    return [(-grade, length / M_PER_MILE)
+            for length, grade in zip(profile.path_lengths_m.tolist(), profile.grades.tolist())]
 
 
-def weight_specific_speed_si(profile: SegmentedProfile, mass_kg: float, initial_temp_c: float,
+def weight_specific_speed_si(profile: RoadProfile, mass_kg: float, initial_temp_c: float,
                              ambient_c: float,
                              calibration: Union[Config, GsrsCoefficients, None],
                              step_kmh: float = 1.0, max_kmh: float = 130.0) -> Optional[float]:
-    """Return the GSRS weight-specific speed of a GradeProfile (km/h, or None)."""
+    """Return the GSRS weight-specific speed of a RoadProfile (km/h, or None)."""
     coeffs = _coefficients(calibration)
     mph = weight_specific_speed_mph(segments_to_us(profile), mass_kg * LB_PER_KG,
                                     float(c_to_f(initial_temp_c)), float(c_to_f(ambient_c)),
