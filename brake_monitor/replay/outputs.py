@@ -347,15 +347,12 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    import matplotlib.ticker
     import numpy as np
 
     path = Path(path)
     if not rows:
         raise InputError(f'{path}: nothing to plot (the replay produced no output step)')
-    if len(rows) > MAX_PLOT_POINTS:  # an hour at 10 Hz: every k-th step is plenty on paper
-        k = -(-len(rows) // MAX_PLOT_POINTS)
-        rows = rows[::k] + ([rows[-1]] if (len(rows) - 1) % k else [])
+    rows = _thinned(rows, MAX_PLOT_POINTS)
     names = list(rows[0])
     x = np.array(_column(rows, 'distance_m')) / 1000.0
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
@@ -363,15 +360,48 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
     n_panels = 4 if has_advice else 3
     fig, axes = plt.subplots(n_panels, 1, sharex=True, figsize=(11, 2.4 * n_panels + 1),
                              constrained_layout=True)
+    _speed_panel(axes[0], x, rows, names)
+    _grade_panel(axes[1], x, rows, names)
+    _drum_panel(axes[2], x, rows, names, groups, colours, fade_temperature_c)
+    if has_advice:
+        _advice_panel(axes[3], x, rows, names, colours, unlimited_m)
+    for ax in axes[:3]:
+        ax.legend(loc='best', fontsize=7, ncol=2)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel('distance travelled (km)')
+    if title:
+        fig.suptitle(title, fontsize=10)
+    try:
+        fig.savefig(path, dpi=100)
+    except OSError as err:
+        raise InputError(f'{path}: cannot write plot: {err.strerror}') from None
+    finally:
+        plt.close(fig)
+    return path
 
-    ax = axes[0]
+
+def _thinned(rows, most):
+    """Return every k-th row (and the last) so that about ``most`` rows remain."""
+    if len(rows) <= most:  # an hour at 10 Hz: every k-th step is plenty on paper
+        return rows
+    k = -(-len(rows) // most)
+    return rows[::k] + ([rows[-1]] if (len(rows) - 1) % k else [])
+
+
+def _speed_panel(ax, x, rows, names):
+    """Draw speed (km/h) from CCVS1 and the truth."""
+    import numpy as np
     ax.plot(x, np.array(_column(rows, 'speed_mps')) * 3.6, lw=1.0, label='speed (CCVS1)')
     if 'truth_speed_mps' in names:
         ax.plot(x, np.array(_column(rows, 'truth_speed_mps')) * 3.6, lw=0.8, ls='--',
                 color='k', label='truth')
     ax.set_ylabel('speed (km/h)')
 
-    ax = axes[1]
+
+def _grade_panel(ax, x, rows, names):
+    """Draw the grade estimate (%) with its +- 2 sigma band and the truth."""
+    import numpy as np
     g = np.array(_column(rows, 'grade')) * 100.0
     gs = np.array(_column(rows, 'grade_std')) * 100.0
     ax.fill_between(x, g - 2 * gs, g + 2 * gs, alpha=0.25, lw=0, label='+- 2 sigma')
@@ -385,7 +415,10 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
         ax.set_ylim(*limits)
     ax.set_ylabel('grade (%)')
 
-    ax = axes[2]
+
+def _drum_panel(ax, x, rows, names, groups, colours, fade_temperature_c):
+    """Draw each drum group: estimate +- 2 sigma, true mean, thermocouple mean; fade limit."""
+    import numpy as np
     for i, group in enumerate(groups):
         c = colours[i % len(colours)]
         t = np.array(_column(rows, f'drum_{group}_c'))
@@ -406,49 +439,50 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
         ax.axhline(fade_temperature_c, color='r', lw=0.8, ls='-.', label='fade limit')
     ax.set_ylabel('drum temperature (deg C)')
 
-    if has_advice:
-        ax = axes[3]
-        lines = []
-        if 'safe_distance_m' in names:
-            safe = np.minimum(np.array(_column(rows, 'safe_distance_m')), unlimited_m)
-            lines += ax.plot(x, safe / 1000.0, lw=1.0, color=colours[0],
-                             label=f'safe distance (unlimited at {unlimited_m / 1000:g} km)')
-            if 'safe_distance_conservative_m' in names:
-                cons = np.minimum(np.array(_column(rows, 'safe_distance_conservative_m')),
-                                  unlimited_m)
-                lines += ax.plot(x, cons / 1000.0, lw=0.8, ls='--', color=colours[0],
-                                 label='conservative (+2 sigma)')
-            ax.set_ylabel('safe distance (km)')
-            ax.set_yscale('log')
-            ax.set_ylim(0.05, unlimited_m / 1000.0 * 1.5)
-        ax2 = ax.twinx()
-        if 'recommended_gear' in names:
-            lines += ax2.step(x, _column(rows, 'recommended_gear'), where='post', lw=1.0,
-                              color=colours[1], label='recommended gear')
-        if 'gear' in names:
-            lines += ax2.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
-                              color=colours[2], label='engaged gear')
-        ax2.set_ylabel('gear')
-        ax2.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
-        gears = [v for n in ('recommended_gear', 'gear') if n in names
-                 for v in _column(rows, n) if v > 0]
-        if gears:
-            ax2.set_ylim(min(gears) - 1.5, max(gears) + 1.5)
-        ax.legend(lines, [ln.get_label() for ln in lines], loc='best', fontsize=8)
-    for ax in axes[:3]:
-        ax.legend(loc='best', fontsize=7, ncol=2)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    axes[-1].set_xlabel('distance travelled (km)')
-    if title:
-        fig.suptitle(title, fontsize=10)
-    try:
-        fig.savefig(path, dpi=100)
-    except OSError as err:
-        raise InputError(f'{path}: cannot write plot: {err.strerror}') from None
-    finally:
-        plt.close(fig)
-    return path
+
+def _advice_panel(ax, x, rows, names, colours, unlimited_m):
+    """Draw the safe distance (km, log scale) and, on a twin axis, recommended and engaged gear."""
+    lines = _safe_distance_lines(ax, x, rows, names, colours[0], unlimited_m)
+    lines += _gear_lines(ax.twinx(), x, rows, names, colours)
+    ax.legend(lines, [ln.get_label() for ln in lines], loc='best', fontsize=8)
+
+
+def _safe_distance_lines(ax, x, rows, names, colour, unlimited_m):
+    """Draw the safe distance and its conservative variant (capped at ``unlimited_m``)."""
+    import numpy as np
+    if 'safe_distance_m' not in names:
+        return []
+    safe = np.minimum(np.array(_column(rows, 'safe_distance_m')), unlimited_m)
+    lines = ax.plot(x, safe / 1000.0, lw=1.0, color=colour,
+                    label=f'safe distance (unlimited at {unlimited_m / 1000:g} km)')
+    if 'safe_distance_conservative_m' in names:
+        cons = np.minimum(np.array(_column(rows, 'safe_distance_conservative_m')),
+                          unlimited_m)
+        lines += ax.plot(x, cons / 1000.0, lw=0.8, ls='--', color=colour,
+                         label='conservative (+2 sigma)')
+    ax.set_ylabel('safe distance (km)')
+    ax.set_yscale('log')
+    ax.set_ylim(0.05, unlimited_m / 1000.0 * 1.5)
+    return lines
+
+
+def _gear_lines(ax, x, rows, names, colours):
+    """Draw the recommended and the engaged gear as steps (integer axis)."""
+    import matplotlib.ticker
+    lines = []
+    if 'recommended_gear' in names:
+        lines += ax.step(x, _column(rows, 'recommended_gear'), where='post', lw=1.0,
+                         color=colours[1], label='recommended gear')
+    if 'gear' in names:
+        lines += ax.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
+                         color=colours[2], label='engaged gear')
+    ax.set_ylabel('gear')
+    ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    gears = [v for n in ('recommended_gear', 'gear') if n in names
+             for v in _column(rows, n) if v > 0]
+    if gears:
+        ax.set_ylim(min(gears) - 1.5, max(gears) + 1.5)
+    return lines
 
 
 # ---------------------------------------------------------------------------------------------
