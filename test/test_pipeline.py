@@ -19,6 +19,7 @@ from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import config_from_params
 from brake_monitor.sources.bag import BagFrameReader
+from brake_monitor.sources.logfile import LogFrameReader, write_candump
 import pytest
 
 
@@ -87,6 +88,19 @@ def test_columnar_and_frame_by_frame_replay_agree(bag):
     assert (s2.frames, s2.measurements, s2.steps, s2.first_timestamp, s2.last_timestamp) == \
         (s1.frames, s1.measurements, s1.steps, s1.first_timestamp, s1.last_timestamp)
     assert s2.measurement_counts == s1.measurement_counts
+
+
+def test_log_replay_in_columns_equals_frame_by_frame(bag, tmp_path):
+    """run_source reads every FrameReader in columns: a candump log as well (packed frames)."""
+    log = tmp_path / 'steep.log'
+    write_candump(log, BagFrameReader(bag))
+    by_frame, columnar = Collect(), Collect()
+    s1 = ReplayPipeline().run(LogFrameReader(log), by_frame)
+    s2 = ReplayPipeline().run_source(LogFrameReader(log), columnar)
+    assert columnar.values == by_frame.values and len(by_frame.values) > 10000
+    assert columnar.steps == by_frame.steps
+    assert (s2.frames, s2.measurements, s2.steps, s2.last_timestamp) == \
+        (s1.frames, s1.measurements, s1.steps, s1.last_timestamp)
 
 
 def test_sink_gets_each_frames_measurements_separately(bag):

@@ -117,7 +117,7 @@ def run(args):
             if close:
                 out.close()
         decoder.finish()
-        skipped = getattr(source, 'malformed', 0)
+        skipped = source.malformed
         if skipped:
             print(f'{args.file}: {skipped} malformed line(s) skipped, first: line '
                   f'{source.malformed_examples[0][0]}: {source.malformed_examples[0][1]}',
@@ -146,19 +146,18 @@ def format_summary(name, source, decoder, values, pgns=None, ids=()):
     table = decoder.table
     acronyms = {d.pgn: d.acronym for d in table.definitions()}
     duration = st.duration_s
-    fmt = getattr(source, 'format', None) or 'ROS 2 bag'
-    lines = [f'{name} ({fmt})']
+    lines = [f'{name} ({source.format})']
     rate = f', {st.frames / duration:.1f} frames/s' if duration > 0 else ''
     when = ''
     if st.first_timestamp is not None and duration > 0:
         when = f', t = {st.first_timestamp:.6f} .. {st.last_timestamp:.6f}'
     lines.append(f'frames: {st.frames} in {duration:.3f} s{rate}{when}')
-    if getattr(source, 'timed', True) is False:
+    if not source.timed:
         lines.append('time stamps: none in file (rates not available)')
     lines.append(f'J1939 (29-bit): {st.j1939_frames}, 11-bit (skipped): {st.non_j1939}, '
                  f'error frames: {st.error_frames}, remote: {st.remote_frames}, '
                  f'malformed: {st.malformed}, unknown PGN: {st.unknown_pgn}')
-    skipped = getattr(source, 'malformed', 0)
+    skipped = source.malformed
     if skipped:
         line, reason = source.malformed_examples[0]
         lines.append(f'log lines malformed and skipped: {skipped} (first: line {line}: '

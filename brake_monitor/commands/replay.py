@@ -84,19 +84,18 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
     pipeline = ReplayPipeline(params)
     source = open_frame_source(bag, bag_options={'topic': topic})
-    # Bags are read in columns (the fast path), other sources frame by frame. The first item
-    # opens the source: a bag without the topic or of the wrong type fails here, before any
-    # output file is created.
-    columnar = hasattr(source, 'read_arrays')
-    items = source.read_arrays() if columnar else iter(source)
-    first = next(items, None)
+    # Every source is read in columns (bags straight from storage, the fast path). The first
+    # chunk opens the source: a bag without the topic or of the wrong type fails here, before
+    # any output file is created.
+    is_bag = isinstance(source, BagFrameReader)
+    chunks = source.read_arrays()
+    first = next(chunks, None)
     if first is None:
-        what = f"on '{topic}' " if columnar else ''
+        what = f"on '{topic}' " if is_bag else ''
         raise InputError(f'{bag}: no CAN frames {what}to replay')
-    items = itertools.chain([first], items)
-    run_items = pipeline.run_arrays if columnar else pipeline.run
+    chunks = itertools.chain([first], chunks)
     reference, reference_error = Reference(), None
-    if isinstance(source, BagFrameReader) and (csv_path or plot_path or keep_rows):
+    if is_bag and (csv_path or plot_path or keep_rows):
         try:
             reference = read_reference(bag)
         except InputError as err:
@@ -112,9 +111,10 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
             sinks.append(recorder)
         if out_path:
             sinks.append(_mcap_output(out_path, pipeline))
-        bar = _Progress(getattr(source, 'message_count', None), progress)
+        bar = _Progress(source.message_count, progress)
         try:
-            summary = run_items(items, Outputs(sinks) if sinks else None, bar.callback)
+            summary = pipeline.run_arrays(chunks, Outputs(sinks) if sinks else None,
+                                          bar.callback)
         finally:
             bar.close()
     except BaseException:

@@ -13,9 +13,10 @@ Nothing here imports rclpy; the frames may come from any source of
 ``ReplayPipeline(param_files).feed(frame)`` returns the measurements of a frame and the
 :class:`Step` s (estimate + advice) they completed; :meth:`ReplayPipeline.run_source` drives a
 whole source into a sink (CSV, MCAP, plot: :mod:`brake_monitor.replay.outputs`) and returns a
-:class:`ReplaySummary`. Bags are read in columns (:meth:`ReplayPipeline.run_arrays`:
-``BagFrameReader.read_arrays`` -> ``J1939Ingest.feed_arrays``, the same measurements in the
-same order as frame by frame); other sources frame by frame (:meth:`ReplayPipeline.run`).
+:class:`ReplaySummary`. Sources are read in columns (:meth:`ReplayPipeline.run_arrays`:
+``FrameReader.read_arrays`` -> ``J1939Ingest.feed_arrays``, the same measurements in the
+same order as frame by frame; bags decode them straight from storage, other readers pack their
+frames); a plain iterable of CanFrames goes frame by frame (:meth:`ReplayPipeline.run`).
 """
 
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ from typing import NamedTuple
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
+from brake_monitor.sources.base import FrameReader
 
 ESTIMATOR_NODE = 'estimator'
 ADVISOR_NODE = 'advisor'
@@ -196,12 +198,9 @@ class ReplayPipeline:
                     progress(n, last)
         return self._consume(batches(), sink)
 
-    def run_source(self, source, sink=None, progress=None):
-        """Replay a frame source: columnar when it offers ``read_arrays`` (bags), else frames."""
-        read_arrays = getattr(source, 'read_arrays', None)
-        if read_arrays is not None:
-            return self.run_arrays(read_arrays(), sink, progress)
-        return self.run(source, sink, progress)
+    def run_source(self, source: FrameReader, sink=None, progress=None) -> ReplaySummary:
+        """Replay a FrameReader in columns (its ``read_arrays``); see :meth:`run_arrays`."""
+        return self.run_arrays(source.read_arrays(), sink, progress)
 
     def _consume(self, batches, sink):
         """
@@ -266,6 +265,7 @@ def _split_by_frame(measurements, frame_index):
     return [measurements[a:b] for a, b in zip([0] + cuts, cuts + [len(measurements)])]
 
 
-def replay(source, param_files=(), sink=None, progress=None, estimate=True):
+def replay(source: FrameReader, param_files=(), sink=None, progress=None,
+           estimate=True) -> ReplaySummary:
     """Build a ReplayPipeline and replay ``source`` (see run_source); return the summary."""
     return ReplayPipeline(param_files, estimate=estimate).run_source(source, sink, progress)

@@ -3,10 +3,12 @@
 """
 Frame sources: live python-can buses, ROS 2 bags and CAN log files, all yielding CanFrame.
 
-``open_frame_source(path_or_params)`` picks the source: a bag directory, ``.mcap`` or ``.db3``
--> :class:`~brake_monitor.sources.bag.BagFrameReader`; any other path ->
-:class:`~brake_monitor.sources.logfile.LogFrameReader`; a mapping with ``interface`` ->
-:class:`~brake_monitor.sources.live.LiveFrameSource`. Pace any of them with
+Every source is a :class:`~brake_monitor.sources.base.FrameReader` (iteration,
+``read_arrays``, ``close``, ``with``). ``open_frame_source(path_or_params)`` picks the source: a
+path goes to the reader registered for it (:func:`~brake_monitor.sources.base.register_reader`):
+a bag directory, ``.mcap`` or ``.db3`` -> :class:`~brake_monitor.sources.bag.BagFrameReader`;
+any other file -> :class:`~brake_monitor.sources.logfile.LogFrameReader`; a mapping with
+``interface`` -> :class:`~brake_monitor.sources.live.LiveFrameSource`. Pace any of them with
 :func:`~brake_monitor.sources.replay.paced`.
 """
 
@@ -14,13 +16,16 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from brake_monitor.errors import InputError
+from brake_monitor.sources import bag, logfile  # noqa: F401 - they register their readers
+from brake_monitor.sources.base import FrameReader, reader_class
 
 _FILE_KEYS = ('path', 'file', 'bag')
 
 
-def open_frame_source(path_or_params, bag_options=None, log_options=None, **options):
+def open_frame_source(path_or_params, bag_options=None, log_options=None,
+                      **options) -> FrameReader:
     """
-    Return an iterable of CanFrame for a file path or a parameter mapping.
+    Return the FrameReader of a file path or a parameter mapping.
 
     Paths: bag (directory, ``.mcap``, ``.db3``; option ``topic``, ``timestamps``) or log file
     (options ``fmt``, ``strict``, ``console_time``); ``bag_options`` / ``log_options`` apply
@@ -41,10 +46,10 @@ def open_frame_source(path_or_params, bag_options=None, log_options=None, **opti
         raise InputError('frame source parameters need "interface" (live bus) or "path" '
                          f'(bag or log file); got {sorted(params)}')
     path = Path(path_or_params)
-    from brake_monitor.sources.bag import BagFrameReader, is_bag_path
     if not path.exists():
         raise InputError(f'{path}: no such file or bag')
-    if is_bag_path(path):
-        return BagFrameReader(path, **{**(bag_options or {}), **options})
-    from brake_monitor.sources.logfile import LogFrameReader
-    return LogFrameReader(path, **{**(log_options or {}), **options})
+    cls = reader_class(path)
+    if cls is None:
+        raise InputError(f'{path}: no frame reader registered for this kind of file')
+    kind_options = {'bag': bag_options, 'log': log_options}.get(cls.kind)
+    return cls(path, **{**(kind_options or {}), **options})

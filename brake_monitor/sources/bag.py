@@ -18,7 +18,8 @@ import shutil
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
 from brake_monitor.sources import bag_storage
-from brake_monitor.sources.base import FrameWriter, one_line
+from brake_monitor.sources.base import FOLDER, FrameReader, FrameWriter, one_line
+from brake_monitor.sources.base import register_reader
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
 from brake_monitor.sources.frame_cdr import encode_frame_cdr
 
@@ -79,7 +80,7 @@ def _from_message(msg, log_time_ns):
 # Reader
 # ---------------------------------------------------------------------------------------------
 
-class BagFrameReader:
+class BagFrameReader(FrameReader):
     """
     Iterate over the CAN frames of a ROS 2 bag (directory, ``.mcap`` or ``.db3``).
 
@@ -89,6 +90,9 @@ class BagFrameReader:
     order; every failure (missing or truncated bag, missing topic, wrong type, a message that is
     not a Frame) raises InputError naming the bag and, where it applies, the frame.
     """
+
+    kind = 'bag'
+    format = 'ROS 2 bag'  # noqa: A003 - FrameReader.format
 
     def __init__(self, path, topic=DEFAULT_TOPIC, timestamps='header', decoder='struct'):
         self.path = Path(path)
@@ -104,6 +108,11 @@ class BagFrameReader:
         self.other_topics = {}
         if not self.path.exists():
             raise InputError(f'{self.path}: no such bag')
+
+    @classmethod
+    def opens_folder(cls, path):
+        """Return True for a bag folder (metadata.yaml, or a .mcap / .db3 file in it)."""
+        return is_bag_path(path)
 
     def _open(self):
         from rosbags.rosbag2 import Reader
@@ -288,6 +297,9 @@ def _rechunk(parts, chunk_size):
         raise
     if count:
         yield FrameArrays.concatenate(held)
+
+
+register_reader(BagFrameReader, *BAG_SUFFIXES, FOLDER)
 
 
 def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):

@@ -1,12 +1,125 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
-"""Pieces shared by the frame sources and writers."""
+"""
+Pieces shared by the frame sources and writers: the FrameReader base and the reader registry.
+
+As python-can's ``can/io/generic.py`` (``MessageReader``: an iterable context manager) and
+``can/io/player.py`` (``LogReader`` choosing the reader class by suffix from a mapping):
+every reader derives from :class:`FrameReader`, and :func:`register_reader` maps file
+suffixes (and bag folders) to reader classes, so that ``open_frame_source`` opens a new
+format once it is registered.
+"""
+
+from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from pathlib import Path
+
+from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
 
 
 def one_line(err):
     """Return ``'ExceptionType: first line of message'`` for an error message."""
     text = str(err).strip().splitlines()
     return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(': ')
+
+
+class FrameReader(ABC):
+    """
+    Base of the frame readers: iterate for CanFrames, ``read_arrays`` for columns, ``with``.
+
+    The counters below are what the commands report; a reader that keeps one sets it.
+    """
+
+    #: Which per-kind options of ``open_frame_source`` apply: ``'bag'``, ``'log'`` or None.
+    kind = None
+    #: The format read, for summaries: ``'ROS 2 bag'``, ``'candump'``, ``'mf4'``, ...
+    format = 'CAN frames'  # noqa: A003 - the name LogFrameReader has always used
+    #: Frames the source holds, known before reading (a bag's message count), else None.
+    message_count = None
+    #: Input lines skipped as malformed, and the first few as ``(line number, reason)``.
+    malformed = 0
+    malformed_examples = ()
+    #: False when frames without a time stamp were read (their timestamp is 0.0).
+    timed = True
+
+    @abstractmethod
+    def __iter__(self) -> Iterator[CanFrame]:
+        """Yield the CanFrames in source order."""
+
+    def read_arrays(self, chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield the frames as FrameArrays of ``chunk_size`` rows (the last fewer).
+
+        The same frames, order and errors as iterating (an error comes after the frames read
+        before it). This default packs the iterated frames; readers with a faster columnar
+        path (bags) override it.
+        """
+        return iter_frame_arrays(self, chunk_size)
+
+    def close(self) -> None:
+        """Release what the reader holds open (nothing by default)."""
+
+    @classmethod
+    def opens_folder(cls, path: Path) -> bool:
+        """Return True when a reader registered for FOLDER reads the directory ``path``."""
+        return True
+
+    def __enter__(self):
+        """Return self."""
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        """Close the reader."""
+        self.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Registry: which reader opens a path
+# ---------------------------------------------------------------------------------------------
+
+#: Registry key for directories (ROS 2 bag folders).
+FOLDER = '/'
+#: Registry key for files whose suffix no reader registered (the log reader sniffs them).
+OTHER = '*'
+
+_READERS = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+
+
+def register_reader(cls: type, *keys: str) -> type:
+    """
+    Register reader class ``cls`` for file suffixes (``'.mcap'``), FOLDER and/or OTHER.
+
+    ``cls(path, **options)`` opens a path. The FOLDER reader's ``opens_folder(path)`` may
+    decline a directory (it then goes to the OTHER reader, which names the problem). A later
+    registration of a key replaces the earlier one. Returns ``cls``.
+    """
+    for key in keys:
+        _READERS[key.lower()] = cls
+    return cls
+
+
+def registered_readers() -> dict:
+    """Return a copy of the registry: ``{key: reader class}``."""
+    return dict(_READERS)
+
+
+def reader_class(path) -> type:
+    """
+    Return the registered reader class for an existing ``path``, or None.
+
+    A directory: the FOLDER reader, if it opens that folder; a file: the reader of its
+    lower-case suffix (``Path.suffix``); anything else: the OTHER reader.
+    """
+    path = Path(path)
+    if path.is_dir():
+        cls = _READERS.get(FOLDER)
+        if cls is not None and cls.opens_folder(path):
+            return cls
+    else:
+        cls = _READERS.get(path.suffix.lower())
+        if cls is not None:
+            return cls
+    return _READERS.get(OTHER)
 
 
 class FrameWriter:

@@ -33,7 +33,7 @@ import time
 
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.frames import CanFrame
-from brake_monitor.sources.base import one_line
+from brake_monitor.sources.base import FrameReader, one_line
 
 # linux/can/error.h
 CAN_ERR_TX_TIMEOUT = 0x001
@@ -145,7 +145,7 @@ class LiveState:
     last_error: str
 
 
-class LiveFrameSource:
+class LiveFrameSource(FrameReader):
     """
     Receive CanFrames from a live python-can bus, with reconnection and diagnostics.
 
@@ -155,8 +155,11 @@ class LiveFrameSource:
     too. ``silence_reopen_s``: reopen the bus after that long without any frame (adapters
     that go quiet instead of failing when unplugged); None = only on errors. Iterate over
     ``frames(stop_event)`` (blocking, runs until stopped or closed), or call
-    ``receive(timeout)`` in your own loop; ``state()`` from any thread.
+    ``receive(timeout)`` in your own loop; ``state()`` from any thread. ``read_arrays``
+    (FrameReader's) collects ``chunk_size`` frames per chunk: for offline use, not live.
     """
+
+    format = 'live CAN bus'  # noqa: A003 - FrameReader.format
 
     def __init__(self, interface, channel=None, bitrate=None, listen_only=True,
                  can_filters=None, kwargs=None, reconnect_initial_s=0.5,
@@ -381,11 +384,3 @@ class LiveFrameSource:
         bus, self._bus = self._bus, None
         if bus is not None:
             bus.shutdown()
-
-    def __enter__(self):
-        """Return self."""
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        """Close the bus."""
-        self.close()

@@ -34,7 +34,8 @@ import re
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame
-from brake_monitor.sources.base import FrameWriter, one_line
+from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
+from brake_monitor.sources.base import register_reader
 
 CAN_ERR_FLAG = 0x20000000
 CAN_EFF_MASK = 0x1FFFFFFF
@@ -208,7 +209,7 @@ def _parse_date_stamp(text):
     return datetime.strptime(text, '%Y-%m-%d %H:%M:%S.%f').timestamp()
 
 
-class LogFrameReader:
+class LogFrameReader(FrameReader):
     """
     Iterate over the CanFrames of a CAN log file.
 
@@ -217,6 +218,8 @@ class LogFrameReader:
     After iteration: ``frames``, ``malformed``, ``malformed_examples`` [(line, reason)],
     ``timed``.
     """
+
+    kind = 'log'
 
     def __init__(self, path, fmt=None, strict=False, console_time='auto'):
         self.path = Path(path)
@@ -400,6 +403,9 @@ def _python_can_reader(path):
         raise InputError(f'{path}: a python-can sqlite log cannot be read gzipped')
     text = issubclass(cls, TextIOMessageReader)
     return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)
+
+
+register_reader(LogFrameReader, *PYTHON_CAN_SUFFIXES, *SNIFFED_SUFFIXES, '.gz', OTHER)
 
 
 def read_log(path, **kwargs):

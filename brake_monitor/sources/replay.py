@@ -18,9 +18,10 @@ import threading
 import time
 
 from brake_monitor.errors import ConfigError
+from brake_monitor.sources.base import FrameReader
 
 
-class PacedReplay:
+class PacedReplay(FrameReader):
     """
     Iterate over ``source`` paced by frame timestamps.
 
@@ -42,6 +43,12 @@ class PacedReplay:
         self.frames = 0
         self.loops = 0
         self.max_late_s = 0.0
+
+    def close(self):
+        """End the replay (sets ``stop``) and close the source when it is a FrameReader."""
+        self.stop.set()
+        if isinstance(self.source, FrameReader):
+            self.source.close()
 
     def _iterate(self):
         return iter(self.source() if callable(self.source) else self.source)
