@@ -207,6 +207,11 @@ def test_message_that_is_not_a_frame(tmp_path, storage):
     for decoder in ('struct', 'rosbags'):
         with pytest.raises(InputError, match='unreadable at frame 2'):
             list(BagFrameReader(bag, decoder=decoder))
+    # one decoding loop for both storages: the same reason, frame by frame and in columns
+    with pytest.raises(InputError, match='frame 2 .*message of 20 bytes is too short for a Frame'):
+        list(BagFrameReader(bag))
+    with pytest.raises(InputError, match='frame 2 .*message of 20 bytes'):
+        list(BagFrameReader(bag).read_arrays())
 
 
 def test_not_a_bag_directory(tmp_path):

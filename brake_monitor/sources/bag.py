@@ -180,8 +180,7 @@ class BagFrameReader(FrameReader):
         if direct is not None:
             storage, files = direct
             if storage == 'sqlite3':
-                return bag_storage.frames_from_rows(
-                    bag_storage.sqlite_rows(files, self.topic), use_log)
+                return bag_storage.sqlite_frames(files, self.topic, use_log)
             return bag_storage.mcap_frames(files, self.topic, use_log)
         if self.decoder == 'struct':
             convert = decode_frame_cdr

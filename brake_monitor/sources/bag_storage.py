@@ -14,8 +14,9 @@ are then read here, several times faster than through rosbags' generic message i
   recorders write), messages inside a chunk being sorted by log time if needed. Bags with
   overlapping chunks return None here and go through rosbags. Chunk CRCs are not checked.
 
-Every message is decoded with :mod:`brake_monitor.sources.frame_cdr` layouts; bytes that do not
-form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
+Frame by frame, both storages go through one decoding loop (:func:`decode_frames`, with the
+:mod:`brake_monitor.sources.frame_cdr` layouts); in columns through :func:`_gathered`. Bytes that
+do not form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
 from operator import gt, itemgetter
@@ -78,28 +79,37 @@ def _sqlite_cursors(files, topic):
             con.close()
 
 
-def sqlite_rows(files, topic):
-    """Yield ``(log_time_ns, cdr_bytes)`` of ``topic`` from rosbag2 sqlite3 files, in order."""
+def sqlite_frames(files, topic, use_log):
+    """Yield the CanFrames of ``topic`` from rosbag2 sqlite3 files, in log-time order."""
     for cursor in _sqlite_cursors(files, topic):
-        yield from cursor
+        yield from decode_frames(cursor, use_log)
 
 
-def frames_from_rows(rows, use_log):
-    """Yield the CanFrame of each ``(log_time_ns, cdr_bytes)``; the layout is reused."""
-    lay = None
+def decode_frames(messages, use_log):
+    """
+    Yield the CanFrame of each ``(log_time_ns, cdr)`` Frame message (bytes or memoryview).
+
+    Time: the header stamp, or the log time when ``use_log`` or the stamp is zero. The layout
+    (Struct) of the previous message is tried first and kept while byte order and frame_id
+    length stay the same. Raises struct.error / ValueError for bytes that are not a Frame.
+    """
+    unpack = None
     slen = endian = -1
     names = {}
-    for t, raw in rows:
+    for t, raw in messages:
         try:
-            f = lay.unpack_from(raw, 4)
+            f = unpack(raw, 4)
             ok = f[2] == slen and raw[1] == endian
-        except (AttributeError, struct.error):
+        except (TypeError, struct.error):  # the first message, or one too short for the layout
             ok = False
         if not ok:
             endian = raw[1]
             slen = (LE_U32 if endian & 1 else BE_U32).unpack_from(raw, 12)[0]
             lay = layout(endian & 1, slen)
-            f = lay.unpack_from(raw, 4)
+            if len(raw) < lay.size + 4:
+                raise ValueError(f'message of {len(raw)} bytes is too short for a Frame')
+            unpack = lay.unpack_from
+            f = unpack(raw, 4)
         sec, nsec, _, fid, cid, rtr, ext, err, dlc, data = f
         chan = names.get(fid)
         if chan is None:
@@ -212,61 +222,53 @@ def _frames_in(buf, wanted, topic, use_log):
 
     Sorted by log time; ``error`` is the exception that stopped the parse (None at the end).
     """
+    logs, messages, error = _frame_messages(buf, wanted, topic)
     out = []
-    logs = []
-    end = len(buf)
-    off = 0
-    rec, msg = _REC.unpack_from, _MSG.unpack_from
-    error = None
+    append = out.append
     try:
-        _parse(buf, off, end, rec, msg, wanted, topic, use_log, out, logs)
-    except (struct.error, ValueError, UnicodeDecodeError) as err:
+        for frame in decode_frames(zip(logs, messages), use_log):
+            append(frame)
+    except (struct.error, ValueError) as err:  # before the walk's error, if any
         error = err
+        del logs[len(out):]
     if any(map(gt, logs, logs[1:])):  # C speed; sorting only when out of order
         order = sorted(range(len(out)), key=logs.__getitem__)
         out = [out[i] for i in order]
     return out, error
 
 
-def _parse(buf, off, end, rec, msg, wanted, topic, use_log, out, logs):
-    lay = None
-    slen = endian = -1
-    names = {}
-    while off < end:
-        op, size = rec(buf, off)
-        body = off + 9
-        off = body + size
-        if op == _OP_MESSAGE:
-            cid, _, t, _ = msg(buf, body)
-            if cid not in wanted:
-                continue
-            o = body + 22
-            if lay is None or buf[o + 1] != endian or \
-                    (LE_U32 if endian & 1 else BE_U32).unpack_from(buf, o + 12)[0] != slen:
-                endian = buf[o + 1]
-                slen = (LE_U32 if endian & 1 else BE_U32).unpack_from(buf, o + 12)[0]
-                lay = layout(endian & 1, slen)
-            if size - 22 < lay.size + 4 or off > end:
-                raise ValueError(f'message of {size - 22} bytes is too short for a Frame')
-            sec, nsec, _, fid, can_id, rtr, ext, err, dlc, data = lay.unpack_from(buf, o + 4)
-            chan = names.get(fid)
-            if chan is None:
-                chan = names[fid] = channel_name(fid)
-            if use_log or not (sec or nsec):
-                stamp = t / 1e9
-            else:
-                stamp = (sec * 1_000_000_000 + nsec) / 1e9
-            if rtr:
-                data = b''
-            elif dlc < 8:
-                data = data[:dlc]
-            out.append(new_frame(CanFrame, (stamp, can_id, ext != 0, data, dlc, err != 0,
-                                            rtr != 0, chan)))
-            logs.append(t)
-        elif op == _OP_CHANNEL:
-            cid, name = _channel_topic(buf, body)
-            if name == topic:
-                wanted.add(cid)
+def _frame_messages(buf, wanted, topic):
+    """
+    Return ``(log_times_ns, cdr_bytes, error)`` of the wanted Message records in ``buf``.
+
+    Notes the channels of ``topic`` in ``wanted``; ``error`` is the exception that stopped
+    the walk (the lists hold the records before it), or None.
+    """
+    logs, views = [], []
+    end = len(buf)
+    off = 0
+    rec, msg = _REC.unpack_from, _MSG.unpack_from
+    data = bytes(buf)  # slices of bytes are cheap copies the garbage collector ignores
+    try:
+        while off < end:
+            op, size = rec(buf, off)
+            body = off + 9
+            off = body + size
+            if op == _OP_MESSAGE:
+                cid, _, t, _ = msg(buf, body)
+                if cid not in wanted:
+                    continue
+                if off > end:
+                    raise ValueError(f'message of {size - 22} bytes is too short for a Frame')
+                logs.append(t)
+                views.append(data[body + 22:off])
+            elif op == _OP_CHANNEL:
+                cid, name = _channel_topic(buf, body)
+                if name == topic:
+                    wanted.add(cid)
+    except (struct.error, ValueError, UnicodeDecodeError) as err:
+        return logs, views, err
+    return logs, views, None
 
 
 # --- columnar reading (FrameArrays): many frames per numpy call ------------------------------
