@@ -110,7 +110,7 @@ class BagFrameReader(FrameReader):
             raise InputError(f'{self.path}: no such bag')
 
     @classmethod
-    def opens_folder(cls, path):
+    def opens_folder(cls, path: Path) -> bool:
         """Return True for a bag folder (metadata.yaml, or a .mcap / .db3 file in it)."""
         return is_bag_path(path)
 

@@ -19,6 +19,7 @@ Frame by frame, both storages go through one decoding loop (:func:`decode_frames
 do not form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
+from collections.abc import Iterable, Iterator
 from operator import gt, itemgetter
 from pathlib import Path
 import sqlite3
@@ -79,13 +80,13 @@ def _sqlite_cursors(files, topic):
             con.close()
 
 
-def sqlite_frames(files, topic, use_log):
+def sqlite_frames(files: list[Path], topic: str, use_log: bool) -> Iterator[CanFrame]:
     """Yield the CanFrames of ``topic`` from rosbag2 sqlite3 files, in log-time order."""
     for cursor in _sqlite_cursors(files, topic):
         yield from decode_frames(cursor, use_log)
 
 
-def decode_frames(messages, use_log):
+def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Iterator[CanFrame]:
     """
     Yield the CanFrame of each ``(log_time_ns, cdr)`` Frame message (bytes or memoryview).
 

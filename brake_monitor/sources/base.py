@@ -85,7 +85,7 @@ OTHER = '*'
 _READERS = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
 
 
-def register_reader(cls: type, *keys: str) -> type:
+def register_reader(cls: type[FrameReader], *keys: str) -> type[FrameReader]:
     """
     Register reader class ``cls`` for file suffixes (``'.mcap'``), FOLDER and/or OTHER.
 
@@ -98,12 +98,12 @@ def register_reader(cls: type, *keys: str) -> type:
     return cls
 
 
-def registered_readers() -> dict:
+def registered_readers() -> dict[str, type[FrameReader]]:
     """Return a copy of the registry: ``{key: reader class}``."""
     return dict(_READERS)
 
 
-def reader_class(path) -> type:
+def reader_class(path: Path | str) -> type[FrameReader] | None:
     """
     Return the registered reader class for an existing ``path``, or None.
 

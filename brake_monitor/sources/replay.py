@@ -44,7 +44,7 @@ class PacedReplay(FrameReader):
         self.loops = 0
         self.max_late_s = 0.0
 
-    def close(self):
+    def close(self) -> None:
         """End the replay (sets ``stop``) and close the source when it is a FrameReader."""
         self.stop.set()
         if isinstance(self.source, FrameReader):
