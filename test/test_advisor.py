@@ -13,7 +13,7 @@ from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_spee
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
 from brake_monitor.settings.files import load_parameters
-from descent_truth import default_config
+from helpers.descent_truth import default_config
 import numpy as np
 import pytest
 

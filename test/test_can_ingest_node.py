@@ -20,8 +20,8 @@ from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.nodes import can_ingest_node
 from brake_monitor.nodes.diagnostics import status_values
 from brake_monitor.ros_messages import conversions as cv
-from can_ingest_helpers import (expected_si, INPUT, node_command, Recorder, start_node,
-                                wheel_speed_kmh, write_bag, write_log)
+from helpers.can_ingest_helpers import (expected_si, INPUT, node_command, Recorder,
+                                        start_node, wheel_speed_kmh, write_bag, write_log)
 import pytest
 
 pytestmark = pytest.mark.ros  # the node runs as its own process

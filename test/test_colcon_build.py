@@ -19,7 +19,7 @@ import subprocess
 import sys
 from xml.etree import ElementTree
 
-from can_ingest_helpers import write_log
+from helpers.can_ingest_helpers import write_log
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -9,7 +9,7 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.settings.files import load_parameters
-from descent_truth import default_config
+from helpers.descent_truth import default_config
 import numpy as np
 import pytest
 

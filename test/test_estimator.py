@@ -1,7 +1,9 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-The estimator core against a ground truth that is not its own model (test/descent_truth.py).
+The estimator core against a ground truth that is not its own model.
+
+The truth is test/helpers/descent_truth.py.
 
 Truth: each drum simulated separately (mass, area, +-10 % brake factor spread), convection
 with other coefficients than Eq. 10, radiation, and truck mass, rolling resistance and engine
@@ -17,7 +19,7 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.estimator import Estimator, EstimatorSettings
 from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import load_parameters
-from descent_truth import default_config, road, simulate
+from helpers.descent_truth import default_config, road, simulate
 import numpy as np
 import pytest
 

@@ -22,9 +22,9 @@ from brake_monitor.advice.advisor import Advisor
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
-from descent_truth import default_config, road, simulate
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseWithCovarianceStamped
+from helpers.descent_truth import default_config, road, simulate
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor

@@ -15,7 +15,7 @@ import shutil
 import subprocess
 import sys
 
-from can_ingest_helpers import check_live_run, run_live
+from helpers.can_ingest_helpers import check_live_run, run_live
 import pytest
 
 INNER = 'BRAKE_MONITOR_IN_NETNS'

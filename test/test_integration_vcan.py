@@ -12,7 +12,7 @@ sent by the node, diagnostics.
 from pathlib import Path
 import socket
 
-from can_ingest_helpers import check_live_run, run_live
+from helpers.can_ingest_helpers import check_live_run, run_live
 import pytest
 
 CHANNEL = 'vcan0'

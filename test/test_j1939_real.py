@@ -11,7 +11,7 @@ import re
 
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.ingest import J1939Ingest
-from j1939_helpers import read_log
+from helpers.j1939_helpers import read_log
 import pytest
 
 RPM = 60.0 / (2 * math.pi)

@@ -16,7 +16,7 @@ from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.j1939.encoder import encode, ERROR, J1939Encoder
 from brake_monitor.j1939.signals import pgn_of, SignalTable, STANDARD_PGNS
 import can
-from j1939_helpers import message_from_frame, read_log
+from helpers.j1939_helpers import message_from_frame, read_log
 import pytest
 
 TABLE = SignalTable(STANDARD_PGNS, load_j1939_config().proprietary)

@@ -9,7 +9,6 @@ the simulator's truth and drum thermocouples on their own topics.
 
 import math
 
-from bag_replay_helpers import simulate_bag, truncated_copy
 from brake_monitor.errors import InputError
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.j1939.config import J1939Config
@@ -20,6 +19,7 @@ from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import config_from_params
 from brake_monitor.sources.bag import BagFrameReader
 from brake_monitor.sources.logfile import LogFrameReader, write_candump
+from helpers.bag_replay_helpers import simulate_bag, truncated_copy
 import pytest
 
 

@@ -13,11 +13,11 @@ import math
 import subprocess
 import sys
 
-from bag_replay_helpers import ROOT, simulate_bag, truncated_copy, write_other_bag
 from brake_monitor import cli
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.model import load_config
+from helpers.bag_replay_helpers import ROOT, simulate_bag, truncated_copy, write_other_bag
 import pytest
 
 #: Column name endings that carry the unit (SI), and the dimensionless names.

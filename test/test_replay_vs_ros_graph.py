@@ -25,7 +25,6 @@ import subprocess
 import sys
 import time
 
-from bag_replay_helpers import ROOT, simulate_bag
 from brake_monitor.nodes.estimator_node import thermocouple_names
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.ros_messages import conversions as cv
@@ -33,6 +32,7 @@ from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import load_config
 from brake_monitor.sources.bag import BagFrameReader
+from helpers.bag_replay_helpers import ROOT, simulate_bag
 import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

@@ -8,7 +8,7 @@ import math
 from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.advice.status import Level
-from descent_truth import default_config
+from helpers.descent_truth import default_config
 import pytest
 from test_advisor import estimate
 

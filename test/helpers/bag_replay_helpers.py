@@ -12,7 +12,7 @@ import shutil
 
 from brake_monitor import cli
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def simulate_bag(path, *options):

@@ -18,7 +18,7 @@ from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.encoder import J1939Encoder
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_700_000_000.25  # epoch seconds of the first frame (a receive time, like candump -l)
 DURATION_S = 3.0
 # Known inputs, in the SPNs' J1939 units; the node must publish them in SI (see EXPECTED_SI).
