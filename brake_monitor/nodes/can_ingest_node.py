@@ -317,9 +317,7 @@ class CanIngestNode(Node):
     def close(self):
         """Stop the worker thread and close the source (called by run_node)."""
         self._stop.set()
-        close = getattr(self.source, 'close', None)
-        if close is not None:
-            close()
+        self.source.close()  # every FrameReader has close()
         if self._thread.is_alive():
             self._thread.join(timeout=2.0)
 

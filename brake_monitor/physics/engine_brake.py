@@ -31,6 +31,7 @@ import math
 from typing import NamedTuple, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.physics.resistances import FloatOrArray
+from brake_monitor.settings.schema import TABLE6_2200_ROWS
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -53,8 +54,8 @@ TABLE6_R2 = (0.9971, 0.9968, 0.9970, 0.9971, 0.9970, 0.9970, 0.9970, 0.9970, 0.9
 LINEAR_400KW = (1.0702, -644.49)
 #: Rated powers of the engines behind Table 6 and the 400 kW check (kW).
 FITTED_POWER_KW = (190.0, 400.0)
-#: Treatments of the 2,200 rpm row (parameter ``engine_brake.table6_2200_row``).
-ROW_2200_CHOICES = ('extrapolated', 'as_published', 'omitted')
+#: Treatments of the 2,200 rpm row (the schema's choices of ``engine_brake.table6_2200_row``).
+ROW_2200_CHOICES = TABLE6_2200_ROWS
 
 #: Eq. 15 constant: V[km/h] = 0.377 r n / (i_g i_0); exactly 3.6 * 2 pi / 60 = 0.37699.
 EQ15_CONSTANT = 3.6 * 2.0 * math.pi / 60.0

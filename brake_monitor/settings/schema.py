@@ -18,6 +18,8 @@ SHARED = '/**'
 #: Drum thermal models (``drum.thermal_model``, the advisor's ``thermal_model``): Eq. 7-11 or GSRS;
 #: :func:`brake_monitor.physics.thermal_model.make_thermal_model` builds them by these names.
 THERMAL_MODELS = ('paper', 'gsrs')
+#: Treatments of the out-of-line 2,200 rpm row of Table 6 (``engine_brake.table6_2200_row``).
+TABLE6_2200_ROWS = ('extrapolated', 'as_published', 'omitted')
 
 
 @dataclass(frozen=True)
@@ -214,7 +216,7 @@ _PHYSICS = _specs(
     ParamSpec('engine_brake.table6_2200_row', 'string',
               'Treatment of the out-of-line 2,200 rpm row of Table 6: extrapolated (from the '
               '1,100-2,100 rows), as_published, omitted (range ends at 2,100 rpm).',
-              choices=('extrapolated', 'as_published', 'omitted')),
+              choices=TABLE6_2200_ROWS),
     ParamSpec('critical_length.mass_kg', 'double',
               'Mass of the trucks of the critical-length analysis (kg); paper 49 t.',
               1000.0, 100000.0),
