@@ -25,13 +25,18 @@ each drum then follows the thermal model's exact solution for constant inputs (E
 
 from dataclasses import dataclass
 import math
+from typing import TYPE_CHECKING
 
 from brake_monitor.physics.drum_model import drum_power_split_w
+from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import EngineBrakeCurve
-from brake_monitor.physics.resistances import air_drag_force, G, grade_force, rolling_force
+from brake_monitor.physics.resistances import G
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
+
+if TYPE_CHECKING:  # annotations only
+    from brake_monitor.estimation.estimator import Estimate
 
 NODE = 'advisor'
 
@@ -151,13 +156,17 @@ class Advisor:
         params = load_parameters(files, complete_groups=COMPLETE_GROUPS).for_node(NODE)
         return cls(config_from_params(params), params)
 
-    def required_force_n(self, estimate):
-        """Return the braking force that holds the current speed on the current grade (N)."""
+    def required_force_n(self, estimate: 'Estimate') -> float:
+        """
+        Return the braking force that holds the current speed on the current grade (N).
+
+        The energy balance (Eq. 2, 6, 13) at a = 0 before engine braking and retarder: what
+        all brakes together must take; the grade is clipped to ``road.max_abs_grade``.
+        """
         road, e = self.config.road, estimate
         grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
-        return float(-grade_force(e.mass_kg, grade, road)
-                     - rolling_force(e.mass_kg, e.speed_mps, grade, road)
-                     - air_drag_force(e.speed_mps, self.vehicle, e.air_density_kg_m3))
+        return energy_balance(self.vehicle, road, e.mass_kg, e.speed_mps, grade,
+                              air_density=e.air_density_kg_m3).net_force_n
 
     def engine_brake_force(self, speed_mps, gear):
         """Return ``(force N, engine speed rpm)`` of engine braking in ``gear`` (Eq. 14-15)."""

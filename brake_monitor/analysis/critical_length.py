@@ -28,9 +28,10 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.physics.engine_brake import engine_brake_force_n
-from brake_monitor.physics.resistances import air_density as density, air_drag_force, \
-    check_grade, FloatOrArray, grade_force, rolling_force
+from brake_monitor.physics.energy_balance import energy_balance
+from brake_monitor.physics.engine_brake import BoolOrArray, engine_brake_force_n
+from brake_monitor.physics.resistances import air_density as density, check_grade, \
+    FloatOrArray
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -83,18 +84,21 @@ class Truck:
                    config.engine_brake)
 
 
-def net_force_n(truck, grade, speed_mps):
+def net_force_n(truck: Truck, grade: FloatOrArray,
+                speed_mps: ArrayLike) -> tuple[FloatOrArray, BoolOrArray]:
     """
     Return the net forward force on engine braking alone (N, Eq. 16) and the range flag.
 
+    Eq. 16's ``m g sin(phi) - F_w - F_f - F_eb``: the energy balance
+    (:func:`~brake_monitor.physics.energy_balance.energy_balance`) with a = 0 and no retarder.
     ``grade`` is signed (negative downhill). Returns ``(force, in_fitted_range)``.
     """
     v = np.asarray(speed_mps, dtype=float)
     eb = engine_brake_force_n(v, truck.gear, truck.vehicle, truck.engine_brake,
                               truck.rated_power_kw)
-    force = (-grade_force(truck.mass_kg, grade, truck.road)
-             - rolling_force(truck.mass_kg, v, grade, truck.road)
-             - air_drag_force(v, truck.vehicle, truck.air_density) - eb.force_n)
+    force = energy_balance(truck.vehicle, truck.road, truck.mass_kg, v, grade,
+                           engine_brake_force_n=eb.force_n,
+                           air_density=truck.air_density).net_force_n
     return force, eb.in_fitted_range
 
 

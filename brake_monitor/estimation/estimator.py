@@ -35,10 +35,10 @@ import math
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
+from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
     torque_to_wheel_force_n
-from brake_monitor.physics.resistances import air_density, air_drag_force, G, grade_force, \
-    rolling_force
+from brake_monitor.physics.resistances import air_density, G
 from brake_monitor.settings.typed import ParameterGroup
 
 NODE = 'estimator'
@@ -365,11 +365,9 @@ class Estimator:
             if retarder is not None:  # a driveline retarder: after the gearbox
                 f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
                          / veh.tyre_rolling_radius_m)
-        # Energy balance, as drum_model.service_brake_force_n (Eq. 2, 6, 13), by its parts.
-        resist = (float(rolling_force(mass, speed, grade, road))
-                  + float(air_drag_force(speed, veh, rho)))
-        f_raw = max(-float(grade_force(mass, grade, road)) - resist - f_eb - f_ret
-                    - mass * accel, 0.0)
+        balance = energy_balance(veh, road, mass, speed, grade, accel, f_eb, f_ret, rho)
+        resist = balance.resistance_n
+        f_raw = max(balance.net_force_n, 0.0)
         switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
         known = [x for x in switches if x is not None]
         braking = any(x == 1.0 for x in known) if known else None

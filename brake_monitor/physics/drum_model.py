@@ -27,9 +27,18 @@ W/(m^2 K) at 60 km/h, 5.2 at standstill, natural convection). All three numbers 
 calibration parameters (``thermal.*``).
 """
 
+from __future__ import annotations
+
+from typing import Optional, TYPE_CHECKING
+
 from brake_monitor.errors import ConfigError
-from brake_monitor.physics.resistances import air_drag_force, grade_force, rolling_force
+from brake_monitor.physics.energy_balance import energy_balance
+from brake_monitor.physics.resistances import air_drag_force, FloatOrArray
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Road, Vehicle
 
 
 def per_drum_groups(drums):
@@ -159,24 +168,21 @@ class PaperDrumModel(DrumThermalModel):
         return scalar_or_array(ha * ((t_ss - amb) * dt - (t0 - t_ss) * np.expm1(-a * dt) / a))
 
 
-def service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade, engine_brake_force_n,
-                          retarder_force_n=0.0, air_density=None, mass_kg=None):
+def service_brake_force_n(vehicle: Vehicle, road: Road, speed_mps: ArrayLike,
+                          accel_mps2: ArrayLike, grade: ArrayLike,
+                          engine_brake_force_n: ArrayLike, retarder_force_n: ArrayLike = 0.0,
+                          air_density: Optional[FloatOrArray] = None,
+                          mass_kg: Optional[float] = None) -> FloatOrArray:
     """
     Return the service-brake force the energy balance requires (N, >= 0; Eq. 2, 6, 13).
 
-    ``F_mb = -m g sin(theta) - F_f - F_w - F_eb - F_ret - m a``; it is zero where engine
-    braking and the resistances already hold the truck (below the critical grade i0: cooling).
-    Rotating inertia is neglected, as in the paper.
+    :func:`~brake_monitor.physics.energy_balance.energy_balance` clipped at zero: it is zero
+    where engine braking and the resistances already hold the truck (below the critical grade
+    i0: cooling). ``mass_kg`` None: the vehicle's mass.
     """
-    if air_density is None:
-        from brake_monitor.physics.resistances import air_density as density
-        air_density = density(road=road)
     m = vehicle.mass_kg if mass_kg is None else mass_kg
-    force = (-grade_force(m, grade, road) - rolling_force(m, speed_mps, grade, road)
-             - air_drag_force(speed_mps, vehicle, air_density)
-             - np.asarray(engine_brake_force_n, dtype=float)
-             - np.asarray(retarder_force_n, dtype=float)
-             - m * np.asarray(accel_mps2, dtype=float))
+    force = energy_balance(vehicle, road, m, speed_mps, grade, accel_mps2, engine_brake_force_n,
+                           retarder_force_n, air_density).net_force_n
     return scalar_or_array(np.maximum(force, 0.0))
 
 
@@ -204,8 +210,10 @@ def critical_grade(vehicle, road, speed_mps, gear, air_density=None, engine_brak
     Return the critical grade (signed, <= 0): below it engine braking alone holds the speed.
 
     The paper's critical slope i0 (Eq. 11) is ``-critical_grade``: on steeper descents the
-    service brakes heat, on gentler ones they cool. Solves m g sin(phi) = f m g cos(phi) + F_w +
-    F_eb for the descent angle phi: phi = atan(f) + asin(q / sqrt(1 + f^2)),
+    service brakes heat, on gentler ones they cool. It is the grade where the net force of
+    :func:`~brake_monitor.physics.energy_balance.energy_balance` with engine braking alone and
+    a = 0 vanishes, solved in closed form: m g sin(phi) = f m g cos(phi) + F_w + F_eb for the
+    descent angle phi: phi = atan(f) + asin(q / sqrt(1 + f^2)),
     q = (F_w + F_eb) / (m g). Vectorised over ``speed_mps``; NaN where no grade balances.
     """
     from brake_monitor.physics.engine_brake import engine_brake_force_n
