@@ -31,6 +31,7 @@ the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 from collections import deque
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
@@ -133,6 +134,17 @@ class Estimate:
 
 def _canonical(m):
     return (m.name, m.value)
+
+
+class _Braking(NamedTuple):
+    """Engine braking and retarder at one step: forces at the wheels (N), their provenance."""
+
+    engine_n: float
+    retarder_n: float
+    engine_rpm: float
+    engine_braking: bool
+    in_range: bool
+    measured: bool
 
 
 class Estimator:
@@ -327,20 +339,55 @@ class Estimator:
         return best if abs(math.log(self.vehicle.gear_ratio(best) / ratio)) < 0.1 else None
 
     def _inputs(self, t, speed, accel):
-        veh, road, s = self.vehicle, self.road, self.settings
-        p = self.drum.params
-        mass = self._held('gross_combination_weight_kg') or veh.mass_kg
+        """Return the drum filter's DrumInputs and the Estimate's other fields at one step."""
+        road, p = self.road, self.drum.params
+        mass = self._held('gross_combination_weight_kg') or self.vehicle.mass_kg
         ambient = self._fresh('ambient_temperature_c', t)
         ambient_known = ambient is not None
         ambient = road.ambient_temperature_c if ambient is None else ambient
-        pressure = self._fresh('barometric_pressure_pa', t)
-        if (ambient, pressure) != self._density_key:
-            self._density_key = (ambient, pressure)
-            self._density = air_density(ambient, None if pressure is None else
-                                        pressure / 1000.0, road)
-        rho = self._density
+        rho = self._air_density(ambient, self._fresh('barometric_pressure_pa', t))
         grade = min(max(self.grade.grade, -road.max_abs_grade), road.max_abs_grade)
         gear = self.gear_at(t, speed)
+        forces = self._braking_forces(t, speed, gear)
+        balance = energy_balance(self.vehicle, road, mass, speed, grade, accel, forces.engine_n,
+                                 forces.retarder_n, rho)
+        f_raw = max(balance.net_force_n, 0.0)
+        braking = self._brake_switch(t)
+        if p.require_brake_switch and braking is False:
+            f_sb, coupled = 0.0, False
+        else:
+            f_sb = f_raw
+            coupled = bool(braking) or f_raw > 0.0
+        force_std, white = self._force_errors(mass, grade, speed, accel, balance.resistance_n,
+                                              forces)
+        inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
+                            coupled=coupled, force_std_n=force_std, white_force_psd_n2s=white)
+        info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
+                'mass_kg': mass, 'gear': gear,
+                'engine_speed_rpm': forces.engine_rpm, 'engine_braking': forces.engine_braking,
+                'engine_brake_measured': forces.measured,
+                'engine_brake_force_n': forces.engine_n, 'engine_brake_in_range': forces.in_range,
+                'retarder_force_n': forces.retarder_n, 'braking': braking,
+                'service_brake_force_n': f_sb, 'service_brake_power_w': f_sb * speed}
+        return inputs, info
+
+    def _air_density(self, ambient_c, pressure_pa):
+        """Return the air density (kg/m^3) at AMB's temperature and pressure, cached."""
+        if (ambient_c, pressure_pa) != self._density_key:
+            self._density_key = (ambient_c, pressure_pa)
+            self._density = air_density(ambient_c, None if pressure_pa is None else
+                                        pressure_pa / 1000.0, self.road)
+        return self._density
+
+    def _braking_forces(self, t, speed, gear):
+        """
+        Return the engine braking and retarder forces at the wheels (a :class:`_Braking`).
+
+        Engine braking: Table 6 at the measured engine speed (or Eq. 15) while the fuel is cut,
+        to the wheels by Eq. 14, or an engine retarder's ERC1 torque (SPN 520 x 556). A
+        driveline retarder's ERC1 torque acts after the gearbox (final drive only).
+        """
+        veh, s = self.vehicle, self.settings
         engine_rad_s = self._fresh('engine_speed_rad_s', t)
         engine_rpm = engine_rad_s * RAD_S_TO_RPM if engine_rad_s is not None else math.nan
         demand = self._fresh('driver_demand_torque_fraction', t)
@@ -365,42 +412,37 @@ class Estimator:
             if retarder is not None:  # a driveline retarder: after the gearbox
                 f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
                          / veh.tyre_rolling_radius_m)
-        balance = energy_balance(veh, road, mass, speed, grade, accel, f_eb, f_ret, rho)
-        resist = balance.resistance_n
-        f_raw = max(balance.net_force_n, 0.0)
+        return _Braking(f_eb, f_ret, engine_rpm, engine_braking, in_range, measured)
+
+    def _brake_switch(self, t):
+        """Return True when any brake switch is on, False when all are off, None: none known."""
         switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
         known = [x for x in switches if x is not None]
-        braking = any(x == 1.0 for x in known) if known else None
-        if p.require_brake_switch and braking is False:
-            f_sb, coupled = 0.0, False
-        else:
-            f_sb = f_raw
-            coupled = bool(braking) or f_raw > 0.0
+        return any(x == 1.0 for x in known) if known else None
+
+    def _force_errors(self, mass, grade, speed, accel, resist, forces):
+        """
+        Return the service-brake force's ``(persistent std N, white noise PSD N^2 s)``.
+
+        Persistent: each force's error as a fraction of it; white: the grade filter's and the
+        speed-difference acceleration's errors.
+        """
+        p, g = self.drum.params, self.grade
         theta = math.atan(grade)
         mass_sens = abs(G * math.sin(theta) + resist / mass + accel)
         # Persistent errors (the force-error state): mass, engine brake, retarder, resistances.
-        eb_std = p.retarder_std_fraction if measured else p.engine_brake_std_fraction
+        eb_std = p.retarder_std_fraction if forces.measured else p.engine_brake_std_fraction
         force_var = ((p.mass_std_fraction * mass * mass_sens) ** 2
-                     + (eb_std * f_eb) ** 2
-                     + (p.retarder_std_fraction * f_ret) ** 2
+                     + (eb_std * forces.engine_n) ** 2
+                     + (p.retarder_std_fraction * forces.retarder_n) ** 2
                      + (p.resistance_std_fraction * resist) ** 2)
         # The grade filter's error decorrelates over its memory, tau = P_gg / (q v) (a random
         # walk tracked by a Kalman filter); as white noise its density is 2 sigma^2 tau.
-        grade_force_std = mass * G * math.cos(theta) * self.grade.grade_std
-        tau_grade = min(self.grade.memory_s(speed), p.force_error_time_constant_s)
+        grade_force_std = mass * G * math.cos(theta) * g.grade_std
+        tau_grade = min(g.memory_s(speed), p.force_error_time_constant_s)
         white = (2.0 * grade_force_std ** 2 * tau_grade
-                 + (mass * p.acceleration_std_mps2) ** 2 * s.acceleration_window_s)
-        inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
-                            coupled=coupled, force_std_n=math.sqrt(force_var),
-                            white_force_psd_n2s=white)
-        info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
-                'mass_kg': mass, 'gear': gear,
-                'engine_speed_rpm': engine_rpm, 'engine_braking': engine_braking,
-                'engine_brake_measured': measured,
-                'engine_brake_force_n': f_eb, 'engine_brake_in_range': in_range,
-                'retarder_force_n': f_ret, 'braking': braking, 'service_brake_force_n': f_sb,
-                'service_brake_power_w': f_sb * speed}
-        return inputs, info
+                 + (mass * p.acceleration_std_mps2) ** 2 * self.settings.acceleration_window_s)
+        return math.sqrt(force_var), white
 
     def _retarder_torque_nm(self, t):
         """Return the retarder braking torque |SPN 520 x 556| (N m), None when not received."""
