@@ -51,6 +51,21 @@ def _service_power_w(cfg, e, gear):
     return max(need - f_eb, 0.0) * v
 
 
+def test_required_force_is_the_balance_at_constant_speed(cfg):
+    """Required force: m g sin(phi) - f m g cos(phi) - F_w (Eq. 2, 13); grade clipped."""
+    advisor = Advisor(cfg)
+    e = estimate(cfg, grade=-0.07)
+    m, v, phi = e.mass_kg, e.speed_mps, math.atan(0.07)
+    f = 0.0076 + 0.000056 * v * 3.6
+    drag = 0.5 * cfg.vehicle.drag_coefficient * cfg.vehicle.frontal_area_m2 * \
+        e.air_density_kg_m3 * v * v
+    expected = m * 9.80665 * (math.sin(phi) - f * math.cos(phi)) - drag
+    assert advisor.required_force_n(e) == pytest.approx(expected, rel=1e-12)
+    limit = cfg.road.max_abs_grade
+    beyond = advisor.required_force_n(estimate(cfg, grade=-(limit + 0.05)))
+    assert beyond == advisor.required_force_n(estimate(cfg, grade=-limit))
+
+
 def test_safe_distance_falls_as_the_grade_steepens(cfg):
     """Steeper descents heat faster: the safe distance decreases strictly with the grade."""
     advisor = Advisor(cfg)
