@@ -69,9 +69,10 @@ def energy_balance(vehicle: Vehicle, road: Road, mass_kg: FloatOrArray, speed_mp
     """
     if air_density is None:
         air_density = road_air_density(road=road)
-    f_grade = grade_force(mass_kg, grade, road)
-    resist = rolling_force(mass_kg, speed_mps, grade, road) \
-        + air_drag_force(speed_mps, vehicle, air_density)
+    # Scalars become floats first: float arithmetic is cheaper than numpy scalars' (10 Hz).
+    f_grade = _plain(grade_force(mass_kg, grade, road))
+    resist = _plain(rolling_force(mass_kg, speed_mps, grade, road)) \
+        + _plain(air_drag_force(speed_mps, vehicle, air_density))
     net = (-f_grade - resist - _number(engine_brake_force_n) - _number(retarder_force_n)
            - mass_kg * _number(accel_mps2))
-    return EnergyBalance(_plain(f_grade), _plain(resist), _plain(net))
+    return EnergyBalance(f_grade, resist, _plain(net))
