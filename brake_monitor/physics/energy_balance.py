@@ -49,7 +49,7 @@ def _number(x: ArrayLike) -> FloatOrArray:
     return x if x.__class__ is float else np.asarray(x, dtype=float)
 
 
-def _plain(x: ArrayLike) -> FloatOrArray:
+def _plain(x: FloatOrArray) -> FloatOrArray:
     """Return a 0-d result as a float; arrays unchanged."""
     return x if isinstance(x, np.ndarray) and x.ndim else float(x)
 
