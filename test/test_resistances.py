@@ -77,3 +77,11 @@ def test_grade_limit_follows_road_parameter(config):
     assert r.check_grade(-0.10, road) == -0.10
     with pytest.raises(ConfigError, match='road.max_abs_grade'):
         r.check_grade(-0.12, road)
+
+
+def test_checked_grade_is_a_float_for_any_scalar(config):
+    # Plain floats take a path without numpy (the 10 Hz estimator); all scalars end as float.
+    for grade in (-0.05, np.float64(-0.05), 0, np.array(-0.05)):
+        checked = r.check_grade(grade, config.road)
+        assert type(checked) is float and checked == float(grade)
+    assert r.check_grade(config.road.max_abs_grade, config.road) == config.road.max_abs_grade

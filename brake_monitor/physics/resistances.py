@@ -35,6 +35,9 @@ FloatOrArray = Union[float, NDArray[np.float64]]
 def check_grade(grade: ArrayLike, road: Optional[Road] = None) -> FloatOrArray:
     """Return ``grade`` as float/array; ConfigError('grade') if |grade| > road.max_abs_grade."""
     limit = road.max_abs_grade if road is not None else MAX_ABS_GRADE
+    scalar: object = grade  # (ArrayLike does not list float for mypy)
+    if scalar.__class__ is float and abs(scalar) <= limit:  # no numpy for the 10 Hz callers
+        return scalar
     g = np.asarray(grade, dtype=float)
     bad = ~(np.abs(g) <= limit)  # also catches NaN
     if np.any(bad):
