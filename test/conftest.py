@@ -22,6 +22,13 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='brake_monitor_roslog_'))
 
 
+@pytest.fixture(scope='session')
+def config():
+    """Return the package's default Config (Table 2 truck, config/*.yaml); frozen, so shared."""
+    from brake_monitor.settings.model import load_config
+    return load_config()
+
+
 @pytest.fixture
 def shared_dir():
     """Return ``../shared``, or skip when it is absent (CI without the reference material)."""

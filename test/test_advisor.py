@@ -13,26 +13,19 @@ from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_spee
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
 from brake_monitor.settings.files import load_parameters
-from helpers.descent_truth import default_config
 import numpy as np
 import pytest
 
 
-@pytest.fixture(scope='module')
-def cfg():
-    """Return the default Config (Table 2 truck, fade at 260 deg C)."""
-    return default_config()
-
-
-def estimate(cfg, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=10, **kw):
+def estimate(config, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=10, **kw):
     """Return an Estimate at steady speed on ``grade`` with drum ``temps``."""
     values = {
         'timestamp': 100.0, 'distance_m': 2000.0, 'speed_mps': speed, 'acceleration_mps2': 0.0,
         'grade': grade, 'grade_std': 0.0, 'altitude_m': 1500.0, 'altitude_std_m': 1.0,
-        'grade_outage': False, 'group_names': cfg.drums.names,
+        'grade_outage': False, 'group_names': config.drums.names,
         'drum_temperature_c': tuple(temps), 'drum_temperature_std_c': (5.0, 5.0, 5.0),
         'drum_initialised': True, 'ambient_c': 15.0, 'ambient_known': True,
-        'air_density_kg_m3': air_density(15.0, 101.325), 'mass_kg': cfg.vehicle.mass_kg,
+        'air_density_kg_m3': air_density(15.0, 101.325), 'mass_kg': config.vehicle.mass_kg,
         'gear': gear, 'engine_speed_rpm': math.nan, 'engine_braking': True,
         'engine_brake_measured': False,
         'engine_brake_force_n': 0.0, 'engine_brake_in_range': True, 'retarder_force_n': 0.0,
@@ -42,97 +35,97 @@ def estimate(cfg, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=
     return Estimate(**values)
 
 
-def _service_power_w(cfg, e, gear):
+def _service_power_w(config, e, gear):
     """Energy balance at a = 0 (Eq. 2, 6, 13): service-brake power in ``gear`` (W)."""
     m, v = e.mass_kg, e.speed_mps
-    need = (-grade_force(m, e.grade) - rolling_force(m, v, e.grade, cfg.road)
-            - air_drag_force(v, cfg.vehicle, e.air_density_kg_m3))
-    f_eb = engine_brake_force_n(v, gear, cfg.vehicle).force_n
+    need = (-grade_force(m, e.grade) - rolling_force(m, v, e.grade, config.road)
+            - air_drag_force(v, config.vehicle, e.air_density_kg_m3))
+    f_eb = engine_brake_force_n(v, gear, config.vehicle).force_n
     return max(need - f_eb, 0.0) * v
 
 
-def test_required_force_is_the_balance_at_constant_speed(cfg):
+def test_required_force_is_the_balance_at_constant_speed(config):
     """Required force: m g sin(phi) - f m g cos(phi) - F_w (Eq. 2, 13); grade clipped."""
-    advisor = Advisor(cfg)
-    e = estimate(cfg, grade=-0.07)
+    advisor = Advisor(config)
+    e = estimate(config, grade=-0.07)
     m, v, phi = e.mass_kg, e.speed_mps, math.atan(0.07)
     f = 0.0076 + 0.000056 * v * 3.6
-    drag = 0.5 * cfg.vehicle.drag_coefficient * cfg.vehicle.frontal_area_m2 * \
+    drag = 0.5 * config.vehicle.drag_coefficient * config.vehicle.frontal_area_m2 * \
         e.air_density_kg_m3 * v * v
     expected = m * 9.80665 * (math.sin(phi) - f * math.cos(phi)) - drag
     assert advisor.required_force_n(e) == pytest.approx(expected, rel=1e-12)
-    limit = cfg.road.max_abs_grade
-    beyond = advisor.required_force_n(estimate(cfg, grade=-(limit + 0.05)))
-    assert beyond == advisor.required_force_n(estimate(cfg, grade=-limit))
+    limit = config.road.max_abs_grade
+    beyond = advisor.required_force_n(estimate(config, grade=-(limit + 0.05)))
+    assert beyond == advisor.required_force_n(estimate(config, grade=-limit))
 
 
-def test_safe_distance_falls_as_the_grade_steepens(cfg):
+def test_safe_distance_falls_as_the_grade_steepens(config):
     """Steeper descents heat faster: the safe distance decreases strictly with the grade."""
-    advisor = Advisor(cfg)
-    distances = [advisor.advise(estimate(cfg, grade=g)).safe_distance_m
+    advisor = Advisor(config)
+    distances = [advisor.advise(estimate(config, grade=g)).safe_distance_m
                  for g in (-0.06, -0.07, -0.08, -0.09, -0.10)]
     assert all(math.isfinite(d) for d in distances)
     assert all(b < a for a, b in zip(distances, distances[1:]))
 
 
-def test_safe_distance_is_where_the_exact_solution_reaches_fade(cfg):
+def test_safe_distance_is_where_the_exact_solution_reaches_fade(config):
     """Driving the safe distance with the model's step (Eq. 11) lands the hottest on fade."""
-    advisor = Advisor(cfg)
-    e = estimate(cfg, grade=-0.07)
+    advisor = Advisor(config)
+    e = estimate(config, grade=-0.07)
     advice = advisor.advise(e)
-    power = drum_power_split_w(_service_power_w(cfg, e, e.gear), cfg.drums)
-    model = PaperDrumModel(cfg)
+    power = drum_power_split_w(_service_power_w(config, e, e.gear), config.drums)
+    model = PaperDrumModel(config)
     t = advice.safe_distance_m / e.speed_mps
     at_fade = model.step(np.array(e.drum_temperature_c), power, e.speed_mps, 15.0, t)
-    hottest = cfg.drums.names.index(advice.hottest_group)
-    assert at_fade[hottest] == pytest.approx(cfg.drums.fade_temperature_c, abs=1e-6)
-    assert np.all(at_fade <= cfg.drums.fade_temperature_c + 1e-6)
+    hottest = config.drums.names.index(advice.hottest_group)
+    assert at_fade[hottest] == pytest.approx(config.drums.fade_temperature_c, abs=1e-6)
+    assert np.all(at_fade <= config.drums.fade_temperature_c + 1e-6)
     before = model.step(np.array(e.drum_temperature_c), power, e.speed_mps, 15.0, 0.99 * t)
-    assert np.all(before < cfg.drums.fade_temperature_c)
+    assert np.all(before < config.drums.fade_temperature_c)
     assert advice.time_to_fade_s == pytest.approx(t)
     assert advice.service_brake_power_w == pytest.approx(sum(
-        p * g.count for p, g in zip(power, cfg.drums.groups)))
+        p * g.count for p, g in zip(power, config.drums.groups)))
 
 
-def test_conservative_distance_is_shorter(cfg):
+def test_conservative_distance_is_shorter(config):
     """Starting from T + 2 sigma with the force + 2 sigma gives a shorter distance."""
-    e = estimate(cfg, grade=-0.07, force_std_n=2000.0, grade_std=0.005)
-    advice = Advisor(cfg).advise(e)
+    e = estimate(config, grade=-0.07, force_std_n=2000.0, grade_std=0.005)
+    advice = Advisor(config).advise(e)
     assert advice.safe_distance_conservative_m < advice.safe_distance_m
 
 
-def test_gentle_grade_never_reaches_fade(cfg):
+def test_gentle_grade_never_reaches_fade(config):
     """Below the critical grade (engine braking holds the truck) the distance is infinite."""
-    advice = Advisor(cfg).advise(estimate(cfg, grade=-0.02))
+    advice = Advisor(config).advise(estimate(config, grade=-0.02))
     assert advice.safe_distance_m == math.inf
     assert advice.service_brake_power_w == 0.0
     assert advice.engine_brake_carries_load
     assert all(p < t for p, t in zip(advice.predicted_temperature_c, (80.0, 90.0, 85.0)))
 
 
-def test_hot_drums_have_no_distance_left(cfg):
+def test_hot_drums_have_no_distance_left(config):
     """A group already above the fade temperature: safe distance 0."""
-    advice = Advisor(cfg).advise(estimate(cfg, temps=(80.0, 270.0, 85.0)))
+    advice = Advisor(config).advise(estimate(config, temps=(80.0, 270.0, 85.0)))
     assert advice.safe_distance_m == 0.0 and advice.hottest_group == 'drive'
 
 
-def test_predicted_temperature_is_the_model_step(cfg):
+def test_predicted_temperature_is_the_model_step(config):
     """advice.predicted_temperature_c = PaperDrumModel.step over horizon_s (exact)."""
-    e = estimate(cfg, grade=-0.065)
-    advice = Advisor(cfg).advise(e)
-    power = drum_power_split_w(_service_power_w(cfg, e, e.gear), cfg.drums)
-    expected = PaperDrumModel(cfg).step(np.array(e.drum_temperature_c), power, e.speed_mps,
-                                        15.0, advice.horizon_s)
+    e = estimate(config, grade=-0.065)
+    advice = Advisor(config).advise(e)
+    power = drum_power_split_w(_service_power_w(config, e, e.gear), config.drums)
+    expected = PaperDrumModel(config).step(np.array(e.drum_temperature_c), power, e.speed_mps,
+                                           15.0, advice.horizon_s)
     assert advice.predicted_temperature_c == pytest.approx(tuple(expected), rel=1e-9)
     assert advice.horizon_s == load_parameters().for_node('advisor')['horizon_s']
 
 
 @pytest.mark.parametrize('speed_kmh', [20.0, 35.0, 50.0, 60.0, 75.0, 90.0])
-def test_recommended_gear_keeps_rpm_in_range_and_brakes_hardest(cfg, speed_kmh):
+def test_recommended_gear_keeps_rpm_in_range_and_brakes_hardest(config, speed_kmh):
     """The gear is the one with the largest Eq. 14 force among gears within idle..max rpm."""
-    veh = cfg.vehicle
+    veh = config.vehicle
     v = speed_kmh / 3.6
-    advice = Advisor(cfg).advise(estimate(cfg, speed=v))
+    advice = Advisor(config).advise(estimate(config, speed=v))
     in_range = [g for g in range(1, veh.gear_count + 1)
                 if veh.engine_idle_rpm + 50.0 <= engine_speed_rpm(v, g, veh)
                 <= veh.engine_max_rpm - 50.0]
@@ -145,39 +138,39 @@ def test_recommended_gear_keeps_rpm_in_range_and_brakes_hardest(cfg, speed_kmh):
         engine_brake_force_n(v, best, veh).force_n)
 
 
-def test_lower_gear_carries_the_load_and_extends_the_distance(cfg):
+def test_lower_gear_carries_the_load_and_extends_the_distance(config):
     """Top gear cannot hold 6 % at 50 km/h; the recommended gear does, or at least helps."""
-    e = estimate(cfg, grade=-0.06, speed=50.0 / 3.6, gear=12)
-    advice = Advisor(cfg).advise(e)
+    e = estimate(config, grade=-0.06, speed=50.0 / 3.6, gear=12)
+    advice = Advisor(config).advise(e)
     assert advice.recommended_gear < 12
     assert advice.safe_distance_recommended_m > advice.safe_distance_m
 
 
-def test_gear_hysteresis(cfg):
+def test_gear_hysteresis(config):
     """The recommendation holds while in range unless another gear brakes clearly harder."""
-    veh = cfg.vehicle
-    advisor = Advisor(cfg, dict(load_parameters().for_node('advisor'),
-                                **{'gear.hysteresis_fraction': 1.0}))
-    first = advisor.advise(estimate(cfg, speed=60.0 / 3.6)).recommended_gear
+    veh = config.vehicle
+    advisor = Advisor(config, dict(load_parameters().for_node('advisor'),
+                                   **{'gear.hysteresis_fraction': 1.0}))
+    first = advisor.advise(estimate(config, speed=60.0 / 3.6)).recommended_gear
     # Slower: a lower gear becomes admissible and stronger, but by less than 100 %.
     v = 60.0 / 3.6
     while engine_speed_rpm(v, first - 1, veh) > veh.engine_max_rpm - 50.0:
         v -= 0.5
     v -= 0.5
     assert engine_speed_rpm(v, first, veh) >= veh.engine_idle_rpm
-    held = advisor.advise(estimate(cfg, speed=v)).recommended_gear
+    held = advisor.advise(estimate(config, speed=v)).recommended_gear
     assert held == first
-    fresh = Advisor(cfg).advise(estimate(cfg, speed=v)).recommended_gear
+    fresh = Advisor(config).advise(estimate(config, speed=v)).recommended_gear
     assert fresh == first - 1
     # Fast enough that the held gear over-revs: the recommendation must change.
     v_fast = (veh.engine_max_rpm + 100.0) / engine_speed_rpm(1.0, first, veh)
-    changed = advisor.advise(estimate(cfg, speed=v_fast)).recommended_gear
+    changed = advisor.advise(estimate(config, speed=v_fast)).recommended_gear
     assert changed > first
 
 
-def test_no_advice_when_stopped(cfg):
+def test_no_advice_when_stopped(config):
     """Below min_speed_mps: no gear, safe distance NaN (not computed)."""
-    advice = Advisor(cfg).advise(estimate(cfg, speed=0.5))
+    advice = Advisor(config).advise(estimate(config, speed=0.5))
     assert advice.recommended_gear is None and math.isnan(advice.safe_distance_m)
 
 
@@ -189,10 +182,10 @@ def test_time_to_reach_closed_form():
     assert t[1] == 0.0 and t[2] == math.inf
 
 
-def test_advice_row_columns(cfg):
+def test_advice_row_columns(config):
     """The CSV columns of the advice: predicted temperatures, safe distance, gear."""
-    row = Advisor(cfg).advise(estimate(cfg)).row()
-    for g in cfg.drums.names:
+    row = Advisor(config).advise(estimate(config)).row()
+    for g in config.drums.names:
         assert f'drum_{g}_predicted_c' in row
     assert {'safe_distance_m', 'recommended_gear'} <= set(row)
 
@@ -202,11 +195,11 @@ def test_advice_row_columns(cfg):
     ('gear.hysteresis_fraction', -0.1, 'is below the minimum 0.0'),
     ('thermal_model', 'lumped', 'is not one of paper, gsrs'),
 ])
-def test_bad_settings_are_refused(cfg, name, value, problem):
+def test_bad_settings_are_refused(config, name, value, problem):
     """Impossible settings: one-line ConfigError naming the parameter."""
     params = dict(load_parameters().for_node('advisor'), **{name: value})
     with pytest.raises(ConfigError) as err:
-        Advisor(cfg, params, 'advice.yaml')
+        Advisor(config, params, 'advice.yaml')
     assert f"parameter '{name}'" in str(err.value) and problem in str(err.value)
     assert '\n' not in str(err.value)
 

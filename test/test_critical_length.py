@@ -9,16 +9,10 @@ import subprocess
 import sys
 
 from brake_monitor.analysis import critical_length as cl
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 
 PAPER = 'seed/000_cde6c8591bca35a3.txt'
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 @pytest.fixture(scope='module')

@@ -8,14 +8,8 @@ from brake_monitor.physics import drum_model as dm
 from brake_monitor.physics.engine_brake import engine_brake_force_n
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 @pytest.fixture(scope='module')

@@ -7,15 +7,9 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import service_brake_power_w
 from brake_monitor.physics.gsrs import GsrsDrumModel
 from brake_monitor.physics.road_profile import RoadProfile
-from brake_monitor.settings.model import load_config
 from brake_monitor.sim.profiles import builtin_profile
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 def check_closes(d, profile=None):

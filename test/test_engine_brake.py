@@ -5,7 +5,6 @@
 import math
 
 from brake_monitor.physics import engine_brake as eb
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 
@@ -21,11 +20,6 @@ PAPER_TABLE6 = {
 def paper_linear_400kw(n):
     """Paper text after Table 6: at 400 kW, T = 1.0702 n - 644.49."""
     return 1.0702 * n - 644.49
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 @pytest.mark.parametrize('power_kw', [190.0, 250.0, 330.0, 400.0])

@@ -19,39 +19,33 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.estimator import Estimator, EstimatorSettings
 from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import load_parameters
-from helpers.descent_truth import default_config, road, simulate
+from helpers.descent_truth import road, simulate
 import numpy as np
 import pytest
 
 PROFILE = road((1500.0, -0.01), (6000.0, -0.055), (1500.0, -0.02))
 
 
-@pytest.fixture(scope='module')
-def cfg():
-    """Return the default Config."""
-    return default_config()
-
-
-def _run(cfg, truth, params=None):
-    est = Estimator(cfg, params)
+def _run(config, truth, params=None):
+    est = Estimator(config, params)
     estimates = est.update_all(truth.measurements)
     temps = np.array([e.drum_temperature_c for e in estimates])
     stds = np.array([e.drum_temperature_std_c for e in estimates])
     return est, estimates, temps, stds, truth.group_temps[:len(estimates)]
 
 
-def test_two_sigma_band_covers_the_truth(cfg):
+def test_two_sigma_band_covers_the_truth(config):
     """Monte Carlo NEES: truths drawn from the priors; the 2 sigma band covers ~95 %."""
     rng = np.random.default_rng(11)
     nees, cover, width, rise = [], [], [], []
     for run in range(4):
-        truth = simulate(cfg, PROFILE, speed_kmh=60.0, gear=10, seed=run,
+        truth = simulate(config, PROFILE, speed_kmh=60.0, gear=10, seed=run,
                          engine_factor=1 + 0.1 * rng.standard_normal(),
                          mass_factor=1 + 0.05 * rng.standard_normal(),
                          rolling_factor=1 + 0.2 * rng.standard_normal(),
                          convection_factor=1 + 0.15 * rng.standard_normal(),
                          emissivity=rng.uniform(0.3, 0.8))
-        _, estimates, temps, stds, true = _run(cfg, truth)
+        _, estimates, temps, stds, true = _run(config, truth)
         z = (temps - true) / stds
         nees.append(np.mean(z ** 2))
         cover.append(np.mean(np.abs(z) <= 2.0))
@@ -64,26 +58,26 @@ def test_two_sigma_band_covers_the_truth(cfg):
     assert np.mean(width) < 0.8 * np.mean(rise), (width, rise)
 
 
-def test_thermocouples_pull_the_estimate_onto_the_truth(cfg):
+def test_thermocouples_pull_the_estimate_onto_the_truth(config):
     """A thermocouple on one drum of each group: error and std shrink, band still covers."""
     kw = {'speed_kmh': 60.0, 'gear': 10, 'seed': 5, 'engine_factor': 0.9, 'mass_factor': 1.05,
           'rolling_factor': 0.8}
-    truth = simulate(cfg, PROFILE, **kw)
-    _, _, temps, stds, true = _run(cfg, truth)
+    truth = simulate(config, PROFILE, **kw)
+    _, _, temps, stds, true = _run(config, truth)
     blind_rmse = np.sqrt(np.mean((temps - true) ** 2))
-    truth_tc = simulate(cfg, PROFILE, thermocouples=('steer_1', 'drive_2', 'trailer_3'), **kw)
-    _, _, temps_tc, stds_tc, true_tc = _run(cfg, truth_tc)
+    truth_tc = simulate(config, PROFILE, thermocouples=('steer_1', 'drive_2', 'trailer_3'), **kw)
+    _, _, temps_tc, stds_tc, true_tc = _run(config, truth_tc)
     rmse = np.sqrt(np.mean((temps_tc - true_tc) ** 2))
     assert rmse < 0.3 * blind_rmse
     assert np.mean(stds_tc[-600:]) < 0.5 * np.mean(stds[-600:])
     assert np.mean(np.abs(temps_tc - true_tc) <= 2 * stds_tc) > 0.85
 
 
-def test_grade_follows_the_profile_and_outage_widens_it(cfg):
+def test_grade_follows_the_profile_and_outage_widens_it(config):
     """The grade converges on each section; a GNSS/pitch outage makes grade_std grow."""
-    truth = simulate(cfg, PROFILE, speed_kmh=60.0, gear=10, duration_s=400.0,
+    truth = simulate(config, PROFILE, speed_kmh=60.0, gear=10, duration_s=400.0,
                      outages=((250.0, 330.0),))
-    _, estimates, _, _, _ = _run(cfg, truth)
+    _, estimates, _, _, _ = _run(config, truth)
     t = np.array([e.timestamp for e in estimates])
     grade = np.array([e.grade for e in estimates])
     std = np.array([e.grade_std for e in estimates])
@@ -96,10 +90,10 @@ def test_grade_follows_the_profile_and_outage_widens_it(cfg):
     assert std[-1] < 0.6 * std[during][-1]
 
 
-def test_one_estimate_per_speed_sample_stamped_with_its_time(cfg):
+def test_one_estimate_per_speed_sample_stamped_with_its_time(config):
     """The output step is the wheel-speed sample; stamps are measurement times."""
-    truth = simulate(cfg, PROFILE, duration_s=20.0)
-    est, estimates, _, _, _ = _run(cfg, truth)
+    truth = simulate(config, PROFILE, duration_s=20.0)
+    est, estimates, _, _, _ = _run(config, truth)
     speed_times = [m.timestamp for m in truth.measurements if m.name == 'wheel_speed_mps']
     assert [e.timestamp for e in estimates] == speed_times
     assert est.counters['estimates'] == len(speed_times)
@@ -108,60 +102,60 @@ def test_one_estimate_per_speed_sample_stamped_with_its_time(cfg):
     assert d[-1] == pytest.approx(truth.distance[len(d) - 1], rel=0.01)
 
 
-def test_order_of_equal_timestamps_does_not_matter(cfg):
+def test_order_of_equal_timestamps_does_not_matter(config):
     """Measurements sharing a stamp may come in any order: identical estimates."""
-    truth = simulate(cfg, PROFILE, duration_s=30.0, thermocouples=('drive_1',))
-    reference = Estimator(cfg).update_all(truth.measurements)
+    truth = simulate(config, PROFILE, duration_s=30.0, thermocouples=('drive_1',))
+    reference = Estimator(config).update_all(truth.measurements)
     shuffled = list(truth.measurements)
     random.Random(4).shuffle(shuffled)
     shuffled.sort(key=lambda m: m.timestamp)  # stable: same stamps stay shuffled
     assert [m.name for m in shuffled] != [m.name for m in truth.measurements]
-    assert Estimator(cfg).update_all(shuffled) == reference
+    assert Estimator(config).update_all(shuffled) == reference
 
 
-def test_late_measurements_are_counted_and_ignored(cfg):
+def test_late_measurements_are_counted_and_ignored(config):
     """A measurement older than the last one processed does not change the past."""
-    est = Estimator(cfg)
+    est = Estimator(config)
     est.update(Measurement(1.0, 'wheel_speed_mps', 10.0, 0))
     est.update(Measurement(1.1, 'wheel_speed_mps', 10.0, 0))
     assert est.update(Measurement(1.05, 'brake_switch', 1.0, 0)) == []
     assert est.counters['late'] == 1
 
 
-def test_no_service_brake_heat_while_the_brake_switch_is_off(cfg):
+def test_no_service_brake_heat_while_the_brake_switch_is_off(config):
     """On a steep descent with the brake switch off the drums get no friction heat."""
-    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=60.0)
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=60.0)
     off = [m._replace(value=0.0) if m.name == 'brake_switch' else m
            for m in truth.measurements]
-    estimates = Estimator(cfg).update_all(off)
+    estimates = Estimator(config).update_all(off)
     assert all(e.service_brake_power_w == 0.0 for e in estimates)
     assert all(e.braking is False for e in estimates)
     assert max(estimates[-1].drum_temperature_c) < estimates[0].drum_temperature_c[0] + 0.5
-    on = Estimator(cfg).update_all(truth.measurements)
+    on = Estimator(config).update_all(truth.measurements)
     assert max(on[-1].drum_temperature_c) > 25.0
 
 
-def test_engine_braking_needs_gear_clutch_and_fuel_cut(cfg):
+def test_engine_braking_needs_gear_clutch_and_fuel_cut(config):
     """Clutch pressed or fuel on: no engine braking; else Table 6 at the engine speed."""
-    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
-    base = Estimator(cfg).update_all(truth.measurements)
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=20.0, gear=9)
+    base = Estimator(config).update_all(truth.measurements)
     assert all(e.engine_braking and e.gear == 9 for e in base[5:])
     assert base[-1].engine_brake_force_n > 10000.0
     clutch = [m._replace(value=1.0) if m.name == 'clutch_switch' else m
               for m in truth.measurements]
-    pressed = Estimator(cfg).update_all(clutch)
+    pressed = Estimator(config).update_all(clutch)
     assert all(e.engine_brake_force_n == 0.0 for e in pressed)
     assert pressed[-1].service_brake_power_w > base[-1].service_brake_power_w
     fuel = [m._replace(value=0.3) if m.name == 'driver_demand_torque_fraction' else m
             for m in truth.measurements]
-    assert all(not e.engine_braking for e in Estimator(cfg).update_all(fuel))
+    assert all(not e.engine_braking for e in Estimator(config).update_all(fuel))
 
 
-def test_gear_from_engine_and_wheel_speed_when_etc2_is_missing(cfg):
+def test_gear_from_engine_and_wheel_speed_when_etc2_is_missing(config):
     """Without SPN 523 the gear follows from the engine/wheel speed ratio (Eq. 15)."""
-    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=10.0, gear=8)
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=10.0, gear=8)
     no_gear = [m for m in truth.measurements if m.name != 'current_gear']
-    estimates = Estimator(cfg).update_all(no_gear)
+    estimates = Estimator(config).update_all(no_gear)
     assert all(e.gear == 8 for e in estimates[3:])
 
 
@@ -172,28 +166,28 @@ def _with_retarder(truth, fraction=-0.5, reference=2000.0, sa=15):
     return sorted(truth.measurements + extra, key=lambda m: m.timestamp)
 
 
-def test_engine_retarder_torque_replaces_the_table6_model(cfg):
+def test_engine_retarder_torque_replaces_the_table6_model(config):
     """ERC1 of the engine retarder is the engine braking torque: Eq. 14 of 1,000 N m."""
-    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
-    est = Estimator(cfg).update_all(_with_retarder(truth))[-1]
-    veh = cfg.vehicle
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=20.0, gear=9)
+    est = Estimator(config).update_all(_with_retarder(truth))[-1]
+    veh = config.vehicle
     eq14 = 1000.0 * veh.gear_ratio(9) * veh.final_drive_ratio * veh.driveline_efficiency / \
         veh.tyre_rolling_radius_m
     assert est.engine_brake_measured and est.retarder_force_n == 0.0
     assert est.engine_brake_force_n == pytest.approx(eq14)
-    table6 = Estimator(cfg).update_all(truth.measurements)[-1]
+    table6 = Estimator(config).update_all(truth.measurements)[-1]
     assert not table6.engine_brake_measured
     assert est.service_brake_force_n == pytest.approx(
         table6.service_brake_force_n + table6.engine_brake_force_n - eq14, rel=0.05, abs=50.0)
 
 
-def test_driveline_retarder_takes_load_off_the_service_brakes(cfg):
+def test_driveline_retarder_takes_load_off_the_service_brakes(config):
     """retarder_location driveline: ERC1 torque through the final drive adds to Table 6."""
-    truth = simulate(cfg, road((3000.0, -0.07)), duration_s=20.0, gear=9)
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=20.0, gear=9)
     params = dict(load_parameters().for_node('estimator'), retarder_location='driveline')
-    with_ret = Estimator(cfg, params).update_all(_with_retarder(truth, sa=16))[-1]
-    without = Estimator(cfg, params).update_all(truth.measurements)[-1]
-    veh = cfg.vehicle
+    with_ret = Estimator(config, params).update_all(_with_retarder(truth, sa=16))[-1]
+    without = Estimator(config, params).update_all(truth.measurements)[-1]
+    veh = config.vehicle
     expected = 1000.0 * veh.final_drive_ratio * veh.driveline_efficiency / \
         veh.tyre_rolling_radius_m
     assert with_ret.retarder_force_n == pytest.approx(expected)
@@ -202,14 +196,14 @@ def test_driveline_retarder_takes_load_off_the_service_brakes(cfg):
         max(without.service_brake_force_n - expected, 0.0), rel=0.05, abs=50.0)
 
 
-def test_estimate_row_has_the_replay_columns(cfg):
+def test_estimate_row_has_the_replay_columns(config):
     """The CSV row: time_s, distance_m, speed_mps, grade, grade_std, drum_<group>_c/_std_c."""
-    truth = simulate(cfg, PROFILE, duration_s=2.0)
-    row = Estimator(cfg).update_all(truth.measurements)[-1].row()
+    truth = simulate(config, PROFILE, duration_s=2.0)
+    row = Estimator(config).update_all(truth.measurements)[-1].row()
     keys = list(row)
     assert keys[:7] == ['time_s', 'distance_m', 'speed_mps', 'acceleration_mps2', 'grade',
                         'grade_std', 'altitude_m']
-    for g in cfg.drums.names:
+    for g in config.drums.names:
         assert f'drum_{g}_c' in row and f'drum_{g}_std_c' in row
     assert all(isinstance(v, (int, float)) for v in row.values())
 

@@ -7,14 +7,8 @@ import math
 from brake_monitor.analysis.energy import compare_thermal_models
 from brake_monitor.physics import gsrs
 from brake_monitor.physics.road_profile import RoadProfile
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 @pytest.fixture(scope='module')

@@ -8,18 +8,12 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.physics import drum_model as dm
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_brake_force_n
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
 
 G = 9.80665
 M = 49000.0
 RHO = 1.2
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 def test_level_road_at_rest_only_rolling_resistance(config):

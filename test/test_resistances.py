@@ -6,14 +6,8 @@ import math
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics import resistances as r
-from brake_monitor.settings.model import load_config
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 def test_grade_force_sign_and_value(config):

@@ -6,17 +6,11 @@ from brake_monitor.errors import InputError
 from brake_monitor.physics.engine_brake import engine_brake_torque_nm
 from brake_monitor.physics.resistances import G
 from brake_monitor.physics.road_profile import RoadProfile
-from brake_monitor.settings.model import load_config
 from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.profiles import builtin_profile, BUILTIN_PROFILES
 from brake_monitor.sim.truck import simulate, TruckSettings
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def config():
-    return load_config()
 
 
 @pytest.fixture(scope='module')

@@ -8,18 +8,11 @@ import math
 from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.advice.status import Level
-from helpers.descent_truth import default_config
 import pytest
 from test_advisor import estimate
 
 COUNTERS = {'estimates': 12, 'measurements': 340, 'late': 2, 'repeated_altitude': 0}
 DRUM_COUNTERS = {'thermocouple_updates': 5}
-
-
-@pytest.fixture(scope='module')
-def cfg():
-    """Return the default Config (fade at 260 deg C)."""
-    return default_config()
 
 
 def test_levels_are_those_of_diagnostic_msgs():
@@ -52,23 +45,23 @@ def test_estimator_before_the_first_estimate_is_stale_with_counters():
     ({'grade_outage': True, 'engine_brake_in_range': False}, Level.WARN,
      'grade sensors (altitude, pitch) silent'),
 ])
-def test_estimator_level_follows_the_estimate(cfg, changes, level, message):
-    st = status.estimator_status(estimate(cfg, **changes), COUNTERS, DRUM_COUNTERS, 0, 0.1, 2.0)
+def test_estimator_level_follows_the_estimate(config, changes, level, message):
+    st = status.estimator_status(estimate(config, **changes), COUNTERS, DRUM_COUNTERS, 0, 0.1, 2.0)
     assert (st.level, st.message) == (level, message)
     assert st.values['drum_drive_c'] == 90.0 and st.values['drum_drive_std_c'] == 5.0
     assert st.values['gear'] == 10 and st.values['thermocouple_thermocouple_updates'] == 5
 
 
-def test_a_stale_estimate_stays_stale_whatever_its_state(cfg):
-    e = estimate(cfg, grade_outage=True, gear=None)
+def test_a_stale_estimate_stays_stale_whatever_its_state(config):
+    e = estimate(config, grade_outage=True, gear=None)
     st = status.estimator_status(e, COUNTERS, DRUM_COUNTERS, 0, 3.0, 2.0)
     assert st.level == Level.STALE and st.message.startswith('stale: last value 3.0 s')
     assert st.values['gear'] == 'unknown' and st.values['grade_outage'] is True
 
 
-def _advice(cfg, temps=(80.0, 90.0, 85.0), **changes):
-    e = estimate(cfg, temps=temps)
-    return dataclasses.replace(Advisor(cfg).advise(e), **changes), e
+def _advice(config, temps=(80.0, 90.0, 85.0), **changes):
+    e = estimate(config, temps=temps)
+    return dataclasses.replace(Advisor(config).advise(e), **changes), e
 
 
 def test_advice_before_the_first_estimate_is_stale():
@@ -76,8 +69,8 @@ def test_advice_before_the_first_estimate_is_stale():
         Level.STALE, 'no value received', {'advice': 0})
 
 
-def test_cool_drums_far_from_fade_are_ok(cfg):
-    advice, e = _advice(cfg, predicted_temperature_c=(100.0, 110.0, 105.0),
+def test_cool_drums_far_from_fade_are_ok(config):
+    advice, e = _advice(config, predicted_temperature_c=(100.0, 110.0, 105.0),
                         time_to_fade_s=math.inf, safe_distance_m=math.inf)
     st = status.advice_status(advice, e, 3, 0.1, 2.0)
     assert (st.level, st.message) == (Level.OK, 'drums within limits')
@@ -85,16 +78,16 @@ def test_cool_drums_far_from_fade_are_ok(cfg):
     assert st.values['drum_predicted_max_c'] == 110.0 and st.values['fade_temperature_c'] == 260.0
 
 
-def test_fade_predicted_within_the_horizon_warns(cfg):
-    advice, e = _advice(cfg, predicted_temperature_c=(200.0, 270.0, 230.0),
+def test_fade_predicted_within_the_horizon_warns(config):
+    advice, e = _advice(config, predicted_temperature_c=(200.0, 270.0, 230.0),
                         hottest_group='drive', safe_distance_m=4250.0,
                         time_to_fade_s=math.inf)
     st = status.advice_status(advice, e, 1, 0.1, 2.0)
     assert (st.level, st.message) == (Level.WARN, 'drive drums reach fade in 4.2 km')
 
 
-def test_time_to_fade_within_the_horizon_warns(cfg):
-    advice, e = _advice(cfg, predicted_temperature_c=(100.0, 110.0, 105.0),
+def test_time_to_fade_within_the_horizon_warns(config):
+    advice, e = _advice(config, predicted_temperature_c=(100.0, 110.0, 105.0),
                         hottest_group='drive', safe_distance_m=1000.0)
     advice = dataclasses.replace(advice, time_to_fade_s=advice.horizon_s)
     assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.WARN
@@ -102,14 +95,14 @@ def test_time_to_fade_within_the_horizon_warns(cfg):
     assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.OK
 
 
-def test_a_drum_above_fade_now_is_an_error(cfg):
-    advice, e = _advice(cfg, temps=(100.0, 260.0, 150.0), hottest_group='drive')
+def test_a_drum_above_fade_now_is_an_error(config):
+    advice, e = _advice(config, temps=(100.0, 260.0, 150.0), hottest_group='drive')
     st = status.advice_status(advice, e, 1, 0.1, 2.0)
     assert (st.level, st.message) == (Level.ERROR, 'drive drums above fade')
 
 
-def test_stale_advice_is_stale_even_above_fade(cfg):
-    advice, e = _advice(cfg, temps=(100.0, 300.0, 150.0))
+def test_stale_advice_is_stale_even_above_fade(config):
+    advice, e = _advice(config, temps=(100.0, 300.0, 150.0))
     assert status.advice_status(advice, e, 1, 5.0, 2.0).level == Level.STALE
 
 
