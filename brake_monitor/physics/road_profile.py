@@ -14,10 +14,15 @@ Grade is signed rise over run (dz/dx, tan of the road angle of Eq. 3-4): a desce
 
 from dataclasses import dataclass, field
 import math
+from typing import Any, Optional, Sequence, TYPE_CHECKING
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.physics.resistances import check_grade
+from brake_monitor.physics.resistances import check_grade, FloatOrArray
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Road
 
 
 @dataclass(frozen=True)
@@ -33,18 +38,22 @@ class RoadProfile:
     """
 
     name: str
-    chainage_m: np.ndarray
-    elevation_m: np.ndarray
+    chainage_m: NDArray[np.float64]
+    elevation_m: NDArray[np.float64]
     source: str
     description: str = ''
     default_speed_kmh: float = 60.0
     start_lat_deg: float = 30.0
     start_lon_deg: float = 102.5
     start_bearing_deg: float = 90.0
-    tunnels_m: tuple = None
-    segments: tuple = field(default=(), repr=False)  # (start_m, end_m, grade) design grades
+    tunnels_m: Optional[tuple[tuple[float, float], ...]] = None
+    # (start_m, end_m, grade) design grades
+    segments: tuple[tuple[float, float, float], ...] = field(default=(), repr=False)
+    if TYPE_CHECKING:  # set by __post_init__; not dataclass fields at run time
+        _grades: NDArray[np.float64] = field(init=False)
+        _x: NDArray[np.float64] = field(init=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         """Compute the grade of each interval once."""
         x = np.asarray(self.chainage_m, dtype=float)
         z = np.asarray(self.elevation_m, dtype=float)
@@ -54,8 +63,9 @@ class RoadProfile:
         object.__setattr__(self, '_x', x - x[0])
 
     @classmethod
-    def from_grades(cls, segments, start_elevation_m: float = 0.0, name: str = 'grades',
-                    **info) -> 'RoadProfile':
+    def from_grades(cls, segments: Sequence[tuple[float, float]],
+                    start_elevation_m: float = 0.0, name: str = 'grades',
+                    **info: Any) -> 'RoadProfile':
         """
         Return a profile of constant-grade intervals ``((length_m, grade), ...)``.
 
@@ -78,61 +88,61 @@ class RoadProfile:
         return cls(name, np.array(x), np.array(z), segments=design, **info)
 
     @classmethod
-    def constant(cls, length_m: float, grade: float, **info) -> 'RoadProfile':
+    def constant(cls, length_m: float, grade: float, **info: Any) -> 'RoadProfile':
         """Return a one-interval profile: ``length_m`` along the road at ``grade``."""
         return cls.from_grades(((length_m, grade),), **info)
 
-    def checked(self, road=None) -> 'RoadProfile':
+    def checked(self, road: Optional[Road] = None) -> 'RoadProfile':
         """Return self after checking every grade against ``road.max_abs_grade`` (ConfigError)."""
         check_grade(self._grades, road)
         return self
 
     @property
-    def length_m(self):
+    def length_m(self) -> float:
         """Return the horizontal length (m)."""
         return float(self.chainage_m[-1] - self.chainage_m[0])
 
     @property
-    def drop_m(self):
+    def drop_m(self) -> float:
         """Return the height lost from start to end (m; positive for a descent)."""
         return float(self.elevation_m[0] - self.elevation_m[-1])
 
     @property
-    def mean_grade(self):
+    def mean_grade(self) -> float:
         """Return the average grade (elevation change over length; negative downhill)."""
         return -self.drop_m / self.length_m
 
     @property
-    def grades(self):
+    def grades(self) -> NDArray[np.float64]:
         """Return the grade of each interval between points."""
         return self._grades
 
     @property
-    def distances_m(self):
+    def distances_m(self) -> NDArray[np.float64]:
         """Return the chainage of each point measured from the start (m)."""
         return self._x
 
     @property
-    def path_lengths_m(self) -> np.ndarray:
+    def path_lengths_m(self) -> NDArray[np.float64]:
         """Return the length of each interval along the road surface (m)."""
         return np.hypot(np.diff(self._x), np.diff(self.elevation_m))
 
     @property
-    def path_distances_m(self) -> np.ndarray:
+    def path_distances_m(self) -> NDArray[np.float64]:
         """Return the distance of each point from the start along the road surface (m)."""
         return np.concatenate(([0.0], np.cumsum(self.path_lengths_m)))
 
-    def elevation_at(self, distance_m):
+    def elevation_at(self, distance_m: FloatOrArray) -> FloatOrArray:
         """Return the elevation (m) at horizontal distance(s) from the start (clamped)."""
         return np.interp(distance_m, self._x, self.elevation_m)
 
-    def grade_at(self, distance_m):
+    def grade_at(self, distance_m: ArrayLike) -> FloatOrArray:
         """Return the grade of the interval holding each distance from the start (clamped)."""
         i = np.searchsorted(self._x, distance_m, side='right') - 1
         i = np.clip(i, 0, len(self._grades) - 1)
         g = self._grades[i]
         return float(g) if np.ndim(g) == 0 else g
 
-    def path_length_m(self):
+    def path_length_m(self) -> float:
         """Return the length along the road surface (m), slightly more than the chainage."""
         return float(np.sum(np.hypot(np.diff(self._x), np.diff(self.elevation_m))))

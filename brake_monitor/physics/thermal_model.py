@@ -9,14 +9,21 @@ are the schema's (``settings.schema.THERMAL_MODELS``), which checks the paramete
 them; a name reaching :func:`make_thermal_model` unchecked is a programming error.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from brake_monitor.physics.drum_model import DrumThermalModel, PaperDrumModel
 from brake_monitor.physics.gsrs import GsrsDrumModel
 from brake_monitor.settings.schema import THERMAL_MODELS
 
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config
+
 _MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel}
 
 
-def make_thermal_model(name: str, config) -> DrumThermalModel:
+def make_thermal_model(name: str, config: Config) -> DrumThermalModel:
     """Return the DrumThermalModel called ``name`` (one of THERMAL_MODELS) for ``config``."""
     try:
         model = _MODELS[name]

@@ -23,20 +23,24 @@ Defaults come from the package's own ``config/*.yaml``; files given later overri
 import difflib
 import os
 from pathlib import Path
+from typing import Any, Callable, Collection, Iterable, Mapping, Optional, Union
 
-from brake_monitor.errors import ConfigError
-from brake_monitor.settings.schema import SCHEMA, SHARED
+from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.settings.schema import ParamSpec, SCHEMA, SHARED
 import yaml
 
 # Groups a user's file must define in full or not at all (a new truck is never silently
 # completed with the Table 2 truck's values).
 COMPLETE_GROUPS = ('vehicle', 'drums')
 
+#: A flat ``{dotted name: value}`` dict of one node's (or the shared) parameters.
+Params = dict[str, Any]
+
 _ARRAY_ITEM = {'double_array': 'double', 'integer_array': 'integer',
                'string_array': 'string', 'bool_array': 'bool'}
 
 
-def default_config_dir():
+def default_config_dir() -> Path:
     """
     Return the folder holding the package's default ``config/*.yaml``.
 
@@ -58,12 +62,13 @@ def default_config_dir():
                           'BRAKE_MONITOR_CONFIG_DIR') from None
 
 
-def default_config_files():
+def default_config_files() -> list[Path]:
     """Return the package's default parameter files, in load order."""
     return sorted(default_config_dir().glob('*.yaml'))
 
 
-def _flatten(tree, prefix, source, out):
+def _flatten(tree: Mapping[str, Any], prefix: str, source: ParameterSource,
+             out: Params) -> None:
     for key, value in tree.items():
         name = f'{prefix}{key}'
         if isinstance(value, dict):
@@ -74,13 +79,13 @@ def _flatten(tree, prefix, source, out):
             out[name] = value
 
 
-def _suggest(node, name):
+def _suggest(node: str, name: str) -> str:
     known = [spec.name for (n, _), spec in SCHEMA.items() if n in (node, SHARED)]
     close = difflib.get_close_matches(name, known, n=1)
     return f" (did you mean '{close[0]}'?)" if close else ''
 
 
-def check_value(spec, value, source=None):
+def check_value(spec: ParamSpec, value: Any, source: ParameterSource = None) -> Any:
     """Check one value against its spec; return it (ints for integer, floats for double)."""
     kind = spec.ros_type
     if kind in _ARRAY_ITEM:
@@ -95,7 +100,8 @@ def check_value(spec, value, source=None):
     return _check_scalar(spec, kind, value, source, '')
 
 
-def _check_scalar(spec, kind, value, source, where):
+def _check_scalar(spec: ParamSpec, kind: str, value: Any, source: ParameterSource,
+                  where: str) -> Any:
     label = spec.name + where
     if kind == 'double':
         if isinstance(value, bool) or not isinstance(value, float):
@@ -125,7 +131,7 @@ def _check_scalar(spec, kind, value, source, where):
     return value
 
 
-def read_parameter_file(path):
+def read_parameter_file(path: Union[str, 'os.PathLike[str]']) -> dict[str, Params]:
     """Read one YAML parameter file; return ``{node_or_SHARED: {name: value}}``, checked."""
     path = Path(path)
     try:
@@ -142,12 +148,12 @@ def read_parameter_file(path):
         return {}
     if not isinstance(doc, dict):
         raise ConfigError('file', 'expected a mapping of node names to ros__parameters', path)
-    result = {}
+    result: dict[str, Params] = {}
     for node_key, section in doc.items():
         node = SHARED if node_key in ('/**', '**') else str(node_key).lstrip('/')
         if not isinstance(section, dict) or set(section) != {'ros__parameters'}:
             raise ConfigError(str(node_key), "expected exactly one key 'ros__parameters'", path)
-        flat = {}
+        flat: Params = {}
         _flatten(section['ros__parameters'] or {}, '', path, flat)
         checked = result.setdefault(node, {})
         for name, value in flat.items():
@@ -161,26 +167,29 @@ def read_parameter_file(path):
 class ParameterSet:
     """Merged, checked parameters from the defaults and any override files."""
 
-    def __init__(self, sections, sources):
+    def __init__(self, sections: dict[str, Params],
+                 sources: dict[tuple[str, str], Path]) -> None:
         self._sections = sections
         self._sources = sources
 
-    def shared(self):
+    def shared(self) -> Params:
         """Return the parameters every node shares (vehicle, drums, road, calibration)."""
         return dict(self._sections.get(SHARED, {}))
 
-    def for_node(self, node):
+    def for_node(self, node: str) -> Params:
         """Return shared parameters merged with ``node``'s own (node wins)."""
         merged = self.shared()
         merged.update(self._sections.get(node, {}))
         return merged
 
-    def source_of(self, name, node=SHARED):
+    def source_of(self, name: str, node: str = SHARED) -> Optional[Path]:
         """Return the file that last set ``name`` (for error messages)."""
         return self._sources.get((node, name)) or self._sources.get((SHARED, name))
 
 
-def load_parameters(files=(), with_defaults=True, complete_groups=()):
+def load_parameters(files: Iterable[Union[str, 'os.PathLike[str]']] = (),
+                    with_defaults: bool = True,
+                    complete_groups: Collection[str] = ()) -> ParameterSet:
     """
     Load the default config then ``files`` (later files win); return a ParameterSet.
 
@@ -188,7 +197,8 @@ def load_parameters(files=(), with_defaults=True, complete_groups=()):
     define in full when it defines any of them: a vehicle file that forgets a key is refused
     rather than silently completed with the default truck's value.
     """
-    sections, sources = {}, {}
+    sections: dict[str, Params] = {}
+    sources: dict[tuple[str, str], Path] = {}
     paths = list(default_config_files()) if with_defaults else []
     user_files = [Path(f) for f in files]
     for path in paths + user_files:
@@ -208,7 +218,8 @@ def load_parameters(files=(), with_defaults=True, complete_groups=()):
     return ParameterSet(sections, sources)
 
 
-def check_complete_groups(names, groups, path):
+def check_complete_groups(names: Collection[str], groups: Iterable[str],
+                          path: ParameterSource) -> None:
     """
     Refuse ``path`` when it sets some but not all shared parameters of one of ``groups``.
 
@@ -225,7 +236,8 @@ def check_complete_groups(names, groups, path):
                                   f"'{group}' must define all of it)", path)
 
 
-def check_same_lengths(specs, values, source_of):
+def check_same_lengths(specs: Iterable[ParamSpec], values: Mapping[str, Any],
+                       source_of: Callable[[str], ParameterSource]) -> None:
     """Refuse an array parameter whose length differs from its ``same_length_as`` partner."""
     for spec in specs:
         other = spec.same_length_as
@@ -235,8 +247,13 @@ def check_same_lengths(specs, values, source_of):
                               f'{len(values[other])}', source_of(spec.name))
 
 
-def _check_cross(sections, sources):
+def _check_cross(sections: dict[str, Params],
+                 sources: dict[tuple[str, str], Path]) -> None:
     """Array parameters that must have the same length as another (drum groups)."""
     for node, values in sections.items():
         specs = [spec for (n, _), spec in SCHEMA.items() if n == node]
-        check_same_lengths(specs, values, lambda name, node=node: sources.get((node, name)))
+
+        def source_of(name: str, node: str = node) -> Optional[Path]:
+            return sources.get((node, name))
+
+        check_same_lengths(specs, values, source_of)

@@ -8,9 +8,11 @@ declared ROS parameters with :func:`config_from_params` so both paths give ident
 """
 
 from dataclasses import dataclass
+import os
+from typing import Any, Collection, Optional, Union
 
-from brake_monitor.errors import ConfigError
-from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
+from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters, Params
 
 
 @dataclass(frozen=True)
@@ -22,7 +24,7 @@ class Vehicle:
     rated_power_kw: float
     max_torque_nm: float
     max_speed_kmh: float
-    gear_ratios: tuple
+    gear_ratios: tuple[float, ...]
     final_drive_ratio: float
     driveline_efficiency: float
     tyre_rolling_radius_m: float
@@ -32,11 +34,11 @@ class Vehicle:
     engine_max_rpm: float
 
     @property
-    def gear_count(self):
+    def gear_count(self) -> int:
         """Return the number of forward gears."""
         return len(self.gear_ratios)
 
-    def gear_ratio(self, gear):
+    def gear_ratio(self, gear: int) -> float:
         """Return i_g of forward gear ``gear`` (1 = lowest); ConfigError if there is none."""
         if isinstance(gear, bool) or not isinstance(gear, int) or not \
                 1 <= gear <= self.gear_count:
@@ -57,7 +59,7 @@ class DrumGroup:
     brake_force_share: float
 
     @property
-    def heat_capacity_j_per_k(self):
+    def heat_capacity_j_per_k(self) -> float:
         """Heat capacity of one drum m_d c_d (J/K)."""
         return self.mass_kg * self.specific_heat_j_per_kg_k
 
@@ -66,11 +68,11 @@ class DrumGroup:
 class Drums:
     """All drum groups of the vehicle and the fade limit."""
 
-    groups: tuple
+    groups: tuple[DrumGroup, ...]
     fade_temperature_c: float
 
     @property
-    def names(self):
+    def names(self) -> tuple[str, ...]:
         """Group names in order."""
         return tuple(g.name for g in self.groups)
 
@@ -131,8 +133,8 @@ class CriticalLengthSettings:
 
     mass_kg: float
     gear: int
-    powers_kw: tuple
-    grades_percent: tuple
+    powers_kw: tuple[float, ...]
+    grades_percent: tuple[float, ...]
     initial_speed_kmh: float
     final_speed_kmh: float
     speed_step_kmh: float
@@ -147,19 +149,19 @@ class Config:
     vehicle: Vehicle
     drums: Drums
     road: Road
-    params: dict
-    thermal: ThermalCalibration = None
-    gsrs: GsrsCoefficients = None
-    engine_brake: EngineBrakeCalibration = None
-    critical_length: CriticalLengthSettings = None
+    params: Params
+    thermal: Optional[ThermalCalibration] = None
+    gsrs: Optional[GsrsCoefficients] = None
+    engine_brake: Optional[EngineBrakeCalibration] = None
+    critical_length: Optional[CriticalLengthSettings] = None
 
 
-def _group(params, prefix):
+def _group(params: Params, prefix: str) -> Params:
     n = len(prefix) + 1
     return {k[n:]: v for k, v in params.items() if k.startswith(prefix + '.')}
 
 
-def config_from_params(params, source=None):
+def config_from_params(params: Params, source: ParameterSource = None) -> Config:
     """Build a Config from a flat ``{name: value}`` dict of checked parameters."""
     v = _group(params, 'vehicle')
     vehicle = Vehicle(**{**v, 'gear_ratios': tuple(v['gear_ratios'])})
@@ -179,9 +181,9 @@ def config_from_params(params, source=None):
     return Config(vehicle, drums, road, dict(params), **_calibration(params, vehicle, source))
 
 
-def _calibration(params, vehicle, source):
+def _calibration(params: Params, vehicle: Vehicle, source: ParameterSource) -> dict[str, Any]:
     """Typed calibration groups present in ``params`` (thermal, gsrs, engine_brake, ...)."""
-    out = {}
+    out: dict[str, Any] = {}
     for key, cls in (('thermal', ThermalCalibration), ('gsrs', GsrsCoefficients),
                      ('engine_brake', EngineBrakeCalibration)):
         values = _group(params, key)
@@ -204,7 +206,8 @@ def _calibration(params, vehicle, source):
     return out
 
 
-def load_config(files=(), node=None):
+def load_config(files: Collection[Union[str, 'os.PathLike[str]']] = (),
+                node: Optional[str] = None) -> Config:
     """Load defaults plus ``files`` and return a Config (ConfigError names file and parameter)."""
     pset = load_parameters(files, complete_groups=COMPLETE_GROUPS)
     params = pset.for_node(node) if node else pset.shared()

@@ -12,6 +12,7 @@ Keys are ``(node, name)``; ``node`` is :data:`SHARED` for parameters every node 
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 SHARED = '/**'
 
@@ -27,15 +28,15 @@ class ParamSpec:
     name: str
     ros_type: str  # double, integer, bool, string, double_array, integer_array, string_array
     description: str
-    minimum: float = None
-    maximum: float = None
-    choices: tuple = None
-    length: tuple = None  # (min, max) items for arrays; max None = unbounded
-    same_length_as: str = None
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    choices: Optional[tuple[str, ...]] = None
+    length: Optional[tuple[int, Optional[int]]] = None  # (min, max) items; max None = unbounded
+    same_length_as: Optional[str] = None
     node: str = SHARED
 
 
-def _specs(*specs):
+def _specs(*specs: ParamSpec) -> dict[tuple[str, str], ParamSpec]:
     return {(s.node, s.name): s for s in specs}
 
 
@@ -473,6 +474,6 @@ for _group in (_ESTIMATOR, _ADVISOR):  # estimator and advisor nodes
     SCHEMA.update(_group)
 
 
-def specs_for_node(node):
+def specs_for_node(node: str) -> list[ParamSpec]:
     """Return the specs a node declares: the shared ones and its own."""
     return [s for (n, _), s in SCHEMA.items() if n in (SHARED, node)]

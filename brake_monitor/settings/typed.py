@@ -28,26 +28,29 @@ Why not dataclass defaults: they repeated the YAML values, and the two drifted a
 """
 
 import dataclasses
+from typing import Any, ClassVar, Self
 
-from brake_monitor.errors import ConfigError
-from brake_monitor.settings.files import check_value, load_parameters
+from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.settings.files import check_value, load_parameters, Params
 from brake_monitor.settings.schema import SCHEMA
 
 
 class ParameterGroup:
     """Mixin of a frozen settings dataclass whose fields are schema parameters (see module)."""
 
-    NODE = None
-    PREFIX = ''
+    # None only on the mixin itself; every settings class sets its node.
+    NODE: ClassVar[str] = None  # type: ignore[assignment]
+    PREFIX: ClassVar[str] = ''
 
     @classmethod
-    def parameter_names(cls) -> dict:
+    def parameter_names(cls) -> dict[str, str]:
         """Return ``{field: parameter name}``; TypeError if a field has no schema entry."""
-        names = {}
+        names: dict[str, str] = {}
         for (node, name) in SCHEMA:
             if node == cls.NODE and name.startswith(cls.PREFIX):
                 names[name[len(cls.PREFIX):].replace('.', '_')] = name
-        fields = [f.name for f in dataclasses.fields(cls)]
+        # the subclasses are dataclasses; the mixin is not
+        fields = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
         missing = [f for f in fields if f not in names]
         if missing:
             raise TypeError(f'{cls.__name__}.{missing[0]} has no schema entry '
@@ -55,7 +58,8 @@ class ParameterGroup:
         return {f: names[f] for f in fields}
 
     @classmethod
-    def from_params(cls, params: dict, source=None, **context):
+    def from_params(cls, params: Params, source: ParameterSource = None,
+                    **context: Any) -> Self:
         """
         Build the group from a flat ``{name: value}`` dict; ConfigError names the parameter.
 
@@ -67,7 +71,7 @@ class ParameterGroup:
             for name in params:
                 if name.startswith(cls.PREFIX) and name not in known:
                     raise ConfigError(name, 'unknown parameter', source)
-        values = {}
+        values: dict[str, Any] = {}
         for field, name in names.items():
             if name not in params:
                 raise ConfigError(name, 'not set (no default in config/ and none given)', source)
@@ -78,7 +82,7 @@ class ParameterGroup:
         return settings
 
     @classmethod
-    def defaults(cls, **context):
+    def defaults(cls, **context: Any) -> Self:
         """Build the group from the package's ``config/*.yaml`` (the only default values)."""
         pset = load_parameters()
         params = pset.for_node(cls.NODE)
@@ -88,5 +92,5 @@ class ParameterGroup:
             raise ConfigError(err.parameter, err.problem,
                               pset.source_of(err.parameter, cls.NODE)) from None
 
-    def validate(self, source=None):
+    def validate(self, source: ParameterSource = None) -> None:
         """Check the rules between fields (none here); ConfigError names parameter and file."""
