@@ -12,6 +12,8 @@ Grade is signed rise over run (dz/dx, tan of the road angle of Eq. 3-4): a desce
 (docs/architecture.md).
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 import math
 from typing import Any, Optional, Sequence, TYPE_CHECKING
