@@ -13,7 +13,9 @@ any other file -> :class:`~brake_monitor.sources.logfile.LogFrameReader`; a mapp
 """
 
 from collections.abc import Mapping
+import os
 from pathlib import Path
+from typing import Any, Optional, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.sources import bag, logfile  # noqa: F401 - they register their readers
@@ -22,8 +24,10 @@ from brake_monitor.sources.base import FrameReader, reader_class
 _FILE_KEYS = ('path', 'file', 'bag')
 
 
-def open_frame_source(path_or_params, bag_options=None, log_options=None,
-                      **options) -> FrameReader:
+def open_frame_source(path_or_params: Union[str, 'os.PathLike[str]', Mapping[str, Any]],
+                      bag_options: Optional[Mapping[str, Any]] = None,
+                      log_options: Optional[Mapping[str, Any]] = None,
+                      **options: Any) -> FrameReader:
     """
     Return the FrameReader of a file path or a parameter mapping.
 
@@ -51,5 +55,9 @@ def open_frame_source(path_or_params, bag_options=None, log_options=None,
     cls = reader_class(path)
     if cls is None:
         raise InputError(f'{path}: no frame reader registered for this kind of file')
-    kind_options = {'bag': bag_options, 'log': log_options}.get(cls.kind)
-    return cls(path, **{**(kind_options or {}), **options})
+    by_kind: dict[Optional[str], Optional[Mapping[str, Any]]] = {'bag': bag_options,
+                                                                 'log': log_options}
+    kind_options = by_kind.get(cls.kind)
+    # a registered reader class opens ``cls(path, **options)`` (register_reader); FrameReader
+    # itself declares no constructor
+    return cls(path, **{**(kind_options or {}), **options})  # type: ignore[call-arg]

@@ -11,13 +11,15 @@ format once it is registered.
 """
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
+from types import TracebackType
+from typing import ClassVar, Optional, Self
 
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
 
 
-def one_line(err):
+def one_line(err: BaseException) -> str:
     """Return ``'ExceptionType: first line of message'`` for an error message."""
     text = str(err).strip().splitlines()
     return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(': ')
@@ -31,16 +33,16 @@ class FrameReader(ABC):
     """
 
     #: Which per-kind options of ``open_frame_source`` apply: ``'bag'``, ``'log'`` or None.
-    kind = None
+    kind: ClassVar[Optional[str]] = None
     #: The format read, for summaries: ``'ROS 2 bag'``, ``'candump'``, ``'mf4'``, ...
-    format = 'CAN frames'  # noqa: A003 - the name LogFrameReader has always used
+    format: str = 'CAN frames'  # noqa: A003 - the name LogFrameReader has always used
     #: Frames the source holds, known before reading (a bag's message count), else None.
-    message_count = None
+    message_count: Optional[int] = None
     #: Input lines skipped as malformed, and the first few as ``(line number, reason)``.
-    malformed = 0
-    malformed_examples = ()
+    malformed: int = 0
+    malformed_examples: Sequence[tuple[int, str]] = ()
     #: False when frames without a time stamp were read (their timestamp is 0.0).
-    timed = True
+    timed: bool = True
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:
@@ -64,11 +66,12 @@ class FrameReader(ABC):
         """Return True when a reader registered for FOLDER reads the directory ``path``."""
         return True
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         """Return self."""
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: Optional[type[BaseException]], exc: Optional[BaseException],
+                 tb: Optional[TracebackType]) -> None:
         """Close the reader."""
         self.close()
 
@@ -82,7 +85,7 @@ FOLDER = '/'
 #: Registry key for files whose suffix no reader registered (the log reader sniffs them).
 OTHER = '*'
 
-_READERS = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+_READERS: dict[str, type[FrameReader]] = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
 
 
 def register_reader(cls: type[FrameReader], *keys: str) -> type[FrameReader]:
@@ -125,26 +128,27 @@ def reader_class(path: Path | str) -> type[FrameReader] | None:
 class FrameWriter:
     """Base of the frame writers: ``write(frame)`` (subclass), ``write_frames``, ``with``."""
 
-    frames_written = 0
+    frames_written: int = 0
 
-    def write(self, frame):
+    def write(self, frame: CanFrame) -> None:
         """Record one CanFrame."""
         raise NotImplementedError
 
-    def close(self):
+    def close(self) -> None:
         """Finish the file."""
 
-    def write_frames(self, frames):
+    def write_frames(self, frames: Iterable[CanFrame]) -> int:
         """Record every CanFrame of an iterable; return how many were written."""
         n = self.frames_written
         for frame in frames:
             self.write(frame)
         return self.frames_written - n
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         """Return self."""
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: Optional[type[BaseException]], exc: Optional[BaseException],
+                 tb: Optional[TracebackType]) -> None:
         """Close the file."""
         self.close()

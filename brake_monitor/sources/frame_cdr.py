@@ -14,20 +14,22 @@ record view into :class:`FrameArrays` (columns: the bag-replay hot path, no CanF
 """
 
 import struct
+from typing import Any, Optional
 
 from brake_monitor.frames import CanFrame, FrameArrays, new_frame
 import numpy as np
+from numpy.typing import NDArray
 
 DEFAULT_FRAME_ID = 'can'
 
 LE_U32 = struct.Struct('<I')
 BE_U32 = struct.Struct('>I')
-_FRAME_IDS = {}  # frame_id bytes (with NUL) -> str: each distinct frame_id is decoded once
-_PACKERS = {}  # frame_id -> (Struct, frame_id bytes) for encoding
-_LAYOUTS = {}  # (little endian, len(frame_id) + 1) -> Struct of the message after its header
+_FRAME_IDS: dict[bytes, str] = {}  # frame_id bytes (with NUL) -> str: each distinct frame_id is decoded once
+_PACKERS: dict[str, tuple[struct.Struct, bytes]] = {}  # frame_id -> (Struct, frame_id bytes) for encoding
+_LAYOUTS: dict[tuple[int, int], struct.Struct] = {}  # (little endian, len(frame_id) + 1) -> Struct of the message after its header
 
 
-def layout(little, slen):
+def layout(little: int, slen: int) -> struct.Struct:
     """Return the Struct of a Frame message whose frame_id takes ``slen`` bytes (with NUL)."""
     key = (little, slen)
     found = _LAYOUTS.get(key)
@@ -40,7 +42,7 @@ def layout(little, slen):
     return found
 
 
-def channel_name(fid):
+def channel_name(fid: bytes) -> str:
     """Return the frame_id text of the NUL-terminated bytes ``fid`` (cached)."""
     name = _FRAME_IDS.get(fid)
     if name is None:
@@ -49,7 +51,7 @@ def channel_name(fid):
     return name
 
 
-def frame_from_fields(fields, log_time_ns):
+def frame_from_fields(fields: tuple[Any, ...], log_time_ns: int) -> CanFrame:
     """Return the CanFrame of the unpacked fields; a zero header stamp takes the log time."""
     sec, nsec, _, fid, cid, rtr, ext, err, dlc, data = fields
     stamp = (sec * 1_000_000_000 + nsec) / 1e9 if (sec or nsec) else log_time_ns / 1e9
@@ -61,7 +63,7 @@ def frame_from_fields(fields, log_time_ns):
                                 channel_name(fid)))
 
 
-def decode_frame_cdr(raw, log_time_ns=0):
+def decode_frame_cdr(raw: bytes, log_time_ns: int = 0) -> CanFrame:
     """
     Return the CanFrame held in the CDR bytes ``raw`` of one can_msgs/msg/Frame.
 
@@ -73,7 +75,7 @@ def decode_frame_cdr(raw, log_time_ns=0):
     return frame_from_fields(layout(little, slen).unpack_from(raw, 4), log_time_ns)
 
 
-def _packer(frame_id):
+def _packer(frame_id: str) -> tuple[struct.Struct, bytes]:
     """Return (Struct, frame_id bytes with NUL) packing a whole Frame message (cached)."""
     found = _PACKERS.get(frame_id)
     if found is None:
@@ -83,7 +85,7 @@ def _packer(frame_id):
     return found
 
 
-def encode_frame_cdr(frame, frame_id=DEFAULT_FRAME_ID):
+def encode_frame_cdr(frame: CanFrame, frame_id: str = DEFAULT_FRAME_ID) -> bytes:
     """Return the CDR bytes of ``frame`` as a can_msgs/msg/Frame stamped with its timestamp."""
     packer, fid = _packer(frame_id)
     sec, nsec = divmod(round(frame.timestamp * 1e9), 1_000_000_000)
@@ -94,7 +96,7 @@ def encode_frame_cdr(frame, frame_id=DEFAULT_FRAME_ID):
                        frame.is_error, dlc & 0xFF, bytes(data[:8]))
 
 
-def _cdr_dtype(little, slen):
+def _cdr_dtype(little: int, slen: int) -> np.dtype[np.void]:
     """Return the numpy record of a Frame message (with its 4-byte header) of ``slen``."""
     pad = -(12 + slen) & 3
     o = 16 + slen + pad  # the uint32 id
@@ -106,7 +108,8 @@ def _cdr_dtype(little, slen):
                      'itemsize': o + 16})
 
 
-def cdr_frame_arrays(rows, log_ns, use_log):
+def cdr_frame_arrays(rows: NDArray[np.uint8], log_ns: NDArray[np.int64],
+                     use_log: bool) -> tuple[FrameArrays, Optional[int]]:
     """
     Return ``(FrameArrays, bad)`` of Frame messages: ``rows`` is ``N x S`` uint8 (CDR bytes).
 
@@ -134,8 +137,8 @@ def cdr_frame_arrays(rows, log_ns, use_log):
     key = slen.astype(np.int64) * 2 + endian
     if key.min() == key.max():
         return _cdr_group(rows, log_ns, use_log, int(endian[0]), int(slen[0])), bad
-    parts = []
-    order = []
+    parts: list[FrameArrays] = []
+    order: list[NDArray[np.intp]] = []
     for k in np.unique(key).tolist():
         idx = np.flatnonzero(key == k)
         parts.append(_cdr_group(rows[idx], log_ns[idx], use_log, k & 1, k >> 1))
@@ -144,7 +147,8 @@ def cdr_frame_arrays(rows, log_ns, use_log):
     return merged.take(np.argsort(np.concatenate(order), kind='stable')), bad
 
 
-def _cdr_group(rows, log_ns, use_log, little, slen):
+def _cdr_group(rows: NDArray[np.uint8], log_ns: NDArray[np.int64], use_log: bool, little: int,
+               slen: int) -> FrameArrays:
     """Decode messages that share byte order and frame_id length (one numpy record)."""
     dt = _cdr_dtype(little, slen)
     rec = np.ascontiguousarray(rows[:, :dt.itemsize]).view(dt)[:, 0]
@@ -165,7 +169,7 @@ def _cdr_group(rows, log_ns, use_log, little, slen):
         data[np.arange(8) >= length[:, None]] = 0
     fid = rec['fid'].reshape(len(rec), slen)
     if not len(rec) or (fid == fid[0]).all():
-        channels = (channel_name(fid[0].tobytes()),) if len(rec) else ()
+        channels: tuple[str, ...] = (channel_name(fid[0].tobytes()),) if len(rec) else ()
         channel = np.zeros(len(rec), np.int16)
     else:
         uniq, inverse = np.unique(fid, axis=0, return_inverse=True)

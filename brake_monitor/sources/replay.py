@@ -13,12 +13,18 @@ ends the replay early. Frames are emitted when their due time arrives; a slow co
 made up for by dropping frames, lateness is measured (``max_late_s``).
 """
 
+from collections.abc import Callable, Iterable, Iterator
 import math
 import threading
 import time
+from typing import Any, Optional, Union
 
 from brake_monitor.errors import ConfigError
+from brake_monitor.frames import CanFrame
 from brake_monitor.sources.base import FrameReader
+
+#: What PacedReplay replays: frames, or a callable returning them afresh for each pass.
+FrameSource = Union[Iterable[CanFrame], Callable[[], Iterable[CanFrame]]]
 
 
 class PacedReplay(FrameReader):
@@ -29,8 +35,10 @@ class PacedReplay(FrameReader):
     ``max_late_s`` (how far behind the schedule a frame was emitted at worst).
     """
 
-    def __init__(self, source, speed=1.0, loop=False, restamp_loops=True, max_gap_s=None,
-                 stop=None, clock=time.monotonic):
+    def __init__(self, source: FrameSource, speed: float = 1.0, loop: bool = False,
+                 restamp_loops: bool = True, max_gap_s: Optional[float] = None,
+                 stop: Optional[threading.Event] = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         if speed is None or speed < 0 or (isinstance(speed, float) and math.isnan(speed)):
             raise ConfigError('speed', f'must be >= 0 (0 = as fast as possible), not {speed}')
         self.source = source
@@ -50,25 +58,25 @@ class PacedReplay(FrameReader):
         if isinstance(self.source, FrameReader):
             self.source.close()
 
-    def _iterate(self):
+    def _iterate(self) -> Iterator[CanFrame]:
         return iter(self.source() if callable(self.source) else self.source)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield the frames, each at its due time."""
         fast = math.isinf(self.speed)
         offset = 0.0  # added to timestamps of looped passes
-        wall0 = None  # replay clock at the schedule origin
-        sched0 = None  # recording time at the schedule origin
+        wall0: Optional[float] = None  # replay clock at the schedule origin
+        sched0 = 0.0  # recording time at the schedule origin
         shifted = 0.0  # total replay time removed by max_gap_s
-        previous = None
+        previous: Optional[float] = None
         while not self.stop.is_set():
-            first = last = None
+            first = last = 0.0  # of this pass; set by its first frame (count 0)
             count = 0
             for frame in self._iterate():
                 if self.stop.is_set():
                     return
                 ts = frame.timestamp + offset
-                if first is None:
+                if count == 0:
                     first = ts
                 last = ts
                 count += 1
@@ -104,6 +112,7 @@ class PacedReplay(FrameReader):
                 shifted = 0.0
 
 
-def paced(source, speed=1.0, loop=False, **kwargs):
+def paced(source: FrameSource, speed: float = 1.0, loop: bool = False,
+          **kwargs: Any) -> PacedReplay:
     """Return a PacedReplay of ``source`` (see there)."""
     return PacedReplay(source, speed=speed, loop=loop, **kwargs)
