@@ -19,16 +19,25 @@ Frame by frame, both storages go through one decoding loop (:func:`decode_frames
 do not form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from operator import gt, itemgetter
+import os
 from pathlib import Path
 import sqlite3
 import struct
+from typing import Any, BinaryIO, Optional, Union
 
 from brake_monitor.frames import CanFrame, FrameArrays, new_frame
 from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, layout
 from brake_monitor.sources.frame_cdr import LE_U32
 import numpy as np
+from numpy.typing import NDArray
+
+StrPath = Union[str, 'os.PathLike[str]']
+#: CDR or MCAP bytes as read: bytes, or a view into a chunk buffer.
+Buffer = Union[bytes, memoryview]
+#: ``(FrameArrays, error)``: the frames decoded, and the error that stopped decoding or None.
+ArraysAndError = tuple[FrameArrays, Optional[Exception]]
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 _REC = struct.Struct('<BQ')
@@ -40,7 +49,7 @@ _HH = struct.Struct('<HH')
 _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END, _OP_FOOTER = 0x04, 0x05, 0x06, 0x0F, 0x02
 
 
-def storage_files(path):
+def storage_files(path: StrPath) -> Optional[tuple[str, list[Path]]]:
     """
     Return ``(storage_id, files)`` for a bag path, or None when rosbags must handle it.
 
@@ -64,7 +73,7 @@ def storage_files(path):
 
 # --- sqlite3 ---------------------------------------------------------------------------------
 
-def _sqlite_cursors(files, topic):
+def _sqlite_cursors(files: Iterable[StrPath], topic: str) -> Iterator[sqlite3.Cursor]:
     """Yield, per file, a cursor over ``(log_time_ns, cdr_bytes)`` of ``topic`` in order."""
     for file in files:
         con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
@@ -86,7 +95,7 @@ def sqlite_frames(files: list[Path], topic: str, use_log: bool) -> Iterator[CanF
         yield from decode_frames(cursor, use_log)
 
 
-def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Iterator[CanFrame]:
+def decode_frames(messages: Iterable[tuple[int, Buffer]], use_log: bool) -> Iterator[CanFrame]:
     """
     Yield the CanFrame of each ``(log_time_ns, cdr)`` Frame message (bytes or memoryview).
 
@@ -94,9 +103,10 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
     (Struct) of the previous message is tried first and kept while byte order and frame_id
     length stay the same. Raises struct.error / ValueError for bytes that are not a Frame.
     """
-    unpack = None
+    # None until the first message: calling it raises the TypeError that picks a layout
+    unpack: Callable[[Buffer, int], tuple[Any, ...]] = None  # type: ignore[assignment]
     slen = endian = -1
-    names = {}
+    names: dict[bytes, str] = {}
     for t, raw in messages:
         try:
             f = unpack(raw, 4)
@@ -128,7 +138,7 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
 
 # --- MCAP ------------------------------------------------------------------------------------
 
-def _decompress(data, compression, size):
+def _decompress(data: Buffer, compression: str, size: int) -> Buffer:
     if not compression:
         return data
     if compression == 'zstd':
@@ -140,7 +150,7 @@ def _decompress(data, compression, size):
     raise ValueError(f'unknown MCAP chunk compression {compression!r}')
 
 
-def _top_level(f):
+def _top_level(f: BinaryIO) -> Iterator[tuple[int, memoryview]]:
     """Yield ``(opcode, content)`` of the top-level records (chunk contents read whole)."""
     if f.read(8) != MCAP_MAGIC:
         raise ValueError('not an MCAP file (bad magic)')
@@ -160,7 +170,7 @@ def _top_level(f):
             f.seek(size, 1)
 
 
-def mcap_in_order(file):
+def mcap_in_order(file: StrPath) -> bool:
     """Return True when the chunks' time ranges do not overlap and follow each other."""
     previous_end = -1
     with open(file, 'rb') as f:
@@ -183,7 +193,7 @@ def mcap_in_order(file):
                 f.seek(size, 1)
 
 
-def _chunk_records(content):
+def _chunk_records(content: memoryview) -> memoryview:
     """Return the (decompressed) records of a chunk record's content."""
     _, _, usize, _ = _CHUNK.unpack_from(content, 0)
     clen = _U32.unpack_from(content, 28)[0]
@@ -196,10 +206,10 @@ def _chunk_records(content):
     return memoryview(_decompress(records, compression, usize))
 
 
-def mcap_frames(files, topic, use_log):
+def mcap_frames(files: Iterable[StrPath], topic: str, use_log: bool) -> Iterator[CanFrame]:
     """Yield the CanFrames of ``topic`` from MCAP files (see module docstring for order)."""
     for file in files:
-        wanted = set()
+        wanted: set[int] = set()
         with open(file, 'rb') as f:
             for op, content in _top_level(f):
                 if op == _OP_CHUNK:
@@ -212,19 +222,20 @@ def mcap_frames(files, topic, use_log):
                     raise error
 
 
-def _channel_topic(buf, body):
+def _channel_topic(buf: Buffer, body: int) -> tuple[int, str]:
     tlen = _U32.unpack_from(buf, body + 4)[0]
     return _HH.unpack_from(buf, body)[0], bytes(buf[body + 8:body + 8 + tlen]).decode()
 
 
-def _frames_in(buf, wanted, topic, use_log):
+def _frames_in(buf: memoryview, wanted: set[int], topic: str,
+               use_log: bool) -> tuple[list[CanFrame], Optional[Exception]]:
     """
     Return ``(frames, error)``: the CanFrames of the Message records in ``buf``.
 
     Sorted by log time; ``error`` is the exception that stopped the parse (None at the end).
     """
     logs, messages, error = _frame_messages(buf, wanted, topic)
-    out = []
+    out: list[CanFrame] = []
     append = out.append
     try:
         for frame in decode_frames(zip(logs, messages), use_log):
@@ -238,14 +249,16 @@ def _frames_in(buf, wanted, topic, use_log):
     return out, error
 
 
-def _frame_messages(buf, wanted, topic):
+def _frame_messages(buf: memoryview, wanted: set[int],
+                    topic: str) -> tuple[list[int], list[bytes], Optional[Exception]]:
     """
     Return ``(log_times_ns, cdr_bytes, error)`` of the wanted Message records in ``buf``.
 
     Notes the channels of ``topic`` in ``wanted``; ``error`` is the exception that stopped
     the walk (the lists hold the records before it), or None.
     """
-    logs, views = [], []
+    logs: list[int] = []
+    views: list[bytes] = []
     end = len(buf)
     off = 0
     rec, msg = _REC.unpack_from, _MSG.unpack_from
@@ -274,7 +287,8 @@ def _frame_messages(buf, wanted, topic):
 
 # --- columnar reading (FrameArrays): many frames per numpy call ------------------------------
 
-def sqlite_arrays(files, topic, use_log, chunk_size):
+def sqlite_arrays(files: Iterable[StrPath], topic: str, use_log: bool,
+                  chunk_size: int) -> Iterator[ArraysAndError]:
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from rosbag2 sqlite3 files, in order.
 
@@ -293,7 +307,7 @@ def sqlite_arrays(files, topic, use_log, chunk_size):
                 return
 
 
-def _blob_arrays(rows, use_log):
+def _blob_arrays(rows: Sequence[tuple[int, bytes]], use_log: bool) -> ArraysAndError:
     """Return ``(FrameArrays, error)`` of sqlite ``(log_time_ns, cdr)`` rows (one query page)."""
     n = len(rows)
     log_ns = np.fromiter(map(_FIRST, rows), dtype=np.int64, count=n)
@@ -312,11 +326,14 @@ def _blob_arrays(rows, use_log):
 _FIRST, _SECOND = itemgetter(0), itemgetter(1)
 
 
-def _gathered(u, starts, sizes, log_ns, use_log):
+def _gathered(u: NDArray[np.uint8], starts: NDArray[np.int64], sizes: NDArray[np.int64],
+              log_ns: NDArray[np.int64], use_log: bool) -> tuple[FrameArrays, Optional[int]]:
     """Return ``(FrameArrays, bad)`` of messages at ``starts`` in buffer ``u`` (any sizes)."""
     if sizes.min() == sizes.max():
         return cdr_frame_arrays(_rows(u, starts, int(sizes[0])), log_ns, use_log)
-    parts, order, bad = [], [], None
+    parts: list[FrameArrays] = []
+    order: list[NDArray[np.intp]] = []
+    bad: Optional[int] = None
     for size in np.unique(sizes).tolist():
         idx = np.flatnonzero(sizes == size)
         rows = _rows(u, starts[idx], size)
@@ -332,7 +349,7 @@ def _gathered(u, starts, sizes, log_ns, use_log):
     return merged, bad
 
 
-def mcap_arrays(files, topic, use_log):
+def mcap_arrays(files: Iterable[StrPath], topic: str, use_log: bool) -> Iterator[ArraysAndError]:
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from MCAP files, one item per chunk.
 
@@ -342,7 +359,7 @@ def mcap_arrays(files, topic, use_log):
     ends the file.
     """
     for file in files:
-        wanted = set()
+        wanted: set[int] = set()
         pending = bytearray()  # records outside chunks, parsed together
         with open(file, 'rb') as f:
             for op, content in _top_level(f):
@@ -369,7 +386,8 @@ _RUN_MIN = 16  # equal records needed before a run is taken with numpy
 _WALK = 256  # records walked one by one after a failed run check
 
 
-def _scan(buf, u, wanted, topic):
+def _scan(buf: memoryview, u: NDArray[np.uint8], wanted: set[int], topic: str
+          ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], Optional[Exception]]:
     """
     Return ``(starts, sizes, log_ns, error)`` of the wanted Message records in ``buf``.
 
@@ -378,14 +396,14 @@ def _scan(buf, u, wanted, topic):
     start; runs of records with the same 9-byte head (one topic recorded back to back) are
     checked and jumped over with numpy; channel, log time and size are then read with numpy.
     """
-    offs = []
-    runs = []  # (first record, stride, count)
+    offs: list[int] = []
+    runs: list[tuple[int, int, int, int]] = []  # (at, first record, stride, count)
     end = len(buf)
     off = 0
     rec = _REC.unpack_from
     append = offs.append
     walk = 0
-    error = None
+    error: Optional[Exception] = None
     try:
         while off < end:
             op, size = rec(buf, off)
@@ -410,7 +428,8 @@ def _scan(buf, u, wanted, topic):
         error = err
     pos = np.array(offs, np.int64)
     if runs:
-        parts, last = [], 0
+        parts: list[NDArray[np.int64]] = []
+        last = 0
         for at, first, stride, k in runs:
             parts.append(pos[last:at])
             parts.append(first + stride * np.arange(k, dtype=np.int64))
@@ -435,12 +454,13 @@ def _scan(buf, u, wanted, topic):
     return pos + 31, size - 22, log_ns, error
 
 
-def _gather(u, pos, nbytes, dtype):
+def _gather(u: NDArray[np.uint8], pos: NDArray[np.int64], nbytes: int,
+            dtype: str) -> NDArray[Any]:
     """Return the ``dtype`` numbers of ``nbytes`` bytes at each of ``pos`` in ``u``."""
     return np.ascontiguousarray(_rows(u, pos, nbytes)).view(dtype)[:, 0]
 
 
-def _rows(u, pos, nbytes):
+def _rows(u: NDArray[np.uint8], pos: NDArray[np.int64], nbytes: int) -> NDArray[np.uint8]:
     """
     Return the ``nbytes`` bytes at each of ``pos`` in ``u`` as rows (``len(pos) x nbytes``).
 
@@ -456,7 +476,7 @@ def _rows(u, pos, nbytes):
     return u[pos[:, None] + np.arange(nbytes)]
 
 
-def _run(u, off, stride, end):
+def _run(u: NDArray[np.uint8], off: int, stride: int, end: int) -> int:
     """Return how many records from ``off`` on, ``stride`` apart, share the first's head."""
     total = (end - off) // stride
     if total < _RUN_MIN:
@@ -476,7 +496,8 @@ def _run(u, off, stride, end):
     return k if k >= _RUN_MIN else 0
 
 
-def _chunk_arrays(buf, wanted, topic, use_log):
+def _chunk_arrays(buf: memoryview, wanted: set[int], topic: str,
+                  use_log: bool) -> ArraysAndError:
     """Return ``(FrameArrays, error)`` of the wanted messages of one chunk (log-time order)."""
     u = np.frombuffer(buf, np.uint8)
     starts, sizes, log_ns, error = _scan(buf, u, wanted, topic)
