@@ -85,7 +85,8 @@ FOLDER = '/'
 #: Registry key for files whose suffix no reader registered (the log reader sniffs them).
 OTHER = '*'
 
-_READERS: dict[str, type[FrameReader]] = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+# lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+_READERS: dict[str, type[FrameReader]] = {}
 
 
 def register_reader(cls: type[FrameReader], *keys: str) -> type[FrameReader]:

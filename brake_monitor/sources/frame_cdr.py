@@ -24,9 +24,12 @@ DEFAULT_FRAME_ID = 'can'
 
 LE_U32 = struct.Struct('<I')
 BE_U32 = struct.Struct('>I')
-_FRAME_IDS: dict[bytes, str] = {}  # frame_id bytes (with NUL) -> str: each distinct frame_id is decoded once
-_PACKERS: dict[str, tuple[struct.Struct, bytes]] = {}  # frame_id -> (Struct, frame_id bytes) for encoding
-_LAYOUTS: dict[tuple[int, int], struct.Struct] = {}  # (little endian, len(frame_id) + 1) -> Struct of the message after its header
+# frame_id bytes (with NUL) -> str: each distinct frame_id is decoded once
+_FRAME_IDS: dict[bytes, str] = {}
+# frame_id -> (Struct, frame_id bytes) for encoding
+_PACKERS: dict[str, tuple[struct.Struct, bytes]] = {}
+# (little endian, len(frame_id) + 1) -> Struct of the message after its header
+_LAYOUTS: dict[tuple[int, int], struct.Struct] = {}
 
 
 def layout(little: int, slen: int) -> struct.Struct:
