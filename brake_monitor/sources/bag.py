@@ -12,8 +12,11 @@ generic path stays available (``decoder='rosbags'``) as a cross-check.
 with numpy a storage page or MCAP chunk at a time, for ``J1939Decoder.decode_arrays``.
 """
 
+from collections.abc import Callable, Iterable, Iterator
+import os
 from pathlib import Path
 import shutil
+from typing import Any, Optional, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
@@ -43,10 +46,12 @@ uint8 dlc
 uint8[8] data
 """
 
-_typestores = {}
+StrPath = Union[str, 'os.PathLike[str]']
+
+_typestores: dict[str, Any] = {}  # name -> rosbags Typestore
 
 
-def typestore():
+def typestore() -> Any:
     """Return the ROS 2 Jazzy rosbags typestore with ``can_msgs/msg/Frame`` registered."""
     store = _typestores.get('jazzy')
     if store is None:
@@ -57,7 +62,7 @@ def typestore():
     return store
 
 
-def is_bag_path(path):
+def is_bag_path(path: StrPath) -> bool:
     """Return True when ``path`` is a ROS 2 bag (a directory with bag files, .mcap, .db3)."""
     path = Path(path)
     if path.is_dir():
@@ -66,7 +71,7 @@ def is_bag_path(path):
     return path.suffix.lower() in BAG_SUFFIXES
 
 
-def _from_message(msg, log_time_ns):
+def _from_message(msg: Any, log_time_ns: int) -> CanFrame:
     """Return the CanFrame of a deserialized rosbags Frame message (generic path)."""
     stamp = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / 1e9
     if not stamp:
@@ -94,7 +99,8 @@ class BagFrameReader(FrameReader):
     kind = 'bag'
     format = 'ROS 2 bag'  # noqa: A003 - FrameReader.format
 
-    def __init__(self, path, topic=DEFAULT_TOPIC, timestamps='header', decoder='struct'):
+    def __init__(self, path: StrPath, topic: str = DEFAULT_TOPIC, timestamps: str = 'header',
+                 decoder: str = 'struct') -> None:
         self.path = Path(path)
         self.topic = topic
         if timestamps not in ('header', 'log'):
@@ -105,7 +111,7 @@ class BagFrameReader(FrameReader):
         self.decoder = decoder
         self.frames_read = 0
         self.message_count = None
-        self.other_topics = {}
+        self.other_topics: dict[str, str] = {}  # topic -> message type
         if not self.path.exists():
             raise InputError(f'{self.path}: no such bag')
 
@@ -114,7 +120,7 @@ class BagFrameReader(FrameReader):
         """Return True for a bag folder (metadata.yaml, or a .mcap / .db3 file in it)."""
         return is_bag_path(path)
 
-    def _open(self):
+    def _open(self) -> Any:
         from rosbags.rosbag2 import Reader
         target = self.path
         if target.is_dir() and not (target / 'metadata.yaml').exists():
@@ -134,7 +140,7 @@ class BagFrameReader(FrameReader):
                              f'{one_line(err)}') from None
         return reader
 
-    def _connection(self, reader):
+    def _connection(self, reader: Any) -> list[Any]:
         conns = [c for c in reader.connections if c.topic == self.topic]
         self.other_topics = {c.topic: c.msgtype for c in reader.connections
                              if c.topic != self.topic}
@@ -148,7 +154,7 @@ class BagFrameReader(FrameReader):
         self.message_count = sum(c.msgcount for c in conns) or None
         return conns
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield the CanFrames on the topic, in bag order."""
         reader = self._open()
         try:
@@ -160,7 +166,7 @@ class BagFrameReader(FrameReader):
             except Exception:  # closing a broken bag must not mask the real error
                 pass
 
-    def _direct(self):
+    def _direct(self) -> Optional[tuple[str, list[Path]]]:
         """Return ``(storage, files)`` when the storage files are read here, else None."""
         if self.decoder != 'struct':
             return None
@@ -173,7 +179,7 @@ class BagFrameReader(FrameReader):
             return found
         return None
 
-    def _messages(self, reader, conns):
+    def _messages(self, reader: Any, conns: list[Any]) -> Iterator[CanFrame]:
         """Return an iterator of CanFrames: the direct storage path, else rosbags'."""
         use_log = self.timestamps == 'log'
         direct = self._direct()
@@ -182,19 +188,20 @@ class BagFrameReader(FrameReader):
             if storage == 'sqlite3':
                 return bag_storage.sqlite_frames(files, self.topic, use_log)
             return bag_storage.mcap_frames(files, self.topic, use_log)
+        convert: Callable[[bytes, int], CanFrame]
         if self.decoder == 'struct':
             convert = decode_frame_cdr
         else:
             store = typestore()
 
-            def convert(raw, t):
+            def convert(raw: bytes, t: int) -> CanFrame:
                 return _from_message(store.deserialize_cdr(raw, FRAME_TYPE), t)
         messages = reader.messages(connections=conns)
         if use_log:
             return (convert(raw, t)._replace(timestamp=t / 1e9) for _, t, raw in messages)
         return (convert(raw, t) for _, t, raw in messages)
 
-    def read_arrays(self, chunk_size=65536):
+    def read_arrays(self, chunk_size: int = 65536) -> Iterator[FrameArrays]:
         """
         Yield the frames on the topic as :class:`FrameArrays` (columns), in bag order.
 
@@ -220,7 +227,8 @@ class BagFrameReader(FrameReader):
             except Exception:  # closing a broken bag must not mask the real error
                 pass
 
-    def _array_pieces(self, reader, conns, chunk_size):
+    def _array_pieces(self, reader: Any, conns: list[Any],
+                      chunk_size: int) -> Iterator[bag_storage.ArraysAndError]:
         """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
         use_log = self.timestamps == 'log'
         direct = self._direct()
@@ -232,10 +240,11 @@ class BagFrameReader(FrameReader):
         frames = self._frames(reader, conns)  # counts and raises InputError itself
         return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
 
-    def _frames(self, reader, conns):
+    def _frames(self, reader: Any, conns: list[Any]) -> Iterator[CanFrame]:
         return self._guarded(lambda: self._messages(reader, conns))
 
-    def _guarded(self, make_items, columnar=False):
+    def _guarded(self, make_items: Callable[[], Iterator[Any]],
+                 columnar: bool = False) -> Iterator[Any]:
         """
         Yield the items of ``make_items()``: CanFrames, or ``(FrameArrays, error)`` pairs.
 
@@ -270,13 +279,13 @@ class BagFrameReader(FrameReader):
                              f"on '{self.topic}' readable")
 
 
-def _rechunk(parts, chunk_size):
+def _rechunk(parts: Iterable[FrameArrays], chunk_size: int) -> Iterator[FrameArrays]:
     """
     Yield FrameArrays of exactly ``chunk_size`` rows (the last fewer) from ``parts``.
 
     An error of ``parts`` comes after the frames read before it, as when iterating.
     """
-    held = []
+    held: list[FrameArrays] = []
     count = 0
     try:
         for part in parts:
@@ -301,7 +310,7 @@ def _rechunk(parts, chunk_size):
 register_reader(BagFrameReader, *BAG_SUFFIXES, FOLDER)
 
 
-def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):
+def read_bag(path: StrPath, topic: str = DEFAULT_TOPIC, **kwargs: Any) -> BagFrameReader:
     """Return a BagFrameReader (an iterable of CanFrame) over the bag at ``path``."""
     return BagFrameReader(path, topic=topic, **kwargs)
 
@@ -326,8 +335,8 @@ class BagFrameWriter(FrameWriter):
     ``close()``. Use as a context manager, or call ``close()``; ``discard()`` deletes it all.
     """
 
-    def __init__(self, path, storage='mcap', topic=DEFAULT_TOPIC, frame_id=DEFAULT_FRAME_ID,
-                 compress=False):
+    def __init__(self, path: StrPath, storage: str = 'mcap', topic: Optional[str] = DEFAULT_TOPIC,
+                 frame_id: str = DEFAULT_FRAME_ID, compress: bool = False) -> None:
         from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
         plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
         if storage not in plugins:
@@ -347,18 +356,20 @@ class BagFrameWriter(FrameWriter):
         self.frame_id = frame_id
         self.typestore = typestore()
         self.types = self.typestore.types
-        self._writer = Writer(self._bag_dir, version=9, storage_plugin=plugins[storage])
+        # a rosbags Writer, None once closed (Any: write() and friends expect it open)
+        self._writer: Any = Writer(self._bag_dir, version=9, storage_plugin=plugins[storage])
         if compress and storage == 'mcap':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         try:
             self._writer.open()
         except OSError as err:
             raise InputError(f'{self.path}: cannot create bag: {err.strerror}') from None
-        self._connections = {}
-        self._frames = self.add_topic(topic, FRAME_TYPE) if topic is not None else None
+        self._connections: dict[str, Any] = {}  # topic -> rosbags Connection
+        # the Frame topic's connection; None for topic=None, when write() must not be called
+        self._frames: Any = self.add_topic(topic, FRAME_TYPE) if topic is not None else None
         self.frames_written = 0
 
-    def add_topic(self, topic, msgtype, msgdef=None):
+    def add_topic(self, topic: str, msgtype: str, msgdef: Optional[str] = None) -> Any:
         """Register ``topic`` of ``msgtype`` (from the typestore, or from .msg text ``msgdef``)."""
         if topic in self._connections:
             return self._connections[topic]
@@ -372,29 +383,29 @@ class BagFrameWriter(FrameWriter):
         self._connections[topic] = conn
         return conn
 
-    def write(self, frame):
+    def write(self, frame: CanFrame) -> None:
         """Record one CanFrame at its receive time."""
         self._writer.write(self._frames, int(round(frame.timestamp * 1e9)),
                            encode_frame_cdr(frame, self.frame_id))
         self.frames_written += 1
 
-    def _connection_of(self, topic):
+    def _connection_of(self, topic: str) -> Any:
         conn = self._connections.get(topic)
         if conn is None:
             raise InputError(f"{self.path}: topic '{topic}' was not added (use add_topic)")
         return conn
 
-    def write_message(self, topic, msg, timestamp):
+    def write_message(self, topic: str, msg: Any, timestamp: float) -> None:
         """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
         conn = self._connection_of(topic)
         self._writer.write(conn, int(round(timestamp * 1e9)),
                            self.typestore.serialize_cdr(msg, conn.msgtype))
 
-    def write_raw(self, topic, data, timestamp_ns):
+    def write_raw(self, topic: str, data: bytes, timestamp_ns: int) -> None:
         """Record CDR bytes ``data`` on ``topic`` (added before) at ``timestamp_ns``."""
         self._writer.write(self._connection_of(topic), timestamp_ns, data)
 
-    def close(self):
+    def close(self) -> None:
         """Finish the bag (writes metadata.yaml and the MCAP summary; moves a single file)."""
         if self._writer is None:
             return
@@ -404,7 +415,7 @@ class BagFrameWriter(FrameWriter):
             shutil.move(str(self._bag_dir / f'{self._bag_dir.name}.mcap'), str(self.path))
             shutil.rmtree(self._bag_dir)
 
-    def discard(self):
+    def discard(self) -> None:
         """Close and delete everything written (the run that made it failed)."""
         try:
             if self._writer is not None:
@@ -417,7 +428,8 @@ class BagFrameWriter(FrameWriter):
             self.path.unlink(missing_ok=True)
 
 
-def write_bag(path, frames, storage='mcap', topic=DEFAULT_TOPIC):
+def write_bag(path: StrPath, frames: Iterable[CanFrame], storage: str = 'mcap',
+              topic: str = DEFAULT_TOPIC) -> int:
     """Write an iterable of CanFrame to a new bag at ``path``; return the frame count."""
     with BagFrameWriter(path, storage=storage, topic=topic) as writer:
         return writer.write_frames(frames)
