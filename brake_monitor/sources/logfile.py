@@ -26,16 +26,23 @@ Console time stamps: ``-t a`` (absolute, ``(1553794338.000001)``), ``-t A`` (dat
 256 frames. Lines without a time stamp get timestamp 0.0 (``reader.timed`` is False).
 """
 
+from collections.abc import Iterable, Iterator
 from datetime import datetime
 import gzip
 import io
+import os
 from pathlib import Path
 import re
+from typing import Any, Optional, TextIO, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame
 from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
 from brake_monitor.sources.base import register_reader
+
+StrPath = Union[str, 'os.PathLike[str]']
+#: A console line's ``(stamp text, stamp value, frame)`` waiting for the stamp mode.
+_Pending = tuple[Optional[str], Optional[float], CanFrame]
 
 CAN_ERR_FLAG = 0x20000000
 CAN_EFF_MASK = 0x1FFFFFFF
@@ -54,7 +61,7 @@ _CONSOLE = re.compile(
     r'^(\([^)]*\)\s+)?\S+\s+((RX|TX)\s+\S+\s+\S+\s+)?[0-9A-Fa-f]{3,8}\s+\[\s*\d+\s*\]')
 
 
-def _suffixes(path):
+def _suffixes(path: StrPath) -> tuple[str, bool]:
     """Return (inner suffix, gzipped) of a path such as ``x.log.gz``."""
     sfx = [s.lower() for s in Path(path).suffixes]
     if sfx and sfx[-1] == '.gz':
@@ -62,13 +69,13 @@ def _suffixes(path):
     return (sfx[-1] if sfx else ''), False
 
 
-def _open_text(path, gz):
+def _open_text(path: StrPath, gz: bool) -> TextIO:
     if gz:
         return io.TextIOWrapper(gzip.open(path, 'rb'), encoding='utf-8', errors='replace')
     return open(path, 'r', encoding='utf-8', errors='replace')
 
 
-def sniff_format(path):
+def sniff_format(path: StrPath) -> Optional[str]:
     """Return the format name of the text log at ``path`` from its first lines, or None."""
     _, gz = _suffixes(path)
     try:
@@ -93,7 +100,7 @@ def sniff_format(path):
     return None
 
 
-def detect_format(path):
+def detect_format(path: StrPath) -> str:
     """Return the format name for ``path`` (by suffix, by content for .log/.txt), or raise."""
     path = Path(path)
     inner, _ = _suffixes(path)
@@ -108,11 +115,11 @@ def detect_format(path):
                      f"(supported: {' '.join(SUPPORTED)}, ROS 2 bags)")
 
 
-def _hex_bytes(text):
+def _hex_bytes(text: str) -> bytes:
     return bytes.fromhex(text)
 
 
-def parse_candump_line(line):
+def parse_candump_line(line: str) -> CanFrame:
     """
     Return the CanFrame of one candump ``-l`` line, or raise ValueError saying what is wrong.
 
@@ -150,7 +157,7 @@ def parse_candump_line(line):
     return CanFrame(stamp, cid, extended, data, len(data), False, False, chan)
 
 
-def parse_console_line(line):
+def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
     """
     Return (time text or None, CanFrame with timestamp 0.0) of one candump console line.
 
@@ -158,7 +165,7 @@ def parse_console_line(line):
     RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. Raises ValueError.
     """
     tok = line.split()
-    stamp = None
+    stamp: Optional[str] = None
     if tok and tok[0].startswith('('):
         i = 0
         while not tok[i].endswith(')'):
@@ -204,7 +211,7 @@ def parse_console_line(line):
     return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan)
 
 
-def _parse_date_stamp(text):
+def _parse_date_stamp(text: str) -> float:
     """Return epoch seconds of a candump ``-t A`` stamp ``2019-03-28 17:32:18.000001``."""
     return datetime.strptime(text, '%Y-%m-%d %H:%M:%S.%f').timestamp()
 
@@ -221,7 +228,8 @@ class LogFrameReader(FrameReader):
 
     kind = 'log'
 
-    def __init__(self, path, fmt=None, strict=False, console_time='auto'):
+    def __init__(self, path: StrPath, fmt: Optional[str] = None, strict: bool = False,
+                 console_time: str = 'auto') -> None:
         self.path = Path(path)
         if not self.path.exists():
             raise InputError(f'{self.path}: no such file')
@@ -238,19 +246,19 @@ class LogFrameReader(FrameReader):
         self.console_time = console_time
         self.frames = 0
         self.malformed = 0
-        self.malformed_examples = []
+        self.malformed_examples: list[tuple[int, str]] = []
         self.timed = True
 
     # -- bookkeeping ------------------------------------------------------------------------
 
-    def _bad_line(self, lineno, reason):
+    def _bad_line(self, lineno: int, reason: str) -> None:
         self.malformed += 1
         if len(self.malformed_examples) < MAX_EXAMPLES:
             self.malformed_examples.append((lineno, reason))
         if self.strict:
             raise InputError(f'{self.path}:{lineno}: malformed {self.format} line: {reason}')
 
-    def _finish(self):
+    def _finish(self) -> None:
         if self.frames == 0:
             if self.malformed:
                 line, reason = self.malformed_examples[0]
@@ -258,7 +266,7 @@ class LogFrameReader(FrameReader):
                                  f'({self.malformed} malformed; line {line}: {reason})')
             raise InputError(f'{self.path}: no CAN frames in file')
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield the file's frames in file order."""
         self.frames = self.malformed = 0
         self.malformed_examples = []
@@ -275,7 +283,7 @@ class LogFrameReader(FrameReader):
 
     # -- candump -l ---------------------------------------------------------------------------
 
-    def _lines(self):
+    def _lines(self) -> Iterator[tuple[int, str]]:
         _, gz = _suffixes(self.path)
         try:
             with _open_text(self.path, gz) as f:
@@ -283,7 +291,7 @@ class LogFrameReader(FrameReader):
         except (OSError, EOFError, gzip.BadGzipFile) as err:
             raise InputError(f'{self.path}: cannot read: {err}') from None
 
-    def _candump(self):
+    def _candump(self) -> Iterator[CanFrame]:
         parse = parse_candump_line
         for lineno, line in self._lines():
             try:
@@ -294,9 +302,9 @@ class LogFrameReader(FrameReader):
 
     # -- candump console ----------------------------------------------------------------------
 
-    def _console(self):
-        pending = []  # (stamp text, frame) of the first frames, to decide the stamp mode
-        mode = None if self.console_time == 'auto' else self.console_time
+    def _console(self) -> Iterator[CanFrame]:
+        pending: list[_Pending] = []  # (stamp text, frame) of the first frames, to decide the stamp mode
+        mode: Optional[str] = None if self.console_time == 'auto' else self.console_time
         last_error = False
         clock = 0.0
         for lineno, line in self._lines():
@@ -332,14 +340,18 @@ class LogFrameReader(FrameReader):
                 yield out
 
     @staticmethod
-    def _console_mode(pending):
-        values = [v for s, v, _ in pending if v is not None and '-' not in s]
-        short = all(len(s.split('.')[0]) < 10 for s, v, _ in pending if v is not None)
+    def _console_mode(pending: list[_Pending]) -> str:
+        # a stamp value always comes with its stamp text (mypy cannot follow the pairing)
+        values = [v for s, v, _ in pending
+                  if v is not None and '-' not in s]  # type: ignore[operator]
+        short = all(len(s.split('.')[0]) < 10  # type: ignore[union-attr]
+                    for s, v, _ in pending if v is not None)
         if short and any(b < a for a, b in zip(values, values[1:])):
             return 'delta'
         return 'absolute'
 
-    def _stamp(self, mode, clock, stamp, value, frame):
+    def _stamp(self, mode: str, clock: float, stamp: Optional[str], value: Optional[float],
+               frame: CanFrame) -> tuple[float, CanFrame]:
         if value is None:
             self.timed = False
             return clock, frame
@@ -350,7 +362,7 @@ class LogFrameReader(FrameReader):
 
     # -- python-can ---------------------------------------------------------------------------
 
-    def _python_can(self):
+    def _python_can(self) -> Iterator[CanFrame]:
         n = 0
         try:
             reader = _python_can_reader(self.path)
@@ -382,7 +394,7 @@ class LogFrameReader(FrameReader):
                     pass
 
 
-def _python_can_reader(path):
+def _python_can_reader(path: Path) -> Any:
     """
     Return python-can's reader for ``path`` (``.gz`` included).
 
@@ -402,13 +414,14 @@ def _python_can_reader(path):
     if inner == '.db':
         raise InputError(f'{path}: a python-can sqlite log cannot be read gzipped')
     text = issubclass(cls, TextIOMessageReader)
-    return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)
+    # python-can's readers take an open file as well as a path (their hints name paths only)
+    return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)  # type: ignore[arg-type]
 
 
 register_reader(LogFrameReader, *PYTHON_CAN_SUFFIXES, *SNIFFED_SUFFIXES, '.gz', OTHER)
 
 
-def read_log(path, **kwargs):
+def read_log(path: StrPath, **kwargs: Any) -> LogFrameReader:
     """Return a LogFrameReader (an iterable of CanFrame) over the log file at ``path``."""
     return LogFrameReader(path, **kwargs)
 
@@ -417,7 +430,7 @@ def read_log(path, **kwargs):
 # Writers
 # ---------------------------------------------------------------------------------------------
 
-def _frame_id_text(frame):
+def _frame_id_text(frame: CanFrame) -> str:
     if frame.is_error:
         return f'{(frame.arbitration_id & CAN_EFF_MASK) | CAN_ERR_FLAG:08X}'
     if frame.is_extended:
@@ -425,7 +438,7 @@ def _frame_id_text(frame):
     return f'{frame.arbitration_id:03X}'
 
 
-def format_candump_line(frame, channel=None):
+def format_candump_line(frame: CanFrame, channel: Optional[str] = None) -> str:
     """Return the candump ``-l`` line (without newline) of ``frame``."""
     chan = channel or frame.channel or 'can0'
     if frame.is_remote:
@@ -436,7 +449,9 @@ def format_candump_line(frame, channel=None):
     return f'({frame.timestamp:.6f}) {chan} {_frame_id_text(frame)}#{data}'
 
 
-def format_console_line(frame, channel=None, stamp='absolute', previous=None, start=None):
+def format_console_line(frame: CanFrame, channel: Optional[str] = None,
+                        stamp: Optional[str] = 'absolute', previous: Optional[float] = None,
+                        start: Optional[float] = None) -> str:
     """
     Return the candump console line of ``frame``: ``(stamp)  can0  18FEF100   [8]  00 11 ..``.
 
@@ -473,13 +488,14 @@ class CandumpWriter(FrameWriter):
     a context manager. ``.gz`` paths are compressed.
     """
 
-    def __init__(self, path, console=False, stamp='absolute', channel=None):
+    def __init__(self, path: StrPath, console: bool = False, stamp: Optional[str] = 'absolute',
+                 channel: Optional[str] = None) -> None:
         self.path = Path(path)
         self.console = console
         self.stamp = stamp
         self.channel = channel
-        self._previous = None
-        self._start = None
+        self._previous: Optional[float] = None
+        self._start: Optional[float] = None
         _, gz = _suffixes(self.path)
         try:
             if gz:
@@ -490,7 +506,7 @@ class CandumpWriter(FrameWriter):
             raise InputError(f'{self.path}: cannot write: {err.strerror}') from None
         self.frames_written = 0
 
-    def write(self, frame):
+    def write(self, frame: CanFrame) -> None:
         """Append one frame."""
         if self.console:
             if self._start is None:
@@ -503,14 +519,15 @@ class CandumpWriter(FrameWriter):
         self._file.write(line + '\n')
         self.frames_written += 1
 
-    def close(self):
+    def close(self) -> None:
         """Flush and close the file."""
         if self._file is not None:
             self._file.close()
-            self._file = None
+            self._file = None  # type: ignore[assignment]  # closed: write() now fails
 
 
-def write_candump(path, frames, console=False, stamp='absolute', channel=None):
+def write_candump(path: StrPath, frames: Iterable[CanFrame], console: bool = False,
+                  stamp: Optional[str] = 'absolute', channel: Optional[str] = None) -> int:
     """Write frames to a candump ``-l`` (or console) file; return the frame count."""
     with CandumpWriter(path, console=console, stamp=stamp, channel=channel) as writer:
         return writer.write_frames(frames)
