@@ -27,9 +27,11 @@ snapshot for diagnostics.
 """
 
 from collections import deque
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 import threading
 import time
+from typing import Any, NoReturn, Optional
 
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.frames import CanFrame
@@ -54,19 +56,20 @@ BUS_STATES = ('connecting', 'active', 'error_warning', 'error_passive', 'bus_off
               'disconnected', 'closed')
 
 
-def _listen_only_kwargs(interface):
+def _listen_only_kwargs(interface: str) -> Optional[dict[str, Any]]:
     """Return the python-can keyword arguments selecting listen-only mode, or None."""
     if interface in ('pcan', 'systec'):
         import can
         return {'state': can.BusState.PASSIVE}
-    return {
+    modes: dict[str, dict[str, Any]] = {
         'kvaser': {'driver_mode': False},
         'vector': {'listen_only': True},
         'slcan': {'listen_only': True},
         'nixnet': {'listen_only': True},
         'cantact': {'monitor': True},
         'seeedstudio': {'operation_mode': 'silent'},
-    }.get(interface)
+    }
+    return modes.get(interface)
 
 
 class SendForbiddenError(BrakeMonitorError, PermissionError):
@@ -76,41 +79,43 @@ class SendForbiddenError(BrakeMonitorError, PermissionError):
 class ReceiveOnlyBus:
     """A python-can bus that can receive and never send."""
 
-    def __init__(self, bus):
+    def __init__(self, bus: Any) -> None:
         self.__bus = bus
         self.channel_info = getattr(bus, 'channel_info', '')
 
-    def recv(self, timeout=None):
+    def recv(self, timeout: Optional[float] = None) -> Any:
         """Return the next python-can Message, or None after ``timeout`` seconds."""
         return self.__bus.recv(timeout)
 
-    def send(self, *args, **kwargs):
+    def send(self, *args: Any, **kwargs: Any) -> NoReturn:
         """Refuse: a monitor never transmits on the vehicle bus."""
         raise SendForbiddenError('this CAN bus is receive-only: a monitor never transmits')
 
-    def send_periodic(self, *args, **kwargs):
+    def send_periodic(self, *args: Any, **kwargs: Any) -> NoReturn:
         """Refuse: a monitor never transmits on the vehicle bus."""
         self.send()
 
     @property
-    def state(self):
+    def state(self) -> Any:
         """Return python-can's BusState of the underlying bus."""
         return self.__bus.state
 
-    def shutdown(self):
+    def shutdown(self) -> None:
         """Close the underlying bus."""
         self.__bus.shutdown()
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> NoReturn:
         """Refuse anything that is not part of the receive-only surface."""
         raise AttributeError(f'ReceiveOnlyBus has no attribute {name!r} (receive only)')
 
 
-def open_receive_only(interface, channel=None, bitrate=None, listen_only=True,
-                      can_filters=None, **kwargs):
+def open_receive_only(interface: str, channel: Any = None, bitrate: Optional[int] = None,
+                      listen_only: bool = True,
+                      can_filters: Optional[list[dict[str, Any]]] = None,
+                      **kwargs: Any) -> tuple[ReceiveOnlyBus, bool]:
     """Open a python-can bus as a ReceiveOnlyBus; return (bus, listen_only_in_effect)."""
     import can
-    params = {'interface': interface, 'receive_own_messages': False}
+    params: dict[str, Any] = {'interface': interface, 'receive_own_messages': False}
     if channel is not None:
         params['channel'] = channel
     if bitrate is not None:
@@ -138,7 +143,7 @@ class LiveState:
     error_frames: int
     bus_off_count: int
     last_error_class: int
-    last_frame_age_s: float
+    last_frame_age_s: Optional[float]  # None before the first frame
     reconnects: int
     connect_attempts: int
     retry_in_s: float
@@ -161,10 +166,12 @@ class LiveFrameSource(FrameReader):
 
     format = 'live CAN bus'  # noqa: A003 - FrameReader.format
 
-    def __init__(self, interface, channel=None, bitrate=None, listen_only=True,
-                 can_filters=None, kwargs=None, reconnect_initial_s=0.5,
-                 reconnect_max_s=30.0, rate_window_s=5.0, silence_reopen_s=None,
-                 clock=time.monotonic, **extra):
+    def __init__(self, interface: str, channel: Any = None, bitrate: Optional[int] = None,
+                 listen_only: bool = True, can_filters: Optional[list[dict[str, Any]]] = None,
+                 kwargs: Optional[dict[str, Any]] = None, reconnect_initial_s: float = 0.5,
+                 reconnect_max_s: float = 30.0, rate_window_s: float = 5.0,
+                 silence_reopen_s: Optional[float] = None,
+                 clock: Callable[[], float] = time.monotonic, **extra: Any) -> None:
         import can
         if not interface or interface not in can.interfaces.VALID_INTERFACES:
             raise ConfigError('interface', f'unknown python-can interface {interface!r} '
@@ -188,7 +195,7 @@ class LiveFrameSource(FrameReader):
         self.silence_reopen_s = silence_reopen_s
         self._opened_at = 0.0
         self.clock = clock
-        self._bus = None
+        self._bus: Optional[ReceiveOnlyBus] = None
         self._lock = threading.Lock()
         self._closed = False
         self._silent = False
@@ -199,23 +206,23 @@ class LiveFrameSource(FrameReader):
         self._error_frames = 0
         self._bus_off = 0
         self._last_class = 0
-        self._last_rx = None
+        self._last_rx: Optional[float] = None
         self._reconnects = 0
         self._attempts = 0
         self._ever_connected = False
         self._last_error = ''
-        self._recent = deque(maxlen=200_000)  # receive times (clock) within rate_window_s
-        self._first_rx = None
-        self.open_delays_s = []  # back-off delays used, in order (diagnostics and tests)
+        self._recent: deque[float] = deque(maxlen=200_000)  # receive times (clock) within rate_window_s
+        self._first_rx: Optional[float] = None
+        self.open_delays_s: list[float] = []  # back-off delays used, in order (diagnostics and tests)
 
     # -- connection ---------------------------------------------------------------------------
 
     @property
-    def connected(self):
+    def connected(self) -> bool:
         """Return True while a bus is open."""
         return self._bus is not None
 
-    def _try_open(self):
+    def _try_open(self) -> bool:
         """Open the bus once; on failure schedule the next attempt with back-off."""
         self._attempts += 1
         try:
@@ -240,7 +247,7 @@ class LiveFrameSource(FrameReader):
             self._opened_at = self.clock()
         return True
 
-    def _failed(self, err):
+    def _failed(self, err: BaseException) -> None:
         now = self.clock()
         with self._lock:
             self._last_error = one_line(err)
@@ -249,7 +256,7 @@ class LiveFrameSource(FrameReader):
             self._next_attempt = now + self._backoff
             self._backoff = min(self._backoff * 2.0, self.reconnect_max_s)
 
-    def _lost(self, err):
+    def _lost(self, err: BaseException) -> None:
         """Drop a bus whose recv failed; the first reopen is immediate, then back-off."""
         bus = self._bus
         with self._lock:
@@ -265,7 +272,7 @@ class LiveFrameSource(FrameReader):
 
     # -- receiving ----------------------------------------------------------------------------
 
-    def receive(self, timeout=0.2):
+    def receive(self, timeout: float = 0.2) -> Optional[CanFrame]:
         """
         Return the next CanFrame, or None when none arrived within ``timeout`` seconds.
 
@@ -282,10 +289,11 @@ class LiveFrameSource(FrameReader):
             if not self._try_open():
                 return None
         try:
-            msg = self._bus.recv(timeout)
+            # open: either it was, or _try_open() just opened it
+            msg = self._bus.recv(timeout)  # type: ignore[union-attr]
         except Exception as err:  # CanOperationError, OSError: the interface went away
-            if self._closed:
-                return None
+            if self._closed:  # close() from another thread during recv
+                return None  # type: ignore[unreachable]
             self._lost(err)
             return None
         if msg is None:
@@ -298,7 +306,7 @@ class LiveFrameSource(FrameReader):
             return None
         return self._accept(msg)
 
-    def _accept(self, msg):
+    def _accept(self, msg: Any) -> CanFrame:
         now = self.clock()
         stamp = msg.timestamp or time.time()
         data = bytes(msg.data)
@@ -321,7 +329,7 @@ class LiveFrameSource(FrameReader):
                 self._bus_state = 'active'  # traffic again: the controller recovered
         return frame
 
-    def _error_frame(self, frame):
+    def _error_frame(self, frame: CanFrame) -> None:
         cls = frame.arbitration_id & 0x1FFFFFFF
         self._error_frames += 1
         self._last_class = cls
@@ -339,7 +347,8 @@ class LiveFrameSource(FrameReader):
             elif ctrl & CAN_ERR_CRTL_ACTIVE:
                 self._bus_state = 'active'
 
-    def frames(self, stop=None, timeout=0.2):
+    def frames(self, stop: Optional[threading.Event] = None,
+               timeout: float = 0.2) -> Iterator[CanFrame]:
         """Yield CanFrames until ``stop`` (a threading.Event) is set or the source is closed."""
         stop = stop or threading.Event()
         while not stop.is_set() and not self._closed:
@@ -347,13 +356,13 @@ class LiveFrameSource(FrameReader):
             if frame is not None:
                 yield frame
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield CanFrames until closed (see frames())."""
         return self.frames()
 
     # -- diagnostics --------------------------------------------------------------------------
 
-    def state(self):
+    def state(self) -> LiveState:
         """Return a LiveState snapshot (thread-safe)."""
         now = self.clock()
         with self._lock:
@@ -378,7 +387,7 @@ class LiveFrameSource(FrameReader):
                 retry_in_s=(max(self._next_attempt - now, 0.0) if self._bus is None else 0.0),
                 last_error=self._last_error)
 
-    def close(self):
+    def close(self) -> None:
         """Close the bus; frames() ends."""
         self._closed = True
         bus, self._bus = self._bus, None

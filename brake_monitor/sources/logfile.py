@@ -496,6 +496,7 @@ class CandumpWriter(FrameWriter):
         self.channel = channel
         self._previous: Optional[float] = None
         self._start: Optional[float] = None
+        self._file: TextIO
         _, gz = _suffixes(self.path)
         try:
             if gz:
