@@ -19,25 +19,45 @@ same order as frame by frame; bags decode them straight from storage, other read
 frames); a plain iterable of CanFrames goes frame by frame (:meth:`ReplayPipeline.run`).
 """
 
-from dataclasses import dataclass, field
-import time
-from typing import NamedTuple
+from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+import os
+import time
+from typing import NamedTuple, Optional, Protocol, TYPE_CHECKING, Union
+
+from brake_monitor.frames import CanFrame, FrameArrays
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
+from brake_monitor.j1939.decoder import DecoderStats
 from brake_monitor.j1939.ingest import J1939Ingest
+from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 from brake_monitor.sources.base import FrameReader
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.advice.advisor import Advice, Advisor
+    from brake_monitor.estimation.estimator import Estimate, Estimator
+    from brake_monitor.settings.model import Config
+    import numpy as np
 
 ESTIMATOR_NODE = 'estimator'
 ADVISOR_NODE = 'advisor'
+
+#: ``progress(frames done, timestamp of the last frame)``.
+Progress = Callable[[int, float], object]
+#: A batch of :meth:`ReplayPipeline._consume`: frames so far, last timestamp, measurements,
+#: frame_index (None: all of one frame).
+_Batch = tuple[int, float, Sequence[Measurement], Optional['NDArray[np.int64]']]
 
 
 class Step(NamedTuple):
     """One output step: the estimate the estimator core produced and the advice on it."""
 
     timestamp: float
-    estimate: object
-    advice: object
+    estimate: Estimate
+    advice: Optional[Advice]  # None without an advisor
 
 
 @dataclass
@@ -48,24 +68,35 @@ class ReplaySummary:
     measurements: int = 0
     steps: int = 0
     advice: int = 0
-    first_timestamp: float = None
-    last_timestamp: float = None
+    first_timestamp: Optional[float] = None
+    last_timestamp: Optional[float] = None
     wall_s: float = 0.0
-    measurement_counts: dict = field(default_factory=dict)
-    ingest_stats: object = None
-    outputs: dict = field(default_factory=dict)  # kind -> path written
+    measurement_counts: dict[str, int] = field(default_factory=dict)
+    ingest_stats: Optional[DecoderStats] = None
+    outputs: dict[str, str] = field(default_factory=dict)  # kind -> path written
 
     @property
-    def duration_s(self):
+    def duration_s(self) -> float:
         """Return the recording time replayed (first to last frame, s)."""
         if self.first_timestamp is None:
             return 0.0
-        return max(0.0, self.last_timestamp - self.first_timestamp)
+        # the last timestamp is set whenever the first one is
+        return max(0.0, self.last_timestamp - self.first_timestamp)  # type: ignore[operator]
 
     @property
-    def real_time_factor(self):
+    def real_time_factor(self) -> float:
         """Return recording time per wall-clock time (how many times faster than real time)."""
         return self.duration_s / self.wall_s if self.wall_s > 0 else float('inf')
+
+
+class ReplaySink(Protocol):
+    """What :meth:`ReplayPipeline.run` feeds: measurements per frame, and the Steps."""
+
+    def measurements(self, measurements: Sequence[Measurement]) -> None:
+        """Take the measurements one frame carried."""
+
+    def step(self, step: Step) -> None:
+        """Take one Step."""
 
 
 class ReplayPipeline:
@@ -78,20 +109,23 @@ class ReplayPipeline:
     ``estimate=False`` stops after decoding (measurements only).
     """
 
-    def __init__(self, param_files=(), estimate=True):
+    def __init__(self, param_files: Iterable[Union[str, os.PathLike[str]]] = (),
+                 estimate: bool = True) -> None:
         self.param_files = tuple(str(f) for f in param_files)
         source = ', '.join(self.param_files) or None
         self.parameters = load_parameters(self.param_files, complete_groups=COMPLETE_GROUPS)
         self.ingest = J1939Ingest(J1939Config.from_params(
             self.parameters.for_node(INGEST_NODE), source=source))
-        self.estimator = self.advisor = None
-        self.config = None
+        self.estimator: Optional[Estimator] = None
+        self.advisor: Optional[Advisor] = None
+        self.config: Optional[Config] = None
         if estimate:
             self._build_cores(source)
         self.frames = 0
-        self.first_timestamp = self.last_timestamp = None
+        self.first_timestamp: Optional[float] = None
+        self.last_timestamp: Optional[float] = None
 
-    def _build_cores(self, source):
+    def _build_cores(self, source: Optional[str]) -> None:
         """Build the estimator and advisor cores as their nodes do (their own sections)."""
         from brake_monitor.advice.advisor import Advisor
         from brake_monitor.settings.model import config_from_params
@@ -102,7 +136,7 @@ class ReplayPipeline:
         params = self.parameters.for_node(ADVISOR_NODE)
         self.advisor = Advisor(config_from_params(params, source), params, source)
 
-    def feed(self, frame):
+    def feed(self, frame: CanFrame) -> tuple[list[Measurement], Sequence[Step]]:
         """
         Feed one frame; return ``(measurements, steps)`` it produced (often both empty).
 
@@ -118,18 +152,18 @@ class ReplayPipeline:
         measurements = self.ingest.feed(frame)
         if not measurements or self.estimator is None:
             return measurements, ()
-        steps = []
+        steps: list[Step] = []
         update = self.estimator.update
         for m in measurements:
             for est in update(m):
                 steps.append(self._step(est))
         return measurements, steps
 
-    def _step(self, est):
+    def _step(self, est: Estimate) -> Step:
         advice = self.advisor.advise(est) if self.advisor is not None else None
         return Step(est.timestamp, est, advice)
 
-    def finish(self):
+    def finish(self) -> list[Step]:
         """End of input: close unfinished transport sessions; return the last Steps (if any)."""
         self.ingest.finish()
         if self.estimator is None:
@@ -137,12 +171,13 @@ class ReplayPipeline:
         return [self._step(est) for est in self.estimator.flush()]
 
     @property
-    def measurement_counts(self):
+    def measurement_counts(self) -> dict[str, int]:
         """Return ``{measurement name: values emitted}`` so far (the ingest's own counters)."""
         return {name: st['emitted'] for name, st in self.ingest.mapper.stats().items()
                 if st['emitted']}
 
-    def run(self, frames, sink=None, progress=None):
+    def run(self, frames: Iterable[CanFrame], sink: Optional[ReplaySink] = None,
+            progress: Optional[Progress] = None) -> ReplaySummary:
         """
         Replay every frame of ``frames`` (CanFrames) as fast as possible; return a ReplaySummary.
 
@@ -154,7 +189,7 @@ class ReplayPipeline:
         """
         ingest = self.ingest.feed
 
-        def chunks():
+        def chunks() -> Iterator[_Batch]:
             frame = None
             n = self.frames
             for n, frame in enumerate(frames, self.frames + 1):
@@ -169,7 +204,8 @@ class ReplayPipeline:
                 yield n, frame.timestamp, (), None
         return self._consume(chunks(), sink)
 
-    def run_arrays(self, chunks, sink=None, progress=None):
+    def run_arrays(self, chunks: Iterable[FrameArrays], sink: Optional[ReplaySink] = None,
+                   progress: Optional[Progress] = None) -> ReplaySummary:
         """
         Replay columnar frames (an iterable of FrameArrays) as fast as possible.
 
@@ -181,7 +217,7 @@ class ReplayPipeline:
         feed_arrays = self.ingest.feed_arrays
         per_frame = sink is not None
 
-        def batches():
+        def batches() -> Iterator[_Batch]:
             n = self.frames
             for arrays in chunks:
                 k = len(arrays)
@@ -198,11 +234,12 @@ class ReplayPipeline:
                     progress(n, last)
         return self._consume(batches(), sink)
 
-    def run_source(self, source: FrameReader, sink=None, progress=None) -> ReplaySummary:
+    def run_source(self, source: FrameReader, sink: Optional[ReplaySink] = None,
+                   progress: Optional[Progress] = None) -> ReplaySummary:
         """Replay a FrameReader in columns (its ``read_arrays``); see :meth:`run_arrays`."""
         return self.run_arrays(source.read_arrays(), sink, progress)
 
-    def _consume(self, batches, sink):
+    def _consume(self, batches: Iterable[_Batch], sink: Optional[ReplaySink]) -> ReplaySummary:
         """
         Run the estimator and advisor over batches of measurements; return the ReplaySummary.
 
@@ -258,14 +295,16 @@ class ReplayPipeline:
         return summary
 
 
-def _split_by_frame(measurements, frame_index):
+def _split_by_frame(measurements: Sequence[Measurement],
+                    frame_index: NDArray[np.int64]) -> list[Sequence[Measurement]]:
     """Split a batch's measurements into one list per carrying frame (frame order)."""
     import numpy as np
     cuts = (np.flatnonzero(np.diff(frame_index)) + 1).tolist()
     return [measurements[a:b] for a, b in zip([0] + cuts, cuts + [len(measurements)])]
 
 
-def replay(source: FrameReader, param_files=(), sink=None, progress=None,
-           estimate=True) -> ReplaySummary:
+def replay(source: FrameReader, param_files: Iterable[Union[str, os.PathLike[str]]] = (),
+           sink: Optional[ReplaySink] = None, progress: Optional[Progress] = None,
+           estimate: bool = True) -> ReplaySummary:
     """Build a ReplayPipeline and replay ``source`` (see run_source); return the summary."""
     return ReplayPipeline(param_files, estimate=estimate).run_source(source, sink, progress)
