@@ -16,18 +16,38 @@ All three are sinks of :meth:`brake_monitor.replay.pipeline.ReplayPipeline.run`
   thermocouples), safe distance and recommended gear against distance travelled (Agg, PNG).
 """
 
+from __future__ import annotations
+
 import bisect
+from collections.abc import Iterable, Sequence
 import csv
 import math
+import os
 from pathlib import Path
+from typing import Any, Optional, Protocol, TYPE_CHECKING, Union
 import warnings
 
 from brake_monitor.errors import InputError
+from brake_monitor.measurement import Measurement
+from brake_monitor.replay.pipeline import ReplaySink, Step
+
+if TYPE_CHECKING:
+    from brake_monitor.advice.advisor import Advice
+    from matplotlib.axes import Axes
+    from matplotlib.lines import Line2D
+    import numpy as np
+    from numpy.typing import NDArray
+
+StrPath = Union[str, 'os.PathLike[str]']
+#: One CSV row: column name -> value (float, int, str; None when missing).
+Row = dict[str, Any]
+#: A reference topic: (topic or prefix, column name, message field, interpolate).
+ReferenceTopic = tuple[str, str, str, bool]
 
 #: Reference signals a bag may hold (simulator truth, test-rig thermocouples): topic (a prefix
 #: when it ends with ``/``), column name (``{}`` = the rest of the topic), message field,
 #: and whether to interpolate between samples (else the last sample is held).
-REFERENCE_TOPICS = (
+REFERENCE_TOPICS: tuple[ReferenceTopic, ...] = (
     ('test_rig/drum_temperature/', 'thermocouple_{}_c', 'temperature', False),
     ('truth/drum_temperature/', 'truth_drum_{}_c', 'temperature', True),
     ('truth/speed', 'truth_speed_mps', 'data', True),
@@ -56,25 +76,25 @@ class Reference:
     ``max_age_s``.
     """
 
-    def __init__(self, max_age_s=REFERENCE_MAX_AGE_S):
-        self.series = {}
-        self.interpolate = {}
+    def __init__(self, max_age_s: float = REFERENCE_MAX_AGE_S) -> None:
+        self.series: dict[str, tuple[list[float], list[float]]] = {}
+        self.interpolate: dict[str, bool] = {}
         self.max_age_s = max_age_s
-        self._hint = {}  # name -> index of the last lookup (steps come in time order)
-        self._names = None
+        self._hint: dict[str, int] = {}  # name -> index of the last lookup (steps come in time order)
+        self._names: Optional[list[str]] = None
 
-    def __bool__(self):
+    def __bool__(self) -> bool:
         """Return True when there is at least one reference signal."""
         return bool(self.series)
 
     @property
-    def names(self):
+    def names(self) -> list[str]:
         """Return the reference signal names, sorted."""
         if self._names is None:
             self._names = sorted(self.series)
         return self._names
 
-    def _index(self, name, times, t):
+    def _index(self, name: str, times: list[float], t: float) -> int:
         """Return the index of the last sample at or before ``t`` (-1: none)."""
         i = self._hint.get(name, 0)
         n = len(times)
@@ -86,7 +106,7 @@ class Reference:
         self._hint[name] = i
         return i
 
-    def at(self, name, t):
+    def at(self, name: str, t: float) -> Optional[float]:
         """Return the value of ``name`` at time ``t`` (None when too old or absent)."""
         times, values = self.series[name]
         i = self._index(name, times, t)
@@ -99,7 +119,7 @@ class Reference:
                 return values[i] + w * (values[i + 1] - values[i])
         return values[i]
 
-    def add(self, name, t, value, interpolate=False):
+    def add(self, name: str, t: float, value: float, interpolate: bool = False) -> None:
         """Append one sample (sorted by :meth:`sort` afterwards)."""
         times, values = self.series.setdefault(name, ([], []))
         times.append(t)
@@ -107,7 +127,7 @@ class Reference:
         self.interpolate[name] = interpolate
         self._names = None
 
-    def sort(self):
+    def sort(self) -> None:
         """Sort every series by time."""
         for times, values in self.series.values():
             if any(b < a for a, b in zip(times, times[1:])):
@@ -116,7 +136,8 @@ class Reference:
                 values[:] = [values[i] for i in order]
 
 
-def reference_name(topic, topics=REFERENCE_TOPICS):
+def reference_name(topic: str, topics: Iterable[ReferenceTopic] = REFERENCE_TOPICS
+                   ) -> Optional[tuple[str, str, bool]]:
     """Return ``(column name, field, interpolate)`` for a reference topic, or None."""
     for pattern, name, fld, interp in topics:
         if pattern.endswith('/'):
@@ -127,7 +148,8 @@ def reference_name(topic, topics=REFERENCE_TOPICS):
     return None
 
 
-def read_reference(bag_path, topics=REFERENCE_TOPICS):
+def read_reference(bag_path: StrPath,
+                   topics: Iterable[ReferenceTopic] = REFERENCE_TOPICS) -> Reference:
     """
     Return the :class:`Reference` signals recorded in the bag at ``bag_path``.
 
@@ -142,7 +164,7 @@ def read_reference(bag_path, topics=REFERENCE_TOPICS):
         paths = sorted(p for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
     try:
         with AnyReader(paths) as reader:
-            wanted = {}
+            wanted: dict[int, tuple[str, str, bool]] = {}
             for conn in reader.connections:
                 found = reference_name(conn.topic, topics)
                 if found is not None:
@@ -169,7 +191,7 @@ def read_reference(bag_path, topics=REFERENCE_TOPICS):
 # Rows
 # ---------------------------------------------------------------------------------------------
 
-def advice_row(advice):
+def advice_row(advice: Optional[Advice]) -> Row:
     """Return the CSV columns of one advice (empty when there is none)."""
     if advice is None:
         return {}
@@ -184,7 +206,7 @@ LEADING_COLUMNS = ('time_s', 'distance_m', 'speed_mps', 'grade', 'grade_std')
 ADVICE_COLUMNS = ('safe_distance_m', 'recommended_gear')
 
 
-def step_row(step, reference=None):
+def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
     """
     Return the CSV row of one pipeline Step as an ordered dict.
 
@@ -209,7 +231,7 @@ def step_row(step, reference=None):
     return row
 
 
-def _format(value):
+def _format(value: Any) -> str:
     """Return the CSV cell of one value: 9 significant digits, '' when missing (None, NaN)."""
     if value.__class__ is float:
         if value != value:
@@ -226,6 +248,16 @@ def _format(value):
     return str(value)
 
 
+class OutputSink(ReplaySink, Protocol):
+    """A replay output: a :class:`ReplaySink` that can be closed, or discarded on failure."""
+
+    def close(self) -> None:
+        """Finish the output."""
+
+    def discard(self) -> None:
+        """Delete the output (the replay failed)."""
+
+
 class CsvOutput:
     """
     Write one CSV row per Step; columns fixed by the first row (SI units in the names).
@@ -234,21 +266,22 @@ class CsvOutput:
     (NaN, None) is an empty cell; an unlimited safe distance is ``inf``.
     """
 
-    def __init__(self, path, reference=None):
+    def __init__(self, path: StrPath, reference: Optional[Reference] = None) -> None:
         self.path = Path(path)
         self.reference = reference
         self.rows = 0
-        self.columns = None
+        self.columns: Optional[list[str]] = None
+        self._file: Any  # the open text file; None once closed
         try:
             self._file = open(self.path, 'w', newline='')
         except OSError as err:
             raise InputError(f'{self.path}: cannot write CSV: {err.strerror}') from None
         self._writer = csv.writer(self._file)
 
-    def measurements(self, measurements):
+    def measurements(self, measurements: Sequence[Measurement]) -> None:
         """Ignore decoded signals (the CSV has one row per output step)."""
 
-    def step(self, step):
+    def step(self, step: Step) -> None:
         """Write the row of one Step."""
         row = step_row(step, self.reference)
         if self.columns is None:
@@ -264,13 +297,13 @@ class CsvOutput:
         self._writer.writerow(cells)
         self.rows += 1
 
-    def close(self):
+    def close(self) -> None:
         """Close the file (a replay without any step leaves a header-less empty file)."""
         if self._file is not None:
             self._file.close()
             self._file = None
 
-    def discard(self):
+    def discard(self) -> None:
         """Close and delete the file (the replay failed)."""
         self.close()
         self.path.unlink(missing_ok=True)
@@ -283,21 +316,21 @@ class CsvOutput:
 class StepRecorder:
     """Keep every Step's row (for the plot and the summary); ``rows`` is a list of dicts."""
 
-    def __init__(self, reference=None):
+    def __init__(self, reference: Optional[Reference] = None) -> None:
         self.reference = reference
-        self.rows = []
+        self.rows: list[Row] = []
 
-    def measurements(self, measurements):
+    def measurements(self, measurements: Sequence[Measurement]) -> None:
         """Ignore decoded signals."""
 
-    def step(self, step):
+    def step(self, step: Step) -> None:
         """Keep the row of one Step."""
         self.rows.append(step_row(step, self.reference))
 
-    def close(self):
+    def close(self) -> None:
         """Nothing to close."""
 
-    def discard(self):
+    def discard(self) -> None:
         """Forget the rows."""
         self.rows = []
 
@@ -306,11 +339,11 @@ class StepRecorder:
 MAX_PLOT_POINTS = 6000
 
 
-def _column(rows, name):
+def _column(rows: Sequence[Row], name: str) -> list[float]:
     return [math.nan if r.get(name) is None else float(r[name]) for r in rows]
 
 
-def thermocouples_of(group, names):
+def thermocouples_of(group: str, names: Iterable[str]) -> list[str]:
     """Return the thermocouple columns of drum group ``group`` (``thermocouple_<drum>_c``)."""
     out = []
     for n in names:
@@ -322,7 +355,8 @@ def thermocouples_of(group, names):
     return out
 
 
-def _robust_limits(lo, hi, pad=0.1):
+def _robust_limits(lo: NDArray[np.float64], hi: NDArray[np.float64],
+                   pad: float = 0.1) -> Optional[tuple[float, float]]:
     """Return y limits covering the 1st..99th percentile of a band (ignores start-up spread)."""
     import numpy as np
     both = np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]])
@@ -333,8 +367,9 @@ def _robust_limits(lo, hi, pad=0.1):
     return a - pad * span, b + pad * span
 
 
-def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
-                unlimited_m=100000.0):
+def plot_replay(rows: list[Row], path: StrPath, groups: Sequence[str],
+                title: Optional[str] = None, fade_temperature_c: Optional[float] = None,
+                unlimited_m: float = 100000.0) -> Path:
     """
     Write the replay plot (PNG) of ``rows`` (Step rows) to ``path``; return ``path``.
 
@@ -381,7 +416,7 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
     return path
 
 
-def _thinned(rows, most):
+def _thinned(rows: list[Row], most: int) -> list[Row]:
     """Return every k-th row (and the last) so that about ``most`` rows remain."""
     if len(rows) <= most:  # an hour at 10 Hz: every k-th step is plenty on paper
         return rows
@@ -389,7 +424,8 @@ def _thinned(rows, most):
     return rows[::k] + ([rows[-1]] if (len(rows) - 1) % k else [])
 
 
-def _speed_panel(ax, x, rows, names):
+def _speed_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
+                 names: Sequence[str]) -> None:
     """Draw speed (km/h) from CCVS1 and the truth."""
     import numpy as np
     ax.plot(x, np.array(_column(rows, 'speed_mps')) * 3.6, lw=1.0, label='speed (CCVS1)')
@@ -399,7 +435,8 @@ def _speed_panel(ax, x, rows, names):
     ax.set_ylabel('speed (km/h)')
 
 
-def _grade_panel(ax, x, rows, names):
+def _grade_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
+                 names: Sequence[str]) -> None:
     """Draw the grade estimate (%) with its +- 2 sigma band and the truth."""
     import numpy as np
     g = np.array(_column(rows, 'grade')) * 100.0
@@ -416,7 +453,9 @@ def _grade_panel(ax, x, rows, names):
     ax.set_ylabel('grade (%)')
 
 
-def _drum_panel(ax, x, rows, names, groups, colours, fade_temperature_c):
+def _drum_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row], names: Sequence[str],
+                groups: Sequence[str], colours: Sequence[str],
+                fade_temperature_c: Optional[float]) -> None:
     """Draw each drum group: estimate +- 2 sigma, true mean, thermocouple mean; fade limit."""
     import numpy as np
     for i, group in enumerate(groups):
@@ -440,14 +479,18 @@ def _drum_panel(ax, x, rows, names, groups, colours, fade_temperature_c):
     ax.set_ylabel('drum temperature (deg C)')
 
 
-def _advice_panel(ax, x, rows, names, colours, unlimited_m):
+def _advice_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row], names: Sequence[str],
+                  colours: Sequence[str], unlimited_m: float) -> None:
     """Draw the safe distance (km, log scale) and, on a twin axis, recommended and engaged gear."""
     lines = _safe_distance_lines(ax, x, rows, names, colours[0], unlimited_m)
     lines += _gear_lines(ax.twinx(), x, rows, names, colours)
-    ax.legend(lines, [ln.get_label() for ln in lines], loc='best', fontsize=8)
+    # Line2D.get_label() is typed object; these labels are the str given to plot()
+    ax.legend(lines, [ln.get_label() for ln in lines], loc='best',  # type: ignore[call-overload]
+              fontsize=8)
 
 
-def _safe_distance_lines(ax, x, rows, names, colour, unlimited_m):
+def _safe_distance_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
+                         names: Sequence[str], colour: str, unlimited_m: float) -> list[Line2D]:
     """Draw the safe distance and its conservative variant (capped at ``unlimited_m``)."""
     import numpy as np
     if 'safe_distance_m' not in names:
@@ -466,10 +509,11 @@ def _safe_distance_lines(ax, x, rows, names, colour, unlimited_m):
     return lines
 
 
-def _gear_lines(ax, x, rows, names, colours):
+def _gear_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row], names: Sequence[str],
+                colours: Sequence[str]) -> list[Line2D]:
     """Draw the recommended and the engaged gear as steps (integer axis)."""
     import matplotlib.ticker
-    lines = []
+    lines: list[Line2D] = []
     if 'recommended_gear' in names:
         lines += ax.step(x, _column(rows, 'recommended_gear'), where='post', lw=1.0,
                          color=colours[1], label='recommended gear')
@@ -492,22 +536,22 @@ def _gear_lines(ax, x, rows, names, colours):
 class Outputs:
     """Send the pipeline's output to several sinks; ``close()`` closes them all."""
 
-    def __init__(self, sinks):
+    def __init__(self, sinks: Iterable[Optional[OutputSink]]) -> None:
         self.sinks = [s for s in sinks if s is not None]
         self._measurement_sinks = [s.measurements for s in self.sinks
                                    if not isinstance(s, (CsvOutput, StepRecorder))]
 
-    def measurements(self, measurements):
+    def measurements(self, measurements: Sequence[Measurement]) -> None:
         """Pass one frame's measurements on."""
         for f in self._measurement_sinks:
             f(measurements)
 
-    def step(self, step):
+    def step(self, step: Step) -> None:
         """Pass one Step on."""
         for s in self.sinks:
             s.step(step)
 
-    def discard(self):
+    def discard(self) -> None:
         """Delete every sink's output (the replay failed); never raises."""
         for s in self.sinks:
             try:
@@ -515,9 +559,9 @@ class Outputs:
             except Exception:  # noqa: BLE001 - best effort, the replay's error matters
                 pass
 
-    def close(self):
+    def close(self) -> None:
         """Close every sink, even if one fails; re-raise the first failure."""
-        first = None
+        first: Optional[Exception] = None
         for s in self.sinks:
             try:
                 s.close()
