@@ -17,16 +17,30 @@ ledger (Eq. 1 extended by the terms the paper sets to zero)::
 closes to rounding error; :meth:`EnergyLedger.relative_error` reports it.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 import math
+from typing import Any, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
+from brake_monitor.physics.drum_model import drum_power_split_w, DrumThermalModel, PaperDrumModel
 from brake_monitor.physics.engine_brake import engine_brake_force_n
 from brake_monitor.physics.resistances import air_density as density, air_drag_force, G, \
     grade_force, rolling_force
 from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.physics.gsrs import GsrsCheck
+    from brake_monitor.settings.model import Config, Drums
+
+#: A float array (one entry per step, or steps x drum groups).
+Floats = NDArray[np.float64]
+#: One step of a descent: the Descent columns from ``time_s`` to ``traction_force_n``.
+_Row = tuple[float, float, float, float, float, float, float, float, float, float, float,
+             float, bool, float, float]
 
 
 @dataclass
@@ -40,37 +54,40 @@ class EnergyLedger:
     engine_brake_j: float = 0.0
     retarder_j: float = 0.0
     service_brake_j: float = 0.0
-    drum_stored_j: float = None
-    drum_convected_j: float = None
-    lining_j: float = None
+    # the heat terms: None when the thermal model has no heat capacity (GSRS)
+    drum_stored_j: Optional[float] = None
+    drum_convected_j: Optional[float] = None
+    lining_j: Optional[float] = None
     kinetic_change_j: float = 0.0
-    drum_stored_by_group_j: np.ndarray = None
-    drum_convected_by_group_j: np.ndarray = None
+    drum_stored_by_group_j: Optional[Floats] = None
+    drum_convected_by_group_j: Optional[Floats] = None
 
     @property
-    def sources_j(self):
+    def sources_j(self) -> float:
         """Energy put in: potential released + traction."""
         return self.potential_released_j + self.traction_j
 
     @property
-    def sinks_j(self):
+    def sinks_j(self) -> float:
         """Energy taken out, with the service-brake work split into its heat terms."""
         mech = (self.rolling_j + self.air_j + self.engine_brake_j + self.retarder_j
                 + self.kinetic_change_j)
         if self.drum_stored_j is None:
             return mech + self.service_brake_j
-        return mech + self.drum_stored_j + self.drum_convected_j + self.lining_j
+        # the three heat terms are set together (run_thermal)
+        return (mech + self.drum_stored_j + self.drum_convected_j  # type: ignore[operator]
+                + self.lining_j)
 
     @property
-    def residual_j(self):
+    def residual_j(self) -> float:
         """Return sources minus sinks (J); rounding error only."""
         return self.sources_j - self.sinks_j
 
-    def relative_error(self):
+    def relative_error(self) -> float:
         """Return |residual| / sources."""
         return abs(self.residual_j) / max(abs(self.sources_j), 1e-300)
 
-    def rows(self):
+    def rows(self) -> list[tuple[str, Optional[float]]]:
         """Return ``[(name, MJ), ...]`` for a printed ledger."""
         names = ('potential_released_j', 'traction_j', 'rolling_j', 'air_j', 'engine_brake_j',
                  'retarder_j', 'drum_stored_j', 'drum_convected_j', 'lining_j',
@@ -102,21 +119,24 @@ class Descent:
     ambient_c: float
     mass_kg: float
     ledger: EnergyLedger = field(default_factory=EnergyLedger)
-    drum_temp_c: np.ndarray = None   # (steps + 1, groups)
+    drum_temp_c: Optional[Floats] = None   # (steps + 1, groups); set by run_thermal
     stopped: bool = False
 
     @property
-    def mean_speed_mps(self):
+    def mean_speed_mps(self) -> Floats:
         """Mean speed of each step, ds / dt."""
         return self.ds_m / self.dt_s
 
 
-def simulate_descent(config, profile, speed_mps: float, gear, dt_s: float = 1.0,
-                     initial_speed_mps: float = None, initial_temp_c: float = None,
-                     ambient_c: float = None, pressure_kpa: float = None, thermal_model=None,
+def simulate_descent(config: Config, profile: Union[RoadProfile, float], speed_mps: float,
+                     gear: Optional[int], dt_s: float = 1.0,
+                     initial_speed_mps: Optional[float] = None,
+                     initial_temp_c: Optional[float] = None, ambient_c: Optional[float] = None,
+                     pressure_kpa: Optional[float] = None,
+                     thermal_model: Optional[DrumThermalModel] = None,
                      allow_traction: bool = True, max_accel_mps2: float = 0.5,
-                     engine_brake_mode: str = 'as_needed', mass_kg: float = None,
-                     rated_power_kw: float = None) -> 'Descent':
+                     engine_brake_mode: str = 'as_needed', mass_kg: Optional[float] = None,
+                     rated_power_kw: Optional[float] = None) -> 'Descent':
     """
     Simulate a descent of ``profile`` (RoadProfile, or a float grade over 10 km of road).
 
@@ -156,7 +176,7 @@ def simulate_descent(config, profile, speed_mps: float, gear, dt_s: float = 1.0,
     return result
 
 
-def _as_profile(profile):
+def _as_profile(profile: Union[RoadProfile, float]) -> RoadProfile:
     """Return ``profile``, or a 10 km (along the road) RoadProfile at that grade."""
     if isinstance(profile, RoadProfile):
         return profile
@@ -167,13 +187,13 @@ def _as_profile(profile):
 class _Truck:
     """What stays fixed over a descent: the truck, its mass, the air density and the gear."""
 
-    config: object
+    config: Config
     mass_kg: float
     air_density: float
-    gear: int
-    rated_power_kw: float
+    gear: Optional[int]  # None: neutral, no engine braking
+    rated_power_kw: Optional[float]
 
-    def resistances(self, v, grade):
+    def resistances(self, v: float, grade: float) -> tuple[float, float, float, float, bool]:
         """Return (grade, rolling, air force, engine brake available, in range) (Eq. 3-5, 14)."""
         c, m = self.config, self.mass_kg
         f_g = float(grade_force(m, grade, c.road))
@@ -182,10 +202,13 @@ class _Truck:
         if self.gear is None:
             return f_g, f_r, f_a, 0.0, True
         eb = engine_brake_force_n(v, self.gear, c.vehicle, c.engine_brake, self.rated_power_kw)
-        return f_g, f_r, f_a, eb.force_n, bool(eb.in_fitted_range)
+        # a scalar speed gives a scalar force
+        return (f_g, f_r, f_a, eb.force_n,  # type: ignore[return-value]
+                bool(eb.in_fitted_range))
 
 
-def _split_braking(need, f_eb_avail, engine_brake_mode, allow_traction):
+def _split_braking(need: float, f_eb_avail: float, engine_brake_mode: str,
+                   allow_traction: bool) -> tuple[float, float, float]:
     """
     Return (engine brake, service brake, traction) force (N) for the force ``need``ed.
 
@@ -199,7 +222,8 @@ def _split_braking(need, f_eb_avail, engine_brake_mode, allow_traction):
     return 0.0, 0.0, -need if allow_traction else 0.0
 
 
-def _step_duration(v, acc, dt_s, remaining_m):
+def _step_duration(v: float, acc: float, dt_s: float,
+                   remaining_m: float) -> Optional[tuple[float, bool]]:
     """
     Return (h, reaches the interval end) of one uniformly accelerated step, None if stopped.
 
@@ -217,13 +241,14 @@ def _step_duration(v, acc, dt_s, remaining_m):
     return 2.0 * remaining_m / (v + math.sqrt(max(disc, 0.0))), True
 
 
-def _drive(truck, profile, v, speed_mps, dt_s, max_accel_mps2, engine_brake_mode,
-           allow_traction):
+def _drive(truck: _Truck, profile: RoadProfile, v: float, speed_mps: float, dt_s: float,
+           max_accel_mps2: float, engine_brake_mode: str,
+           allow_traction: bool) -> tuple[list[_Row], bool]:
     """Return (rows of the Descent columns, stopped) of the driven descent (Eq. 2)."""
     m = truck.mass_kg
     grades = profile.grades.tolist()
     ends = profile.path_distances_m[1:]
-    rows = []
+    rows: list[_Row] = []
     s, t = 0.0, 0.0
     k = 0
     while k < len(ends):
@@ -250,12 +275,15 @@ def _drive(truck, profile, v, speed_mps, dt_s, max_accel_mps2, engine_brake_mode
     return rows, False
 
 
-def _descent(rows, drums, ambient_c, mass_kg, stopped):
+def _descent(rows: list[_Row], drums: Drums, ambient_c: float, mass_kg: float,
+             stopped: bool) -> Descent:
     """Return the Descent of ``rows`` with the mechanical terms of its ledger (F ds, Eq. 1)."""
     cols = [np.array(c) for c in zip(*rows)]
     f_sb, ds, dt = cols[13], cols[3], cols[1]
     power = np.where(dt > 0, f_sb * ds / dt, 0.0)
-    result = Descent(*cols, drum_power_w=drum_power_split_w(power, drums), ambient_c=ambient_c,
+    # cols are the first 15 Descent fields, in order
+    result = Descent(*cols, drum_power_w=  # type: ignore[arg-type, misc]
+                     drum_power_split_w(power, drums), ambient_c=ambient_c,
                      mass_kg=mass_kg, stopped=stopped)
     led = result.ledger
     led.potential_released_j = float(-np.sum(result.grade_force_n * ds))
@@ -269,7 +297,8 @@ def _descent(rows, drums, ambient_c, mass_kg, stopped):
     return result
 
 
-def run_thermal(result, model, drums, initial_temp_c):
+def run_thermal(result: Descent, model: DrumThermalModel, drums: Drums,
+                initial_temp_c: Union[float, Floats]) -> Floats:
     """
     Run ``model`` over the steps of ``result``; fill ``drum_temp_c`` and the heat ledger.
 
@@ -287,12 +316,15 @@ def run_thermal(result, model, drums, initial_temp_c):
         p = result.drum_power_w[i]
         temps[i + 1] = model.step(temps[i], p, speeds[i], result.ambient_c, dt, drums.groups)
         if books:
-            convected += model.convected_heat_j(temps[i], p, speeds[i], result.ambient_c, dt,
+            # books: the model keeps a heat ledger (the paper's)
+            convected += model.convected_heat_j(temps[i], p,  # type: ignore[attr-defined]
+                                                speeds[i], result.ambient_c, dt,
                                                 drums.groups)
     result.drum_temp_c = temps
     led = result.ledger
     if books:
-        stored = counts * model.heat_capacity_j_per_k(drums.groups) * (temps[-1] - temps[0])
+        stored = (counts * model.heat_capacity_j_per_k(drums.groups)  # type: ignore[attr-defined]
+                  * (temps[-1] - temps[0]))
         led.drum_stored_by_group_j = stored
         led.drum_convected_by_group_j = counts * convected
         led.drum_stored_j = float(np.sum(stored))
@@ -303,8 +335,10 @@ def run_thermal(result, model, drums, initial_temp_c):
     return temps
 
 
-def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None,
-                           ambient_c=None, dt_s=1.0, **kwargs):
+def compare_thermal_models(config: Config, profile: Union[RoadProfile, float], speed_mps: float,
+                           gear: Optional[int], initial_temp_c: Optional[float] = None,
+                           ambient_c: Optional[float] = None, dt_s: float = 1.0,
+                           **kwargs: Any) -> dict[str, Any]:
     """
     Run one descent through the paper model and GSRS; return a dict of both traces.
 
@@ -317,12 +351,12 @@ def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None
     profile = _as_profile(profile)
     paper = simulate_descent(config, profile, speed_mps, gear, dt_s=dt_s,
                              initial_temp_c=initial_temp_c, ambient_c=ambient_c, **kwargs)
-    start = paper.drum_temp_c[0].copy()
+    start = paper.drum_temp_c[0].copy()  # type: ignore[index]  # set by simulate_descent
     gsrs_temps = run_thermal(_copy_steps(paper), GsrsDrumModel(config), config.drums, start)
     m = paper.mass_kg
     native = check_descent(segments_to_us(profile), m * LB_PER_KG, speed_mps * MPH_PER_MPS,
                            float(c_to_f(start.mean())), float(c_to_f(paper.ambient_c)),
-                           config.gsrs)
+                           config.gsrs)  # type: ignore[arg-type]  # GsrsDrumModel checked it
     return {
         'distance_m': np.append(paper.distance_m, paper.distance_m[-1] + paper.ds_m[-1]),
         'paper_c': paper.drum_temp_c,
@@ -334,13 +368,13 @@ def compare_thermal_models(config, profile, speed_mps, gear, initial_temp_c=None
     }
 
 
-def _copy_steps(result):
+def _copy_steps(result: Descent) -> Descent:
     """Return a shallow copy of a Descent with a fresh ledger (for a second thermal run)."""
     from dataclasses import replace
     ledger = EnergyLedger(**vars(result.ledger))
     return replace(result, ledger=ledger, drum_temp_c=None)
 
 
-def potential_energy_j(mass_kg: float, profile) -> float:
+def potential_energy_j(mass_kg: float, profile: RoadProfile) -> float:
     """Return m g times the RoadProfile's height drop (J), from geometry alone."""
     return mass_kg * G * profile.drop_m
