@@ -10,10 +10,18 @@ choice that lets the engine brake carry as much of the load as it can at the tar
 for the truck to keep its speed.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 import math
+from typing import Optional, TYPE_CHECKING
 
+from brake_monitor.physics.resistances import FloatOrArray
 import numpy as np
+
+if TYPE_CHECKING:
+    from brake_monitor.physics.road_profile import RoadProfile
+    from brake_monitor.sim.truck import Truck
 
 
 @dataclass(frozen=True)
@@ -30,11 +38,11 @@ class Ambient:
     lapse_k_per_m: float = 0.0065
     sea_level_pressure_kpa: float = 101.325
 
-    def temperature_at(self, elevation_m):
+    def temperature_at(self, elevation_m: FloatOrArray) -> FloatOrArray:
         """Return the air temperature (deg C) at ``elevation_m``."""
         return self.temperature_c - self.lapse_k_per_m * (elevation_m - self.start_elevation_m)
 
-    def pressure_kpa_at(self, elevation_m):
+    def pressure_kpa_at(self, elevation_m: FloatOrArray) -> FloatOrArray:
         """Return the barometric pressure (kPa) at ``elevation_m`` (ISA barometric formula)."""
         return self.sea_level_pressure_kpa * (1.0 - 2.25577e-5 * elevation_m) ** 5.25588
 
@@ -74,7 +82,7 @@ class DriverSettings:
     speed_wander_tau_s: float = 60.0
 
     @property
-    def target_speed_mps(self):
+    def target_speed_mps(self) -> float:
         """Return the target speed in m/s."""
         return self.target_speed_kmh / 3.6
 
@@ -82,12 +90,12 @@ class DriverSettings:
 class Pid:
     """A PID controller with output limits and conditional-integration anti-windup."""
 
-    def __init__(self, kp, ki, kd, lo, hi):
+    def __init__(self, kp: float, ki: float, kd: float, lo: float, hi: float) -> None:
         self.kp, self.ki, self.kd, self.lo, self.hi = kp, ki, kd, lo, hi
         self.integral = 0.0
-        self.previous = None
+        self.previous: Optional[float] = None
 
-    def update(self, error, dt):
+    def update(self, error: float, dt: float) -> float:
         """Return the clipped output for ``error`` after a step of ``dt`` s."""
         de = 0.0 if self.previous is None else (error - self.previous) / dt
         self.previous = error
@@ -109,7 +117,7 @@ class Controls:
     brake_demand_kpa: float = 0.0   # brake pressure demand (PID output)
     retarder_demand_n: float = 0.0  # braking force asked of a retarder (N at the wheels)
     engine_brake: bool = True       # fuel cut, engine (compression) brake engaged
-    shift_to: int = None            # start a shift to this gear
+    shift_to: Optional[int] = None  # start a shift to this gear
 
 
 class Driver:
@@ -120,7 +128,8 @@ class Driver:
     elevation)``, ``engine_speed_rpm(speed, gear)``, ``vehicle`` and ``retarder_force_max_n``.
     """
 
-    def __init__(self, settings, truck, profile, rng):
+    def __init__(self, settings: DriverSettings, truck: Truck, profile: RoadProfile,
+                 rng: np.random.Generator) -> None:
         self.s = settings
         self.truck = truck
         self.profile = profile
@@ -133,12 +142,12 @@ class Driver:
         self.driving = False
         self.wander = 0.0
         self.next_decision = 0.0
-        self.wanted = None
+        self.wanted: Optional[int] = None
         self.wanted_since = 0.0
         self.last_shift = -1e9
         self.max_rpm = settings.max_engine_rpm_fraction * v.engine_max_rpm
 
-    def target_mps(self, t, dt):
+    def target_mps(self, t: float, dt: float) -> float:
         """Return the speed the driver aims at now (target plus a slow human wander)."""
         s = self.s
         if s.speed_wander_kmh > 0.0:
@@ -147,7 +156,7 @@ class Driver:
                 self.rng.normal(0.0, s.speed_wander_kmh / 3.6))
         return s.target_speed_mps + self.wander
 
-    def preferred_gear(self, distance_m, speed_mps=None):
+    def preferred_gear(self, distance_m: float, speed_mps: Optional[float] = None) -> int:
         """
         Return the gear whose engine brake carries most of the load without exceeding it.
 
@@ -186,11 +195,12 @@ class Driver:
                 return g
         return candidates[-1]
 
-    def initial_gear(self):
+    def initial_gear(self) -> int:
         """Return the gear the truck starts the descent in."""
         return self.preferred_gear(0.0)
 
-    def _gear_decision(self, t, distance_m, speed_mps, gear, shifting):
+    def _gear_decision(self, t: float, distance_m: float, speed_mps: float, gear: int,
+                       shifting: bool) -> Optional[int]:
         s = self.s
         if shifting:
             return None
@@ -221,7 +231,8 @@ class Driver:
         self.last_shift = t
         return new
 
-    def step(self, t, dt, distance_m, speed_mps, gear, shifting):
+    def step(self, t: float, dt: float, distance_m: float, speed_mps: float, gear: int,
+             shifting: bool) -> Controls:
         """Return the Controls for this step."""
         target = self.target_mps(t, dt)
         error = speed_mps - target

@@ -18,15 +18,21 @@ The profile type itself, :class:`~brake_monitor.physics.road_profile.RoadProfile
 Grade is signed rise over run (dz/dx): a descent is negative (docs/architecture.md).
 """
 
+from collections.abc import Sequence
 import csv
 from dataclasses import dataclass
 import math
+import os
 from pathlib import Path
+from typing import Any, Optional, Union
 import zlib
 
 from brake_monitor.errors import InputError
 from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
+from numpy.typing import NDArray
+
+StrPath = Union[str, 'os.PathLike[str]']
 
 #: Paper Table 1, section 1: ZK81+930 to ZK63+700 (m).
 SECTION1_LENGTH_M = 81930.0 - 63700.0
@@ -45,7 +51,8 @@ TABLE1_SECTION_SPACING_M = 11148.0
 MAX_ABS_GRADE = 0.30
 
 
-def _segment_lengths(rng, total_m, lo_m, hi_m):
+def _segment_lengths(rng: np.random.Generator, total_m: float, lo_m: float,
+                     hi_m: float) -> NDArray[np.float64]:
     """Return segment lengths in ``[lo_m, hi_m]`` summing to ``total_m``."""
     lengths = []
     remaining = total_m
@@ -68,10 +75,10 @@ class Block:
     length_m: float
     drop_m: float
     grade_spread: float
-    segment_m: tuple = (300.0, 1200.0)
+    segment_m: tuple[float, float] = (300.0, 1200.0)
 
 
-def _block_grades(block, seed):
+def _block_grades(block: Block, seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return (segment lengths, grades) of one block: mean +- spread, exact drop."""
     rng = np.random.default_rng([int(seed), zlib.crc32(block.name.encode())])
     lengths = _segment_lengths(rng, block.length_m, *block.segment_m)
@@ -88,8 +95,9 @@ def _block_grades(block, seed):
     return lengths, grades
 
 
-def synthetic_profile(name, blocks, start_elevation_m, seed, k_value_m=6000.0, step_m=10.0,
-                      **info):
+def synthetic_profile(name: str, blocks: Sequence[Block], start_elevation_m: float, seed: int,
+                      k_value_m: float = 6000.0, step_m: float = 10.0,
+                      **info: Any) -> RoadProfile:
     """
     Return a seeded profile made of ``blocks`` (:class:`Block`), each losing exactly its drop.
 
@@ -143,7 +151,7 @@ _TOWARD_YAAN = {'start_lat_deg': 29.96, 'start_lon_deg': 102.33, 'start_bearing_
 
 #: Built-in profiles: name -> (blocks, start elevation, synthetic_profile keywords). Map
 #: positions are chosen near the G4218 Ya'an-Kangding line.
-BUILTIN_PROFILES = {
+BUILTIN_PROFILES: dict[str, tuple[tuple[Block, ...], float, dict[str, Any]]] = {
     'g4218_section1': ((SECTION1,), SECTION1_START_ELEVATION_M, {
         'description': "G4218 Ya'an-Kangding, test section 1 (paper Table 1): ZK81+930 to "
                        'ZK63+700, 18.230 km, 436.983 m drop (mean -2.397 %)',
@@ -163,7 +171,7 @@ BUILTIN_PROFILES = {
 }
 
 
-def builtin_profile(name, seed=1):
+def builtin_profile(name: str, seed: int = 1) -> RoadProfile:
     """Return built-in profile ``name`` drawn with ``seed`` (InputError for an unknown name)."""
     try:
         blocks, start, options = BUILTIN_PROFILES[name]
@@ -173,7 +181,7 @@ def builtin_profile(name, seed=1):
     return synthetic_profile(name, blocks, start, seed, **options)
 
 
-def _number(text, path, lineno, column):
+def _number(text: str, path: Path, lineno: int, column: str) -> float:
     try:
         value = float(text)
     except (TypeError, ValueError):
@@ -183,7 +191,8 @@ def _number(text, path, lineno, column):
     return value
 
 
-def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
+def load_profile_csv(path: StrPath, name: Optional[str] = None,
+                     max_abs_grade: float = MAX_ABS_GRADE) -> RoadProfile:
     """
     Read a profile CSV with columns ``chainage_m`` and ``elevation_m`` (others ignored).
 
@@ -210,7 +219,8 @@ def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
             raise InputError(f'{path}: line {head_no}: header has no column {want!r} '
                              f'(found: {", ".join(columns)[:200]!r})')
     ci, ei = columns.index('chainage_m'), columns.index('elevation_m')
-    xs, zs = [], []
+    xs: list[float] = []
+    zs: list[float] = []
     for lineno, line in rows[1:]:
         cells = next(csv.reader([line]))
         if len(cells) <= max(ci, ei):
@@ -236,7 +246,7 @@ def load_profile_csv(path, name=None, max_abs_grade=MAX_ABS_GRADE):
                        description=f'profile from {path.name}')
 
 
-def write_profile_csv(profile, path):
+def write_profile_csv(profile: RoadProfile, path: StrPath) -> None:
     """Write ``profile`` as a CSV with columns chainage_m, elevation_m."""
     with open(path, 'w', newline='') as f:
         w = csv.writer(f)
@@ -245,7 +255,7 @@ def write_profile_csv(profile, path):
             w.writerow([f'{x:.3f}', f'{z:.4f}'])
 
 
-def get_profile(name_or_path, seed=1):
+def get_profile(name_or_path: StrPath, seed: int = 1) -> RoadProfile:
     """Return the built-in profile of that name, or the profile read from that CSV file."""
     text = str(name_or_path)
     if text in BUILTIN_PROFILES:
