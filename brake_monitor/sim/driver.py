@@ -172,15 +172,15 @@ class Driver:
         start = min(distance_m, end - 1.0)
         z0, z1 = p.elevation_at(start), p.elevation_at(end)
         grade = (z1 - z0) / (end - start)
-        need = -self.truck.road_load_n(v, grade, z0)
+        need = -self.truck.road_load_n(v, grade, z0)  # type: ignore[arg-type]  # scalars
         vehicle = self.truck.vehicle
         candidates = [g for g in range(1, vehicle.gear_count + 1)
                       if self.s.min_engine_rpm <= self.truck.engine_speed_rpm(v, g)
                       <= self.max_rpm]
         if not candidates:
-            rpm = [abs(self.truck.engine_speed_rpm(v, g) - self.max_rpm)
-                   for g in range(1, vehicle.gear_count + 1)]
-            return int(np.argmin(rpm)) + 1
+            rpm_gap = [abs(self.truck.engine_speed_rpm(v, g) - self.max_rpm)
+                       for g in range(1, vehicle.gear_count + 1)]
+            return int(np.argmin(rpm_gap)) + 1
         if need < 0.0:
             # Uphill or flat: the road takes more than it gives; the highest gear that can
             # still pull the load with a 20 % reserve.

@@ -19,15 +19,28 @@ Energy is booked step by step so the balance ``potential + drive = rolling + air
 brake + retarder + service brake + kinetic change`` closes to rounding (trapezoidal distance).
 """
 
+from __future__ import annotations
+
 import bisect
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 import math
+from typing import Any, Optional, TYPE_CHECKING
 
 from brake_monitor.errors import InputError
 from brake_monitor.physics import engine_brake as eb
 from brake_monitor.physics import resistances as res
-from brake_monitor.sim.driver import Ambient, Driver, DriverSettings
+from brake_monitor.physics.resistances import FloatOrArray
+from brake_monitor.sim.driver import Ambient, Controls, Driver, DriverSettings
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.physics.road_profile import RoadProfile
+    from brake_monitor.settings.model import Config, Drums, Road, Vehicle
+
+#: Per-drum values (one entry per drum).
+Floats = NDArray[np.float64]
 
 #: Stefan-Boltzmann constant (W/(m^2 K^4)).
 SIGMA = 5.670374419e-8
@@ -51,16 +64,16 @@ class TruthDrumSettings:
     area_factor: float = 1.15            # convective area incl. flange and fins
     area_spread: float = 0.03
     radiating_fraction: float = 0.6      # view factor of the outer surface to the open air
-    emissivity_range: tuple = (0.6, 0.8)  # oxidised cast iron
+    emissivity_range: tuple[float, float] = (0.6, 0.8)  # oxidised cast iron
     natural_h_w_per_m2k: float = 6.0
     forced_h_coefficient: float = 4.0    # W/(m^2 K) per (m/s)^0.8
-    airflow_factor_by_group: dict = field(
+    airflow_factor_by_group: dict[str, float] = field(
         default_factory=lambda: {'steer': 1.15, 'drive': 1.0, 'trailer': 0.9})
     airflow_spread: float = 0.05
     brake_factor_spread: float = 0.10    # uniform +-10 % (the issue's spread)
     heat_fraction: float = 0.90          # share of friction heat into the drum (rest: linings)
     heat_fraction_spread: float = 0.01
-    share_factor_by_group: dict = field(
+    share_factor_by_group: dict[str, float] = field(
         default_factory=lambda: {'steer': 1.12, 'drive': 1.0, 'trailer': 0.965})
 
 
@@ -68,7 +81,7 @@ class TruthDrumSettings:
 class TruckSettings:
     """Truth vehicle settings beyond the vehicle config (chosen unless stated)."""
 
-    mass_kg: float = None                # None: vehicle.mass_kg
+    mass_kg: Optional[float] = None      # None: vehicle.mass_kg
     powered_vehicle_mass_kg: float = 8800.0   # Table 2: complete vehicle (tractor) mass
     rotating_mass_factor: float = 1.04
     engine_brake_scale: float = 1.0      # x Table 6
@@ -86,67 +99,74 @@ class TruckSettings:
 class TruthDrums:
     """Per-drum truth parameters (arrays over drums, seeded)."""
 
-    names: tuple
-    group: tuple
-    mass_kg: np.ndarray
+    names: tuple[str, ...]
+    group: tuple[str, ...]
+    mass_kg: Floats
     specific_heat_j_per_kg_k: float
     specific_heat_slope_per_k: float
-    conv_area_m2: np.ndarray
-    rad_area_m2: np.ndarray
-    emissivity: np.ndarray
-    airflow_factor: np.ndarray
-    brake_factor: np.ndarray
-    heat_fraction: np.ndarray
-    gain_n_per_kpa: np.ndarray
+    conv_area_m2: Floats
+    rad_area_m2: Floats
+    emissivity: Floats
+    airflow_factor: Floats
+    brake_factor: Floats
+    heat_fraction: Floats
+    gain_n_per_kpa: Floats
     natural_h_w_per_m2k: float
     forced_h_coefficient: float
 
     @property
-    def count(self):
+    def count(self) -> int:
         """Return the number of drums."""
         return len(self.names)
 
-    def heat_capacity_j_per_k(self, temp_c):
+    def heat_capacity_j_per_k(self, temp_c: Floats) -> Floats:
         """Return m c(T) of each drum (J/K)."""
         return self.mass_kg * self.specific_heat_j_per_kg_k * (
             1.0 + self.specific_heat_slope_per_k * (temp_c - T_REF_C))
 
-    def stored_energy_j(self, temp_c):
+    def stored_energy_j(self, temp_c: Floats) -> Floats:
         """Return the heat stored in each drum above 20 deg C, the integral of m c(T) dT (J)."""
         d = temp_c - T_REF_C
         return self.mass_kg * self.specific_heat_j_per_kg_k * (
             d + 0.5 * self.specific_heat_slope_per_k * d * d)
 
-    def convection_h(self, speed_mps):
+    def convection_h(self, speed_mps: float) -> Floats:
         """Return the convective coefficient of each drum (W/(m^2 K))."""
         return self.airflow_factor * (self.natural_h_w_per_m2k
                                       + self.forced_h_coefficient * abs(speed_mps) ** 0.8)
 
-    def losses_w(self, temp_c, speed_mps, ambient_c):
+    def losses_w(self, temp_c: Floats, speed_mps: float,
+                 ambient_c: float) -> tuple[Floats, Floats]:
         """Return (convection, radiation) heat flow out of each drum (W)."""
         conv = self.convection_h(speed_mps) * self.conv_area_m2 * (temp_c - ambient_c)
         tk, ta = temp_c + 273.15, ambient_c + 273.15
         rad = self.emissivity * SIGMA * self.rad_area_m2 * (tk ** 4 - ta ** 4)
         return conv, rad
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """Return the parameters as plain lists (for the bag's truth/parameters)."""
-        out = {}
+        out: dict[str, Any] = {}
         for k, v in asdict(self).items():
             out[k] = [round(float(x), 6) for x in v] if isinstance(v, np.ndarray) else (
                 list(v) if isinstance(v, tuple) else v)
         return out
 
 
-def drum_names(drums_config):
+def drum_names(drums_config: Drums) -> tuple[str, ...]:
     """Return the drum names ``<group>_<k>`` (k = 1..count) of a Drums config."""
     return tuple(f'{g.name}_{k + 1}' for g in drums_config.groups for k in range(g.count))
 
 
-def make_truth_drums(config, settings, brake_gain_n_per_kpa, rng):
+def make_truth_drums(config: Config, settings: TruthDrumSettings, brake_gain_n_per_kpa: float,
+                     rng: np.random.Generator) -> TruthDrums:
     """Draw per-drum truth parameters around ``config.drums`` (see TruthDrumSettings)."""
     s = settings
-    names, group, mass, area, airflow, share = [], [], [], [], [], []
+    names: list[str] = []
+    group: list[str] = []
+    mass: Any = []  # lists, then per-drum arrays
+    area: Any = []
+    airflow: Any = []
+    share: list[float] = []
     shares = np.array([g.brake_force_share * s.share_factor_by_group.get(g.name, 1.0)
                        for g in config.drums.groups])
     shares /= shares.sum()
@@ -175,7 +195,8 @@ def make_truth_drums(config, settings, brake_gain_n_per_kpa, rng):
 class Truck:
     """The truth truck: forces and engine of ``config.vehicle`` under TruckSettings."""
 
-    def __init__(self, config, settings, ambient, rng):
+    def __init__(self, config: Config, settings: TruckSettings, ambient: Ambient,
+                 rng: np.random.Generator) -> None:
         self.config = config
         self.vehicle = config.vehicle
         self.road = config.road
@@ -194,11 +215,12 @@ class Truck:
                        / v.tyre_rolling_radius_m for g in range(1, v.gear_count + 1)}
 
     # -- engine ------------------------------------------------------------------------------
-    def engine_speed_rpm(self, speed_mps, gear):
+    def engine_speed_rpm(self, speed_mps: float, gear: int) -> float:
         """Return the engine speed in ``gear`` (Eq. 15)."""
-        return eb.engine_speed_rpm(speed_mps, gear, self.vehicle)
+        # a scalar speed gives a scalar engine speed
+        return eb.engine_speed_rpm(speed_mps, gear, self.vehicle)  # type: ignore[return-value]
 
-    def _engine_brake_curve(self):
+    def _engine_brake_curve(self) -> tuple[float, list[float]]:
         """Tabulate the truth engine braking torque every 5 rpm (see engine_brake_torque_nm)."""
         s = self.settings
         v = self.vehicle
@@ -213,7 +235,7 @@ class Truck:
         t = t * np.where(rpm < lo, frac, 1.0) * s.engine_brake_scale
         return 5.0, t.tolist()
 
-    def engine_brake_torque_nm(self, rpm):
+    def engine_brake_torque_nm(self, rpm: float) -> float:
         """
         Return the truth engine braking torque (N m) at ``rpm``.
 
@@ -232,12 +254,12 @@ class Truck:
         f = k - i
         return table[i] * (1.0 - f) + table[i + 1] * f
 
-    def engine_brake_force_n(self, speed_mps, gear):
+    def engine_brake_force_n(self, speed_mps: float, gear: int) -> float:
         """Return the engine braking force at the wheels (Eq. 14)."""
         return self.engine_brake_torque_nm(self.engine_speed_rpm(speed_mps, gear)) * \
             self._wheel[gear]
 
-    def max_engine_torque_nm(self, rpm):
+    def max_engine_torque_nm(self, rpm: float) -> float:
         """Return the full-load torque (N m): flat to 1,400 rpm, then rated power."""
         v = self.vehicle
         if rpm <= 0.0:
@@ -249,32 +271,33 @@ class Truck:
             t *= 0.6 + 0.4 * max(rpm - v.engine_idle_rpm, 0.0) / (1000.0 - v.engine_idle_rpm)
         return t
 
-    def wheel_factor(self, gear):
+    def wheel_factor(self, gear: int) -> float:
         """Return i_g i_0 eta_T / r of ``gear`` (Eq. 14; wheel force per crank torque)."""
         return self._wheel[gear]
 
     # -- road --------------------------------------------------------------------------------
-    def air_density(self, elevation_m):
+    def air_density(self, elevation_m: float) -> float:
         """Return the air density at ``elevation_m``."""
         a = self.ambient
-        return res.air_density(a.temperature_at(elevation_m), a.pressure_kpa_at(elevation_m))
+        return res.air_density(a.temperature_at(elevation_m),  # type: ignore[return-value]
+                               a.pressure_kpa_at(elevation_m))  # scalar in, scalar out
 
-    def road_load_n(self, speed_mps, grade, elevation_m):
+    def road_load_n(self, speed_mps: float, grade: float, elevation_m: float) -> float:
         """Return grade + rolling + air resistance (N; negative = the road pushes the truck)."""
         return float(res.total_resistance_n(self.vehicle, self.road, speed_mps, grade,
                                             self.air_density(elevation_m), self.mass_kg))
 
-    def rolling_force_n(self, speed_mps, cos_theta):
+    def rolling_force_n(self, speed_mps: float, cos_theta: float) -> float:
         """Return the rolling resistance f(v) m g cos(theta) (N; Eq. 3-4)."""
         return float(res.rolling_resistance_coefficient(speed_mps, self.road)) * \
             self.mass_kg * res.G * cos_theta
 
-    def retarder_torque_nm(self, force_n):
+    def retarder_torque_nm(self, force_n: float) -> float:
         """Return the propshaft torque (N m) giving retarder force ``force_n`` at the wheels."""
         v = self.vehicle
         return force_n * v.tyre_rolling_radius_m / (v.final_drive_ratio * v.driveline_efficiency)
 
-    def retarder_force_max_n(self, speed_mps):
+    def retarder_force_max_n(self, speed_mps: float) -> float:
         """Return the largest retarder force at the wheels (N; 0 without a retarder)."""
         s = self.settings
         if s.retarder_max_torque_nm <= 0.0:
@@ -303,8 +326,8 @@ class SimResult:
     are N x drums. ``energy`` holds the cumulative ledger in J (see :func:`simulate`).
     """
 
-    profile: object
-    config: object
+    profile: RoadProfile
+    config: Config
     drums: TruthDrums
     truck_settings: TruckSettings
     driver_settings: DriverSettings
@@ -313,10 +336,10 @@ class SimResult:
     dt_s: float
     mass_kg: float
     retarder_reference_torque_nm: float
-    arrays: dict
-    energy: dict
+    arrays: dict[str, NDArray[Any]]  # name -> recorded array (N, or N x drums)
+    energy: dict[str, float]  # ledger term -> J
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> NDArray[Any]:
         """Give the recorded arrays as attributes."""
         arrays = self.__dict__.get('arrays')
         if arrays is not None and name in arrays:
@@ -324,11 +347,11 @@ class SimResult:
         raise AttributeError(name)
 
     @property
-    def duration_s(self):
+    def duration_s(self) -> float:
         """Return the simulated time (s)."""
         return float(self.arrays['time_s'][-1])
 
-    def at(self, name, times_s):
+    def at(self, name: str, times_s: FloatOrArray) -> FloatOrArray:
         """Return recorded signal ``name`` linearly interpolated at ``times_s``."""
         a = self.arrays[name]
         t = self.arrays['time_s']
@@ -336,19 +359,19 @@ class SimResult:
             return np.interp(times_s, t, a)
         return np.stack([np.interp(times_s, t, a[:, j]) for j in range(a.shape[1])], axis=-1)
 
-    def step_at(self, name, times_s):
+    def step_at(self, name: str, times_s: FloatOrArray) -> Any:
         """Return recorded signal ``name`` held from the last step at or before ``times_s``."""
         t = self.arrays['time_s']
         i = np.clip(np.searchsorted(t, times_s, side='right') - 1, 0, len(t) - 1)
         return self.arrays[name][i]
 
-    def energy_residual_j(self):
+    def energy_residual_j(self) -> float:
         """Return potential + drive - (all sinks + kinetic change) (J; ~0)."""
         e = self.energy
         return (e['potential'] + e['drive'] - e['rolling'] - e['air'] - e['engine_brake']
                 - e['retarder'] - e['service_brake'] - e['kinetic_change'])
 
-    def drum_energy_residual_j(self):
+    def drum_energy_residual_j(self) -> float:
         """Return heat into drums - (stored + convected + radiated) (J; ~0)."""
         e = self.energy
         return e['drum_heat_in'] - e['drum_stored'] - e['drum_convection'] - \
@@ -364,8 +387,11 @@ _SCALARS = ('time_s', 'distance_m', 'chainage_m', 'elevation_m', 'grade', 'speed
             'air_force_n', 'ambient_c', 'pressure_kpa', 'engine_brake_available_nm')
 
 
-def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=None, seed=1,
-             dt_s=0.05, duration_s=None, progress=None) -> SimResult:
+def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = None,
+             driver: Optional[DriverSettings] = None, truck: Optional[TruckSettings] = None,
+             ambient: Optional[Ambient] = None, seed: int = 1, dt_s: float = 0.05,
+             duration_s: Optional[float] = None,
+             progress: Optional[Callable[[float], object]] = None) -> SimResult:
     """
     Drive ``profile`` (a RoadProfile) with the truck of ``config`` and return the SimResult.
 
@@ -400,7 +426,9 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
     stored0 = drums.stored_energy_j(temps).sum()
     ke0 = 0.5 * m_eff * v * v
     ledger = dict.fromkeys(_LEDGER_TERMS, 0.0)
-    rows, drum_t, drum_q = [], [], []
+    rows: list[tuple[float, ...]] = []
+    drum_t: list[Floats] = []
+    drum_q: list[Floats] = []
     length = profile.length_m
     while x < length and (duration_s is None or t < duration_s):
         i, grade, z, amb, pres, rho = road.at(x)
@@ -443,7 +471,9 @@ def simulate(profile, config, speed_kmh=None, driver=None, truck=None, ambient=N
                      dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
 
 
-def _run_settings(profile, speed_kmh, driver, truck, ambient):
+def _run_settings(profile: RoadProfile, speed_kmh: Optional[float],
+                  driver: Optional[DriverSettings], truck: Optional[TruckSettings],
+                  ambient: Optional[Ambient]) -> tuple[DriverSettings, TruckSettings, Ambient]:
     """Return (DriverSettings, TruckSettings, Ambient) of a run; the air starts at the road."""
     if speed_kmh is None:
         speed_kmh = driver.target_speed_kmh if driver else profile.default_speed_kmh
@@ -460,7 +490,8 @@ def _run_settings(profile, speed_kmh, driver, truck, ambient):
 class _RoadTable:
     """The profile's intervals as lists: grade, grade force and cos(theta) (Eq. 3), air."""
 
-    def __init__(self, profile, road, ambient, mass_kg):
+    def __init__(self, profile: RoadProfile, road: Road, ambient: Ambient,
+                 mass_kg: float) -> None:
         grades = profile.grades
         self.z0 = float(profile.elevation_m[0])
         self.grade_force = np.asarray(res.grade_force(mass_kg, grades, road)).tolist()
@@ -472,10 +503,11 @@ class _RoadTable:
         amb = ambient.temperature_at(profile.elevation_m)
         pres = ambient.pressure_kpa_at(profile.elevation_m)
         self.rho = np.asarray(res.air_density(amb, pres)).tolist()
-        self.amb, self.pres = amb.tolist(), pres.tolist()
+        # arrays: one value per profile point
+        self.amb, self.pres = amb.tolist(), pres.tolist()  # type: ignore[union-attr]
         self.i = 0
 
-    def at(self, x):
+    def at(self, x: float) -> tuple[int, float, float, float, float, float]:
         """Return (interval, grade, elevation, ambient deg C, pressure kPa, air density) at x."""
         xs, i = self.xs, self.i
         if x >= xs[min(i + 1, self.n)] or x < xs[i]:
@@ -490,24 +522,26 @@ class _RoadTable:
 class _Gearbox:
     """The engaged and selected gear; during a shift the clutch is open for shift_time_s."""
 
-    def __init__(self, gear, shift_time_s):
+    def __init__(self, gear: int, shift_time_s: float) -> None:
         self.gear = self.selected = gear
         self.shift_time_s = shift_time_s
-        self.shift_end, self.shift_from_rpm = None, 0.0
+        self.shift_end: Optional[float] = None  # time the shift ends; None: not shifting
+        self.shift_from_rpm = 0.0
 
     @property
-    def shifting(self):
+    def shifting(self) -> bool:
         """Return True while a shift is under way."""
         return self.shift_end is not None
 
-    def request(self, truck, t, v, shift_to):
+    def request(self, truck: Truck, t: float, v: float, shift_to: Optional[int]) -> None:
         """Start a shift to ``shift_to`` (None or the engaged gear: no shift)."""
         if shift_to is not None and shift_to != self.gear:
             self.shift_from_rpm = truck.engine_speed_rpm(v, self.gear)
             self.selected = shift_to
             self.shift_end = t + self.shift_time_s
 
-    def engine(self, truck, ctl, t, v):
+    def engine(self, truck: Truck, ctl: Controls, t: float,
+               v: float) -> tuple[float, int, float, float, float, float, float]:
         """
         Return (rpm, engaged gear, drive, engine brake, available torque, drive, eb force).
 
@@ -515,7 +549,8 @@ class _Gearbox:
         otherwise throttle drives (Eq. 14 wheel factor) or the engine brake holds.
         """
         if self.shifting:
-            frac = 1.0 - (self.shift_end - t) / self.shift_time_s
+            # shifting: shift_end is set
+            frac = 1.0 - (self.shift_end - t) / self.shift_time_s  # type: ignore[operator]
             rpm = self.shift_from_rpm + (truck.engine_speed_rpm(v, self.selected)
                                          - self.shift_from_rpm) * frac
             return rpm, 0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -530,29 +565,32 @@ class _Gearbox:
         wf = truck.wheel_factor(self.gear)
         return rpm, self.gear, t_drive, t_eb, t_avail, t_drive * wf, t_eb * wf
 
-    def finish(self, t):
+    def finish(self, t: float) -> None:
         """Engage the selected gear once the shift time is over."""
-        if self.shifting and t >= self.shift_end - 1e-9:
+        # shifting: shift_end is set
+        if self.shifting and t >= self.shift_end - 1e-9:  # type: ignore[operator]
             self.gear, self.shift_end = self.selected, None
 
 
 class _BrakeChamber:
     """Brake chamber pressure (first-order lag to the demand) and the force at each drum."""
 
-    def __init__(self, truck_settings, drums):
+    def __init__(self, truck_settings: TruckSettings, drums: TruthDrums) -> None:
         self.pressure_kpa = 0.0
         self.lag_s = truck_settings.brake_lag_s
         self.threshold_kpa = truck_settings.brake_threshold_kpa
         self.gain_n_per_kpa = drums.gain_n_per_kpa
 
-    def step(self, demand_kpa, dt_s):
+    def step(self, demand_kpa: float, dt_s: float) -> Floats:
         """Return the tyre force of each drum (N) after ``dt_s`` (exact for a constant demand)."""
         p = demand_kpa + (self.pressure_kpa - demand_kpa) * math.exp(-dt_s / self.lag_s)
         self.pressure_kpa = p
         return self.gain_n_per_kpa * max(p - self.threshold_kpa, 0.0)
 
 
-def _resisting_forces(truck, road, i, v, rho, ctl, chamber, dt_s):
+def _resisting_forces(truck: Truck, road: _RoadTable, i: int, v: float, rho: float,
+                      ctl: Controls, chamber: _BrakeChamber, dt_s: float
+                      ) -> tuple[float, float, Floats, float, float, float, float]:
     """
     Return the forces against the motion in road interval ``i`` at speed ``v`` (N).
 
@@ -565,10 +603,12 @@ def _resisting_forces(truck, road, i, v, rho, ctl, chamber, dt_s):
     f_sb = float(f_drums.sum())
     f_roll = truck.rolling_force_n(v, road.cos_t[i])
     f_air = res.air_drag_force(v, truck.vehicle, rho)
-    return f_ret, t_ret, f_drums, f_sb, f_roll, f_air, road.grade_force[i]
+    # a scalar speed gives a scalar air drag
+    return f_ret, t_ret, f_drums, f_sb, f_roll, f_air, road.grade_force[i]  # type: ignore[return-value]
 
 
-def _drum_step(drums, temps, f_drums, v_mean, ambient_c, dt_s):
+def _drum_step(drums: TruthDrums, temps: Floats, f_drums: Floats, v_mean: float,
+               ambient_c: float, dt_s: float) -> tuple[Floats, Floats, Floats, Floats]:
     """
     Return (heat in, convection, radiation) of each drum (W) and its temperature after dt_s.
 
@@ -584,7 +624,9 @@ _LEDGER_TERMS = ('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retard
                  'drum_radiation')
 
 
-def _book_step(ledger, ds, dt_s, forces, drums, f_drums, q, conv, rad):
+def _book_step(ledger: dict[str, float], ds: float, dt_s: float, forces: Sequence[float],
+               drums: TruthDrums, f_drums: Floats, q: Floats, conv: Floats,
+               rad: Floats) -> None:
     """Add one step's work (F ds) and heat flows (W dt) to ``ledger`` (J)."""
     f_g, f_drive, f_roll, f_air, f_eb, f_ret, f_sb = forces
     ledger['potential'] -= f_g * ds
@@ -603,11 +645,11 @@ def _book_step(ledger, ds, dt_s, forces, drums, f_drums, q, conv, rad):
 class _StallWatch:
     """InputError once the truck has been below 0.5 m/s for 30 s (it cannot climb this)."""
 
-    def __init__(self, source):
+    def __init__(self, source: str) -> None:
         self.source = source
-        self.since = None
+        self.since: Optional[float] = None
 
-    def check(self, t, v, x, grade):
+    def check(self, t: float, v: float, x: float, grade: float) -> None:
         """Watch the speed ``v`` at time ``t``, chainage ``x`` on ``grade``."""
         if not v < 0.5:
             self.since = None
@@ -621,18 +663,19 @@ class _StallWatch:
 class _Progress:
     """Call ``progress(fraction)`` each time another 1 % of the road is behind the truck."""
 
-    def __init__(self, progress, length_m):
+    def __init__(self, progress: Optional[Callable[[float], object]], length_m: float) -> None:
         self.progress, self.length_m = progress, length_m
         self.next_m = 0.0
 
-    def __call__(self, x):
+    def __call__(self, x: float) -> None:
         """Report chainage ``x``."""
         if self.progress is not None and x >= self.next_m:
             self.progress(min(x / self.length_m, 1.0))
             self.next_m = x + self.length_m / 100.0
 
 
-def _arrays(rows, drum_t, drum_q):
+def _arrays(rows: list[tuple[float, ...]], drum_t: list[Floats],
+            drum_q: list[Floats]) -> dict[str, NDArray[Any]]:
     """Return the SimResult arrays of the recorded rows and drum states."""
     cols = list(zip(*rows))
     arrays = {name: np.array(col, dtype=float) for name, col in zip(_SCALARS, cols)}
