@@ -351,8 +351,9 @@ class SimResult:
         """Return the simulated time (s)."""
         return float(self.arrays['time_s'][-1])
 
-    def at(self, name: str, times_s: FloatOrArray) -> FloatOrArray:
+    def at(self, name: str, times_s: FloatOrArray) -> Any:
         """Return recorded signal ``name`` linearly interpolated at ``times_s``."""
+        # Any: a float or an array (N, or N x drums) as times_s and the signal are
         a = self.arrays[name]
         t = self.arrays['time_s']
         if a.ndim == 1:

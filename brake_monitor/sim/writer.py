@@ -24,14 +24,28 @@ Optional background traffic (``extra_rate_fps``) adds the other ECUs' PGNs of a 
 (TSC1, ETC1, EEC2, ...) and proprietary frames until the bus carries that many frames per second.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict, dataclass, replace
 import math
+import os
+from typing import Any, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.frames import CanFrame
+from brake_monitor.physics.resistances import FloatOrArray
 from brake_monitor.j1939.encoder import J1939Encoder
 from brake_monitor.j1939.signals import make_id
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import yaml
+
+if TYPE_CHECKING:
+    from brake_monitor.j1939.config import J1939Config
+    from brake_monitor.physics.road_profile import RoadProfile
+    from brake_monitor.sim.truck import SimResult
+
+StrPath = Union[str, 'os.PathLike[str]']
 
 #: 2025-05-20T02:00:00Z, a morning test drive in Sichuan (UTC+8): default bag start time.
 DEFAULT_START_TIME_S = 1747706400.0
@@ -62,7 +76,7 @@ class LoggerSettings:
     channel: str = 'can0'
     bitrate: int = 250000             # J1939-11
     frame_bits: int = 138             # 29-bit ID, 8 bytes, typical stuffing, inter-frame space
-    eec1_period_s: float = None
+    eec1_period_s: Optional[float] = None
     rate_scale: float = 1.0
     extra_rate_fps: float = 0.0       # total frames/s with background traffic; 0 = none
     clock_drift_ppm: float = 40.0     # per-ECU oscillator error (standard deviation)
@@ -86,7 +100,7 @@ class LoggerSettings:
     gnss_bearing_sigma_deg: float = 0.5
     gnss_outages: bool = True
     tunnels_per_km: float = 0.2
-    tunnel_length_m: tuple = (150.0, 1200.0)
+    tunnel_length_m: tuple[float, float] = (150.0, 1200.0)
     gnss_reacquire_s: float = 6.0
     thermocouple_period_s: float = 1.0
     thermocouple_tau_s: float = 4.0
@@ -98,9 +112,9 @@ class LoggerSettings:
     truth_drum_period_s: float = 1.0
 
     @classmethod
-    def ideal(cls, **overrides):
+    def ideal(cls, **overrides: Any) -> LoggerSettings:
         """Return settings with perfect sensors (no errors, noise, lag or outages)."""
-        zero = dict.fromkeys((
+        zero: dict[str, Any] = dict.fromkeys((
             'wheel_speed_error', 'tacho_speed_error', 'ambient_offset_c', 'ambient_noise_c',
             'mass_estimate_error', 'gnss_latency_s', 'gnss_horizontal_sigma_m',
             'gnss_vertical_sigma_m', 'gnss_white_m', 'gnss_speed_sigma_mps',
@@ -114,7 +128,7 @@ class LoggerSettings:
 class Stream:
     """Frames of one PGN from one sender: scheduled times, identifiers and payloads."""
 
-    def __init__(self, name, times, ids, data):
+    def __init__(self, name: str, times: ArrayLike, ids: ArrayLike, data: ArrayLike) -> None:
         self.name = name
         self.times = np.asarray(times, dtype=float)
         self.ids = np.broadcast_to(np.asarray(ids, dtype=np.uint32), self.times.shape)
@@ -125,23 +139,23 @@ class Stream:
 class CanFrames:
     """All frames of a recording, sorted by receive time (epoch s)."""
 
-    stamps: np.ndarray
-    ids: np.ndarray
-    data: np.ndarray
-    names: np.ndarray
-    stream_names: tuple
+    stamps: NDArray[np.float64]
+    ids: NDArray[np.uint32]
+    data: NDArray[np.uint8]  # N x 8
+    names: NDArray[np.integer[Any]]  # index into stream_names
+    stream_names: tuple[str, ...]
     channel: str
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Return the number of frames."""
         return len(self.stamps)
 
-    def frame(self, k):
+    def frame(self, k: int) -> CanFrame:
         """Return frame ``k`` as a CanFrame."""
         return CanFrame(float(self.stamps[k]), int(self.ids[k]), True,
                         self.data[k].tobytes(), 8, channel=self.channel)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield the CanFrames in time order (converted 65,536 at a time)."""
         ch = self.channel
         block = 1 << 16
@@ -152,7 +166,7 @@ class CanFrames:
                                               self.ids[lo:hi].tolist())):
                 yield CanFrame(ts, cid, True, raw[8 * k:8 * k + 8], 8, channel=ch)
 
-    def count(self, name):
+    def count(self, name: str) -> int:
         """Return how many frames stream ``name`` has."""
         return int(np.count_nonzero(self.names == self.stream_names.index(name)))
 
@@ -160,7 +174,8 @@ class CanFrames:
 class Route:
     """A seeded horizontal alignment: tangents and circular curves from the profile's start."""
 
-    def __init__(self, profile, rng, step_m=5.0):
+    def __init__(self, profile: RoadProfile, rng: np.random.Generator,
+                 step_m: float = 5.0) -> None:
         length = profile.length_m
         x = np.arange(0.0, length + step_m, step_m)
         curvature = np.zeros_like(x)
@@ -179,7 +194,7 @@ class Route:
         self.x, self.heading, self.east, self.north = x, heading, east, north
         self.lat0, self.lon0 = profile.start_lat_deg, profile.start_lon_deg
 
-    def at(self, x):
+    def at(self, x: NDArray[np.float64]) -> tuple[Any, Any, Any]:
         """Return (lat_deg, lon_deg, bearing_rad) at horizontal distance(s) ``x``."""
         e = np.interp(x, self.x, self.east)
         n = np.interp(x, self.x, self.north)
@@ -189,7 +204,8 @@ class Route:
         return lat, lon, bearing
 
 
-def _gauss_markov(rng, n, sigma, tau_s, dt_s):
+def _gauss_markov(rng: np.random.Generator, n: int, sigma: float, tau_s: float,
+                  dt_s: float) -> NDArray[np.float64]:
     """Return ``n`` samples of a first-order Gauss-Markov process (stationary, std sigma)."""
     out = np.zeros(n)
     if sigma <= 0.0 or n == 0:
@@ -203,7 +219,8 @@ def _gauss_markov(rng, n, sigma, tau_s, dt_s):
     return out
 
 
-def tunnels_for(profile, settings, rng):
+def tunnels_for(profile: RoadProfile, settings: LoggerSettings,
+                rng: np.random.Generator) -> tuple[tuple[float, float], ...]:
     """Return the profile's tunnels, or draw them (at least one on roads over 2 km)."""
     if profile.tunnels_m is not None:
         return tuple(profile.tunnels_m)
@@ -211,7 +228,7 @@ def tunnels_for(profile, settings, rng):
     n = int(rng.poisson(settings.tunnels_per_km * length / 1000.0))
     if length > 2000.0:
         n = max(n, 1)
-    out = []
+    out: list[tuple[float, float]] = []
     for _ in range(n):
         tl = rng.uniform(*settings.tunnel_length_m)
         start = rng.uniform(0.1 * length, max(0.1 * length, 0.9 * length - tl))
@@ -227,7 +244,9 @@ class FieldLogger:
     proprietary thermocouple PGN; None loads ``config/j1939.yaml``.
     """
 
-    def __init__(self, result, settings=None, seed=None, j1939_config=None):
+    def __init__(self, result: SimResult, settings: Optional[LoggerSettings] = None,
+                 seed: Optional[int] = None,
+                 j1939_config: Optional[J1939Config] = None) -> None:
         self.result = result
         self.s = settings or LoggerSettings()
         self.seed = result.seed if seed is None else seed
@@ -241,25 +260,26 @@ class FieldLogger:
         self.t0 = self.s.start_time_s
         self.route = Route(result.profile, np.random.default_rng([self.seed, 5]))
         self.tunnels = tunnels_for(result.profile, self.s, np.random.default_rng([self.seed, 6]))
-        self._drift = {}
-        self._thermo = None
-        self._frames = None
+        self._drift: dict[int, float] = {}  # source address -> clock rate
+        self._thermo: Optional[tuple[NDArray[np.float64], NDArray[np.float64]]] = None
+        self._frames: Optional[CanFrames] = None
 
     # -- scheduling --------------------------------------------------------------------------
-    def _clock(self, sa):
+    def _clock(self, sa: int) -> float:
         d = self._drift.get(sa)
         if d is None:
             d = self._drift[sa] = 1.0 + self.s.clock_drift_ppm * 1e-6 * float(
                 self.rng.standard_normal())
         return d
 
-    def _periodic(self, period_s, sa, phase=None, start=0.0):
+    def _periodic(self, period_s: float, sa: int, phase: Optional[float] = None,
+                  start: float = 0.0) -> NDArray[np.float64]:
         period = period_s / self.s.rate_scale * self._clock(sa)
         if phase is None:
             phase = float(self.rng.uniform(0.0, period))
         return np.arange(start + phase, self.duration, period)
 
-    def _eec1_times(self):
+    def _eec1_times(self) -> NDArray[np.float64]:
         r = self.result
         if self.s.eec1_period_s is not None:
             return self._periodic(self.s.eec1_period_s, SA_ENGINE)
@@ -271,7 +291,8 @@ class FieldLogger:
         k = np.arange(float(self.rng.uniform(0, 1)), count[-1], 1.0)
         return np.interp(k, count, t)
 
-    def _encode(self, name, pgn, sa, times, columns, priority=None):
+    def _encode(self, name: str, pgn: int, sa: int, times: NDArray[np.float64],
+                columns: Mapping[Any, Any], priority: Optional[int] = None) -> Stream:
         """Encode one frame per time; ``columns`` maps signal keys to arrays (NaN = N/A)."""
         keys = list(columns)
         cols = [np.broadcast_to(np.asarray(columns[k], dtype=float), times.shape).tolist()
@@ -285,10 +306,13 @@ class FieldLogger:
         cid = make_id(d.pgn, sa, d.priority if priority is None else priority)
         return Stream(name, times, cid, np.frombuffer(bytes(out), dtype=np.uint8))
 
-    def _bam(self, name, pgn, sa, values, phase):
+    def _bam(self, name: str, pgn: int, sa: int, values: Mapping[Any, Any],
+             phase: Optional[float]) -> Stream:
         """Send ``values`` of a multi-packet group by BAM every ``bam_period_s``."""
         times = self._periodic(self.s.bam_period_s, sa, phase=phase)
-        ts, ids, data = [], [], []
+        ts: list[float] = []
+        ids: list[int] = []
+        data: list[bytes] = []
         for t in times:
             frames = self.encoder.encode(pgn, values, sa, timestamp=float(t),
                                          packet_interval_s=0.05)
@@ -300,7 +324,7 @@ class FieldLogger:
         return Stream(name, ts, ids, np.frombuffer(b''.join(data), dtype=np.uint8))
 
     # -- signals -----------------------------------------------------------------------------
-    def thermocouples(self):
+    def thermocouples(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return (times, readings N x drums) of the test-rig thermocouples, relative time."""
         if self._thermo is not None:
             return self._thermo
@@ -326,7 +350,7 @@ class FieldLogger:
         self._thermo = (times, reading)
         return self._thermo
 
-    def gnss(self, times):
+    def gnss(self, times: NDArray[np.float64]) -> dict[str, NDArray[Any]]:
         """Return GNSS fixes at frame ``times``: dict of arrays, NaN during outages."""
         r, s = self.result, self.s
         rng = np.random.default_rng([self.seed, 8])
@@ -359,15 +383,15 @@ class FieldLogger:
                 out[k] = inside or t_fix[k] - last_in < s.gnss_reacquire_s
         fix = {'latitude_deg': lat, 'longitude_deg': lon, 'altitude_m': alt,
                'speed_mps': speed, 'bearing_rad': bearing}
-        for k in fix:
-            fix[k] = np.where(out, np.nan, fix[k])
+        for name in fix:
+            fix[name] = np.where(out, np.nan, fix[name])
         fix['outage'] = out
         return fix
 
-    def streams(self):
+    def streams(self) -> list[Stream]:
         """Return every Stream of the recording (scheduled, not yet on the bus)."""
         s = self.s
-        streams = []
+        streams: list[Stream] = []
         for part in (self._engine_streams, self._vehicle_speed_streams,
                      self._transmission_streams, self._retarder_streams, self._brake_streams,
                      self._tachograph_streams, self._navigation_streams,
@@ -380,15 +404,15 @@ class FieldLogger:
             streams.extend(background_streams(self, s.extra_rate_fps - have))
         return streams
 
-    def _at(self, name, times):
+    def _at(self, name: str, times: FloatOrArray) -> Any:
         """Return recorded signal ``name`` interpolated at ``times``."""
         return self.result.at(name, times)
 
-    def _held(self, name, times):
+    def _held(self, name: str, times: FloatOrArray) -> Any:
         """Return recorded signal ``name`` held from the last step before ``times``."""
         return self.result.step_at(name, times)
 
-    def _engine_streams(self):
+    def _engine_streams(self) -> list[Stream]:
         """Return EEC1 (SPN 899, 512, 513, 190) at its engine-speed dependent rate."""
         ref_eng = float(self.result.config.vehicle.max_torque_nm)
         tm = self._eec1_times()
@@ -397,7 +421,7 @@ class FieldLogger:
             899: np.where(self._held('throttle', tm) > 0, 1.0, 0.0),
             512: drive, 513: drive, 190: self._at('engine_speed_rpm', tm)})]
 
-    def _vehicle_speed_streams(self):
+    def _vehicle_speed_streams(self) -> list[Stream]:
         """Return CCVS1 of the engine (SPN 84 wheel speed, 597 brake, 598 clutch) and body."""
         at, held, s = self._at, self._held, self.s
         tm = self._periodic(0.1, SA_ENGINE)
@@ -409,7 +433,7 @@ class FieldLogger:
         out.append(self._encode('CCVS1_body', PGN['CCVS1'], SA_BODY, tm, {70: 0.0}))
         return out
 
-    def _transmission_streams(self):
+    def _transmission_streams(self) -> list[Stream]:
         """Return ETC2 (SPN 524 selected, 526 actual ratio, 523 current gear)."""
         held = self._held
         tm = self._periodic(0.1, SA_TRANSMISSION)
@@ -418,7 +442,7 @@ class FieldLogger:
             524: held('selected_gear', tm), 526: np.where(ratio > 0, ratio, np.nan),
             523: held('gear', tm)})]
 
-    def _retarder_streams(self):
+    def _retarder_streams(self) -> list[Stream]:
         """
         Return ERC1 and RC of the engine retarder, EC1, and of a driveline retarder if any.
 
@@ -449,7 +473,7 @@ class FieldLogger:
                                  {556: float(round(ret_max))}, 3.6))
         return out
 
-    def _brake_streams(self):
+    def _brake_streams(self) -> list[Stream]:
         """Return EBC1 (SPN 1121, 521 brake pedal, 973) and EBC5 (SPN 2919 foundation brake)."""
         r, held = self.result, self._held
         p0 = r.truck_settings.brake_threshold_kpa
@@ -466,13 +490,13 @@ class FieldLogger:
             2919: np.where(self._at('brake_pressure_kpa', tm) > p0 + 5.0, 1.0, 0.0)}))
         return out
 
-    def _tachograph_streams(self):
+    def _tachograph_streams(self) -> list[Stream]:
         """Return TCO1 (SPN 1624 tachograph vehicle speed)."""
         tm = self._periodic(0.05, SA_TACHOGRAPH)
         speed_kmh = np.maximum(self._at('speed_mps', tm), 0) * 3.6 * (1 + self.s.tacho_speed_error)
         return [self._encode('TCO1', PGN['TCO1'], SA_TACHOGRAPH, tm, {1624: speed_kmh})]
 
-    def _navigation_streams(self):
+    def _navigation_streams(self) -> list[Stream]:
         """Return VP (SPN 584, 585 position) and VDS (SPN 165, 517, 580 altitude) of the GNSS."""
         tm = self._periodic(1.0, SA_NAVIGATION)
         fix = self.gnss(tm)
@@ -484,7 +508,7 @@ class FieldLogger:
             580: fix['altitude_m']}))
         return out
 
-    def _vehicle_state_streams(self):
+    def _vehicle_state_streams(self) -> list[Stream]:
         """Return AMB (SPN 108, 171), VDHR (SPN 917, 918 distance) and CVW (SPN 1585, 1760)."""
         r, s, at = self.result, self.s, self._at
         tm = self._periodic(1.0, SA_ENGINE)
@@ -502,7 +526,7 @@ class FieldLogger:
             1760: r.mass_kg * (1 + s.mass_estimate_error)}))
         return out
 
-    def thermocouple_channel(self, key):
+    def thermocouple_channel(self, key: str) -> Optional[int]:
         """Return the drum index measured by proprietary signal ``drum_temperature_c.<key>``."""
         names = self.result.drums.names
         if key in names:
@@ -510,11 +534,11 @@ class FieldLogger:
         first = f'{key}_1'
         return names.index(first) if first in names else None
 
-    def _thermocouple_streams(self):
-        out = []
+    def _thermocouple_streams(self) -> list[Stream]:
+        out: list[Stream] = []
         times, reading = self.thermocouples()
         for d in self.j1939.proprietary:
-            cols = {}
+            cols: dict[Any, Any] = {}
             for sig in d.signals:
                 if sig.name.startswith('drum_temperature_c.'):
                     j = self.thermocouple_channel(sig.name.split('.', 1)[1])
@@ -522,7 +546,8 @@ class FieldLogger:
                         cols[sig.name] = reading[:, j]
             if not cols:
                 continue
-            sa = d.source_address
+            # j1939.config sets it for every proprietary PGN
+            sa: int = d.source_address  # type: ignore[assignment]
             tm = self._periodic(d.period_s, sa)
             idx = np.clip(np.searchsorted(times, tm, side='right') - 1, 0, len(times) - 1)
             out.append(self._encode(f'{d.acronym}', d.pgn, sa, tm,
@@ -530,7 +555,7 @@ class FieldLogger:
         return out
 
     # -- the bus -----------------------------------------------------------------------------
-    def frames(self):
+    def frames(self) -> CanFrames:
         """Return all CAN frames, jittered, serialised on the bus and stamped (CanFrames)."""
         if self._frames is not None:
             return self._frames
@@ -554,12 +579,12 @@ class FieldLogger:
         return self._frames
 
     # -- other topics ------------------------------------------------------------------------
-    def parameters(self):
+    def parameters(self) -> dict[str, Any]:
         """Return the truth and settings of this recording as a plain dict (YAML-able)."""
         r = self.result
         p = r.profile
 
-        def plain(obj):
+        def plain(obj: Any) -> Any:
             if isinstance(obj, dict):
                 return {str(k): plain(v) for k, v in obj.items()}
             if isinstance(obj, (list, tuple)):
@@ -585,7 +610,7 @@ class FieldLogger:
             'duration_s': r.duration_s,
         })
 
-    def messages(self, types):
+    def messages(self, types: Mapping[str, Any]) -> list[tuple[float, str, str, Any]]:
         """
         Return ``[(time_s, topic, msgtype, message)]`` of the non-CAN topics, sorted.
 
@@ -602,7 +627,7 @@ class FieldLogger:
         NavSatStatus = types['sensor_msgs/msg/NavSatStatus']
         out = []
 
-        def header(t, frame_id):
+        def header(t: float, frame_id: str) -> Any:
             ns = int(round((self.t0 + t) * 1e9))
             return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000),
                           frame_id=frame_id)
@@ -619,7 +644,7 @@ class FieldLogger:
                                         temperature=float(reading[k, j]), variance=var)))
         td = np.arange(0.0, self.duration, s.truth_drum_period_s)
         temps = r.at('drum_temp_c', td)
-        groups = {}
+        groups: dict[str, list[int]] = {}
         for j, g in enumerate(r.drums.group):
             groups.setdefault(g, []).append(j)
         for k, tk in enumerate(td.tolist()):
@@ -661,7 +686,8 @@ class FieldLogger:
         return out
 
     # -- output ------------------------------------------------------------------------------
-    def write_bag(self, path, storage='mcap', compress=True, progress=None):
+    def write_bag(self, path: StrPath, storage: str = 'mcap', compress: bool = True,
+                  progress: Optional[Callable[[float], object]] = None) -> int:
         """
         Write the recording as a new ROS 2 bag at ``path``; return the number of CAN frames.
 
@@ -698,7 +724,8 @@ class FieldLogger:
         writer.close()
         return len(frames)
 
-    def write_candump(self, path, progress=None):
+    def write_candump(self, path: StrPath,
+                      progress: Optional[Callable[[float], object]] = None) -> int:
         """Write the CAN frames as a candump ``-l`` log file; return the frame count."""
         from brake_monitor.sources.logfile import CandumpWriter
         frames = self.frames()
@@ -710,7 +737,7 @@ class FieldLogger:
                     progress(k / len(frames))
         return len(frames)
 
-    def write_truth_csv(self, path):
+    def write_truth_csv(self, path: StrPath) -> None:
         """Write the truth at ``truth_period_s`` as CSV (SI units in the column names)."""
         r = self.result
         tt = np.arange(0.0, self.duration, self.s.truth_period_s)
@@ -746,7 +773,7 @@ _BACKGROUND = (
 _TSC1_IDLE = bytes.fromhex('FCFFFA00FFFFFFFF')  # no override (real recording)
 
 
-def background_streams(logger, frames_per_s):
+def background_streams(logger: FieldLogger, frames_per_s: float) -> list[Stream]:
     """
     Return streams of other ECUs' traffic adding about ``frames_per_s`` frames per second.
 
@@ -795,7 +822,7 @@ def background_streams(logger, frames_per_s):
     return out
 
 
-def logger_settings(**overrides):
+def logger_settings(**overrides: Any) -> LoggerSettings:
     """Return LoggerSettings with ``overrides`` (None values keep the defaults)."""
     base = LoggerSettings()
     return replace(base, **{k: v for k, v in overrides.items() if v is not None})
