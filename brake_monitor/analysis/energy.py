@@ -33,7 +33,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from brake_monitor.physics.gsrs import GsrsCheck
     from brake_monitor.settings.model import Config, Drums
 
 #: A float array (one entry per step, or steps x drum groups).
@@ -282,8 +281,8 @@ def _descent(rows: list[_Row], drums: Drums, ambient_c: float, mass_kg: float,
     f_sb, ds, dt = cols[13], cols[3], cols[1]
     power = np.where(dt > 0, f_sb * ds / dt, 0.0)
     # cols are the first 15 Descent fields, in order
-    result = Descent(*cols, drum_power_w=  # type: ignore[arg-type, misc]
-                     drum_power_split_w(power, drums), ambient_c=ambient_c,
+    result = Descent(*cols,  # type: ignore[arg-type, misc]
+                     drum_power_w=drum_power_split_w(power, drums), ambient_c=ambient_c,
                      mass_kg=mass_kg, stopped=stopped)
     led = result.ledger
     led.potential_released_j = float(-np.sum(result.grade_force_n * ds))

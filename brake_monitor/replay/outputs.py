@@ -80,7 +80,8 @@ class Reference:
         self.series: dict[str, tuple[list[float], list[float]]] = {}
         self.interpolate: dict[str, bool] = {}
         self.max_age_s = max_age_s
-        self._hint: dict[str, int] = {}  # name -> index of the last lookup (steps come in time order)
+        # name -> index of the last lookup (steps come in time order)
+        self._hint: dict[str, int] = {}
         self._names: Optional[list[str]] = None
 
     def __bool__(self) -> bool:

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from brake_monitor.physics.road_profile import RoadProfile
-    from brake_monitor.settings.model import Config, Drums, Road, Vehicle
+    from brake_monitor.settings.model import Config, Drums, Road
 
 #: Per-drum values (one entry per drum).
 Floats = NDArray[np.float64]
@@ -605,7 +605,8 @@ def _resisting_forces(truck: Truck, road: _RoadTable, i: int, v: float, rho: flo
     f_roll = truck.rolling_force_n(v, road.cos_t[i])
     f_air = res.air_drag_force(v, truck.vehicle, rho)
     # a scalar speed gives a scalar air drag
-    return f_ret, t_ret, f_drums, f_sb, f_roll, f_air, road.grade_force[i]  # type: ignore[return-value]
+    return (f_ret, t_ret, f_drums, f_sb, f_roll, f_air,  # type: ignore[return-value]
+            road.grade_force[i])
 
 
 def _drum_step(drums: TruthDrums, temps: Floats, f_drums: Floats, v_mean: float,

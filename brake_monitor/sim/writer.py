@@ -33,9 +33,9 @@ import os
 from typing import Any, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.frames import CanFrame
-from brake_monitor.physics.resistances import FloatOrArray
 from brake_monitor.j1939.encoder import J1939Encoder
 from brake_monitor.j1939.signals import make_id
+from brake_monitor.physics.resistances import FloatOrArray
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import yaml

@@ -211,9 +211,11 @@ class LiveFrameSource(FrameReader):
         self._attempts = 0
         self._ever_connected = False
         self._last_error = ''
-        self._recent: deque[float] = deque(maxlen=200_000)  # receive times (clock) within rate_window_s
+        # receive times (clock) within rate_window_s
+        self._recent: deque[float] = deque(maxlen=200_000)
         self._first_rx: Optional[float] = None
-        self.open_delays_s: list[float] = []  # back-off delays used, in order (diagnostics and tests)
+        # back-off delays used, in order (diagnostics and tests)
+        self.open_delays_s: list[float] = []
 
     # -- connection ---------------------------------------------------------------------------
 

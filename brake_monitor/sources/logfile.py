@@ -303,7 +303,8 @@ class LogFrameReader(FrameReader):
     # -- candump console ----------------------------------------------------------------------
 
     def _console(self) -> Iterator[CanFrame]:
-        pending: list[_Pending] = []  # (stamp text, frame) of the first frames, to decide the stamp mode
+        # (stamp text, frame) of the first frames, to decide the stamp mode
+        pending: list[_Pending] = []
         mode: Optional[str] = None if self.console_time == 'auto' else self.console_time
         last_error = False
         clock = 0.0
