@@ -40,3 +40,21 @@ def test_mypy_reports_a_misuse_of_the_typed_api(monkeypatch, tmp_path):
     assert 'misuse.py:4: error: Argument 1 has incompatible type "bytes"; expected "CanFrame"' \
         in report, report
     assert 'Found 2 errors' in report, report
+
+
+@pytest.mark.linter
+def test_mypy_reports_misuse_of_sources_and_settings(monkeypatch, tmp_path):
+    # round 2: sources and settings are typed; Config's optional groups must be checked
+    misuse = tmp_path / 'misuse.py'
+    misuse.write_text('from brake_monitor.settings.model import load_config\n'
+                      'from brake_monitor.sources.replay import PacedReplay\n'
+                      'config = load_config()\n'
+                      "PacedReplay([], speed='fast')\n"
+                      'config.thermal.heat_fraction\n')
+    report, status = _mypy(monkeypatch, str(misuse))
+    assert status == 1, report
+    assert 'misuse.py:4: error: Argument "speed" to "PacedReplay" has incompatible type ' \
+        '"str"; expected "float"' in report, report
+    assert 'misuse.py:5: error: Item "None" of "ThermalCalibration | None" has no attribute ' \
+        '"heat_fraction"' in report, report
+    assert 'Found 2 errors' in report, report
