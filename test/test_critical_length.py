@@ -3,12 +3,14 @@
 """Critical slope length (paper Eq. 16-19, Tables 8-9) and ``brake-monitor critical-length``."""
 
 import csv
+import dataclasses
 import math
 import re
 import subprocess
 import sys
 
 from brake_monitor.analysis import critical_length as cl
+from brake_monitor.errors import ConfigError
 import numpy as np
 import pytest
 
@@ -145,3 +147,9 @@ def test_cli_subset_and_bad_grade(tmp_path):
     assert "'grade'" in bad.stderr and '30' in bad.stderr
     gear = cli('critical-length', '--gear', '13')
     assert gear.returncode == 1 and "'gear'" in gear.stderr and 'Traceback' not in gear.stderr
+
+
+def test_a_config_without_the_critical_length_group_is_refused_in_one_line(config):
+    bare = dataclasses.replace(config, critical_length=None)
+    with pytest.raises(ConfigError, match="parameter 'critical_length': not set"):
+        cl.analyse_truck(bare, 300.0)

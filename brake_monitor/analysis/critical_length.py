@@ -75,13 +75,21 @@ class Truck:
                     mass_kg: Optional[float] = None,
                     air_density: Optional[float] = None) -> Truck:
         """Return the truck of the critical-length settings with ``rated_power_kw``."""
-        settings = config.critical_length
+        settings = critical_length_settings(config)
         gear = settings.gear if gear is None else gear
         config.vehicle.gear_ratio(gear)
         return cls(config.vehicle, config.road,
                    settings.mass_kg if mass_kg is None else mass_kg, float(rated_power_kw),
                    gear, density(road=config.road) if air_density is None else air_density,
                    config.engine_brake)
+
+
+def critical_length_settings(config: Config) -> CriticalLengthSettings:
+    """Return ``config.critical_length``; ConfigError when the parameters lack the group."""
+    if config.critical_length is None:
+        raise ConfigError('critical_length', 'not set (config/calibration.yaml defines the '
+                          'critical_length.* group)')
+    return config.critical_length
 
 
 def net_force_n(truck: Truck, grade: FloatOrArray,
@@ -246,7 +254,7 @@ class TruckAnalysis:
 def analyse_truck(config: Config, rated_power_kw: float, slopes: Optional[ArrayLike] = None,
                   settings: Optional[CriticalLengthSettings] = None) -> TruckAnalysis:
     """Return the TruckAnalysis of one rated power with the critical-length settings."""
-    s = config.critical_length if settings is None else settings
+    s = critical_length_settings(config) if settings is None else settings
     truck = Truck.from_config(config, rated_power_kw, gear=s.gear, mass_kg=s.mass_kg)
     slopes = np.array(s.grades_percent if slopes is None else slopes, dtype=float) / 100.0
     v1 = s.initial_speed_kmh / 3.6
