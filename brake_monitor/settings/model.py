@@ -95,7 +95,7 @@ class ThermalCalibration:
 
     ``heat_fraction`` is the share of service-brake friction heat that enters the drum (the
     0.95 of Eq. 11; the rest goes to the linings). Eq. 10 is read as
-    ``h = h0 + h1 V exp(-decay V)`` with V in km/h (see README, physics).
+    ``h = h0 + h1 V exp(-decay V)`` with V in km/h (see docs/paper_comparison.md, Eq. 10).
     """
 
     heat_fraction: float

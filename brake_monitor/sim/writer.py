@@ -18,7 +18,7 @@ What a field-test data logger records of a simulated descent: ROS 2 bags and can
   sensor offset, EBS mass estimate), which ``LoggerSettings.ideal()`` turns off.
 - drum thermocouples (``sensor_msgs/msg/Temperature`` on ``test_rig/drum_temperature/<drum>``:
   lag, offset, noise, 0.1 deg C resolution).
-- the truth on topics of its own (``truth/...``, standard message types; see README, simulator).
+- the truth on topics of its own (``truth/...``, standard message types; see docs/simulator.md).
 
 Optional background traffic (``extra_rate_fps``) adds the other ECUs' PGNs of a real truck
 (TSC1, ETC1, EEC2, ...) and proprietary frames until the bus carries that many frames per second.
