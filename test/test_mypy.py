@@ -25,36 +25,39 @@ def test_mypy(monkeypatch):
     assert 'Success' in report, report
 
 
+MISUSES = {
+    # round 1: frames and the decoder
+    'frames_and_decoder': (
+        'from brake_monitor.frames import CanFrame\n'
+        'from brake_monitor.j1939.decoder import J1939Decoder\n'
+        "CanFrame(0.0, 1, True, b'', dlc='8')\n"
+        "J1939Decoder().decode(b'')\n",
+        ['misuse.py:3: error: Argument "dlc" to "CanFrame" has incompatible type "str"; '
+         'expected "int | None"',
+         'misuse.py:4: error: Argument 1 has incompatible type "bytes"; expected "CanFrame"']),
+    # round 2: sources and settings; Config's optional groups must be checked
+    'sources_and_settings': (
+        'from brake_monitor.settings.model import load_config\n'
+        'from brake_monitor.sources.replay import PacedReplay\n'
+        'config = load_config()\n'
+        "PacedReplay([], speed='fast')\n"
+        'config.thermal.heat_fraction\n',
+        ['misuse.py:4: error: Argument "speed" to "PacedReplay" has incompatible type '
+         '"str"; expected "float"',
+         'misuse.py:5: error: Item "None" of "ThermalCalibration | None" has no attribute '
+         '"heat_fraction"']),
+}
+
+
 @pytest.mark.linter
-def test_mypy_reports_a_misuse_of_the_typed_api(monkeypatch, tmp_path):
+@pytest.mark.parametrize('case', sorted(MISUSES))
+def test_mypy_reports_a_misuse_of_the_typed_api(monkeypatch, tmp_path, case):
     # the check has teeth: wrong argument types for the typed API are errors
+    code, errors = MISUSES[case]
     misuse = tmp_path / 'misuse.py'
-    misuse.write_text('from brake_monitor.frames import CanFrame\n'
-                      'from brake_monitor.j1939.decoder import J1939Decoder\n'
-                      "CanFrame(0.0, 1, True, b'', dlc='8')\n"
-                      "J1939Decoder().decode(b'')\n")
+    misuse.write_text(code)
     report, status = _mypy(monkeypatch, str(misuse))
     assert status == 1, report
-    assert 'misuse.py:3: error: Argument "dlc" to "CanFrame" has incompatible type "str"; ' \
-        'expected "int | None"' in report, report
-    assert 'misuse.py:4: error: Argument 1 has incompatible type "bytes"; expected "CanFrame"' \
-        in report, report
-    assert 'Found 2 errors' in report, report
-
-
-@pytest.mark.linter
-def test_mypy_reports_misuse_of_sources_and_settings(monkeypatch, tmp_path):
-    # round 2: sources and settings are typed; Config's optional groups must be checked
-    misuse = tmp_path / 'misuse.py'
-    misuse.write_text('from brake_monitor.settings.model import load_config\n'
-                      'from brake_monitor.sources.replay import PacedReplay\n'
-                      'config = load_config()\n'
-                      "PacedReplay([], speed='fast')\n"
-                      'config.thermal.heat_fraction\n')
-    report, status = _mypy(monkeypatch, str(misuse))
-    assert status == 1, report
-    assert 'misuse.py:4: error: Argument "speed" to "PacedReplay" has incompatible type ' \
-        '"str"; expected "float"' in report, report
-    assert 'misuse.py:5: error: Item "None" of "ThermalCalibration | None" has no attribute ' \
-        '"heat_fraction"' in report, report
-    assert 'Found 2 errors' in report, report
+    for error in errors:
+        assert error in report, report
+    assert f'Found {len(errors)} errors' in report, report
