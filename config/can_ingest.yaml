@@ -9,6 +9,7 @@ can_ingest:
       bitrate: 250000              # J1939-11 (250 kbit/s); socketcan takes it from `ip link`
       reconnect_min_s: 0.5         # back-off after a lost bus: 0.5, 1, 2, ... s
       reconnect_max_s: 30.0
+      silence_reopen_s: 5.0        # reopen a live bus silent this long; 0 = only on errors
       bag_path: ""
       bag_topic: "from_can_bus"    # what ros2_socketcan publishes
       log_path: ""
@@ -30,6 +31,10 @@ can_ingest:
                      "engine_reference_torque_nm", "retarder_reference_torque_nm",
                      "total_distance_m", "tire_temperature_c"]
       slow_timeouts_s: [30.0, 30.0, 30.0, 30.0, 5.0, 30.0]
+      # never received in learning_period_s of traffic: ERROR if required, else OK (not sent)
+      required_signals: ["wheel_speed_mps", "engine_speed_rad_s",
+                         "actual_engine_torque_fraction", "current_gear"]
+      learning_period_s: 60.0
     frame_id: "base_link"
     fix_frame_id: "gnss"
     hardware_id: ""

@@ -9,7 +9,8 @@ has the values of ``DiagnosticStatus.OK/WARN/ERROR/STALE`` (0..3). Key/values ca
 units in the key (``speed_mps``, ``drum_<group>_c``).
 
 - :func:`stale_check`: STALE when nothing was received or the last value is older than the
-  timeout.
+  timeout; after a learning period a signal never received is OK ("not sent by this
+  vehicle"), or ERROR when it is required.
 - :func:`estimator_status`: WARN while the grade sensors (SPN 580 altitude, SPN 583 pitch) are
   silent, or the engine speed is outside the paper's Table 6 engine-brake curve.
 - :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
@@ -46,9 +47,23 @@ BUS_STATE_LEVELS = {'active': Level.OK, 'connecting': Level.WARN,
                     'closed': Level.WARN}
 
 
-def stale_check(age_s: Optional[float], timeout_s: float) -> tuple[Level, str]:
-    """Return (level, message) for a value ``age_s`` old (None: never received)."""
+def stale_check(age_s: Optional[float], timeout_s: float, required: bool = True,
+                traffic_s: Optional[float] = None,
+                learning_period_s: float = math.inf) -> tuple[Level, str]:
+    """
+    Return (level, message) for a value ``age_s`` old (None: never received).
+
+    ``traffic_s`` is how long the source has carried frames (last minus first frame time;
+    None: not known). A signal never received within ``learning_period_s`` of traffic is
+    ERROR when ``required``, otherwise OK: this vehicle does not send it. Before that, and
+    for a value that stopped coming, STALE.
+    """
     if age_s is None:
+        if traffic_s is not None and traffic_s >= learning_period_s:
+            if required:
+                return Level.ERROR, (f'required signal not received in {traffic_s:.1f} s '
+                                     f'of traffic')
+            return Level.OK, 'not sent by this vehicle'
         return Level.STALE, 'no value received'
     if age_s > timeout_s:
         return Level.STALE, f'stale: last value {age_s:.1f} s ago (timeout {timeout_s:g} s)'
@@ -131,14 +146,16 @@ def advice_status(advice, estimate, advised: int, age_s: Optional[float],
 
 def source_level(bus_state: Optional[str], last_error: str, ended: bool,
                  failure: Optional[str], age_s: Optional[float],
-                 stale_s: float) -> tuple[Level, str]:
+                 stale_s: float, waiting_s: Optional[float] = None) -> tuple[Level, str]:
     """
     Return (level, message) of can_ingest's frame source.
 
     ``bus_state`` is the live bus state (None: a bag or log replay), ``ended`` True once a
     replay reached the end of its file, ``failure`` the one-line error that stopped the
-    source, ``age_s`` the age of the last frame (None: none yet). A failure is ERROR; no frame
-    yet at least WARN; no frame for longer than ``stale_s`` ERROR (not at the end of a file).
+    source, ``age_s`` the age of the last frame (None: none yet), ``waiting_s`` how long the
+    source has been open (None: not known). A failure is ERROR; no frame yet at least WARN,
+    ERROR once ``waiting_s`` exceeds ``stale_s`` (a dead bus); no frame for longer than
+    ``stale_s`` ERROR (not at the end of a file).
     """
     level, message = Level.OK, 'receiving'
     if bus_state is not None:
@@ -153,6 +170,8 @@ def source_level(bus_state: Optional[str], last_error: str, ended: bool,
         level = max(level, Level.WARN)
         if level == Level.WARN and message == 'receiving':
             message = 'no frame received yet'
+        if waiting_s is not None and waiting_s > stale_s and level < Level.ERROR:
+            level, message = Level.ERROR, f'no frame in {waiting_s:.1f} s ({message})'
     elif age_s > stale_s and message != 'end of file':
         level, message = Level.ERROR, f'no frame for {age_s:.1f} s'
     return level, message

@@ -8,9 +8,12 @@ selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thr
 frames, decodes them and publishes the messages of :mod:`brake_monitor.ros_messages.conversions`,
 each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
 frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
-age of the last frame; level from :func:`brake_monitor.advice.status.source_level`) and every
-signal (stale or not), on the node's clock. It never transmits on the CAN bus: live buses are
-opened receive-only (:mod:`brake_monitor.sources.live`).
+age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a live bus
+without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal (stale or not;
+one never received in ``stale.learning_period_s`` of traffic is OK "not sent by this vehicle",
+or ERROR when in ``stale.required_signals``), on the node's clock. It never transmits on the
+CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`) and reopened
+after ``source.silence_reopen_s`` without a frame.
 """
 
 import math
@@ -48,7 +51,8 @@ def _open_live(p):
         return open_frame_source({
             'interface': p['source.interface'], 'channel': p['source.channel'] or None,
             'bitrate': p['source.bitrate'], 'reconnect_initial_s': p['source.reconnect_min_s'],
-            'reconnect_max_s': max(p['source.reconnect_max_s'], p['source.reconnect_min_s'])})
+            'reconnect_max_s': max(p['source.reconnect_max_s'], p['source.reconnect_min_s']),
+            'silence_reopen_s': p['source.silence_reopen_s'] or None})
     except ConfigError as err:
         name = {'reconnect_initial_s': 'reconnect_min_s'}.get(err.parameter, err.parameter)
         raise ConfigError(f'source.{name}', err.problem) from None
@@ -96,10 +100,13 @@ class CanIngestNode(Node):
             self.clock_pub = self.create_publisher(ClockMsg, '/clock', qos)
         slow = dict(zip(p['stale.slow_signals'], p['stale.slow_timeouts_s']))
         self.stale_timeouts = {n: slow.get(n, p['stale.timeout_s']) for n in self.signal_names}
+        self.required_signals = self._required_signals(p['stale.required_signals'])
+        self.learning_period_s = p['stale.learning_period_s']
 
         self._lock = threading.Lock()
         self._last_value = {}  # name -> (frame timestamp, value, count)
         self._last_frame_ts = None
+        self._first_frame_ts = None
         self._frames = 0
         self._rate = (None, 0)  # (node time s, frames) at the previous diagnostics
         self._frames_per_s = 0.0
@@ -110,6 +117,7 @@ class CanIngestNode(Node):
         self._failure = None
         self._stop = threading.Event()
         self.source, self.frames, self.hardware_id = self._open_source(p)
+        self._opened_at = time.monotonic()
         self.done = Future()
         self._exit_at_end = self.replaying and p['replay.exit_at_end']
 
@@ -135,6 +143,15 @@ class CanIngestNode(Node):
         for d in self.j1939_config.proprietary:
             names += [s.name for s in d.signals if conversions.topic_for(s.name)]
         return names
+
+    def _required_signals(self, names):
+        """Return the set of ``stale.required_signals``; a name no topic carries is refused."""
+        unknown = [n for n in names if n not in self.signal_names]
+        if unknown:
+            raise ConfigError('stale.required_signals',
+                              f'unknown signal(s) {", ".join(unknown)} (known: '
+                              f'{", ".join(self.signal_names)})')
+        return frozenset(names)
 
     def _open_source(self, p):
         """Return (source, frames to iterate, hardware_id) through ``open_frame_source``."""
@@ -199,6 +216,8 @@ class CanIngestNode(Node):
             self._frames += 1
             if self._last_frame_ts is None or ts > self._last_frame_ts:
                 self._last_frame_ts = ts
+            if self._first_frame_ts is None:
+                self._first_frame_ts = ts
             for m in measurements:
                 prev = self._last_value.get(m.name)
                 self._last_value[m.name] = (m.timestamp, m.value, (prev[2] if prev else 0) + 1)
@@ -260,14 +279,16 @@ class CanIngestNode(Node):
             stats = self.ingest.stats
             frames = self._frames
             last_ts = self._last_frame_ts
+            first_ts = self._first_frame_ts
             values = dict(self._last_value)
         t0, f0 = self._rate
         if t0 is not None and now > t0:
             self._frames_per_s = (frames - f0) / (now - t0)
         self._rate = (now, frames)
         statuses = [self._source_status(now, stats, frames, last_ts)]
+        traffic = None if first_ts is None else last_ts - first_ts
         for name in self.signal_names:
-            statuses.append(self._signal_status(now, name, values.get(name), stats))
+            statuses.append(self._signal_status(now, name, values.get(name), stats, traffic))
         return self.diagnostics.publish(statuses)
 
     def _source_status(self, now, stats, frames, last_ts):
@@ -279,7 +300,7 @@ class CanIngestNode(Node):
             'non_j1939_frames': stats.non_j1939, 'unknown_pgn_frames': stats.unknown_pgn,
             'last_frame_age_s': math.nan if age is None else age,
         }
-        bus_state, last_error = None, ''
+        bus_state, last_error, waiting = None, '', None
         if self.source_type == 'live':
             st = self.source.state()
             values.update({'bus_state': st.bus_state, 'connected': st.connected,
@@ -287,20 +308,25 @@ class CanIngestNode(Node):
                            'reconnects': st.reconnects, 'retry_in_s': st.retry_in_s,
                            'last_error': st.last_error})
             bus_state, last_error = st.bus_state, st.last_error
+            if last_ts is None:
+                waiting = time.monotonic() - self._opened_at
         else:
             values['bus_state'] = 'replay'
         level, message = status.source_level(bus_state, last_error, self._ended, self._failure,
-                                             age, self.params['diagnostics.source_stale_s'])
+                                             age, self.params['diagnostics.source_stale_s'],
+                                             waiting)
         return diagnostics.make_status(f'{NODE_NAME}: source', self.hardware_id, level,
                                        message, values)
 
-    def _signal_status(self, now, name, last, stats):
+    def _signal_status(self, now, name, last, stats, traffic_s):
         timeout = self.stale_timeouts[name]
         age = None if last is None else max(now - last[0], 0.0)
-        level, message = diagnostics.stale_check(age, timeout)
+        level, message = diagnostics.stale_check(age, timeout, name in self.required_signals,
+                                                 traffic_s, self.learning_period_s)
         spn = _SPN_OF.get(name, name)
         values = {'topic': conversions.topic_for(name), 'stale_timeout_s': timeout,
                   'last_value_age_s': math.nan if age is None else age,
+                  'required': name in self.required_signals,
                   'values': 0 if last is None else last[2],
                   'last_value': math.nan if last is None else float(last[1]),
                   'spn': spn if isinstance(spn, int) else 'proprietary',

@@ -100,7 +100,7 @@ class DiagnosticsPublisher:
         return msg
 
 
-def stale_check(age_s, timeout_s):
+def stale_check(age_s, timeout_s, required=True, traffic_s=None, learning_period_s=math.inf):
     """Return (level as bytes, message) of :func:`brake_monitor.advice.status.stale_check`."""
-    level, message = policy.stale_check(age_s, timeout_s)
+    level, message = policy.stale_check(age_s, timeout_s, required, traffic_s, learning_period_s)
     return as_level(level), message

@@ -9,12 +9,16 @@ node's ``done`` future completes, e.g. a replay that ends), then ``destroy_node`
 log line and exit status 1, without a traceback.
 """
 
+from pathlib import Path
+import re
 import sys
 
-from brake_monitor.errors import BrakeMonitorError
+from brake_monitor.errors import BrakeMonitorError, ConfigError
+from brake_monitor.nodes.ros_params import params_files_from_args
 import rclpy
 from rclpy.executors import ExternalShutdownException
 import rclpy.logging
+import yaml
 
 
 class NodeExit(Exception):
@@ -25,6 +29,28 @@ class NodeExit(Exception):
         self.status = status
 
 
+def check_params_files(args):
+    """Raise ConfigError when a ``--params-file`` of ``args`` is unreadable or not YAML."""
+    for path in params_files_from_args(args):
+        try:
+            text = Path(path).read_text()
+        except OSError as err:
+            raise ConfigError('--params-file', f'{path}: {err.strerror}') from None
+        try:
+            yaml.safe_load(text)
+        except yaml.YAMLError as err:
+            mark = getattr(err, 'problem_mark', None)
+            line = f' at line {mark.line + 1}' if mark else ''
+            raise ConfigError('--params-file', f'{path}: not valid YAML{line}') from None
+
+
+def init_error_line(err):
+    """Return rcl's init error (a malformed params file or argument) as one line."""
+    text = ' '.join(str(err).split())
+    text = re.sub(r',? at /\S+:\d+', '', text)  # rcl's source locations
+    return text.replace('failed to initialize rcl: ', 'cannot start: ')
+
+
 def run_node(factory, name, args=None):
     """
     Run the node built by ``factory()`` until shutdown; return the exit status.
@@ -33,10 +59,14 @@ def run_node(factory, name, args=None):
     ``done`` attribute (an ``rclpy.task.Future``): spinning stops when it completes, and its
     result (an int) is the exit status.
     """
-    rclpy.init(args=args)
     node = None
     status = 0
     try:
+        check_params_files(sys.argv if args is None else args)
+        try:
+            rclpy.init(args=args)
+        except RuntimeError as err:  # rclpy's RCLError: the params file or --ros-args
+            raise BrakeMonitorError(init_error_line(err)) from None
         node = factory()
         done = getattr(node, 'done', None)
         if done is not None:

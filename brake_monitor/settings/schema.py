@@ -125,6 +125,10 @@ _CAN_INGEST = _specs(
     ParamSpec('source.reconnect_max_s', 'double',
               'Longest wait between attempts to reopen a lost live bus (s).', 0.1, 600.0,
               node=_CI),
+    ParamSpec('source.silence_reopen_s', 'double',
+              'Reopen a live bus after this long without any frame (an adapter that goes '
+              'quiet instead of failing, s); 0 = only when the bus fails.', 0.0, 3600.0,
+              node=_CI),
     ParamSpec('source.bag_path', 'string',
               'ROS 2 bag folder or file (sqlite3 or MCAP) when source.type is bag.', node=_CI),
     ParamSpec('source.bag_topic', 'string',
@@ -167,6 +171,13 @@ _CAN_INGEST = _specs(
     ParamSpec('stale.slow_timeouts_s', 'double_array',
               'Stale timeout of each of stale.slow_signals (s).', 0.1, 3600.0, length=(1, 64),
               same_length_as='stale.slow_signals', node=_CI),
+    ParamSpec('stale.required_signals', 'string_array',
+              'Measurement names this vehicle must send: never received within '
+              'stale.learning_period_s of traffic is ERROR (other signals: OK, not sent by '
+              'this vehicle).', length=(1, 64), node=_CI),
+    ParamSpec('stale.learning_period_s', 'double',
+              'Frame time after the first frame within which every signal the vehicle sends '
+              'has appeared once (s).', 1.0, 86400.0, node=_CI),
     ParamSpec('frame_id', 'string', 'frame_id of the vehicle messages (REP 105 base_link).',
               node=_CI),
     ParamSpec('fix_frame_id', 'string', 'frame_id of vehicle/fix (the GNSS antenna).',
