@@ -16,6 +16,7 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
 - :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
   WARN when it is predicted above it (or reaches it) within the horizon.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
+- :func:`with_input_drops`: a node's status with the input values it dropped (WARN when new).
 """
 
 import enum
@@ -102,6 +103,26 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
             level, message = Level.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
         else:
             message = 'estimating'
+    return Status(level, message, values)
+
+
+def with_input_drops(state: Status, dropped: dict, rejected: int, recent: bool) -> Status:
+    """
+    Return ``state`` with the input values a node dropped, WARN when ``recent``.
+
+    ``dropped`` counts non-finite values per measurement name (``dropped_<name>``),
+    ``rejected`` the inputs the core refused; ``recent``: some arrived since the last report.
+    A level above WARN (ERROR, STALE) stays.
+    """
+    values = dict(state.values)
+    values['dropped_non_finite'] = sum(dropped.values())
+    values.update({f'dropped_{name}': n for name, n in sorted(dropped.items())})
+    values['rejected_inputs'] = rejected
+    level, message = state.level, state.message
+    if recent and level < Level.WARN:
+        level = Level.WARN
+        message = (f'input dropped: {values["dropped_non_finite"]} non-finite, '
+                   f'{rejected} refused')
     return Status(level, message, values)
 
 

@@ -11,11 +11,13 @@ estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds
 ``advice/recommended_gear`` (:mod:`brake_monitor.ros_messages.estimate_messages`) stamped with the
 estimate's time. ``/diagnostics`` carries the brake state for the driver's display
 (:func:`brake_monitor.advice.status.advice_status`): WARN when a drum group is predicted above
-the fade temperature within the horizon, ERROR above it now.
+the fade temperature within the horizon, ERROR above it now; an estimate it cannot use (a
+non-finite drum temperature, ...) is dropped, counted (``rejected_inputs``) and WARN.
 """
 
 from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
+from brake_monitor.errors import BrakeMonitorError
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
@@ -43,6 +45,8 @@ class AdvisorNode(Node):
         self.last_estimate = None
         self._last_clock = None
         self.advised = 0
+        self.rejected = 0  # estimates refused (non-finite, or the advisor could not use them)
+        self._reported_rejected = 0
         self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.advice_topics(
                           p.config.drums.names).items()}
@@ -56,10 +60,11 @@ class AdvisorNode(Node):
     def _on_estimate(self, msg):
         try:
             estimate = estimate_messages.estimate_from_joint_state(msg)
-        except (KeyError, ValueError) as err:
-            self.get_logger().warn(f'brake/estimate: {err}', throttle_duration_sec=5.0)
+            advice = self.core.advise(estimate)
+        except (KeyError, ValueError, ArithmeticError, BrakeMonitorError) as err:
+            self.rejected += 1
+            self.get_logger().warn(f'brake/estimate refused: {err}', throttle_duration_sec=5.0)
             return
-        advice = self.core.advise(estimate)
         s = self.core.settings
         for topic, out in estimate_messages.advice_messages(advice, self._frame_id,
                                                             s.max_distance_m,
@@ -75,6 +80,9 @@ class AdvisorNode(Node):
             age = (self.get_clock().now() - self._last_clock).nanoseconds * 1e-9
         state = status.advice_status(self.last_advice, self.last_estimate, self.advised, age,
                                      self._stale_s)
+        state = status.with_input_drops(state, {}, self.rejected,
+                                        self.rejected > self._reported_rejected)
+        self._reported_rejected = self.rejected
         self._diag.publish([diag.from_status(f'{self.get_name()}: brake advice',
                                              self._hardware_id, state)])
 

@@ -19,12 +19,16 @@ and the pending step finished. Outputs
 (:mod:`brake_monitor.ros_messages.estimate_messages`) are stamped with the time of the speed
 measurement they came from; diagnostics (levels from
 :func:`brake_monitor.advice.status.estimator_status`) use the node's clock (``use_sim_time``
-honoured).
+honoured). Nothing a topic carries stops the node: non-finite values are dropped at the
+conversion and counted per name (``dropped_<name>``), measurements the core refuses are counted
+(``rejected_inputs``); either makes the next diagnostics WARN
+(:func:`brake_monitor.advice.status.with_input_drops`).
 """
 
 import time
 
 from brake_monitor.advice import status
+from brake_monitor.errors import BrakeMonitorError
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.nodes import diagnostics as diag
@@ -63,6 +67,9 @@ class EstimatorNode(Node):
         self._reorder = ReorderBuffer(p['reorder_window_s'])
         self._last_estimate_clock = None
         self.published = 0
+        self.dropped = {}  # measurement name -> non-finite values received
+        self.rejected = 0  # measurements the core refused (the node goes on)
+        self._reported_drops = 0
         self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.estimate_topics(
                           p.config.drums.names).items()}
@@ -79,11 +86,15 @@ class EstimatorNode(Node):
     # -- input ------------------------------------------------------------------------------
     def _callback(self, topic):
         def on_message(msg):
+            dropped = sum(self.dropped.values())
             try:
-                measurements = conversions.measurements_from_msg(topic, msg)
+                measurements = conversions.measurements_from_msg(topic, msg, self.dropped)
             except (KeyError, ValueError) as err:
                 self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
                 return
+            if sum(self.dropped.values()) > dropped:
+                self.get_logger().warn(f'{topic}: non-finite value dropped',
+                                       throttle_duration_sec=5.0)
             now = time.monotonic()
             self._reorder.push(topic, measurements, now)
             self._feed(self._reorder.pop_ready(now))
@@ -91,12 +102,30 @@ class EstimatorNode(Node):
 
     def _feed(self, measurements):
         for m in measurements:
-            self._publish(self.core.update(m))
+            try:
+                estimates = self.core.update(m)
+            except (BrakeMonitorError, ArithmeticError, ValueError) as err:
+                self._rejected(m, err)
+                continue
+            self._publish(estimates)
+
+    def _rejected(self, m, err):
+        """Count a measurement the core could not use; a value a topic carries never kills."""
+        self.rejected += 1
+        self.get_logger().warn(f'{m.name} = {m.value!r} refused: {err}',
+                               throttle_duration_sec=5.0)
+
+    def _flush_core(self):
+        try:
+            self._publish(self.core.flush())
+        except (BrakeMonitorError, ArithmeticError, ValueError) as err:
+            self.rejected += 1
+            self.get_logger().warn(f'last step refused: {err}', throttle_duration_sec=5.0)
 
     def _idle_flush(self):
         if self._reorder.idle_due(time.monotonic()):
             self._feed(self._reorder.pop_all())
-            self._publish(self.core.flush())
+            self._flush_core()
 
     # -- output -----------------------------------------------------------------------------
     def _publish(self, estimates):
@@ -114,6 +143,10 @@ class EstimatorNode(Node):
         core = self.core
         state = status.estimator_status(core.last_estimate, core.counters, core.drum.counters,
                                         len(self._reorder), age, self._stale_s)
+        problems = sum(self.dropped.values()) + self.rejected
+        state = status.with_input_drops(state, self.dropped, self.rejected,
+                                        problems > self._reported_drops)
+        self._reported_drops = problems
         self._diag.publish([diag.from_status(f'{self.get_name()}: estimator',
                                              self._hardware_id, state)])
 

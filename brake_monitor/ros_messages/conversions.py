@@ -13,7 +13,7 @@ gives ``source_address=None``.
 """
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from builtin_interfaces.msg import Time
@@ -264,8 +264,23 @@ def _m(ts, name, value):
     return Measurement(ts, name, value, None)
 
 
-def measurements_from_msg(topic, msg):
-    """Return the Measurements a message of ``topic`` carries (NaN / -1 slots skipped)."""
+def measurements_from_msg(topic: str, msg, dropped: Optional[dict] = None) -> list:
+    """
+    Return the Measurements a message of ``topic`` carries (NaN / -1 slots skipped).
+
+    A value that is not finite where the message carries one (an inf anywhere, a NaN speed
+    or temperature) is never returned: it is counted in ``dropped`` (name -> count) if given.
+    """
+    out = []
+    for m in _measurements(topic, msg):
+        if math.isfinite(m.value):
+            out.append(m)
+        elif dropped is not None:
+            dropped[m.name] = dropped.get(m.name, 0) + 1
+    return out
+
+
+def _measurements(topic, msg):
     spec = TOPICS.get(topic)
     if spec is None and not topic.startswith(DRUM_TOPIC_PREFIX):
         raise KeyError(f'{topic} is not a brake_monitor vehicle topic')

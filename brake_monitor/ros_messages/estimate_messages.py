@@ -125,6 +125,8 @@ _PER_GROUP = ('drum_temperature_c', 'drum_temperature_std_c', 'drum_power_w')
 _BOOL = ('grade_outage', 'drum_initialised', 'ambient_known', 'engine_braking',
          'engine_brake_measured', 'engine_brake_in_range')
 _SKIP = ('timestamp', 'group_names')
+#: Fields every Estimate has as finite numbers; a brake/estimate with another value is refused.
+_FINITE = ('distance_m', 'speed_mps', 'grade', 'grade_std', 'mass_kg') + _PER_GROUP
 
 
 def estimate_to_joint_state(estimate, frame_id='base_link'):
@@ -150,7 +152,12 @@ def estimate_to_joint_state(estimate, frame_id='base_link'):
 
 
 def estimate_from_joint_state(msg):
-    """Return the Estimate carried by a brake/estimate JointState (inverse of the builder)."""
+    """
+    Return the Estimate carried by a brake/estimate JointState (inverse of the builder).
+
+    Raises KeyError for a missing field, ValueError for a non-finite value where the Estimate
+    has a number (:data:`_FINITE`, an infinite gear or brake switch).
+    """
     values = dict(zip(msg.name, msg.position))
     groups = []
     for name in msg.name:
@@ -162,11 +169,13 @@ def estimate_from_joint_state(msg):
         if name in _SKIP:
             continue
         if name in _PER_GROUP:
-            kwargs[name] = tuple(values[f'{name}.{g}'] for g in groups)
+            kwargs[name] = tuple(_finite(values, f'{name}.{g}') for g in groups)
             continue
         if name not in values:
             raise KeyError(f'brake/estimate has no {name!r}')
-        v = values[name]
+        v = _finite(values, name) if name in _FINITE else values[name]
+        if math.isinf(v) and name in ('gear', 'braking'):
+            raise ValueError(f'brake/estimate: {name} is {v}')
         if name in _BOOL:
             v = bool(v)
         elif name == 'braking':
@@ -175,6 +184,13 @@ def estimate_from_joint_state(msg):
             v = None if math.isnan(v) else int(v)
         kwargs[name] = v
     return Estimate(**kwargs)
+
+
+def _finite(values, name):
+    v = values[name]
+    if not math.isfinite(v):
+        raise ValueError(f'brake/estimate: {name} is {v}')
+    return v
 
 
 def safe_distance_msg(advice, frame_id='base_link', max_distance_m=1.0e5,
