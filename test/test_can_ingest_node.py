@@ -198,7 +198,8 @@ def test_missing_file_and_unknown_interface_are_one_line_errors(tmp_path):
     with pytest.raises(ConfigError, match="parameter 'source.interface': unknown python-can"):
         can_ingest_node._open_live({'source.interface': 'nocan', 'source.channel': '',
                                     'source.bitrate': 250000, 'source.reconnect_min_s': 0.5,
-                                    'source.reconnect_max_s': 30.0})
+                                    'source.reconnect_max_s': 30.0,
+                                    'source.silence_reopen_s': 0.0})
 
 
 def test_live_bus_that_cannot_be_opened_is_reported_and_retried():

@@ -148,3 +148,36 @@ def test_unknown_names_are_counted_not_published():
     assert b.unpublished == {'no_such_measurement': 1}
     with pytest.raises(KeyError):
         cv.measurements_from_msg('vehicle/nothing', None)
+
+
+def test_non_finite_values_from_a_topic_are_dropped_and_counted():
+    """Issue 8: another node publishes vehicle/gear with inf, a NaN speed, an inf position."""
+    from geometry_msgs.msg import TwistStamped
+    from sensor_msgs.msg import Joy, NavSatFix
+    dropped = {}
+    gear = Joy(axes=[math.inf, 10.0, math.nan], buttons=[0])
+    assert {m.name: m.value for m in cv.measurements_from_msg('vehicle/gear', gear, dropped)} \
+        == {'selected_gear': 10.0, 'clutch_switch': 0.0}
+    speed = TwistStamped()
+    speed.twist.linear.x = math.nan
+    assert cv.measurements_from_msg('vehicle/velocity', speed, dropped) == []
+    fix = NavSatFix(latitude=-math.inf, longitude=108.9, altitude=math.nan)
+    assert [m.name for m in cv.measurements_from_msg('vehicle/fix', fix, dropped)] == \
+        ['longitude_deg']
+    assert dropped == {'current_gear': 1, 'wheel_speed_mps': 1, 'latitude_deg': 1}
+    assert cv.measurements_from_msg('vehicle/velocity', speed) == []  # no counter: still dropped
+
+
+@pytest.mark.parametrize('field, value', [
+    ('gear', math.inf), ('drum_temperature_c.drive', math.nan),
+    ('speed_mps', math.inf), ('mass_kg', -math.inf),
+])
+def test_estimate_with_non_finite_numbers_is_refused(config, field, value):
+    """Issue 8: the advisor node gets a brake/estimate it cannot use: one ValueError, no crash."""
+    from brake_monitor.ros_messages import estimate_messages as em
+    from test_advisor import estimate
+    msg = em.estimate_to_joint_state(estimate(config))
+    assert em.estimate_from_joint_state(msg).gear == 10
+    msg.position[msg.name.index(field)] = value
+    with pytest.raises(ValueError, match=f'brake/estimate: {field} is'):
+        em.estimate_from_joint_state(msg)

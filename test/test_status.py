@@ -130,3 +130,44 @@ def test_live_source_level_follows_the_bus_state(bus_state, error, level, messag
 ])
 def test_source_level_failure_silence_and_end(bus_state, ended, failure, age, level, message):
     assert status.source_level(bus_state, '', ended, failure, age, 2.0) == (level, message)
+
+
+# -- issue 8: signals a vehicle never sends, a dead bus, inputs a node dropped -----------------
+
+@pytest.mark.parametrize('age, required, traffic, level, message', [
+    (None, False, 59.0, Level.STALE, 'no value received'),  # still learning
+    (None, False, 60.0, Level.OK, 'not sent by this vehicle'),
+    (None, True, 60.0, Level.ERROR, 'required signal not received in 60.0 s of traffic'),
+    (None, True, None, Level.STALE, 'no value received'),  # no traffic at all: no verdict
+    (5.0, False, 600.0, Level.STALE, 'stale: last value 5.0 s ago (timeout 2 s)'),  # stopped
+    (1.0, True, 600.0, Level.OK, 'fresh'),
+])
+def test_stale_check_learns_which_signals_the_vehicle_sends(age, required, traffic, level,
+                                                            message):
+    assert status.stale_check(age, 2.0, required=required, traffic_s=traffic,
+                              learning_period_s=60.0) == (level, message)
+
+
+@pytest.mark.parametrize('bus_state, waiting, level, message', [
+    ('connecting', 1.5, Level.WARN, 'bus connecting'),
+    ('connecting', 2.5, Level.ERROR, 'no frame in 2.5 s (bus connecting)'),
+    ('active', 3.0, Level.ERROR, 'no frame in 3.0 s (bus active)'),
+    ('bus_off', 3.0, Level.ERROR, 'bus bus_off'),
+])
+def test_dead_bus_is_error_after_source_stale_s(bus_state, waiting, level, message):
+    assert status.source_level(bus_state, '', False, None, None, 2.0, waiting) == \
+        (level, message)
+
+
+def test_input_drops_warn_when_new_and_are_counted():
+    ok = status.Status(Level.OK, 'estimating', {'estimates': 3})
+    st = status.with_input_drops(ok, {'current_gear': 2, 'wheel_speed_mps': 1}, 4, True)
+    assert st.level == Level.WARN and st.message == 'input dropped: 3 non-finite, 4 refused'
+    assert st.values == {'estimates': 3, 'dropped_non_finite': 3, 'dropped_current_gear': 2,
+                         'dropped_wheel_speed_mps': 1, 'rejected_inputs': 4}
+    assert status.with_input_drops(ok, {'current_gear': 2}, 0, False).level == Level.OK
+    warn = status.Status(Level.WARN, 'grade sensors (altitude, pitch) silent', {})
+    assert status.with_input_drops(warn, {}, 1, True).message == \
+        'grade sensors (altitude, pitch) silent; input dropped: 0 non-finite, 1 refused'
+    stale = status.Status(Level.STALE, 'no value received', {})
+    assert status.with_input_drops(stale, {'current_gear': 1}, 0, True).level == Level.STALE

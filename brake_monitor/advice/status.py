@@ -112,17 +112,17 @@ def with_input_drops(state: Status, dropped: dict, rejected: int, recent: bool) 
 
     ``dropped`` counts non-finite values per measurement name (``dropped_<name>``),
     ``rejected`` the inputs the core refused; ``recent``: some arrived since the last report.
-    A level above WARN (ERROR, STALE) stays.
+    A level above WARN (ERROR, STALE) stays; a WARN gets the drops added to its message.
     """
     values = dict(state.values)
     values['dropped_non_finite'] = sum(dropped.values())
     values.update({f'dropped_{name}': n for name, n in sorted(dropped.items())})
     values['rejected_inputs'] = rejected
     level, message = state.level, state.message
-    if recent and level < Level.WARN:
+    if recent and level <= Level.WARN:
+        note = f'input dropped: {values["dropped_non_finite"]} non-finite, {rejected} refused'
+        message = note if level == Level.OK else f'{message}; {note}'
         level = Level.WARN
-        message = (f'input dropped: {values["dropped_non_finite"]} non-finite, '
-                   f'{rejected} refused')
     return Status(level, message, values)
 
 
