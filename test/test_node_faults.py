@@ -84,11 +84,12 @@ def test_estimator_drops_and_counts_non_finite_inputs(tmp_path):
                 pubs['vehicle/velocity'].publish(speed)
                 n_before = len(estimates)
 
+        _wait(lambda: proc.poll() is not None, 1.5)
+        assert proc.poll() is None, _stop(proc)  # still running
+
         def counted():
             return any('input dropped' in s.message for a in diagnostics for s in a.status)
         assert _wait(counted, 10.0), 'no WARN for the dropped inputs'
-        _wait(lambda: False, 0.5)
-        assert proc.poll() is None, _stop(proc)  # still running
     finally:
         executor.shutdown()
         spinner.join(5.0)
