@@ -172,10 +172,12 @@ def test_sources_open_through_open_frame_source(tmp_path):
     assert type(reader).__name__ == 'LogFrameReader' and len(list(reader)) == len(frames)
     live = can_ingest_node._open_live({
         'source.interface': 'virtual', 'source.channel': 'bm_h4_open', 'source.bitrate': 250000,
-        'source.reconnect_min_s': 0.2, 'source.reconnect_max_s': 0.1})
+        'source.reconnect_min_s': 0.2, 'source.reconnect_max_s': 0.1,
+        'source.silence_reopen_s': 1.5})
     try:
         assert type(live).__name__ == 'LiveFrameSource' and live.listen_only
         assert live.reconnect_initial_s == live.reconnect_max_s == 0.2  # max <- min
+        assert live.silence_reopen_s == 1.5
     finally:
         live.close()
 
