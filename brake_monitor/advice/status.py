@@ -9,12 +9,14 @@ has the values of ``DiagnosticStatus.OK/WARN/ERROR/STALE`` (0..3). Key/values ca
 units in the key (``speed_mps``, ``drum_<group>_c``).
 
 - :func:`stale_check`: STALE when nothing was received or the last value is older than the
-  timeout.
+  timeout; after a learning period a signal never received is OK ("not sent by this
+  vehicle"), or ERROR when it is required.
 - :func:`estimator_status`: WARN while the grade sensors (SPN 580 altitude, SPN 583 pitch) are
   silent, or the engine speed is outside the paper's Table 6 engine-brake curve.
 - :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
   WARN when it is predicted above it (or reaches it) within the horizon.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
+- :func:`with_input_drops`: a node's status with the input values it dropped (WARN when new).
 """
 
 import enum
@@ -46,9 +48,23 @@ BUS_STATE_LEVELS = {'active': Level.OK, 'connecting': Level.WARN,
                     'closed': Level.WARN}
 
 
-def stale_check(age_s: Optional[float], timeout_s: float) -> tuple[Level, str]:
-    """Return (level, message) for a value ``age_s`` old (None: never received)."""
+def stale_check(age_s: Optional[float], timeout_s: float, required: bool = True,
+                traffic_s: Optional[float] = None,
+                learning_period_s: float = math.inf) -> tuple[Level, str]:
+    """
+    Return (level, message) for a value ``age_s`` old (None: never received).
+
+    ``traffic_s`` is how long the source has carried frames (last minus first frame time;
+    None: not known). A signal never received within ``learning_period_s`` of traffic is
+    ERROR when ``required``, otherwise OK: this vehicle does not send it. Before that, and
+    for a value that stopped coming, STALE.
+    """
     if age_s is None:
+        if traffic_s is not None and traffic_s >= learning_period_s:
+            if required:
+                return Level.ERROR, (f'required signal not received in {traffic_s:.1f} s '
+                                     f'of traffic')
+            return Level.OK, 'not sent by this vehicle'
         return Level.STALE, 'no value received'
     if age_s > timeout_s:
         return Level.STALE, f'stale: last value {age_s:.1f} s ago (timeout {timeout_s:g} s)'
@@ -87,6 +103,26 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
             level, message = Level.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
         else:
             message = 'estimating'
+    return Status(level, message, values)
+
+
+def with_input_drops(state: Status, dropped: dict, rejected: int, recent: bool) -> Status:
+    """
+    Return ``state`` with the input values a node dropped, WARN when ``recent``.
+
+    ``dropped`` counts non-finite values per measurement name (``dropped_<name>``),
+    ``rejected`` the inputs the core refused; ``recent``: some arrived since the last report.
+    A level above WARN (ERROR, STALE) stays; a WARN gets the drops added to its message.
+    """
+    values = dict(state.values)
+    values['dropped_non_finite'] = sum(dropped.values())
+    values.update({f'dropped_{name}': n for name, n in sorted(dropped.items())})
+    values['rejected_inputs'] = rejected
+    level, message = state.level, state.message
+    if recent and level <= Level.WARN:
+        note = f'input dropped: {values["dropped_non_finite"]} non-finite, {rejected} refused'
+        message = note if level == Level.OK else f'{message}; {note}'
+        level = Level.WARN
     return Status(level, message, values)
 
 
@@ -131,14 +167,16 @@ def advice_status(advice, estimate, advised: int, age_s: Optional[float],
 
 def source_level(bus_state: Optional[str], last_error: str, ended: bool,
                  failure: Optional[str], age_s: Optional[float],
-                 stale_s: float) -> tuple[Level, str]:
+                 stale_s: float, waiting_s: Optional[float] = None) -> tuple[Level, str]:
     """
     Return (level, message) of can_ingest's frame source.
 
     ``bus_state`` is the live bus state (None: a bag or log replay), ``ended`` True once a
     replay reached the end of its file, ``failure`` the one-line error that stopped the
-    source, ``age_s`` the age of the last frame (None: none yet). A failure is ERROR; no frame
-    yet at least WARN; no frame for longer than ``stale_s`` ERROR (not at the end of a file).
+    source, ``age_s`` the age of the last frame (None: none yet), ``waiting_s`` how long the
+    source has been open (None: not known). A failure is ERROR; no frame yet at least WARN,
+    ERROR once ``waiting_s`` exceeds ``stale_s`` (a dead bus); no frame for longer than
+    ``stale_s`` ERROR (not at the end of a file).
     """
     level, message = Level.OK, 'receiving'
     if bus_state is not None:
@@ -153,6 +191,8 @@ def source_level(bus_state: Optional[str], last_error: str, ended: bool,
         level = max(level, Level.WARN)
         if level == Level.WARN and message == 'receiving':
             message = 'no frame received yet'
+        if waiting_s is not None and waiting_s > stale_s and level < Level.ERROR:
+            level, message = Level.ERROR, f'no frame in {waiting_s:.1f} s ({message})'
     elif age_s > stale_s and message != 'end of file':
         level, message = Level.ERROR, f'no frame for {age_s:.1f} s'
     return level, message
