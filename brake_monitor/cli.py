@@ -5,7 +5,8 @@
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args)``
 returning the exit status. Expected failures raise BrakeMonitorError: printed as one line on
-stderr, exit status 1, no traceback.
+stderr, exit status 1, no traceback. A replay that completed but lost data (frames dropped for
+their time stamps, clock steps, gaps) says so on stderr and exits with EXIT_DATA_PROBLEMS (3).
 """
 
 import argparse
@@ -13,6 +14,9 @@ import importlib
 import sys
 
 from brake_monitor.errors import BrakeMonitorError
+
+#: Exit status of a command that completed with data problems (said on stderr).
+EXIT_DATA_PROBLEMS = 3
 
 # Subcommand name -> module in brake_monitor.commands (imported only when chosen).
 COMMANDS = {

@@ -12,6 +12,9 @@ can_ingest:
       bag_path: ""
       bag_topic: "from_can_bus"    # what ros2_socketcan publishes
       log_path: ""
+      reorder_window_s: 2.0        # recorded frames: put back in order within 2 s, older = late
+      clock_jump_s: 2.0            # a stamp further ahead is a jump ...
+      clock_confirm_frames: 20     # ... a clock step once 20 frames agree, else rejected
     replay:
       rate: 1.0                    # x real time; 0.0 = as fast as possible
       loop: false

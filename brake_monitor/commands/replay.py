@@ -88,7 +88,7 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     # chunk opens the source: a bag without the topic or of the wrong type fails here, before
     # any output file is created.
     is_bag = isinstance(source, BagFrameReader)
-    chunks = source.read_arrays()
+    chunks = pipeline.read_source(source)
     first = next(chunks, None)
     if first is None:
         what = f"on '{topic}' " if is_bag else ''
@@ -123,6 +123,7 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     Outputs(sinks).close()
     if reference_error is not None:
         raise reference_error
+    summary.stamps = source.stamps
     summary.reference = reference
     if csv_path:
         summary.outputs['csv'] = str(csv_path)
@@ -170,6 +171,7 @@ def format_summary(summary, pipeline, rows=None):
     lines.append(f'measurements: {summary.measurements} '
                  f'({len(summary.measurement_counts)} signals)')
     lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')
+    lines.extend(_time_lines(summary))
     est = pipeline.estimator.last_estimate if pipeline.estimator is not None else None
     if est is not None:
         lines.append(f'distance travelled: {est.distance_m / 1000.0:.2f} km, final speed '
@@ -198,6 +200,58 @@ def format_summary(summary, pipeline, rows=None):
     for kind, path in summary.outputs.items():
         lines.append(f'{kind}: {path}')
     return lines
+
+
+def _time_lines(summary):
+    """Time-stamp checks and gaps (only when something was found)."""
+    st = getattr(summary, 'stamps', None)
+    out = []
+    if st is not None and (st.rejected or st.late or st.reordered or st.clock_steps_back
+                           or st.jumps_forward):
+        out.append(f'time stamps: {st.rejected} frames rejected (non-finite {st.non_finite}, '
+                   f'negative {st.negative}, out of range {st.out_of_range}, out of sequence '
+                   f'{st.out_of_sequence}), {st.late} late frames dropped, {st.reordered} '
+                   'reordered')
+        if st.reversed_file:
+            out.append('  the file runs backwards in time: read whole and reversed')
+        if st.clock_steps_back or st.jumps_forward:
+            out.append(f'  clock steps back: {st.clock_steps_back} (re-based by '
+                       f'{st.clock_steps_back_s:.1f} s), jumps forward: {st.jumps_forward} '
+                       '(kept as gaps)')
+    if getattr(summary, 'gaps', 0):
+        out.append(f'gaps in the speed samples: {summary.gaps} ({summary.gap_s:.1f} s in all): '
+                   'no distance over them, the drums cool at standstill')
+    return out
+
+
+def time_problems(summary):
+    """Return the stderr lines of time-stamp data problems (dropped frames, clock steps)."""
+    st = getattr(summary, 'stamps', None)
+    out = []
+    if st is not None and st.dropped:
+        out.append(f'{st.dropped} frames dropped for their time stamps ({st.rejected} rejected, '
+                   f'{st.late} late)')
+    if st is not None and st.clock_steps_back:
+        out.append(f'{st.clock_steps_back} clock steps back: later stamps re-based')
+    if st is not None and st.reversed_file:
+        out.append('the file runs backwards in time: reversed')
+    if getattr(summary, 'gaps', 0):
+        out.append(f'{summary.gaps} gaps longer than input_timeout_s in the speed samples')
+    return out
+
+
+def data_problems(summary):
+    """Return one line per data problem of a replay (empty: the data were complete)."""
+    return time_problems(summary)
+
+
+def exit_status(command, summary):
+    """Print the data problems on stderr; return EXIT_DATA_PROBLEMS if any, else 0."""
+    from brake_monitor.cli import EXIT_DATA_PROBLEMS
+    problems = data_problems(summary)
+    for line in problems:
+        print(f'brake-monitor {command}: warning: {line}', file=sys.stderr)
+    return EXIT_DATA_PROBLEMS if problems else 0
 
 
 def _accuracy_lines(rows, groups):
@@ -248,4 +302,4 @@ def run(args):
     if not args.quiet:
         for line in format_summary(summary, pipeline, rows):
             print(line)
-    return 0
+    return exit_status('replay', summary)

@@ -76,7 +76,7 @@ def add_arguments(parser):
 
 def run(args):
     """Replay the bundled (or given) bag into the output folder and print the summary."""
-    from brake_monitor.commands.replay import format_summary, replay_to_outputs
+    from brake_monitor.commands.replay import exit_status, format_summary, replay_to_outputs
     bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.output_dir)
     try:
@@ -94,4 +94,4 @@ def run(args):
     print(f'brake-monitor run: replayed {bag}')
     for line in format_summary(summary, pipeline, rows):
         print(line)
-    return 0
+    return exit_status('run', summary)

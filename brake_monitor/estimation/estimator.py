@@ -29,7 +29,7 @@ the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 """
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 from typing import NamedTuple
 
@@ -183,7 +183,7 @@ class Estimator:
         self.last_estimate = None
         self._last_altitude = None
         self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
-                         'repeated_altitude': 0}
+                         'repeated_altitude': 0, 'gaps': 0, 'gap_s': 0.0}
 
     @classmethod
     def from_files(cls, files=()):
@@ -254,15 +254,46 @@ class Estimator:
             self.grade.update_pitch(value, t)
         elif name.startswith(DRUM_TEMPERATURE_PREFIX):
             if self.drum.initialised:
+                if self._in_gap(t):
+                    self._hold_standstill()
                 self.drum.update_thermocouple(name[len(DRUM_TEMPERATURE_PREFIX):], value, t)
         else:
             self._latest[name] = (t, value)
 
     def distance_at(self, t):
-        """Return the distance travelled at time ``t`` (m; speed held since the last step)."""
-        if self._step_time is None:
+        """
+        Return the distance travelled at time ``t`` (m; speed held since the last step).
+
+        In a gap (no speed sample for more than ``input_timeout_s``) nothing is integrated.
+        """
+        if self._step_time is None or self._in_gap(t):
             return self.distance_m
         return self.distance_m + self._step_speed * max(t - self._step_time, 0.0)
+
+    def _in_gap(self, t: float) -> bool:
+        """Return True when ``t`` is more than ``input_timeout_s`` after the last step."""
+        return self._step_time is not None and \
+            t - self._step_time > self.settings.input_timeout_s
+
+    def _hold_standstill(self) -> None:
+        """
+        Hold standstill inputs on the drum filter over a gap in the speed samples.
+
+        Speed 0 and no brake power (Eq. 7-8 with P = 0: the drums cool by convection and
+        radiation); the process noise of the filter still grows with the gap's length.
+        """
+        u = self.drum.inputs
+        if u is not None and (u.speed_mps or u.service_force_n or u.coupled):
+            self.drum.set_inputs(replace(u, speed_mps=0.0, service_force_n=0.0,
+                                         coupled=False))
+
+    def _start_after_gap(self, t: float) -> None:
+        """Count a gap ending at ``t``; the drums cool at standstill over it, no distance."""
+        self.counters['gaps'] += 1
+        self.counters['gap_s'] += t - self._step_time
+        if self.drum.initialised:
+            self._hold_standstill()
+        self._speed_history.clear()  # no speed difference across the gap
 
     def _fresh(self, name, now):
         item = self._latest.get(name)
@@ -279,7 +310,9 @@ class Estimator:
         t, speed = self._pending
         self._pending = None
         speed = abs(speed)
-        if self._step_time is not None:
+        if self._in_gap(t):
+            self._start_after_gap(t)
+        elif self._step_time is not None:
             self.distance_m = self.distance_at(t)
         self.grade.predict_to(self.distance_m)
         accel = self._acceleration(t, speed)

@@ -27,6 +27,7 @@ from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 from brake_monitor.sources.base import FrameReader
+from brake_monitor.sources.stamps import StampFilter
 
 ESTIMATOR_NODE = 'estimator'
 ADVISOR_NODE = 'advisor'
@@ -54,6 +55,9 @@ class ReplaySummary:
     measurement_counts: dict = field(default_factory=dict)
     ingest_stats: object = None
     outputs: dict = field(default_factory=dict)  # kind -> path written
+    stamps: object = None  # the source's StampStats (time-stamp checks), None if not checked
+    gaps: int = 0  # gaps between speed samples longer than the estimator's input_timeout_s
+    gap_s: float = 0.0  # their total length (s)
 
     @property
     def duration_s(self):
@@ -198,9 +202,21 @@ class ReplayPipeline:
                     progress(n, last)
         return self._consume(batches(), sink)
 
+    def stamp_filter(self) -> StampFilter:
+        """Return a StampFilter of the ``source.*`` stamp settings of ``can_ingest``."""
+        p = self.parameters.for_node(INGEST_NODE)
+        return StampFilter(p['source.reorder_window_s'], p['source.clock_jump_s'],
+                           p['source.clock_confirm_frames'])
+
+    def read_source(self, source: FrameReader):
+        """Return the checked, time-ordered chunks of ``source`` (``read_checked_arrays``)."""
+        return source.read_checked_arrays(self.stamp_filter())
+
     def run_source(self, source: FrameReader, sink=None, progress=None) -> ReplaySummary:
-        """Replay a FrameReader in columns (its ``read_arrays``); see :meth:`run_arrays`."""
-        return self.run_arrays(source.read_arrays(), sink, progress)
+        """Replay a FrameReader in columns (:meth:`read_source`); see :meth:`run_arrays`."""
+        summary = self.run_arrays(self.read_source(source), sink, progress)
+        summary.stamps = source.stamps
+        return summary
 
     def _consume(self, batches, sink):
         """
@@ -255,6 +271,9 @@ class ReplayPipeline:
             summary.last_timestamp = last
         summary.ingest_stats = self.ingest.stats
         summary.measurement_counts = self.measurement_counts
+        if self.estimator is not None:
+            summary.gaps = self.estimator.counters['gaps']
+            summary.gap_s = self.estimator.counters['gap_s']
         return summary
 
 

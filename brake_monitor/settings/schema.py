@@ -133,6 +133,17 @@ _CAN_INGEST = _specs(
     ParamSpec('source.log_path', 'string',
               'CAN log file when source.type is log (candump -l or console output, .asc, .blf, '
               '.trc, .csv, .mf4).', node=_CI),
+    ParamSpec('source.reorder_window_s', 'double',
+              'Recorded frames up to this much older than the newest are put back in time '
+              'order; older ones are dropped as late (s).', 0.0, 60.0, node=_CI),
+    ParamSpec('source.clock_jump_s', 'double',
+              'A recorded stamp more than this ahead of the newest (or more than '
+              'source.reorder_window_s behind) is a jump: a clock step if '
+              'source.clock_confirm_frames frames agree, else rejected (s).', 0.001, 3600.0,
+              node=_CI),
+    ParamSpec('source.clock_confirm_frames', 'integer',
+              'Frames in a row that make a jump of the recorded stamps a clock step (re-based '
+              'when back, a gap when forward).', 1, 100000, node=_CI),
     ParamSpec('replay.rate', 'double',
               'Replay speed of a bag or log as a multiple of real time; 0 = as fast as possible.',
               0.0, 1000.0, node=_CI),

@@ -41,6 +41,8 @@ class FrameReader(ABC):
     malformed_examples = ()
     #: False when frames without a time stamp were read (their timestamp is 0.0).
     timed = True
+    #: What the stamp checks of :meth:`read_checked_arrays` did (a StampStats), else None.
+    stamps = None
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:
@@ -55,6 +57,19 @@ class FrameReader(ABC):
         path (bags) override it.
         """
         return iter_frame_arrays(self, chunk_size)
+
+    def read_checked_arrays(self, stamp_filter=None,
+                            chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield :meth:`read_arrays` after the time-stamp checks (:mod:`.stamps`), in time order.
+
+        ``stamp_filter``: a :class:`~brake_monitor.sources.stamps.StampFilter` (default
+        settings when None); its counters are ``self.stamps`` (a StampStats).
+        """
+        from brake_monitor.sources.stamps import StampFilter
+        stamp_filter = stamp_filter if stamp_filter is not None else StampFilter()
+        self.stamps = stamp_filter.stats
+        return stamp_filter.filter(self.read_arrays(chunk_size))
 
     def close(self) -> None:
         """Release what the reader holds open (nothing by default)."""
