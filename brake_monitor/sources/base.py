@@ -69,7 +69,7 @@ class FrameReader(ABC):
         from brake_monitor.sources.stamps import StampFilter
         stamp_filter = stamp_filter if stamp_filter is not None else StampFilter()
         self.stamps = stamp_filter.stats
-        return stamp_filter.filter(self.read_arrays(chunk_size))
+        return stamp_filter.apply(self.read_arrays(chunk_size))
 
     def close(self) -> None:
         """Release what the reader holds open (nothing by default)."""

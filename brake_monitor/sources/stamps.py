@@ -24,9 +24,8 @@ What was done is counted in :class:`StampStats`.
 from dataclasses import dataclass
 from typing import Iterable, Iterator, Optional
 
-import numpy as np
-
 from brake_monitor.frames import FrameArrays
+import numpy as np
 
 #: 1990-01-01 and 2100-01-01 in epoch seconds: the plausible span of epoch-stamped logs.
 EPOCH_MIN_S = 631152000.0
@@ -88,7 +87,7 @@ class StampFilter:
         self._normal_since_group = 0
 
     # -- public -----------------------------------------------------------------------------
-    def filter(self, chunks: Iterable[FrameArrays]) -> Iterator[FrameArrays]:
+    def apply(self, chunks: Iterable[FrameArrays]) -> Iterator[FrameArrays]:
         """Yield the checked frames of ``chunks`` in time order (re-based after clock steps)."""
         chunks = iter(chunks)
         first = next(chunks, None)
@@ -138,7 +137,7 @@ class StampFilter:
         prior = np.maximum.accumulate(np.concatenate(([newest], ts[:-1])))
         if not self._group and bool(np.all((ts >= prior - self.window_s)
                                            & (ts <= prior + self.jump_s))):
-            accepted = arrays if not self._offset else arrays._replace(timestamp=ts)
+            accepted = arrays if not self._offset else _with_stamps(arrays, ts)
             self._newest = max(float(newest), float(prior[-1]), float(ts[-1]))
         else:
             accepted = self._accept_slowly(arrays)
@@ -180,8 +179,7 @@ class StampFilter:
             self._group_rows = FrameArrays.concatenate(
                 [self._group_rows, arrays.take(np.array(pending, dtype=np.int64))])
             self._group = [(-1, raw) for _, raw in self._group]
-        part = arrays.take(np.array(keep, dtype=np.int64))._replace(
-            timestamp=np.array(stamps, dtype=np.float64))
+        part = _with_stamps(arrays.take(np.array(keep, dtype=np.int64)), stamps)
         return FrameArrays.concatenate(extra + [part])
 
     def _confirm_group(self, arrays, keep, stamps):
@@ -189,8 +187,7 @@ class StampFilter:
         rows_here = [i for i, _ in self._group if i >= 0]
         group = FrameArrays.concatenate(
             [self._group_rows, arrays.take(np.array(rows_here, dtype=np.int64))])
-        before = arrays.take(np.array(keep, dtype=np.int64))._replace(
-            timestamp=np.array(stamps, dtype=np.float64))
+        before = _with_stamps(arrays.take(np.array(keep, dtype=np.int64)), stamps)
         first = float(group.timestamp.min())
         if first + self._offset < self._newest:
             shift = self._newest - (first + self._offset)
@@ -199,7 +196,7 @@ class StampFilter:
             self._offset += shift
         else:
             self.stats.jumps_forward += 1
-        group = group._replace(timestamp=group.timestamp + self._offset)
+        group = _with_stamps(group, group.timestamp + self._offset)
         self._newest = float(group.timestamp.max())
         self._group = []
         self._group_rows = FrameArrays.empty()
@@ -235,6 +232,12 @@ class StampFilter:
             self._abandon_group()
         out, self._held = self._held, FrameArrays.empty()
         return out
+
+
+def _with_stamps(arrays: FrameArrays, stamps) -> FrameArrays:
+    """Return ``arrays`` with other time stamps (its ``__len__`` breaks ``_replace``)."""
+    rest = tuple.__getitem__(arrays, slice(1, None))
+    return FrameArrays(np.asarray(stamps, dtype=np.float64), *rest)
 
 
 def _prepend(first: FrameArrays, rest: Iterable[FrameArrays]) -> Iterator[FrameArrays]:

@@ -1,0 +1,224 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Time stamps a logger may write (issue 8): rejected, reordered, re-based, gaps; all counted.
+
+Real candump logs from ``brake-monitor simulate --format candump``, edited as a faulty logger
+would write them, replayed by the real command line: each replays to the end with finite
+estimates close to the fault-free replay, the summary counts what was done, and the exit
+status is EXIT_DATA_PROBLEMS (3). The StampFilter is also tested on its own.
+"""
+
+import csv
+import math
+
+from brake_monitor import cli
+from brake_monitor.frames import CanFrame, FrameArrays
+import pytest
+
+CCVS1 = ' 18FEF1'  # CCVS1 (wheel speed, SPN 84): the estimator's step
+
+
+def _stamp(line):
+    return float(line[1:line.index(')')])
+
+
+def _restamp(line, stamp):
+    return f'({stamp})' + line[line.index(')') + 1:]
+
+
+@pytest.fixture(scope='module')
+def ok_log(tmp_path_factory):
+    """Two minutes of the steep descent as a candump log, with the simulator's truth."""
+    folder = tmp_path_factory.mktemp('stamps')
+    log, truth = folder / 'ok.log', folder / 'truth.csv'
+    assert cli.main(['simulate', '--format', 'candump', '--duration', '120', '--out', str(log),
+                     '--truth-csv', str(truth), '--quiet']) == 0
+    return log, truth
+
+
+@pytest.fixture(scope='module')
+def lines(ok_log):
+    return ok_log[0].read_text().splitlines()
+
+
+@pytest.fixture(scope='module')
+def fault_free(ok_log, tmp_path_factory):
+    out = tmp_path_factory.mktemp('stamps_ok') / 'ok.csv'
+    assert cli.main(['replay', str(ok_log[0]), '--csv', str(out), '--quiet']) == 0
+    return _rows(out)
+
+
+def _rows(path):
+    with open(path, newline='') as f:
+        return list(csv.DictReader(f))
+
+
+def _replay(tmp_path, capsys, lines):
+    """Replay ``lines`` as a log; return ``(status, stdout, stderr, CSV rows)``."""
+    log, out = tmp_path / 'edited.log', tmp_path / 'edited.csv'
+    log.write_text('\n'.join(lines) + '\n')
+    capsys.readouterr()
+    status = cli.main(['replay', str(log), '--csv', str(out)])
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err, _rows(out)
+
+
+def _drums(row):
+    return [float(row[f'drum_{g}_c']) for g in ('steer', 'drive', 'trailer')]
+
+
+def _assert_finite_and_close(rows, fault_free, tolerance_k=0.5, missing=0):
+    """Every row finite, at most ``missing`` steps fewer, the drums close to fault-free."""
+    assert len(fault_free) - missing <= len(rows) <= len(fault_free)
+    for row in rows:
+        assert all(math.isfinite(x) for x in _drums(row))
+        assert math.isfinite(float(row['distance_m']))
+    if missing:
+        by_time = {r['time_s']: r for r in fault_free}
+        fault_free = [by_time[r['time_s']] for r in rows]
+    worst = max(abs(a - b) for r, f in zip(rows, fault_free)
+                for a, b in zip(_drums(r), _drums(f)))
+    assert worst < tolerance_k
+    assert float(rows[-1]['distance_m']) == pytest.approx(float(fault_free[-1]['distance_m']),
+                                                          abs=1.0)
+
+
+@pytest.mark.parametrize('bad, kind', [('nan', 'non-finite'), ('inf', 'non-finite'),
+                                       ('-inf', 'non-finite'), ('1e300', 'out of range'),
+                                       ('-5.0', 'negative'), ('12.5', 'out of range')])
+def test_impossible_stamps_are_rejected_and_counted(tmp_path, capsys, lines, fault_free, bad,
+                                                    kind):
+    edited = list(lines)
+    for start in (100, 2000, 5000):  # a CCVS1 frame (the step) and the frame before it
+        i = next(i for i in range(start, len(lines)) if CCVS1 in lines[i])
+        edited[i] = _restamp(edited[i], bad)
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'time stamps: 3 frames rejected' in out
+    assert f'{kind} 3' in out
+    assert '3 frames dropped for their time stamps' in err
+    assert 'Traceback' not in err
+    _assert_finite_and_close(rows, fault_free, missing=3)  # at most the three steps rejected
+
+
+def test_one_ccvs1_frame_a_day_late_is_rejected(tmp_path, capsys, lines, fault_free):
+    edited = list(lines)
+    t0 = _stamp(lines[0])
+    i = next(i for i, line in enumerate(lines) if CCVS1 in line and _stamp(line) > t0 + 20)
+    edited[i] = _restamp(edited[i], f'{_stamp(lines[i]) + 86400.0:.6f}')
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'out of sequence 1)' in out
+    assert len(rows) == len(fault_free)  # the output goes on to the end
+    _assert_finite_and_close(rows, fault_free)
+    assert float(rows[-1]['distance_m']) < 2000.0  # not 1,170 km
+
+
+def test_clock_step_back_of_an_hour_is_rebased(tmp_path, capsys, lines, fault_free):
+    t0 = _stamp(lines[0])
+    edited = [_restamp(line, f'{_stamp(line) - 3600.0:.6f}') if _stamp(line) > t0 + 30
+              else line for line in lines]
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'clock steps back: 1 (re-based by 3600.0 s)' in out
+    assert 'clock steps back: later stamps re-based' in err
+    # every step is there; re-basing moves the later stamps by at most one frame interval
+    _assert_finite_and_close(rows, fault_free, tolerance_k=0.1)
+    assert float(rows[-1]['time_s']) == pytest.approx(float(fault_free[-1]['time_s']), abs=0.1)
+
+
+def test_log_in_reverse_order_is_read_forwards(tmp_path, capsys, lines, fault_free):
+    status, out, err, rows = _replay(tmp_path, capsys, lines[::-1])
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'the file runs backwards in time' in out
+    assert 'reversed' in err
+    _assert_finite_and_close(rows, fault_free)
+
+
+def test_frames_out_of_order_within_the_window_are_reordered(tmp_path, capsys, lines,
+                                                             fault_free):
+    edited = list(lines)
+    for i in range(1000, 6000, 500):  # swap neighbours: a few ms out of order
+        edited[i], edited[i + 1] = edited[i + 1], edited[i]
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == 0  # nothing lost
+    assert '0 late frames dropped, 10 reordered' in out
+    assert err == ''
+    _assert_finite_and_close(rows, fault_free, tolerance_k=1e-9)
+
+
+def test_a_ten_minute_gap_cools_at_standstill_and_adds_no_distance(tmp_path, capsys, ok_log,
+                                                                   lines):
+    t0 = _stamp(lines[0])
+    gap_at, gap_s = t0 + 60.0, 600.0
+    edited = [_restamp(line, f'{_stamp(line) + gap_s:.6f}') if _stamp(line) >= gap_at
+              else line for line in lines]
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'gaps in the speed samples: 1 (600.' in out
+    assert 'gaps longer than input_timeout_s' in err
+    before = [r for r in rows if float(r['time_s']) < gap_at]
+    after = [r for r in rows if float(r['time_s']) >= gap_at + gap_s]
+    assert len(before) + len(after) == len(rows)
+    # no distance over the gap: the first step after it is one step further at most
+    step_m = float(after[1]['distance_m']) - float(after[0]['distance_m'])
+    assert float(after[0]['distance_m']) - float(before[-1]['distance_m']) < 2.0 * step_m
+    # the drums: close to the truth at the same point of the drive (not heated for 10 min)
+    truth = _rows(ok_log[1])
+    at = float(after[0]['time_s']) - gap_s
+    true = min(truth, key=lambda r: abs(float(r['time_s']) - at))
+    for g, estimate in zip(('steer', 'drive', 'trailer'), _drums(after[0])):
+        drums = [float(v) for k, v in true.items() if k.startswith(f'drum_{g}_')]
+        assert estimate == pytest.approx(sum(drums) / len(drums), abs=10.0)
+    # the spread grew over the gap
+    assert float(after[0]['drum_drive_std_c']) > float(before[-1]['drum_drive_std_c'])
+
+
+# -- the StampFilter on its own --------------------------------------------------------------
+
+def _arrays(stamps):
+    return FrameArrays.from_frames([CanFrame(t, 0x18FEF100 + i % 200, True, bytes(8))
+                                    for i, t in enumerate(stamps)])
+
+
+def _filtered(stamps, chunk=None, **kwargs):
+    from brake_monitor.sources.stamps import StampFilter
+    f = StampFilter(**kwargs)
+    chunks = [_arrays(stamps)] if chunk is None else \
+        [_arrays(stamps[i:i + chunk]) for i in range(0, len(stamps), chunk)]
+    out = FrameArrays.concatenate(list(f.apply(chunks)))
+    return out.timestamp.tolist(), f.stats
+
+
+@pytest.mark.parametrize('chunk', [None, 7])
+def test_filter_keeps_ordered_stamps_and_their_rows(chunk):
+    stamps = [100.0 + 0.01 * i for i in range(100)]
+    out, st = _filtered(stamps, chunk)
+    assert out == stamps
+    assert not st.problems and st.reordered == 0
+
+
+@pytest.mark.parametrize('chunk', [None, 7])
+def test_filter_late_frame_beyond_window_is_dropped(chunk):
+    stamps = [100.0 + 0.1 * i for i in range(100)]
+    stamps.insert(60, 100.0)  # 6 s late, window 2 s
+    stamps.insert(30, 102.5)  # 0.5 s late: reordered
+    out, st = _filtered(stamps, chunk, window_s=2.0)
+    assert out == sorted(out) and len(out) == 101
+    assert st.late == 1 and st.reordered == 1
+
+
+@pytest.mark.parametrize('chunk', [None, 7])
+def test_filter_forward_jump_confirmed_is_kept_as_gap(chunk):
+    stamps = [100.0 + 0.1 * i for i in range(50)] + [1000.0 + 0.1 * i for i in range(50)]
+    out, st = _filtered(stamps, chunk, confirm_frames=20)
+    assert out == stamps
+    assert st.jumps_forward == 1 and st.rejected == 0
+
+
+def test_filter_epoch_log_rejects_stamps_before_1990():
+    stamps = [1.7e9 + 0.1 * i for i in range(50)]
+    stamps[10] = 5.0
+    out, st = _filtered(stamps)
+    assert len(out) == 49 and st.out_of_range == 1
