@@ -222,3 +222,35 @@ def test_filter_epoch_log_rejects_stamps_before_1990():
     stamps[10] = 5.0
     out, st = _filtered(stamps)
     assert len(out) == 49 and st.out_of_range == 1
+
+
+def test_bag_with_a_day_late_frame_and_a_clock_step_back(tmp_path, capsys, ok_log,
+                                                         fault_free):
+    """
+    The same checks on a real bag (rosbags): header stamps a day late and an hour back.
+
+    The bag's log time (the recorder's clock) stays in order, as ``ros2 bag record`` writes
+    it; the header stamps (the CAN driver's receive time, which replay uses) are faulty.
+    """
+    from brake_monitor.sources import open_frame_source
+    from brake_monitor.sources.bag import BagFrameWriter, encode_frame_cdr
+    with open_frame_source(ok_log[0]) as source:
+        frames = list(source)
+    t0 = frames[0].timestamp
+    late = next(i for i, f in enumerate(frames)
+                if f.arbitration_id & 0x3FFFF00 == 0x0FEF100 and f.timestamp > t0 + 20)
+    bag = tmp_path / 'faulty.mcap'
+    with BagFrameWriter(bag) as writer:
+        for i, f in enumerate(frames):
+            stamp = f.timestamp + 86400.0 if i == late else \
+                f.timestamp - 3600.0 if f.timestamp > t0 + 30 else f.timestamp
+            writer.write_raw(writer.topic, encode_frame_cdr(f._replace(timestamp=stamp)),
+                             int(round(f.timestamp * 1e9)))
+    out = tmp_path / 'bag.csv'
+    capsys.readouterr()
+    status = cli.main(['replay', str(bag), '--csv', str(out)])
+    captured = capsys.readouterr()
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert 'out of sequence 1)' in captured.out
+    assert 'clock steps back: 1 (re-based by 3600.0 s)' in captured.out
+    _assert_finite_and_close(_rows(out), fault_free, tolerance_k=0.1)
