@@ -13,10 +13,9 @@ import argparse
 import importlib
 import sys
 
-from brake_monitor.errors import BrakeMonitorError
+from brake_monitor.errors import BrakeMonitorError, EXIT_DATA_PROBLEMS
 
-#: Exit status of a command that completed with data problems (said on stderr).
-EXIT_DATA_PROBLEMS = 3
+__all__ = ['build_parser', 'EXIT_DATA_PROBLEMS', 'main']
 
 # Subcommand name -> module in brake_monitor.commands (imported only when chosen).
 COMMANDS = {

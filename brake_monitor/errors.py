@@ -30,3 +30,7 @@ class ConfigError(BrakeMonitorError):
 
 class InputError(BrakeMonitorError):
     """A data file (bag, log, profile CSV) cannot be used; the message names it."""
+
+
+#: Exit status of a command that completed with data problems (said on stderr); cli.py.
+EXIT_DATA_PROBLEMS = 3

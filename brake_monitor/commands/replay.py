@@ -247,7 +247,7 @@ def data_problems(summary):
 
 def exit_status(command, summary):
     """Print the data problems on stderr; return EXIT_DATA_PROBLEMS if any, else 0."""
-    from brake_monitor.cli import EXIT_DATA_PROBLEMS
+    from brake_monitor.errors import EXIT_DATA_PROBLEMS
     problems = data_problems(summary)
     for line in problems:
         print(f'brake-monitor {command}: warning: {line}', file=sys.stderr)
