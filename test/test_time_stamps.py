@@ -254,3 +254,18 @@ def test_bag_with_a_day_late_frame_and_a_clock_step_back(tmp_path, capsys, ok_lo
     assert 'out of sequence 1)' in captured.out
     assert 'clock steps back: 1 (re-based by 3600.0 s)' in captured.out
     _assert_finite_and_close(_rows(out), fault_free, tolerance_k=0.1)
+
+
+def test_reader_iter_checked_yields_checked_frames_in_time_order(tmp_path, lines):
+    """A reader's ``iter_checked``: the frames of its checked columns, counted on the reader."""
+    from brake_monitor.sources import open_frame_source
+    edited = list(lines[:500])
+    edited[10] = _restamp(edited[10], 'nan')
+    edited[20], edited[21] = edited[21], edited[20]
+    log = tmp_path / 'few.log'
+    log.write_text('\n'.join(edited) + '\n')
+    with open_frame_source(log) as source:
+        frames = list(source.iter_checked())
+        assert source.stamps.non_finite == 1 and source.stamps.reordered == 1
+    stamps = [f.timestamp for f in frames]
+    assert len(frames) == 499 and stamps == sorted(stamps)

@@ -71,6 +71,11 @@ class FrameReader(ABC):
         self.stamps = stamp_filter.stats
         return stamp_filter.apply(self.read_arrays(chunk_size))
 
+    def iter_checked(self, stamp_filter=None) -> Iterator[CanFrame]:
+        """Yield the CanFrames of :meth:`read_checked_arrays` (checked, in time order)."""
+        for arrays in self.read_checked_arrays(stamp_filter):
+            yield from arrays.to_frames()
+
     def close(self) -> None:
         """Release what the reader holds open (nothing by default)."""
 
