@@ -269,3 +269,15 @@ def test_reader_iter_checked_yields_checked_frames_in_time_order(tmp_path, lines
         assert source.stamps.non_finite == 1 and source.stamps.reordered == 1
     stamps = [f.timestamp for f in frames]
     assert len(frames) == 499 and stamps == sorted(stamps)
+
+
+def test_a_log_of_only_impossible_stamps_fails_in_one_line(tmp_path, capsys, lines):
+    log = tmp_path / 'year_2255.log'
+    log.write_text('\n'.join(_restamp(line, f'{9e9 + i:.6f}') for i, line in
+                             enumerate(lines[:50])) + '\n')
+    capsys.readouterr()
+    assert cli.main(['replay', str(log), '--csv', str(tmp_path / 'x.csv')]) == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1
+    assert 'no CAN frames to replay (50 dropped for their time stamps)' in err
+    assert not (tmp_path / 'x.csv').exists()

@@ -92,7 +92,10 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     first = next(chunks, None)
     if first is None:
         what = f"on '{topic}' " if is_bag else ''
-        raise InputError(f'{bag}: no CAN frames {what}to replay')
+        stamps = source.stamps
+        why = f' ({stamps.dropped} dropped for their time stamps)' if stamps and \
+            stamps.dropped else ''
+        raise InputError(f'{bag}: no CAN frames {what}to replay{why}')
     chunks = itertools.chain([first], chunks)
     reference, reference_error = Reference(), None
     if is_bag and (csv_path or plot_path or keep_rows):
