@@ -34,6 +34,7 @@ from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 from brake_monitor.sources.base import FrameReader
+from brake_monitor.sources.stamps import StampFilter, StampStats
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
@@ -74,6 +75,9 @@ class ReplaySummary:
     measurement_counts: dict[str, int] = field(default_factory=dict)
     ingest_stats: Optional[DecoderStats] = None
     outputs: dict[str, str] = field(default_factory=dict)  # kind -> path written
+    stamps: Optional[StampStats] = None  # the source's stamp checks, None if not checked
+    gaps: int = 0  # gaps between speed samples longer than the estimator's input_timeout_s
+    gap_s: float = 0.0  # their total length (s)
 
     @property
     def duration_s(self) -> float:
@@ -234,10 +238,22 @@ class ReplayPipeline:
                     progress(n, last)
         return self._consume(batches(), sink)
 
+    def stamp_filter(self) -> StampFilter:
+        """Return a StampFilter of the ``source.*`` stamp settings of ``can_ingest``."""
+        p = self.parameters.for_node(INGEST_NODE)
+        return StampFilter(p['source.reorder_window_s'], p['source.clock_jump_s'],
+                           p['source.clock_confirm_frames'])
+
+    def read_source(self, source: FrameReader) -> Iterator[FrameArrays]:
+        """Return the checked, time-ordered chunks of ``source`` (``read_checked_arrays``)."""
+        return source.read_checked_arrays(self.stamp_filter())
+
     def run_source(self, source: FrameReader, sink: Optional[ReplaySink] = None,
                    progress: Optional[Progress] = None) -> ReplaySummary:
-        """Replay a FrameReader in columns (its ``read_arrays``); see :meth:`run_arrays`."""
-        return self.run_arrays(source.read_arrays(), sink, progress)
+        """Replay a FrameReader in columns (:meth:`read_source`); see :meth:`run_arrays`."""
+        summary = self.run_arrays(self.read_source(source), sink, progress)
+        summary.stamps = source.stamps
+        return summary
 
     def _consume(self, batches: Iterable[_Batch], sink: Optional[ReplaySink]) -> ReplaySummary:
         """
@@ -292,6 +308,9 @@ class ReplayPipeline:
             summary.last_timestamp = last
         summary.ingest_stats = self.ingest.stats
         summary.measurement_counts = self.measurement_counts
+        if self.estimator is not None:
+            summary.gaps = int(self.estimator.counters['gaps'])
+            summary.gap_s = self.estimator.counters['gap_s']
         return summary
 
 

@@ -17,6 +17,7 @@ from types import TracebackType
 from typing import ClassVar, Optional, Self
 
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
+from brake_monitor.sources.stamps import StampFilter, StampStats
 
 
 def one_line(err: BaseException) -> str:
@@ -43,6 +44,8 @@ class FrameReader(ABC):
     malformed_examples: Sequence[tuple[int, str]] = ()
     #: False when frames without a time stamp were read (their timestamp is 0.0).
     timed: bool = True
+    #: What the stamp checks of :meth:`read_checked_arrays` did (a StampStats), else None.
+    stamps: Optional[StampStats] = None
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:
@@ -57,6 +60,23 @@ class FrameReader(ABC):
         path (bags) override it.
         """
         return iter_frame_arrays(self, chunk_size)
+
+    def read_checked_arrays(self, stamp_filter: Optional[StampFilter] = None,
+                            chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield :meth:`read_arrays` after the time-stamp checks (:mod:`.stamps`), in time order.
+
+        ``stamp_filter``: a :class:`~brake_monitor.sources.stamps.StampFilter` (default
+        settings when None); its counters are ``self.stamps`` (a StampStats).
+        """
+        stamp_filter = stamp_filter if stamp_filter is not None else StampFilter()
+        self.stamps = stamp_filter.stats
+        return stamp_filter.apply(self.read_arrays(chunk_size))
+
+    def iter_checked(self, stamp_filter: Optional[StampFilter] = None) -> Iterator[CanFrame]:
+        """Yield the CanFrames of :meth:`read_checked_arrays` (checked, in time order)."""
+        for arrays in self.read_checked_arrays(stamp_filter):
+            yield from arrays.to_frames()
 
     def close(self) -> None:
         """Release what the reader holds open (nothing by default)."""
