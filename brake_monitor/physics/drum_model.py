@@ -29,24 +29,31 @@ calibration parameters (``thermal.*``).
 
 from __future__ import annotations
 
-from typing import Optional, TYPE_CHECKING
+from typing import Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.resistances import air_drag_force, FloatOrArray
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:
-    from brake_monitor.settings.model import Road, Vehicle
+    from brake_monitor.physics.engine_brake import EngineBrakeChoice
+    from brake_monitor.settings.model import Config, DrumGroup, Drums, Road, \
+        ThermalCalibration, Vehicle
+
+#: The drums a DrumThermalModel method works on (see DrumThermalModel): one group, one group
+#: per array element, a Drums, or None for the model's own.
+DrumSelection = Union['DrumGroup', Sequence['DrumGroup'], 'Drums', None]
 
 
-def per_drum_groups(drums):
+def per_drum_groups(drums: Drums) -> tuple[DrumGroup, ...]:
     """Return a tuple with one DrumGroup per drum (each group repeated ``count`` times)."""
     return tuple(g for g in drums.groups for _ in range(g.count))
 
 
-def _as_groups(group, default):
+def _as_groups(group: DrumSelection, default: Optional[Drums]
+               ) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
     if group is None:
         group = default
     if group is None:
@@ -54,14 +61,17 @@ def _as_groups(group, default):
     if hasattr(group, 'groups'):  # a Drums
         group = group.groups
     if hasattr(group, 'mass_kg'):  # one DrumGroup
-        return group.mass_kg, group.specific_heat_j_per_kg_k, group.outer_area_m2
+        # hasattr found a DrumGroup; mypy narrows only the attribute it tested
+        return (group.mass_kg,
+                group.specific_heat_j_per_kg_k,  # type: ignore[union-attr]
+                group.outer_area_m2)  # type: ignore[union-attr]
     groups = tuple(group)
     return (np.array([g.mass_kg for g in groups]),
             np.array([g.specific_heat_j_per_kg_k for g in groups]),
             np.array([g.outer_area_m2 for g in groups]))
 
 
-def scalar_or_array(x):
+def scalar_or_array(x: ArrayLike) -> FloatOrArray:
     """Return ``x`` as a float when it is 0-d, else as a float array (vectorised results)."""
     x = np.asarray(x, dtype=float)
     return float(x) if x.ndim == 0 else x
@@ -79,29 +89,38 @@ class DrumThermalModel:
     #: Share of the friction power that enters the drum (the rest: linings).
     heat_fraction = 1.0
 
-    def __init__(self, drums=None):
+    def __init__(self, drums: Optional[Drums] = None) -> None:
         self.drums = drums
 
-    def rate_coefficients(self, brake_power_w, speed_mps, ambient_c, group=None):
+    def rate_coefficients(self, brake_power_w: ArrayLike, speed_mps: ArrayLike,
+                          ambient_c: ArrayLike,
+                          group: DrumSelection = None) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(a_per_s, steady_temp_c)`` of dT/dt = a (T_ss - T) for constant inputs."""
         raise NotImplementedError
 
-    def power_gain_k_per_w(self, speed_mps, group=None):
+    def power_gain_k_per_w(self, speed_mps: ArrayLike,
+                           group: DrumSelection = None) -> FloatOrArray:
         """Return dT_ss/dP (K per W of friction power at the drum)."""
         raise NotImplementedError
 
-    def temperature_rate(self, temp_c, brake_power_w, speed_mps, ambient_c, group=None):
+    def temperature_rate(self, temp_c: ArrayLike, brake_power_w: ArrayLike,
+                         speed_mps: ArrayLike, ambient_c: ArrayLike,
+                         group: DrumSelection = None) -> FloatOrArray:
         """Return dT/dt (K/s) of each drum."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
         return scalar_or_array(a * (t_ss - np.asarray(temp_c, dtype=float)))
 
-    def step(self, temp_c, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
+    def step(self, temp_c: ArrayLike, brake_power_w: ArrayLike, speed_mps: ArrayLike,
+             ambient_c: ArrayLike, dt_s: ArrayLike,
+             group: DrumSelection = None) -> FloatOrArray:
         """Return the temperature after ``dt_s`` with constant inputs (exact, Eq. 11 form)."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
         decay = np.exp(-a * np.asarray(dt_s, dtype=float))
         return scalar_or_array(t_ss + (np.asarray(temp_c, dtype=float) - t_ss) * decay)
 
-    def transition(self, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
+    def transition(self, brake_power_w: ArrayLike, speed_mps: ArrayLike, ambient_c: ArrayLike,
+                   dt_s: ArrayLike,
+                   group: DrumSelection = None) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(F, u)`` with T1 = F T0 + u for a step (F = exp(-a dt), u = (1 - F) T_ss)."""
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group)
         f = np.exp(-a * np.asarray(dt_s, dtype=float))
@@ -115,32 +134,37 @@ class PaperDrumModel(DrumThermalModel):
     ``calibration``: a Config (its ``thermal`` and ``drums``) or a ThermalCalibration.
     """
 
-    def __init__(self, calibration, drums=None):
+    def __init__(self, calibration: Union[Config, ThermalCalibration],
+                 drums: Optional[Drums] = None) -> None:
         thermal = getattr(calibration, 'thermal', calibration)
         if thermal is None or not hasattr(thermal, 'heat_fraction'):
             raise ConfigError('thermal', 'no thermal calibration (config/calibration.yaml)')
         super().__init__(drums if drums is not None else getattr(calibration, 'drums', None))
-        self.thermal = thermal
+        # duck-typed: has the Eq. 10-11 calibration (checked above), not a Config
+        self.thermal: ThermalCalibration = thermal  # type: ignore[assignment]
         self.heat_fraction = thermal.heat_fraction
 
-    def convection_coefficient(self, speed_mps):
+    def convection_coefficient(self, speed_mps: ArrayLike) -> FloatOrArray:
         """Return h (W/(m^2 K)) of Eq. 10, h = h0 + h1 V exp(-decay V), V in km/h."""
         t = self.thermal
         v = np.abs(np.asarray(speed_mps, dtype=float)) * 3.6
         h1 = t.convection_h1_per_kmh * v * np.exp(-t.convection_decay_per_kmh * v)
         return scalar_or_array(t.convection_h0_w_per_m2k + h1)
 
-    def conductance_w_per_k(self, speed_mps, group=None):
+    def conductance_w_per_k(self, speed_mps: ArrayLike,
+                            group: DrumSelection = None) -> FloatOrArray:
         """Return h A of one drum (W/K)."""
         _, _, area = _as_groups(group, self.drums)
         return self.convection_coefficient(speed_mps) * area
 
-    def heat_capacity_j_per_k(self, group=None):
+    def heat_capacity_j_per_k(self, group: DrumSelection = None) -> FloatOrArray:
         """Return m_d c_d of one drum (J/K, Eq. 8)."""
         mass, c, _ = _as_groups(group, self.drums)
         return scalar_or_array(np.asarray(mass) * c)
 
-    def rate_coefficients(self, brake_power_w, speed_mps, ambient_c, group=None):
+    def rate_coefficients(self, brake_power_w: ArrayLike, speed_mps: ArrayLike,
+                          ambient_c: ArrayLike,
+                          group: DrumSelection = None) -> tuple[FloatOrArray, FloatOrArray]:
         """Return ``(a, T_ss)``: a = h A / (m c), T_ss = T_inf + eta P / (h A) (Eq. 11)."""
         mass, c, area = _as_groups(group, self.drums)
         ha = self.convection_coefficient(speed_mps) * area
@@ -149,11 +173,14 @@ class PaperDrumModel(DrumThermalModel):
                 + self.heat_fraction * np.asarray(brake_power_w, dtype=float) / ha)
         return scalar_or_array(a), scalar_or_array(t_ss)
 
-    def power_gain_k_per_w(self, speed_mps, group=None):
+    def power_gain_k_per_w(self, speed_mps: ArrayLike,
+                           group: DrumSelection = None) -> FloatOrArray:
         """Return dT_ss/dP = eta / (h A) (K/W)."""
         return scalar_or_array(self.heat_fraction / self.conductance_w_per_k(speed_mps, group))
 
-    def convected_heat_j(self, temp_c, brake_power_w, speed_mps, ambient_c, dt_s, group=None):
+    def convected_heat_j(self, temp_c: ArrayLike, brake_power_w: ArrayLike,
+                         speed_mps: ArrayLike, ambient_c: ArrayLike, dt_s: ArrayLike,
+                         group: DrumSelection = None) -> FloatOrArray:
         """
         Return the heat one drum convects over a step, h A * integral (T - T_inf) dt (Eq. 9).
 
@@ -186,15 +213,18 @@ def service_brake_force_n(vehicle: Vehicle, road: Road, speed_mps: ArrayLike,
     return scalar_or_array(np.maximum(force, 0.0))
 
 
-def service_brake_power_w(vehicle, road, speed_mps, accel_mps2, grade, engine_brake_force_n,
-                          retarder_force_n=0.0, air_density=None, mass_kg=None):
+def service_brake_power_w(vehicle: Vehicle, road: Road, speed_mps: ArrayLike,
+                          accel_mps2: ArrayLike, grade: ArrayLike,
+                          engine_brake_force_n: ArrayLike, retarder_force_n: ArrayLike = 0.0,
+                          air_density: Optional[FloatOrArray] = None,
+                          mass_kg: Optional[float] = None) -> FloatOrArray:
     """Return the friction power all service brakes turn into heat (W, >= 0): F_mb * V."""
     force = service_brake_force_n(vehicle, road, speed_mps, accel_mps2, grade,
                                   engine_brake_force_n, retarder_force_n, air_density, mass_kg)
     return scalar_or_array(force * np.abs(np.asarray(speed_mps, dtype=float)))
 
 
-def drum_power_split_w(total_power_w, drums):
+def drum_power_split_w(total_power_w: ArrayLike, drums: Drums) -> NDArray[np.float64]:
     """
     Return the friction power at one drum of each group (W), shape (..., n_groups).
 
@@ -204,8 +234,10 @@ def drum_power_split_w(total_power_w, drums):
     return np.asarray(total_power_w, dtype=float)[..., None] * share
 
 
-def critical_grade(vehicle, road, speed_mps, gear, air_density=None, engine_brake=None,
-                   mass_kg=None, rated_power_kw=None):
+def critical_grade(vehicle: Vehicle, road: Road, speed_mps: ArrayLike, gear: int,
+                   air_density: Optional[FloatOrArray] = None,
+                   engine_brake: EngineBrakeChoice = None, mass_kg: Optional[float] = None,
+                   rated_power_kw: Optional[float] = None) -> FloatOrArray:
     """
     Return the critical grade (signed, <= 0): below it engine braking alone holds the speed.
 

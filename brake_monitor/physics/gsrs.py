@@ -23,7 +23,8 @@ import math
 from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
-from brake_monitor.physics.drum_model import DrumThermalModel, scalar_or_array
+from brake_monitor.physics.drum_model import DrumSelection, DrumThermalModel, \
+    scalar_or_array
 from brake_monitor.physics.resistances import FloatOrArray
 from brake_monitor.physics.road_profile import RoadProfile
 import numpy as np
@@ -40,9 +41,6 @@ LB_MPH_PER_HP = 375.0  # 1 hp = 550 ft lb/s = 375 lb mph
 
 #: GSRS segments ``[(descent grade theta > 0, length), ...]``.
 Segments = Iterable[tuple[float, float]]
-#: The drums a DrumThermalModel method works on (see DrumThermalModel): one group, one group
-#: per array element, a Drums, or None for the model's own.
-DrumSelection = Union['DrumGroup', Sequence['DrumGroup'], 'Drums', None]
 
 
 def f_to_c(temp_f: ArrayLike) -> FloatOrArray:
