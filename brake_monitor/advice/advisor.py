@@ -25,8 +25,9 @@ each drum then follows the thermal model's exact solution for constant inputs (E
 
 from dataclasses import dataclass
 import math
-from typing import TYPE_CHECKING
+from typing import Iterable, Optional, Sequence, TYPE_CHECKING, Union
 
+from brake_monitor.errors import ParameterSource
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import EngineBrakeCurve
@@ -34,9 +35,13 @@ from brake_monitor.physics.resistances import G
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:  # annotations only
+    import os
+
     from brake_monitor.estimation.estimator import Estimate
+    from brake_monitor.settings.model import Config
 
 NODE = 'advisor'
 
@@ -51,7 +56,8 @@ class AdvisorSettings(ParameterGroup):
     ``gear.hysteresis_fraction``. No rule spans two fields: :meth:`validate` is the base's.
     """
 
-    NODE = NODE
+    # settings.typed gives NODE the type None until round 2 types it ClassVar[str]
+    NODE = NODE  # type: ignore[assignment, unused-ignore]
 
     thermal_model: str
     horizon_s: float
@@ -73,10 +79,10 @@ class Advice:
     """
 
     timestamp: float
-    group_names: tuple
+    group_names: tuple[str, ...]
     horizon_s: float
-    predicted_temperature_c: tuple
-    predicted_std_c: tuple
+    predicted_temperature_c: tuple[float, ...]
+    predicted_std_c: tuple[float, ...]
     fade_temperature_c: float
     hottest_group: str
     time_to_fade_s: float
@@ -84,16 +90,16 @@ class Advice:
     safe_distance_conservative_m: float
     required_brake_force_n: float
     service_brake_power_w: float
-    current_gear: object
-    recommended_gear: object
+    current_gear: Optional[int]
+    recommended_gear: Optional[int]
     recommended_engine_speed_rpm: float
     recommended_engine_brake_force_n: float
     engine_brake_carries_load: bool
     safe_distance_recommended_m: float
 
-    def row(self):
+    def row(self) -> dict[str, float]:
         """Return the replay CSV columns of the advice (SI, units in the names)."""
-        out = {}
+        out: dict[str, float] = {}
         for name, t, s in zip(self.group_names, self.predicted_temperature_c,
                               self.predicted_std_c):
             out[f'drum_{name}_predicted_c'] = t
@@ -108,7 +114,7 @@ class Advice:
         return out
 
 
-def _time_to_reach(t0, target, rate, steady):
+def _time_to_reach(t0: float, target: float, rate: float, steady: float) -> float:
     if t0 >= target:
         return 0.0
     if steady <= target:
@@ -116,7 +122,8 @@ def _time_to_reach(t0, target, rate, steady):
     return math.log((steady - t0) / (steady - target)) / rate
 
 
-def time_to_reach_s(temp_c, target_c, rate_per_s, steady_c):
+def time_to_reach_s(temp_c: ArrayLike, target_c: ArrayLike, rate_per_s: ArrayLike,
+                    steady_c: ArrayLike) -> NDArray[np.float64]:
     """
     Return the time for ``T(t) = T_ss + (T0 - T_ss) exp(-a t)`` to reach ``target_c`` (s).
 
@@ -134,7 +141,8 @@ class Advisor:
     ``config`` is a Config; ``params`` the flat parameter dict of node ``advisor``.
     """
 
-    def __init__(self, config, params=None, source=None):
+    def __init__(self, config: 'Config', params: Optional[dict] = None,
+                 source: ParameterSource = None) -> None:
         if params is None:
             from brake_monitor.settings.files import load_parameters
             params = load_parameters().for_node(NODE)
@@ -144,12 +152,13 @@ class Advisor:
         self.vehicle = config.vehicle
         self.drums = config.drums
         self.engine_curve = EngineBrakeCurve(config)
-        self.recommended = None
+        self.recommended: Optional[int] = None
         self._unit_share = np.asarray(drum_power_split_w(1.0, self.drums), dtype=float)
-        self._coef_key = self._coef = None
+        self._coef_key: Optional[tuple[float, float]] = None
+        self._coef: Optional[tuple[list[float], list[float]]] = None
 
     @classmethod
-    def from_files(cls, files=()):
+    def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Advisor':
         """Build from the default config plus parameter ``files`` (later files win)."""
         from brake_monitor.settings.model import config_from_params
         from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
@@ -165,17 +174,19 @@ class Advisor:
         """
         road, e = self.config.road, estimate
         grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
-        return energy_balance(self.vehicle, road, e.mass_kg, e.speed_mps, grade,
-                              air_density=e.air_density_kg_m3).net_force_n
+        return energy_balance(  # type: ignore[return-value]  # scalar inputs: a float
+            self.vehicle, road, e.mass_kg, e.speed_mps, grade,
+            air_density=e.air_density_kg_m3).net_force_n
 
-    def engine_brake_force(self, speed_mps, gear):
+    def engine_brake_force(self, speed_mps: float,
+                           gear: Optional[int]) -> tuple[float, float]:
         """Return ``(force N, engine speed rpm)`` of engine braking in ``gear`` (Eq. 14-15)."""
         if gear is None:
             return 0.0, math.nan
         force, rpm, _ = self.engine_curve.force_n(speed_mps, gear)
         return force, rpm
 
-    def recommend_gear(self, speed_mps):
+    def recommend_gear(self, speed_mps: float) -> tuple[Optional[int], float, float]:
         """
         Return ``(gear, engine rpm, engine brake force N)``: the strongest braking gear in range.
 
@@ -204,7 +215,8 @@ class Advisor:
         self.recommended = best[0] if best is not None else None
         return best if best is not None else (None, math.nan, 0.0)
 
-    def _coefficients(self, speed_mps, ambient_c):
+    def _coefficients(self, speed_mps: float,
+                      ambient_c: float) -> tuple[list[float], list[float]]:
         """
         Return per group ``(a 1/s, g K/W per W of total brake power)`` at ``speed_mps``.
 
@@ -219,12 +231,14 @@ class Advisor:
             self._coef = ((np.asarray(a, dtype=float) * np.ones(n)).tolist(),
                           (np.asarray(gain, dtype=float) * self._unit_share).tolist())
             self._coef_key = key
-        return self._coef
+        return self._coef  # type: ignore[return-value]  # set above on the first call
 
-    def _safe_distance(self, speed, temps, a, t_ss):
+    def _safe_distance(self, speed: float, temps: Sequence[float], a: Sequence[float],
+                       t_ss: Sequence[float]) -> tuple[list[float], list[float]]:
         """Return per group ``(time to fade s, distance m)``; inf beyond max_distance_m."""
         fade, limit = self.drums.fade_temperature_c, self.settings.max_distance_m
-        times, dists = [], []
+        times: list[float] = []
+        dists: list[float] = []
         for t0, rate, ss in zip(temps, a, t_ss):
             t = _time_to_reach(t0, fade, rate, ss)
             d = t * speed
@@ -232,7 +246,7 @@ class Advisor:
             dists.append(math.inf if d > limit else d)
         return times, dists
 
-    def advise(self, estimate):
+    def advise(self, estimate: 'Estimate') -> Advice:
         """Return the Advice for ``estimate`` (an :class:`~.estimator.Estimate`)."""
         e, s = estimate, self.settings
         v, amb, k = e.speed_mps, e.ambient_c, s.confidence_sigma

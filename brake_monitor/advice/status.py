@@ -19,7 +19,11 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
 
 import enum
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only
+    from brake_monitor.advice.advisor import Advice
+    from brake_monitor.estimation.estimator import Estimate
 
 
 class Level(enum.IntEnum):
@@ -36,7 +40,7 @@ class Status(NamedTuple):
 
     level: Level
     message: str
-    values: dict
+    values: dict[str, object]
 
 
 #: Level of a live bus in each python-can bus state of LiveFrameSource.state().
@@ -55,7 +59,8 @@ def stale_check(age_s: Optional[float], timeout_s: float) -> tuple[Level, str]:
     return Level.OK, 'fresh'
 
 
-def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: int,
+def estimator_status(estimate: Optional['Estimate'], counters: dict[str, int],
+                     drum_counters: dict[str, int], buffered: int,
                      age_s: Optional[float], stale_s: float) -> Status:
     """
     Return the estimator's status: staleness of the last estimate, then the estimate's health.
@@ -65,8 +70,9 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
     ``buffered`` the measurements waiting in the reorder buffer, ``age_s`` the age of the last
     estimate on the node's clock (None: none yet).
     """
-    values = {'estimates': counters['estimates'], 'measurements': counters['measurements'],
-              'late_measurements': counters['late'], 'reorder_buffer_measurements': buffered}
+    values: dict[str, object] = {
+        'estimates': counters['estimates'], 'measurements': counters['measurements'],
+        'late_measurements': counters['late'], 'reorder_buffer_measurements': buffered}
     level, message = stale_check(age_s, stale_s)
     if estimate is None:
         return Status(level, message, values)
@@ -90,8 +96,8 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
     return Status(level, message, values)
 
 
-def advice_status(advice, estimate, advised: int, age_s: Optional[float],
-                  stale_s: float) -> Status:
+def advice_status(advice: Optional['Advice'], estimate: Optional['Estimate'], advised: int,
+                  age_s: Optional[float], stale_s: float) -> Status:
     """
     Return the advisor's status: staleness, then the brake state against the fade temperature.
 
@@ -101,13 +107,13 @@ def advice_status(advice, estimate, advised: int, age_s: Optional[float],
     hottest drum is at or above the fade temperature, WARN when the prediction over the
     horizon reaches it (or the time to fade is within the horizon).
     """
-    values = {'advice': advised}
+    values: dict[str, object] = {'advice': advised}
     level, message = stale_check(age_s, stale_s)
     if advice is None:
         return Status(level, message, values)
     a = advice
     fade = a.fade_temperature_c
-    hottest = max(estimate.drum_temperature_c)
+    hottest = max(estimate.drum_temperature_c)  # type: ignore[union-attr]  # given with advice
     predicted = max(a.predicted_temperature_c)
     values.update({
         'hottest_group': a.hottest_group, 'drum_max_c': hottest,

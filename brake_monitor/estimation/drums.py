@@ -36,12 +36,18 @@ drum-to-drum spread), so that it cannot make its group more certain than the spr
 from dataclasses import dataclass
 import math
 import re
+from typing import Optional, TYPE_CHECKING
 
-from brake_monitor.errors import ConfigError
+from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.physics.drum_model import DrumThermalModel
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
 from filterpy.kalman import KalmanFilter
 import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config, Drums
 
 _FIELDS_PER_GROUP = ('initial_temperature_std_c', 'share_std_fraction')
 
@@ -50,7 +56,8 @@ _FIELDS_PER_GROUP = ('initial_temperature_std_c', 'share_std_fraction')
 class DrumFilterParams(ParameterGroup):
     """Parameters of the drum filter (node ``estimator``, ``drum.*``; defaults: config/)."""
 
-    NODE = 'estimator'
+    # settings.typed gives NODE the type None until round 2 types it ClassVar[str]
+    NODE = 'estimator'  # type: ignore[assignment, unused-ignore]
     PREFIX = 'drum.'
 
     thermal_model: str
@@ -72,7 +79,8 @@ class DrumFilterParams(ParameterGroup):
     gate_sigma: float
     require_brake_switch: bool
 
-    def validate(self, drums, source=None):
+    def validate(self, drums: 'Drums',  # type: ignore[override]  # needs the drums
+                 source: ParameterSource = None) -> 'DrumFilterParams':
         """Check the per-group lists against ``drums.groups``; return self (ConfigError if not)."""
         n = len(drums.groups)
         for field in _FIELDS_PER_GROUP:
@@ -83,12 +91,14 @@ class DrumFilterParams(ParameterGroup):
         return self
 
     @classmethod
-    def from_params(cls, params, drums, source=None):
+    def from_params(cls, params: dict,  # type: ignore[override]  # drums, not **context
+                    drums: 'Drums', source: ParameterSource = None) -> 'DrumFilterParams':
         """Build from a flat node parameter dict (``drum.*`` keys) and check it for ``drums``."""
         return super().from_params(params, source, drums=drums)
 
     @classmethod
-    def defaults(cls, drums):
+    def defaults(cls,  # type: ignore[override]  # drums, not **context
+                 drums: 'Drums') -> 'DrumFilterParams':
         """Build from the package's config/ and check it for ``drums`` (three groups there)."""
         return super().defaults(drums=drums)
 
@@ -122,7 +132,8 @@ class DrumEstimator:
     ``params``: a :class:`DrumFilterParams` (None: :meth:`DrumFilterParams.defaults`).
     """
 
-    def __init__(self, config, params=None, model=None):
+    def __init__(self, config: 'Config', params: Optional[DrumFilterParams] = None,
+                 model: Optional[DrumThermalModel] = None) -> None:
         self.config = config
         self.drums = config.drums
         self.params = (params or DrumFilterParams.defaults(self.drums)).validate(self.drums)
@@ -137,50 +148,52 @@ class DrumEstimator:
                                          for grp in self.drums.groups])
         self._heat_capacity = np.array([grp.heat_capacity_j_per_k for grp in self.drums.groups])
         self.inputs = DrumInputs()
-        self.time = None
+        self.time: Optional[float] = None
         self.counters = {'thermocouple_updates': 0, 'thermocouple_rejected': 0,
                          'thermocouple_unmatched': 0}
-        self._group_of = {}
-        self._sensor_index = {}  # single-drum thermocouple -> index of its offset state
+        self._group_of: dict[str, Optional[tuple[int, bool]]] = {}
+        # single-drum thermocouple -> index of its offset state
+        self._sensor_index: dict[str, int] = {}
         self._resize(2 * g + 2)
         self._idx = np.arange(g)
         self._zero_power = np.zeros(g)
         self._share_list = self._per_drum_share.tolist()
-        self._coef_key = self._coef = None
+        self._coef_key: Optional[tuple[float, float]] = None
+        self._coef: Optional[tuple[list[float], list[float]]] = None
         self._drift_var_per_s = self.params.bias_drift_per_sqrt_h ** 2 / 3600.0
         self._temp_var_per_s = self.params.temperature_noise_c_per_sqrt_s ** 2
 
     # -- state ------------------------------------------------------------------------------
     @property
-    def initialised(self):
+    def initialised(self) -> bool:
         """Return True once :meth:`initialise` ran."""
         return self.time is not None
 
     @property
-    def temperatures_c(self):
+    def temperatures_c(self) -> NDArray[np.float64]:
         """Return the group temperatures (deg C); before :meth:`initialise` the prior."""
         if not self.initialised:
             return np.full(self.n_groups, self.inputs.ambient_c + self.params.initial_offset_c)
         return self.kf.x[:self.n_groups, 0].copy()
 
     @property
-    def stds_c(self):
+    def stds_c(self) -> NDArray[np.float64]:
         """Return the group temperature standard deviations (deg C)."""
         if not self.initialised:
             return np.array(self.params.initial_temperature_std_c, dtype=float)
         return np.sqrt(np.maximum(np.diag(self.kf.P)[:self.n_groups], 0.0))
 
     @property
-    def covariance(self):
+    def covariance(self) -> NDArray[np.float64]:
         """Return a copy of the full state covariance."""
         return self.kf.P.copy()
 
     @property
-    def force_error_n(self):
+    def force_error_n(self) -> float:
         """Return the estimated service-brake force error dF (N)."""
         return float(self.kf.x[self._i_force, 0])
 
-    def initialise(self, time_s, ambient_c, force_std_n=0.0):
+    def initialise(self, time_s: float, ambient_c: float, force_std_n: float = 0.0) -> None:
         """Start at ``ambient + drum.initial_offset_c`` with the initial covariance."""
         p = self.params
         g = self.n_groups
@@ -197,19 +210,19 @@ class DrumEstimator:
         self.time = float(time_s)
         self.inputs = DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n)
 
-    def set_inputs(self, inputs):
+    def set_inputs(self, inputs: DrumInputs) -> None:
         """Hold ``inputs`` (a DrumInputs) from now until the next step."""
         self.inputs = inputs
 
     # -- process ----------------------------------------------------------------------------
-    def per_drum_power_w(self, inputs=None):
+    def per_drum_power_w(self, inputs: Optional[DrumInputs] = None) -> NDArray[np.float64]:
         """Return the nominal friction power at one drum of each group (W) for ``inputs``."""
         u = inputs or self.inputs
         return self._per_drum_share * u.service_force_n * abs(u.speed_mps)
 
-    def predict_to(self, time_s):
+    def predict_to(self, time_s: float) -> None:
         """Advance to ``time_s`` with the held inputs (no-op when not ahead)."""
-        dt = time_s - self.time
+        dt = time_s - self.time  # type: ignore[operator]  # called once initialised
         if not dt > 0.0:
             return
         f, x_new, q = self.transition(dt)
@@ -218,7 +231,8 @@ class DrumEstimator:
         self._cap_force_variance()
         self.time = float(time_s)
 
-    def transition(self, dt):
+    def transition(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                             NDArray[np.float64]]:
         """Return ``(F, x_new, Q)`` of a step of ``dt`` seconds with the held inputs."""
         # Scalar loop over the few groups: much faster than numpy on arrays of three.
         u = self.inputs
@@ -256,8 +270,8 @@ class DrumEstimator:
         # Fast force errors: dT = (eta / (m c)) beta/n v int(F_w dt); white with density S.
         white = u.white_force_psd_n2s * dt
         if white > 0.0 and u.coupled:
-            jw = np.array(jw)
-            q[:g, :g] += np.outer(jw, jw) * white
+            jw_array = np.array(jw)
+            q[:g, :g] += np.outer(jw_array, jw_array) * white
         drift = self._drift_var_per_s * dt
         for j in range(g, 2 * g):
             q[j, j] = drift
@@ -267,11 +281,11 @@ class DrumEstimator:
         q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
         return f, np.array(x_new), q
 
-    def _resize(self, n):
+    def _resize(self, n: int) -> None:
         self._eye = np.eye(n)
         self._zeros = np.zeros((n, n))
 
-    def _coefficients(self, speed, ambient_c):
+    def _coefficients(self, speed: float, ambient_c: float) -> tuple[list[float], list[float]]:
         """Return ``(a, g)`` per group at ``speed``: cooling rate (1/s) and dT_ss/dP (K/W)."""
         key = (speed, ambient_c)
         if key != self._coef_key:
@@ -281,9 +295,9 @@ class DrumEstimator:
             self._coef = ((np.asarray(a0, dtype=float) * np.ones(g)).tolist(),
                           (np.asarray(gain, dtype=float) * np.ones(g)).tolist())
             self._coef_key = key
-        return self._coef
+        return self._coef  # type: ignore[return-value]  # set above on the first call
 
-    def _cap_force_variance(self):
+    def _cap_force_variance(self) -> None:
         i = self._i_force
         cap = self.inputs.force_std_n ** 2
         var = float(self.kf.P[i, i])
@@ -294,7 +308,7 @@ class DrumEstimator:
             self.kf.x[i, 0] *= scale[i]
 
     # -- thermocouples ----------------------------------------------------------------------
-    def group_of(self, sensor):
+    def group_of(self, sensor: str) -> Optional[tuple[int, bool]]:
         """
         Return ``(group index, on one drum of several)`` of a thermocouple name, or None.
 
@@ -313,7 +327,7 @@ class DrumEstimator:
         self._group_of[sensor] = found
         return found
 
-    def _sensor_state(self, sensor):
+    def _sensor_state(self, sensor: str) -> int:
         """Return the state index of a single-drum sensor's offset, adding it when new."""
         index = self._sensor_index.get(sensor)
         if index is None:
@@ -322,7 +336,8 @@ class DrumEstimator:
             kf.x = np.vstack([self.kf.x, [[0.0]]])
             p = np.zeros((n + 1, n + 1))
             p[:n, :n] = self.kf.P
-            count = self.drums.groups[self.group_of(sensor)[0]].count
+            # the caller matched the sensor to a group
+            count = self.drums.groups[self.group_of(sensor)[0]].count  # type: ignore[index]
             # A drum's deviation from the mean of n drums: spread sqrt(1 - 1/n).
             p[n, n] = self.params.drum_spread_std_fraction ** 2 * (1.0 - 1.0 / count)
             kf.P = p
@@ -331,7 +346,7 @@ class DrumEstimator:
             index = self._sensor_index[sensor] = n
         return index
 
-    def update_thermocouple(self, sensor, temp_c, time_s):
+    def update_thermocouple(self, sensor: str, temp_c: float, time_s: float) -> bool:
         """
         Apply a thermocouple reading of ``sensor`` at ``time_s``; return True if used.
 

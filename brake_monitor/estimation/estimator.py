@@ -31,16 +31,22 @@ the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import NamedTuple
+from typing import Any, Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 
+from brake_monitor.errors import ParameterSource
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
-from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
     torque_to_wheel_force_n
 from brake_monitor.physics.resistances import air_density, G
 from brake_monitor.settings.typed import ParameterGroup
+
+if TYPE_CHECKING:
+    import os
+
+    from brake_monitor.settings.model import Config
 
 NODE = 'estimator'
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
@@ -56,7 +62,8 @@ class EstimatorSettings(ParameterGroup):
     spans two of these fields, so :meth:`validate` is the base class's.
     """
 
-    NODE = NODE
+    # settings.typed gives NODE the type None until round 2 types it ClassVar[str]
+    NODE = NODE  # type: ignore[assignment, unused-ignore]
 
     speed_measurement: str
     acceleration_window_s: float
@@ -83,34 +90,34 @@ class Estimate:
     altitude_m: float
     altitude_std_m: float
     grade_outage: bool
-    group_names: tuple
-    drum_temperature_c: tuple
-    drum_temperature_std_c: tuple
+    group_names: tuple[str, ...]
+    drum_temperature_c: tuple[float, ...]
+    drum_temperature_std_c: tuple[float, ...]
     drum_initialised: bool
     ambient_c: float
     ambient_known: bool
     air_density_kg_m3: float
     mass_kg: float
-    gear: object
+    gear: Optional[int]
     engine_speed_rpm: float
     engine_braking: bool
     engine_brake_measured: bool
     engine_brake_force_n: float
     engine_brake_in_range: bool
     retarder_force_n: float
-    braking: object
+    braking: Optional[bool]
     service_brake_force_n: float
     service_brake_power_w: float
-    drum_power_w: tuple
+    drum_power_w: tuple[float, ...]
     force_std_n: float
     altitude_grade_cov: float = 0.0
 
-    def temperature_of(self, group):
+    def temperature_of(self, group: str) -> tuple[float, float]:
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
         i = self.group_names.index(group)
         return self.drum_temperature_c[i], self.drum_temperature_std_c[i]
 
-    def row(self):
+    def row(self) -> dict[str, float]:
         """Return the replay CSV columns (SI, units in the names) as an ordered dict."""
         out = {'time_s': self.timestamp, 'distance_m': self.distance_m,
                'speed_mps': self.speed_mps, 'acceleration_mps2': self.acceleration_mps2,
@@ -132,7 +139,7 @@ class Estimate:
         return out
 
 
-def _canonical(m):
+def _canonical(m: Measurement) -> tuple[str, float]:
     return (m.name, m.value)
 
 
@@ -157,7 +164,8 @@ class Estimator:
     ``params`` the flat parameter dict of node ``estimator`` (defaults: ``config/``).
     """
 
-    def __init__(self, config, params=None, source=None):
+    def __init__(self, config: 'Config', params: Optional[dict] = None,
+                 source: ParameterSource = None) -> None:
         if params is None:
             from brake_monitor.settings.files import load_parameters
             params = load_parameters().for_node(NODE)
@@ -169,24 +177,26 @@ class Estimator:
         self.vehicle = config.vehicle
         self.road = config.road
         self.engine_curve = EngineBrakeCurve(config)
-        self._density_key = self._density = None
-        self._latest = {}  # name -> (timestamp, value)
-        self._speed_history = deque()
-        self._pending = None  # (time, speed) of the step of the current batch
-        self._batch = []  # measurements sharing the latest timestamp
-        self._batch_time = None
-        self._step_time = None
+        self._density_key: Optional[tuple[float, Optional[float]]] = None
+        self._density: Optional[float] = None
+        self._latest: dict[str, tuple[float, float]] = {}  # name -> (timestamp, value)
+        self._speed_history: deque[tuple[float, float]] = deque()
+        # (time, speed) of the step of the current batch
+        self._pending: Optional[tuple[float, float]] = None
+        self._batch: list[Measurement] = []  # measurements sharing the latest timestamp
+        self._batch_time: Optional[float] = None
+        self._step_time: Optional[float] = None
         self._step_speed = 0.0
-        self._first_time = None
+        self._first_time: Optional[float] = None
         self.distance_m = 0.0
-        self.last_time = None
-        self.last_estimate = None
-        self._last_altitude = None
+        self.last_time: Optional[float] = None
+        self.last_estimate: Optional[Estimate] = None
+        self._last_altitude: Optional[float] = None
         self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
                          'repeated_altitude': 0}
 
     @classmethod
-    def from_files(cls, files=()):
+    def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Estimator':
         """Build from the default config plus parameter ``files`` (later files win)."""
         from brake_monitor.settings.model import config_from_params
         from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
@@ -195,7 +205,7 @@ class Estimator:
         return cls(config_from_params(params), params)
 
     # -- input ------------------------------------------------------------------------------
-    def update(self, m):
+    def update(self, m: Measurement) -> list[Estimate]:
         """Feed one Measurement (time order); return the Estimates finished by it."""
         t = m.timestamp
         batch = self._batch
@@ -211,19 +221,19 @@ class Estimator:
         self.last_time = t
         return out
 
-    def update_all(self, measurements):
+    def update_all(self, measurements: Iterable[Measurement]) -> list[Estimate]:
         """Feed many Measurements; return all Estimates finished, flush included."""
-        out = []
+        out: list[Estimate] = []
         for m in measurements:
             out.extend(self.update(m))
         out.extend(self.flush())
         return out
 
-    def flush(self):
+    def flush(self) -> list[Estimate]:
         """Finish what is buffered (end of input); return the Estimates it completes."""
         return self._process_batch() if self._batch else []
 
-    def _process_batch(self):
+    def _process_batch(self) -> list[Estimate]:
         """Apply the measurements of one timestamp in a canonical order, then step."""
         batch = self._batch
         if len(batch) > 1:
@@ -236,7 +246,7 @@ class Estimator:
             return [self._finish_step()]
         return []
 
-    def _apply(self, m):
+    def _apply(self, m: Measurement) -> None:
         t = m.timestamp
         name = m.name
         value = m.value
@@ -258,25 +268,25 @@ class Estimator:
         else:
             self._latest[name] = (t, value)
 
-    def distance_at(self, t):
+    def distance_at(self, t: float) -> float:
         """Return the distance travelled at time ``t`` (m; speed held since the last step)."""
         if self._step_time is None:
             return self.distance_m
         return self.distance_m + self._step_speed * max(t - self._step_time, 0.0)
 
-    def _fresh(self, name, now):
+    def _fresh(self, name: str, now: float) -> Optional[float]:
         item = self._latest.get(name)
         if item is None or now - item[0] > self.settings.input_timeout_s:
             return None
         return item[1]
 
-    def _held(self, name):
+    def _held(self, name: str) -> Optional[float]:
         item = self._latest.get(name)
         return None if item is None else item[1]
 
     # -- the step ---------------------------------------------------------------------------
-    def _finish_step(self):
-        t, speed = self._pending
+    def _finish_step(self) -> Estimate:
+        t, speed = self._pending  # type: ignore[misc]  # _apply set it for this step
         self._pending = None
         speed = abs(speed)
         if self._step_time is not None:
@@ -310,7 +320,7 @@ class Estimator:
         self.last_estimate = est
         return est
 
-    def _acceleration(self, t, speed):
+    def _acceleration(self, t: float, speed: float) -> float:
         hist = self._speed_history
         hist.append((t, speed))
         # 1 us slack: stamps rounded to ns (ROS) must give the same window as float times.
@@ -320,7 +330,7 @@ class Estimator:
         t0, v0 = hist[0]
         return (speed - v0) / (t - t0) if t > t0 else 0.0
 
-    def gear_at(self, now, speed):
+    def gear_at(self, now: float, speed: float) -> Optional[int]:
         """Return the engaged gear (1..N) or None: SPN 523, else engine/wheel speed ratio."""
         n_gears = self.vehicle.gear_count
         current = self._fresh('current_gear', now)
@@ -338,7 +348,8 @@ class Estimator:
                    key=lambda g: abs(math.log(self.vehicle.gear_ratio(g) / ratio)))
         return best if abs(math.log(self.vehicle.gear_ratio(best) / ratio)) < 0.1 else None
 
-    def _inputs(self, t, speed, accel):
+    def _inputs(self, t: float, speed: float,
+                accel: float) -> tuple[DrumInputs, dict[str, Any]]:
         """Return the drum filter's DrumInputs and the Estimate's other fields at one step."""
         road, p = self.road, self.drum.params
         mass = self._held('gross_combination_weight_kg') or self.vehicle.mass_kg
@@ -351,15 +362,17 @@ class Estimator:
         forces = self._braking_forces(t, speed, gear)
         balance = energy_balance(self.vehicle, road, mass, speed, grade, accel, forces.engine_n,
                                  forces.retarder_n, rho)
-        f_raw = max(balance.net_force_n, 0.0)
+        # scalar inputs: the balance's parts are floats
+        net: float = balance.net_force_n  # type: ignore[assignment]
+        resist: float = balance.resistance_n  # type: ignore[assignment]
+        f_raw = max(net, 0.0)
         braking = self._brake_switch(t)
         if p.require_brake_switch and braking is False:
             f_sb, coupled = 0.0, False
         else:
             f_sb = f_raw
             coupled = bool(braking) or f_raw > 0.0
-        force_std, white = self._force_errors(mass, grade, speed, accel, balance.resistance_n,
-                                              forces)
+        force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
         inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
                             coupled=coupled, force_std_n=force_std, white_force_psd_n2s=white)
         info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
@@ -371,15 +384,15 @@ class Estimator:
                 'service_brake_force_n': f_sb, 'service_brake_power_w': f_sb * speed}
         return inputs, info
 
-    def _air_density(self, ambient_c, pressure_pa):
+    def _air_density(self, ambient_c: float, pressure_pa: Optional[float]) -> float:
         """Return the air density (kg/m^3) at AMB's temperature and pressure, cached."""
         if (ambient_c, pressure_pa) != self._density_key:
             self._density_key = (ambient_c, pressure_pa)
             self._density = air_density(ambient_c, None if pressure_pa is None else
                                         pressure_pa / 1000.0, self.road)
-        return self._density
+        return self._density  # type: ignore[return-value]  # set above on the first call
 
-    def _braking_forces(self, t, speed, gear):
+    def _braking_forces(self, t: float, speed: float, gear: Optional[int]) -> _Braking:
         """
         Return the engine braking and retarder forces at the wheels (a :class:`_Braking`).
 
@@ -399,28 +412,32 @@ class Estimator:
             # ERC1 of the engine retarder reports the engine's braking torque: a measurement
             # of what Table 6 models, so it replaces the model while it is received.
             engine_braking = measured = coupled_engine
-            if engine_braking:
-                f_eb = float(torque_to_wheel_force_n(retarder, gear, veh))  # Eq. 14
+            if engine_braking:  # coupled: gear is not None
+                f_eb = float(torque_to_wheel_force_n(retarder, gear,  # type: ignore[arg-type]
+                                                     veh))  # Eq. 14
         else:
             engine_braking = coupled_engine and (demand is None
                                                  or demand <= s.fuel_cut_demand_fraction)
-            if engine_braking:
+            if engine_braking:  # coupled: gear is not None, scalar speed: a float
                 if engine_rad_s is None:
-                    engine_rpm = engine_speed_rpm(speed, gear, veh)  # Eq. 15
+                    engine_rpm = engine_speed_rpm(  # type: ignore[assignment]  # Eq. 15
+                        speed, gear, veh)  # type: ignore[arg-type]
                 torque, in_range = self.engine_curve.torque_nm(engine_rpm)
-                f_eb = float(torque_to_wheel_force_n(torque, gear, veh))
+                f_eb = float(torque_to_wheel_force_n(torque, gear,  # type: ignore[arg-type]
+                                                     veh))
             if retarder is not None:  # a driveline retarder: after the gearbox
                 f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
                          / veh.tyre_rolling_radius_m)
         return _Braking(f_eb, f_ret, engine_rpm, engine_braking, in_range, measured)
 
-    def _brake_switch(self, t):
+    def _brake_switch(self, t: float) -> Optional[bool]:
         """Return True when any brake switch is on, False when all are off, None: none known."""
         switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
         known = [x for x in switches if x is not None]
         return any(x == 1.0 for x in known) if known else None
 
-    def _force_errors(self, mass, grade, speed, accel, resist, forces):
+    def _force_errors(self, mass: float, grade: float, speed: float, accel: float,
+                      resist: float, forces: _Braking) -> tuple[float, float]:
         """
         Return the service-brake force's ``(persistent std N, white noise PSD N^2 s)``.
 
@@ -444,7 +461,7 @@ class Estimator:
                  + (mass * p.acceleration_std_mps2) ** 2 * self.settings.acceleration_window_s)
         return math.sqrt(force_var), white
 
-    def _retarder_torque_nm(self, t):
+    def _retarder_torque_nm(self, t: float) -> Optional[float]:
         """Return the retarder braking torque |SPN 520 x 556| (N m), None when not received."""
         fraction = self._fresh('retarder_torque_fraction', t)
         reference = self._held('retarder_reference_torque_nm')

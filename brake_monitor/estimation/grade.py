@@ -21,11 +21,13 @@ fix's, its correlation with the grade dropped) while the grade estimate is kept.
 
 from dataclasses import dataclass
 import math
+from typing import Optional
 
-from brake_monitor.errors import ConfigError
+from brake_monitor.errors import ConfigError, ParameterSource
 from brake_monitor.settings.typed import ParameterGroup
 from filterpy.kalman import KalmanFilter
 import numpy as np
+from numpy.typing import NDArray
 
 _H_ALT = np.array([[1.0, 0.0]])
 _H_GRADE = np.array([[0.0, 1.0]])
@@ -35,7 +37,8 @@ _H_GRADE = np.array([[0.0, 1.0]])
 class GradeFilterParams(ParameterGroup):
     """Parameters of the grade filter (node ``estimator``, ``grade.*``; defaults: config/)."""
 
-    NODE = 'estimator'
+    # settings.typed gives NODE the type None until round 2 types it ClassVar[str]
+    NODE = 'estimator'  # type: ignore[assignment, unused-ignore]
     PREFIX = 'grade.'
 
     use_altitude: bool
@@ -49,7 +52,7 @@ class GradeFilterParams(ParameterGroup):
     reset_after_rejections: int
     outage_s: float
 
-    def validate(self, source=None):
+    def validate(self, source: ParameterSource = None) -> None:
         """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
         cov = self.initial_covariance
         name = 'grade.initial_covariance'
@@ -63,7 +66,8 @@ class GradeFilterParams(ParameterGroup):
                               f'{self.max_std ** 2:g}', source)
 
 
-def random_walk_process(distance_m, q):
+def random_walk_process(distance_m: float,
+                        q: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Return ``(F, Q)`` of ``z' = g``, ``g' = white(q)`` over ``distance_m`` (exact)."""
     d = float(distance_m)
     f = np.array([[1.0, d], [0.0, 1.0]])
@@ -81,7 +85,7 @@ class GradeEstimator:
     :class:`GradeFilterParams` (None: :meth:`GradeFilterParams.defaults`, from config/).
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params: Optional[GradeFilterParams] = None) -> None:
         if params is None:
             params = GradeFilterParams.defaults()
         else:
@@ -96,39 +100,39 @@ class GradeEstimator:
         self.kf.x = np.zeros((2, 1))
         self.distance_m = 0.0
         self.initialised = False  # altitude state tied to a fix
-        self.last_fix_time = None       # last accepted altitude or pitch
-        self.last_altitude_time = None  # last accepted altitude
+        self.last_fix_time: Optional[float] = None       # last accepted altitude or pitch
+        self.last_altitude_time: Optional[float] = None  # last accepted altitude
         self.rejected_in_row = 0
         self.counters = {'altitude_fixes': 0, 'pitch_samples': 0, 'rejected': 0,
                          'reacquired': 0, 'outages': 0}
 
     # -- state ------------------------------------------------------------------------------
     @property
-    def grade(self):
+    def grade(self) -> float:
         """Return the grade estimate (rise over run; negative downhill)."""
         return float(self.kf.x[1, 0])
 
     @property
-    def grade_std(self):
+    def grade_std(self) -> float:
         """Return the standard deviation of the grade estimate."""
         return math.sqrt(max(float(self.kf.P[1, 1]), 0.0))
 
     @property
-    def altitude_m(self):
+    def altitude_m(self) -> float:
         """Return the altitude estimate (m); NaN before the first altitude fix."""
         return float(self.kf.x[0, 0]) if self.initialised else math.nan
 
     @property
-    def altitude_std_m(self):
+    def altitude_std_m(self) -> float:
         """Return the altitude standard deviation (m); NaN before the first altitude fix."""
         return math.sqrt(float(self.kf.P[0, 0])) if self.initialised else math.nan
 
     @property
-    def covariance(self):
+    def covariance(self) -> NDArray[np.float64]:
         """Return a copy of the 2x2 covariance of [altitude, grade]."""
         return self.kf.P.copy()
 
-    def memory_s(self, speed_mps):
+    def memory_s(self, speed_mps: float) -> float:
         """
         Return the correlation time of the grade error at ``speed_mps`` (s): P_gg / (q v).
 
@@ -140,12 +144,12 @@ class GradeEstimator:
             return math.inf
         return float(self.kf.P[1, 1]) / (self._q * speed)
 
-    def outage(self, now):
+    def outage(self, now: float) -> bool:
         """Return True when no grade measurement was accepted for ``grade.outage_s``."""
         return self.last_fix_time is None or now - self.last_fix_time > self.params.outage_s
 
     # -- process ----------------------------------------------------------------------------
-    def predict_to(self, distance_m):
+    def predict_to(self, distance_m: float) -> None:
         """Advance the state to ``distance_m`` travelled (no-op when not ahead)."""
         step = distance_m - self.distance_m
         if not step > 0.0:
@@ -155,7 +159,7 @@ class GradeEstimator:
         self._cap_grade_variance()
         self.distance_m = float(distance_m)
 
-    def _cap_grade_variance(self):
+    def _cap_grade_variance(self) -> None:
         var = float(self.kf.P[1, 1])
         if var > self._max_var:
             s = math.sqrt(self._max_var / var)
@@ -163,11 +167,11 @@ class GradeEstimator:
             self.kf.P = self.kf.P * np.outer(scale, scale)
 
     # -- measurements -----------------------------------------------------------------------
-    def _note_time(self, now):
+    def _note_time(self, now: float) -> None:
         if self.last_fix_time is not None and now - self.last_fix_time > self.params.outage_s:
             self.counters['outages'] += 1
 
-    def update_altitude(self, altitude_m, now):
+    def update_altitude(self, altitude_m: float, now: float) -> bool:
         """Apply an altitude fix (m) taken at time ``now`` (s); return True when accepted."""
         p = self.params
         if not p.use_altitude or not math.isfinite(altitude_m):
@@ -186,7 +190,7 @@ class GradeEstimator:
         self.last_fix_time = now
         return True
 
-    def _acquire_altitude(self, altitude_m, r):
+    def _acquire_altitude(self, altitude_m: float, r: float) -> None:
         if self.initialised:
             self.counters['reacquired'] += 1
         self.kf.x[0, 0] = altitude_m
@@ -194,7 +198,7 @@ class GradeEstimator:
         self.kf.P[0, 1] = self.kf.P[1, 0] = 0.0
         self.initialised = True
 
-    def update_pitch(self, pitch_rad, now):
+    def update_pitch(self, pitch_rad: float, now: float) -> bool:
         """Apply a pitch sample (rad, positive nose up) as grade tan(pitch); True if accepted."""
         p = self.params
         if not p.use_pitch or not math.isfinite(pitch_rad) or abs(pitch_rad) >= 1.5:
@@ -209,7 +213,7 @@ class GradeEstimator:
         self.last_fix_time = now
         return True
 
-    def _scalar_update(self, z, h, r):
+    def _scalar_update(self, z: float, h: NDArray[np.float64], r: float) -> bool:
         """Gate then apply one scalar measurement; return False when rejected."""
         innovation = z - float((h @ self.kf.x)[0, 0])
         s = float((h @ self.kf.P @ h.T)[0, 0]) + r

@@ -20,6 +20,7 @@ from collections.abc import Iterable
 import heapq
 import itertools
 import math
+from typing import Optional
 
 from brake_monitor.measurement import Measurement
 
@@ -34,9 +35,9 @@ class TopicClock:
 
     __slots__ = ('last', 'interval', 'wall')
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.last = -math.inf
-        self.interval = None
+        self.interval: Optional[float] = None
         self.wall = -math.inf  # never heard: does not hold the release point
 
     def update(self, timestamp: float) -> None:
@@ -51,15 +52,15 @@ class ReorderBuffer:
     """Pending measurements and per-topic clocks; releases them in measurement-time order."""
 
     def __init__(self, window_s: float, silent_wall_s: float = SILENT_WALL_S,
-                 idle_flush_s: float = IDLE_FLUSH_S):
+                 idle_flush_s: float = IDLE_FLUSH_S) -> None:
         self.window_s = window_s
         self.silent_wall_s = silent_wall_s
         self.idle_flush_s = idle_flush_s
-        self.clocks = {}  # topic -> TopicClock
-        self._heap = []  # (timestamp, arrival sequence, measurement)
+        self.clocks: dict[str, TopicClock] = {}
+        self._heap: list[tuple[float, int, Measurement]] = []  # (time, arrival seq, m)
         self._seq = itertools.count()
         self._newest = -math.inf
-        self._last_input_wall = None
+        self._last_input_wall: Optional[float] = None
 
     def __len__(self) -> int:
         """Return the number of measurements waiting."""

@@ -20,7 +20,7 @@ HP_B < 0 (drag and engine braking hold the truck) is taken as 0: brakes are not 
 from __future__ import annotations
 
 import math
-from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
+from typing import Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import DrumSelection, DrumThermalModel, \
@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
-    from brake_monitor.settings.model import Config, DrumGroup, Drums, GsrsCoefficients
+    from brake_monitor.settings.model import Config, Drums, GsrsCoefficients
 
 LB_PER_KG = 1.0 / 0.45359237
 MPH_PER_MPS = 3600.0 / 1609.344
