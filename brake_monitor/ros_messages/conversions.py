@@ -13,7 +13,7 @@ gives ``source_address=None``.
 """
 
 import math
-from typing import NamedTuple
+from typing import Any, Iterable, NamedTuple, Optional, Sequence
 
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from builtin_interfaces.msg import Time
@@ -33,7 +33,7 @@ class TopicSpec(NamedTuple):
 
     topic: str
     msg_type: type
-    names: tuple
+    names: tuple[str, ...]
     doc: str
 
 
@@ -89,14 +89,14 @@ TOPICS = {t.topic: t for t in (
 _TOPIC_OF = {name: spec.topic for spec in TOPICS.values() for name in spec.names}
 
 
-def topic_for(name):
+def topic_for(name: str) -> Optional[str]:
     """Return the topic that carries measurement ``name`` (None if none does)."""
     if name.startswith(DRUM_TEMPERATURE_PREFIX):
         return DRUM_TOPIC_PREFIX + name[len(DRUM_TEMPERATURE_PREFIX):]
     return _TOPIC_OF.get(name)
 
 
-def topic_types(drum_names=()):
+def topic_types(drum_names: Iterable[str] = ()) -> dict[str, type]:
     """Return ``{topic: msg_type}`` of every topic, drum topics for ``drum_names`` included."""
     out = {t: spec.msg_type for t, spec in TOPICS.items()}
     for d in drum_names:
@@ -104,7 +104,7 @@ def topic_types(drum_names=()):
     return out
 
 
-def to_stamp(t):
+def to_stamp(t: float) -> Time:
     """Return builtin_interfaces/Time for ``t`` seconds (nanosecond resolution)."""
     sec = math.floor(t)
     nanosec = int(round((t - sec) * 1e9))  # t - sec is exact; t * 1e9 would lose digits
@@ -113,12 +113,12 @@ def to_stamp(t):
     return Time(sec=int(sec), nanosec=nanosec)
 
 
-def from_stamp(stamp):
+def from_stamp(stamp: Time) -> float:
     """Return a builtin_interfaces/Time as float seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def _finite(x):
+def _finite(x: Optional[float]) -> bool:
     return x is not None and not math.isnan(x)
 
 
@@ -130,37 +130,41 @@ class MessageBuilder:
     torque fractions into N m, and the latest position and altitude for ``vehicle/fix``.
     """
 
-    def __init__(self, frame_id='base_link', fix_frame_id='gnss',
-                 engine_reference_nm=None, retarder_reference_nm=None):
+    def __init__(self, frame_id: str = 'base_link', fix_frame_id: str = 'gnss',
+                 engine_reference_nm: Optional[float] = None,
+                 retarder_reference_nm: Optional[float] = None) -> None:
         self.frame_id = frame_id
         self.fix_frame_id = fix_frame_id
         self.engine_reference_nm = engine_reference_nm or None
         self.retarder_reference_nm = retarder_reference_nm or None
-        self._lat = self._lon = self._alt = None  # (timestamp, value)
-        self.unpublished = {}  # measurement name -> count of values no topic carries
+        self._lat: Optional[tuple[float, float]] = None  # (timestamp, value)
+        self._lon: Optional[tuple[float, float]] = None
+        self._alt: Optional[tuple[float, float]] = None
+        # measurement name -> count of values no topic carries
+        self.unpublished: dict[str, int] = {}
 
-    def build(self, measurements):
+    def build(self, measurements: Iterable[Measurement]) -> list[tuple[str, Any]]:
         """Return ``[(topic, msg)]`` for measurements (grouped by timestamp, then topic)."""
-        groups = {}
+        groups: dict[tuple[float, str], dict[str, float]] = {}
         for m in measurements:
             topic = topic_for(m.name)
             if topic is None:
                 self.unpublished[m.name] = self.unpublished.get(m.name, 0) + 1
                 continue
             groups.setdefault((m.timestamp, topic), {})[m.name] = m.value
-        out = []
+        out: list[tuple[str, Any]] = []
         for (ts, topic), values in groups.items():
             msg = self._message(topic, ts, values)
             if msg is not None:
                 out.append((topic, msg))
         return out
 
-    def _header(self, msg, ts, frame_id=None):
+    def _header(self, msg: Any, ts: float, frame_id: Optional[str] = None) -> Any:
         msg.header.stamp = to_stamp(ts)
         msg.header.frame_id = self.frame_id if frame_id is None else frame_id
         return msg
 
-    def _message(self, topic, ts, v):
+    def _message(self, topic: str, ts: float, v: dict[str, float]) -> Any:
         if topic.startswith(DRUM_TOPIC_PREFIX) or topic in (
                 'vehicle/ambient_temperature', 'vehicle/tire_temperature'):
             (value,) = v.values()
@@ -203,7 +207,9 @@ class MessageBuilder:
             return msg
         raise AssertionError(f'no message builder for {topic}')  # pragma: no cover
 
-    def _joints(self, ts, names, position=None, velocity=None, effort=None):
+    def _joints(self, ts: float, names: Sequence[str], position: Optional[list[float]] = None,
+                velocity: Optional[list[float]] = None,
+                effort: Optional[list[float]] = None) -> JointState:
         n = len(names)
         msg = self._header(JointState(), ts)
         msg.name = list(names)
@@ -212,7 +218,7 @@ class MessageBuilder:
         msg.effort = effort or [NAN] * n
         return msg
 
-    def _engine(self, ts, v):
+    def _engine(self, ts: float, v: dict[str, float]) -> Optional[JointState]:
         if 'engine_reference_torque_nm' in v:
             self.engine_reference_nm = v['engine_reference_torque_nm']
         ref = self.engine_reference_nm
@@ -227,7 +233,7 @@ class MessageBuilder:
         return self._joints(ts, ENGINE_JOINTS, velocity=[float(speed), NAN, NAN],
                             effort=effort)
 
-    def _retarder(self, ts, v):
+    def _retarder(self, ts: float, v: dict[str, float]) -> Optional[JointState]:
         if 'retarder_reference_torque_nm' in v:
             self.retarder_reference_nm = v['retarder_reference_torque_nm']
         ref = self.retarder_reference_nm
@@ -237,13 +243,13 @@ class MessageBuilder:
         effort = [fraction * ref if fraction is not None else NAN, float(ref)]
         return self._joints(ts, RETARDER_JOINTS, effort=effort)
 
-    def _fix(self, ts, v):
+    def _fix(self, ts: float, v: dict[str, float]) -> Optional[NavSatFix]:
         for name, attr in (('latitude_deg', '_lat'), ('longitude_deg', '_lon'),
                            ('altitude_m', '_alt')):
             if name in v:
                 setattr(self, attr, (ts, v[name]))
 
-        def fresh(item):
+        def fresh(item: Optional[tuple[float, float]]) -> bool:
             return item is not None and abs(ts - item[0]) <= FIX_MAX_AGE_S
         if not (fresh(self._lat) and fresh(self._lon)):
             return None
@@ -252,19 +258,20 @@ class MessageBuilder:
         # it does not say which constellation, nor the accuracy.
         msg.status.status = NavSatStatus.STATUS_FIX
         msg.status.service = 0
-        msg.latitude = float(self._lat[1])
-        msg.longitude = float(self._lon[1])
-        msg.altitude = float(self._alt[1]) if fresh(self._alt) else NAN
+        # fresh(): not None
+        msg.latitude = float(self._lat[1])  # type: ignore[index]
+        msg.longitude = float(self._lon[1])  # type: ignore[index]
+        msg.altitude = float(self._alt[1]) if fresh(self._alt) else NAN  # type: ignore[index]
         msg.position_covariance = [0.0] * 9
         msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_UNKNOWN
         return msg
 
 
-def _m(ts, name, value):
+def _m(ts: float, name: str, value: float) -> Measurement:
     return Measurement(ts, name, value, None)
 
 
-def measurements_from_msg(topic, msg):
+def measurements_from_msg(topic: str, msg: Any) -> list[Measurement]:
     """Return the Measurements a message of ``topic`` carries (NaN / -1 slots skipped)."""
     spec = TOPICS.get(topic)
     if spec is None and not topic.startswith(DRUM_TOPIC_PREFIX):
@@ -283,7 +290,7 @@ def measurements_from_msg(topic, msg):
         return [_m(ts, name, msg.fluid_pressure)]
     if kind is InertiaStamped:
         return [_m(ts, name, msg.inertia.m)]
-    out = []
+    out: list[Measurement] = []
     if topic == 'vehicle/fix':
         for n, x in zip(spec.names, (msg.latitude, msg.longitude, msg.altitude)):
             if _finite(x):
@@ -305,14 +312,14 @@ def measurements_from_msg(topic, msg):
     return out
 
 
-def _from_joints(ts, msg):
+def _from_joints(ts: float, msg: JointState) -> list[Measurement]:
     joints = {n: i for i, n in enumerate(msg.name)}
 
-    def get(field, joint):
+    def get(field: str, joint: str) -> float:
         i = joints.get(joint)
         values = getattr(msg, field)
         return values[i] if i is not None and i < len(values) else NAN
-    out = []
+    out: list[Measurement] = []
     if 'odometer' in joints:
         x = get('position', 'odometer')
         return [_m(ts, 'total_distance_m', x)] if _finite(x) else []

@@ -32,12 +32,16 @@ consumers subscribe with ``qos_profile_sensor_data``):
 
 import dataclasses
 import math
+from typing import Any, Iterable, Optional, TYPE_CHECKING
 
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.ros_messages.conversions import from_stamp, to_stamp
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from sensor_msgs.msg import JointState, Range, Temperature
 from std_msgs.msg import UInt8
+
+if TYPE_CHECKING:  # annotations only
+    from brake_monitor.advice.advisor import Advice
 
 DRUM_TOPIC = 'brake/drum_temperature/'
 ESTIMATE_TOPIC = 'brake/estimate'
@@ -50,7 +54,7 @@ NOT_ESTIMATED = 1.0e9
 _Z, _PITCH = 2, 4  # indices in the 6x6 pose covariance (x, y, z, roll, pitch, yaw)
 
 
-def estimate_topics(group_names):
+def estimate_topics(group_names: Iterable[str]) -> dict[str, type]:
     """Return ``{topic: msg_type}`` the estimator publishes for ``group_names``."""
     out = {DRUM_TOPIC + g: Temperature for g in group_names}
     out[GRADE_TOPIC] = PoseWithCovarianceStamped
@@ -58,7 +62,7 @@ def estimate_topics(group_names):
     return out
 
 
-def advice_topics(group_names):
+def advice_topics(group_names: Iterable[str]) -> dict[str, type]:
     """Return ``{topic: msg_type}`` the advisor publishes for ``group_names``."""
     out = {PREDICTED_TOPIC + g: Temperature for g in group_names}
     out[SAFE_DISTANCE_TOPIC] = Range
@@ -66,14 +70,14 @@ def advice_topics(group_names):
     return out
 
 
-def _temperature(stamp, frame_id, temp_c, std_c):
+def _temperature(stamp: Any, frame_id: str, temp_c: float, std_c: float) -> Temperature:
     msg = Temperature(temperature=float(temp_c), variance=float(std_c) ** 2)
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     return msg
 
 
-def grade_msg(estimate, frame_id='road_profile'):
+def grade_msg(estimate: Estimate, frame_id: str = 'road_profile') -> PoseWithCovarianceStamped:
     """Return road/grade (PoseWithCovarianceStamped) of an Estimate."""
     msg = PoseWithCovarianceStamped()
     msg.header.stamp = to_stamp(estimate.timestamp)
@@ -99,7 +103,7 @@ def grade_msg(estimate, frame_id='road_profile'):
     return msg
 
 
-def grade_from_msg(msg):
+def grade_from_msg(msg: PoseWithCovarianceStamped) -> tuple[float, float, float, float]:
     """Return ``(grade, grade_std, distance_m, altitude_m)`` of a road/grade message."""
     q = msg.pose.pose.orientation
     pitch = 2.0 * math.atan2(q.y, q.w)
@@ -110,7 +114,8 @@ def grade_from_msg(msg):
     return grade, std, msg.pose.pose.position.x, altitude
 
 
-def estimate_messages(estimate, frame_id='base_link', profile_frame_id='road_profile'):
+def estimate_messages(estimate: Estimate, frame_id: str = 'base_link',
+                      profile_frame_id: str = 'road_profile') -> list[tuple[str, Any]]:
     """Return ``[(topic, msg)]`` the estimator publishes for one Estimate."""
     stamp = to_stamp(estimate.timestamp)
     out = [(DRUM_TOPIC + g, _temperature(stamp, frame_id, t, s))
@@ -127,12 +132,13 @@ _BOOL = ('grade_outage', 'drum_initialised', 'ambient_known', 'engine_braking',
 _SKIP = ('timestamp', 'group_names')
 
 
-def estimate_to_joint_state(estimate, frame_id='base_link'):
+def estimate_to_joint_state(estimate: Estimate, frame_id: str = 'base_link') -> JointState:
     """Return brake/estimate: the whole Estimate as a JointState (names, float64 positions)."""
     msg = JointState()
     msg.header.stamp = to_stamp(estimate.timestamp)
     msg.header.frame_id = frame_id
-    names, values = [], []
+    names: list[str] = []
+    values: list[float] = []
     for f in dataclasses.fields(Estimate):
         if f.name in _SKIP:
             continue
@@ -149,14 +155,15 @@ def estimate_to_joint_state(estimate, frame_id='base_link'):
     return msg
 
 
-def estimate_from_joint_state(msg):
+def estimate_from_joint_state(msg: JointState) -> Estimate:
     """Return the Estimate carried by a brake/estimate JointState (inverse of the builder)."""
     values = dict(zip(msg.name, msg.position))
-    groups = []
+    groups: list[str] = []
     for name in msg.name:
         if name.startswith(_PER_GROUP[0] + '.'):
             groups.append(name[len(_PER_GROUP[0]) + 1:])
-    kwargs = {'timestamp': from_stamp(msg.header.stamp), 'group_names': tuple(groups)}
+    kwargs: dict[str, Any] = {'timestamp': from_stamp(msg.header.stamp),
+                              'group_names': tuple(groups)}
     for f in dataclasses.fields(Estimate):
         name = f.name
         if name in _SKIP:
@@ -177,8 +184,8 @@ def estimate_from_joint_state(msg):
     return Estimate(**kwargs)
 
 
-def safe_distance_msg(advice, frame_id='base_link', max_distance_m=1.0e5,
-                      confidence_sigma=2.0):
+def safe_distance_msg(advice: 'Advice', frame_id: str = 'base_link',
+                      max_distance_m: float = 1.0e5, confidence_sigma: float = 2.0) -> Range:
     """Return advice/safe_distance (sensor_msgs/Range) of an Advice."""
     msg = Range()
     msg.header.stamp = to_stamp(advice.timestamp)
@@ -197,7 +204,8 @@ def safe_distance_msg(advice, frame_id='base_link', max_distance_m=1.0e5,
     return msg
 
 
-def advice_messages(advice, frame_id='base_link', max_distance_m=1.0e5, confidence_sigma=2.0):
+def advice_messages(advice: 'Advice', frame_id: str = 'base_link', max_distance_m: float = 1.0e5,
+                    confidence_sigma: float = 2.0) -> list[tuple[str, Any]]:
     """Return ``[(topic, msg)]`` the advisor publishes for one Advice."""
     stamp = to_stamp(advice.timestamp)
     out = [(PREDICTED_TOPIC + g, _temperature(stamp, frame_id, t, s))
@@ -209,7 +217,7 @@ def advice_messages(advice, frame_id='base_link', max_distance_m=1.0e5, confiden
     return out
 
 
-def stamp_of(msg):
+def stamp_of(msg: Any) -> Optional[float]:
     """Return the header stamp of a message in seconds (None for unstamped messages)."""
     header = getattr(msg, 'header', None)
     return from_stamp(header.stamp) if header is not None else None

@@ -10,6 +10,18 @@ messages (:mod:`~brake_monitor.ros_messages.conversions`,
 """
 
 from pathlib import Path
+from typing import Any, Callable, Optional, Sequence, TYPE_CHECKING, Union
+
+if TYPE_CHECKING:  # annotations only
+    import os
+
+    from brake_monitor.advice.advisor import Advice
+    from brake_monitor.measurement import Measurement
+    from brake_monitor.estimation.estimator import Estimate
+    from brake_monitor.replay.pipeline import Step
+
+#: ``[(topic, rclpy message)]`` a node publishes for one Estimate or Advice.
+Messages = list[tuple[str, Any]]
 
 
 class McapOutput:
@@ -28,7 +40,10 @@ class McapOutput:
     publish (:mod:`brake_monitor.ros_messages.estimate_messages`).
     """
 
-    def __init__(self, path, ingest_params=None, estimate_messages=None, advice_messages=None):
+    def __init__(self, path: Union[str, 'os.PathLike[str]'],
+                 ingest_params: Optional[dict[str, Any]] = None,
+                 estimate_messages: Optional[Callable[['Estimate'], Messages]] = None,
+                 advice_messages: Optional[Callable[['Advice'], Messages]] = None) -> None:
         from rclpy.serialization import serialize_message
 
         from brake_monitor.ros_messages import conversions
@@ -45,11 +60,11 @@ class McapOutput:
         self._estimate_messages = estimate_messages
         self._advice_messages = advice_messages
         self._bag = BagFrameWriter(self.path, storage='mcap', topic=None)
-        self._added = set()
+        self._added: set[str] = set()
         self.messages = 0
-        self.topics = {}
+        self.topics: dict[str, str] = {}
 
-    def write(self, topic, msg, timestamp):
+    def write(self, topic: str, msg: Any, timestamp: float) -> None:
         """Write one rclpy message on ``topic``; log time: its header stamp, else ``timestamp``."""
         if topic not in self._added:
             module = type(msg).__module__.split('.')[0]
@@ -63,25 +78,28 @@ class McapOutput:
                             stamp.sec * 1_000_000_000 + stamp.nanosec)
         self.messages += 1
 
-    def measurements(self, measurements):
+    def measurements(self, measurements: Sequence['Measurement']) -> None:
         """Write the messages can_ingest would publish for one frame's measurements."""
         stamp = measurements[0].timestamp
         for topic, msg in self.builder.build(measurements):
             self.write(topic, msg, stamp)
 
-    def step(self, step):
+    def step(self, step: 'Step') -> None:
         """Write the estimator's and the advisor's messages of one Step."""
+        # Step's fields are typed object until replay.pipeline is typed (round 2)
         if self._estimate_messages is not None:
-            for topic, msg in self._estimate_messages(step.estimate):
+            for topic, msg in self._estimate_messages(
+                    step.estimate):  # type: ignore[arg-type, unused-ignore]
                 self.write(topic, msg, step.timestamp)
         if self._advice_messages is not None and step.advice is not None:
-            for topic, msg in self._advice_messages(step.advice):
+            for topic, msg in self._advice_messages(
+                    step.advice):  # type: ignore[arg-type, unused-ignore]
                 self.write(topic, msg, step.timestamp)
 
-    def discard(self):
+    def discard(self) -> None:
         """Close and delete what was written (the replay failed)."""
         self._bag.discard()
 
-    def close(self):
+    def close(self) -> None:
         """Finish the bag; a ``.mcap`` path becomes one MCAP file."""
         self._bag.close()
