@@ -40,3 +40,24 @@ def test_mypy_reports_a_misuse_of_the_typed_api(monkeypatch, tmp_path):
     assert 'misuse.py:4: error: Argument 1 has incompatible type "bytes"; expected "CanFrame"' \
         in report, report
     assert 'Found 2 errors' in report, report
+
+
+@pytest.mark.linter
+def test_mypy_knows_the_estimate_and_advice_field_types(monkeypatch, tmp_path):
+    # round 3: Estimate.gear and Advice.recommended_gear may be None, a DrumEstimator takes a
+    # DrumInputs
+    misuse = tmp_path / 'misuse.py'
+    misuse.write_text('from brake_monitor.advice.advisor import Advice\n'
+                      'from brake_monitor.estimation.drums import DrumEstimator\n'
+                      'from brake_monitor.estimation.estimator import Estimate\n'
+                      'def f(e: Estimate, a: Advice, d: DrumEstimator) -> int:\n'
+                      '    d.set_inputs(e)\n'
+                      '    return e.gear + a.recommended_gear\n')
+    report, status = _mypy(monkeypatch, str(misuse))
+    assert status == 1, report
+    assert 'misuse.py:5: error: Argument 1 to "set_inputs" of "DrumEstimator" has ' \
+        'incompatible type "Estimate"; expected "DrumInputs"' in report, report
+    assert 'misuse.py:6: error: Unsupported operand types for + ("int" and "None")' \
+        in report, report
+    assert 'misuse.py:6: error: Unsupported left operand type for + ("None")' in report, report
+    assert 'Found 4 errors' in report, report

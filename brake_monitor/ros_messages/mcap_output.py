@@ -16,8 +16,8 @@ if TYPE_CHECKING:  # annotations only
     import os
 
     from brake_monitor.advice.advisor import Advice
-    from brake_monitor.measurement import Measurement
     from brake_monitor.estimation.estimator import Estimate
+    from brake_monitor.measurement import Measurement
     from brake_monitor.replay.pipeline import Step
 
 #: ``[(topic, rclpy message)]`` a node publishes for one Estimate or Advice.
