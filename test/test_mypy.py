@@ -46,6 +46,20 @@ MISUSES = {
          '"str"; expected "float"',
          'misuse.py:5: error: Item "None" of "ThermalCalibration | None" has no attribute '
          '"heat_fraction"']),
+    # round 3: Estimate.gear and Advice.recommended_gear may be None; a DrumEstimator takes a
+    # DrumInputs
+    'estimate_and_advice': (
+        'from brake_monitor.advice.advisor import Advice\n'
+        'from brake_monitor.estimation.drums import DrumEstimator\n'
+        'from brake_monitor.estimation.estimator import Estimate\n'
+        'def f(e: Estimate, a: Advice, d: DrumEstimator) -> int:\n'
+        '    d.set_inputs(e)\n'
+        '    return e.gear + a.recommended_gear\n',
+        ['misuse.py:5: error: Argument 1 to "set_inputs" of "DrumEstimator" has '
+         'incompatible type "Estimate"; expected "DrumInputs"',
+         'misuse.py:6: error: Unsupported operand types for + ("int" and "None")',
+         'misuse.py:6: error: Unsupported left operand type for + ("None")',
+         'misuse.py:6: error: Unsupported operand types for + ("None" and "int")']),
 }
 
 

@@ -217,7 +217,7 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
     """
     est = step.estimate.row()
     adv = advice_row(step.advice)
-    row = {k: est[k] for k in LEADING_COLUMNS if k in est}
+    row: Row = {k: est[k] for k in LEADING_COLUMNS if k in est}
     for g in step.estimate.group_names:
         for k in (f'drum_{g}_c', f'drum_{g}_std_c'):
             if k in est:
