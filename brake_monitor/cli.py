@@ -5,7 +5,8 @@
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args)``
 returning the exit status. Expected failures raise BrakeMonitorError: printed as one line on
-stderr, exit status 1, no traceback.
+stderr, exit status 1, no traceback. Paths in messages go through
+:func:`brake_monitor.sources.paths.printable`, so a file name that is not UTF-8 prints too.
 """
 
 import argparse
@@ -55,7 +56,8 @@ def main(argv=None):
     try:
         status = args._run(args)
     except BrakeMonitorError as err:
-        print(f'brake-monitor {args.command}: error: {err}', file=sys.stderr)
+        from brake_monitor.sources.paths import printable  # a path need not be UTF-8
+        print(f'brake-monitor {args.command}: error: {printable(str(err))}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f'brake-monitor {args.command}: interrupted', file=sys.stderr)

@@ -127,9 +127,10 @@ def format_report(config, settings, results):
 
 def write_csv(path, settings, results):
     """Write one row per truck and grade: V_ss and the critical length of each design speed."""
+    from brake_monitor.sources.paths import atomic_output, printable
     designs = sorted(cl.TABLE8)
     try:
-        with open(path, 'w', newline='') as f:
+        with atomic_output(path) as temp, open(temp, 'w', newline='') as f:
             w = csv.writer(f)
             w.writerow(['rated_power_kw', 'power_to_weight_kw_per_t', 'grade_percent', 'gear',
                         'steady_state_speed_kmh', 'steady_state_in_fitted_range']
@@ -142,13 +143,14 @@ def write_csv(path, settings, results):
                                 '' if vss is None else a.steady_state_in_range[i]]
                                + [_fmt(a.critical_length_m[d][i], 2, '') for d in designs])
     except OSError as err:
-        raise InputError(f'{path}: cannot write: {err.strerror}') from None
+        raise InputError(f'{printable(path)}: cannot write: {err.strerror}') from None
 
 
 def write_points_csv(path, results):
     """Write the surface points (power, grade, speed, distance)."""
+    from brake_monitor.sources.paths import atomic_output, printable
     try:
-        with open(path, 'w', newline='') as f:
+        with atomic_output(path) as temp, open(temp, 'w', newline='') as f:
             w = csv.writer(f)
             w.writerow(['rated_power_kw', 'grade_percent', 'speed_kmh', 'distance_m'])
             for a, _ in results:
@@ -156,11 +158,12 @@ def write_points_csv(path, results):
                     w.writerow([f'{a.rated_power_kw:g}', f'{slope * 100:g}', f'{speed:g}',
                                 f'{dist:.3f}'])
     except OSError as err:
-        raise InputError(f'{path}: cannot write: {err.strerror}') from None
+        raise InputError(f'{printable(path)}: cannot write: {err.strerror}') from None
 
 
 def plot(path, results):
     """Write the Figure 10 look-alike: (a) fitted surfaces, (b) computed points (PNG)."""
+    from brake_monitor.replay.outputs import save_figure
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -188,15 +191,14 @@ def plot(path, results):
     fig.colorbar(sc, ax=ax_b, shrink=0.6, pad=0.12, label='distance (m)')
     fig.suptitle('Truck downhill distance-speed-slope model on engine braking alone')
     try:
-        fig.savefig(path, dpi=110)
-    except OSError as err:
-        raise InputError(f'{path}: cannot write: {err.strerror}') from None
+        save_figure(fig, path, dpi=110)
     finally:
         plt.close(fig)
 
 
 def run(args):
     """Run the analysis; print the table; write CSV/plot when asked. Return 0."""
+    from brake_monitor.sources.paths import printable
     for p in args.params:
         if not Path(p).is_file():
             raise ConfigError('--params', 'no such file', p)
@@ -206,11 +208,11 @@ def run(args):
     print('\n'.join(format_report(config, settings, results)))
     if args.csv:
         write_csv(args.csv, settings, results)
-        print(f'table written to {args.csv}')
+        print(f'table written to {printable(args.csv)}')
     if args.points_csv:
         write_points_csv(args.points_csv, results)
-        print(f'surface points written to {args.points_csv}')
+        print(f'surface points written to {printable(args.points_csv)}')
     if args.plot:
         plot(args.plot, results)
-        print(f'plot written to {args.plot}')
+        print(f'plot written to {printable(args.plot)}')
     return 0

@@ -10,6 +10,7 @@ Without it, a summary: frames, per-PGN counts and rates, source addresses, missi
 available / error / invalid / truncated, per SPN) and error counts.
 """
 
+from contextlib import contextmanager
 import csv
 import sys
 
@@ -28,8 +29,9 @@ def add_arguments(parser):
                              'repeatable')
     parser.add_argument('--csv', metavar='OUT',
                         help='write one row per decoded value to OUT (- for stdout)')
-    parser.add_argument('--topic', default='from_can_bus',
-                        help='can_msgs/msg/Frame topic in a bag (default: from_can_bus)')
+    parser.add_argument('--topic',
+                        help='can_msgs/msg/Frame topic in a bag, with or without the leading / '
+                             '(default: source.bag_topic of --params, from_can_bus)')
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
                         help='ROS parameter file with can_ingest j1939.* settings (proprietary '
                              'PGNs) over the package defaults; repeatable')
@@ -69,8 +71,11 @@ def parse_pgns(items, table):
 
 
 def _open_source(args):
+    from brake_monitor.commands.replay import bag_topic
+    from brake_monitor.settings.files import load_parameters
     from brake_monitor.sources import open_frame_source
-    return open_frame_source(args.file, bag_options={'topic': args.topic},
+    topic = bag_topic(args.topic, load_parameters(args.params))
+    return open_frame_source(args.file, bag_options={'topic': topic},
                              log_options={'strict': args.strict})
 
 
@@ -83,17 +88,35 @@ def _frames(source, ids):
         yield frame
 
 
-def _open_csv(target):
+@contextmanager
+def _csv_output(target):
+    """
+    Yield the CSV stream: stdout for ``-``, else a file renamed to ``target`` on success.
+
+    The file is written under a temporary name beside ``target`` (``PendingOutput``): a
+    decode that fails leaves no partial CSV behind, and an older file there stays as it was.
+    """
     if target == '-':
-        return sys.stdout, False
+        yield sys.stdout
+        return
+    from brake_monitor.sources.paths import PendingOutput, printable
+    pending = PendingOutput(target)
     try:
-        return open(target, 'w', newline='', encoding='utf-8'), True
+        out = open(pending.temp, 'w', newline='', encoding='utf-8')
     except OSError as err:
-        raise InputError(f'{target}: cannot write CSV: {err.strerror}') from None
+        raise InputError(f'{printable(target)}: cannot write CSV: {err.strerror}') from None
+    try:
+        with out:
+            yield out
+    except BaseException:
+        pending.discard()
+        raise
+    pending.commit()
 
 
 def run(args):
     """Decode the file; write CSV rows or print the summary. Return 0."""
+    from brake_monitor.sources.paths import printable
     decoder = _decoder(args.params)
     pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
     source = _open_source(args)
@@ -101,8 +124,7 @@ def run(args):
     rows = 0
     ids = set()
     if args.csv:
-        out, close = _open_csv(args.csv)
-        try:
+        with _csv_output(args.csv) as out:
             writer = csv.writer(out, lineterminator='\n')
             writer.writerow(('timestamp', 'pgn', 'source_address', 'spn', 'name', 'value',
                              'unit'))
@@ -113,17 +135,14 @@ def run(args):
                                          '' if v.spn is None else v.spn, v.name,
                                          format(v.value, '.12g'), v.unit))
                         rows += 1
-        finally:
-            if close:
-                out.close()
-        decoder.finish()
+            decoder.finish()
         skipped = source.malformed
         if skipped:
-            print(f'{args.file}: {skipped} malformed line(s) skipped, first: line '
+            print(f'{printable(args.file)}: {skipped} malformed line(s) skipped, first: line '
                   f'{source.malformed_examples[0][0]}: {source.malformed_examples[0][1]}',
                   file=sys.stderr)
-        if close:
-            print(f'{args.csv}: {rows} values', file=sys.stderr)
+        if args.csv != '-':
+            print(f'{printable(args.csv)}: {rows} values', file=sys.stderr)
         return 0
     values = {}
     for frame in _frames(source, ids):
@@ -132,7 +151,7 @@ def run(args):
                 key = (v.pgn, v.spn, v.name, v.unit)
                 values[key] = values.get(key, 0) + 1
     decoder.finish()
-    print(format_summary(args.file, source, decoder, values, pgns, ids))
+    print(format_summary(printable(args.file), source, decoder, values, pgns, ids))
     return 0
 
 

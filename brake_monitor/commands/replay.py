@@ -30,8 +30,9 @@ def add_arguments(parser):
                         help='write decoded signals, estimates and advice to an MCAP file '
                              '(a path without .mcap gives a ROS 2 bag directory)')
     parser.add_argument('--plot', metavar='OUT.png', help='write the replay plot (PNG)')
-    parser.add_argument('--topic', default='from_can_bus',
-                        help='can_msgs/msg/Frame topic of the bag (default: from_can_bus)')
+    parser.add_argument('--topic',
+                        help='can_msgs/msg/Frame topic of the bag, with or without the leading '
+                             '/ (default: source.bag_topic of --params, from_can_bus)')
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr: auto = on a terminal, for replays '
                              'longer than a second (default)')
@@ -68,12 +69,15 @@ class _Progress:
 
 
 def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
-                      topic='from_can_bus', progress='never', keep_rows=False):
+                      topic=None, progress='never', keep_rows=False):
     """
     Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
 
-    ``rows`` are the Step rows (dicts) when a plot was requested or ``keep_rows``; else None.
-    The shared implementation of ``replay`` and ``run``.
+    ``topic``: the CAN frames topic of a bag (None: can_ingest's ``source.bag_topic`` of
+    ``params``). ``rows`` are the Step rows (dicts) when a plot was requested or
+    ``keep_rows``; else None. Every output is written under a temporary name and renamed when
+    the whole replay succeeded: a failed replay leaves none of them. The shared
+    implementation of ``replay`` and ``run``.
     """
     from brake_monitor.errors import InputError
     from brake_monitor.replay.pipeline import ReplayPipeline
@@ -81,8 +85,10 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                               Reference, StepRecorder)
     from brake_monitor.sources import open_frame_source
     from brake_monitor.sources.bag import BagFrameReader
+    from brake_monitor.sources.paths import printable
 
     pipeline = ReplayPipeline(params)
+    topic = bag_topic(topic, pipeline.parameters)
     source = open_frame_source(bag, bag_options={'topic': topic})
     # Every source is read in columns (bags straight from storage, the fast path). The first
     # chunk opens the source: a bag without the topic or of the wrong type fails here, before
@@ -91,8 +97,8 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     chunks = source.read_arrays()
     first = next(chunks, None)
     if first is None:
-        what = f"on '{topic}' " if is_bag else ''
-        raise InputError(f'{bag}: no CAN frames {what}to replay')
+        what = f"on '{source.topic}' " if is_bag else ''
+        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay')
     chunks = itertools.chain([first], chunks)
     reference, reference_error = Reference(), None
     if is_bag and (csv_path or plot_path or keep_rows):
@@ -117,25 +123,40 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                           bar.callback)
         finally:
             bar.close()
+        if reference_error is not None:
+            raise reference_error
+        Outputs(sinks).close()  # CSV and MCAP renamed into place
+        rows = recorder.rows if recorder is not None else None
+        if plot_path:
+            groups = pipeline.config.drums.names if pipeline.config else ()
+            fade = pipeline.config.drums.fade_temperature_c if pipeline.config else None
+            plot_replay(rows, plot_path, groups, title=f'brake-monitor replay {printable(bag)}',
+                        fade_temperature_c=fade)
     except BaseException:
-        Outputs(sinks).discard()  # no half-written output of a failed replay
+        Outputs(sinks).discard()  # no output of a failed replay, half-written or complete
         raise
-    Outputs(sinks).close()
-    if reference_error is not None:
-        raise reference_error
     summary.reference = reference
     if csv_path:
         summary.outputs['csv'] = str(csv_path)
     if out_path:
         summary.outputs['mcap'] = str(out_path)
-    rows = recorder.rows if recorder is not None else None
     if plot_path:
-        groups = pipeline.config.drums.names if pipeline.config else ()
-        fade = pipeline.config.drums.fade_temperature_c if pipeline.config else None
-        plot_replay(rows, plot_path, groups, title=f'brake-monitor replay {bag}',
-                    fade_temperature_c=fade)
         summary.outputs['plot'] = str(plot_path)
     return summary, pipeline, rows
+
+
+def bag_topic(option, parameters):
+    """
+    Return the CAN frames topic a command reads from a bag.
+
+    ``option`` (``--topic``) when given, else node can_ingest's ``source.bag_topic`` of the
+    ParameterSet ``parameters`` (``--params`` over the package default, ``from_can_bus``).
+    With or without the leading slash: the bag reader matches either.
+    """
+    from brake_monitor.j1939.config import NODE
+    if option is not None:
+        return option
+    return parameters.for_node(NODE)['source.bag_topic']
 
 
 def _mcap_output(path, pipeline):
@@ -195,8 +216,9 @@ def format_summary(summary, pipeline, rows=None):
     if rows and est is not None:
         lines.extend(_accuracy_lines(rows, est.group_names))
         lines.extend(_advice_lines(rows))
+    from brake_monitor.sources.paths import printable
     for kind, path in summary.outputs.items():
-        lines.append(f'{kind}: {path}')
+        lines.append(f'{kind}: {printable(path)}')
     return lines
 
 

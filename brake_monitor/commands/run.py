@@ -66,6 +66,9 @@ def add_arguments(parser):
                         help=f'replay this bag or log instead of the bundled {DEFAULT_BAG}')
     parser.add_argument('--params', action='append', default=[], metavar='FILE',
                         help='ROS parameter file (vehicle, drums, node settings); repeatable')
+    parser.add_argument('--topic',
+                        help='can_msgs/msg/Frame topic of the bag, with or without the leading '
+                             '/ (default: source.bag_topic of --params, from_can_bus)')
     parser.add_argument('--output-dir', '-o', default='out', metavar='DIR',
                         help='folder for replay.csv and replay.png (default: ./out)')
     parser.add_argument('--mcap', action='store_true',
@@ -77,6 +80,7 @@ def add_arguments(parser):
 def run(args):
     """Replay the bundled (or given) bag into the output folder and print the summary."""
     from brake_monitor.commands.replay import format_summary, replay_to_outputs
+    from brake_monitor.sources.paths import printable
     bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.output_dir)
     try:
@@ -89,9 +93,9 @@ def run(args):
         if mcap.exists():
             mcap.unlink()  # the main job's own output of an earlier run
     summary, pipeline, rows = replay_to_outputs(
-        bag, args.params, out / 'replay.csv', mcap, out / 'replay.png',
+        bag, args.params, out / 'replay.csv', mcap, out / 'replay.png', topic=args.topic,
         progress=args.progress)
-    print(f'brake-monitor run: replayed {bag}')
+    print(f'brake-monitor run: replayed {printable(bag)}')
     for line in format_summary(summary, pipeline, rows):
         print(line)
     return 0

@@ -131,6 +131,7 @@ def run(args):
     from brake_monitor.sim.profiles import get_profile
     from brake_monitor.sim.truck import simulate, TruckSettings
     from brake_monitor.sim.writer import FieldLogger, LoggerSettings
+    from brake_monitor.sources.paths import printable
 
     files = list(args.vehicle) + list(args.params)
     config = load_config(files)
@@ -172,7 +173,7 @@ def run(args):
         temps = result.drum_temp_c
         hot = int(temps.max(axis=0).argmax())
         v = result.speed_mps * 3.6
-        print(f'{out}: {profile.name} ({profile.length_m / 1000:.2f} km, '
+        print(f'{printable(out)}: {profile.name} ({profile.length_m / 1000:.2f} km, '
               f'{profile.drop_m:.1f} m drop), {result.duration_s:.1f} s, {n} frames '
               f'({n / result.duration_s:.0f}/s), speed {v.min():.1f}-{v.max():.1f} km/h, '
               f'hottest drum {result.drums.names[hot]} {temps[:, hot].max():.1f} degC')

@@ -23,6 +23,8 @@ from pathlib import Path
 import warnings
 
 from brake_monitor.errors import InputError
+from brake_monitor.sources.paths import atomic_output, PendingOutput, printable
+from brake_monitor.sources.topics import topic_key
 
 #: Reference signals a bag may hold (simulator truth, test-rig thermocouples): topic (a prefix
 #: when it ends with ``/``), column name (``{}`` = the rest of the topic), message field,
@@ -117,8 +119,14 @@ class Reference:
 
 
 def reference_name(topic, topics=REFERENCE_TOPICS):
-    """Return ``(column name, field, interpolate)`` for a reference topic, or None."""
+    """
+    Return ``(column name, field, interpolate)`` for a reference topic, or None.
+
+    Names match with or without the leading slash (``/truth/speed`` is ``truth/speed``).
+    """
+    topic = topic_key(topic)
     for pattern, name, fld, interp in topics:
+        pattern = topic_key(pattern)
         if pattern.endswith('/'):
             if topic.startswith(pattern) and len(topic) > len(pattern):
                 return name.format(topic[len(pattern):].replace('/', '_')), fld, interp
@@ -231,7 +239,9 @@ class CsvOutput:
     Write one CSV row per Step; columns fixed by the first row (SI units in the names).
 
     ``time_s`` keeps microseconds; other numbers 9 significant digits; a missing value
-    (NaN, None) is an empty cell; an unlimited safe distance is ``inf``.
+    (NaN, None) is an empty cell; an unlimited safe distance is ``inf``. The rows go to a
+    temporary file beside ``path``, renamed to ``path`` by :meth:`close`
+    (:class:`~brake_monitor.sources.paths.PendingOutput`).
     """
 
     def __init__(self, path, reference=None):
@@ -239,10 +249,12 @@ class CsvOutput:
         self.reference = reference
         self.rows = 0
         self.columns = None
+        self._pending = PendingOutput(self.path)
         try:
-            self._file = open(self.path, 'w', newline='')
+            self._file = open(self._pending.temp, 'w', newline='')
         except OSError as err:
-            raise InputError(f'{self.path}: cannot write CSV: {err.strerror}') from None
+            raise InputError(f'{printable(self.path)}: cannot write CSV: {err.strerror}') \
+                from None
         self._writer = csv.writer(self._file)
 
     def measurements(self, measurements):
@@ -265,15 +277,27 @@ class CsvOutput:
         self.rows += 1
 
     def close(self):
-        """Close the file (a replay without any step leaves a header-less empty file)."""
+        """Finish the file and rename it to ``path`` (no step: a header-less empty file)."""
         if self._file is not None:
-            self._file.close()
+            try:
+                self._file.close()
+            except OSError as err:
+                self._file = None
+                self._pending.discard()
+                raise InputError(f'{printable(self.path)}: cannot write CSV: '
+                                 f'{err.strerror}') from None
             self._file = None
+            self._pending.commit()
 
     def discard(self):
         """Close and delete the file (the replay failed)."""
-        self.close()
-        self.path.unlink(missing_ok=True)
+        if self._file is not None:
+            try:
+                self._file.close()
+            except OSError:
+                pass
+            self._file = None
+        self._pending.discard()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -351,7 +375,8 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
 
     path = Path(path)
     if not rows:
-        raise InputError(f'{path}: nothing to plot (the replay produced no output step)')
+        raise InputError(f'{printable(path)}: nothing to plot (the replay produced no output '
+                         'step)')
     rows = _thinned(rows, MAX_PLOT_POINTS)
     names = list(rows[0])
     x = np.array(_column(rows, 'distance_m')) / 1000.0
@@ -373,12 +398,29 @@ def plot_replay(rows, path, groups, title=None, fade_temperature_c=None,
     if title:
         fig.suptitle(title, fontsize=10)
     try:
-        fig.savefig(path, dpi=100)
-    except OSError as err:
-        raise InputError(f'{path}: cannot write plot: {err.strerror}') from None
+        save_figure(fig, path, dpi=100)
     finally:
         plt.close(fig)
     return path
+
+
+def save_figure(fig, path, dpi):
+    """
+    Save matplotlib figure ``fig`` to ``path`` whole or not at all (InputError on failure).
+
+    Written under a temporary name and renamed (``atomic_output``); the format follows
+    ``path`` as ``savefig`` chooses it (no suffix: PNG, ``.png`` added).
+    """
+    import matplotlib
+    path = Path(path)
+    fmt = path.suffix[1:].lower() or matplotlib.rcParams['savefig.format']
+    if not path.suffix:
+        path = path.with_name(f'{path.name}.{fmt}')
+    try:
+        with atomic_output(path) as temp:
+            fig.savefig(temp, dpi=dpi, format=fmt)
+    except OSError as err:
+        raise InputError(f'{printable(path)}: cannot write plot: {err.strerror}') from None
 
 
 def _thinned(rows, most):

@@ -33,6 +33,7 @@ class McapOutput:
 
         from brake_monitor.ros_messages import conversions
         from brake_monitor.sources.bag import BagFrameWriter
+        from brake_monitor.sources.paths import PendingOutput
 
         self.path = Path(path)
         p = ingest_params or {}
@@ -44,7 +45,9 @@ class McapOutput:
             p.get('retarder_reference_torque_nm') or None)
         self._estimate_messages = estimate_messages
         self._advice_messages = advice_messages
-        self._bag = BagFrameWriter(self.path, storage='mcap', topic=None)
+        # Written under a temporary name, renamed by close(): never a half-written bag.
+        self._pending = PendingOutput(self.path, overwrite=False)
+        self._bag = BagFrameWriter(self._pending.temp, storage='mcap', topic=None)
         self._added = set()
         self.messages = 0
         self.topics = {}
@@ -81,7 +84,9 @@ class McapOutput:
     def discard(self):
         """Close and delete what was written (the replay failed)."""
         self._bag.discard()
+        self._pending.discard()
 
     def close(self):
-        """Finish the bag; a ``.mcap`` path becomes one MCAP file."""
+        """Finish the bag and rename it to ``path``; a ``.mcap`` path becomes one MCAP file."""
         self._bag.close()
+        self._pending.commit()

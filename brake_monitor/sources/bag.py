@@ -22,6 +22,7 @@ from brake_monitor.sources.base import FOLDER, FrameReader, FrameWriter, one_lin
 from brake_monitor.sources.base import register_reader
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
 from brake_monitor.sources.frame_cdr import encode_frame_cdr
+from brake_monitor.sources.topics import resolve_topic
 
 __all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
            'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag', 'typestore',
@@ -84,7 +85,8 @@ class BagFrameReader(FrameReader):
     """
     Iterate over the CAN frames of a ROS 2 bag (directory, ``.mcap`` or ``.db3``).
 
-    ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``). ``timestamps``:
+    ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``; ``/from_can_bus``, as
+    ``ros2 bag record`` writes it, is the same topic). ``timestamps``:
     ``'header'`` (receive time, default) or ``'log'`` (bag log time). ``decoder``: ``'struct'``
     (fast, default) or ``'rosbags'`` (generic deserializer). Iterating yields CanFrame in bag
     order; every failure (missing or truncated bag, missing topic, wrong type, a message that is
@@ -135,12 +137,14 @@ class BagFrameReader(FrameReader):
         return reader
 
     def _connection(self, reader):
-        conns = [c for c in reader.connections if c.topic == self.topic]
-        self.other_topics = {c.topic: c.msgtype for c in reader.connections
-                             if c.topic != self.topic}
-        if not conns:
+        topic = resolve_topic(self.topic, [c.topic for c in reader.connections])
+        if topic is None:
             have = ', '.join(sorted({c.topic for c in reader.connections})) or 'none'
             raise InputError(f"{self.path}: no topic '{self.topic}' in bag (topics: {have})")
+        self.topic = topic  # as the bag spells it ('/from_can_bus' from ros2 bag record)
+        conns = [c for c in reader.connections if c.topic == topic]
+        self.other_topics = {c.topic: c.msgtype for c in reader.connections
+                             if c.topic != topic}
         wrong = [c.msgtype for c in conns if c.msgtype != FRAME_TYPE]
         if wrong:
             raise InputError(f"{self.path}: topic '{self.topic}' has type {wrong[0]}, "
