@@ -29,15 +29,24 @@ import pytest
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 
 
-def renamed_copy(src, dest, rename, storage='mcap'):
-    """Copy bag ``src`` to ``dest`` with rosbags, every topic renamed by ``rename(topic)``."""
+def renamed_copy(src, dest, rename, storage='mcap', damage_at=None):
+    """
+    Copy bag ``src`` to ``dest`` with rosbags, every topic renamed by ``rename(topic)``.
+
+    ``damage_at``: the CAN frame of that index is replaced by bytes that are not a Frame.
+    """
     from rosbags.rosbag2 import Reader, StoragePlugin, Writer
     plugin = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}[storage]
+    frames = 0
     with Reader(src) as reader, Writer(dest, version=9, storage_plugin=plugin) as writer:
         conns = {c.id: writer.add_connection(rename(c.topic), c.msgtype, msgdef=c.msgdef.data,
                                              rihs01=c.digest)
                  for c in reader.connections}
         for conn, t_ns, raw in reader.messages():
+            if conn.topic == 'from_can_bus':
+                if frames == damage_at:
+                    raw = b'\x00\x01\x00\x00not a frame'
+                frames += 1
             writer.write(conns[conn.id], t_ns, raw)
     return Path(dest)
 
@@ -171,14 +180,17 @@ def test_failing_decode_leaves_no_csv_and_keeps_an_older_one(bags, tmp_path, cap
     assert out.read_text() == 'an earlier decode\n' and _leftovers(out.parent) == []
 
 
-def test_failing_replay_leaves_no_csv_mcap_or_plot(bags, tmp_path, capsys):
-    cut = truncated_copy(bags['plain'], tmp_path / 'cut')
+@pytest.mark.parametrize('mcap', ['r.mcap', 'r_bag'])
+def test_replay_failing_midway_leaves_no_output_and_keeps_an_older_one(mcap, bags, tmp_path,
+                                                                       capsys):
+    """Frame 4,000 of the bag is damaged: the replay has written 3,999 frames' worth."""
+    bad = renamed_copy(bags['plain'], tmp_path / 'bad', lambda t: t, damage_at=4000)
     out = tmp_path / 'out'
     out.mkdir()
     (out / 'old.csv').write_text('an earlier replay\n')
-    status = cli.main(['replay', str(cut), '--csv', str(out / 'old.csv'), '--out',
-                       str(out / 'r.mcap'), '--plot', str(out / 'r.png')])
-    assert status == 1 and 'truncated' in capsys.readouterr().err
+    status = cli.main(['replay', str(bad), '--csv', str(out / 'old.csv'), '--out',
+                       str(out / mcap), '--plot', str(out / 'r.png')])
+    assert status == 1 and 'unreadable at frame 4001' in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ['old.csv']
     assert (out / 'old.csv').read_text() == 'an earlier replay\n'
 
