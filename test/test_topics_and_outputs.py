@@ -211,6 +211,15 @@ def test_replay_failing_at_the_plot_leaves_nothing(tmp_path, capsys):
     assert list(out.iterdir()) == []
 
 
+def test_plot_of_unknown_format_is_one_line_and_leaves_nothing(bags, tmp_path, capsys):
+    status = cli.main(['replay', str(bags['plain']), '--csv', str(tmp_path / 'r.csv'),
+                       '--plot', str(tmp_path / 'r.xyz')])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'r.xyz: cannot write plot' in err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_atomic_output_renames_on_success_and_deletes_on_failure(tmp_path):
     target = tmp_path / 'table.csv'
     target.write_text('old')
@@ -226,6 +235,8 @@ def test_atomic_output_renames_on_success_and_deletes_on_failure(tmp_path):
     with pytest.raises(InputError, match='exists already'):
         PendingOutput(target, overwrite=False)
     assert PendingOutput(os.devnull).temp == Path(os.devnull)  # not a file: written directly
+    with pytest.raises(InputError, match='is a folder'):
+        PendingOutput(tmp_path)
 
 
 def test_atomic_output_through_a_symbolic_link_keeps_the_link(tmp_path):

@@ -421,6 +421,8 @@ def save_figure(fig, path, dpi):
             fig.savefig(temp, dpi=dpi, format=fmt)
     except OSError as err:
         raise InputError(f'{printable(path)}: cannot write plot: {err.strerror}') from None
+    except ValueError as err:  # a suffix that is no image format matplotlib writes
+        raise InputError(f'{printable(path)}: cannot write plot: {err}') from None
 
 
 def _thinned(rows, most):

@@ -46,8 +46,8 @@ class PendingOutput:
     suffix is kept, for writers that choose the format by it). :meth:`commit` renames it to
     ``path`` (replacing an older file); :meth:`discard` deletes what was written (the temporary
     file or folder, or ``path`` itself once committed; never raises). ``overwrite=False``: an
-    existing ``path`` is an InputError. A ``path`` that exists but is neither a file nor a
-    folder (a pipe, ``/dev/stdout``) is written directly.
+    existing ``path`` is an InputError, and so is an existing folder. A ``path`` that exists
+    but is neither a file nor a folder (a pipe, ``/dev/stdout``) is written directly.
     """
 
     def __init__(self, path: PathText, overwrite: bool = True) -> None:
@@ -58,7 +58,9 @@ class PendingOutput:
             mode = None
         if mode is not None and not overwrite:
             raise InputError(f'{printable(self.path)}: exists already; not overwritten')
-        self.direct = mode is not None and not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+        if mode is not None and stat.S_ISDIR(mode):
+            raise InputError(f'{printable(self.path)}: is a folder; not overwritten')
+        self.direct = mode is not None and not stat.S_ISREG(mode)
         # A symbolic link keeps pointing at its file: the file is replaced, not the link.
         target = self.path.resolve() if mode is not None and self.path.is_symlink() else \
             self.path
