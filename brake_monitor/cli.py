@@ -6,9 +6,9 @@
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args)``
 returning the exit status. Expected failures raise BrakeMonitorError: printed as one line on
 stderr, exit status 1, no traceback. A replay that completed but lost data (frames dropped for
-their time stamps, clock steps, gaps) says so on stderr and exits with EXIT_DATA_PROBLEMS (3). Paths in messages go
-through :func:`brake_monitor.sources.paths.printable`, so a file name that is not UTF-8 prints
-too.
+their time stamps, clock steps, gaps) says so on stderr and exits with EXIT_DATA_PROBLEMS (3).
+Paths in messages go through :func:`brake_monitor.sources.paths.printable`, so a file name that
+is not UTF-8 prints too.
 """
 
 import argparse

@@ -17,6 +17,7 @@ All three are sinks of :meth:`brake_monitor.replay.pipeline.ReplayPipeline.run`
 """
 
 from __future__ import annotations
+
 import bisect
 from collections.abc import Iterable, Sequence
 import csv
