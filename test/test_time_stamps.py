@@ -281,3 +281,24 @@ def test_a_log_of_only_impossible_stamps_fails_in_one_line(tmp_path, capsys, lin
     assert err.count('\n') == 1
     assert 'no CAN frames to replay (50 dropped for their time stamps)' in err
     assert not (tmp_path / 'x.csv').exists()
+
+
+def test_a_gap_while_the_truck_kept_braking_widens_the_drum_spread_to_cover_it(
+        tmp_path, capsys, ok_log, lines):
+    # the logger lost 60 s of a braked descent (lines missing, the truck went on): the
+    # estimate cools at standstill, but what happened is unknown, so 2 sigma must reach the
+    # truth, which kept heating (DrumEstimator.end_gap: the held-inputs bound)
+    t0 = _stamp(lines[0])
+    lost = (t0 + 40.0, t0 + 100.0)
+    edited = [line for line in lines if not lost[0] <= _stamp(line) < lost[1]]
+    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    assert status == cli.EXIT_DATA_PROBLEMS
+    after = next(r for r in rows if float(r['time_s']) >= lost[1])
+    truth = _rows(ok_log[1])
+    true = min(truth, key=lambda r: abs(float(r['time_s']) - float(after['time_s'])))
+    for g in ('steer', 'drive', 'trailer'):
+        drums = [float(v) for k, v in true.items() if k.startswith(f'drum_{g}_')]
+        true_c = sum(drums) / len(drums)
+        estimate, std = float(after[f'drum_{g}_c']), float(after[f'drum_{g}_std_c'])
+        assert true_c > estimate  # it kept heating; the estimate cooled at standstill
+        assert abs(true_c - estimate) <= 2.0 * std, (g, true_c, estimate, std)

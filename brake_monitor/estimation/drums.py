@@ -33,7 +33,7 @@ starts with; a sensor on a single drum gets a persistent offset state of its own
 drum-to-drum spread), so that it cannot make its group more certain than the spread allows.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 import re
 from typing import Optional, TYPE_CHECKING
@@ -158,6 +158,8 @@ class DrumEstimator:
         self._zero_power = np.zeros(g)
         self._share_list = self._per_drum_share.tolist()
         self._coef_key: Optional[tuple[float, float]] = None
+        # a gap in the inputs: (start time, state at the start, the inputs held before it)
+        self._gap: Optional[tuple[float, NDArray[np.float64], DrumInputs]] = None
         self._coef: Optional[tuple[list[float], list[float]]] = None
         self._drift_var_per_s = self.params.bias_drift_per_sqrt_h ** 2 / 3600.0
         self._temp_var_per_s = self.params.temperature_noise_c_per_sqrt_s ** 2
@@ -212,6 +214,54 @@ class DrumEstimator:
     def set_inputs(self, inputs: DrumInputs) -> None:
         """Hold ``inputs`` (a DrumInputs) from now until the next step."""
         self.inputs = inputs
+
+    # -- gaps in the inputs -----------------------------------------------------------------
+    @property
+    def in_gap(self) -> bool:
+        """Return True between :meth:`begin_gap` and :meth:`end_gap`."""
+        return self._gap is not None
+
+    def begin_gap(self) -> None:
+        """
+        No inputs from now on (a logger gap): hold standstill inputs until :meth:`end_gap`.
+
+        The mean follows standstill (speed 0, no brake power: the drums cool, Eq. 7-8 with
+        P = 0); what the truck really did over the gap is unknown, so :meth:`end_gap` widens
+        the covariance by the other bound, the inputs held before the gap.
+        """
+        if self._gap is not None or not self.initialised:
+            return
+        assert self.time is not None  # initialised
+        self._gap = (self.time, self.kf.x.copy(), self.inputs)
+        self.inputs = replace(self.inputs, speed_mps=0.0, service_force_n=0.0, coupled=False)
+
+    def end_gap(self) -> None:
+        """
+        Close the gap begun by :meth:`begin_gap` (call after predicting to its end).
+
+        The temperatures the inputs held before the gap would have reached by now minus the
+        standstill ones, ``d``, is the spread of the two bounds of the unknown gap; the
+        temperature covariance grows by ``d d'`` (one sigma reaches the held-inputs bound).
+        """
+        if self._gap is None:
+            return
+        t0, x0, held = self._gap
+        self._gap = None
+        assert self.time is not None  # initialised
+        dt = self.time - t0
+        if not dt > 0.0:
+            return
+        standstill, x_now = self.inputs, self.kf.x
+        try:
+            self.kf.x, self.inputs = x0, standstill
+            x_still = self.transition(dt)[1]
+            self.inputs = held
+            x_held = self.transition(dt)[1]
+        finally:
+            self.kf.x, self.inputs = x_now, standstill
+        g = self.n_groups
+        d = x_held[:g] - x_still[:g]
+        self.kf.P[:g, :g] += np.outer(d, d)
 
     # -- process ----------------------------------------------------------------------------
     def per_drum_power_w(self, inputs: Optional[DrumInputs] = None) -> NDArray[np.float64]:

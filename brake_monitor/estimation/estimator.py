@@ -29,7 +29,7 @@ the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 """
 
 from collections import deque
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 from typing import Any, Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 
@@ -289,12 +289,10 @@ class Estimator:
         Hold standstill inputs on the drum filter over a gap in the speed samples.
 
         Speed 0 and no brake power (Eq. 7-8 with P = 0: the drums cool by convection and
-        radiation); the process noise of the filter still grows with the gap's length.
+        radiation); at the gap's end the drum covariance grows by the spread between this and
+        the inputs held before the gap (:meth:`DrumEstimator.end_gap`).
         """
-        u = self.drum.inputs
-        if u is not None and (u.speed_mps or u.service_force_n or u.coupled):
-            self.drum.set_inputs(replace(u, speed_mps=0.0, service_force_n=0.0,
-                                         coupled=False))
+        self.drum.begin_gap()
 
     def _start_after_gap(self, t: float) -> None:
         """Count a gap ending at ``t``; the drums cool at standstill over it, no distance."""
@@ -320,7 +318,8 @@ class Estimator:
         t, speed = self._pending  # type: ignore[misc]  # _apply set it for this step
         self._pending = None
         speed = abs(speed)
-        if self._in_gap(t):
+        gap = self._in_gap(t)
+        if gap:
             self._start_after_gap(t)
         elif self._step_time is not None:
             self.distance_m = self.distance_at(t)
@@ -331,6 +330,8 @@ class Estimator:
             self._first_time = t
         if self.drum.initialised:
             self.drum.predict_to(t)
+            if gap:
+                self.drum.end_gap()
         elif info['ambient_known'] or t - self._first_time >= self.settings.input_timeout_s:
             # Start at the measured ambient (AMB, SPN 171) once known, else the road default.
             self.drum.initialise(t, info['ambient_c'], inputs.force_std_n)
