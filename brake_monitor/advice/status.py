@@ -11,7 +11,9 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
 - :func:`stale_check`: STALE when nothing was received or the last value is older than the
   timeout.
 - :func:`estimator_status`: WARN while the grade sensors (SPN 580 altitude, SPN 583 pitch) are
-  silent, or the engine speed is outside the paper's Table 6 engine-brake curve.
+  silent, the engine speed is outside the paper's Table 6 engine-brake curve, implausible
+  values were dropped (counts per signal) or the brake switches disagree with the energy
+  balance.
 - :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
   WARN when it is predicted above it (or reaches it) within the horizon.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
@@ -67,6 +69,7 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
     """
     values = {'estimates': counters['estimates'], 'measurements': counters['measurements'],
               'late_measurements': counters['late'], 'reorder_buffer_measurements': buffered}
+    values.update(_plausibility_values(counters))
     level, message = stale_check(age_s, stale_s)
     if estimate is None:
         return Status(level, message, values)
@@ -85,9 +88,40 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
             level, message = Level.WARN, 'grade sensors (altitude, pitch) silent'
         elif not e.engine_brake_in_range:
             level, message = Level.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
+        elif _plausibility_warning(counters):
+            level, message = Level.WARN, _plausibility_warning(counters)
         else:
             message = 'estimating'
     return Status(level, message, values)
+
+
+_IMPLAUSIBLE = 'implausible'  # the Estimator's counters (brake_monitor.estimation.plausibility)
+
+
+def _plausibility_values(counters: dict) -> dict:
+    """Return the key/values of the plausibility layer: dropped in total and per signal."""
+    values = {'implausible_dropped': counters.get(_IMPLAUSIBLE, 0),
+              'brake_switch_disagreements': counters.get('brake_switch_disagreements', 0)}
+    prefix = _IMPLAUSIBLE + '.'
+    values.update({f'implausible_{k[len(prefix):]}': v for k, v in sorted(counters.items())
+                   if k.startswith(prefix)})
+    return values
+
+
+def _plausibility_warning(counters: dict) -> str:
+    """Return the WARN message of dropped values or disagreeing brake switches ('' if none)."""
+    prefix = _IMPLAUSIBLE + '.'
+    dropped = sorted(((v, k[len(prefix):]) for k, v in counters.items()
+                      if k.startswith(prefix)), reverse=True)
+    parts = []
+    if dropped:
+        parts.append('implausible values dropped: '
+                     + ', '.join(f'{name} {n}' for n, name in dropped[:3])
+                     + (', ...' if len(dropped) > 3 else ''))
+    if counters.get('brake_switch_disagreements'):
+        parts.append(f"brake switches disagree with the energy balance "
+                     f"({counters['brake_switch_disagreements']} times)")
+    return '; '.join(parts)
 
 
 def advice_status(advice, estimate, advised: int, age_s: Optional[float],

@@ -170,6 +170,7 @@ def format_summary(summary, pipeline, rows=None):
     lines.append(f'measurements: {summary.measurements} '
                  f'({len(summary.measurement_counts)} signals)')
     lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')
+    lines.extend(_plausibility_lines(pipeline))
     est = pipeline.estimator.last_estimate if pipeline.estimator is not None else None
     if est is not None:
         lines.append(f'distance travelled: {est.distance_m / 1000.0:.2f} km, final speed '
@@ -197,6 +198,24 @@ def format_summary(summary, pipeline, rows=None):
         lines.extend(_advice_lines(rows))
     for kind, path in summary.outputs.items():
         lines.append(f'{kind}: {path}')
+    return lines
+
+
+def _plausibility_lines(pipeline):
+    """Implausible values dropped per signal, brake switches against the energy balance."""
+    est = pipeline.estimator
+    if est is None:
+        return []
+    from brake_monitor.estimation.plausibility import format_dropped
+    c = est.counters
+    dropped = est.plausibility.dropped
+    lines = [f'implausible values dropped: {c["implausible"]}'
+             + (f' ({format_dropped(dropped)})' if dropped else '')]
+    if c['brake_switch_disagreements']:
+        lines.append(f'brake switches disagreed with the energy balance '
+                     f'{c["brake_switch_disagreements"]} times: service-brake heat from the '
+                     'energy balance' + (' (still distrusted at the end)'
+                                         if est.brake_switch_distrusted else ''))
     return lines
 
 

@@ -35,6 +35,7 @@ from typing import NamedTuple
 
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
+from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
@@ -183,7 +184,17 @@ class Estimator:
         self.last_estimate = None
         self._last_altitude = None
         self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
-                         'repeated_altitude': 0}
+                         'repeated_altitude': 0, 'brake_switch_disagreements': 0}
+        # Every measurement passes the plausibility table first (dropped ones are counted in
+        # self.counters); the brake switches are checked against the energy balance.
+        self.plausibility = Plausibility(
+            PlausibilityLimits.from_params(params, config.vehicle.mass_kg, source), self.counters)
+        self._plausible = self.plausibility.accept
+        self._switch_sigma = params['plausibility.brake_switch_sigma']
+        self._switch_alarm = params['plausibility.brake_switch_sigma_s']
+        self._switch_evidence = 0.0  # sigma s of unexplained braking, switches off
+        self._switch_time = None
+        self.brake_switch_distrusted = False
 
     @classmethod
     def from_files(cls, files=()):
@@ -198,6 +209,8 @@ class Estimator:
     def update(self, m):
         """Feed one Measurement (time order); return the Estimates finished by it."""
         t = m.timestamp
+        if not self._plausible(t, m.name, m.value):
+            return []
         batch = self._batch
         if batch and t == self._batch_time:
             batch.append(m)
@@ -353,13 +366,14 @@ class Estimator:
                                  forces.retarder_n, rho)
         f_raw = max(balance.net_force_n, 0.0)
         braking = self._brake_switch(t)
-        if p.require_brake_switch and braking is False:
+        force_std, white = self._force_errors(mass, grade, speed, accel, balance.resistance_n,
+                                              forces)
+        if p.require_brake_switch and braking is False and not self._switch_disagrees(
+                t, f_raw, mass, grade, force_std):
             f_sb, coupled = 0.0, False
         else:
             f_sb = f_raw
             coupled = bool(braking) or f_raw > 0.0
-        force_std, white = self._force_errors(mass, grade, speed, accel, balance.resistance_n,
-                                              forces)
         inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
                             coupled=coupled, force_std_n=force_std, white_force_psd_n2s=white)
         info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
@@ -372,9 +386,18 @@ class Estimator:
         return inputs, info
 
     def _air_density(self, ambient_c, pressure_pa):
-        """Return the air density (kg/m^3) at AMB's temperature and pressure, cached."""
+        """
+        Return the air density (kg/m^3) at AMB's temperature and pressure, cached.
+
+        A value air_density cannot take (at or below 0 K or 0 Pa, whatever the plausibility
+        table lets through) is replaced by the road default, as a value not received.
+        """
         if (ambient_c, pressure_pa) != self._density_key:
             self._density_key = (ambient_c, pressure_pa)
+            if not ambient_c > -273.15:
+                ambient_c = None
+            if pressure_pa is not None and not pressure_pa > 0.0:
+                pressure_pa = None
             self._density = air_density(ambient_c, None if pressure_pa is None else
                                         pressure_pa / 1000.0, self.road)
         return self._density
@@ -418,7 +441,43 @@ class Estimator:
         """Return True when any brake switch is on, False when all are off, None: none known."""
         switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
         known = [x for x in switches if x is not None]
-        return any(x == 1.0 for x in known) if known else None
+        braking = any(x == 1.0 for x in known) if known else None
+        if braking is not False:  # a switch that says on works: trust the switches again
+            self.brake_switch_distrusted = False
+            self._switch_evidence = 0.0
+            self._switch_time = None
+        return braking
+
+    def _switch_disagrees(self, t, f_raw, mass, grade, force_std):
+        """
+        Return True while the brake switches, all off, are distrusted: the energy balance wins.
+
+        The switches disagree with the balance (Eq. 2, 6, 13) when it requires a service-brake
+        force, a deceleration that resistances, engine braking and retarder cannot explain.
+        The evidence is a one-sided CUSUM of that force in standard deviations of its error
+        (persistent force error, grade and acceleration errors) above
+        ``plausibility.brake_switch_sigma``, integrated over time; at
+        ``plausibility.brake_switch_sigma_s`` the switches are distrusted (counted in
+        ``brake_switch_disagreements``) until one says on again. A released brake that the
+        acceleration window still shows, or a persistent error below the drift, never gets
+        there.
+        """
+        if self.brake_switch_distrusted:
+            return True
+        last, self._switch_time = self._switch_time, t
+        if last is None:
+            return False
+        p = self.drum.params
+        std = math.sqrt(force_std ** 2
+                        + (mass * G * math.cos(math.atan(grade)) * self.grade.grade_std) ** 2
+                        + (mass * p.acceleration_std_mps2) ** 2)
+        dt = min(t - last, self.settings.input_timeout_s)
+        self._switch_evidence = max(
+            self._switch_evidence + (f_raw / std - self._switch_sigma) * dt, 0.0)
+        if self._switch_evidence >= self._switch_alarm:
+            self.brake_switch_distrusted = True
+            self.counters['brake_switch_disagreements'] += 1
+        return self.brake_switch_distrusted
 
     def _force_errors(self, mass, grade, speed, accel, resist, forces):
         """

@@ -369,6 +369,65 @@ _ESTIMATOR = _specs(
               'balance alone.', node=_EST),
 )
 
+#: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
+#: SI unit; max_rate per second, 0 = none): :mod:`brake_monitor.estimation.plausibility`.
+PLAUSIBILITY_SIGNALS = (
+    ('wheel_speed_mps', 'wheel speed, SPN 84 (m/s; rate: acceleration m/s^2)'),
+    ('nav_speed_mps', 'navigation speed, SPN 517 (m/s; rate: acceleration m/s^2)'),
+    ('tacho_speed_mps', 'tachograph speed, SPN 1624 (m/s; rate: acceleration m/s^2)'),
+    ('engine_speed_rad_s', 'engine speed, SPN 190 (rad/s)'),
+    ('driver_demand_torque_fraction', 'driver demand torque, SPN 512 (fraction)'),
+    ('actual_engine_torque_fraction', 'actual engine torque, SPN 513 (fraction)'),
+    ('engine_reference_torque_nm', 'engine reference torque, SPN 544 (N m)'),
+    ('retarder_torque_fraction', 'retarder torque, SPN 520 (fraction)'),
+    ('retarder_reference_torque_nm', 'retarder reference torque, SPN 556 (N m)'),
+    ('selected_gear', 'selected gear, SPN 524'),
+    ('current_gear', 'current gear, SPN 523'),
+    ('gear_ratio', 'actual gear ratio, SPN 526'),
+    ('brake_switch', 'brake switch, SPN 597 (0/1)'),
+    ('ebs_brake_switch', 'EBS brake switch, SPN 1121 (0/1)'),
+    ('brake_pedal_fraction', 'brake pedal position, SPN 521 (fraction)'),
+    ('foundation_brake_in_use', 'foundation brake use, SPN 2919 (0/1)'),
+    ('brake_temperature_warning', 'brake temperature warning, SPN 3839 (0/1)'),
+    ('parking_brake', 'parking brake switch, SPN 70 (0/1)'),
+    ('clutch_switch', 'clutch switch, SPN 598 (0/1)'),
+    ('latitude_deg', 'latitude, SPN 584 (deg)'),
+    ('longitude_deg', 'longitude, SPN 585 (deg)'),
+    ('altitude_m', 'altitude, SPN 580 (m)'),
+    ('pitch_rad', 'pitch, SPN 583 (rad; grade = tan(pitch))'),
+    ('compass_bearing_rad', 'compass bearing, SPN 165 (rad)'),
+    ('ambient_temperature_c', 'ambient air temperature, SPN 171 (deg C)'),
+    ('barometric_pressure_pa', 'barometric pressure, SPN 108 (Pa)'),
+    ('gross_combination_weight_kg', 'gross combination weight, SPN 1760 (kg; maximum also '
+     'capped at plausibility.mass_max_factor x vehicle.mass_kg)'),
+    ('powered_vehicle_weight_kg', 'powered vehicle weight, SPN 1585 (kg; maximum also capped '
+     'at plausibility.mass_max_factor x vehicle.mass_kg)'),
+    ('total_distance_m', 'total vehicle distance, SPN 917 (m)'),
+    ('tire_temperature_c', 'tire temperature, SPN 242 (deg C)'),
+    ('drum_temperature_c', 'every drum thermocouple drum_temperature_c.<name> (deg C; rate: '
+     'K/s)'),
+)
+_PLAUSIBILITY = _specs(
+    *(ParamSpec(f'plausibility.{name}', 'double_array',
+                f'Plausible [minimum, maximum, max_rate] of {what}: a value outside, or '
+                'changing faster than max_rate per second since the last accepted one '
+                '(0: no limit), is dropped and counted.', -1e12, 1e12, length=(3, 3),
+                node=_EST)
+      for name, what in PLAUSIBILITY_SIGNALS),
+    ParamSpec('plausibility.mass_max_factor', 'double',
+              'A weight (SPN 1760, 1585) above this times vehicle.mass_kg is dropped.',
+              1.0, 10.0, node=_EST),
+    ParamSpec('plausibility.brake_switch_sigma', 'double',
+              'The brake switches disagree with the energy balance when they say off while it '
+              'requires a service-brake force (Eq. 2, 6, 13): its excess over this many '
+              'standard deviations of its error is the evidence, integrated over time.',
+              0.0, 100.0, node=_EST),
+    ParamSpec('plausibility.brake_switch_sigma_s', 'double',
+              'When the evidence (a one-sided CUSUM, sigma x s) reaches this, the brake '
+              'switches are distrusted: the service-brake heat follows the energy balance '
+              'until a switch says on again.', 0.1, 10000.0, node=_EST),
+)
+
 _ADV = 'advisor'
 _ADVISOR = _specs(
     ParamSpec('thermal_model', 'string',
@@ -471,7 +530,7 @@ _J1939 = _specs(
 SCHEMA = {}
 for _group in (_VEHICLE, _DRUMS, _ROAD, _CAN_INGEST, _PHYSICS, _J1939):
     SCHEMA.update(_group)
-for _group in (_ESTIMATOR, _ADVISOR):  # estimator and advisor nodes
+for _group in (_ESTIMATOR, _PLAUSIBILITY, _ADVISOR):  # estimator and advisor nodes
     SCHEMA.update(_group)
 
 
