@@ -38,6 +38,6 @@ estimator:
       drum_temperature_c: [-50.0, 900.0, 50.0]    # thermocouples; 50 K/s
       mass_max_factor: 1.5                        # x vehicle.mass_kg
       # brake switches off while the energy balance requires braking: CUSUM of the required
-      # force above 1 sigma of its error; distrusted at 10 sigma s (until a switch says on)
-      brake_switch_sigma: 1.0
-      brake_switch_sigma_s: 10.0
+      # force above 0.75 sigma of its error; distrusted at 8 sigma s (until a switch says on)
+      brake_switch_sigma: 0.75
+      brake_switch_sigma_s: 8.0

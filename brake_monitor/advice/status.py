@@ -119,8 +119,8 @@ def _plausibility_warning(counters: dict) -> str:
                      + ', '.join(f'{name} {n}' for n, name in dropped[:3])
                      + (', ...' if len(dropped) > 3 else ''))
     if counters.get('brake_switch_disagreements'):
-        parts.append(f"brake switches disagree with the energy balance "
-                     f"({counters['brake_switch_disagreements']} times)")
+        n = counters['brake_switch_disagreements']
+        parts.append(f'brake switches disagree with the energy balance ({n} times)')
     return '; '.join(parts)
 
 

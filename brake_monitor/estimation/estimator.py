@@ -370,7 +370,8 @@ class Estimator:
                                               forces)
         if p.require_brake_switch and braking is False and not self._switch_disagrees(
                 t, f_raw, mass, grade, force_std):
-            f_sb, coupled = 0.0, False
+            # While the balance disagrees, its force error stays coupled (uncertain heat).
+            f_sb, coupled = 0.0, self._switch_evidence > 0.0
         else:
             f_sb = f_raw
             coupled = bool(braking) or f_raw > 0.0
