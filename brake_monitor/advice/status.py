@@ -84,12 +84,13 @@ def estimator_status(estimate, counters: dict, drum_counters: dict, buffered: in
         values[f'drum_{g}_std_c'] = s
     values.update({f'thermocouple_{k}': v for k, v in drum_counters.items()})
     if level == Level.OK:
-        if e.grade_outage:
+        warning = _plausibility_warning(counters)
+        if warning:
+            level, message = Level.WARN, warning
+        elif e.grade_outage:
             level, message = Level.WARN, 'grade sensors (altitude, pitch) silent'
         elif not e.engine_brake_in_range:
             level, message = Level.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
-        elif _plausibility_warning(counters):
-            level, message = Level.WARN, _plausibility_warning(counters)
         else:
             message = 'estimating'
     return Status(level, message, values)
