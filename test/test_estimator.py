@@ -123,16 +123,25 @@ def test_late_measurements_are_counted_and_ignored(config):
 
 
 def test_no_service_brake_heat_while_the_brake_switch_is_off(config):
-    """On a steep descent with the brake switch off the drums get no friction heat."""
+    """With the switch check off, a brake switch saying off gives the drums no friction heat."""
     truth = simulate(config, road((3000.0, -0.07)), duration_s=60.0)
     off = [m._replace(value=0.0) if m.name == 'brake_switch' else m
            for m in truth.measurements]
-    estimates = Estimator(config).update_all(off)
+    unchecked = dict(load_parameters().for_node('estimator'),
+                     **{'plausibility.brake_switch_sigma_s': 10000.0})
+    estimates = Estimator(config, unchecked).update_all(off)
     assert all(e.service_brake_power_w == 0.0 for e in estimates)
     assert all(e.braking is False for e in estimates)
     assert max(estimates[-1].drum_temperature_c) < estimates[0].drum_temperature_c[0] + 0.5
     on = Estimator(config).update_all(truth.measurements)
     assert max(on[-1].drum_temperature_c) > 25.0
+    # Issue 8: a steep descent the switch calls unbraked disagrees with the energy balance;
+    # by default the switch is then distrusted and the heat follows the balance.
+    est = Estimator(config)
+    checked = est.update_all(off)
+    assert est.counters['brake_switch_disagreements'] == 1
+    # (what the first seconds of evidence cost: 3.4 K of a 45 K rise, no thermocouples)
+    assert abs(max(checked[-1].drum_temperature_c) - max(on[-1].drum_temperature_c)) < 5.0
 
 
 def test_engine_braking_needs_gear_clutch_and_fuel_cut(config):

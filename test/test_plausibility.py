@@ -37,7 +37,7 @@ def _cli(*args, **kw):
 
 @pytest.fixture(scope='module')
 def ok_log(tmp_path_factory):
-    """A real 60 s candump log of the simulated descent (thermocouple PGN included)."""
+    """Return a real 60 s candump log of the simulated descent (thermocouple PGN included)."""
     path = tmp_path_factory.mktemp('plausibility') / 'ok.log'
     r = _cli('simulate', '--format', 'candump', '--duration', '60', '--out', str(path),
              '--quiet')
@@ -73,8 +73,8 @@ def _damage(src, dst, can_id, edits, t_from=0.0, t_to=math.inf, count=None):
         t = float(line[1:line.index(')')])
         t0 = t if t0 is None else t0
         head, data = line.rstrip('\n').rsplit('#', 1)
-        if head.endswith(f' {can_id}') and t_from <= t - t0 < t_to and (count is None
-                                                                         or n < count):
+        wanted = count is None or n < count
+        if head.endswith(f' {can_id}') and t_from <= t - t0 < t_to and wanted:
             payload = bytes.fromhex(data)
             for edit in edits:
                 payload = edit(payload)

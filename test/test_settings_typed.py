@@ -10,6 +10,7 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.drums import DrumFilterParams
 from brake_monitor.estimation.estimator import EstimatorSettings
 from brake_monitor.estimation.grade import GradeFilterParams
+from brake_monitor.estimation.plausibility import PlausibilityLimits
 from brake_monitor.physics import thermal_model
 from brake_monitor.settings.files import default_config_dir, load_parameters
 from brake_monitor.settings.model import load_config
@@ -49,6 +50,8 @@ def test_every_field_is_a_schema_parameter_of_its_type_without_a_default(cls):
 def test_every_parameter_of_the_node_is_consumed_once(node):
     used = [name for cls in GROUPS if cls.NODE == node
             for name in cls.parameter_names().values()]
+    if node == 'estimator':  # the plausibility table (config/plausibility.yaml), issue 8
+        used += PlausibilityLimits.parameter_names()
     assert len(used) == len(set(used))
     own = {name for (n, name) in SCHEMA if n == node}
     assert set(used) | NODE_ONLY[node] == own

@@ -34,7 +34,8 @@ def test_estimator_before_the_first_estimate_is_stale_with_counters():
     st = status.estimator_status(None, COUNTERS, DRUM_COUNTERS, 7, None, 2.0)
     assert st == (Level.STALE, 'no value received',
                   {'estimates': 12, 'measurements': 340, 'late_measurements': 2,
-                   'reorder_buffer_measurements': 7})
+                   'reorder_buffer_measurements': 7, 'implausible_dropped': 0,
+                   'brake_switch_disagreements': 0})
 
 
 @pytest.mark.parametrize('changes, level, message', [

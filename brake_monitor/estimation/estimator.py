@@ -187,11 +187,12 @@ class Estimator:
                          'repeated_altitude': 0, 'brake_switch_disagreements': 0}
         # Every measurement passes the plausibility table first (dropped ones are counted in
         # self.counters); the brake switches are checked against the energy balance.
-        self.plausibility = Plausibility(
-            PlausibilityLimits.from_params(params, config.vehicle.mass_kg, source), self.counters)
+        limits = PlausibilityLimits.from_params(params, config.vehicle.mass_kg, source)
+        self.plausibility = Plausibility(limits, self.counters)
         self._plausible = self.plausibility.accept
-        self._switch_sigma = params['plausibility.brake_switch_sigma']
-        self._switch_alarm = params['plausibility.brake_switch_sigma_s']
+        self._plausible_rows = self.plausibility.rows
+        self._switch_sigma = limits.brake_switch_sigma
+        self._switch_alarm = limits.brake_switch_sigma_s
         self._switch_evidence = 0.0  # sigma s of unexplained braking, switches off
         self._switch_time = None
         self.brake_switch_distrusted = False
@@ -209,7 +210,10 @@ class Estimator:
     def update(self, m):
         """Feed one Measurement (time order); return the Estimates finished by it."""
         t = m.timestamp
-        if not self._plausible(t, m.name, m.value):
+        # The plausibility table's common case inline (in range, no rate limit): one look-up.
+        row = self._plausible_rows.get(m.name)
+        if (row is None or row[2] or not row[0] <= m.value <= row[1]) and not self._plausible(
+                t, m.name, m.value):
             return []
         batch = self._batch
         if batch and t == self._batch_time:

@@ -27,7 +27,9 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.settings.schema import PLAUSIBILITY_SIGNALS
 
+NODE = 'estimator'
 PREFIX = 'plausibility.'
+_SCALARS = ('mass_max_factor', 'brake_switch_sigma', 'brake_switch_sigma_s')
 #: Estimator counters: values dropped in total, and per signal (prefix + measurement name).
 COUNTER = 'implausible'
 COUNTER_PREFIX = 'implausible.'
@@ -39,23 +41,35 @@ _FINITE = (-sys.float_info.max, sys.float_info.max, 0.0)
 
 @dataclass(frozen=True)
 class PlausibilityLimits:
-    """The table: ``rows`` maps a measurement name to ``(minimum, maximum, max_rate)`` (SI)."""
+    """
+    The table: ``rows`` maps a measurement name to ``(minimum, maximum, max_rate)`` (SI).
+
+    Also the brake-switch check's two parameters (used by the Estimator, ``_switch_disagrees``).
+    """
 
     rows: dict
     mass_max_factor: float
+    brake_switch_sigma: float
+    brake_switch_sigma_s: float
+
+    @staticmethod
+    def parameter_names() -> list:
+        """Return every ``plausibility.*`` parameter name this reads (node ``estimator``)."""
+        return [PREFIX + s for s, _ in PLAUSIBILITY_SIGNALS] + [
+            PREFIX + s for s in _SCALARS]
 
     @classmethod
     def from_params(cls, params: dict, vehicle_mass_kg: float, source=None):
         """Build from a flat parameter dict (``plausibility.*``); ConfigError names a row."""
         from brake_monitor.settings.files import check_value
         from brake_monitor.settings.schema import SCHEMA
-        node = 'estimator'
         values = {}
-        for name in (PREFIX + s for s, _ in PLAUSIBILITY_SIGNALS + (('mass_max_factor', ''),)):
+        for name in cls.parameter_names():
             if name not in params:
                 raise ConfigError(name, 'not set (no default in config/ and none given)', source)
-            values[name] = check_value(SCHEMA[(node, name)], params[name], source)
-        factor = values.pop(PREFIX + 'mass_max_factor')
+            values[name] = check_value(SCHEMA[(NODE, name)], params[name], source)
+        scalars = {s: values.pop(PREFIX + s) for s in _SCALARS}
+        factor = scalars['mass_max_factor']
         rows = {}
         for name, value in values.items():
             lo, hi, rate = value
@@ -70,7 +84,7 @@ class PlausibilityLimits:
                     raise ConfigError(name, f'minimum {lo:g} kg is not below mass_max_factor x '
                                       f'vehicle.mass_kg = {hi:g} kg', source)
             rows[signal] = (lo, hi, rate)
-        return cls(rows, factor)
+        return cls(rows, **scalars)
 
 
 class Plausibility:
@@ -83,7 +97,7 @@ class Plausibility:
 
     def __init__(self, limits: PlausibilityLimits, counters: Optional[dict] = None):
         self.limits = limits
-        self._rows = dict(limits.rows)
+        self.rows = dict(limits.rows)  # name -> (min, max, max_rate); grows with new names
         self._last = {}  # rate-limited name -> (timestamp, value) last accepted
         # Counts go into ``counters`` (the Estimator's, so that its diagnostics see them):
         # 'implausible' in total and 'implausible.<name>' per signal.
@@ -93,15 +107,15 @@ class Plausibility:
     def _row(self, name):
         """Return the row of ``name`` (added on first use for thermocouples, unknown names)."""
         if name.startswith(DRUM_TEMPERATURE_PREFIX):
-            row = self._rows[_THERMOCOUPLE_ROW]
+            row = self.rows[_THERMOCOUPLE_ROW]
         else:
             row = _FINITE
-        self._rows[name] = row
+        self.rows[name] = row
         return row
 
     def accept(self, timestamp: float, name: str, value: float) -> bool:
         """Return True when ``value`` of ``name`` at ``timestamp`` is plausible, else count it."""
-        row = self._rows.get(name)
+        row = self.rows.get(name)
         if row is None:
             row = self._row(name)
         lo, hi, rate = row
