@@ -279,3 +279,24 @@ def test_the_estimator_never_passes_an_impossible_ambient_to_air_density(config,
     road = dataclasses.replace(config.road)
     assert est._air_density(-300.0, 0.0) == est._air_density(road.ambient_temperature_c,
                                                              road.ambient_pressure_kpa * 1000.0)
+
+
+def test_with_the_table_wide_open_no_bus_value_raises(config, params):
+    # The table is configurable; the estimator must still never pass a bus value that raises
+    # into physics (air_density, check_grade, gear_ratio, mass) whatever it lets through.
+    from helpers.descent_truth import road, simulate
+    wide = {**params, **{name: [-1e12, 1e12, 0.0] for name in params
+                         if name.startswith('plausibility.') and isinstance(params[name], list)}}
+    truth = simulate(config, road((3000.0, -0.07)), duration_s=20.0)
+    absurd = [('gross_combination_weight_kg', -5.0), ('barometric_pressure_pa', 0.0),
+              ('ambient_temperature_c', -300.0), ('pitch_rad', 1.4), ('altitude_m', 1e11),
+              ('current_gear', 99.0), ('gear_ratio', 1e9), ('engine_speed_rad_s', 1e9),
+              ('gross_combination_weight_kg', 0.0), ('barometric_pressure_pa', -1.0)]
+    measurements = list(truth.measurements)
+    for i, (name, value) in enumerate(absurd):
+        t = 2.0 + 1.5 * i + 0.001
+        measurements.append(Measurement(t, name, value, 0))
+    measurements.sort(key=lambda m: m.timestamp)
+    estimates = Estimator(config, wide).update_all(measurements)
+    assert len(estimates) == sum(m.name == 'wheel_speed_mps' for m in truth.measurements)
+    assert all(math.isfinite(t) for e in estimates for t in e.drum_temperature_c)

@@ -359,11 +359,15 @@ class Estimator:
         """Return the drum filter's DrumInputs and the Estimate's other fields at one step."""
         road, p = self.road, self.drum.params
         mass = self._held('gross_combination_weight_kg') or self.vehicle.mass_kg
+        if not 0.0 < mass < math.inf:  # whatever the plausibility table lets through
+            mass = self.vehicle.mass_kg
         ambient = self._fresh('ambient_temperature_c', t)
         ambient_known = ambient is not None
         ambient = road.ambient_temperature_c if ambient is None else ambient
         rho = self._air_density(ambient, self._fresh('barometric_pressure_pa', t))
         grade = min(max(self.grade.grade, -road.max_abs_grade), road.max_abs_grade)
+        if grade != grade:  # NaN: check_grade would raise
+            grade = 0.0
         gear = self.gear_at(t, speed)
         forces = self._braking_forces(t, speed, gear)
         balance = energy_balance(self.vehicle, road, mass, speed, grade, accel, forces.engine_n,
