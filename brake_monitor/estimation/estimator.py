@@ -479,7 +479,7 @@ class Estimator:
         p = self.drum.params
         std = math.sqrt(force_std ** 2
                         + (mass * G * math.cos(math.atan(grade)) * self.grade.grade_std) ** 2
-                        + (mass * p.acceleration_std_mps2) ** 2)
+                        + (mass * p.acceleration_std_mps2) ** 2) or 1.0  # all errors 0
         dt = min(t - last, self.settings.input_timeout_s)
         self._switch_evidence = max(
             self._switch_evidence + (f_raw / std - self._switch_sigma) * dt, 0.0)
