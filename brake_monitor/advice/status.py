@@ -12,7 +12,9 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
   timeout; after a learning period a signal never received is OK ("not sent by this
   vehicle"), or ERROR when it is required.
 - :func:`estimator_status`: WARN while the grade sensors (SPN 580 altitude, SPN 583 pitch) are
-  silent, or the engine speed is outside the paper's Table 6 engine-brake curve.
+  silent, the engine speed is outside the paper's Table 6 engine-brake curve, implausible
+  values were dropped (counts per signal) or the brake switches disagree with the energy
+  balance.
 - :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
   WARN when it is predicted above it (or reaches it) within the horizon.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
@@ -21,7 +23,7 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
 
 import enum
 import math
-from typing import NamedTuple, Optional, TYPE_CHECKING
+from typing import Any, NamedTuple, Optional, TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only
     from brake_monitor.advice.advisor import Advice
@@ -89,6 +91,7 @@ def estimator_status(estimate: Optional['Estimate'], counters: dict[str, int],
     values: dict[str, object] = {
         'estimates': counters['estimates'], 'measurements': counters['measurements'],
         'late_measurements': counters['late'], 'reorder_buffer_measurements': buffered}
+    values.update(_plausibility_values(counters))
     level, message = stale_check(age_s, stale_s)
     if estimate is None:
         return Status(level, message, values)
@@ -103,13 +106,45 @@ def estimator_status(estimate: Optional['Estimate'], counters: dict[str, int],
         values[f'drum_{g}_std_c'] = s
     values.update({f'thermocouple_{k}': v for k, v in drum_counters.items()})
     if level == Level.OK:
-        if e.grade_outage:
+        warning = _plausibility_warning(counters)
+        if warning:
+            level, message = Level.WARN, warning
+        elif e.grade_outage:
             level, message = Level.WARN, 'grade sensors (altitude, pitch) silent'
         elif not e.engine_brake_in_range:
             level, message = Level.WARN, 'engine speed outside Table 6 (1,100-2,200 rpm)'
         else:
             message = 'estimating'
     return Status(level, message, values)
+
+
+_IMPLAUSIBLE = 'implausible'  # the Estimator's counters (brake_monitor.estimation.plausibility)
+
+
+def _plausibility_values(counters: dict[str, Any]) -> dict[str, object]:
+    """Return the key/values of the plausibility layer: dropped in total and per signal."""
+    values: dict[str, object] = {'implausible_dropped': counters.get(_IMPLAUSIBLE, 0),
+              'brake_switch_disagreements': counters.get('brake_switch_disagreements', 0)}
+    prefix = _IMPLAUSIBLE + '.'
+    values.update({f'implausible_{k[len(prefix):]}': v for k, v in sorted(counters.items())
+                   if k.startswith(prefix)})
+    return values
+
+
+def _plausibility_warning(counters: dict[str, Any]) -> str:
+    """Return the WARN message of dropped values or disagreeing brake switches ('' if none)."""
+    prefix = _IMPLAUSIBLE + '.'
+    dropped = sorted(((v, k[len(prefix):]) for k, v in counters.items()
+                      if k.startswith(prefix)), reverse=True)
+    parts = []
+    if dropped:
+        parts.append('implausible values dropped: '
+                     + ', '.join(f'{name} {n}' for n, name in dropped[:3])
+                     + (', ...' if len(dropped) > 3 else ''))
+    if counters.get('brake_switch_disagreements'):
+        n = counters['brake_switch_disagreements']
+        parts.append(f'brake switches disagree with the energy balance ({n} times)')
+    return '; '.join(parts)
 
 
 def with_input_drops(state: Status, dropped: dict[str, int], rejected: int,

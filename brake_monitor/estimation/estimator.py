@@ -36,6 +36,7 @@ from typing import Any, Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 from brake_monitor.errors import ParameterSource
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
+from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
@@ -192,7 +193,19 @@ class Estimator:
         self.last_estimate: Optional[Estimate] = None
         self._last_altitude: Optional[float] = None
         self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
-                         'repeated_altitude': 0, 'gaps': 0, 'gap_s': 0.0}
+                         'repeated_altitude': 0, 'gaps': 0, 'gap_s': 0.0,
+                         'brake_switch_disagreements': 0}
+        # Every measurement passes the plausibility table first (dropped ones are counted in
+        # self.counters); the brake switches are checked against the energy balance.
+        limits = PlausibilityLimits.from_params(params, config.vehicle.mass_kg, source)
+        self.plausibility = Plausibility(limits, self.counters)
+        self._plausible = self.plausibility.accept
+        self._plausible_rows = self.plausibility.rows
+        self._switch_sigma = limits.brake_switch_sigma
+        self._switch_alarm = limits.brake_switch_sigma_s
+        self._switch_evidence = 0.0  # sigma s of unexplained braking, switches off
+        self._switch_time: Optional[float] = None
+        self.brake_switch_distrusted = False
 
     @classmethod
     def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Estimator':
@@ -207,6 +220,11 @@ class Estimator:
     def update(self, m: Measurement) -> list[Estimate]:
         """Feed one Measurement (time order); return the Estimates finished by it."""
         t = m.timestamp
+        # The plausibility table's common case inline (in range, no rate limit): one look-up.
+        row = self._plausible_rows.get(m.name)
+        if (row is None or row[2] or not row[0] <= m.value <= row[1]) and not self._plausible(
+                t, m.name, m.value):
+            return []
         batch = self._batch
         if batch and t == self._batch_time:
             batch.append(m)
@@ -387,11 +405,15 @@ class Estimator:
         """Return the drum filter's DrumInputs and the Estimate's other fields at one step."""
         road, p = self.road, self.drum.params
         mass = self._held('gross_combination_weight_kg') or self.vehicle.mass_kg
+        if not 0.0 < mass < math.inf:  # whatever the plausibility table lets through
+            mass = self.vehicle.mass_kg
         ambient = self._fresh('ambient_temperature_c', t)
         ambient_known = ambient is not None
         ambient = road.ambient_temperature_c if ambient is None else ambient
         rho = self._air_density(ambient, self._fresh('barometric_pressure_pa', t))
         grade = min(max(self.grade.grade, -road.max_abs_grade), road.max_abs_grade)
+        if grade != grade:  # NaN: check_grade would raise
+            grade = 0.0
         gear = self.gear_at(t, speed)
         forces = self._braking_forces(t, speed, gear)
         balance = energy_balance(self.vehicle, road, mass, speed, grade, accel, forces.engine_n,
@@ -401,12 +423,14 @@ class Estimator:
         resist: float = balance.resistance_n  # type: ignore[assignment]
         f_raw = max(net, 0.0)
         braking = self._brake_switch(t)
-        if p.require_brake_switch and braking is False:
-            f_sb, coupled = 0.0, False
+        force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
+        if p.require_brake_switch and braking is False and not self._switch_disagrees(
+                t, f_raw, mass, grade, force_std):
+            # While the balance disagrees, its force error stays coupled (uncertain heat).
+            f_sb, coupled = 0.0, self._switch_evidence > 0.0
         else:
             f_sb = f_raw
             coupled = bool(braking) or f_raw > 0.0
-        force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
         inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
                             coupled=coupled, force_std_n=force_std, white_force_psd_n2s=white)
         info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
@@ -419,10 +443,18 @@ class Estimator:
         return inputs, info
 
     def _air_density(self, ambient_c: float, pressure_pa: Optional[float]) -> float:
-        """Return the air density (kg/m^3) at AMB's temperature and pressure, cached."""
+        """
+        Return the air density (kg/m^3) at AMB's temperature and pressure, cached.
+
+        A value air_density cannot take (at or below 0 K or 0 Pa, whatever the plausibility
+        table lets through) is replaced by the road default, as a value not received.
+        """
         if (ambient_c, pressure_pa) != self._density_key:
             self._density_key = (ambient_c, pressure_pa)
-            self._density = air_density(ambient_c, None if pressure_pa is None else
+            temp_c: Optional[float] = ambient_c if ambient_c > -273.15 else None
+            if pressure_pa is not None and not pressure_pa > 0.0:
+                pressure_pa = None
+            self._density = air_density(temp_c, None if pressure_pa is None else
                                         pressure_pa / 1000.0, self.road)
         return self._density  # type: ignore[return-value]  # set above on the first call
 
@@ -468,7 +500,44 @@ class Estimator:
         """Return True when any brake switch is on, False when all are off, None: none known."""
         switches = [self._fresh(n, t) for n in _BRAKE_SIGNALS]
         known = [x for x in switches if x is not None]
-        return any(x == 1.0 for x in known) if known else None
+        braking = any(x == 1.0 for x in known) if known else None
+        if braking is not False:  # a switch that says on works: trust the switches again
+            self.brake_switch_distrusted = False
+            self._switch_evidence = 0.0
+            self._switch_time = None
+        return braking
+
+    def _switch_disagrees(self, t: float, f_raw: float, mass: float, grade: float,
+                          force_std: float) -> bool:
+        """
+        Return True while the brake switches, all off, are distrusted: the energy balance wins.
+
+        The switches disagree with the balance (Eq. 2, 6, 13) when it requires a service-brake
+        force, a deceleration that resistances, engine braking and retarder cannot explain.
+        The evidence is a one-sided CUSUM of that force in standard deviations of its error
+        (persistent force error, grade and acceleration errors) above
+        ``plausibility.brake_switch_sigma``, integrated over time; at
+        ``plausibility.brake_switch_sigma_s`` the switches are distrusted (counted in
+        ``brake_switch_disagreements``) until one says on again. A released brake that the
+        acceleration window still shows, or a persistent error below the drift, never gets
+        there.
+        """
+        if self.brake_switch_distrusted:
+            return True
+        last, self._switch_time = self._switch_time, t
+        if last is None:
+            return False
+        p = self.drum.params
+        std = math.sqrt(force_std ** 2
+                        + (mass * G * math.cos(math.atan(grade)) * self.grade.grade_std) ** 2
+                        + (mass * p.acceleration_std_mps2) ** 2) or 1.0  # all errors 0
+        dt = min(t - last, self.settings.input_timeout_s)
+        self._switch_evidence = max(
+            self._switch_evidence + (f_raw / std - self._switch_sigma) * dt, 0.0)
+        if self._switch_evidence >= self._switch_alarm:
+            self.brake_switch_distrusted = True
+            self.counters['brake_switch_disagreements'] += 1
+        return self.brake_switch_distrusted
 
     def _force_errors(self, mass: float, grade: float, speed: float, accel: float,
                       resist: float, forces: _Braking) -> tuple[float, float]:
