@@ -123,8 +123,9 @@ _IMPLAUSIBLE = 'implausible'  # the Estimator's counters (brake_monitor.estimati
 
 def _plausibility_values(counters: dict[str, Any]) -> dict[str, object]:
     """Return the key/values of the plausibility layer: dropped in total and per signal."""
-    values: dict[str, object] = {'implausible_dropped': counters.get(_IMPLAUSIBLE, 0),
-              'brake_switch_disagreements': counters.get('brake_switch_disagreements', 0)}
+    values: dict[str, object] = {
+        'implausible_dropped': counters.get(_IMPLAUSIBLE, 0),
+        'brake_switch_disagreements': counters.get('brake_switch_disagreements', 0)}
     prefix = _IMPLAUSIBLE + '.'
     values.update({f'implausible_{k[len(prefix):]}': v for k, v in sorted(counters.items())
                    if k.startswith(prefix)})

@@ -186,6 +186,9 @@ class Estimator:
         self._batch: list[Measurement] = []  # measurements sharing the latest timestamp
         self._batch_time: Optional[float] = None
         self._step_time: Optional[float] = None
+        # the last speed sample received, accepted or dropped as implausible, in an unbroken
+        # chain from the last step: dropped samples are not a logger gap (see _in_gap)
+        self._speed_seen = -math.inf
         self._step_speed = 0.0
         self._first_time: Optional[float] = None
         self.distance_m = 0.0
@@ -224,6 +227,8 @@ class Estimator:
         row = self._plausible_rows.get(m.name)
         if (row is None or row[2] or not row[0] <= m.value <= row[1]) and not self._plausible(
                 t, m.name, m.value):
+            if m.name == self.settings.speed_measurement:
+                self._speed_received(t)
             return []
         batch = self._batch
         if batch and t == self._batch_time:
@@ -298,9 +303,20 @@ class Estimator:
         return self.distance_m + self._step_speed * max(t - self._step_time, 0.0)
 
     def _in_gap(self, t: float) -> bool:
-        """Return True when ``t`` is more than ``input_timeout_s`` after the last step."""
-        return self._step_time is not None and \
-            t - self._step_time > self.settings.input_timeout_s
+        """
+        Return True when no speed sample was received for more than ``input_timeout_s``.
+
+        Received: the last step's, or one dropped as implausible since (the logger was
+        recording; the speed is held over those, as over any step).
+        """
+        if self._step_time is None:
+            return False
+        return t - max(self._step_time, self._speed_seen) > self.settings.input_timeout_s
+
+    def _speed_received(self, t: float) -> None:
+        """Note a speed sample at ``t`` that was dropped: it extends an unbroken chain only."""
+        if self._step_time is not None and not self._in_gap(t):
+            self._speed_seen = max(self._speed_seen, t)
 
     def _hold_standstill(self) -> None:
         """

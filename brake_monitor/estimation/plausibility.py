@@ -103,7 +103,8 @@ class Plausibility:
     def __init__(self, limits: PlausibilityLimits, counters: Optional[dict] = None):
         self.limits = limits
         self.rows = dict(limits.rows)  # name -> (min, max, max_rate); grows with new names
-        self._last: dict[str, tuple[float, float]] = {}  # rate-limited name -> (timestamp, value) last accepted
+        # rate-limited name -> (timestamp, value) last accepted
+        self._last: dict[str, tuple[float, float]] = {}
         # Counts go into ``counters`` (the Estimator's, so that its diagnostics see them):
         # 'implausible' in total and 'implausible.<name>' per signal.
         self.counters = {} if counters is None else counters
