@@ -23,7 +23,8 @@ class CanFrame(NamedTuple):
     One received CAN frame.
 
     ``timestamp`` is the receive time in seconds (epoch for live buses and logs; bag time for
-    bags); ``data`` holds ``dlc`` bytes (fewer if the frame was truncated).
+    bags); ``data`` holds ``dlc`` bytes (fewer if the frame was truncated). ``is_fd``: a CAN FD
+    frame (up to 64 bytes; never decoded as J1939, which is classic CAN: J1939-21).
     """
 
     timestamp: float
@@ -34,6 +35,7 @@ class CanFrame(NamedTuple):
     is_error: bool = False
     is_remote: bool = False
     channel: Optional[str] = None
+    is_fd: bool = False
 
     @property
     def length(self) -> int:
@@ -53,10 +55,11 @@ class FrameArrays(NamedTuple):
     Many CAN frames as columns (numpy): the columnar counterpart of :class:`CanFrame`.
 
     Row ``i`` is the frame ``CanFrame(timestamp[i], arbitration_id[i], is_extended[i],
-    bytes(data[i, :length[i]]), dlc[i], is_error[i], is_remote[i], channels[channel[i]])``
-    (:meth:`frame`); ``dlc`` -1 stands for None. ``data`` is ``N x W`` uint8, ``W >= 8``;
-    bytes at and beyond ``length`` are zero. ``arbitration_id`` is uint32 (int64 for frames
-    built from CanFrames with larger identifiers). ``channel`` may be None (not kept).
+    bytes(data[i, :length[i]]), dlc[i], is_error[i], is_remote[i], channels[channel[i]],
+    is_fd[i])`` (:meth:`frame`); ``dlc`` -1 stands for None. ``data`` is ``N x W`` uint8,
+    ``W >= 8``; bytes at and beyond ``length`` are zero. ``arbitration_id`` is uint32 (int64
+    for frames built from CanFrames with larger identifiers). ``channel`` may be None (not
+    kept); ``is_fd`` None means no CAN FD frame (bags: can_msgs/msg/Frame is classic CAN).
     """
 
     timestamp: NDArray[np.float64]
@@ -69,6 +72,7 @@ class FrameArrays(NamedTuple):
     data: NDArray[np.uint8]
     channel: Optional[NDArray[np.int16]] = None  # index into channels
     channels: tuple[Optional[str], ...] = ()
+    is_fd: Optional[NDArray[np.bool_]] = None
 
     def __len__(self) -> int:
         """Return the number of frames."""
@@ -86,7 +90,8 @@ class FrameArrays(NamedTuple):
         return CanFrame(float(self.timestamp[i]), int(self.arbitration_id[i]),
                         bool(self.is_extended[i]), self.data[i, :self.length[i]].tobytes(),
                         None if dlc < 0 else dlc, bool(self.is_error[i]),
-                        bool(self.is_remote[i]), chan)
+                        bool(self.is_remote[i]), chan,
+                        self.is_fd is not None and bool(self.is_fd[i]))
 
     def to_frames(self) -> list[CanFrame]:
         """Return every row as a CanFrame (tests, and sinks that need frame objects)."""
@@ -94,20 +99,22 @@ class FrameArrays(NamedTuple):
         width = self.data.shape[1]
         chans = [None] * len(self) if self.channel is None else \
             [self.channels[c] for c in self.channel.tolist()]
+        fds = [False] * len(self) if self.is_fd is None else self.is_fd.tolist()
         return [new_frame(CanFrame, (t, cid, ext, rows[i * width:i * width + n],
-                                     None if dlc < 0 else dlc, err, rem, ch))
-                for i, (t, cid, ext, n, dlc, err, rem, ch) in enumerate(zip(
+                                     None if dlc < 0 else dlc, err, rem, ch, fd))
+                for i, (t, cid, ext, n, dlc, err, rem, ch, fd) in enumerate(zip(
                     self.timestamp.tolist(), self.arbitration_id.tolist(),
                     self.is_extended.tolist(), self.length.tolist(), self.dlc.tolist(),
-                    self.is_error.tolist(), self.is_remote.tolist(), chans))]
+                    self.is_error.tolist(), self.is_remote.tolist(), chans, fds))]
 
     def take(self, index: RowIndex) -> 'FrameArrays':
         """Return the rows ``index`` (a slice, an index array or a bool mask)."""
         chan = None if self.channel is None else self.channel[index]
+        fd = None if self.is_fd is None else self.is_fd[index]
         return FrameArrays(self.timestamp[index], self.arbitration_id[index],
                            self.is_extended[index], self.is_error[index],
                            self.is_remote[index], self.dlc[index], self.length[index],
-                           self.data[index], chan, self.channels)
+                           self.data[index], chan, self.channels, fd)
 
     def payload_words(self) -> NDArray[np.uint64]:
         """Return the first 8 data bytes of every frame as little-endian uint64."""
@@ -148,7 +155,11 @@ class FrameArrays(NamedTuple):
                 if p.channels != channels else p.channel for p in parts])
         ts, ids, ext, err, rem, dlc, lens = (np.concatenate([p[k] for p in parts])
                                              for k in range(7))
-        return cls(ts, ids, ext, err, rem, dlc, lens, data, channel, channels)
+        fd = None
+        if any(p.is_fd is not None for p in parts):
+            fd = np.concatenate([np.zeros(len(p), bool) if p.is_fd is None else p.is_fd
+                                 for p in parts])
+        return cls(ts, ids, ext, err, rem, dlc, lens, data, channel, channels, fd)
 
     @classmethod
     def from_frames(cls, frames: Iterable[CanFrame], keep_dlc: bool = True,
@@ -188,11 +199,12 @@ class FrameArrays(NamedTuple):
             channel = np.fromiter((names.setdefault(c, len(names)) for c in
                                    map(_CHANNEL, frames)), dtype=np.int16, count=n)
             channels = tuple(names)
+        fd = _flags(frames, _FD, n, False) if any(map(_FD, frames)) else None
         return cls(ts, ids, _flags(frames, _EXT, n, True), _flags(frames, _ERR, n, False),
-                   _flags(frames, _REM, n, False), dlc, lens, data, channel, channels)
+                   _flags(frames, _REM, n, False), dlc, lens, data, channel, channels, fd)
 
 
-_TS, _ID, _EXT, _DATA, _DLC, _ERR, _REM, _CHANNEL = (itemgetter(i) for i in range(8))
+_TS, _ID, _EXT, _DATA, _DLC, _ERR, _REM, _CHANNEL, _FD = (itemgetter(i) for i in range(9))
 
 
 def _flags(frames: Sequence[CanFrame], getter: Callable[[CanFrame], Any], n: int,

@@ -157,6 +157,9 @@ def format_summary(name, source, decoder, values, pgns=None, ids=()):
     lines.append(f'J1939 (29-bit): {st.j1939_frames}, 11-bit (skipped): {st.non_j1939}, '
                  f'error frames: {st.error_frames}, remote: {st.remote_frames}, '
                  f'malformed: {st.malformed}, unknown PGN: {st.unknown_pgn}')
+    if st.fd_frames or st.overlength:
+        lines.append(f'not classic CAN (skipped, not decoded): CAN FD {st.fd_frames}, '
+                     f'over 8 bytes {st.overlength}')
     skipped = source.malformed
     if skipped:
         line, reason = source.malformed_examples[0]

@@ -5,7 +5,8 @@ Vectorised J1939 decoding of a whole recording (bag replay, ``brake-monitor deco
 
 Same rules and counters as :meth:`J1939Decoder.decode` frame by frame (J1939-21 PGN from the
 identifier, match on PGN + source address, J1939-71 not-available / error / range checks,
-truncated SPNs counted, 11-bit / error / remote frames skipped and counted), applied with numpy
+truncated SPNs counted, 11-bit / error / remote / CAN FD / over-length frames skipped and
+counted), applied with numpy
 to all frames of a group at once. Input is columnar (:class:`FrameArrays`, what
 ``BagFrameReader.read_arrays`` yields) or a sequence of CanFrame (packed into arrays first).
 Payloads are read as little-endian 64-bit words. Frames the vectorised path does not cover go
@@ -141,7 +142,7 @@ def decode_batch(decoder: J1939Decoder, frames: Iterable[CanFrame]) -> DecodedBa
     if not frames:
         return DecodedBatch({}, 0)
     try:
-        arrays = FrameArrays.from_frames(frames, keep_dlc=False, keep_channel=False)
+        arrays = FrameArrays.from_frames(frames, keep_channel=False)
     except (OverflowError, TypeError, ValueError, IndexError):
         return _frame_by_frame(decoder, frames)
     return decode_arrays(decoder, arrays, frames)
@@ -169,12 +170,13 @@ def decode_arrays(decoder: J1939Decoder, arrays: FrameArrays,
     if decoder._first_ts is None:
         decoder._first_ts = float(ts[0])
     decoder._last_ts = float(ts[-1])
-    j1939 = ext & ~err & ~rem
-    n_err = int(np.count_nonzero(err))
+    classic = _classic(decoder, arrays)
+    j1939 = ext & classic & ~rem
+    n_classic = int(np.count_nonzero(classic))
     n_j = int(np.count_nonzero(j1939))
-    n_ext_ok = int(np.count_nonzero(ext & ~err))
-    decoder._error_frames += n_err
-    decoder._non_j1939 += n - n_err - n_ext_ok
+    n_ext_ok = int(np.count_nonzero(ext & classic))
+    decoder._error_frames += int(np.count_nonzero(err))
+    decoder._non_j1939 += n_classic - n_ext_ok
     decoder._remote += n_ext_ok - n_j
     good_id = ids < (1 << 29)
     if ids.min() < 0:
@@ -223,6 +225,29 @@ def decode_arrays(decoder: J1939Decoder, arrays: FrameArrays,
         positions = np.sort(np.concatenate(sequential)).tolist()
         extra = _sequential(decoder, arrays, frames, j, pgn, sa, positions)
     return _assemble(out, extra, n)
+
+
+def _classic(decoder: J1939Decoder, arrays: FrameArrays) -> NDArray[np.bool_]:
+    """
+    Return the mask of classic non-error frames; count CAN FD and over-length frames.
+
+    J1939-21 frames are classic CAN of at most 8 bytes: CAN FD frames (``fd_frames``) and
+    classic data frames of more than 8 bytes or DLC > 8 (``overlength``) are not decoded.
+    """
+    classic = ~arrays.is_error
+    fd = arrays.is_fd
+    wide = arrays.data.shape[1] > 8 or int(arrays.dlc.max()) > 8
+    if fd is None and not wide:
+        return classic
+    if fd is not None:
+        fd = fd & classic
+        decoder._fd += int(np.count_nonzero(fd))
+        classic &= ~fd
+    if wide:
+        over = classic & ~arrays.is_remote & ((arrays.length > 8) | (arrays.dlc > 8))
+        decoder._overlength += int(np.count_nonzero(over))
+        classic &= ~over
+    return classic
 
 
 def _columns(decoder: J1939Decoder) -> _Columns:

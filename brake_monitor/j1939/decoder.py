@@ -11,7 +11,9 @@ Rules (J1939-21, J1939-71, ``../shared/j1939/signals.md``):
 - not-available and error codes never become numbers: they are counted per SPN (separately)
   and the SPN is missing; reserved / parameter-specific raw values and values outside the SPN's
   range likewise ("invalid");
-- 11-bit frames, error frames and remote frames are skipped and counted;
+- 11-bit frames, error frames and remote frames are skipped and counted; so are CAN FD
+  frames and classic frames of more than 8 bytes or a DLC above 8 (J1939-21 frames are
+  classic CAN of at most 8 data bytes), each in its own counter;
 - a frame too short for an SPN leaves that SPN missing, counts the SPN as truncated and the
   frame as malformed; nothing raises for any frame content;
 - RC and EC1 (> 8 bytes) arrive by BAM and are reassembled passively
@@ -64,7 +66,8 @@ class DecoderStats:
     included), ``per_source`` by source address, ``reassembled`` the messages completed by
     the transport protocol; ``unknown_pgn`` counts J1939 frames of PGNs not in the table.
     ``malformed`` counts frames (and reassembled messages) too short for an SPN, plus TP
-    frames shorter than 8 bytes.
+    frames shorter than 8 bytes. ``fd_frames`` counts CAN FD frames, ``overlength`` classic
+    data frames of more than 8 bytes (or DLC > 8); neither is decoded.
     """
 
     frames: int = 0
@@ -72,6 +75,8 @@ class DecoderStats:
     non_j1939: int = 0
     error_frames: int = 0
     remote_frames: int = 0
+    fd_frames: int = 0
+    overlength: int = 0
     malformed: int = 0
     unknown_pgn: int = 0
     first_timestamp: Optional[float] = None
@@ -131,6 +136,8 @@ class J1939Decoder:
         self._non_j1939 = 0
         self._error_frames = 0
         self._remote = 0
+        self._fd = 0
+        self._overlength = 0
         self._first_ts: Optional[float] = None
         self._last_ts: Optional[float] = None
         self._reassembled: dict[int, int] = {}
@@ -188,7 +195,8 @@ class J1939Decoder:
         def run(self: J1939Decoder, frame: CanFrame) -> list[_V]:
             ts = frame.timestamp
             self._last_ts = ts
-            if frame.is_extended and not frame.is_error and not frame.is_remote:
+            if frame.is_extended and not frame.is_error and not frame.is_remote and \
+                    not frame.is_fd and len(frame.data) <= 8 and (frame.dlc or 0) <= 8:
                 route = self._routes.get(frame.arbitration_id)
                 if route is None:
                     route = self._route(frame.arbitration_id)
@@ -222,11 +230,15 @@ class J1939Decoder:
         return []
 
     def _skipped(self, frame: CanFrame) -> None:
-        """Count a frame that is not J1939 data: error, 11-bit or remote."""
+        """Count a frame that is not J1939 data: error, CAN FD, over-length, 11-bit, remote."""
         if self._first_ts is None:
             self._first_ts = frame.timestamp
         if frame.is_error:
             self._error_frames += 1
+        elif frame.is_fd:
+            self._fd += 1
+        elif not frame.is_remote and (len(frame.data) > 8 or (frame.dlc or 0) > 8):
+            self._overlength += 1
         elif not frame.is_extended:
             self._non_j1939 += 1
         else:
@@ -316,6 +328,7 @@ class J1939Decoder:
         self._fold_routes(totals)
         st = DecoderStats(non_j1939=self._non_j1939 + totals['bad_id'],
                           error_frames=self._error_frames, remote_frames=self._remote,
+                          fd_frames=self._fd, overlength=self._overlength,
                           first_timestamp=self._first_ts, last_timestamp=self._last_ts,
                           reassembled=dict(self._reassembled),
                           transport=dict(self.transport.stats), per_pgn=totals['per_pgn'],
@@ -326,7 +339,8 @@ class J1939Decoder:
         for r in self._reassembled_routes.values():
             _add(st.malformed_per_source, r[3], r[5])
         st.malformed = sum(st.malformed_per_source.values()) + self.transport.stats['malformed']
-        st.frames = st.j1939_frames + st.non_j1939 + st.error_frames + st.remote_frames
+        st.frames = (st.j1939_frames + st.non_j1939 + st.error_frames + st.remote_frames
+                     + st.fd_frames + st.overlength)
         for g in self._groups.values():
             for e in g.plan:
                 for target, n in zip((st.spn_not_available, st.spn_error, st.spn_invalid,

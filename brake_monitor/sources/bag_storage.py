@@ -123,7 +123,8 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
             data = b''
         elif dlc < 8:
             data = data[:dlc]
-        yield new_frame(CanFrame, (stamp, cid, ext != 0, data, dlc, err != 0, rtr != 0, chan))
+        yield new_frame(CanFrame, (stamp, cid, ext != 0, data, dlc, err != 0, rtr != 0, chan,
+                                   False))
 
 
 # --- MCAP ------------------------------------------------------------------------------------

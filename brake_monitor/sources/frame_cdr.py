@@ -58,7 +58,7 @@ def frame_from_fields(fields, log_time_ns):
     elif dlc < 8:
         data = data[:dlc]
     return new_frame(CanFrame, (stamp, cid, ext != 0, data, dlc, err != 0, rtr != 0,
-                                channel_name(fid)))
+                                channel_name(fid), False))
 
 
 def decode_frame_cdr(raw, log_time_ns=0):

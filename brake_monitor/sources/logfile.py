@@ -14,6 +14,10 @@ Formats and how they are chosen:
 - ``.asc``, ``.blf``, ``.trc``, ``.csv``, ``.db`` (python-can sqlite), ``.mf4`` (needs asammdf),
   and their ``.gz``: python-can's ``LogReader``.
 
+Line length is bounded (candump formats): a line longer than ``MAX_LINE`` characters (4 KiB;
+a CAN FD candump line has under 200) is read in pieces, never held whole, and counted and
+skipped as malformed.
+
 Malformed lines (candump formats): a real log of hours often has a few damaged lines, so each is
 counted and skipped (``reader.malformed``, the first few kept in ``reader.malformed_examples``
 with their line numbers) and the decode summary reports them; ``strict=True`` makes the first
@@ -48,6 +52,8 @@ SNIFFED_SUFFIXES = ('.log', '.txt', '')
 SUPPORTED = ('.log', '.txt', '.asc', '.blf', '.trc', '.csv', '.db', '.mf4', '(+ .gz)')
 FORMATS = ('candump', 'candump-console', 'asc', 'blf', 'trc', 'csv', 'db', 'mf4')
 MAX_EXAMPLES = 5
+#: Longest text line read (characters); longer lines are skipped in pieces (bounded memory).
+MAX_LINE = 4096
 
 _CANDUMP_L = re.compile(r'^\(\s*\d+(\.\d+)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#')
 _CONSOLE = re.compile(
@@ -68,12 +74,31 @@ def _open_text(path, gz):
     return open(path, 'r', encoding='utf-8', errors='replace')
 
 
+def bounded_lines(f, limit=MAX_LINE):
+    """
+    Yield the lines of text file ``f``; a line of ``limit`` characters or more yields None.
+
+    A long line is read ``limit`` characters at a time and dropped, so memory stays bounded.
+    """
+    readline = f.readline
+    while True:
+        line = readline(limit)
+        if not line:
+            return
+        if len(line) < limit or line[-1] == '\n':
+            yield line
+            continue
+        while line and line[-1] != '\n':
+            line = readline(limit)
+        yield None
+
+
 def sniff_format(path):
     """Return the format name of the text log at ``path`` from its first lines, or None."""
     _, gz = _suffixes(path)
     try:
         with _open_text(path, gz) as f:
-            head = [f.readline() for _ in range(50)]
+            head = [ln for _, ln in zip(range(50), bounded_lines(f)) if ln is not None]
     except (OSError, EOFError, gzip.BadGzipFile) as err:
         raise InputError(f'{path}: cannot read: {err}') from None
     lines = [ln for ln in head if ln.strip()]
@@ -116,9 +141,11 @@ def parse_candump_line(line):
     """
     Return the CanFrame of one candump ``-l`` line, or raise ValueError saying what is wrong.
 
-    ``(ts) chan ID#DATA``, ``ID#R[len]`` remote, ``ID##<flags>DATA`` CAN FD, an optional
-    trailing ``R``/``T`` (rx/tx); an 8-digit ID with bit 0x20000000 is an error frame whose
-    arbitration_id is the error class (0x40 = bus-off).
+    ``(ts) chan ID#DATA``, ``ID#R[len]`` remote, ``ID##<flags>DATA`` CAN FD (``is_fd``),
+    ``ID#DATA_<dlc>`` a classic 8-byte frame with DLC 9..F, an optional trailing ``R``/``T``
+    (rx/tx); an 8-digit ID with bit 0x20000000 is an error frame whose arbitration_id is the
+    error class (0x40 = bus-off). More than 8 classic bytes are kept (the decoder counts such
+    frames as over-length).
     """
     tok = line.split()
     if len(tok) == 4 and tok[3] in ('R', 'T', 'r', 't'):
@@ -140,14 +167,21 @@ def parse_candump_line(line):
     if data_s[:1] in ('R', 'r'):
         dlc = int(data_s[1:], 16) if len(data_s) > 1 else 0
         return CanFrame(stamp, cid & CAN_EFF_MASK, extended, b'', dlc, False, True, chan)
-    if data_s[:1] == '#':
+    fd = data_s[:1] == '#'
+    dlc = None
+    if fd:
         data_s = data_s[2:]  # CAN FD: skip the flags nibble
+    elif data_s[-2:-1] == '_':  # len8_dlc: 8 bytes, DLC 9..F
+        dlc = int(data_s[-1], 16)
+        data_s = data_s[:-2]
     data = _hex_bytes(data_s)
     if extended and cid & CAN_ERR_FLAG:
         return CanFrame(stamp, cid & CAN_EFF_MASK, True, data, len(data), True, False, chan)
     if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
         raise ValueError(f'CAN ID {cid_s} out of range')
-    return CanFrame(stamp, cid, extended, data, len(data), False, False, chan)
+    if fd:
+        return CanFrame(stamp, cid, extended, data, len(data), False, False, chan, True)
+    return CanFrame(stamp, cid, extended, data, dlc or len(data), False, False, chan)
 
 
 def parse_console_line(line):
@@ -155,7 +189,9 @@ def parse_console_line(line):
     Return (time text or None, CanFrame with timestamp 0.0) of one candump console line.
 
     ``(stamp)  can0  18FEF100   [8]  00 11 22 33 44 55 66 77`` with the stamp optional, ``-x``
-    RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. Raises ValueError.
+    RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. A two-digit length
+    (``[08]``, ``[64]``: candump prints CAN FD lengths so) is a CAN FD frame (``is_fd``).
+    Raises ValueError.
     """
     tok = line.split()
     stamp = None
@@ -184,6 +220,7 @@ def parse_console_line(line):
     if not (dlc_tok.startswith('[') and dlc_tok.endswith(']')):
         raise ValueError(f'length {dlc_tok!r} not in brackets')
     dlc = int(dlc_tok[1:-1])
+    fd = len(dlc_tok.strip('[] ')) == 2
     ncid = len(cid_s)
     if ncid not in (3, 8):
         raise ValueError(f'CAN ID {cid_s!r} must have 3 or 8 hex digits')
@@ -201,7 +238,7 @@ def parse_console_line(line):
         return stamp, CanFrame(0.0, cid & CAN_EFF_MASK, True, data, dlc, True, False, chan)
     if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
         raise ValueError(f'CAN ID {cid_s} out of range')
-    return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan)
+    return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan, fd)
 
 
 def _parse_date_stamp(text):
@@ -276,10 +313,16 @@ class LogFrameReader(FrameReader):
     # -- candump -l ---------------------------------------------------------------------------
 
     def _lines(self):
+        """Yield ``(line number, line)``; lines over MAX_LINE are counted as malformed."""
         _, gz = _suffixes(self.path)
         try:
             with _open_text(self.path, gz) as f:
-                yield from enumerate(f, 1)
+                for lineno, line in enumerate(bounded_lines(f), 1):
+                    if line is None:
+                        self._bad_line(lineno, f'line of {MAX_LINE} characters or more '
+                                               '(skipped unread)')
+                        continue
+                    yield lineno, line
         except (OSError, EOFError, gzip.BadGzipFile) as err:
             raise InputError(f'{self.path}: cannot read: {err}') from None
 
@@ -365,7 +408,8 @@ class LogFrameReader(FrameReader):
                 chan = msg.channel
                 yield CanFrame(msg.timestamp, msg.arbitration_id, msg.is_extended_id,
                                bytes(msg.data), msg.dlc, msg.is_error_frame,
-                               msg.is_remote_frame, None if chan is None else str(chan))
+                               msg.is_remote_frame, None if chan is None else str(chan),
+                               bool(msg.is_fd))
         except InputError:
             raise
         except GeneratorExit:
