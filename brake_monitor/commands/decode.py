@@ -92,6 +92,12 @@ def _open_csv(target):
         raise InputError(f'{target}: cannot write CSV: {err.strerror}') from None
 
 
+def _print_warnings(source):
+    """Print the damage the source read past (a truncated or corrupt file) to stderr."""
+    for warning in source.warnings:
+        print(f'warning: {warning}', file=sys.stderr)
+
+
 def run(args):
     """Decode the file; write CSV rows or print the summary. Return 0."""
     decoder = _decoder(args.params)
@@ -117,6 +123,7 @@ def run(args):
             if close:
                 out.close()
         decoder.finish()
+        _print_warnings(source)
         skipped = source.malformed
         if skipped:
             print(f'{args.file}: {skipped} malformed line(s) skipped, first: line '
@@ -132,6 +139,7 @@ def run(args):
                 key = (v.pgn, v.spn, v.name, v.unit)
                 values[key] = values.get(key, 0) + 1
     decoder.finish()
+    _print_warnings(source)
     print(format_summary(args.file, source, decoder, values, pgns, ids))
     return 0
 
@@ -160,6 +168,8 @@ def format_summary(name, source, decoder, values, pgns=None, ids=()):
     if st.fd_frames or st.overlength:
         lines.append(f'not classic CAN (skipped, not decoded): CAN FD {st.fd_frames}, '
                      f'over 8 bytes {st.overlength}')
+    if source.warnings:
+        lines.append(f'damaged input: {len(source.warnings)} warning(s), read past (stderr)')
     skipped = source.malformed
     if skipped:
         line, reason = source.malformed_examples[0]

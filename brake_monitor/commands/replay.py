@@ -121,8 +121,13 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         Outputs(sinks).discard()  # no half-written output of a failed replay
         raise
     Outputs(sinks).close()
-    if reference_error is not None:
+    summary.source_warnings = list(source.warnings)
+    if reference_error is not None and summary.source_warnings:  # damaged: frames were read
+        summary.source_warnings.append(str(reference_error))
+    elif reference_error is not None:
         raise reference_error
+    for warning in summary.source_warnings:  # damage read past reaches the user
+        print(f'warning: {warning}', file=sys.stderr)
     summary.reference = reference
     if csv_path:
         summary.outputs['csv'] = str(csv_path)
@@ -167,6 +172,12 @@ def format_summary(summary, pipeline, rows=None):
         lines.append(f'J1939 frames: {st.j1939_frames}, malformed {st.malformed}, error '
                      f'frames {st.error_frames}, non-J1939 {st.non_j1939}, unknown PGN '
                      f'{st.unknown_pgn}')
+    if st is not None and (st.fd_frames or st.overlength):
+        lines.append(f'not classic CAN (skipped): CAN FD {st.fd_frames}, over 8 bytes '
+                     f'{st.overlength}')
+    damage = getattr(summary, 'source_warnings', ())
+    if damage:
+        lines.append(f'damaged input: {len(damage)} warning(s), read past (stderr)')
     lines.append(f'measurements: {summary.measurements} '
                  f'({len(summary.measurement_counts)} signals)')
     lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')

@@ -145,6 +145,7 @@ class CanIngestNode(Node):
             return source, source.frames(self._stop), hardware
         path = p[f'source.{self.source_type}_path']
         source = _open_file(self.source_type, path, p['source.bag_topic'])
+        source.on_warning = self.get_logger().warning  # damage read past (bags)
         replay = PacedReplay(source, speed=p['replay.rate'], loop=p['replay.loop'],
                              stop=self._stop)
         return source, replay, p['hardware_id'] or path

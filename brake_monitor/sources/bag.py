@@ -87,8 +87,10 @@ class BagFrameReader(FrameReader):
     ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``). ``timestamps``:
     ``'header'`` (receive time, default) or ``'log'`` (bag log time). ``decoder``: ``'struct'``
     (fast, default) or ``'rosbags'`` (generic deserializer). Iterating yields CanFrame in bag
-    order; every failure (missing or truncated bag, missing topic, wrong type, a message that is
-    not a Frame) raises InputError naming the bag and, where it applies, the frame.
+    order; every failure (missing bag, missing topic, wrong type, a message that is not a
+    Frame) raises InputError naming the bag and, where it applies, the frame. A damaged or
+    truncated bag (MCAP or sqlite3 storage) is read as far as it can be: each damage is one line
+    in ``warnings`` (and passed to ``on_warning``, when set), with how many frames were read.
     """
 
     kind = 'bag'
@@ -106,8 +108,18 @@ class BagFrameReader(FrameReader):
         self.frames_read = 0
         self.message_count = None
         self.other_topics = {}
+        self.warnings = []
+        self.on_warning = None
+        self._recover = None  # (storage, files) of a bag rosbags cannot open
         if not self.path.exists():
             raise InputError(f'{self.path}: no such bag')
+
+    def _warn(self, message):
+        """Note one line about damage in the bag (``warnings``, ``on_warning``)."""
+        text = f'{self.path}: {message}'
+        self.warnings.append(text)
+        if self.on_warning is not None:
+            self.on_warning(text)
 
     @classmethod
     def opens_folder(cls, path: Path) -> bool:
@@ -124,27 +136,57 @@ class BagFrameReader(FrameReader):
                 raise InputError(f'{self.path}: not a ROS 2 bag (no metadata.yaml and '
                                  f'{len(files)} .mcap/.db3 files)')
             target = files[0]
+        self.warnings = []
+        self._recover = None
         try:
             reader = Reader(target)
             reader.open()
         except InputError:
             raise
         except Exception as err:  # rosbags, sqlite3, yaml and struct errors alike
-            raise InputError(f'{self.path}: cannot open bag (truncated or damaged?): '
-                             f'{one_line(err)}') from None
+            problem = f"cannot open bag (truncated or damaged?): {one_line(err).rstrip('.')}"
+            self._recover = self._recoverable(target, problem)
+            self._warn(f'{problem}; reading what its storage file still holds')
+            return None
         return reader
 
+    def _recoverable(self, target, problem):
+        """Return ``(storage, files, topics)`` of a bag rosbags cannot open, or raise."""
+        try:
+            found = bag_storage.storage_files(target)
+        except Exception:  # noqa: BLE001 - a damaged metadata.yaml: not readable here
+            found = None
+        try:
+            storage, files = found
+            if storage == 'mcap':
+                topics = {}
+                for f in files:
+                    topics.update(bag_storage.mcap_connections(f))
+            else:
+                topics = bag_storage.sqlite_connections(files[0])
+        except Exception:  # noqa: BLE001 - not a bag at all: the open error says so
+            raise InputError(f'{self.path}: {problem}') from None
+        return storage, files, topics
+
     def _connection(self, reader):
-        conns = [c for c in reader.connections if c.topic == self.topic]
-        self.other_topics = {c.topic: c.msgtype for c in reader.connections
-                             if c.topic != self.topic}
+        if reader is None:  # a damaged bag: the topics its storage file holds
+            topics = self._recover[2]
+            conns = [(self.topic, topics[self.topic])] if self.topic in topics else []
+        else:
+            conns = [(c.topic, c.msgtype) for c in reader.connections if c.topic == self.topic]
+            topics = {c.topic: c.msgtype for c in reader.connections}
+        self.other_topics = {t: m for t, m in topics.items() if t != self.topic}
         if not conns:
-            have = ', '.join(sorted({c.topic for c in reader.connections})) or 'none'
+            have = ', '.join(sorted(topics)) or 'none'
             raise InputError(f"{self.path}: no topic '{self.topic}' in bag (topics: {have})")
-        wrong = [c.msgtype for c in conns if c.msgtype != FRAME_TYPE]
+        wrong = [m for _, m in conns if m != FRAME_TYPE]
         if wrong:
             raise InputError(f"{self.path}: topic '{self.topic}' has type {wrong[0]}, "
                              f'expected {FRAME_TYPE}')
+        if reader is None:
+            self.message_count = None
+            return None
+        conns = [c for c in reader.connections if c.topic == self.topic]
         self.message_count = sum(c.msgcount for c in conns) or None
         return conns
 
@@ -155,13 +197,12 @@ class BagFrameReader(FrameReader):
             conns = self._connection(reader)
             yield from self._frames(reader, conns)
         finally:
-            try:
-                reader.close()
-            except Exception:  # closing a broken bag must not mask the real error
-                pass
+            _close(reader)
 
     def _direct(self):
         """Return ``(storage, files)`` when the storage files are read here, else None."""
+        if self._recover is not None:  # rosbags cannot read it: only the direct readers can
+            return self._recover[:2]
         if self.decoder != 'struct':
             return None
         found = bag_storage.storage_files(self.path)
@@ -180,8 +221,9 @@ class BagFrameReader(FrameReader):
         if direct is not None:
             storage, files = direct
             if storage == 'sqlite3':
-                return bag_storage.sqlite_frames(files, self.topic, use_log)
-            return bag_storage.mcap_frames(files, self.topic, use_log)
+                return bag_storage.sqlite_frames(files, self.topic, use_log, self._warn,
+                                                 self._recover is not None)
+            return bag_storage.mcap_frames(files, self.topic, use_log, self._warn)
         if self.decoder == 'struct':
             convert = decode_frame_cdr
         else:
@@ -215,10 +257,7 @@ class BagFrameReader(FrameReader):
                                    columnar=True)
             yield from _rechunk(pieces, chunk_size)
         finally:
-            try:
-                reader.close()
-            except Exception:  # closing a broken bag must not mask the real error
-                pass
+            _close(reader)
 
     def _array_pieces(self, reader, conns, chunk_size):
         """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
@@ -227,8 +266,9 @@ class BagFrameReader(FrameReader):
         if direct is not None:
             storage, files = direct
             if storage == 'sqlite3':
-                return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size)
-            return bag_storage.mcap_arrays(files, self.topic, use_log)
+                return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size,
+                                                 self._warn, self._recover is not None)
+            return bag_storage.mcap_arrays(files, self.topic, use_log, self._warn)
         frames = self._frames(reader, conns)  # counts and raises InputError itself
         return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
 
@@ -240,7 +280,8 @@ class BagFrameReader(FrameReader):
         Yield the items of ``make_items()``: CanFrames, or ``(FrameArrays, error)`` pairs.
 
         Counts the frames (``frames_read``); a failure becomes a one-line InputError naming
-        the first unreadable frame, fewer frames than the bag's count a truncation error.
+        the first unreadable frame. After damage (``warnings``) a last warning says how many
+        frames were read; so do fewer frames than the bag's count.
         """
         n = 0
         try:
@@ -266,8 +307,20 @@ class BagFrameReader(FrameReader):
         finally:
             self.frames_read = n
         if self.message_count is not None and n < self.message_count:
-            raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
-                             f"on '{self.topic}' readable")
+            self._warn(f'truncated or damaged bag: {n} of {self.message_count} frames on '
+                       f"'{self.topic}' readable")
+        elif self.warnings:
+            self._warn(f"{n} frames on '{self.topic}' read from the damaged bag")
+
+
+def _close(reader):
+    """Close a rosbags reader (None: a damaged bag read without one)."""
+    if reader is None:
+        return
+    try:
+        reader.close()
+    except Exception:  # closing a broken bag must not mask the real error
+        pass
 
 
 def _rechunk(parts, chunk_size):

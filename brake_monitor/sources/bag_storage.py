@@ -12,20 +12,32 @@ are then read here, several times faster than through rosbags' generic message i
   straight out of the chunk buffer. rosbags yields messages in log-time order (a heap merge
   over chunks); the scan gives the same order when chunk time ranges do not overlap (what
   recorders write), messages inside a chunk being sorted by log time if needed. Bags with
-  overlapping chunks return None here and go through rosbags. Chunk CRCs are not checked.
+  overlapping chunks return None here and go through rosbags.
+
+Damaged files (a logger that lost power, bit flips) are read as far as they can be, each damage
+reported as one line to the reader's ``warn``: an MCAP that ends inside a record is read up to
+there (the complete records of a cut chunk included, as ``mcap recover`` does); a chunk whose
+records fail its CRC (``uncompressed_crc``, zlib CRC-32, where the file has one), that does not
+decompress or whose records run past it is skipped (its records before the damage kept); a
+data-section CRC (DataEnd) is checked when set. :func:`mcap_connections` lists the topics of a
+file rosbags cannot open (no summary). sqlite3: a page that sqlite reports as corrupt ends the
+file's rows there, with a warning.
 
 Frame by frame, both storages go through one decoding loop (:func:`decode_frames`, with the
 :mod:`brake_monitor.sources.frame_cdr` layouts); in columns through :func:`_gathered`. Bytes that
 do not form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from operator import gt, itemgetter
+import os
 from pathlib import Path
 import sqlite3
 import struct
+import zlib
 
 from brake_monitor.frames import CanFrame, FrameArrays, new_frame
+from brake_monitor.sources.base import one_line
 from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, layout
 from brake_monitor.sources.frame_cdr import LE_U32
 import numpy as np
@@ -62,28 +74,81 @@ def storage_files(path):
     return info['storage_identifier'], files
 
 
+class McapDamage(ValueError):
+    """A damaged part of an MCAP file: reading warns and goes on past it (or stops there)."""
+
+
+def _ignore(message: str) -> None:
+    """Drop a warning (the default of the readers' ``warn``)."""
+
+
 # --- sqlite3 ---------------------------------------------------------------------------------
 
-def _sqlite_cursors(files, topic):
-    """Yield, per file, a cursor over ``(log_time_ns, cdr_bytes)`` of ``topic`` in order."""
+def _sqlite_connect(file, recover):
+    """Open a rosbag2 sqlite3 file read-only; ``recover``: ignore a damaged schema."""
+    con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
+    if recover:  # read the tables of a truncated file (not written: the file is read-only)
+        con.execute('PRAGMA writable_schema=ON')
+    return con
+
+
+def _sqlite_cursors(files, topic, warn=None, recover=False):
+    """
+    Yield, per file, ``(file, cursor)`` over ``(log_time_ns, cdr_bytes)`` of ``topic`` in order.
+
+    ``recover`` (a damaged file): rows in insertion order (the timestamp index may be lost);
+    a file whose tables cannot be read at all is warned and skipped.
+    """
+    order = 'id' if recover else 'timestamp'
     for file in files:
-        con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
+        con = _sqlite_connect(file, recover)
         try:
-            ids = [row[0] for row in con.execute('SELECT id FROM topics WHERE name = ?',
-                                                 (topic,))]
+            try:
+                ids = [row[0] for row in con.execute('SELECT id FROM topics WHERE name = ?',
+                                                     (topic,))]
+            except sqlite3.DatabaseError as err:
+                if warn is None:
+                    raise
+                warn(f'unreadable sqlite3 file {Path(file).name} skipped: {one_line(err)}')
+                continue
             if not ids:
                 continue
             marks = ','.join('?' * len(ids))
-            yield con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
-                              f'({marks}) ORDER BY timestamp', ids)
+            yield file, con.execute(f'SELECT timestamp, data FROM messages WHERE topic_id IN '
+                                    f'({marks}) ORDER BY {order}', ids)
         finally:
             con.close()
 
 
-def sqlite_frames(files: list[Path], topic: str, use_log: bool) -> Iterator[CanFrame]:
-    """Yield the CanFrames of ``topic`` from rosbag2 sqlite3 files, in log-time order."""
-    for cursor in _sqlite_cursors(files, topic):
-        yield from decode_frames(cursor, use_log)
+def sqlite_connections(file):
+    """Return ``{topic: message type}`` of a damaged rosbag2 sqlite3 file, or raise."""
+    con = _sqlite_connect(file, True)
+    try:
+        return dict(con.execute('SELECT name, type FROM topics').fetchall())
+    finally:
+        con.close()
+
+
+def _sqlite_damage(file, err, warn):
+    """Warn that a sqlite3 file stops being readable (damaged page)."""
+    warn(f'sqlite3 reports damage in {Path(file).name} ({one_line(err)}); the rows after '
+         'it skipped')
+
+
+def sqlite_frames(files: list[Path], topic: str, use_log: bool,
+                  warn: Callable[[str], None] = _ignore,
+                  recover: bool = False) -> Iterator[CanFrame]:
+    """
+    Yield the CanFrames of ``topic`` from rosbag2 sqlite3 files, in log-time order.
+
+    A page sqlite reports as damaged ends the file's rows there (``warn``); ``recover``: the
+    file could not be opened as a bag (see :func:`_sqlite_cursors`).
+    """
+    for file, cursor in _sqlite_cursors(files, topic, warn, recover):
+        try:
+            yield from decode_frames(cursor, use_log)
+        except sqlite3.DatabaseError as err:
+            _sqlite_damage(file, err, warn)
 
 
 def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Iterator[CanFrame]:
@@ -129,40 +194,100 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
 
 # --- MCAP ------------------------------------------------------------------------------------
 
-def _decompress(data, compression, size):
+def _decompress(data, compression, size, partial=False):
+    """
+    Return the records of a chunk; ``partial``: the chunk was cut short, give what decodes.
+
+    Raises McapDamage when the data do not decompress.
+    """
     if not compression:
         return data
-    if compression == 'zstd':
-        import zstandard
-        return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
-    if compression == 'lz4':
-        import lz4.frame
-        return lz4.frame.decompress(bytes(data))
+    try:
+        if compression == 'zstd':
+            import zstandard
+            if partial:
+                return zstandard.ZstdDecompressor().decompressobj().decompress(bytes(data))
+            return zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=size)
+        if compression == 'lz4':
+            import lz4.frame
+            if partial:
+                return lz4.frame.LZ4FrameDecompressor().decompress(bytes(data))
+            return lz4.frame.decompress(bytes(data))
+    except Exception as err:  # zstandard.ZstdError, lz4's RuntimeError
+        raise McapDamage(f'chunk does not decompress ({compression}): {one_line(err)}') from None
     raise ValueError(f'unknown MCAP chunk compression {compression!r}')
 
 
-def _top_level(f):
-    """Yield ``(opcode, content)`` of the top-level records (chunk contents read whole)."""
+def _top_level(f, warn=_ignore):
+    """
+    Yield ``(opcode, content, offset, cut)`` of the top-level records (chunk contents whole).
+
+    A file that ends inside a record (a logger that lost power) ends the records with a
+    warning naming where, as ``mcap recover`` does; a chunk cut short is yielded with
+    ``cut`` True (its complete records are still read). The data-section CRC of the DataEnd
+    record is checked when the file has one (non-zero).
+    """
     if f.read(8) != MCAP_MAGIC:
         raise ValueError('not an MCAP file (bad magic)')
+    total = os.fstat(f.fileno()).st_size
     while True:
+        off = f.tell()
         head = f.read(9)
-        if len(head) < 9:
-            raise ValueError('MCAP file ends inside a record (truncated)')
-        op, size = _REC.unpack(head)
-        if op in (_OP_DATA_END, _OP_FOOTER):
+        if not head:
+            warn(f'MCAP ends at byte {off:,} without its data-end record (truncated); '
+                 'read up to there')
             return
+        if len(head) < 9:
+            warn(f'MCAP ends inside a record header at byte {off:,} of {total:,} (truncated); '
+                 'read up to there')
+            return
+        op, size = _REC.unpack(head)
+        if op == _OP_DATA_END:
+            _check_data_crc(f, off, warn)
+            return
+        if op == _OP_FOOTER:
+            return
+        cut = off + 9 + size > total
+        if cut:
+            warn(f'MCAP ends inside a {_OP_NAMES.get(op, f"0x{op:02x}")} record at byte '
+                 f'{off:,} of {total:,} ({total - off - 9:,} of its {size:,} bytes present, '
+                 'truncated); read up to there')
         if op in (_OP_CHUNK, _OP_MESSAGE, _OP_CHANNEL):
-            content = f.read(size)
-            if len(content) < size:
-                raise ValueError('MCAP file ends inside a record (truncated)')
-            yield op, memoryview(content)
-        else:
+            if cut and op != _OP_CHUNK:
+                return
+            yield op, memoryview(f.read(size)), off, cut
+        elif not cut:
             f.seek(size, 1)
+        if cut:
+            return
+
+
+def _check_data_crc(f, off, warn):
+    """Check the DataEnd record's data-section CRC (CRC-32 of the bytes before it), if set."""
+    head = f.read(4)
+    stored = _U32.unpack(head)[0] if len(head) == 4 else 0
+    if not stored:
+        return
+    f.seek(0)
+    crc = 0
+    left = off
+    while left > 0:
+        block = f.read(min(left, 1 << 20))
+        if not block:
+            break
+        crc = zlib.crc32(block, crc)
+        left -= len(block)
+    if crc != stored:
+        warn(f'MCAP data-section CRC mismatch (stored {stored:08x}, computed {crc:08x}): '
+             'the file is damaged; frames of chunks that passed their own CRC were read')
 
 
 def mcap_in_order(file):
-    """Return True when the chunks' time ranges do not overlap and follow each other."""
+    """
+    Return True when the chunks' time ranges do not overlap and follow each other.
+
+    A truncated file is judged by the chunks before the damage.
+    """
     previous_end = -1
     with open(file, 'rb') as f:
         if f.read(8) != MCAP_MAGIC:
@@ -170,12 +295,15 @@ def mcap_in_order(file):
         while True:
             head = f.read(9)
             if len(head) < 9:
-                return False
+                return True
             op, size = _REC.unpack(head)
             if op in (_OP_DATA_END, _OP_FOOTER):
                 return True
             if op == _OP_CHUNK:
-                start, end = struct.unpack('<QQ', f.read(16))
+                times = f.read(16)
+                if len(times) < 16:
+                    return True
+                start, end = struct.unpack('<QQ', times)
                 if start < previous_end:
                     return False
                 previous_end = end
@@ -184,33 +312,146 @@ def mcap_in_order(file):
                 f.seek(size, 1)
 
 
-def _chunk_records(content):
-    """Return the (decompressed) records of a chunk record's content."""
-    _, _, usize, _ = _CHUNK.unpack_from(content, 0)
-    clen = _U32.unpack_from(content, 28)[0]
-    compression = bytes(content[32:32 + clen]).decode()
-    off = 32 + clen
-    rlen = _U64.unpack_from(content, off)[0]
+def _chunk_records(content, cut=False):
+    """
+    Return the (decompressed) records of a chunk record's content.
+
+    Raises McapDamage for a chunk that does not decompress, or whose records fail the chunk's
+    CRC (``uncompressed_crc``, when the file has one). ``cut``: the chunk was truncated.
+    """
+    try:
+        _, _, usize, crc = _CHUNK.unpack_from(content, 0)
+        clen = _U32.unpack_from(content, 28)[0]
+        compression = bytes(content[32:32 + clen]).decode()
+        off = 32 + clen
+        rlen = _U64.unpack_from(content, off)[0]
+    except (struct.error, UnicodeDecodeError) as err:
+        raise McapDamage(f'chunk header unreadable: {one_line(err)}') from None
     records = content[off + 8:off + 8 + rlen]
-    if len(records) < rlen:
-        raise ValueError('MCAP chunk shorter than its header says')
-    return memoryview(_decompress(records, compression, usize))
+    if len(records) < rlen and not cut:
+        raise McapDamage('chunk shorter than its header says')
+    out = _decompress(records, compression, usize, partial=cut)
+    if crc and not cut and zlib.crc32(out) != crc:
+        raise McapDamage(f'chunk CRC mismatch (stored {crc:08x}, computed '
+                         f'{zlib.crc32(out):08x})')
+    return memoryview(out)
 
 
-def mcap_frames(files, topic, use_log):
-    """Yield the CanFrames of ``topic`` from MCAP files (see module docstring for order)."""
+def _records_of(op, content, off, cut, warn):
+    """Return the record buffer of a top-level record, or None for a chunk skipped (warned)."""
+    if op != _OP_CHUNK:  # a record outside chunks: parse it as a one-record buffer
+        return memoryview(bytes((op,)) + _U64.pack(len(content)) + bytes(content))
+    try:
+        return _chunk_records(content, cut)
+    except McapDamage as err:
+        warn(f'MCAP chunk at byte {off:,} skipped: {err}')
+        return None
+
+
+def _damage_in_chunk(error, off, cut, warn):
+    """
+    Return ``error`` unless it is chunk damage, which is warned (the chunk's rest skipped).
+
+    ``cut``: the chunk was truncated (warned already), so its records end early anyway.
+    """
+    if isinstance(error, McapDamage):
+        if not cut:
+            warn(f'MCAP chunk at byte {off:,} damaged, its records after the damage skipped: '
+                 f'{error}')
+        return None
+    return error
+
+
+def _summary_channels(f, topic):
+    """
+    Return the ids of the channels of ``topic`` listed in the summary section (none: empty).
+
+    So that messages after a damaged chunk that held the channel record are still found.
+    """
+    try:
+        total = os.fstat(f.fileno()).st_size
+        if total < 8 + 29 + 8:
+            return set()
+        f.seek(total - 8 - 29)
+        tail = f.read(29 + 8)
+        op, size = _REC.unpack_from(tail, 0)
+        if op != _OP_FOOTER or size != 20 or tail[29:] != MCAP_MAGIC:
+            return set()
+        start, offsets = struct.unpack_from('<QQ', tail, 9)
+        end = offsets or total - 8 - 29
+        if not 8 <= start < end <= total:
+            return set()
+        f.seek(start)
+        buf = memoryview(f.read(end - start))
+        schemas, channels = {}, {}
+        _note_connections(buf, schemas, channels)
+        return {cid for cid, (name, _) in channels.items() if name == topic}
+    finally:
+        f.seek(8)
+
+
+def mcap_frames(files, topic, use_log, warn=_ignore):
+    """
+    Yield the CanFrames of ``topic`` from MCAP files (see module docstring for order).
+
+    Damage (truncation, a chunk that fails its CRC or does not decompress, records that run
+    past their chunk) is reported to ``warn`` (one line each) and read past.
+    """
     for file in files:
-        wanted = set()
         with open(file, 'rb') as f:
-            for op, content in _top_level(f):
-                if op == _OP_CHUNK:
-                    buf = _chunk_records(content)
-                else:  # a record outside chunks: parse it as a one-record buffer
-                    buf = memoryview(bytes((op,)) + _U64.pack(len(content)) + bytes(content))
+            if f.read(8) != MCAP_MAGIC:
+                raise ValueError('not an MCAP file (bad magic)')
+            wanted = _summary_channels(f, topic)
+            f.seek(0)
+            for op, content, off, cut in _top_level(f, warn):
+                buf = _records_of(op, content, off, cut, warn)
+                if buf is None:
+                    continue
                 frames, error = _frames_in(buf, wanted, topic, use_log)
                 yield from frames
+                error = _damage_in_chunk(error, off, cut, warn)
                 if error is not None:  # after the good frames, so the count names the bad one
                     raise error
+
+
+_OP_NAMES = {0x03: 'schema', _OP_CHANNEL: 'channel', _OP_MESSAGE: 'message', _OP_CHUNK: 'chunk',
+             0x07: 'message index', 0x08: 'chunk index', 0x09: 'attachment',
+             0x0C: 'metadata'}
+_OP_SCHEMA = 0x03
+
+
+def mcap_connections(file, warn=_ignore):
+    """
+    Return ``{topic: message type}`` of an MCAP file read without its summary (damaged).
+
+    From the schema and channel records of the data section (inside chunks and out).
+    """
+    schemas, channels = {}, {}
+    with open(file, 'rb') as f:
+        for op, content, off, cut in _top_level(f, warn):
+            buf = _records_of(op, content, off, cut, _ignore)
+            if buf is None:
+                continue
+            _note_connections(buf, schemas, channels)
+    return {topic: schemas.get(sid, '?') for topic, sid in channels.values()}
+
+
+def _note_connections(buf, schemas, channels):
+    """Add the schema names and channel ``(topic, schema id)`` of the records in ``buf``."""
+    off, end = 0, len(buf)
+    try:
+        while off + 9 <= end:
+            op, size = _REC.unpack_from(buf, off)
+            body = off + 9
+            if op == _OP_SCHEMA:
+                sid, nlen = _HH.unpack_from(buf, body)[0], _U32.unpack_from(buf, body + 2)[0]
+                schemas[sid] = bytes(buf[body + 6:body + 6 + nlen]).decode()
+            elif op == _OP_CHANNEL:
+                cid, topic = _channel_topic(buf, body)
+                channels[cid] = (topic, _HH.unpack_from(buf, body)[1])
+            off = body + size
+    except (struct.error, UnicodeDecodeError):
+        return
 
 
 def _channel_topic(buf, body):
@@ -269,23 +510,29 @@ def _frame_messages(buf, wanted, topic):
                 if name == topic:
                     wanted.add(cid)
     except (struct.error, ValueError, UnicodeDecodeError) as err:
-        return logs, views, err
+        return logs, views, McapDamage(one_line(err))
     return logs, views, None
 
 
 # --- columnar reading (FrameArrays): many frames per numpy call ------------------------------
 
-def sqlite_arrays(files, topic, use_log, chunk_size):
+def sqlite_arrays(files, topic, use_log, chunk_size, warn=_ignore, recover=False):
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from rosbag2 sqlite3 files, in order.
 
     Rows are fetched ``chunk_size`` at a time and decoded together. ``error`` is None, or the
     exception for the first message that is not a Frame (the arrays then end before it, and
-    nothing follows).
+    nothing follows). Damage is warned and ends the file's rows, as in :func:`sqlite_frames`.
     """
-    for cursor in _sqlite_cursors(files, topic):
+    for file, cursor in _sqlite_cursors(files, topic, warn, recover):
+        if recover:  # row by row: a damaged page loses no rows before it
+            cursor = _rows_until_damage(cursor, file, chunk_size, warn)
         while True:
-            rows = cursor.fetchmany(chunk_size)
+            try:
+                rows = cursor.fetchmany(chunk_size)
+            except sqlite3.DatabaseError as err:
+                _sqlite_damage(file, err, warn)
+                break
             if not rows:
                 break
             arrays, error = _blob_arrays(rows, use_log)
@@ -313,6 +560,27 @@ def _blob_arrays(rows, use_log):
 _FIRST, _SECOND = itemgetter(0), itemgetter(1)
 
 
+class _rows_until_damage:  # noqa: N801 - stands in for a sqlite3 cursor
+    """A cursor's rows fetched one by one up to a damaged page (warned), with ``fetchmany``."""
+
+    def __init__(self, cursor, file, chunk_size, warn):
+        self._rows = iter(cursor)
+        self._file, self._warn = file, warn
+
+    def fetchmany(self, size):
+        """Return up to ``size`` rows; fewer at the damage, then none."""
+        rows = []
+        try:
+            for row in self._rows:
+                rows.append(row)
+                if len(rows) >= size:
+                    break
+        except sqlite3.DatabaseError as err:
+            _sqlite_damage(self._file, err, self._warn)
+            self._rows = iter(())
+        return rows
+
+
 def _gathered(u, starts, sizes, log_ns, use_log):
     """Return ``(FrameArrays, bad)`` of messages at ``starts`` in buffer ``u`` (any sizes)."""
     if sizes.min() == sizes.max():
@@ -333,37 +601,49 @@ def _gathered(u, starts, sizes, log_ns, use_log):
     return merged, bad
 
 
-def mcap_arrays(files, topic, use_log):
+def mcap_arrays(files, topic, use_log, warn=_ignore):
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from MCAP files, one item per chunk.
 
     Same order as :func:`mcap_frames` (chunk by chunk, sorted by log time inside a chunk).
     Message records are located by a scan that jumps over runs of equal-sized records with
     numpy; the Frames are decoded column-wise. ``error`` (after the good frames of a chunk)
-    ends the file.
+    ends the file. Damage is warned and read past, as in :func:`mcap_frames`.
     """
     for file in files:
-        wanted = set()
         pending = bytearray()  # records outside chunks, parsed together
+        pending_at = 0
         with open(file, 'rb') as f:
-            for op, content in _top_level(f):
+            if f.read(8) != MCAP_MAGIC:
+                raise ValueError('not an MCAP file (bad magic)')
+            wanted = _summary_channels(f, topic)
+            f.seek(0)
+            for op, content, off, cut in _top_level(f, warn):
                 if op != _OP_CHUNK:
+                    if not pending:
+                        pending_at = off
                     pending += bytes((op,)) + _U64.pack(len(content)) + bytes(content)
                     continue
                 if pending:
                     arrays, error = _chunk_arrays(memoryview(bytes(pending)), wanted, topic,
                                                   use_log)
                     pending = bytearray()
+                    error = _damage_in_chunk(error, pending_at, False, warn)
                     yield arrays, error
                     if error is not None:
                         return
-                arrays, error = _chunk_arrays(_chunk_records(content), wanted, topic,
-                                              use_log)
+                buf = _records_of(op, content, off, cut, warn)
+                if buf is None:
+                    continue
+                arrays, error = _chunk_arrays(buf, wanted, topic, use_log)
+                error = _damage_in_chunk(error, off, cut, warn)
                 yield arrays, error
                 if error is not None:
                     return
             if pending:
-                yield _chunk_arrays(memoryview(bytes(pending)), wanted, topic, use_log)
+                arrays, error = _chunk_arrays(memoryview(bytes(pending)), wanted, topic,
+                                              use_log)
+                yield arrays, _damage_in_chunk(error, pending_at, False, warn)
 
 
 _RUN_MIN = 16  # equal records needed before a run is taken with numpy
@@ -408,7 +688,7 @@ def _scan(buf, u, wanted, topic):
         if off > end:
             raise ValueError('MCAP record runs past the end of its chunk')
     except (struct.error, ValueError, UnicodeDecodeError) as err:
-        error = err
+        error = McapDamage(one_line(err))
     pos = np.array(offs, np.int64)
     if runs:
         parts, last = [], 0
@@ -419,18 +699,18 @@ def _scan(buf, u, wanted, topic):
         parts.append(pos[last:])
         pos = np.concatenate(parts)
     if pos.size and pos[-1] + 31 > end:  # a last record cut inside its header
-        error = error or ValueError('MCAP message record runs past the end of its chunk')
+        error = error or McapDamage('MCAP message record runs past the end of its chunk')
         pos = pos[pos + 31 <= end]
     if not pos.size or not wanted:
         return pos[:0], pos[:0], pos[:0], error
     size = _gather(u, pos + 1, 8, '<u8').astype(np.int64)
     if error is None and (pos + 9 + size > end).any():  # the last record, cut short
-        error = ValueError('MCAP message record runs past the end of its chunk')
+        error = McapDamage('MCAP message record runs past the end of its chunk')
     keep = np.isin(_gather(u, pos + 9, 2, '<u2'), np.fromiter(wanted, np.int64, len(wanted)))
     pos, size = pos[keep], size[keep]
     short = np.flatnonzero((size < 22) | (pos + 9 + size > end))
     if short.size:
-        error = error or ValueError(f'message record of {int(size[short[0]])} bytes')
+        error = error or McapDamage(f'message record of {int(size[short[0]])} bytes')
         pos, size = pos[:short[0]], size[:short[0]]
     log_ns = _gather(u, pos + 15, 8, '<u8').astype(np.int64)
     return pos + 31, size - 22, log_ns, error

@@ -41,6 +41,8 @@ class FrameReader(ABC):
     malformed_examples = ()
     #: False when frames without a time stamp were read (their timestamp is 0.0).
     timed = True
+    #: One line per damage read past (a truncated or corrupt file), naming the file.
+    warnings = ()
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:
