@@ -188,7 +188,7 @@ def test_chunk_crc_mismatch_skips_the_chunk(mcap_file, full_frames, tmp_path):
     assert set(got) <= set(full_frames)  # no frame with changed values
 
 
-# --- sqlite3: as far as sqlite allows ----------------------------------------------------------
+# --- sqlite3: as far as sqlite allows ---------------------------------------------------------
 
 def test_truncated_sqlite_bag_is_read_row_by_row_to_the_damage(tmp_path):
     bag = simulate_bag(tmp_path / 'sq', '--duration', '120', '--storage', 'sqlite3')
@@ -243,7 +243,7 @@ def test_mcap_magic_then_garbage_is_one_input_error(tmp_path):
     assert proc.stderr.strip().splitlines()[-1].startswith('brake-monitor replay: error: ')
 
 
-# --- CAN FD and over-length classic frames: counted apart, never decoded ---------------------------
+# --- CAN FD and over-length classic frames: counted apart, never decoded -------------------
 
 def with_fd_lines(src, dest, every=50):
     """Copy a candump log; every ``every``-th CCVS1 line becomes CAN FD, the next 9 bytes."""

@@ -203,12 +203,24 @@ def bad_inputs(tmp_path):
         ([unknown], 'unknown log format'),
         ([empty], 'not a CAN log'),
         ([other_topic], "no topic 'from_can_bus'"),
-        ([truncated], 'truncated'),
         ([garbage.parent / 'missing.log', '--pgn', 'EEC1'], 'no such file'),
         ([other_topic, '--topic', 'can_rx', '--pgn', 'NOPE'], "parameter '--pgn'"),
         ([other_topic, '--topic', 'can_rx', '--csv', tmp_path / 'no' / 'dir.csv'],
          'cannot write CSV'),
     ]
+
+
+def test_truncated_bag_is_decoded_up_to_the_damage(tmp_path, capsys):
+    truncated = tmp_path / 'truncated'
+    write_bag(truncated, generated_frames(), storage='mcap')
+    (mcap_file,) = truncated.glob('*.mcap')
+    with open(mcap_file, 'r+b') as f:
+        f.truncate(mcap_file.stat().st_size // 2)
+    status, out, err = decode([truncated], capsys)
+    assert status == 0
+    lines = err.strip().splitlines()
+    assert lines and all(ln.startswith(f'warning: {truncated}: ') for ln in lines)
+    assert 'truncated' in err and 'damaged input: ' in out
 
 
 def test_bad_inputs_exit_1_with_one_line(tmp_path, capsys):

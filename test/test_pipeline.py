@@ -9,7 +9,6 @@ the simulator's truth and drum thermocouples on their own topics.
 
 import math
 
-from brake_monitor.errors import InputError
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.ingest import J1939Ingest
@@ -169,9 +168,10 @@ def test_replay_follows_the_simulated_truth(bag):
         assert abs(est - truth) < max(4.0 * std, 0.1 * (truth - 18.0)), group
 
 
-def test_truncated_bag_is_an_input_error_naming_the_bag(bag, tmp_path):
+def test_truncated_bag_replays_up_to_the_damage_with_warnings(bag, tmp_path):
     broken = truncated_copy(bag, tmp_path / 'cut')
-    with pytest.raises(InputError) as err:
-        ReplayPipeline().run(BagFrameReader(broken))
-    assert str(broken) in str(err.value)
-    assert '\n' not in str(err.value)
+    reader = BagFrameReader(broken)
+    summary = ReplayPipeline().run(reader)
+    assert summary.steps > 0 and summary.frames == reader.frames_read
+    assert reader.warnings and all(str(broken) in w and '\n' not in w
+                                   for w in reader.warnings)

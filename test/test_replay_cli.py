@@ -144,7 +144,6 @@ def _bad_inputs(bag, tmp):
     bad_profile = tmp / 'bad_profile.csv'
     bad_profile.write_text('chainage_m,elevation_m\n0.0,1000.0\n100.0,not-a-number\n')
     return {
-        'truncated bag': (['replay', str(truncated_copy(bag, tmp / 'cut'))], 'cut'),
         'bag without the CAN topic': (
             ['replay', str(write_other_bag(tmp / 'thermo', 'test_rig/drum_temperature/d1',
                                            'sensor_msgs/msg/Temperature'))],
@@ -167,7 +166,7 @@ def _empty_bag(path):
     return path
 
 
-@pytest.mark.parametrize('case', ['truncated bag', 'bag without the CAN topic',
+@pytest.mark.parametrize('case', ['bag without the CAN topic',
                                   'CAN topic of the wrong type', 'unreadable profile CSV',
                                   'missing bag', 'bag without frames'])
 def test_bad_input_one_line_non_zero_exit(case, bag, tmp_path):
@@ -182,6 +181,17 @@ def test_bad_input_one_line_non_zero_exit(case, bag, tmp_path):
     assert 'Traceback' not in proc.stderr and needle in lines[0]
     assert lines[0].startswith(f'brake-monitor {args[0]}: error: ')
     assert not csv_out.exists()  # no half-written output
+
+
+def test_truncated_bag_replays_up_to_the_damage(bag, tmp_path):
+    """A bag cut short (a recorder that lost power): exit 0, warnings naming it on stderr."""
+    cut = truncated_copy(bag, tmp_path / 'cut')
+    proc = subprocess.run(BRAKE_MONITOR + ['replay', str(cut), '--csv', str(tmp_path / 'c.csv')],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines and all(ln.startswith(f'warning: {cut}: ') for ln in lines)
+    assert 'damaged input: ' in proc.stdout and (tmp_path / 'c.csv').exists()
 
 
 def test_main_job_replays_the_bundled_bag(tmp_path):

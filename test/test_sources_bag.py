@@ -182,16 +182,20 @@ def test_topic_of_wrong_type(tmp_path, storage):
 
 
 def test_truncated_bag(tmp_path, storage):
+    """A truncated bag is read up to the damage; one-line warnings name the bag."""
     bag = tmp_path / 'bag'
-    write_bag(bag, sample_frames(3000), storage=storage)
+    frames = sample_frames(3000)
+    write_bag(bag, frames, storage=storage)
     (data,) = [p for p in bag.iterdir() if p.suffix in ('.mcap', '.db3')]
     size = data.stat().st_size
     with open(data, 'r+b') as f:
         f.truncate(size // 2)
-    with pytest.raises(InputError) as err:
-        list(BagFrameReader(bag))
-    assert str(bag) in str(err.value) and 'truncated' in str(err.value)
-    assert '\n' not in str(err.value)
+    reader = BagFrameReader(bag)
+    got = list(reader)
+    assert 0 < len(got) < len(frames)
+    assert_same(got, frames[:len(got)])
+    assert any('truncated' in w for w in reader.warnings)
+    assert all(w.startswith(str(bag)) and '\n' not in w for w in reader.warnings)
 
 
 def test_message_that_is_not_a_frame(tmp_path, storage):
@@ -397,10 +401,11 @@ def test_read_arrays_errors(tmp_path, storage):
     (data,) = [p for p in bag.iterdir() if p.suffix in ('.mcap', '.db3')]
     with open(data, 'r+b') as f:
         f.truncate(data.stat().st_size // 2)
-    with pytest.raises(InputError) as err:
-        list(BagFrameReader(bag).read_arrays())
-    assert str(bag) in str(err.value) and 'truncated' in str(err.value)
-    assert '\n' not in str(err.value)
+    columns = BagFrameReader(bag)
+    got = [f for chunk in columns.read_arrays(100) for f in chunk.to_frames()]
+    frames = BagFrameReader(bag)
+    assert got == list(frames) and got  # read up to the damage, as iterating
+    assert columns.warnings == frames.warnings and columns.warnings
 
     bad = tmp_path / 'bad'
     good = encode_frame_cdr(sample_frames(1)[0])
