@@ -305,7 +305,7 @@ class LiveFrameSource(FrameReader):
         chan = msg.channel if msg.channel is not None else self.channel
         frame = CanFrame(stamp, msg.arbitration_id, msg.is_extended_id, data, msg.dlc,
                          msg.is_error_frame, msg.is_remote_frame,
-                         None if chan is None else str(chan))
+                         None if chan is None else str(chan), bool(msg.is_fd))
         with self._lock:
             self._frames += 1
             self._last_rx = now
