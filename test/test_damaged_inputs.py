@@ -329,3 +329,32 @@ def test_a_100_mib_line_is_skipped_with_bounded_memory(candump, tmp_path):
     assert reader.malformed == 1 and reader.malformed_examples[0][0] == 101
     assert str(MAX_LINE) in reader.malformed_examples[0][1]
     assert peak < 8 << 20  # the line is 100 MiB; it was never held whole
+
+
+@pytest.mark.parametrize('suffix', ['.asc', '.csv'])
+def test_long_line_in_a_python_can_text_log_is_skipped(candump, tmp_path, suffix):
+    """ASC / CSV written by python-can from the simulator's log, one 50 MiB line inserted."""
+    import can
+    frames = list(LogFrameReader(candump))[:2000]
+    plain = tmp_path / f'plain{suffix}'
+    with can.Logger(str(plain)) as writer:
+        for f in frames:
+            writer.on_message_received(can.Message(
+                timestamp=f.timestamp, arbitration_id=f.arbitration_id, is_extended_id=True,
+                data=f.data))
+    lines = plain.read_text().splitlines(keepends=True)
+    long = tmp_path / f'long{suffix}'
+    with open(long, 'w') as f:
+        f.writelines(lines[:20])
+        f.write('1' * (50 << 20) + '\n')
+        f.writelines(lines[20:])
+    reader = LogFrameReader(long)
+    tracemalloc.start()
+    try:
+        got = list(reader)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert got == list(LogFrameReader(plain))
+    assert reader.malformed == 1 and reader.malformed_examples[0][0] == 21
+    assert peak < 16 << 20

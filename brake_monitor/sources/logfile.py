@@ -405,11 +405,13 @@ class LogFrameReader(FrameReader):
         try:
             for msg in reader:
                 n += 1
+                self._long_lines(reader)
                 chan = msg.channel
                 yield CanFrame(msg.timestamp, msg.arbitration_id, msg.is_extended_id,
                                bytes(msg.data), msg.dlc, msg.is_error_frame,
                                msg.is_remote_frame, None if chan is None else str(chan),
                                bool(msg.is_fd))
+            self._long_lines(reader)
         except InputError:
             raise
         except GeneratorExit:
@@ -424,6 +426,15 @@ class LogFrameReader(FrameReader):
                     stop()
                 except Exception:  # closing a broken file must not mask the real error
                     pass
+
+
+    def _long_lines(self, reader):
+        """Count the lines a python-can text reader had dropped for their length."""
+        f = getattr(reader, 'file', None)
+        if isinstance(f, BoundedTextFile) and f.long_lines:
+            for lineno in f.long_lines:
+                self._bad_line(lineno, f'line of {MAX_LINE} characters or more (skipped unread)')
+            f.long_lines.clear()
 
 
 def _python_can_reader(path):
@@ -441,12 +452,46 @@ def _python_can_reader(path):
     if cls is None:
         return can.LogReader(path)
     kwargs = {'relative_timestamp': False} if inner == '.asc' else {}
+    text = issubclass(cls, TextIOMessageReader)
+    if text:  # lines bounded as in the candump parsers
+        return cls(BoundedTextFile(gzip.open(path, 'rt', encoding='utf-8') if gz else
+                                   open(path, 'r', encoding='utf-8')), **kwargs)
     if not gz:
         return cls(file=path, **kwargs)
     if inner == '.db':
         raise InputError(f'{path}: a python-can sqlite log cannot be read gzipped')
-    text = issubclass(cls, TextIOMessageReader)
-    return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)
+    return cls(gzip.open(path, 'rb'), **kwargs)
+
+
+class BoundedTextFile:
+    """
+    A text file for python-can's text readers whose lines over MAX_LINE are dropped unread.
+
+    ``long_lines`` holds the line numbers dropped; other attributes are the file's.
+    """
+
+    def __init__(self, f):
+        self._file = f
+        self._lines = bounded_lines(f)
+        self._lineno = 0
+        self.long_lines = []
+
+    def __iter__(self):
+        """Return self (an iterator of lines)."""
+        return self
+
+    def __next__(self):
+        """Return the next line of fewer than MAX_LINE characters."""
+        for line in self._lines:
+            self._lineno += 1
+            if line is not None:
+                return line
+            self.long_lines.append(self._lineno)
+        raise StopIteration
+
+    def __getattr__(self, name):
+        """Delegate ``close``, ``closed``, ... to the file."""
+        return getattr(self._file, name)
 
 
 register_reader(LogFrameReader, *PYTHON_CAN_SUFFIXES, *SNIFFED_SUFFIXES, '.gz', OTHER)
