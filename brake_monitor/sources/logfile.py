@@ -427,7 +427,6 @@ class LogFrameReader(FrameReader):
                 except Exception:  # closing a broken file must not mask the real error
                     pass
 
-
     def _long_lines(self, reader):
         """Count the lines a python-can text reader had dropped for their length."""
         f = getattr(reader, 'file', None)
