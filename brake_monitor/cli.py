@@ -5,14 +5,19 @@
 
 Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args)``
 returning the exit status. Expected failures raise BrakeMonitorError: printed as one line on
-stderr, exit status 1, no traceback.
+stderr, exit status 1, no traceback. A replay that completed but lost data (frames dropped for
+their time stamps, clock steps, gaps) says so on stderr and exits with EXIT_DATA_PROBLEMS (3).
+Paths in messages go through :func:`brake_monitor.sources.paths.printable`, so a file name that
+is not UTF-8 prints too.
 """
 
 import argparse
 import importlib
 import sys
 
-from brake_monitor.errors import BrakeMonitorError
+from brake_monitor.errors import BrakeMonitorError, EXIT_DATA_PROBLEMS
+
+__all__ = ['build_parser', 'EXIT_DATA_PROBLEMS', 'main']
 
 # Subcommand name -> module in brake_monitor.commands (imported only when chosen).
 COMMANDS = {
@@ -55,7 +60,8 @@ def main(argv=None):
     try:
         status = args._run(args)
     except BrakeMonitorError as err:
-        print(f'brake-monitor {args.command}: error: {err}', file=sys.stderr)
+        from brake_monitor.sources.paths import printable  # a path need not be UTF-8
+        print(f'brake-monitor {args.command}: error: {printable(str(err))}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f'brake-monitor {args.command}: interrupted', file=sys.stderr)

@@ -9,9 +9,13 @@ can_ingest:
       bitrate: 250000              # J1939-11 (250 kbit/s); socketcan takes it from `ip link`
       reconnect_min_s: 0.5         # back-off after a lost bus: 0.5, 1, 2, ... s
       reconnect_max_s: 30.0
+      silence_reopen_s: 5.0        # reopen a live bus silent this long; 0 = only on errors
       bag_path: ""
       bag_topic: "from_can_bus"    # what ros2_socketcan publishes
       log_path: ""
+      reorder_window_s: 2.0        # recorded frames: put back in order within 2 s, older = late
+      clock_jump_s: 2.0            # a stamp further ahead is a jump ...
+      clock_confirm_frames: 20     # ... a clock step once 20 frames agree, else rejected
     replay:
       rate: 1.0                    # x real time; 0.0 = as fast as possible
       loop: false
@@ -30,6 +34,10 @@ can_ingest:
                      "engine_reference_torque_nm", "retarder_reference_torque_nm",
                      "total_distance_m", "tire_temperature_c"]
       slow_timeouts_s: [30.0, 30.0, 30.0, 30.0, 5.0, 30.0]
+      # never received in learning_period_s of traffic: ERROR if required, else OK (not sent)
+      required_signals: ["wheel_speed_mps", "engine_speed_rad_s",
+                         "actual_engine_torque_fraction", "current_gear"]
+      learning_period_s: 60.0
     frame_id: "base_link"
     fix_frame_id: "gnss"
     hardware_id: ""

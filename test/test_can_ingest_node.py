@@ -172,10 +172,12 @@ def test_sources_open_through_open_frame_source(tmp_path):
     assert type(reader).__name__ == 'LogFrameReader' and len(list(reader)) == len(frames)
     live = can_ingest_node._open_live({
         'source.interface': 'virtual', 'source.channel': 'bm_h4_open', 'source.bitrate': 250000,
-        'source.reconnect_min_s': 0.2, 'source.reconnect_max_s': 0.1})
+        'source.reconnect_min_s': 0.2, 'source.reconnect_max_s': 0.1,
+        'source.silence_reopen_s': 1.5})
     try:
         assert type(live).__name__ == 'LiveFrameSource' and live.listen_only
         assert live.reconnect_initial_s == live.reconnect_max_s == 0.2  # max <- min
+        assert live.silence_reopen_s == 1.5
     finally:
         live.close()
 
@@ -198,7 +200,8 @@ def test_missing_file_and_unknown_interface_are_one_line_errors(tmp_path):
     with pytest.raises(ConfigError, match="parameter 'source.interface': unknown python-can"):
         can_ingest_node._open_live({'source.interface': 'nocan', 'source.channel': '',
                                     'source.bitrate': 250000, 'source.reconnect_min_s': 0.5,
-                                    'source.reconnect_max_s': 30.0})
+                                    'source.reconnect_max_s': 30.0,
+                                    'source.silence_reopen_s': 0.0})
 
 
 def test_live_bus_that_cannot_be_opened_is_reported_and_retried():

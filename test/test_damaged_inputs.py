@@ -16,6 +16,7 @@ import sys
 import tracemalloc
 
 from brake_monitor import cli
+from brake_monitor.errors import EXIT_DATA_PROBLEMS
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.sources import open_frame_source
 from brake_monitor.sources.bag import BagFrameReader
@@ -115,10 +116,11 @@ def test_truncated_mcap_is_read_up_to_the_damage(mcap_file, full_frames, tmp_pat
 def test_truncated_mcap_replays_with_warnings_on_stderr(mcap_file, tmp_path):
     cut = cut_copy(mcap_file, tmp_path / 'cut.mcap', 1_000_000)
     proc, rows = replay_cli(cut, tmp_path)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == EXIT_DATA_PROBLEMS, proc.stderr
     assert 'Traceback' not in proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert lines and all(ln.startswith(f'warning: {cut}: ') for ln in lines)
+    assert all(ln.startswith('brake-monitor replay: warning: ') for ln in lines)
+    assert any(ln.startswith(f'brake-monitor replay: warning: {cut}: ') for ln in lines)
     assert 'damaged input: ' in proc.stdout
     assert len(rows) > 1000  # about 150 s of 300 at 10 Hz
     assert_finite_csv(rows)
@@ -145,7 +147,8 @@ def test_bit_flips_in_a_compressed_chunk_skip_that_chunk(mcap_file, full_frames,
     assert i > 0 and got[:i] == full_frames[:i]  # the first chunk, whole
     assert got[i:] == full_frames[len(full_frames) - (len(got) - i):]  # the chunks after it
     proc, rows = replay_cli(flipped, tmp_path)
-    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
+    assert proc.returncode == EXIT_DATA_PROBLEMS and 'Traceback' not in proc.stderr, \
+        proc.stderr
     assert f'chunk at byte {off:,} skipped' in proc.stderr
     assert_finite_csv(rows)
 
@@ -203,7 +206,8 @@ def test_truncated_sqlite_bag_is_read_row_by_row_to_the_damage(tmp_path):
     arrays = BagFrameReader(cut)
     assert sum(len(a) for a in arrays.read_arrays()) == len(got)
     proc, rows = replay_cli(cut, tmp_path)
-    assert proc.returncode == 0 and 'Traceback' not in proc.stderr, proc.stderr
+    assert proc.returncode == EXIT_DATA_PROBLEMS and 'Traceback' not in proc.stderr, \
+        proc.stderr
     assert 'damaged input' in proc.stdout and len(rows) > 100
     assert_finite_csv(rows)
 

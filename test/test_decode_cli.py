@@ -217,9 +217,10 @@ def test_truncated_bag_is_decoded_up_to_the_damage(tmp_path, capsys):
     with open(mcap_file, 'r+b') as f:
         f.truncate(mcap_file.stat().st_size // 2)
     status, out, err = decode([truncated], capsys)
-    assert status == 0
+    assert status == 3  # completed with data problems
     lines = err.strip().splitlines()
-    assert lines and all(ln.startswith(f'warning: {truncated}: ') for ln in lines)
+    assert lines and all(ln.startswith(f'brake-monitor decode: warning: {truncated}: ')
+                         for ln in lines)
     assert 'truncated' in err and 'damaged input: ' in out
 
 

@@ -184,13 +184,14 @@ def test_bad_input_one_line_non_zero_exit(case, bag, tmp_path):
 
 
 def test_truncated_bag_replays_up_to_the_damage(bag, tmp_path):
-    """A bag cut short (a recorder that lost power): exit 0, warnings naming it on stderr."""
+    """A bag cut short (a recorder that lost power): exit 3, warnings naming it on stderr."""
     cut = truncated_copy(bag, tmp_path / 'cut')
     proc = subprocess.run(BRAKE_MONITOR + ['replay', str(cut), '--csv', str(tmp_path / 'c.csv')],
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 3, proc.stderr  # completed with data problems
     lines = proc.stderr.strip().splitlines()
-    assert lines and all(ln.startswith(f'warning: {cut}: ') for ln in lines)
+    assert all(ln.startswith('brake-monitor replay: warning: ') for ln in lines)
+    assert any(ln.startswith(f'brake-monitor replay: warning: {cut}: ') for ln in lines)
     assert 'damaged input: ' in proc.stdout and (tmp_path / 'c.csv').exists()
 
 

@@ -30,8 +30,9 @@ def add_arguments(parser):
                         help='write decoded signals, estimates and advice to an MCAP file '
                              '(a path without .mcap gives a ROS 2 bag directory)')
     parser.add_argument('--plot', metavar='OUT.png', help='write the replay plot (PNG)')
-    parser.add_argument('--topic', default='from_can_bus',
-                        help='can_msgs/msg/Frame topic of the bag (default: from_can_bus)')
+    parser.add_argument('--topic',
+                        help='can_msgs/msg/Frame topic of the bag, with or without the leading '
+                             '/ (default: source.bag_topic of --params, from_can_bus)')
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr: auto = on a terminal, for replays '
                              'longer than a second (default)')
@@ -68,12 +69,15 @@ class _Progress:
 
 
 def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
-                      topic='from_can_bus', progress='never', keep_rows=False):
+                      topic=None, progress='never', keep_rows=False):
     """
     Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
 
-    ``rows`` are the Step rows (dicts) when a plot was requested or ``keep_rows``; else None.
-    The shared implementation of ``replay`` and ``run``.
+    ``topic``: the CAN frames topic of a bag (None: can_ingest's ``source.bag_topic`` of
+    ``params``). ``rows`` are the Step rows (dicts) when a plot was requested or
+    ``keep_rows``; else None. Every output is written under a temporary name and renamed when
+    the whole replay succeeded: a failed replay leaves none of them. The shared
+    implementation of ``replay`` and ``run``.
     """
     from brake_monitor.errors import InputError
     from brake_monitor.replay.pipeline import ReplayPipeline
@@ -81,18 +85,23 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                               Reference, StepRecorder)
     from brake_monitor.sources import open_frame_source
     from brake_monitor.sources.bag import BagFrameReader
+    from brake_monitor.sources.paths import printable
 
     pipeline = ReplayPipeline(params)
+    topic = bag_topic(topic, pipeline.parameters)
     source = open_frame_source(bag, bag_options={'topic': topic})
     # Every source is read in columns (bags straight from storage, the fast path). The first
     # chunk opens the source: a bag without the topic or of the wrong type fails here, before
     # any output file is created.
     is_bag = isinstance(source, BagFrameReader)
-    chunks = source.read_arrays()
+    chunks = pipeline.read_source(source)
     first = next(chunks, None)
     if first is None:
-        what = f"on '{topic}' " if is_bag else ''
-        raise InputError(f'{bag}: no CAN frames {what}to replay')
+        what = f"on '{source.topic}' " if is_bag else ''
+        stamps = source.stamps
+        why = f' ({stamps.dropped} dropped for their time stamps)' if stamps and \
+            stamps.dropped else ''
+        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay{why}')
     chunks = itertools.chain([first], chunks)
     reference, reference_error = Reference(), None
     if is_bag and (csv_path or plot_path or keep_rows):
@@ -117,30 +126,44 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                           bar.callback)
         finally:
             bar.close()
+        if reference_error is not None and not source.warnings:
+            raise reference_error
+        Outputs(sinks).close()  # CSV and MCAP renamed into place
+        rows = recorder.rows if recorder is not None else None
+        if plot_path:
+            groups = pipeline.config.drums.names if pipeline.config else ()
+            fade = pipeline.config.drums.fade_temperature_c if pipeline.config else None
+            plot_replay(rows, plot_path, groups, title=f'brake-monitor replay {printable(bag)}',
+                        fade_temperature_c=fade)
     except BaseException:
-        Outputs(sinks).discard()  # no half-written output of a failed replay
+        Outputs(sinks).discard()  # no output of a failed replay, half-written or complete
         raise
-    Outputs(sinks).close()
-    summary.source_warnings = list(source.warnings)
-    if reference_error is not None and summary.source_warnings:  # damaged: frames were read
-        summary.source_warnings.append(str(reference_error))
-    elif reference_error is not None:
-        raise reference_error
-    for warning in summary.source_warnings:  # damage read past reaches the user
-        print(f'warning: {warning}', file=sys.stderr)
+    summary.stamps = source.stamps
+    summary.source_warnings = [printable(w) for w in source.warnings]
+    if reference_error is not None:  # a damaged bag: its frames were read, its reference not
+        summary.source_warnings.append(printable(str(reference_error)))
     summary.reference = reference
     if csv_path:
         summary.outputs['csv'] = str(csv_path)
     if out_path:
         summary.outputs['mcap'] = str(out_path)
-    rows = recorder.rows if recorder is not None else None
     if plot_path:
-        groups = pipeline.config.drums.names if pipeline.config else ()
-        fade = pipeline.config.drums.fade_temperature_c if pipeline.config else None
-        plot_replay(rows, plot_path, groups, title=f'brake-monitor replay {bag}',
-                    fade_temperature_c=fade)
         summary.outputs['plot'] = str(plot_path)
     return summary, pipeline, rows
+
+
+def bag_topic(option, parameters):
+    """
+    Return the CAN frames topic a command reads from a bag.
+
+    ``option`` (``--topic``) when given, else node can_ingest's ``source.bag_topic`` of the
+    ParameterSet ``parameters`` (``--params`` over the package default, ``from_can_bus``).
+    With or without the leading slash: the bag reader matches either.
+    """
+    from brake_monitor.j1939.config import NODE
+    if option is not None:
+        return option
+    return parameters.for_node(NODE)['source.bag_topic']
 
 
 def _mcap_output(path, pipeline):
@@ -181,6 +204,7 @@ def format_summary(summary, pipeline, rows=None):
     lines.append(f'measurements: {summary.measurements} '
                  f'({len(summary.measurement_counts)} signals)')
     lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')
+    lines.extend(_time_lines(summary))
     est = pipeline.estimator.last_estimate if pipeline.estimator is not None else None
     if est is not None:
         lines.append(f'distance travelled: {est.distance_m / 1000.0:.2f} km, final speed '
@@ -206,9 +230,62 @@ def format_summary(summary, pipeline, rows=None):
     if rows and est is not None:
         lines.extend(_accuracy_lines(rows, est.group_names))
         lines.extend(_advice_lines(rows))
+    from brake_monitor.sources.paths import printable
     for kind, path in summary.outputs.items():
-        lines.append(f'{kind}: {path}')
+        lines.append(f'{kind}: {printable(path)}')
     return lines
+
+
+def _time_lines(summary):
+    """Time-stamp checks and gaps (only when something was found)."""
+    st = getattr(summary, 'stamps', None)
+    out = []
+    if st is not None and (st.rejected or st.late or st.reordered or st.clock_steps_back
+                           or st.jumps_forward):
+        out.append(f'time stamps: {st.rejected} frames rejected (non-finite {st.non_finite}, '
+                   f'negative {st.negative}, out of range {st.out_of_range}, out of sequence '
+                   f'{st.out_of_sequence}), {st.late} late frames dropped, {st.reordered} '
+                   'reordered')
+        if st.reversed_file:
+            out.append('  the file runs backwards in time: read whole and reversed')
+        if st.clock_steps_back or st.jumps_forward:
+            out.append(f'  clock steps back: {st.clock_steps_back} (re-based by '
+                       f'{st.clock_steps_back_s:.1f} s), jumps forward: {st.jumps_forward} '
+                       '(kept as gaps)')
+    if getattr(summary, 'gaps', 0):
+        out.append(f'gaps in the speed samples: {summary.gaps} ({summary.gap_s:.1f} s in all): '
+                   'no distance over them, the drums cool at standstill')
+    return out
+
+
+def time_problems(summary):
+    """Return the stderr lines of time-stamp data problems (dropped frames, clock steps)."""
+    st = getattr(summary, 'stamps', None)
+    out = []
+    if st is not None and st.dropped:
+        out.append(f'{st.dropped} frames dropped for their time stamps ({st.rejected} rejected, '
+                   f'{st.late} late)')
+    if st is not None and st.clock_steps_back:
+        out.append(f'{st.clock_steps_back} clock steps back: later stamps re-based')
+    if st is not None and st.reversed_file:
+        out.append('the file runs backwards in time: reversed')
+    if getattr(summary, 'gaps', 0):
+        out.append(f'{summary.gaps} gaps longer than input_timeout_s in the speed samples')
+    return out
+
+
+def data_problems(summary):
+    """Return one line per data problem of a replay (empty: the data were complete)."""
+    return time_problems(summary) + list(getattr(summary, 'source_warnings', ()))
+
+
+def exit_status(command, summary):
+    """Print the data problems on stderr; return EXIT_DATA_PROBLEMS if any, else 0."""
+    from brake_monitor.errors import EXIT_DATA_PROBLEMS
+    problems = data_problems(summary)
+    for line in problems:
+        print(f'brake-monitor {command}: warning: {line}', file=sys.stderr)
+    return EXIT_DATA_PROBLEMS if problems else 0
 
 
 def _accuracy_lines(rows, groups):
@@ -259,4 +336,4 @@ def run(args):
     if not args.quiet:
         for line in format_summary(summary, pipeline, rows):
             print(line)
-    return 0
+    return exit_status('replay', summary)

@@ -12,6 +12,7 @@ Keys are ``(node, name)``; ``node`` is :data:`SHARED` for parameters every node 
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 SHARED = '/**'
 
@@ -29,15 +30,15 @@ class ParamSpec:
     name: str
     ros_type: str  # double, integer, bool, string, double_array, integer_array, string_array
     description: str
-    minimum: float = None
-    maximum: float = None
-    choices: tuple = None
-    length: tuple = None  # (min, max) items for arrays; max None = unbounded
-    same_length_as: str = None
+    minimum: Optional[float] = None
+    maximum: Optional[float] = None
+    choices: Optional[tuple[str, ...]] = None
+    length: Optional[tuple[int, Optional[int]]] = None  # (min, max) items; max None = unbounded
+    same_length_as: Optional[str] = None
     node: str = SHARED
 
 
-def _specs(*specs):
+def _specs(*specs: ParamSpec) -> dict[tuple[str, str], ParamSpec]:
     return {(s.node, s.name): s for s in specs}
 
 
@@ -125,6 +126,10 @@ _CAN_INGEST = _specs(
     ParamSpec('source.reconnect_max_s', 'double',
               'Longest wait between attempts to reopen a lost live bus (s).', 0.1, 600.0,
               node=_CI),
+    ParamSpec('source.silence_reopen_s', 'double',
+              'Reopen a live bus after this long without any frame (an adapter that goes '
+              'quiet instead of failing, s); 0 = only when the bus fails.', 0.0, 3600.0,
+              node=_CI),
     ParamSpec('source.bag_path', 'string',
               'ROS 2 bag folder or file (sqlite3 or MCAP) when source.type is bag.', node=_CI),
     ParamSpec('source.bag_topic', 'string',
@@ -133,6 +138,17 @@ _CAN_INGEST = _specs(
     ParamSpec('source.log_path', 'string',
               'CAN log file when source.type is log (candump -l or console output, .asc, .blf, '
               '.trc, .csv, .mf4).', node=_CI),
+    ParamSpec('source.reorder_window_s', 'double',
+              'Recorded frames up to this much older than the newest are put back in time '
+              'order; older ones are dropped as late (s).', 0.0, 60.0, node=_CI),
+    ParamSpec('source.clock_jump_s', 'double',
+              'A recorded stamp more than this ahead of the newest (or more than '
+              'source.reorder_window_s behind) is a jump: a clock step if '
+              'source.clock_confirm_frames frames agree, else rejected (s).', 0.001, 3600.0,
+              node=_CI),
+    ParamSpec('source.clock_confirm_frames', 'integer',
+              'Frames in a row that make a jump of the recorded stamps a clock step (re-based '
+              'when back, a gap when forward).', 1, 100000, node=_CI),
     ParamSpec('replay.rate', 'double',
               'Replay speed of a bag or log as a multiple of real time; 0 = as fast as possible.',
               0.0, 1000.0, node=_CI),
@@ -167,6 +183,13 @@ _CAN_INGEST = _specs(
     ParamSpec('stale.slow_timeouts_s', 'double_array',
               'Stale timeout of each of stale.slow_signals (s).', 0.1, 3600.0, length=(1, 64),
               same_length_as='stale.slow_signals', node=_CI),
+    ParamSpec('stale.required_signals', 'string_array',
+              'Measurement names this vehicle must send: never received within '
+              'stale.learning_period_s of traffic is ERROR (other signals: OK, not sent by '
+              'this vehicle).', length=(1, 64), node=_CI),
+    ParamSpec('stale.learning_period_s', 'double',
+              'Frame time after the first frame within which every signal the vehicle sends '
+              'has appeared once (s).', 1.0, 86400.0, node=_CI),
     ParamSpec('frame_id', 'string', 'frame_id of the vehicle messages (REP 105 base_link).',
               node=_CI),
     ParamSpec('fix_frame_id', 'string', 'frame_id of vehicle/fix (the GNSS antenna).',
@@ -475,6 +498,6 @@ for _group in (_ESTIMATOR, _ADVISOR):  # estimator and advisor nodes
     SCHEMA.update(_group)
 
 
-def specs_for_node(node):
+def specs_for_node(node: str) -> list[ParamSpec]:
     """Return the specs a node declares: the shared ones and its own."""
     return [s for (n, _), s in SCHEMA.items() if n in (SHARED, node)]

@@ -12,8 +12,11 @@ generic path stays available (``decoder='rosbags'``) as a cross-check.
 with numpy a storage page or MCAP chunk at a time, for ``J1939Decoder.decode_arrays``.
 """
 
+from collections.abc import Callable, Iterable, Iterator
+import os
 from pathlib import Path
 import shutil
+from typing import Any, Optional, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
@@ -22,6 +25,7 @@ from brake_monitor.sources.base import FOLDER, FrameReader, FrameWriter, one_lin
 from brake_monitor.sources.base import register_reader
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
 from brake_monitor.sources.frame_cdr import encode_frame_cdr
+from brake_monitor.sources.topics import resolve_topic
 
 __all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
            'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag', 'typestore',
@@ -43,10 +47,12 @@ uint8 dlc
 uint8[8] data
 """
 
-_typestores = {}
+StrPath = Union[str, 'os.PathLike[str]']
+
+_typestores: dict[str, Any] = {}  # name -> rosbags Typestore
 
 
-def typestore():
+def typestore() -> Any:
     """Return the ROS 2 Jazzy rosbags typestore with ``can_msgs/msg/Frame`` registered."""
     store = _typestores.get('jazzy')
     if store is None:
@@ -57,7 +63,7 @@ def typestore():
     return store
 
 
-def is_bag_path(path):
+def is_bag_path(path: StrPath) -> bool:
     """Return True when ``path`` is a ROS 2 bag (a directory with bag files, .mcap, .db3)."""
     path = Path(path)
     if path.is_dir():
@@ -66,7 +72,7 @@ def is_bag_path(path):
     return path.suffix.lower() in BAG_SUFFIXES
 
 
-def _from_message(msg, log_time_ns):
+def _from_message(msg: Any, log_time_ns: int) -> CanFrame:
     """Return the CanFrame of a deserialized rosbags Frame message (generic path)."""
     stamp = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) / 1e9
     if not stamp:
@@ -84,7 +90,8 @@ class BagFrameReader(FrameReader):
     """
     Iterate over the CAN frames of a ROS 2 bag (directory, ``.mcap`` or ``.db3``).
 
-    ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``). ``timestamps``:
+    ``topic``: the can_msgs/msg/Frame topic (default ``from_can_bus``; ``/from_can_bus``, as
+    ``ros2 bag record`` writes it, is the same topic). ``timestamps``:
     ``'header'`` (receive time, default) or ``'log'`` (bag log time). ``decoder``: ``'struct'``
     (fast, default) or ``'rosbags'`` (generic deserializer). Iterating yields CanFrame in bag
     order; every failure (missing bag, missing topic, wrong type, a message that is not a
@@ -96,7 +103,8 @@ class BagFrameReader(FrameReader):
     kind = 'bag'
     format = 'ROS 2 bag'  # noqa: A003 - FrameReader.format
 
-    def __init__(self, path, topic=DEFAULT_TOPIC, timestamps='header', decoder='struct'):
+    def __init__(self, path: StrPath, topic: str = DEFAULT_TOPIC, timestamps: str = 'header',
+                 decoder: str = 'struct') -> None:
         self.path = Path(path)
         self.topic = topic
         if timestamps not in ('header', 'log'):
@@ -107,14 +115,15 @@ class BagFrameReader(FrameReader):
         self.decoder = decoder
         self.frames_read = 0
         self.message_count = None
-        self.other_topics = {}
-        self.warnings = []
-        self.on_warning = None
-        self._recover = None  # (storage, files) of a bag rosbags cannot open
+        self.other_topics: dict[str, str] = {}  # topic -> message type
+        self.warnings: list[str] = []
+        self.on_warning: Optional[Callable[[str], None]] = None
+        # (storage, files, {topic: type}) of a bag rosbags cannot open
+        self._recover: Optional[tuple[str, list[Path], dict[str, str]]] = None
         if not self.path.exists():
             raise InputError(f'{self.path}: no such bag')
 
-    def _warn(self, message):
+    def _warn(self, message: str) -> None:
         """Note one line about damage in the bag (``warnings``, ``on_warning``)."""
         text = f'{self.path}: {message}'
         self.warnings.append(text)
@@ -126,7 +135,7 @@ class BagFrameReader(FrameReader):
         """Return True for a bag folder (metadata.yaml, or a .mcap / .db3 file in it)."""
         return is_bag_path(path)
 
-    def _open(self):
+    def _open(self) -> Any:
         from rosbags.rosbag2 import Reader
         target = self.path
         if target.is_dir() and not (target / 'metadata.yaml').exists():
@@ -150,16 +159,18 @@ class BagFrameReader(FrameReader):
             return None
         return reader
 
-    def _recoverable(self, target, problem):
+    def _recoverable(self, target: Path,
+                     problem: str) -> tuple[str, list[Path], dict[str, str]]:
         """Return ``(storage, files, topics)`` of a bag rosbags cannot open, or raise."""
         try:
             found = bag_storage.storage_files(target)
         except Exception:  # noqa: BLE001 - a damaged metadata.yaml: not readable here
             found = None
         try:
+            assert found is not None
             storage, files = found
+            topics: dict[str, str] = {}
             if storage == 'mcap':
-                topics = {}
                 for f in files:
                     topics.update(bag_storage.mcap_connections(f))
             else:
@@ -168,18 +179,23 @@ class BagFrameReader(FrameReader):
             raise InputError(f'{self.path}: {problem}') from None
         return storage, files, topics
 
-    def _connection(self, reader):
+    def _connection(self, reader: Any) -> Optional[list[Any]]:
         if reader is None:  # a damaged bag: the topics its storage file holds
-            topics = self._recover[2]
-            conns = [(self.topic, topics[self.topic])] if self.topic in topics else []
+            assert self._recover is not None
+            types = self._recover[2]
         else:
-            conns = [(c.topic, c.msgtype) for c in reader.connections if c.topic == self.topic]
-            topics = {c.topic: c.msgtype for c in reader.connections}
-        self.other_topics = {t: m for t, m in topics.items() if t != self.topic}
-        if not conns:
-            have = ', '.join(sorted(topics)) or 'none'
+            types = {c.topic: c.msgtype for c in reader.connections}
+        topic = resolve_topic(self.topic, list(types))
+        if topic is None:
+            have = ', '.join(sorted(types)) or 'none'
             raise InputError(f"{self.path}: no topic '{self.topic}' in bag (topics: {have})")
-        wrong = [m for _, m in conns if m != FRAME_TYPE]
+        self.topic = topic  # as the bag spells it ('/from_can_bus' from ros2 bag record)
+        self.other_topics = {t: m for t, m in types.items() if t != topic}
+        if reader is None:
+            wrong = [types[topic]] if types[topic] != FRAME_TYPE else []
+        else:
+            wrong = [c.msgtype for c in reader.connections
+                     if c.topic == topic and c.msgtype != FRAME_TYPE]
         if wrong:
             raise InputError(f"{self.path}: topic '{self.topic}' has type {wrong[0]}, "
                              f'expected {FRAME_TYPE}')
@@ -190,7 +206,7 @@ class BagFrameReader(FrameReader):
         self.message_count = sum(c.msgcount for c in conns) or None
         return conns
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[CanFrame]:
         """Yield the CanFrames on the topic, in bag order."""
         reader = self._open()
         try:
@@ -199,7 +215,7 @@ class BagFrameReader(FrameReader):
         finally:
             _close(reader)
 
-    def _direct(self):
+    def _direct(self) -> Optional[tuple[str, list[Path]]]:
         """Return ``(storage, files)`` when the storage files are read here, else None."""
         if self._recover is not None:  # rosbags cannot read it: only the direct readers can
             return self._recover[:2]
@@ -214,7 +230,7 @@ class BagFrameReader(FrameReader):
             return found
         return None
 
-    def _messages(self, reader, conns):
+    def _messages(self, reader: Any, conns: Optional[list[Any]]) -> Iterator[CanFrame]:
         """Return an iterator of CanFrames: the direct storage path, else rosbags'."""
         use_log = self.timestamps == 'log'
         direct = self._direct()
@@ -224,19 +240,20 @@ class BagFrameReader(FrameReader):
                 return bag_storage.sqlite_frames(files, self.topic, use_log, self._warn,
                                                  self._recover is not None)
             return bag_storage.mcap_frames(files, self.topic, use_log, self._warn)
+        convert: Callable[[bytes, int], CanFrame]
         if self.decoder == 'struct':
             convert = decode_frame_cdr
         else:
             store = typestore()
 
-            def convert(raw, t):
+            def convert(raw: bytes, t: int) -> CanFrame:
                 return _from_message(store.deserialize_cdr(raw, FRAME_TYPE), t)
         messages = reader.messages(connections=conns)
         if use_log:
             return (convert(raw, t)._replace(timestamp=t / 1e9) for _, t, raw in messages)
         return (convert(raw, t) for _, t, raw in messages)
 
-    def read_arrays(self, chunk_size=65536):
+    def read_arrays(self, chunk_size: int = 65536) -> Iterator[FrameArrays]:
         """
         Yield the frames on the topic as :class:`FrameArrays` (columns), in bag order.
 
@@ -259,7 +276,8 @@ class BagFrameReader(FrameReader):
         finally:
             _close(reader)
 
-    def _array_pieces(self, reader, conns, chunk_size):
+    def _array_pieces(self, reader: Any, conns: Optional[list[Any]],
+                      chunk_size: int) -> Iterator[bag_storage.ArraysAndError]:
         """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
         use_log = self.timestamps == 'log'
         direct = self._direct()
@@ -272,10 +290,11 @@ class BagFrameReader(FrameReader):
         frames = self._frames(reader, conns)  # counts and raises InputError itself
         return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
 
-    def _frames(self, reader, conns):
+    def _frames(self, reader: Any, conns: Optional[list[Any]]) -> Iterator[CanFrame]:
         return self._guarded(lambda: self._messages(reader, conns))
 
-    def _guarded(self, make_items, columnar=False):
+    def _guarded(self, make_items: Callable[[], Iterator[Any]],
+                 columnar: bool = False) -> Iterator[Any]:
         """
         Yield the items of ``make_items()``: CanFrames, or ``(FrameArrays, error)`` pairs.
 
@@ -313,7 +332,7 @@ class BagFrameReader(FrameReader):
             self._warn(f"{n} frames on '{self.topic}' read from the damaged bag")
 
 
-def _close(reader):
+def _close(reader: Any) -> None:
     """Close a rosbags reader (None: a damaged bag read without one)."""
     if reader is None:
         return
@@ -323,13 +342,13 @@ def _close(reader):
         pass
 
 
-def _rechunk(parts, chunk_size):
+def _rechunk(parts: Iterable[FrameArrays], chunk_size: int) -> Iterator[FrameArrays]:
     """
     Yield FrameArrays of exactly ``chunk_size`` rows (the last fewer) from ``parts``.
 
     An error of ``parts`` comes after the frames read before it, as when iterating.
     """
-    held = []
+    held: list[FrameArrays] = []
     count = 0
     try:
         for part in parts:
@@ -354,7 +373,7 @@ def _rechunk(parts, chunk_size):
 register_reader(BagFrameReader, *BAG_SUFFIXES, FOLDER)
 
 
-def read_bag(path, topic=DEFAULT_TOPIC, **kwargs):
+def read_bag(path: StrPath, topic: str = DEFAULT_TOPIC, **kwargs: Any) -> BagFrameReader:
     """Return a BagFrameReader (an iterable of CanFrame) over the bag at ``path``."""
     return BagFrameReader(path, topic=topic, **kwargs)
 
@@ -379,8 +398,8 @@ class BagFrameWriter(FrameWriter):
     ``close()``. Use as a context manager, or call ``close()``; ``discard()`` deletes it all.
     """
 
-    def __init__(self, path, storage='mcap', topic=DEFAULT_TOPIC, frame_id=DEFAULT_FRAME_ID,
-                 compress=False):
+    def __init__(self, path: StrPath, storage: str = 'mcap', topic: Optional[str] = DEFAULT_TOPIC,
+                 frame_id: str = DEFAULT_FRAME_ID, compress: bool = False) -> None:
         from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
         plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
         if storage not in plugins:
@@ -400,18 +419,20 @@ class BagFrameWriter(FrameWriter):
         self.frame_id = frame_id
         self.typestore = typestore()
         self.types = self.typestore.types
-        self._writer = Writer(self._bag_dir, version=9, storage_plugin=plugins[storage])
+        # a rosbags Writer, None once closed (Any: write() and friends expect it open)
+        self._writer: Any = Writer(self._bag_dir, version=9, storage_plugin=plugins[storage])
         if compress and storage == 'mcap':
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         try:
             self._writer.open()
         except OSError as err:
             raise InputError(f'{self.path}: cannot create bag: {err.strerror}') from None
-        self._connections = {}
-        self._frames = self.add_topic(topic, FRAME_TYPE) if topic is not None else None
+        self._connections: dict[str, Any] = {}  # topic -> rosbags Connection
+        # the Frame topic's connection; None for topic=None, when write() must not be called
+        self._frames: Any = self.add_topic(topic, FRAME_TYPE) if topic is not None else None
         self.frames_written = 0
 
-    def add_topic(self, topic, msgtype, msgdef=None):
+    def add_topic(self, topic: str, msgtype: str, msgdef: Optional[str] = None) -> Any:
         """Register ``topic`` of ``msgtype`` (from the typestore, or from .msg text ``msgdef``)."""
         if topic in self._connections:
             return self._connections[topic]
@@ -425,29 +446,29 @@ class BagFrameWriter(FrameWriter):
         self._connections[topic] = conn
         return conn
 
-    def write(self, frame):
+    def write(self, frame: CanFrame) -> None:
         """Record one CanFrame at its receive time."""
         self._writer.write(self._frames, int(round(frame.timestamp * 1e9)),
                            encode_frame_cdr(frame, self.frame_id))
         self.frames_written += 1
 
-    def _connection_of(self, topic):
+    def _connection_of(self, topic: str) -> Any:
         conn = self._connections.get(topic)
         if conn is None:
             raise InputError(f"{self.path}: topic '{topic}' was not added (use add_topic)")
         return conn
 
-    def write_message(self, topic, msg, timestamp):
+    def write_message(self, topic: str, msg: Any, timestamp: float) -> None:
         """Record message object ``msg`` on ``topic`` (added before) at ``timestamp`` s."""
         conn = self._connection_of(topic)
         self._writer.write(conn, int(round(timestamp * 1e9)),
                            self.typestore.serialize_cdr(msg, conn.msgtype))
 
-    def write_raw(self, topic, data, timestamp_ns):
+    def write_raw(self, topic: str, data: bytes, timestamp_ns: int) -> None:
         """Record CDR bytes ``data`` on ``topic`` (added before) at ``timestamp_ns``."""
         self._writer.write(self._connection_of(topic), timestamp_ns, data)
 
-    def close(self):
+    def close(self) -> None:
         """Finish the bag (writes metadata.yaml and the MCAP summary; moves a single file)."""
         if self._writer is None:
             return
@@ -457,7 +478,7 @@ class BagFrameWriter(FrameWriter):
             shutil.move(str(self._bag_dir / f'{self._bag_dir.name}.mcap'), str(self.path))
             shutil.rmtree(self._bag_dir)
 
-    def discard(self):
+    def discard(self) -> None:
         """Close and delete everything written (the run that made it failed)."""
         try:
             if self._writer is not None:
@@ -470,7 +491,8 @@ class BagFrameWriter(FrameWriter):
             self.path.unlink(missing_ok=True)
 
 
-def write_bag(path, frames, storage='mcap', topic=DEFAULT_TOPIC):
+def write_bag(path: StrPath, frames: Iterable[CanFrame], storage: str = 'mcap',
+              topic: str = DEFAULT_TOPIC) -> int:
     """Write an iterable of CanFrame to a new bag at ``path``; return the frame count."""
     with BagFrameWriter(path, storage=storage, topic=topic) as writer:
         return writer.write_frames(frames)

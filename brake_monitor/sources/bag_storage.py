@@ -28,12 +28,13 @@ Frame by frame, both storages go through one decoding loop (:func:`decode_frames
 do not form a Frame raise struct.error / ValueError, which the reader turns into an InputError.
 """
 
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from operator import gt, itemgetter
 import os
 from pathlib import Path
 import sqlite3
 import struct
+from typing import Any, BinaryIO, Optional, Union
 import zlib
 
 from brake_monitor.frames import CanFrame, FrameArrays, new_frame
@@ -41,6 +42,15 @@ from brake_monitor.sources.base import one_line
 from brake_monitor.sources.frame_cdr import BE_U32, cdr_frame_arrays, channel_name, layout
 from brake_monitor.sources.frame_cdr import LE_U32
 import numpy as np
+from numpy.typing import NDArray
+
+StrPath = Union[str, 'os.PathLike[str]']
+#: CDR or MCAP bytes as read: bytes, or a view into a chunk buffer.
+Buffer = Union[bytes, memoryview]
+#: ``(FrameArrays, error)``: the frames decoded, and the error that stopped decoding or None.
+ArraysAndError = tuple[FrameArrays, Optional[Exception]]
+#: Where the readers report damage they read past: one line each.
+Warn = Callable[[str], None]
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
 _REC = struct.Struct('<BQ')
@@ -52,7 +62,7 @@ _HH = struct.Struct('<HH')
 _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END, _OP_FOOTER = 0x04, 0x05, 0x06, 0x0F, 0x02
 
 
-def storage_files(path):
+def storage_files(path: StrPath) -> Optional[tuple[str, list[Path]]]:
     """
     Return ``(storage_id, files)`` for a bag path, or None when rosbags must handle it.
 
@@ -84,7 +94,7 @@ def _ignore(message: str) -> None:
 
 # --- sqlite3 ---------------------------------------------------------------------------------
 
-def _sqlite_connect(file, recover):
+def _sqlite_connect(file: StrPath, recover: bool) -> sqlite3.Connection:
     """Open a rosbag2 sqlite3 file read-only; ``recover``: ignore a damaged schema."""
     con = sqlite3.connect(Path(file).resolve().as_uri() + '?mode=ro', uri=True)
     if recover:  # read the tables of a truncated file (not written: the file is read-only)
@@ -92,7 +102,8 @@ def _sqlite_connect(file, recover):
     return con
 
 
-def _sqlite_cursors(files, topic, warn=None, recover=False):
+def _sqlite_cursors(files: Iterable[StrPath], topic: str, warn: Optional[Warn] = None,
+                    recover: bool = False) -> Iterator[tuple[StrPath, sqlite3.Cursor]]:
     """
     Yield, per file, ``(file, cursor)`` over ``(log_time_ns, cdr_bytes)`` of ``topic`` in order.
 
@@ -120,7 +131,7 @@ def _sqlite_cursors(files, topic, warn=None, recover=False):
             con.close()
 
 
-def sqlite_connections(file):
+def sqlite_connections(file: StrPath) -> dict[str, str]:
     """Return ``{topic: message type}`` of a damaged rosbag2 sqlite3 file, or raise."""
     con = _sqlite_connect(file, True)
     try:
@@ -129,7 +140,7 @@ def sqlite_connections(file):
         con.close()
 
 
-def _sqlite_damage(file, err, warn):
+def _sqlite_damage(file: StrPath, err: Exception, warn: Warn) -> None:
     """Warn that a sqlite3 file stops being readable (damaged page)."""
     warn(f'sqlite3 reports damage in {Path(file).name} ({one_line(err)}); the rows after '
          'it skipped')
@@ -151,7 +162,7 @@ def sqlite_frames(files: list[Path], topic: str, use_log: bool,
             _sqlite_damage(file, err, warn)
 
 
-def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Iterator[CanFrame]:
+def decode_frames(messages: Iterable[tuple[int, Buffer]], use_log: bool) -> Iterator[CanFrame]:
     """
     Yield the CanFrame of each ``(log_time_ns, cdr)`` Frame message (bytes or memoryview).
 
@@ -159,9 +170,10 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
     (Struct) of the previous message is tried first and kept while byte order and frame_id
     length stay the same. Raises struct.error / ValueError for bytes that are not a Frame.
     """
-    unpack = None
+    # None until the first message: calling it raises the TypeError that picks a layout
+    unpack: Callable[[Buffer, int], tuple[Any, ...]] = None  # type: ignore[assignment]
     slen = endian = -1
-    names = {}
+    names: dict[bytes, str] = {}
     for t, raw in messages:
         try:
             f = unpack(raw, 4)
@@ -194,7 +206,7 @@ def decode_frames(messages: Iterable[tuple[int, bytes]], use_log: bool) -> Itera
 
 # --- MCAP ------------------------------------------------------------------------------------
 
-def _decompress(data, compression, size, partial=False):
+def _decompress(data: Buffer, compression: str, size: int, partial: bool = False) -> Buffer:
     """
     Return the records of a chunk; ``partial``: the chunk was cut short, give what decodes.
 
@@ -218,7 +230,8 @@ def _decompress(data, compression, size, partial=False):
     raise ValueError(f'unknown MCAP chunk compression {compression!r}')
 
 
-def _top_level(f, warn=_ignore):
+def _top_level(f: BinaryIO,
+               warn: Warn = _ignore) -> Iterator[tuple[int, memoryview, int, bool]]:
     """
     Yield ``(opcode, content, offset, cut)`` of the top-level records (chunk contents whole).
 
@@ -262,7 +275,7 @@ def _top_level(f, warn=_ignore):
             return
 
 
-def _check_data_crc(f, off, warn):
+def _check_data_crc(f: BinaryIO, off: int, warn: Warn) -> None:
     """Check the DataEnd record's data-section CRC (CRC-32 of the bytes before it), if set."""
     head = f.read(4)
     stored = _U32.unpack(head)[0] if len(head) == 4 else 0
@@ -282,7 +295,7 @@ def _check_data_crc(f, off, warn):
              'the file is damaged; frames of chunks that passed their own CRC were read')
 
 
-def mcap_in_order(file):
+def mcap_in_order(file: StrPath) -> bool:
     """
     Return True when the chunks' time ranges do not overlap and follow each other.
 
@@ -312,7 +325,7 @@ def mcap_in_order(file):
                 f.seek(size, 1)
 
 
-def _chunk_records(content, cut=False):
+def _chunk_records(content: memoryview, cut: bool = False) -> memoryview:
     """
     Return the (decompressed) records of a chunk record's content.
 
@@ -337,7 +350,8 @@ def _chunk_records(content, cut=False):
     return memoryview(out)
 
 
-def _records_of(op, content, off, cut, warn):
+def _records_of(op: int, content: memoryview, off: int, cut: bool,
+                warn: Warn) -> Optional[memoryview]:
     """Return the record buffer of a top-level record, or None for a chunk skipped (warned)."""
     if op != _OP_CHUNK:  # a record outside chunks: parse it as a one-record buffer
         return memoryview(bytes((op,)) + _U64.pack(len(content)) + bytes(content))
@@ -348,7 +362,8 @@ def _records_of(op, content, off, cut, warn):
         return None
 
 
-def _damage_in_chunk(error, off, cut, warn):
+def _damage_in_chunk(error: Optional[Exception], off: int, cut: bool,
+                     warn: Warn) -> Optional[Exception]:
     """
     Return ``error`` unless it is chunk damage, which is warned (the chunk's rest skipped).
 
@@ -362,7 +377,7 @@ def _damage_in_chunk(error, off, cut, warn):
     return error
 
 
-def _summary_channels(f, topic):
+def _summary_channels(f: BinaryIO, topic: str) -> set[int]:
     """
     Return the ids of the channels of ``topic`` listed in the summary section (none: empty).
 
@@ -383,14 +398,16 @@ def _summary_channels(f, topic):
             return set()
         f.seek(start)
         buf = memoryview(f.read(end - start))
-        schemas, channels = {}, {}
+        schemas: dict[int, str] = {}
+        channels: dict[int, tuple[str, int]] = {}
         _note_connections(buf, schemas, channels)
         return {cid for cid, (name, _) in channels.items() if name == topic}
     finally:
         f.seek(8)
 
 
-def mcap_frames(files, topic, use_log, warn=_ignore):
+def mcap_frames(files: Iterable[StrPath], topic: str, use_log: bool,
+                warn: Warn = _ignore) -> Iterator[CanFrame]:
     """
     Yield the CanFrames of ``topic`` from MCAP files (see module docstring for order).
 
@@ -420,13 +437,14 @@ _OP_NAMES = {0x03: 'schema', _OP_CHANNEL: 'channel', _OP_MESSAGE: 'message', _OP
 _OP_SCHEMA = 0x03
 
 
-def mcap_connections(file, warn=_ignore):
+def mcap_connections(file: StrPath, warn: Warn = _ignore) -> dict[str, str]:
     """
     Return ``{topic: message type}`` of an MCAP file read without its summary (damaged).
 
     From the schema and channel records of the data section (inside chunks and out).
     """
-    schemas, channels = {}, {}
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, int]] = {}
     with open(file, 'rb') as f:
         for op, content, off, cut in _top_level(f, warn):
             buf = _records_of(op, content, off, cut, _ignore)
@@ -436,7 +454,8 @@ def mcap_connections(file, warn=_ignore):
     return {topic: schemas.get(sid, '?') for topic, sid in channels.values()}
 
 
-def _note_connections(buf, schemas, channels):
+def _note_connections(buf: memoryview, schemas: dict[int, str],
+                      channels: dict[int, tuple[str, int]]) -> None:
     """Add the schema names and channel ``(topic, schema id)`` of the records in ``buf``."""
     off, end = 0, len(buf)
     try:
@@ -454,19 +473,20 @@ def _note_connections(buf, schemas, channels):
         return
 
 
-def _channel_topic(buf, body):
+def _channel_topic(buf: Buffer, body: int) -> tuple[int, str]:
     tlen = _U32.unpack_from(buf, body + 4)[0]
     return _HH.unpack_from(buf, body)[0], bytes(buf[body + 8:body + 8 + tlen]).decode()
 
 
-def _frames_in(buf, wanted, topic, use_log):
+def _frames_in(buf: memoryview, wanted: set[int], topic: str,
+               use_log: bool) -> tuple[list[CanFrame], Optional[Exception]]:
     """
     Return ``(frames, error)``: the CanFrames of the Message records in ``buf``.
 
     Sorted by log time; ``error`` is the exception that stopped the parse (None at the end).
     """
     logs, messages, error = _frame_messages(buf, wanted, topic)
-    out = []
+    out: list[CanFrame] = []
     append = out.append
     try:
         for frame in decode_frames(zip(logs, messages), use_log):
@@ -480,14 +500,16 @@ def _frames_in(buf, wanted, topic, use_log):
     return out, error
 
 
-def _frame_messages(buf, wanted, topic):
+def _frame_messages(buf: memoryview, wanted: set[int],
+                    topic: str) -> tuple[list[int], list[bytes], Optional[Exception]]:
     """
     Return ``(log_times_ns, cdr_bytes, error)`` of the wanted Message records in ``buf``.
 
     Notes the channels of ``topic`` in ``wanted``; ``error`` is the exception that stopped
     the walk (the lists hold the records before it), or None.
     """
-    logs, views = [], []
+    logs: list[int] = []
+    views: list[bytes] = []
     end = len(buf)
     off = 0
     rec, msg = _REC.unpack_from, _MSG.unpack_from
@@ -516,7 +538,8 @@ def _frame_messages(buf, wanted, topic):
 
 # --- columnar reading (FrameArrays): many frames per numpy call ------------------------------
 
-def sqlite_arrays(files, topic, use_log, chunk_size, warn=_ignore, recover=False):
+def sqlite_arrays(files: Iterable[StrPath], topic: str, use_log: bool, chunk_size: int,
+                  warn: Warn = _ignore, recover: bool = False) -> Iterator[ArraysAndError]:
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from rosbag2 sqlite3 files, in order.
 
@@ -525,11 +548,12 @@ def sqlite_arrays(files, topic, use_log, chunk_size, warn=_ignore, recover=False
     nothing follows). Damage is warned and ends the file's rows, as in :func:`sqlite_frames`.
     """
     for file, cursor in _sqlite_cursors(files, topic, warn, recover):
-        if recover:  # row by row: a damaged page loses no rows before it
-            cursor = _rows_until_damage(cursor, file, chunk_size, warn)
+        # row by row when recovering: a damaged page loses no rows before it
+        fetch = _rows_until_damage(cursor, file, chunk_size, warn).fetchmany if recover else \
+            cursor.fetchmany
         while True:
             try:
-                rows = cursor.fetchmany(chunk_size)
+                rows = fetch(chunk_size)
             except sqlite3.DatabaseError as err:
                 _sqlite_damage(file, err, warn)
                 break
@@ -541,7 +565,7 @@ def sqlite_arrays(files, topic, use_log, chunk_size, warn=_ignore, recover=False
                 return
 
 
-def _blob_arrays(rows, use_log):
+def _blob_arrays(rows: Sequence[tuple[int, bytes]], use_log: bool) -> ArraysAndError:
     """Return ``(FrameArrays, error)`` of sqlite ``(log_time_ns, cdr)`` rows (one query page)."""
     n = len(rows)
     log_ns = np.fromiter(map(_FIRST, rows), dtype=np.int64, count=n)
@@ -563,13 +587,14 @@ _FIRST, _SECOND = itemgetter(0), itemgetter(1)
 class _rows_until_damage:  # noqa: N801 - stands in for a sqlite3 cursor
     """A cursor's rows fetched one by one up to a damaged page (warned), with ``fetchmany``."""
 
-    def __init__(self, cursor, file, chunk_size, warn):
-        self._rows = iter(cursor)
+    def __init__(self, cursor: sqlite3.Cursor, file: StrPath, chunk_size: int,
+                 warn: Warn) -> None:
+        self._rows: Iterator[Any] = iter(cursor)
         self._file, self._warn = file, warn
 
-    def fetchmany(self, size):
+    def fetchmany(self, size: int) -> list[Any]:
         """Return up to ``size`` rows; fewer at the damage, then none."""
-        rows = []
+        rows: list[Any] = []
         try:
             for row in self._rows:
                 rows.append(row)
@@ -581,11 +606,14 @@ class _rows_until_damage:  # noqa: N801 - stands in for a sqlite3 cursor
         return rows
 
 
-def _gathered(u, starts, sizes, log_ns, use_log):
+def _gathered(u: NDArray[np.uint8], starts: NDArray[np.int64], sizes: NDArray[np.int64],
+              log_ns: NDArray[np.int64], use_log: bool) -> tuple[FrameArrays, Optional[int]]:
     """Return ``(FrameArrays, bad)`` of messages at ``starts`` in buffer ``u`` (any sizes)."""
     if sizes.min() == sizes.max():
         return cdr_frame_arrays(_rows(u, starts, int(sizes[0])), log_ns, use_log)
-    parts, order, bad = [], [], None
+    parts: list[FrameArrays] = []
+    order: list[NDArray[np.intp]] = []
+    bad: Optional[int] = None
     for size in np.unique(sizes).tolist():
         idx = np.flatnonzero(sizes == size)
         rows = _rows(u, starts[idx], size)
@@ -601,7 +629,8 @@ def _gathered(u, starts, sizes, log_ns, use_log):
     return merged, bad
 
 
-def mcap_arrays(files, topic, use_log, warn=_ignore):
+def mcap_arrays(files: Iterable[StrPath], topic: str, use_log: bool,
+                warn: Warn = _ignore) -> Iterator[ArraysAndError]:
     """
     Yield ``(FrameArrays, error)`` of ``topic`` from MCAP files, one item per chunk.
 
@@ -650,7 +679,8 @@ _RUN_MIN = 16  # equal records needed before a run is taken with numpy
 _WALK = 256  # records walked one by one after a failed run check
 
 
-def _scan(buf, u, wanted, topic):
+def _scan(buf: memoryview, u: NDArray[np.uint8], wanted: set[int], topic: str
+          ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64], Optional[Exception]]:
     """
     Return ``(starts, sizes, log_ns, error)`` of the wanted Message records in ``buf``.
 
@@ -659,14 +689,14 @@ def _scan(buf, u, wanted, topic):
     start; runs of records with the same 9-byte head (one topic recorded back to back) are
     checked and jumped over with numpy; channel, log time and size are then read with numpy.
     """
-    offs = []
-    runs = []  # (first record, stride, count)
+    offs: list[int] = []
+    runs: list[tuple[int, int, int, int]] = []  # (at, first record, stride, count)
     end = len(buf)
     off = 0
     rec = _REC.unpack_from
     append = offs.append
     walk = 0
-    error = None
+    error: Optional[Exception] = None
     try:
         while off < end:
             op, size = rec(buf, off)
@@ -691,7 +721,8 @@ def _scan(buf, u, wanted, topic):
         error = McapDamage(one_line(err))
     pos = np.array(offs, np.int64)
     if runs:
-        parts, last = [], 0
+        parts: list[NDArray[np.int64]] = []
+        last = 0
         for at, first, stride, k in runs:
             parts.append(pos[last:at])
             parts.append(first + stride * np.arange(k, dtype=np.int64))
@@ -716,12 +747,13 @@ def _scan(buf, u, wanted, topic):
     return pos + 31, size - 22, log_ns, error
 
 
-def _gather(u, pos, nbytes, dtype):
+def _gather(u: NDArray[np.uint8], pos: NDArray[np.int64], nbytes: int,
+            dtype: str) -> NDArray[Any]:
     """Return the ``dtype`` numbers of ``nbytes`` bytes at each of ``pos`` in ``u``."""
     return np.ascontiguousarray(_rows(u, pos, nbytes)).view(dtype)[:, 0]
 
 
-def _rows(u, pos, nbytes):
+def _rows(u: NDArray[np.uint8], pos: NDArray[np.int64], nbytes: int) -> NDArray[np.uint8]:
     """
     Return the ``nbytes`` bytes at each of ``pos`` in ``u`` as rows (``len(pos) x nbytes``).
 
@@ -737,7 +769,7 @@ def _rows(u, pos, nbytes):
     return u[pos[:, None] + np.arange(nbytes)]
 
 
-def _run(u, off, stride, end):
+def _run(u: NDArray[np.uint8], off: int, stride: int, end: int) -> int:
     """Return how many records from ``off`` on, ``stride`` apart, share the first's head."""
     total = (end - off) // stride
     if total < _RUN_MIN:
@@ -757,7 +789,8 @@ def _run(u, off, stride, end):
     return k if k >= _RUN_MIN else 0
 
 
-def _chunk_arrays(buf, wanted, topic, use_log):
+def _chunk_arrays(buf: memoryview, wanted: set[int], topic: str,
+                  use_log: bool) -> ArraysAndError:
     """Return ``(FrameArrays, error)`` of the wanted messages of one chunk (log-time order)."""
     u = np.frombuffer(buf, np.uint8)
     starts, sizes, log_ns, error = _scan(buf, u, wanted, topic)

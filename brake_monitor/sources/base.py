@@ -11,13 +11,16 @@ format once it is registered.
 """
 
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
+from types import TracebackType
+from typing import ClassVar, Optional, Self
 
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
+from brake_monitor.sources.stamps import StampFilter, StampStats
 
 
-def one_line(err):
+def one_line(err: BaseException) -> str:
     """Return ``'ExceptionType: first line of message'`` for an error message."""
     text = str(err).strip().splitlines()
     return f"{type(err).__name__}: {text[0] if text else ''}".rstrip(': ')
@@ -31,18 +34,20 @@ class FrameReader(ABC):
     """
 
     #: Which per-kind options of ``open_frame_source`` apply: ``'bag'``, ``'log'`` or None.
-    kind = None
+    kind: ClassVar[Optional[str]] = None
     #: The format read, for summaries: ``'ROS 2 bag'``, ``'candump'``, ``'mf4'``, ...
-    format = 'CAN frames'  # noqa: A003 - the name LogFrameReader has always used
+    format: str = 'CAN frames'  # noqa: A003 - the name LogFrameReader has always used
     #: Frames the source holds, known before reading (a bag's message count), else None.
-    message_count = None
+    message_count: Optional[int] = None
     #: Input lines skipped as malformed, and the first few as ``(line number, reason)``.
-    malformed = 0
-    malformed_examples = ()
+    malformed: int = 0
+    malformed_examples: Sequence[tuple[int, str]] = ()
     #: False when frames without a time stamp were read (their timestamp is 0.0).
-    timed = True
+    timed: bool = True
+    #: What the stamp checks of :meth:`read_checked_arrays` did (a StampStats), else None.
+    stamps: Optional[StampStats] = None
     #: One line per damage read past (a truncated or corrupt file), naming the file.
-    warnings = ()
+    warnings: Sequence[str] = ()
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:
@@ -58,6 +63,23 @@ class FrameReader(ABC):
         """
         return iter_frame_arrays(self, chunk_size)
 
+    def read_checked_arrays(self, stamp_filter: Optional[StampFilter] = None,
+                            chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield :meth:`read_arrays` after the time-stamp checks (:mod:`.stamps`), in time order.
+
+        ``stamp_filter``: a :class:`~brake_monitor.sources.stamps.StampFilter` (default
+        settings when None); its counters are ``self.stamps`` (a StampStats).
+        """
+        stamp_filter = stamp_filter if stamp_filter is not None else StampFilter()
+        self.stamps = stamp_filter.stats
+        return stamp_filter.apply(self.read_arrays(chunk_size))
+
+    def iter_checked(self, stamp_filter: Optional[StampFilter] = None) -> Iterator[CanFrame]:
+        """Yield the CanFrames of :meth:`read_checked_arrays` (checked, in time order)."""
+        for arrays in self.read_checked_arrays(stamp_filter):
+            yield from arrays.to_frames()
+
     def close(self) -> None:
         """Release what the reader holds open (nothing by default)."""
 
@@ -66,11 +88,12 @@ class FrameReader(ABC):
         """Return True when a reader registered for FOLDER reads the directory ``path``."""
         return True
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         """Return self."""
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: Optional[type[BaseException]], exc: Optional[BaseException],
+                 tb: Optional[TracebackType]) -> None:
         """Close the reader."""
         self.close()
 
@@ -84,7 +107,8 @@ FOLDER = '/'
 #: Registry key for files whose suffix no reader registered (the log reader sniffs them).
 OTHER = '*'
 
-_READERS = {}  # lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+# lower-case suffix, FOLDER or OTHER -> FrameReader subclass
+_READERS: dict[str, type[FrameReader]] = {}
 
 
 def register_reader(cls: type[FrameReader], *keys: str) -> type[FrameReader]:
@@ -127,26 +151,27 @@ def reader_class(path: Path | str) -> type[FrameReader] | None:
 class FrameWriter:
     """Base of the frame writers: ``write(frame)`` (subclass), ``write_frames``, ``with``."""
 
-    frames_written = 0
+    frames_written: int = 0
 
-    def write(self, frame):
+    def write(self, frame: CanFrame) -> None:
         """Record one CanFrame."""
         raise NotImplementedError
 
-    def close(self):
+    def close(self) -> None:
         """Finish the file."""
 
-    def write_frames(self, frames):
+    def write_frames(self, frames: Iterable[CanFrame]) -> int:
         """Record every CanFrame of an iterable; return how many were written."""
         n = self.frames_written
         for frame in frames:
             self.write(frame)
         return self.frames_written - n
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         """Return self."""
         return self
 
-    def __exit__(self, exc_type, exc, tb):
+    def __exit__(self, exc_type: Optional[type[BaseException]], exc: Optional[BaseException],
+                 tb: Optional[TracebackType]) -> None:
         """Close the file."""
         self.close()
