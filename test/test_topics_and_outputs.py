@@ -23,7 +23,7 @@ from brake_monitor.settings.files import load_parameters
 from brake_monitor.sources import open_frame_source
 from brake_monitor.sources.paths import atomic_output, PendingOutput, printable
 from brake_monitor.sources.topics import resolve_topic, same_topic, topic_key
-from helpers.bag_replay_helpers import ROOT, simulate_bag, truncated_copy
+from helpers.bag_replay_helpers import ROOT, simulate_bag
 import pytest
 
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
@@ -169,11 +169,12 @@ def test_params_bag_topic_honoured_and_topic_overrides(command, bags, tmp_path, 
 # --- no half-written outputs ------------------------------------------------------------------
 
 def test_failing_decode_leaves_no_csv_and_keeps_an_older_one(bags, tmp_path, capsys):
-    cut = truncated_copy(bags['plain'], tmp_path / 'cut')
+    # a message that is not a Frame fails the decode (a truncated bag is read up to the cut)
+    cut = renamed_copy(bags['plain'], tmp_path / 'cut', lambda t: t, damage_at=4000)
     out = tmp_path / 'out' / 'decoded.csv'
     out.parent.mkdir()
     assert cli.main(['decode', str(cut), '--csv', str(out)]) == 1
-    assert 'truncated' in capsys.readouterr().err
+    assert 'unreadable at frame 4001' in capsys.readouterr().err
     assert not out.exists() and _leftovers(out.parent) == []
     out.write_text('an earlier decode\n')
     assert cli.main(['decode', str(cut), '--csv', str(out)]) == 1
