@@ -40,7 +40,7 @@ import re
 from typing import Any, Optional, TextIO, Union
 
 from brake_monitor.errors import InputError
-from brake_monitor.frames import CanFrame
+from brake_monitor.frames import CanFrame, new_frame
 from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
 from brake_monitor.sources.base import register_reader
 
@@ -186,9 +186,9 @@ def parse_candump_line(line: str) -> CanFrame:
         return CanFrame(stamp, cid & CAN_EFF_MASK, True, data, len(data), True, False, chan)
     if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
         raise ValueError(f'CAN ID {cid_s} out of range')
-    if fd:
-        return CanFrame(stamp, cid, extended, data, len(data), False, False, chan, True)
-    return CanFrame(stamp, cid, extended, data, dlc or len(data), False, False, chan)
+    # tuple.__new__: CanFrame without its Python-level __new__ (the per-line hot path)
+    return new_frame(CanFrame, (stamp, cid, extended, data, dlc or len(data), False, False,
+                                chan, fd))
 
 
 def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
@@ -325,12 +325,20 @@ class LogFrameReader(FrameReader):
         _, gz = _suffixes(self.path)
         try:
             with _open_text(self.path, gz) as f:
-                for lineno, line in enumerate(bounded_lines(f), 1):
-                    if line is None:
-                        self._bad_line(lineno, f'line of {MAX_LINE} characters or more '
-                                               '(skipped unread)')
+                readline = f.readline  # bounded_lines inlined: the per-line hot path
+                lineno = 0
+                while True:
+                    line = readline(MAX_LINE)
+                    if not line:
+                        return
+                    lineno += 1
+                    if len(line) < MAX_LINE or line[-1] == '\n':
+                        yield lineno, line
                         continue
-                    yield lineno, line
+                    while line and line[-1] != '\n':
+                        line = readline(MAX_LINE)
+                    self._bad_line(lineno, f'line of {MAX_LINE} characters or more '
+                                           '(skipped unread)')
         except (OSError, EOFError, gzip.BadGzipFile) as err:
             raise InputError(f'{self.path}: cannot read: {err}') from None
 
