@@ -114,8 +114,21 @@ def _csv_output(target):
     pending.commit()
 
 
+def _print_warnings(source):
+    """Print the damage the source read past (a truncated or corrupt file) to stderr."""
+    from brake_monitor.sources.paths import printable
+    for warning in source.warnings:
+        print(f'brake-monitor decode: warning: {printable(warning)}', file=sys.stderr)
+
+
+def _status(source):
+    """Return EXIT_DATA_PROBLEMS when the source read past damage, else 0."""
+    from brake_monitor.errors import EXIT_DATA_PROBLEMS
+    return EXIT_DATA_PROBLEMS if source.warnings else 0
+
+
 def run(args):
-    """Decode the file; write CSV rows or print the summary. Return 0."""
+    """Decode the file; write CSV rows or print the summary. Return 0 (3: damage read past)."""
     from brake_monitor.sources.paths import printable
     decoder = _decoder(args.params)
     pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
@@ -136,6 +149,7 @@ def run(args):
                                          format(v.value, '.12g'), v.unit))
                         rows += 1
             decoder.finish()
+        _print_warnings(source)
         skipped = source.malformed
         if skipped:
             print(f'{printable(args.file)}: {skipped} malformed line(s) skipped, first: line '
@@ -143,7 +157,7 @@ def run(args):
                   file=sys.stderr)
         if args.csv != '-':
             print(f'{printable(args.csv)}: {rows} values', file=sys.stderr)
-        return 0
+        return _status(source)
     values = {}
     for frame in _frames(source, ids):
         for v in decode(frame):
@@ -151,8 +165,9 @@ def run(args):
                 key = (v.pgn, v.spn, v.name, v.unit)
                 values[key] = values.get(key, 0) + 1
     decoder.finish()
+    _print_warnings(source)
     print(format_summary(printable(args.file), source, decoder, values, pgns, ids))
-    return 0
+    return _status(source)
 
 
 def _addr(sa):
@@ -176,6 +191,11 @@ def format_summary(name, source, decoder, values, pgns=None, ids=()):
     lines.append(f'J1939 (29-bit): {st.j1939_frames}, 11-bit (skipped): {st.non_j1939}, '
                  f'error frames: {st.error_frames}, remote: {st.remote_frames}, '
                  f'malformed: {st.malformed}, unknown PGN: {st.unknown_pgn}')
+    if st.fd_frames or st.overlength:
+        lines.append(f'not classic CAN (skipped, not decoded): CAN FD {st.fd_frames}, '
+                     f'over 8 bytes {st.overlength}')
+    if source.warnings:
+        lines.append(f'damaged input: {len(source.warnings)} warning(s), read past (stderr)')
     skipped = source.malformed
     if skipped:
         line, reason = source.malformed_examples[0]

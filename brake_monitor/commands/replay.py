@@ -126,7 +126,7 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                           bar.callback)
         finally:
             bar.close()
-        if reference_error is not None:
+        if reference_error is not None and not source.warnings:
             raise reference_error
         Outputs(sinks).close()  # CSV and MCAP renamed into place
         rows = recorder.rows if recorder is not None else None
@@ -139,6 +139,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         Outputs(sinks).discard()  # no output of a failed replay, half-written or complete
         raise
     summary.stamps = source.stamps
+    summary.source_warnings = [printable(w) for w in source.warnings]
+    if reference_error is not None:  # a damaged bag: its frames were read, its reference not
+        summary.source_warnings.append(printable(str(reference_error)))
     summary.reference = reference
     if csv_path:
         summary.outputs['csv'] = str(csv_path)
@@ -192,6 +195,12 @@ def format_summary(summary, pipeline, rows=None):
         lines.append(f'J1939 frames: {st.j1939_frames}, malformed {st.malformed}, error '
                      f'frames {st.error_frames}, non-J1939 {st.non_j1939}, unknown PGN '
                      f'{st.unknown_pgn}')
+    if st is not None and (st.fd_frames or st.overlength):
+        lines.append(f'not classic CAN (skipped): CAN FD {st.fd_frames}, over 8 bytes '
+                     f'{st.overlength}')
+    damage = getattr(summary, 'source_warnings', ())
+    if damage:
+        lines.append(f'damaged input: {len(damage)} warning(s), read past (stderr)')
     lines.append(f'measurements: {summary.measurements} '
                  f'({len(summary.measurement_counts)} signals)')
     lines.append(f'output steps: {summary.steps}, advice: {summary.advice}')
@@ -268,7 +277,7 @@ def time_problems(summary):
 
 def data_problems(summary):
     """Return one line per data problem of a replay (empty: the data were complete)."""
-    return time_problems(summary)
+    return time_problems(summary) + list(getattr(summary, 'source_warnings', ()))
 
 
 def exit_status(command, summary):

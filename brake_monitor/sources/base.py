@@ -46,6 +46,8 @@ class FrameReader(ABC):
     timed: bool = True
     #: What the stamp checks of :meth:`read_checked_arrays` did (a StampStats), else None.
     stamps: Optional[StampStats] = None
+    #: One line per damage read past (a truncated or corrupt file), naming the file.
+    warnings: Sequence[str] = ()
 
     @abstractmethod
     def __iter__(self) -> Iterator[CanFrame]:

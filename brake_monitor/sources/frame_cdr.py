@@ -63,7 +63,7 @@ def frame_from_fields(fields: tuple[Any, ...], log_time_ns: int) -> CanFrame:
     elif dlc < 8:
         data = data[:dlc]
     return new_frame(CanFrame, (stamp, cid, ext != 0, data, dlc, err != 0, rtr != 0,
-                                channel_name(fid)))
+                                channel_name(fid), False))
 
 
 def decode_frame_cdr(raw: bytes, log_time_ns: int = 0) -> CanFrame:

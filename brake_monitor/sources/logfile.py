@@ -14,6 +14,10 @@ Formats and how they are chosen:
 - ``.asc``, ``.blf``, ``.trc``, ``.csv``, ``.db`` (python-can sqlite), ``.mf4`` (needs asammdf),
   and their ``.gz``: python-can's ``LogReader``.
 
+Line length is bounded (candump formats): a line longer than ``MAX_LINE`` characters (4 KiB;
+a CAN FD candump line has under 200) is read in pieces, never held whole, and counted and
+skipped as malformed.
+
 Malformed lines (candump formats): a real log of hours often has a few damaged lines, so each is
 counted and skipped (``reader.malformed``, the first few kept in ``reader.malformed_examples``
 with their line numbers) and the decode summary reports them; ``strict=True`` makes the first
@@ -36,7 +40,7 @@ import re
 from typing import Any, Optional, TextIO, Union
 
 from brake_monitor.errors import InputError
-from brake_monitor.frames import CanFrame
+from brake_monitor.frames import CanFrame, new_frame
 from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
 from brake_monitor.sources.base import register_reader
 
@@ -55,6 +59,8 @@ SNIFFED_SUFFIXES = ('.log', '.txt', '')
 SUPPORTED = ('.log', '.txt', '.asc', '.blf', '.trc', '.csv', '.db', '.mf4', '(+ .gz)')
 FORMATS = ('candump', 'candump-console', 'asc', 'blf', 'trc', 'csv', 'db', 'mf4')
 MAX_EXAMPLES = 5
+#: Longest text line read (characters); longer lines are skipped in pieces (bounded memory).
+MAX_LINE = 4096
 
 _CANDUMP_L = re.compile(r'^\(\s*\d+(\.\d+)?\)\s+\S+\s+[0-9A-Fa-f]{1,8}#')
 _CONSOLE = re.compile(
@@ -75,12 +81,31 @@ def _open_text(path: StrPath, gz: bool) -> TextIO:
     return open(path, 'r', encoding='utf-8', errors='replace')
 
 
+def bounded_lines(f: TextIO, limit: int = MAX_LINE) -> Iterator[Optional[str]]:
+    """
+    Yield the lines of text file ``f``; a line of ``limit`` characters or more yields None.
+
+    A long line is read ``limit`` characters at a time and dropped, so memory stays bounded.
+    """
+    readline = f.readline
+    while True:
+        line = readline(limit)
+        if not line:
+            return
+        if len(line) < limit or line[-1] == '\n':
+            yield line
+            continue
+        while line and line[-1] != '\n':
+            line = readline(limit)
+        yield None
+
+
 def sniff_format(path: StrPath) -> Optional[str]:
     """Return the format name of the text log at ``path`` from its first lines, or None."""
     _, gz = _suffixes(path)
     try:
         with _open_text(path, gz) as f:
-            head = [f.readline() for _ in range(50)]
+            head = [ln for _, ln in zip(range(50), bounded_lines(f)) if ln is not None]
     except (OSError, EOFError, gzip.BadGzipFile) as err:
         raise InputError(f'{path}: cannot read: {err}') from None
     lines = [ln for ln in head if ln.strip()]
@@ -123,9 +148,11 @@ def parse_candump_line(line: str) -> CanFrame:
     """
     Return the CanFrame of one candump ``-l`` line, or raise ValueError saying what is wrong.
 
-    ``(ts) chan ID#DATA``, ``ID#R[len]`` remote, ``ID##<flags>DATA`` CAN FD, an optional
-    trailing ``R``/``T`` (rx/tx); an 8-digit ID with bit 0x20000000 is an error frame whose
-    arbitration_id is the error class (0x40 = bus-off).
+    ``(ts) chan ID#DATA``, ``ID#R[len]`` remote, ``ID##<flags>DATA`` CAN FD (``is_fd``),
+    ``ID#DATA_<dlc>`` a classic 8-byte frame with DLC 9..F, an optional trailing ``R``/``T``
+    (rx/tx); an 8-digit ID with bit 0x20000000 is an error frame whose arbitration_id is the
+    error class (0x40 = bus-off). More than 8 classic bytes are kept (the decoder counts such
+    frames as over-length).
     """
     tok = line.split()
     if len(tok) == 4 and tok[3] in ('R', 'T', 'r', 't'):
@@ -147,14 +174,21 @@ def parse_candump_line(line: str) -> CanFrame:
     if data_s[:1] in ('R', 'r'):
         dlc = int(data_s[1:], 16) if len(data_s) > 1 else 0
         return CanFrame(stamp, cid & CAN_EFF_MASK, extended, b'', dlc, False, True, chan)
-    if data_s[:1] == '#':
+    fd = data_s[:1] == '#'
+    dlc = 0
+    if fd:
         data_s = data_s[2:]  # CAN FD: skip the flags nibble
+    elif data_s[-2:-1] == '_':  # len8_dlc: 8 bytes, DLC 9..F
+        dlc = int(data_s[-1], 16)
+        data_s = data_s[:-2]
     data = _hex_bytes(data_s)
     if extended and cid & CAN_ERR_FLAG:
         return CanFrame(stamp, cid & CAN_EFF_MASK, True, data, len(data), True, False, chan)
     if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
         raise ValueError(f'CAN ID {cid_s} out of range')
-    return CanFrame(stamp, cid, extended, data, len(data), False, False, chan)
+    # tuple.__new__: CanFrame without its Python-level __new__ (the per-line hot path)
+    return new_frame(CanFrame, (stamp, cid, extended, data, dlc or len(data), False, False,
+                                chan, fd))
 
 
 def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
@@ -162,7 +196,9 @@ def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
     Return (time text or None, CanFrame with timestamp 0.0) of one candump console line.
 
     ``(stamp)  can0  18FEF100   [8]  00 11 22 33 44 55 66 77`` with the stamp optional, ``-x``
-    RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. Raises ValueError.
+    RX/TX columns, trailing ``-a`` ASCII or ``ERRORFRAME`` text ignored. A two-digit length
+    (``[08]``, ``[64]``: candump prints CAN FD lengths so) is a CAN FD frame (``is_fd``).
+    Raises ValueError.
     """
     tok = line.split()
     stamp: Optional[str] = None
@@ -191,6 +227,7 @@ def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
     if not (dlc_tok.startswith('[') and dlc_tok.endswith(']')):
         raise ValueError(f'length {dlc_tok!r} not in brackets')
     dlc = int(dlc_tok[1:-1])
+    fd = len(dlc_tok.strip('[] ')) == 2
     ncid = len(cid_s)
     if ncid not in (3, 8):
         raise ValueError(f'CAN ID {cid_s!r} must have 3 or 8 hex digits')
@@ -208,7 +245,7 @@ def parse_console_line(line: str) -> tuple[Optional[str], CanFrame]:
         return stamp, CanFrame(0.0, cid & CAN_EFF_MASK, True, data, dlc, True, False, chan)
     if cid > (CAN_EFF_MASK if extended else CAN_SFF_MASK):
         raise ValueError(f'CAN ID {cid_s} out of range')
-    return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan)
+    return stamp, CanFrame(0.0, cid, extended, data, dlc, False, False, chan, fd)
 
 
 def _parse_date_stamp(text: str) -> float:
@@ -284,10 +321,24 @@ class LogFrameReader(FrameReader):
     # -- candump -l ---------------------------------------------------------------------------
 
     def _lines(self) -> Iterator[tuple[int, str]]:
+        """Yield ``(line number, line)``; lines over MAX_LINE are counted as malformed."""
         _, gz = _suffixes(self.path)
         try:
             with _open_text(self.path, gz) as f:
-                yield from enumerate(f, 1)
+                readline = f.readline  # bounded_lines inlined: the per-line hot path
+                lineno = 0
+                while True:
+                    line = readline(MAX_LINE)
+                    if not line:
+                        return
+                    lineno += 1
+                    if len(line) < MAX_LINE or line[-1] == '\n':
+                        yield lineno, line
+                        continue
+                    while line and line[-1] != '\n':
+                        line = readline(MAX_LINE)
+                    self._bad_line(lineno, f'line of {MAX_LINE} characters or more '
+                                           '(skipped unread)')
         except (OSError, EOFError, gzip.BadGzipFile) as err:
             raise InputError(f'{self.path}: cannot read: {err}') from None
 
@@ -375,10 +426,13 @@ class LogFrameReader(FrameReader):
         try:
             for msg in reader:
                 n += 1
+                self._long_lines(reader)
                 chan = msg.channel
                 yield CanFrame(msg.timestamp, msg.arbitration_id, msg.is_extended_id,
                                bytes(msg.data), msg.dlc, msg.is_error_frame,
-                               msg.is_remote_frame, None if chan is None else str(chan))
+                               msg.is_remote_frame, None if chan is None else str(chan),
+                               bool(msg.is_fd))
+            self._long_lines(reader)
         except InputError:
             raise
         except GeneratorExit:
@@ -393,6 +447,14 @@ class LogFrameReader(FrameReader):
                     stop()
                 except Exception:  # closing a broken file must not mask the real error
                     pass
+
+    def _long_lines(self, reader: Any) -> None:
+        """Count the lines a python-can text reader had dropped for their length."""
+        f = getattr(reader, 'file', None)
+        if isinstance(f, BoundedTextFile) and f.long_lines:
+            for lineno in f.long_lines:
+                self._bad_line(lineno, f'line of {MAX_LINE} characters or more (skipped unread)')
+            f.long_lines.clear()
 
 
 def _python_can_reader(path: Path) -> Any:
@@ -410,13 +472,48 @@ def _python_can_reader(path: Path) -> Any:
     if cls is None:
         return can.LogReader(path)
     kwargs = {'relative_timestamp': False} if inner == '.asc' else {}
+    text = issubclass(cls, TextIOMessageReader)
+    if text:  # lines bounded as in the candump parsers
+        text_file = gzip.open(path, 'rt', encoding='utf-8') if gz else \
+            open(path, 'r', encoding='utf-8')
+        # python-can's readers take an open file as well as a path (their hints name paths)
+        return cls(BoundedTextFile(text_file), **kwargs)
     if not gz:
         return cls(file=path, **kwargs)
     if inner == '.db':
         raise InputError(f'{path}: a python-can sqlite log cannot be read gzipped')
-    text = issubclass(cls, TextIOMessageReader)
-    # python-can's readers take an open file as well as a path (their hints name paths only)
-    return cls(gzip.open(path, 'rt' if text else 'rb'), **kwargs)  # type: ignore[arg-type]
+    return cls(gzip.open(path, 'rb'), **kwargs)  # type: ignore[arg-type]
+
+
+class BoundedTextFile:
+    """
+    A text file for python-can's text readers whose lines over MAX_LINE are dropped unread.
+
+    ``long_lines`` holds the line numbers dropped; other attributes are the file's.
+    """
+
+    def __init__(self, f: TextIO) -> None:
+        self._file = f
+        self._lines = bounded_lines(f)
+        self._lineno = 0
+        self.long_lines: list[int] = []
+
+    def __iter__(self) -> 'BoundedTextFile':
+        """Return self (an iterator of lines)."""
+        return self
+
+    def __next__(self) -> str:
+        """Return the next line of fewer than MAX_LINE characters."""
+        for line in self._lines:
+            self._lineno += 1
+            if line is not None:
+                return line
+            self.long_lines.append(self._lineno)
+        raise StopIteration
+
+    def __getattr__(self, name: str) -> Any:
+        """Delegate ``close``, ``closed``, ... to the file."""
+        return getattr(self._file, name)
 
 
 register_reader(LogFrameReader, *PYTHON_CAN_SUFFIXES, *SNIFFED_SUFFIXES, '.gz', OTHER)
