@@ -19,6 +19,7 @@ import sys
 from brake_monitor.advice.status import estimator_status, Level
 from brake_monitor.commands.replay import format_summary, replay_to_outputs
 from brake_monitor.errors import ConfigError
+from brake_monitor.errors import EXIT_DATA_PROBLEMS
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
 from brake_monitor.j1939.signals import SignalTable
@@ -118,7 +119,9 @@ def test_one_0_kpa_pressure_frame_replays_to_the_end(ok_log, fault_free, tmp_pat
                        stdout=f, check=True)
     csv = tmp_path / 'p.csv'
     r = _cli('replay', str(bad), '--csv', str(csv))
-    assert r.returncode == 0, r.stderr
+    # completed, with a data problem: exit status 3 and the drop named on stderr
+    assert r.returncode == EXIT_DATA_PROBLEMS, r.stderr
+    assert '1 implausible values dropped' in r.stderr
     assert 'implausible values dropped: 1 (barometric_pressure_pa 1)' in r.stdout
     assert 'Traceback' not in r.stderr
     _, _, rows = _replay(bad)

@@ -302,3 +302,12 @@ def test_a_gap_while_the_truck_kept_braking_widens_the_drum_spread_to_cover_it(
         estimate, std = float(after[f'drum_{g}_c']), float(after[f'drum_{g}_std_c'])
         assert true_c > estimate  # it kept heating; the estimate cooled at standstill
         assert abs(true_c - estimate) <= 2.0 * std, (g, true_c, estimate, std)
+
+
+def test_a_log_without_the_speed_signal_says_it_made_no_step(tmp_path, capsys, lines):
+    # a truck whose logger lacks CCVS1 (the Kenworth recording in ../shared): no estimate can
+    # be made; that is a data problem, said on stderr, not a silent empty CSV with exit 0
+    status, out, err, rows = _replay(tmp_path, capsys, [ln for ln in lines if CCVS1 not in ln])
+    assert status == cli.EXIT_DATA_PROBLEMS
+    assert rows == []
+    assert 'no output step: no wheel_speed_mps in the input' in err

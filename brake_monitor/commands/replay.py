@@ -277,7 +277,13 @@ def time_problems(summary):
 
 def data_problems(summary):
     """Return one line per data problem of a replay (empty: the data were complete)."""
-    return time_problems(summary) + list(getattr(summary, 'source_warnings', ()))
+    out = time_problems(summary) + list(getattr(summary, 'source_warnings', ()))
+    if summary.implausible:
+        out.append(f'{summary.implausible} implausible values dropped (see the summary)')
+    if summary.frames and not summary.steps and summary.speed_measurement:
+        out.append(f'no output step: no {summary.speed_measurement} in the input '
+                   "(estimator parameter 'speed_measurement')")
+    return out
 
 
 def exit_status(command, summary):

@@ -78,6 +78,8 @@ class ReplaySummary:
     stamps: Optional[StampStats] = None  # the source's stamp checks, None if not checked
     gaps: int = 0  # gaps between speed samples longer than the estimator's input_timeout_s
     gap_s: float = 0.0  # their total length (s)
+    implausible: int = 0  # measurements the plausibility table dropped
+    speed_measurement: str = ''  # the estimator's step signal (none received: no steps)
 
     @property
     def duration_s(self) -> float:
@@ -311,6 +313,8 @@ class ReplayPipeline:
         if self.estimator is not None:
             summary.gaps = int(self.estimator.counters['gaps'])
             summary.gap_s = self.estimator.counters['gap_s']
+            summary.implausible = int(self.estimator.counters['implausible'])
+            summary.speed_measurement = self.estimator.settings.speed_measurement
         return summary
 
 
