@@ -79,37 +79,14 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     the whole replay succeeded: a failed replay leaves none of them. The shared
     implementation of ``replay`` and ``run``.
     """
-    from brake_monitor.errors import InputError
     from brake_monitor.replay.pipeline import ReplayPipeline
-    from brake_monitor.replay.outputs import (CsvOutput, Outputs, plot_replay, read_reference,
-                                              Reference, StepRecorder)
-    from brake_monitor.sources import open_frame_source
-    from brake_monitor.sources.bag import BagFrameReader
+    from brake_monitor.replay.outputs import CsvOutput, Outputs, plot_replay, StepRecorder
     from brake_monitor.sources.paths import printable
 
     pipeline = ReplayPipeline(params)
-    topic = bag_topic(topic, pipeline.parameters)
-    source = open_frame_source(bag, bag_options={'topic': topic})
-    # Every source is read in columns (bags straight from storage, the fast path). The first
-    # chunk opens the source: a bag without the topic or of the wrong type fails here, before
-    # any output file is created.
-    is_bag = isinstance(source, BagFrameReader)
-    chunks = pipeline.read_source(source)
-    first = next(chunks, None)
-    if first is None:
-        what = f"on '{source.topic}' " if is_bag else ''
-        stamps = source.stamps
-        why = f' ({stamps.dropped} dropped for their time stamps)' if stamps and \
-            stamps.dropped else ''
-        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay{why}')
-    chunks = itertools.chain([first], chunks)
-    reference, reference_error = Reference(), None
-    if is_bag and (csv_path or plot_path or keep_rows):
-        try:
-            reference = read_reference(bag)
-        except InputError as err:
-            # Reported after the frames: a truncated bag is reported as such by the reader.
-            reference_error = err
+    source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
+    reference, reference_error = _read_reference(bag, is_bag and bool(
+        csv_path or plot_path or keep_rows))
     recorder = None
     sinks = []
     try:
@@ -143,13 +120,53 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     if reference_error is not None:  # a damaged bag: its frames were read, its reference not
         summary.source_warnings.append(printable(str(reference_error)))
     summary.reference = reference
-    if csv_path:
-        summary.outputs['csv'] = str(csv_path)
-    if out_path:
-        summary.outputs['mcap'] = str(out_path)
-    if plot_path:
-        summary.outputs['plot'] = str(plot_path)
+    for kind, path in (('csv', csv_path), ('mcap', out_path), ('plot', plot_path)):
+        if path:
+            summary.outputs[kind] = str(path)
     return summary, pipeline, rows
+
+
+def _open_chunks(bag, pipeline, topic):
+    """
+    Open ``bag`` (any frame source) and read its first chunk; return ``(source, chunks, is_bag)``.
+
+    Every source is read in columns (bags straight from storage, the fast path), through the
+    time-stamp checks. The first chunk opens the source: a bag without the topic or of the
+    wrong type fails here, before any output file is created; no frame at all is an InputError.
+    """
+    from brake_monitor.errors import InputError
+    from brake_monitor.sources import open_frame_source
+    from brake_monitor.sources.bag import BagFrameReader
+    from brake_monitor.sources.paths import printable
+
+    source = open_frame_source(bag, bag_options={'topic': topic})
+    is_bag = isinstance(source, BagFrameReader)
+    chunks = pipeline.read_source(source)
+    first = next(chunks, None)
+    if first is None:
+        what = f"on '{source.topic}' " if is_bag else ''
+        stamps = source.stamps
+        why = f' ({stamps.dropped} dropped for their time stamps)' if stamps and \
+            stamps.dropped else ''
+        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay{why}')
+    return source, itertools.chain([first], chunks), is_bag
+
+
+def _read_reference(bag, wanted):
+    """
+    Return ``(Reference, error)``: the bag's truth and thermocouple topics when ``wanted``.
+
+    An unreadable reference is returned, not raised: it is reported after the frames, so a
+    truncated bag is reported as such by the frame reader first.
+    """
+    from brake_monitor.errors import InputError
+    from brake_monitor.replay.outputs import read_reference, Reference
+    if not wanted:
+        return Reference(), None
+    try:
+        return read_reference(bag), None
+    except InputError as err:
+        return Reference(), err
 
 
 def bag_topic(option, parameters):
