@@ -253,7 +253,7 @@ def fault_files(rng: random.Random, bag: bytes, kind: int):
         for _ in range(n):
             b[rng.randrange(len(b))] ^= 1 << rng.randrange(8)
         return f'{n} bit flips in the MCAP', bytes(b), '.mcap'
-    suffix = rng.choice(GARBAGE_SUFFIXES)
+    suffix = GARBAGE_SUFFIXES[(kind // 3) % len(GARBAGE_SUFFIXES)]
     size = rng.choice((0, 1, 16, 4096, 65536))
     return (f'{size} bytes of garbage as {suffix}', bytes(rng.randrange(256) for _ in range(size)),
             suffix)
@@ -286,6 +286,8 @@ class Case:
     partial: bool = False
     non_finite: bool = False
     errors: dict = field(default_factory=dict)  # group -> list of drum errors (K)
+    steps: int = 0  # time steps compared with the fault-free run
+    reference_steps: int = 0  # time steps of the fault-free run
 
     @property
     def value_abort(self) -> bool:
@@ -379,6 +381,7 @@ def run_case(case: Case, references: dict) -> Case:
     except subprocess.TimeoutExpired as e:
         case.status, case.stderr = 'timeout', str(e.stderr or '')
     case.traceback = 'Traceback' in case.stderr
+    case.reference_steps = len(references[case.reference])
     case.partial = case.status != 0 and case.status != 3 and partial_left(case)
     if case.status != 0 and case.status != 3 and not case.partial:
         return case
@@ -386,6 +389,7 @@ def run_case(case: Case, references: dict) -> Case:
         rows = read_rows(case.csv)
         case.non_finite = any(not finite(r.get(c)) for r in rows for c in FINITE_COLUMNS)
         case.errors = drum_errors(rows, references[case.reference])
+        case.steps = max(len(e) for e in case.errors.values())
     return case
 
 
@@ -450,7 +454,7 @@ def rms_worst(values: list[float]) -> str:
 def summary_table(cases: list[Case]) -> list[str]:
     """Return the table lines: one per fault class and a total."""
     head = (f'{"class":<12} {"cases":>5} {"tracebacks":>10} {"value aborts":>12} '
-            f'{"partial":>7} {"non-finite":>10}  {"exit codes":<18}'
+            f'{"partial":>7} {"non-finite":>10}  {"exit codes":<18} {"steps":>5}'
             + ''.join(f' {g + " RMS/worst K":>22}' for g in GROUPS))
     lines = [head, '-' * len(head)]
     names = list(dict.fromkeys(c.fault_class for c in cases)) + ['all']
@@ -458,11 +462,12 @@ def summary_table(cases: list[Case]) -> list[str]:
         group = [c for c in cases if name in ('all', c.fault_class)]
         exits = Counter(c.status for c in group)
         codes = ' '.join(f'{k}:{v}' for k, v in sorted(exits.items(), key=lambda kv: str(kv[0])))
+        steps = sum(c.steps for c in group) / max(1, sum(c.reference_steps for c in group))
         errs = ''.join(f' {rms_worst([e for c in group for e in c.errors.get(g, [])]):>22}'
                        for g in GROUPS)
         lines.append(f'{name:<12} {len(group):>5} {sum(c.traceback for c in group):>10} '
                      f'{sum(c.value_abort for c in group):>12} {sum(c.partial for c in group):>7} '
-                     f'{sum(c.non_finite for c in group):>10}  {codes:<18}{errs}')
+                     f'{sum(c.non_finite for c in group):>10}  {codes:<18} {steps:>5.0%}{errs}')
     return lines
 
 
@@ -470,6 +475,16 @@ def problems(cases: list[Case]) -> list[Case]:
     """Return the cases that break the property: traceback, value abort, partial, non-finite."""
     return [c for c in cases if c.traceback or c.value_abort or c.partial or c.non_finite
             or c.status not in (0, 1, 3)]
+
+
+def problem_lines(cases: list[Case]) -> list[str]:
+    """Return one line per problem case: its fault, exit status and last stderr line."""
+    out = []
+    for c in problems(cases):
+        last = c.stderr.strip().splitlines()[-1:] or ['']
+        out.append(f'PROBLEM {c.fault_class}[{c.index}] {c.description}: exit {c.status}, '
+                   f'{last[0]}')
+    return out
 
 
 def main():
@@ -499,7 +514,8 @@ def main():
           f'value aborts {sum(c.value_abort for c in cases)}, '
           f'partial outputs left {sum(c.partial for c in cases)}, '
           f'non-finite estimates {sum(c.non_finite for c in cases)}')
-    print('drum error: group-mean drum estimate - fault-free run over the common time steps')
+    print('drum error: group-mean drum estimate - fault-free run over the time steps both have '
+          "(steps: their share of the fault-free run's)")
     for line in summary_table(cases):
         print(line)
     if args.verbose:
@@ -507,10 +523,8 @@ def main():
             worst = rms_worst([e for g in GROUPS for e in c.errors.get(g, [])])
             print(f'  {c.fault_class}[{c.index}] exit {c.status}, drum RMS/worst {worst} K: '
                   f'{c.description}')
-    for c in problems(cases):
-        last = c.stderr.strip().splitlines()[-1:] or ['']
-        print(f'PROBLEM {c.fault_class}[{c.index}] {c.description}: exit {c.status}, '
-              f'{last[0]}')
+    for line in problem_lines(cases):
+        print(line)
 
 
 if __name__ == '__main__':

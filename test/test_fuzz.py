@@ -29,7 +29,7 @@ def test_one_case_per_fault_class_breaks_nothing(tmp_path):
     bench = _bench()
     cases = bench.fuzz(tmp_path, duration_s=30.0, per_class=1, seed=8, jobs=2)
     assert sorted(c.fault_class for c in cases) == sorted(bench.CLASSES)
-    report = '\n'.join(bench.summary_table(cases))
+    report = '\n'.join(bench.summary_table(cases) + bench.problem_lines(cases))
     assert [c for c in cases if c.traceback] == [], report
     assert [c for c in cases if c.value_abort] == [], report
     assert [c for c in cases if c.partial] == [], report
