@@ -94,8 +94,10 @@ class BagFrameReader(FrameReader):
     ``ros2 bag record`` writes it, is the same topic). ``timestamps``:
     ``'header'`` (receive time, default) or ``'log'`` (bag log time). ``decoder``: ``'struct'``
     (fast, default) or ``'rosbags'`` (generic deserializer). Iterating yields CanFrame in bag
-    order; every failure (missing or truncated bag, missing topic, wrong type, a message that is
-    not a Frame) raises InputError naming the bag and, where it applies, the frame.
+    order; every failure (missing bag, missing topic, wrong type, a message that is not a
+    Frame) raises InputError naming the bag and, where it applies, the frame. A damaged or
+    truncated bag (MCAP or sqlite3 storage) is read as far as it can be: each damage is one line
+    in ``warnings`` (and passed to ``on_warning``, when set), with how many frames were read.
     """
 
     kind = 'bag'
@@ -114,8 +116,19 @@ class BagFrameReader(FrameReader):
         self.frames_read = 0
         self.message_count = None
         self.other_topics: dict[str, str] = {}  # topic -> message type
+        self.warnings: list[str] = []
+        self.on_warning: Optional[Callable[[str], None]] = None
+        # (storage, files, {topic: type}) of a bag rosbags cannot open
+        self._recover: Optional[tuple[str, list[Path], dict[str, str]]] = None
         if not self.path.exists():
             raise InputError(f'{self.path}: no such bag')
+
+    def _warn(self, message: str) -> None:
+        """Note one line about damage in the bag (``warnings``, ``on_warning``)."""
+        text = f'{self.path}: {message}'
+        self.warnings.append(text)
+        if self.on_warning is not None:
+            self.on_warning(text)
 
     @classmethod
     def opens_folder(cls, path: Path) -> bool:
@@ -132,29 +145,64 @@ class BagFrameReader(FrameReader):
                 raise InputError(f'{self.path}: not a ROS 2 bag (no metadata.yaml and '
                                  f'{len(files)} .mcap/.db3 files)')
             target = files[0]
+        self.warnings = []
+        self._recover = None
         try:
             reader = Reader(target)
             reader.open()
         except InputError:
             raise
         except Exception as err:  # rosbags, sqlite3, yaml and struct errors alike
-            raise InputError(f'{self.path}: cannot open bag (truncated or damaged?): '
-                             f'{one_line(err)}') from None
+            problem = f"cannot open bag (truncated or damaged?): {one_line(err).rstrip('.')}"
+            self._recover = self._recoverable(target, problem)
+            self._warn(f'{problem}; reading what its storage file still holds')
+            return None
         return reader
 
-    def _connection(self, reader: Any) -> list[Any]:
-        topic = resolve_topic(self.topic, [c.topic for c in reader.connections])
+    def _recoverable(self, target: Path,
+                     problem: str) -> tuple[str, list[Path], dict[str, str]]:
+        """Return ``(storage, files, topics)`` of a bag rosbags cannot open, or raise."""
+        try:
+            found = bag_storage.storage_files(target)
+        except Exception:  # noqa: BLE001 - a damaged metadata.yaml: not readable here
+            found = None
+        try:
+            assert found is not None
+            storage, files = found
+            topics: dict[str, str] = {}
+            if storage == 'mcap':
+                for f in files:
+                    topics.update(bag_storage.mcap_connections(f))
+            else:
+                topics = bag_storage.sqlite_connections(files[0])
+        except Exception:  # noqa: BLE001 - not a bag at all: the open error says so
+            raise InputError(f'{self.path}: {problem}') from None
+        return storage, files, topics
+
+    def _connection(self, reader: Any) -> Optional[list[Any]]:
+        if reader is None:  # a damaged bag: the topics its storage file holds
+            assert self._recover is not None
+            types = self._recover[2]
+        else:
+            types = {c.topic: c.msgtype for c in reader.connections}
+        topic = resolve_topic(self.topic, list(types))
         if topic is None:
-            have = ', '.join(sorted({c.topic for c in reader.connections})) or 'none'
+            have = ', '.join(sorted(types)) or 'none'
             raise InputError(f"{self.path}: no topic '{self.topic}' in bag (topics: {have})")
         self.topic = topic  # as the bag spells it ('/from_can_bus' from ros2 bag record)
-        conns = [c for c in reader.connections if c.topic == topic]
-        self.other_topics = {c.topic: c.msgtype for c in reader.connections
-                             if c.topic != topic}
-        wrong = [c.msgtype for c in conns if c.msgtype != FRAME_TYPE]
+        self.other_topics = {t: m for t, m in types.items() if t != topic}
+        if reader is None:
+            wrong = [types[topic]] if types[topic] != FRAME_TYPE else []
+        else:
+            wrong = [c.msgtype for c in reader.connections
+                     if c.topic == topic and c.msgtype != FRAME_TYPE]
         if wrong:
             raise InputError(f"{self.path}: topic '{self.topic}' has type {wrong[0]}, "
                              f'expected {FRAME_TYPE}')
+        if reader is None:
+            self.message_count = None
+            return None
+        conns = [c for c in reader.connections if c.topic == self.topic]
         self.message_count = sum(c.msgcount for c in conns) or None
         return conns
 
@@ -165,13 +213,12 @@ class BagFrameReader(FrameReader):
             conns = self._connection(reader)
             yield from self._frames(reader, conns)
         finally:
-            try:
-                reader.close()
-            except Exception:  # closing a broken bag must not mask the real error
-                pass
+            _close(reader)
 
     def _direct(self) -> Optional[tuple[str, list[Path]]]:
         """Return ``(storage, files)`` when the storage files are read here, else None."""
+        if self._recover is not None:  # rosbags cannot read it: only the direct readers can
+            return self._recover[:2]
         if self.decoder != 'struct':
             return None
         found = bag_storage.storage_files(self.path)
@@ -183,15 +230,16 @@ class BagFrameReader(FrameReader):
             return found
         return None
 
-    def _messages(self, reader: Any, conns: list[Any]) -> Iterator[CanFrame]:
+    def _messages(self, reader: Any, conns: Optional[list[Any]]) -> Iterator[CanFrame]:
         """Return an iterator of CanFrames: the direct storage path, else rosbags'."""
         use_log = self.timestamps == 'log'
         direct = self._direct()
         if direct is not None:
             storage, files = direct
             if storage == 'sqlite3':
-                return bag_storage.sqlite_frames(files, self.topic, use_log)
-            return bag_storage.mcap_frames(files, self.topic, use_log)
+                return bag_storage.sqlite_frames(files, self.topic, use_log, self._warn,
+                                                 self._recover is not None)
+            return bag_storage.mcap_frames(files, self.topic, use_log, self._warn)
         convert: Callable[[bytes, int], CanFrame]
         if self.decoder == 'struct':
             convert = decode_frame_cdr
@@ -226,12 +274,9 @@ class BagFrameReader(FrameReader):
                                    columnar=True)
             yield from _rechunk(pieces, chunk_size)
         finally:
-            try:
-                reader.close()
-            except Exception:  # closing a broken bag must not mask the real error
-                pass
+            _close(reader)
 
-    def _array_pieces(self, reader: Any, conns: list[Any],
+    def _array_pieces(self, reader: Any, conns: Optional[list[Any]],
                       chunk_size: int) -> Iterator[bag_storage.ArraysAndError]:
         """Return an iterator of ``(FrameArrays, error)``: direct storage path, else frames."""
         use_log = self.timestamps == 'log'
@@ -239,12 +284,13 @@ class BagFrameReader(FrameReader):
         if direct is not None:
             storage, files = direct
             if storage == 'sqlite3':
-                return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size)
-            return bag_storage.mcap_arrays(files, self.topic, use_log)
+                return bag_storage.sqlite_arrays(files, self.topic, use_log, chunk_size,
+                                                 self._warn, self._recover is not None)
+            return bag_storage.mcap_arrays(files, self.topic, use_log, self._warn)
         frames = self._frames(reader, conns)  # counts and raises InputError itself
         return ((a, None) for a in iter_frame_arrays(frames, chunk_size))
 
-    def _frames(self, reader: Any, conns: list[Any]) -> Iterator[CanFrame]:
+    def _frames(self, reader: Any, conns: Optional[list[Any]]) -> Iterator[CanFrame]:
         return self._guarded(lambda: self._messages(reader, conns))
 
     def _guarded(self, make_items: Callable[[], Iterator[Any]],
@@ -253,7 +299,8 @@ class BagFrameReader(FrameReader):
         Yield the items of ``make_items()``: CanFrames, or ``(FrameArrays, error)`` pairs.
 
         Counts the frames (``frames_read``); a failure becomes a one-line InputError naming
-        the first unreadable frame, fewer frames than the bag's count a truncation error.
+        the first unreadable frame. After damage (``warnings``) a last warning says how many
+        frames were read; so do fewer frames than the bag's count.
         """
         n = 0
         try:
@@ -279,8 +326,20 @@ class BagFrameReader(FrameReader):
         finally:
             self.frames_read = n
         if self.message_count is not None and n < self.message_count:
-            raise InputError(f'{self.path}: truncated bag: {n} of {self.message_count} frames '
-                             f"on '{self.topic}' readable")
+            self._warn(f'truncated or damaged bag: {n} of {self.message_count} frames on '
+                       f"'{self.topic}' readable")
+        elif self.warnings:
+            self._warn(f"{n} frames on '{self.topic}' read from the damaged bag")
+
+
+def _close(reader: Any) -> None:
+    """Close a rosbags reader (None: a damaged bag read without one)."""
+    if reader is None:
+        return
+    try:
+        reader.close()
+    except Exception:  # closing a broken bag must not mask the real error
+        pass
 
 
 def _rechunk(parts: Iterable[FrameArrays], chunk_size: int) -> Iterator[FrameArrays]:
