@@ -362,3 +362,21 @@ def test_long_line_in_a_python_can_text_log_is_skipped(candump, tmp_path, suffix
     assert got == list(LogFrameReader(plain))
     assert reader.malformed == 1 and reader.malformed_examples[0][0] == 21
     assert peak < 16 << 20
+
+
+def test_a_bag_whose_only_chunk_is_damaged_names_the_damage_in_its_one_line(tmp_path):
+    # found by benchmarks/bench_fuzz.py: bit flips in the one chunk of a short MCAP left only
+    # "no CAN frames ... to replay"; the line must say why
+    good = simulate_bag(tmp_path / 'short.mcap', '--duration', '60')
+    data = bytearray(good.read_bytes())
+    for offset in (40820, 65334, 144503):  # the fuzz case: inside the one zstd chunk
+        data[offset] ^= 0x10
+    bad = tmp_path / 'bad.mcap'
+    bad.write_bytes(bytes(data))
+    proc, rows = replay_cli(bad, tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert 'Traceback' not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert 'no CAN frames' in lines[0] and 'chunk at byte' in lines[0], lines[0]
+    assert rows == []

@@ -148,7 +148,9 @@ def _open_chunks(bag, pipeline, topic):
         stamps = source.stamps
         why = f' ({stamps.dropped} dropped for their time stamps)' if stamps and \
             stamps.dropped else ''
-        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay{why}')
+        where = f'{printable(bag)}: '
+        damage = ''.join('; ' + printable(w).removeprefix(where) for w in source.warnings[:1])
+        raise InputError(f'{printable(bag)}: no CAN frames {what}to replay{why}{damage}')
     return source, itertools.chain([first], chunks), is_bag
 
 
