@@ -233,3 +233,17 @@ def test_live_bus_that_cannot_be_opened_is_reported_and_retried():
     signals = [s for s in rec.messages['/diagnostics'][-1].status
                if s.name.startswith('can_ingest: signal ')]
     assert signals and all(s.level == b'\x03' for s in signals)  # nothing received: STALE
+
+
+def test_log_replay_drops_odd_stamps_as_brake_monitor_replay_does(tmp_path):
+    # the node reads recorded sources through the same stamp checks (sources/stamps.py):
+    # NaN / 1e300 stamped lines are dropped, the rest replays as from the clean log
+    log = tmp_path / 'drive.log'
+    frames = write_log(log)
+    lines = log.read_text().splitlines()
+    odd = [f'(nan){lines[3][lines[3].index(")") + 1:]}',
+           f'(1e300){lines[5][lines[5].index(")") + 1:]}']
+    log.write_text('\n'.join(lines[:10] + odd + lines[10:]) + '\n')
+    messages, out = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'], frames)
+    _check_run(messages, frames, time_resolution=1e-6)
+    assert 'Traceback' not in out

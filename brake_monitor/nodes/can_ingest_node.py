@@ -156,6 +156,7 @@ class CanIngestNode(Node):
     def _open_source(self, p):
         """Return (source, frames to iterate, hardware_id) through ``open_frame_source``."""
         from brake_monitor.sources.replay import PacedReplay
+        from brake_monitor.sources.stamps import StampFilter
         if self.source_type == 'live':
             source = _open_live(p)
             hardware = p['hardware_id'] or f"{p['source.interface']}:{p['source.channel']}"
@@ -163,7 +164,12 @@ class CanIngestNode(Node):
         path = p[f'source.{self.source_type}_path']
         source = _open_file(self.source_type, path, p['source.bag_topic'])
         source.on_warning = self.get_logger().warning  # damage read past (bags)
-        replay = PacedReplay(source, speed=p['replay.rate'], loop=p['replay.loop'],
+
+        def checked():  # each pass through the stamp checks, as brake-monitor replay reads
+            return source.iter_checked(StampFilter(
+                p['source.reorder_window_s'], p['source.clock_jump_s'],
+                p['source.clock_confirm_frames']))
+        replay = PacedReplay(checked, speed=p['replay.rate'], loop=p['replay.loop'],
                              stop=self._stop)
         return source, replay, p['hardware_id'] or path
 
@@ -301,6 +307,11 @@ class CanIngestNode(Node):
             'non_j1939_frames': stats.non_j1939, 'unknown_pgn_frames': stats.unknown_pgn,
             'last_frame_age_s': math.nan if age is None else age,
         }
+        stamps = self.source.stamps  # recorded sources: the stamp checks (None: live)
+        if stamps is not None:
+            values.update({'stamps_rejected': stamps.rejected, 'late_frames': stamps.late,
+                           'reordered_frames': stamps.reordered,
+                           'clock_steps_back': stamps.clock_steps_back})
         bus_state, last_error, waiting = None, '', None
         if self.source_type == 'live':
             st = self.source.state()
