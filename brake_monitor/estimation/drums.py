@@ -216,11 +216,6 @@ class DrumEstimator:
         self.inputs = inputs
 
     # -- gaps in the inputs -----------------------------------------------------------------
-    @property
-    def in_gap(self) -> bool:
-        """Return True between :meth:`begin_gap` and :meth:`end_gap`."""
-        return self._gap is not None
-
     def begin_gap(self) -> None:
         """
         No inputs from now on (a logger gap): hold standstill inputs until :meth:`end_gap`.
@@ -251,14 +246,8 @@ class DrumEstimator:
         dt = self.time - t0
         if not dt > 0.0:
             return
-        standstill, x_now = self.inputs, self.kf.x
-        try:
-            self.kf.x, self.inputs = x0, standstill
-            x_still = self.transition(dt)[1]
-            self.inputs = held
-            x_held = self.transition(dt)[1]
-        finally:
-            self.kf.x, self.inputs = x_now, standstill
+        x_still = self.transition(dt, x0)[1]  # the held inputs now are the standstill ones
+        x_held = self.transition(dt, x0, held)[1]
         g = self.n_groups
         d = x_held[:g] - x_still[:g]
         self.kf.P[:g, :g] += np.outer(d, d)
@@ -280,13 +269,18 @@ class DrumEstimator:
         self._cap_force_variance()
         self.time = float(time_s)
 
-    def transition(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                             NDArray[np.float64]]:
-        """Return ``(F, x_new, Q)`` of a step of ``dt`` seconds with the held inputs."""
+    def transition(self, dt: float, state: Optional[NDArray[np.float64]] = None,
+                   inputs: Optional[DrumInputs] = None
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """
+        Return ``(F, x_new, Q)`` of a step of ``dt`` seconds.
+
+        From ``state`` (a column, default the filter's) with ``inputs`` (default the held ones).
+        """
         # Scalar loop over the few groups: much faster than numpy on arrays of three.
-        u = self.inputs
+        u = self.inputs if inputs is None else inputs
         g = self.n_groups
-        x = self.kf.x[:, 0].tolist()
+        x = (self.kf.x if state is None else state)[:, 0].tolist()
         i_f, i_e = self._i_force, self._i_eps
         force_err, eps = x[i_f], x[i_e]
         one_eps = max(1.0 + eps, 0.2)

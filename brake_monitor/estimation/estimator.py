@@ -287,7 +287,7 @@ class Estimator:
         elif name.startswith(DRUM_TEMPERATURE_PREFIX):
             if self.drum.initialised:
                 if self._in_gap(t):
-                    self._hold_standstill()
+                    self.drum.begin_gap()
                 self.drum.update_thermocouple(name[len(DRUM_TEMPERATURE_PREFIX):], value, t)
         else:
             self._latest[name] = (t, value)
@@ -318,23 +318,13 @@ class Estimator:
         if self._step_time is not None and not self._in_gap(t):
             self._speed_seen = max(self._speed_seen, t)
 
-    def _hold_standstill(self) -> None:
-        """
-        Hold standstill inputs on the drum filter over a gap in the speed samples.
-
-        Speed 0 and no brake power (Eq. 7-8 with P = 0: the drums cool by convection and
-        radiation); at the gap's end the drum covariance grows by the spread between this and
-        the inputs held before the gap (:meth:`DrumEstimator.end_gap`).
-        """
-        self.drum.begin_gap()
-
     def _start_after_gap(self, t: float) -> None:
         """Count a gap ending at ``t``; the drums cool at standstill over it, no distance."""
         assert self._step_time is not None  # a gap follows a step
         self.counters['gaps'] += 1
         self.counters['gap_s'] += t - self._step_time
-        if self.drum.initialised:
-            self._hold_standstill()
+        # standstill over the gap; its end widens the drum covariance (DrumEstimator.end_gap)
+        self.drum.begin_gap()
         self._speed_history.clear()  # no speed difference across the gap
 
     def _fresh(self, name: str, now: float) -> Optional[float]:

@@ -34,12 +34,6 @@ def as_level(value):
     return bytes([level_value(value)])
 
 
-def worst(levels, default=OK):
-    """Return the most severe of ``levels`` (STALE > ERROR > WARN > OK), ``default`` if none."""
-    levels = [as_level(x) for x in levels]
-    return max(levels, key=level_value) if levels else default
-
-
 def format_value(value):
     """Format one key/value value: bools lower-case, floats to 6 significant digits."""
     if isinstance(value, bool):
