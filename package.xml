@@ -7,23 +7,28 @@
   <maintainer email="brake-monitor@example.com">brake_monitor developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- ROS packages imported by brake_monitor/ and launch/ -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <!-- Python libraries with rosdep keys (ros/rosdistro rosdep/python.yaml). Those without a
+       key (mcap, mcap-ros2-support, zstandard, lz4, asammdf) are in requirements.txt and the
+       README's install line. python3-msgpack: python-can's udp_multicast interface needs it. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-can</exec_depend>
   <exec_depend>python3-msgpack</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-filterpy</exec_depend>
+  <exec_depend>python3-filterpy-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>ament_copyright</test_depend>
@@ -31,6 +36,7 @@
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-cantools-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
