@@ -50,7 +50,16 @@ def add_arguments(parser):
                         help='multiply every PGN rate by X (default: 1)')
     parser.add_argument('--rate', type=float, default=0.0, metavar='FPS',
                         help='add background traffic (other ECUs, proprietary frames) until the '
-                             'bus carries FPS frames per second (default: none)')
+                             'bus carries FPS frames per second (default: none); at most what '
+                             '--bitrate carries (1,812 / 3,623 / 7,246 frames/s)')
+    parser.add_argument('--bitrate', type=int, default=250000, choices=(250000, 500000, 1000000),
+                        help="the logger bus's bit rate (bit/s; default 250000, J1939-11)")
+    parser.add_argument('--truth', choices=('paper', 'independent'), default='paper',
+                        help="the truck's laws: 'independent' (its own engine friction, "
+                             'compression brake, road loads, drum and hub nodes, warm drums; '
+                             "EEC3 + ERC1 on the bus, as benchmarks/field_set.py) or 'paper' "
+                             "(Table 6, Eq. 3-5, one node per drum: the estimator's own "
+                             'models; default, the bundled bag and the tests)')
     parser.add_argument('--start-time', metavar='ISO|EPOCH',
                         help='time of the first frame (default: 2025-05-20T02:00:00Z)')
     parser.add_argument('--ambient', type=float, metavar='DEGC',
@@ -101,8 +110,10 @@ def _check(args, vehicle):
                              '10-50 ms)')
     if not 0.0 < args.frame_rate_scale <= 10.0:
         bad('--frame-rate-scale', f'{args.frame_rate_scale:g} is outside 0..10')
-    if not 0.0 <= args.rate <= 8000.0:
-        bad('--rate', f'{args.rate:g} frames/s is outside 0..8000 (a 1 Mbit/s bus)')
+    if not args.rate >= 0.0:
+        bad('--rate', f'{args.rate:g} frames/s must not be negative')
+    from brake_monitor.sim.writer import check_bus_load
+    check_bus_load(args.rate, args.bitrate, option='--rate')
     if not 0.001 <= args.dt <= 0.2:
         bad('--dt', f'{args.dt:g} s is outside 0.001..0.2')
     if not args.retarder_nm >= 0.0:
@@ -144,7 +155,7 @@ def run(args):
         raise InputError(f'{out}: folder {out.parent} does not exist')
     profile = get_profile(args.profile, seed=args.seed)
     ambient = Ambient(temperature_c=args.ambient) if args.ambient is not None else None
-    truck = TruckSettings(retarder_max_torque_nm=args.retarder_nm)
+    truck = TruckSettings(retarder_max_torque_nm=args.retarder_nm, truth=args.truth)
 
     update, bar = _progress('simulate', args.quiet)
     result = simulate(profile, config, speed_kmh=args.speed, truck=truck, ambient=ambient,
@@ -153,7 +164,8 @@ def run(args):
         bar.close()
     overrides = {'start_time_s': _start_time(args.start_time),
                  'eec1_period_s': args.eec1_period, 'rate_scale': args.frame_rate_scale,
-                 'extra_rate_fps': args.rate, 'thermocouple_pgn': not args.no_thermocouple_pgn}
+                 'extra_rate_fps': args.rate, 'thermocouple_pgn': not args.no_thermocouple_pgn,
+                 'bitrate': args.bitrate}
     if args.no_gnss_outages:
         overrides['gnss_outages'] = False
     settings = LoggerSettings.ideal(**overrides) if args.ideal_sensors else \

@@ -25,13 +25,15 @@ import bisect
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 import math
-from typing import Any, Optional, TYPE_CHECKING
+from typing import Any, NamedTuple, Optional, TYPE_CHECKING
 
 from brake_monitor.errors import InputError
 from brake_monitor.physics import engine_brake as eb
 from brake_monitor.physics import resistances as res
 from brake_monitor.physics.resistances import FloatOrArray
 from brake_monitor.sim.driver import Ambient, Controls, Driver, DriverSettings
+from brake_monitor.sim.thermal import OneNodeDrums
+from brake_monitor.sim.truth import IndependentTruth, TRUTHS
 import numpy as np
 from numpy.typing import NDArray
 
@@ -93,6 +95,22 @@ class TruckSettings:
     retarder_full_speed_mps: float = 8.0  # full retarder torque above this speed
     initial_drum_rise_k: float = 10.0    # drums start this much above ambient
     drums: TruthDrumSettings = TruthDrumSettings()
+    # 'paper': Table 6, Eq. 3-5, one node per drum; 'independent': sim.truth.IndependentTruth
+    truth: str = 'paper'
+    independent: IndependentTruth = field(default_factory=IndependentTruth)
+    truck_seed: Optional[int] = None     # seed of the truck's own draws (None: the run's seed)
+
+
+class EngineTorques(NamedTuple):
+    """The engine's torques of one step (N m, at the flywheel)."""
+
+    drive_nm: float        # net torque driving the truck (>= 0)
+    brake_nm: float        # net torque braking it (>= 0): engine brake of Eq. 14 / the truth
+    available_nm: float    # engine (paper) or compression (independent) brake available
+    friction_nm: float     # basic engine friction (independent; EEC3 SPN 514)
+    parasitic_nm: float    # accessories (independent; EEC3 SPN 2978)
+    compression_nm: float  # compression brake acting (ERC1 SPN 520); paper: the whole brake
+    indicated_nm: float    # indicated torque while fuelled (EEC1 SPN 513); paper: the drive
 
 
 @dataclass(frozen=True)
@@ -259,6 +277,34 @@ class Truck:
         return self.engine_brake_torque_nm(self.engine_speed_rpm(speed_mps, gear)) * \
             self._wheel[gear]
 
+    def engine_torques(self, rpm: float, throttle: float, engine_brake: bool,
+                       t_s: float) -> EngineTorques:
+        """Return the engine's torques at ``rpm``: throttle drives, else Table 6 brakes."""
+        t_avail = self.engine_brake_torque_nm(rpm)
+        if throttle > 0.0:
+            t_drive = throttle * self.max_engine_torque_nm(rpm)
+            return EngineTorques(t_drive, 0.0, t_avail, 0.0, 0.0, 0.0, t_drive)
+        t_eb = t_avail if engine_brake else 0.0
+        return EngineTorques(0.0, t_eb, t_avail, 0.0, 0.0, t_eb, 0.0)
+
+    def advance(self, t_s: float, chainage_m: float, dt_s: float, air_density: float) -> None:
+        """Set the state of the step starting at ``t_s`` (nothing in the paper truth)."""
+
+    def air_force_n(self, speed_mps: float, air_density: float) -> float:
+        """Return the air drag (N; Eq. 5, still air)."""
+        # a scalar speed gives a scalar air drag
+        force = res.air_drag_force(speed_mps, self.vehicle, air_density)
+        return force  # type: ignore[return-value]
+
+    def thermal(self, ambient_c: float) -> OneNodeDrums:
+        """Return the drums' thermal model at the start (initial_drum_rise_k above ambient)."""
+        return OneNodeDrums(self.drums, np.full(self.drums.count, ambient_c
+                                                + self.settings.initial_drum_rise_k))
+
+    def parameters(self) -> dict[str, Any]:
+        """Return the truth parameters beyond the drums (none in the paper truth)."""
+        return {}
+
     def max_engine_torque_nm(self, rpm: float) -> float:
         """Return the full-load torque (N m): flat to 1,400 rpm, then rated power."""
         v = self.vehicle
@@ -338,6 +384,7 @@ class SimResult:
     retarder_reference_torque_nm: float
     arrays: dict[str, NDArray[Any]]  # name -> recorded array (N, or N x drums)
     energy: dict[str, float]  # ledger term -> J
+    truth_parameters: dict[str, Any] = field(default_factory=dict)  # the truck's own laws
 
     def __getattr__(self, name: str) -> NDArray[Any]:
         """Give the recorded arrays as attributes."""
@@ -385,7 +432,9 @@ _SCALARS = ('time_s', 'distance_m', 'chainage_m', 'elevation_m', 'grade', 'speed
             'engine_brake_on', 'brake_demand_kpa', 'brake_pressure_kpa',
             'service_brake_force_n', 'engine_brake_force_n', 'retarder_force_n',
             'retarder_torque_nm', 'drive_force_n', 'grade_force_n', 'rolling_force_n',
-            'air_force_n', 'ambient_c', 'pressure_kpa', 'engine_brake_available_nm')
+            'air_force_n', 'ambient_c', 'pressure_kpa', 'engine_brake_available_nm',
+            'friction_torque_nm', 'parasitic_torque_nm', 'compression_brake_torque_nm',
+            'indicated_torque_nm', 'head_wind_mps', 'yaw_rad')
 
 
 def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = None,
@@ -409,7 +458,7 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
     """
     driver_settings, truck_settings, ambient = _run_settings(profile, speed_kmh, driver, truck,
                                                              ambient)
-    tr = Truck(config, truck_settings, ambient, np.random.default_rng([seed, 1]))
+    tr = make_truck(config, truck_settings, ambient, profile, seed)
     drv = Driver(driver_settings, tr, profile, np.random.default_rng([seed, 2]))
     drums, vehicle = tr.drums, tr.vehicle
     m = tr.mass_kg
@@ -422,17 +471,18 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
 
     t, s, x = 0.0, 0.0, 0.0
     v = driver_settings.target_speed_mps
-    temps = np.full(drums.count, ambient.temperature_at(road.z0)
-                    + truck_settings.initial_drum_rise_k)
-    stored0 = drums.stored_energy_j(temps).sum()
+    thermal = tr.thermal(float(ambient.temperature_at(road.z0)))
+    stored0 = thermal.stored_j()
     ke0 = 0.5 * m_eff * v * v
     ledger = dict.fromkeys(_LEDGER_TERMS, 0.0)
     rows: list[tuple[float, ...]] = []
     drum_t: list[Floats] = []
     drum_q: list[Floats] = []
+    hub_t: list[Floats] = []
     length = profile.length_m
     while x < length and (duration_s is None or t < duration_s):
         i, grade, z, amb, pres, rho = road.at(x)
+        tr.advance(t, x, dt_s, rho)
         ctl = drv.step(t, dt_s, s, v, gearbox.gear, gearbox.shifting)
         gearbox.request(tr, t, v, ctl.shift_to)
         rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(tr, ctl, t, v)
@@ -444,16 +494,21 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         ds = 0.5 * (v + v_new) * dt_s
         v_mean = ds / dt_s
 
-        drum_t.append(temps)
-        q, conv, rad, temps = _drum_step(drums, temps, f_drums, v_mean, amb, dt_s)
+        drum_t.append(thermal.temp_c)
+        hub_t.append(getattr(thermal, 'hub_c', _NO_HUBS))
+        q, conv, rad = thermal.step(f_drums, v_mean, amb, dt_s)
+        thermal.book(ledger, dt_s)
         drum_q.append(q)
+        e = gearbox.parts
         shifting = gearbox.shifting
         rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
                      gearbox.selected, vehicle.gear_ratio(gearbox.gear) if engaged else 0.0,
                      1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
                      1.0 if (ctl.engine_brake and not shifting) else 0.0,
                      ctl.brake_demand_kpa, chamber.pressure_kpa, f_sb, f_eb, f_ret, t_ret,
-                     f_drive, f_g, f_roll, f_air, amb, pres, t_avail))
+                     f_drive, f_g, f_roll, f_air, amb, pres, t_avail, e.friction_nm,
+                     e.parasitic_nm, e.compression_nm, e.indicated_nm,
+                     getattr(tr, 'head_wind', 0.0), getattr(tr, 'yaw', 0.0)))
         _book_step(ledger, ds, dt_s, (f_g, f_drive, f_roll, f_air, f_eb, f_ret, f_sb),
                    drums, f_drums, q, conv, rad)
 
@@ -465,11 +520,28 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         gearbox.finish(t)
         report(x)
     ledger['kinetic_change'] = 0.5 * m_eff * v * v - ke0
-    ledger['drum_stored'] = float(drums.stored_energy_j(temps).sum() - stored0)
+    thermal.finish(ledger, stored0)
     ledger['potential_profile'] = m * res.G * (road.z0 - float(profile.elevation_at(x)))
     arrays = _arrays(rows, drum_t, drum_q)
-    return SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
-                     dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
+    if hub_t and len(hub_t[0]):
+        arrays['hub_temp_c'] = np.array(hub_t)
+    result = SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
+                       dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
+    result.truth_parameters = tr.parameters()
+    return result
+
+
+def make_truck(config: Config, settings: TruckSettings, ambient: Ambient,
+               profile: RoadProfile, seed: int) -> Truck:
+    """Return the truth truck of ``settings.truth`` ('paper' or 'independent')."""
+    if settings.truth not in TRUTHS:
+        raise InputError(f'truth {settings.truth!r}: not one of {", ".join(TRUTHS)}')
+    truck_seed = seed if settings.truck_seed is None else settings.truck_seed
+    rng = np.random.default_rng([truck_seed, 1])
+    if settings.truth == 'paper':
+        return Truck(config, settings, ambient, rng)
+    from brake_monitor.sim.independent import IndependentTruck
+    return IndependentTruck(config, settings, ambient, rng, profile, seed)
 
 
 def _run_settings(profile: RoadProfile, speed_kmh: Optional[float],
@@ -528,6 +600,7 @@ class _Gearbox:
         self.shift_time_s = shift_time_s
         self.shift_end: Optional[float] = None  # time the shift ends; None: not shifting
         self.shift_from_rpm = 0.0
+        self.parts = EngineTorques(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # of the last step
 
     @property
     def shifting(self) -> bool:
@@ -554,17 +627,15 @@ class _Gearbox:
             frac = 1.0 - (self.shift_end - t) / self.shift_time_s  # type: ignore[operator]
             rpm = self.shift_from_rpm + (truck.engine_speed_rpm(v, self.selected)
                                          - self.shift_from_rpm) * frac
+            e = truck.engine_torques(rpm, 0.0, False, t)  # decoupled: nothing reaches the wheels
+            self.parts = e._replace(brake_nm=0.0, compression_nm=0.0) if \
+                e.friction_nm > 0.0 else EngineTorques(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
             return rpm, 0, 0.0, 0.0, 0.0, 0.0, 0.0
         rpm = truck.engine_speed_rpm(v, self.gear)
-        t_avail = truck.engine_brake_torque_nm(rpm)
-        if ctl.throttle > 0.0:
-            t_drive = ctl.throttle * truck.max_engine_torque_nm(rpm)
-            t_eb = 0.0
-        else:
-            t_drive = 0.0
-            t_eb = t_avail if ctl.engine_brake else 0.0
+        e = self.parts = truck.engine_torques(rpm, ctl.throttle, ctl.engine_brake, t)
         wf = truck.wheel_factor(self.gear)
-        return rpm, self.gear, t_drive, t_eb, t_avail, t_drive * wf, t_eb * wf
+        return (rpm, self.gear, e.drive_nm, e.brake_nm, e.available_nm, e.drive_nm * wf,
+                e.brake_nm * wf)
 
     def finish(self, t: float) -> None:
         """Engage the selected gear once the shift time is over."""
@@ -603,23 +674,11 @@ def _resisting_forces(truck: Truck, road: _RoadTable, i: int, v: float, rho: flo
     f_drums = chamber.step(ctl.brake_demand_kpa, dt_s)
     f_sb = float(f_drums.sum())
     f_roll = truck.rolling_force_n(v, road.cos_t[i])
-    f_air = res.air_drag_force(v, truck.vehicle, rho)
-    # a scalar speed gives a scalar air drag
-    return (f_ret, t_ret, f_drums, f_sb, f_roll, f_air,  # type: ignore[return-value]
-            road.grade_force[i])
+    f_air = truck.air_force_n(v, rho)
+    return (f_ret, t_ret, f_drums, f_sb, f_roll, f_air, road.grade_force[i])
 
 
-def _drum_step(drums: TruthDrums, temps: Floats, f_drums: Floats, v_mean: float,
-               ambient_c: float, dt_s: float) -> tuple[Floats, Floats, Floats, Floats]:
-    """
-    Return (heat in, convection, radiation) of each drum (W) and its temperature after dt_s.
-
-    ``m c(T) dT/dt = q - h A (T - T_inf) - eps sigma A_r (T^4 - T_inf^4)``, explicit Euler.
-    """
-    q = drums.heat_fraction * f_drums * v_mean
-    conv, rad = drums.losses_w(temps, v_mean, ambient_c)
-    return q, conv, rad, temps + dt_s * (q - conv - rad) / drums.heat_capacity_j_per_k(temps)
-
+_NO_HUBS: Floats = np.zeros(0)  # the hub temperatures of a one-node model
 
 _LEDGER_TERMS = ('potential', 'drive', 'rolling', 'air', 'engine_brake', 'retarder',
                  'service_brake', 'drum_heat_in', 'lining_heat', 'drum_convection',

@@ -32,6 +32,7 @@ import math
 import os
 from typing import Any, Optional, TYPE_CHECKING, Union
 
+from brake_monitor.errors import ConfigError
 from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
 from brake_monitor.j1939.signals import make_id
@@ -47,6 +48,40 @@ if TYPE_CHECKING:
 
 StrPath = Union[str, 'os.PathLike[str]']
 
+#: Bit rates of a J1939 bus (J1939-11: 250 kbit/s; J1939-14: 500 kbit/s) and of CAN's top.
+BITRATES = (250000, 500000, 1000000)
+
+
+def can_frame_bits(data_bytes: int = 8, stuff_bits: Optional[int] = None) -> int:
+    """
+    Return the bits a CAN 2.0B data frame with a 29-bit identifier takes on the bus.
+
+    ISO 11898-1: SOF 1, identifier 11, SRR 1, IDE 1, identifier 18, RTR 1, r1 r0 2, DLC 4,
+    data 8 n, CRC 15 (118 bits for 8 bytes, the part that is bit-stuffed), then CRC delimiter 1,
+    ACK 2, EOF 7 and the 3-bit intermission: 131 bits unstuffed. ``stuff_bits`` None: the
+    typical 7 stuff bits of J1939 traffic (about one per 17 stuffed bits; at most
+    ``(118 - 1) // 4 = 29``), i.e. 138 bits, the ``LoggerSettings.frame_bits`` default.
+    """
+    stuffed = 1 + 11 + 1 + 1 + 18 + 1 + 2 + 4 + 8 * data_bytes + 15
+    return stuffed + 13 + (7 if stuff_bits is None else stuff_bits)
+
+
+def bus_capacity_fps(bitrate: int, frame_bits: int = 138) -> float:
+    """Return the most frames per second a bus of ``bitrate`` carries (100 % load)."""
+    return bitrate / frame_bits
+
+
+def check_bus_load(frames_per_s: float, bitrate: int, frame_bits: int = 138,
+                   option: str = 'bitrate') -> None:
+    """Raise ConfigError when ``frames_per_s`` is more than the bus can carry."""
+    limit = bus_capacity_fps(bitrate, frame_bits)
+    if frames_per_s > limit:
+        raise ConfigError(option, f'{frames_per_s:,.0f} frames/s is more than a '
+                                  f'{bitrate / 1000:g} kbit/s bus carries: at most '
+                                  f'{limit:,.0f} frames/s of {frame_bits} bits (29-bit '
+                                  'identifier, 8 data bytes, typical bit stuffing)')
+
+
 #: 2025-05-20T02:00:00Z, a morning test drive in Sichuan (UTC+8): default bag start time.
 DEFAULT_START_TIME_S = 1747706400.0
 EARTH_RADIUS_M = 6371008.8
@@ -59,7 +94,7 @@ SA_BODY, SA_TACHOGRAPH, SA_NAVIGATION = 0x21, 0xEE, 0x1C
 
 PGN = {'EEC1': 61444, 'CCVS1': 65265, 'ETC2': 61445, 'ERC1': 61440, 'RC': 65249, 'EC1': 65251,
        'EBC1': 61441, 'EBC5': 64964, 'VP': 65267, 'VDS': 65256, 'AMB': 65269, 'CVW': 65136,
-       'VDHR': 65217, 'TCO1': 65132}
+       'VDHR': 65217, 'TCO1': 65132, 'EEC3': 65247}
 
 
 @dataclass(frozen=True)
@@ -108,8 +143,14 @@ class LoggerSettings:
     thermocouple_noise_c: float = 0.3
     thermocouple_resolution_c: float = 0.1
     thermocouple_pgn: bool = True
+    thermocouple_topics: bool = True  # test_rig/drum_temperature/<drum> topics in the bag
     truth_period_s: float = 0.5
     truth_drum_period_s: float = 1.0
+    # What the ECUs of the independent truth get wrong (their torques are model estimates):
+    eec3_period_s: float = 0.25          # J1939-71: 250 ms (some engines 20 ms)
+    friction_error_pct: float = 0.6      # EEC3 SPN 514 reads 0.6 % of reference torque high
+    retarder_torque_error: float = -0.04  # ERC1 SPN 520 reads 4 % low
+    indicated_torque_error: float = 0.02  # EEC1 SPN 513 reads 2 % high
 
     @classmethod
     def ideal(cls, **overrides: Any) -> LoggerSettings:
@@ -119,7 +160,8 @@ class LoggerSettings:
             'mass_estimate_error', 'gnss_latency_s', 'gnss_horizontal_sigma_m',
             'gnss_vertical_sigma_m', 'gnss_white_m', 'gnss_speed_sigma_mps',
             'gnss_bearing_sigma_deg', 'thermocouple_tau_s', 'thermocouple_offset_sigma_c',
-            'thermocouple_noise_c'), 0.0)
+            'thermocouple_noise_c', 'friction_error_pct', 'retarder_torque_error',
+            'indicated_torque_error'), 0.0)
         zero['gnss_outages'] = False
         zero.update(overrides)
         return cls(**zero)
@@ -412,14 +454,38 @@ class FieldLogger:
         """Return recorded signal ``name`` held from the last step before ``times``."""
         return self.result.step_at(name, times)
 
+    @property
+    def independent(self) -> bool:
+        """Return True for the independent truth (EEC3 friction, ERC1 compression brake)."""
+        return getattr(self.result.truck_settings, 'truth', 'paper') == 'independent'
+
     def _engine_streams(self) -> list[Stream]:
-        """Return EEC1 (SPN 899, 512, 513, 190) at its engine-speed dependent rate."""
+        """
+        Return EEC1 (SPN 899, 512, 513, 190) at its engine-speed dependent rate, and EEC3.
+
+        Paper truth: SPN 513 is the net drive torque. Independent truth: SPN 513 is the
+        indicated torque (net + friction + accessories) while fuelled, 0 % in fuel cut, and
+        EEC3 (SPN 514 friction, 2978 accessories) comes every ``eec3_period_s``.
+        """
         ref_eng = float(self.result.config.vehicle.max_torque_nm)
         tm = self._eec1_times()
-        drive = self._at('engine_torque_nm', tm) / ref_eng * 100.0
-        return [self._encode('EEC1', PGN['EEC1'], SA_ENGINE, tm, {
-            899: np.where(self._held('throttle', tm) > 0, 1.0, 0.0),
+        fuelled = self._held('throttle', tm) > 0
+        if self.independent:
+            drive = self._at('indicated_torque_nm', tm) / ref_eng * 100.0 * (
+                1.0 + self.s.indicated_torque_error)
+            drive = np.where(fuelled, drive, 0.0)
+        else:
+            drive = self._at('engine_torque_nm', tm) / ref_eng * 100.0
+        out = [self._encode('EEC1', PGN['EEC1'], SA_ENGINE, tm, {
+            899: np.where(fuelled, 1.0, 0.0),
             512: drive, 513: drive, 190: self._at('engine_speed_rpm', tm)})]
+        if self.independent:
+            tm = self._periodic(self.s.eec3_period_s, SA_ENGINE)
+            fric = self._at('friction_torque_nm', tm) / ref_eng * 100.0 + \
+                self.s.friction_error_pct
+            para = self._held('parasitic_torque_nm', tm) / ref_eng * 100.0
+            out.append(self._encode('EEC3', PGN['EEC3'], SA_ENGINE, tm, {514: fric, 2978: para}))
+        return out
 
     def _vehicle_speed_streams(self) -> list[Stream]:
         """Return CCVS1 of the engine (SPN 84 wheel speed, 597 brake, 598 clutch) and body."""
@@ -453,7 +519,10 @@ class FieldLogger:
         ref_eng = float(r.config.vehicle.max_torque_nm)
         ref_ret = float(r.retarder_reference_torque_nm)
         tm = self._periodic(0.1, SA_ENGINE_RETARDER)
-        t_eb = at('engine_brake_torque_nm', tm)
+        if self.independent:  # the compression brake only, as the retarder ECU estimates it
+            t_eb = at('compression_brake_torque_nm', tm) * (1.0 + self.s.retarder_torque_error)
+        else:
+            t_eb = at('engine_brake_torque_nm', tm)
         out = [self._encode('ERC1', PGN['ERC1'], SA_ENGINE_RETARDER, tm, {
             900: np.where(held('engine_brake_on', tm) > 0, 1.0, 0.0),
             520: -t_eb / ref_ret * 100.0, 1667: np.where(t_eb > 0.1 * ref_ret, 1.0, 0.0),
@@ -566,6 +635,7 @@ class FieldLogger:
         data = np.concatenate([x.data for x in streams])
         names = np.concatenate([np.full(len(x.times), i, dtype=np.int16)
                                 for i, x in enumerate(streams)])
+        check_bus_load(len(times) / max(self.duration, 1e-9), s.bitrate, s.frame_bits)
         times = times + self.rng.uniform(0.0, s.task_jitter_s, len(times))
         order = np.argsort(times, kind='stable')
         times, ids, data, names = times[order], ids[order], data[order], names[order]
@@ -604,6 +674,8 @@ class FieldLogger:
             'truck': asdict(r.truck_settings),
             'ambient': asdict(r.ambient),
             'drums': r.drums.as_dict(),
+            'truth': getattr(r.truck_settings, 'truth', 'paper'),
+            'truck_parameters': getattr(r, 'truth_parameters', {}),
             'retarder_reference_torque_nm': r.retarder_reference_torque_nm,
             'logger': asdict(self.s),
             'energy_j': {k: float(v) for k, v in r.energy.items()},
@@ -637,7 +709,7 @@ class FieldLogger:
         times, reading = self.thermocouples()
         var = s.thermocouple_offset_sigma_c ** 2 + s.thermocouple_noise_c ** 2
         names = r.drums.names
-        for k, tk in enumerate(times.tolist()):
+        for k, tk in enumerate(times.tolist() if s.thermocouple_topics else ()):
             for j, name in enumerate(names):
                 out.append((tk, f'test_rig/drum_temperature/{name}', 'sensor_msgs/msg/Temperature',
                             Temperature(header=header(tk, f'drum_{name}'),
@@ -685,22 +757,45 @@ class FieldLogger:
         out.sort(key=lambda m: m[0])
         return out
 
+    def blind(self) -> FieldLogger:
+        """
+        Return this recording without thermocouples: no test_rig topics, no thermocouple PGN.
+
+        Every other frame and message is the same (same stamps), so a bag and its blind variant
+        differ only in the thermocouples.
+        """
+        frames = self.frames()
+        other = replace(self.s, thermocouple_pgn=False, thermocouple_topics=False)
+        out = FieldLogger.__new__(FieldLogger)
+        out.__dict__.update(self.__dict__)
+        out.s = other
+        drop = [i for i, n in enumerate(frames.stream_names)
+                if any(n == d.acronym for d in self.j1939.proprietary)]
+        keep = ~np.isin(frames.names, drop)
+        out._frames = CanFrames(frames.stamps[keep], frames.ids[keep], frames.data[keep],
+                                frames.names[keep], frames.stream_names, frames.channel)
+        return out
+
     # -- output ------------------------------------------------------------------------------
     def write_bag(self, path: StrPath, storage: str = 'mcap', compress: bool = True,
-                  progress: Optional[Callable[[float], object]] = None) -> int:
+                  progress: Optional[Callable[[float], object]] = None,
+                  leading_slash: bool = False) -> int:
         """
         Write the recording as a new ROS 2 bag at ``path``; return the number of CAN frames.
 
         Written by :class:`brake_monitor.sources.bag.BagFrameWriter`: frames as ros2_socketcan
         records them, zstd chunk compression for MCAP unless ``compress`` is False (it keeps the
         bundled bag small), a path ending in ``.mcap`` is one MCAP file. Messages of all topics
-        are written in time order.
+        are written in time order. ``leading_slash``: every topic as ``ros2 bag record``
+        names it (``/from_can_bus``, ``/test_rig/drum_temperature/steer_1``, ...).
         """
         from brake_monitor.sources.bag import BagFrameWriter
-        writer = BagFrameWriter(path, storage=storage, compress=compress)
+        slash = '/' if leading_slash else ''
+        writer = BagFrameWriter(path, storage=storage, compress=compress,
+                                topic=f'{slash}from_can_bus')
         try:
             frames = self.frames()
-            others = self.messages(writer.types)
+            others = [(m[0], slash + m[1], m[2], m[3]) for m in self.messages(writer.types)]
             for _, topic, msgtype, _ in others:
                 writer.add_topic(topic, msgtype)
             other_ns = [int(round((self.t0 + m[0]) * 1e9)) for m in others]
@@ -786,6 +881,10 @@ def background_streams(logger: FieldLogger, frames_per_s: float) -> list[Stream]
     out = []
     budget = frames_per_s
     for name, cid, period in _BACKGROUND:
+        if name == 'EEC3':
+            # never random friction: the independent engine sends its own EEC3, and the paper
+            # truth's ERC1 carries the whole engine brake (an EEC3 would count friction twice)
+            continue
         rate = logger.s.rate_scale / period
         if budget <= 0.0:
             break
