@@ -19,7 +19,7 @@ from brake_monitor.sim.profiles import builtin_profile
 from brake_monitor.sim.roadload import air_force_n, rolling_coefficient, RoadLoadLaw
 from brake_monitor.sim.truck import simulate, TruckSettings
 from brake_monitor.sim.writer import bus_capacity_fps, can_frame_bits, FieldLogger, \
-    LoggerSettings
+    LoggerSettings, stuffed_frame_bits
 from brake_monitor.sources.bag import read_bag
 import numpy as np
 import pytest
@@ -29,14 +29,14 @@ SA_ENGINE, SA_ENGINE_RETARDER = 0x00, 0x0F
 
 @pytest.fixture(scope='module')
 def steep(config):
-    """The independent truth on the steep descent (4 km at 6-8 %)."""
+    """Return the independent truth on the steep descent (4 km at 6-8 %)."""
     return simulate(builtin_profile('steep_short'), config,
                     truck=TruckSettings(truth='independent'))
 
 
 @pytest.fixture(scope='module')
 def decoded(steep, tmp_path_factory):
-    """The first 90 s of the steep run as a bag, read back and decoded: {(pgn, sa): [...]}."""
+    """Return the first 90 s of the steep run written as a bag, read back and decoded."""
     r = simulate(builtin_profile('steep_short'), steep.config, duration_s=90.0,
                  truck=TruckSettings(truth='independent'))
     path = tmp_path_factory.mktemp('independent') / 'bag'
@@ -169,3 +169,21 @@ def test_simulate_bitrate_carries_the_rate(tmp_path):
     span = stamps[-1] - stamps[0]
     assert span < 20.5                                    # not stretched by a full bus
     assert len(stamps) / span == pytest.approx(4000, rel=0.03)
+
+
+def test_exact_stuffing_of_j1939_traffic(config):
+    """Stuffed lengths stay within ISO 11898-1's 131..160 bits; J1939's 0xFF bytes stuff more."""
+    rng = np.random.default_rng(3)
+    random_bits = stuffed_frame_bits(rng.integers(0, 1 << 29, 20000),
+                                     rng.integers(0, 256, (20000, 8)))
+    assert 131 <= random_bits.min() and random_bits.max() <= 160
+    assert 133.0 < random_bits.mean() < 137.0
+    r = simulate(builtin_profile('steep_short'), config, duration_s=10.0)
+    frames = FieldLogger(r, LoggerSettings(exact_stuffing=True)).frames()
+    bits = stuffed_frame_bits(frames.ids, frames.data)
+    assert bits.mean() > random_bits.mean() + 3.0       # not-available bytes are runs of ones
+    assert bits.max() <= 160
+    # Serialised with each frame's own length: no frame starts before the previous one ends.
+    start = frames.stamps - frames.stamps[0] - bits / 250000
+    assert np.all(np.diff(start) >= bits[:-1] / 250000 - 1e-6)   # epoch stamps: ~0.2 us
+    assert np.any(np.diff(start) < bits[:-1] / 250000 + 1e-6)    # back to back somewhere

@@ -52,7 +52,7 @@ class IndependentTruck(Truck):
         self.retarder_reference_torque_nm = float(
             100.0 * math.ceil(self.engine.max_compression_brake_nm() / 100.0))
         self.hubs = make_hubs(self.drums.group, truth.hubs, own)
-        self._own = own
+        self._seed = seed
         self.wind = Wind(truth.road, np.random.default_rng([seed, 12]))
         route = Route(profile, np.random.default_rng([seed, 5]))  # the logger's alignment
         self._route_heading = route.heading.tolist()
@@ -133,8 +133,9 @@ class IndependentTruck(Truck):
         """Return the two-node drums at their start temperatures (warm from earlier driving)."""
         h = self.truth.hubs
         n = self.drums.count
+        drive = np.random.default_rng([self._seed, 13])  # this drive's earlier braking
         drum = ambient_c + h.initial_drum_rise_k + h.initial_drum_rise_spread_k * \
-            self._own.standard_normal(n)
+            drive.standard_normal(n)
         drum = np.maximum(drum, ambient_c)
         hub = np.minimum(ambient_c + h.initial_hub_rise_k + 0.0 * drum, drum)
         return TwoNodeDrums(self.drums, self.hubs, drum, hub)

@@ -66,6 +66,46 @@ def can_frame_bits(data_bytes: int = 8, stuff_bits: Optional[int] = None) -> int
     return stuffed + 13 + (7 if stuff_bits is None else stuff_bits)
 
 
+def stuffed_frame_bits(ids: ArrayLike, data: ArrayLike) -> NDArray[np.int64]:
+    """
+    Return the exact bus length (bits) of 29-bit frames with 8 data bytes, stuff bits included.
+
+    Builds each frame's bit stream SOF .. data (103 bits, ISO 11898-1 order: identifier bits
+    28-18, SRR and IDE recessive, bits 17-0, RTR r1 r0 dominant, DLC 8), appends its CRC-15
+    (polynomial 0x4599), counts the stuff bits a transmitter inserts after every 5 equal bits
+    (the stuff bit counts toward the next run) and adds the 13 unstuffed bits of the tail.
+    """
+    ids = np.asarray(ids, dtype=np.uint32)
+    payload = np.asarray(data, dtype=np.uint8).reshape(len(ids), 8)
+    n = len(ids)
+    bits = np.zeros((n, 118), dtype=np.uint8)
+    ident = [(ids >> k) & 1 for k in range(28, -1, -1)]
+    bits[:, 1:12] = np.stack(ident[:11], axis=1)
+    bits[:, 12] = bits[:, 13] = 1                       # SRR, IDE
+    bits[:, 14:32] = np.stack(ident[11:], axis=1)
+    bits[:, 35] = 1                                     # DLC 8 = 1000 (RTR r1 r0 at 32-34)
+    bits[:, 39:103] = np.unpackbits(payload, axis=1)
+    crc: NDArray[np.int64] = np.zeros(n, dtype=np.int64)
+    for k in range(103):
+        nxt = bits[:, k] ^ ((crc >> 14) & 1)
+        crc = ((crc << 1) & 0x7FFF) ^ np.where(nxt == 1, 0x4599, 0)
+    for k in range(15):
+        bits[:, 103 + k] = (crc >> (14 - k)) & 1
+    count = np.zeros(n, dtype=np.int64)
+    run = np.ones(n, dtype=np.int64)
+    last = bits[:, 0].copy()
+    for k in range(1, 118):
+        stuff = run == 5
+        count += stuff
+        last = np.where(stuff, 1 - last, last)
+        run = np.where(stuff, 1, run)
+        b = bits[:, k]
+        run = np.where(b == last, run + 1, 1)
+        last = b
+    count += run == 5
+    return 118 + 13 + count
+
+
 def bus_capacity_fps(bitrate: int, frame_bits: int = 138) -> float:
     """Return the most frames per second a bus of ``bitrate`` carries (100 % load)."""
     return bitrate / frame_bits
@@ -111,6 +151,7 @@ class LoggerSettings:
     channel: str = 'can0'
     bitrate: int = 250000             # J1939-11
     frame_bits: int = 138             # 29-bit ID, 8 bytes, typical stuffing, inter-frame space
+    exact_stuffing: bool = False      # each frame's own stuffed length (stuffed_frame_bits)
     eec1_period_s: Optional[float] = None
     rate_scale: float = 1.0
     extra_rate_fps: float = 0.0       # total frames/s with background traffic; 0 = none
@@ -635,13 +676,21 @@ class FieldLogger:
         data = np.concatenate([x.data for x in streams])
         names = np.concatenate([np.full(len(x.times), i, dtype=np.int16)
                                 for i, x in enumerate(streams)])
-        check_bus_load(len(times) / max(self.duration, 1e-9), s.bitrate, s.frame_bits)
+        bits = stuffed_frame_bits(ids, data) if s.exact_stuffing else None
+        check_bus_load(len(times) / max(self.duration, 1e-9), s.bitrate,
+                       s.frame_bits if bits is None else int(math.ceil(bits.mean())))
         times = times + self.rng.uniform(0.0, s.task_jitter_s, len(times))
         order = np.argsort(times, kind='stable')
         times, ids, data, names = times[order], ids[order], data[order], names[order]
-        # One frame at a time on the bus: t'_k = max(t_k, t'_{k-1} + tau).
-        tau = s.frame_bits / s.bitrate
-        k = np.arange(len(times)) * tau
+        if bits is not None:
+            bits = bits[order]
+        # One frame at a time on the bus: t'_k = max(t_k, t'_{k-1} + tau_{k-1}).
+        if bits is not None:
+            tau: Any = bits / s.bitrate
+            k = np.concatenate(([0.0], np.cumsum(tau[:-1])))
+        else:
+            tau = s.frame_bits / s.bitrate
+            k = np.arange(len(times)) * tau
         on_bus = np.maximum.accumulate(times - k) + k
         stamps = self.t0 + on_bus + tau + s.logger_latency_s
         self._frames = CanFrames(stamps, ids, data, names, tuple(x.name for x in streams),

@@ -1,0 +1,129 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Replay the field set (field_set.py) with the package defaults and score it against the truth.
+
+``python benchmarks/field_eval.py DIR [--params FILE ...] [--bags NAME ...] [--csv OUT]``
+runs ``brake-monitor replay BAG --csv`` on each bag of ``DIR`` (default: the ``_blind``
+variants, estimated without thermocouples), then prints per bag the hottest drum group's
+MAE, RMSE and maximum error of the estimate against the truth (``truth/drum_temperature/
+<group>``) and against the thermocouples where the bag has them (group mean of
+``test_rig/drum_temperature/<group>_<k>``), the share of steps inside +- 2 sigma, and the grade
+RMS against ``truth/grade`` (percentage points).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+from pathlib import Path
+import sys
+import tempfile
+import time
+from typing import Any, Optional
+
+from brake_monitor import cli
+import numpy as np
+import yaml
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """Return the replay CSV's numeric columns (empty cells NaN)."""
+    with open(path, newline='') as f:
+        rows = list(csv.DictReader(f))
+    out: dict[str, np.ndarray] = {}
+    for name in rows[0]:
+        try:
+            out[name] = np.array([float(r[name]) if r[name] not in ('', None) else np.nan
+                                  for r in rows])
+        except ValueError:
+            continue
+    return out
+
+
+def scores(est: np.ndarray, ref: np.ndarray, std: Optional[np.ndarray] = None
+           ) -> dict[str, float]:
+    """Return MAE, RMSE, max error (and +-2 sigma coverage) where both are known."""
+    ok = np.isfinite(est) & np.isfinite(ref)
+    err = est[ok] - ref[ok]
+    out = {'mae': float(np.abs(err).mean()), 'rmse': float(np.sqrt((err ** 2).mean())),
+           'max': float(np.abs(err).max()), 'bias': float(err.mean())}
+    if std is not None:
+        out['cover2s'] = float(np.mean(np.abs(err) <= 2.0 * std[ok]))
+    return out
+
+
+def evaluate(bag: Path, params: list[str], truth: dict[str, Any]) -> dict[str, Any]:
+    """Replay ``bag`` and return its scores."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / 'replay.csv'
+        args = ['replay', str(bag), '--csv', str(out), '--quiet', '--progress', 'never']
+        for p in params:
+            args += ['--params', p]
+        t0 = time.perf_counter()
+        if cli.main(args) != 0:
+            raise SystemExit(f'field_eval: replay of {bag} failed')
+        wall = time.perf_counter() - t0
+        cols = read_csv(out)
+    name = bag.name[:-len('_blind')] if bag.name.endswith('_blind') else bag.name
+    info = truth.get('bags', {}).get(name, {})
+    groups = [c[len('drum_'):-len('_c')] for c in cols
+              if c.startswith('drum_') and c.endswith('_c') and not c.endswith('_std_c')
+              and c.count('_') == 2]
+    peak = {g: np.nanmax(cols[f'truth_drum_{g}_c']) for g in groups
+            if f'truth_drum_{g}_c' in cols}
+    hot = info.get('hottest_group') or max(peak, key=peak.get)
+    res: dict[str, Any] = {'bag': bag.name, 'group': hot, 'replay_s': wall,
+                           'peak_truth_c': float(peak.get(hot, np.nan))}
+    res['truth'] = scores(cols[f'drum_{hot}_c'], cols[f'truth_drum_{hot}_c'],
+                          cols.get(f'drum_{hot}_std_c'))
+    tcs = [c for c in cols if c.startswith(f'thermocouple_{hot}_')]
+    if tcs:
+        tc = np.nanmean(np.stack([cols[c] for c in tcs]), axis=0)
+        res['thermocouples'] = scores(cols[f'drum_{hot}_c'], tc)
+    if 'truth_grade' in cols:
+        err = (cols['grade'] - cols['truth_grade']) * 100.0
+        res['grade_rms_pct'] = float(np.sqrt(np.nanmean(err ** 2)))
+    return res
+
+
+def main(argv: Any = None) -> int:
+    """Evaluate the bags; print a table (and write --csv)."""
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('folder', type=Path, help='field set folder (field_set.py --out)')
+    ap.add_argument('--params', action='append', default=[], metavar='FILE',
+                    help='parameter files for the replay (default: the package defaults)')
+    ap.add_argument('--bags', nargs='*', metavar='NAME',
+                    help='bag folders of DIR to evaluate (default: every *_blind)')
+    ap.add_argument('--csv', type=Path, metavar='OUT', help='also write the table as CSV')
+    args = ap.parse_args(argv)
+    truth_file = args.folder / 'truth.yaml'
+    truth = yaml.safe_load(truth_file.read_text()) if truth_file.exists() else {}
+    names = args.bags or sorted(p.name for p in args.folder.iterdir()
+                                if p.is_dir() and p.name.endswith('_blind'))
+    rows = [evaluate(args.folder / n, args.params, truth) for n in names]
+    head = (f'{"bag":22} {"group":8} {"peak":>6} {"MAE":>6} {"RMSE":>6} {"max":>6} '
+            f'{"bias":>6} {"2sig":>5} {"tcMAE":>6} {"grade%":>7}')
+    print(head)
+    table = io.StringIO()
+    w = csv.writer(table)
+    w.writerow(['bag', 'group', 'peak_truth_c', 'mae_c', 'rmse_c', 'max_c', 'bias_c',
+                'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct'])
+    for r in rows:
+        t = r['truth']
+        tc = r.get('thermocouples', {}).get('mae', float('nan'))
+        print(f'{r["bag"]:22} {r["group"]:8} {r["peak_truth_c"]:6.1f} {t["mae"]:6.1f} '
+              f'{t["rmse"]:6.1f} {t["max"]:6.1f} {t["bias"]:+6.1f} {t.get("cover2s", 0):5.2f} '
+              f'{tc:6.1f} {r.get("grade_rms_pct", float("nan")):7.2f}')
+        w.writerow([r['bag'], r['group'], f'{r["peak_truth_c"]:.2f}', f'{t["mae"]:.3f}',
+                    f'{t["rmse"]:.3f}', f'{t["max"]:.3f}', f'{t["bias"]:.3f}',
+                    f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
+                    f'{r.get("grade_rms_pct", float("nan")):.4f}'])
+    if args.csv:
+        args.csv.write_text(table.getvalue())
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

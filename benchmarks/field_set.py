@@ -1,0 +1,247 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The field set: bags of one simulated truck that is not the package's model (FIELD_SET.md).
+
+``python benchmarks/field_set.py --out DIR`` writes, for the field truck of
+``benchmarks/field_truck.yaml`` simulated with the independent truth
+(:mod:`brake_monitor.sim.truth`):
+
+- ``DIR/<bag>/``: a ROS 2 bag (MCAP) as ``ros2 bag record`` names its topics
+  (``/from_can_bus``, ``/test_rig/drum_temperature/<group>_<k>``, ``/truth/...``), with the
+  thermocouples on their topics and on the CAN bus (proprietary PGN);
+- ``DIR/<bag>_blind/``: the same recording without any thermocouple (no test_rig topics, no
+  thermocouple PGN); every other frame identical;
+- ``DIR/truth.yaml``: the truck's true parameters (engine maps, road-load law, every drum's and
+  hub's values, group equivalents of the estimator's parameters) and each bag's conditions;
+- ``DIR/profiles/<route>.csv``: the routes.
+
+``--only NAME`` (repeatable) writes some bags, ``--no-blind`` skips the blind variants.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import asdict, dataclass, replace
+import math
+from pathlib import Path
+import sys
+import time
+from typing import Any
+
+from brake_monitor.settings.model import load_config
+from brake_monitor.sim.driver import Ambient
+from brake_monitor.sim.engine import EngineMaps
+from brake_monitor.sim.profiles import Block, builtin_profile, synthetic_profile, \
+    write_profile_csv
+from brake_monitor.sim.roadload import RoadLoadLaw
+from brake_monitor.sim.thermal import HubSettings
+from brake_monitor.sim.truck import SimResult, simulate, TruckSettings
+from brake_monitor.sim.truth import IndependentTruth
+from brake_monitor.sim.writer import FieldLogger, LoggerSettings
+import numpy as np
+import yaml
+
+HERE = Path(__file__).resolve().parent
+VEHICLE_YAML = HERE / 'field_truck.yaml'
+
+#: The field truck's own laws (chosen; a 10.8 l engine with a decompression brake).
+FIELD_TRUTH = IndependentTruth(
+    engine=EngineMaps(displacement_l=10.8, fmep_bar=(1.0, 0.30, 0.12), warmup_extra=0.06,
+                      accessory_nm=24.0, compressor_nm=34.0,
+                      compression_nm_per_kw=(0.0, 0.5, 1.9, 3.0, 3.6, 3.8, 3.7, 3.4)),
+    road=RoadLoadLaw(rolling_c0=0.0055, rolling_c2_per_kmh2=4.5e-7, yaw_drag_per_rad2=6.5),
+    hubs=HubSettings())
+TRUCK_SEED = 4401  # the truck's own draws (drums, hubs): the same truck in every bag
+
+#: Routes: blocks of sim.profiles.synthetic_profile (or a built-in profile), start elevation.
+ROUTES: dict[str, dict[str, Any]] = {
+    'descent7k': {'blocks': (Block('descent7k', 7000.0, 455.0, 0.005, (400.0, 900.0)),),
+                  'start_m': 1350.0, 'description': '7.0 km at 6-7 % (mean -6.5 %), 455 m drop'},
+    'pass': {'blocks': (Block('pass_climb', 3000.0, -120.0, 0.006, (400.0, 900.0)),
+                        Block('pass_crest', 1500.0, 0.0, 0.008, (300.0, 700.0)),
+                        Block('pass_descent', 8000.0, 420.0, 0.01, (400.0, 1000.0))),
+             'start_m': 1100.0,
+             'description': '3.0 km climb at +4 %, 1.5 km crest, 8.0 km descent at -5.25 %'},
+    'steep_short': {'builtin': 'steep_short'},
+    'g4218_section1': {'builtin': 'g4218_section1'},
+}
+
+
+@dataclass(frozen=True)
+class FieldBag:
+    """One drive of the field set: route, speed, seed and the conditions of the day."""
+
+    name: str
+    route: str
+    speed_kmh: float
+    seed: int
+    ambient_c: float
+    wind_speed_mps: float
+    initial_drum_rise_k: float   # drums above ambient at the start (warm from earlier driving)
+    initial_hub_rise_k: float
+
+
+BAGS = (
+    FieldBag('descent7k_40', 'descent7k', 40.0, 11, 15.0, 3.0, 55.0, 30.0),
+    FieldBag('descent7k_50', 'descent7k', 50.0, 12, 22.0, 5.0, 75.0, 40.0),
+    FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 25.0, 15.0),
+    FieldBag('steep_short_35', 'steep_short', 35.0, 14, 18.0, 4.0, 110.0, 55.0),
+    FieldBag('g4218_s1_60', 'g4218_section1', 60.0, 15, 20.0, 3.0, 40.0, 25.0),
+)
+
+
+def route_profile(name: str, seed: int) -> Any:
+    """Return the RoadProfile of route ``name``."""
+    spec = ROUTES[name]
+    if 'builtin' in spec:
+        return builtin_profile(spec['builtin'], seed=1)
+    return synthetic_profile(name, spec['blocks'], spec['start_m'], seed=7, k_value_m=3000.0,
+                             description=spec['description'], start_lat_deg=30.1,
+                             start_lon_deg=102.7, start_bearing_deg=60.0)
+
+
+def truck_settings(bag: FieldBag) -> TruckSettings:
+    """Return the field truck's TruckSettings for ``bag`` (its start temperatures, wind)."""
+    truth = replace(FIELD_TRUTH,
+                    road=replace(FIELD_TRUTH.road, wind_speed_mps=bag.wind_speed_mps),
+                    hubs=replace(FIELD_TRUTH.hubs, initial_drum_rise_k=bag.initial_drum_rise_k,
+                                 initial_hub_rise_k=bag.initial_hub_rise_k))
+    return TruckSettings(truth='independent', independent=truth, truck_seed=TRUCK_SEED)
+
+
+def group_truth(result: SimResult) -> dict[str, Any]:
+    """Return group equivalents of the estimator's parameters (sums / means over drums)."""
+    d = result.drums
+    total_gain = float(d.gain_n_per_kpa.sum())
+    out: dict[str, Any] = {}
+    for g in dict.fromkeys(d.group):
+        js = [j for j, x in enumerate(d.group) if x == g]
+        mass = float(d.mass_kg[js].mean())
+        out[g] = {
+            'drums': len(js),
+            'brake_force_share': round(float(d.gain_n_per_kpa[js].sum()) / total_gain, 4),
+            'drum_mass_kg_mean': round(mass, 3),
+            'heat_capacity_j_per_k_at_20c_mean': round(mass * d.specific_heat_j_per_kg_k, 1),
+            'convective_area_m2_mean': round(float(d.conv_area_m2[js].mean()), 4),
+            'heat_into_drum_fraction_mean': round(float(d.heat_fraction[js].mean()), 4),
+            'hA_w_per_k_at_40_kmh_mean': round(float((d.convection_h(40 / 3.6)
+                                                      * d.conv_area_m2)[js].mean()), 2),
+            'hA_w_per_k_at_60_kmh_mean': round(float((d.convection_h(60 / 3.6)
+                                                      * d.conv_area_m2)[js].mean()), 2),
+        }
+    return out
+
+
+def bag_truth(bag: FieldBag, result: SimResult, frames: int) -> dict[str, Any]:
+    """Return what evaluation needs to know of one bag's drive."""
+    p = result.profile
+    temps = result.drum_temp_c
+    groups: dict[str, list[int]] = {}
+    for j, g in enumerate(result.drums.group):
+        groups.setdefault(g, []).append(j)
+    gmean = {g: temps[:, js].mean(axis=1) for g, js in groups.items()}
+    hottest = max(gmean, key=lambda g: float(gmean[g].max()))
+    return {
+        'route': bag.route, 'profile': p.name, 'description': p.description,
+        'length_m': round(p.length_m, 1), 'drop_m': round(p.drop_m, 2),
+        'mean_grade': round(p.mean_grade, 5), 'speed_kmh': bag.speed_kmh, 'seed': bag.seed,
+        'mass_kg': result.mass_kg, 'ambient_c_at_start': bag.ambient_c,
+        'wind_speed_mps': bag.wind_speed_mps,
+        'wind_from_deg': result.truth_parameters.get('wind_from_deg'),
+        'duration_s': round(result.duration_s, 2), 'can_frames': frames,
+        'start_drum_c': {g: round(float(v[0]), 2) for g, v in gmean.items()},
+        'start_hub_c_mean': round(float(result.hub_temp_c[0].mean()), 2),
+        'peak_drum_c': {g: round(float(v.max()), 2) for g, v in gmean.items()},
+        'hottest_group': hottest,
+        'peak_single_drum_c': round(float(temps.max()), 2),
+        'gears': sorted(int(g) for g in np.unique(result.gear) if g > 0),
+        'energy_mj': {k: round(v / 1e6, 3) for k, v in result.energy.items()},
+    }
+
+
+def plain(obj: Any) -> Any:
+    """Return ``obj`` with tuples, numpy numbers and arrays as plain YAML values."""
+    if isinstance(obj, dict):
+        return {str(k): plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [plain(v) for v in obj.tolist()]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    return obj
+
+
+def main(argv: Any = None) -> int:
+    """Write the field set; print one line per bag and the total time."""
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--out', required=True, type=Path, help='folder to create the bags in')
+    ap.add_argument('--only', action='append', default=[], metavar='NAME',
+                    help=f'write only these bags ({", ".join(b.name for b in BAGS)})')
+    ap.add_argument('--no-blind', action='store_true', help='no <bag>_blind variants')
+    args = ap.parse_args(argv)
+    bags = [b for b in BAGS if not args.only or b.name in args.only]
+    unknown = set(args.only) - {b.name for b in BAGS}
+    if unknown:
+        print(f'field_set: unknown bag {sorted(unknown)[0]!r}', file=sys.stderr)
+        return 2
+    clash = [args.out / b.name for b in bags if (args.out / b.name).exists()]
+    if clash:
+        print(f'field_set: {clash[0]} exists already; not overwritten', file=sys.stderr)
+        return 2
+    (args.out / 'profiles').mkdir(parents=True, exist_ok=True)
+    config = load_config([VEHICLE_YAML])
+    start = time.perf_counter()
+    truth: dict[str, Any] = {'bags': {}}
+    for bag in bags:
+        t0 = time.perf_counter()
+        profile = route_profile(bag.route, bag.seed)
+        write_profile_csv(profile, args.out / 'profiles' / f'{bag.route}.csv')
+        settings = truck_settings(bag)
+        result = simulate(profile, config, speed_kmh=bag.speed_kmh, truck=settings,
+                          ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed)
+        logger = FieldLogger(result, LoggerSettings())
+        n = logger.write_bag(args.out / bag.name, leading_slash=True)
+        if not args.no_blind:
+            logger.blind().write_bag(args.out / f'{bag.name}_blind', leading_slash=True)
+        info = bag_truth(bag, result, n)
+        truth['bags'][bag.name] = info
+        if 'truck' not in truth:
+            truth['truck'] = {
+                'vehicle_file': VEHICLE_YAML.name, 'truth': 'independent',
+                'truck_seed': TRUCK_SEED, 'vehicle': asdict(config.vehicle),
+                'groups': group_truth(result),
+                'own_laws': asdict(FIELD_TRUTH),
+                'tabulated': {k: v for k, v in result.truth_parameters.items()
+                              if k not in ('wind_from_deg', 'hubs')},
+                'drums': result.drums.as_dict(),
+                'hubs': result.truth_parameters.get('hubs'),
+                'brake_gain_n_per_kpa': settings.brake_gain_n_per_kpa,
+                'logger_errors': {k: v for k, v in asdict(logger.s).items() if k in (
+                    'wheel_speed_error', 'tacho_speed_error', 'ambient_offset_c',
+                    'mass_estimate_error', 'friction_error_pct', 'retarder_torque_error',
+                    'indicated_torque_error', 'thermocouple_tau_s',
+                    'thermocouple_offset_sigma_c')},
+            }
+        print(f'{bag.name}: {info["description"]}, {bag.speed_kmh:g} km/h, '
+              f'{result.duration_s:.0f} s, {n} frames, hottest {info["hottest_group"]} '
+              f'{info["start_drum_c"][info["hottest_group"]]:.0f} -> '
+              f'{info["peak_drum_c"][info["hottest_group"]]:.0f} degC '
+              f'({time.perf_counter() - t0:.1f} s)', flush=True)
+    path = args.out / 'truth.yaml'
+    if path.exists() and args.only:
+        old = yaml.safe_load(path.read_text()) or {}
+        old.setdefault('bags', {}).update(truth['bags'])
+        truth = {**old, 'truck': truth.get('truck', old.get('truck'))}
+    path.write_text('# True parameters of the field truck and of each bag (field_set.py).\n'
+                    + yaml.safe_dump(plain(truth), sort_keys=False, width=99))
+    print(f'{len(bags)} bags{"" if args.no_blind else " (+ blind variants)"} in '
+          f'{args.out}, {time.perf_counter() - start:.1f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
