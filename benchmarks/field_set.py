@@ -58,11 +58,11 @@ TRUCK_SEED = 4401  # the truck's own draws (drums, hubs): the same truck in ever
 ROUTES: dict[str, dict[str, Any]] = {
     'descent7k': {'blocks': (Block('descent7k', 7000.0, 455.0, 0.005, (400.0, 900.0)),),
                   'start_m': 1350.0, 'description': '7.0 km at 6-7 % (mean -6.5 %), 455 m drop'},
-    'pass': {'blocks': (Block('pass_climb', 3000.0, -120.0, 0.006, (400.0, 900.0)),
+    'pass': {'blocks': (Block('pass_climb', 5000.0, -200.0, 0.006, (400.0, 900.0)),
                         Block('pass_crest', 1500.0, 0.0, 0.008, (300.0, 700.0)),
                         Block('pass_descent', 8000.0, 420.0, 0.01, (400.0, 1000.0))),
              'start_m': 1100.0,
-             'description': '3.0 km climb at +4 %, 1.5 km crest, 8.0 km descent at -5.25 %'},
+             'description': '5.0 km climb at +4 %, 1.5 km crest, 8.0 km descent at -5.25 %'},
     'steep_short': {'builtin': 'steep_short'},
     'g4218_section1': {'builtin': 'g4218_section1'},
 }

@@ -134,6 +134,14 @@ def _progress(label, quiet):
     return update, bar
 
 
+def _variant(args):
+    """Return what the summary line adds for a non-default truth or bit rate."""
+    parts = [f'{args.truth} truth'] if args.truth != 'paper' else []
+    if args.bitrate != 250000:
+        parts.append(f'{args.bitrate / 1000:g} kbit/s bus')
+    return f' ({", ".join(parts)})' if parts else ''
+
+
 def run(args):
     """Simulate, then write the bag or log; print a one-line summary."""
     from brake_monitor.settings.model import load_config
@@ -188,5 +196,6 @@ def run(args):
         print(f'{printable(out)}: {profile.name} ({profile.length_m / 1000:.2f} km, '
               f'{profile.drop_m:.1f} m drop), {result.duration_s:.1f} s, {n} frames '
               f'({n / result.duration_s:.0f}/s), speed {v.min():.1f}-{v.max():.1f} km/h, '
-              f'hottest drum {result.drums.names[hot]} {temps[:, hot].max():.1f} degC')
+              f'hottest drum {result.drums.names[hot]} {temps[:, hot].max():.1f} degC'
+              + _variant(args))
     return 0
