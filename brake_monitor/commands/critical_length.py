@@ -23,7 +23,7 @@ HELP = ('Critical slope length on engine braking alone (paper Eq. 16-19): table,
 
 def add_arguments(parser):
     """Add the options of critical-length."""
-    parser.add_argument('--params', metavar='FILE', action='append', default=[],
+    parser.add_argument('--params', '--params-file', metavar='FILE', action='append', default=[],
                         help='parameter file (ROS 2 --params-file YAML) over the defaults; '
                         'repeatable, later files win')
     parser.add_argument('--csv', metavar='FILE', help='write the table as CSV')

@@ -12,9 +12,11 @@ available / error / invalid / truncated, per SPN) and error counts.
 
 from contextlib import contextmanager
 import csv
+import io
 import sys
 
 from brake_monitor.errors import ConfigError, InputError
+import numpy as np
 
 HELP = 'Decode the J1939 frames of a bag or CAN log file (CSV or summary).'
 
@@ -32,7 +34,7 @@ def add_arguments(parser):
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic in a bag, with or without the leading / '
                              '(default: source.bag_topic of --params, from_can_bus)')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file with can_ingest j1939.* settings (proprietary '
                              'PGNs) over the package defaults; repeatable')
     parser.add_argument('--strict', action='store_true',
@@ -79,13 +81,70 @@ def _open_source(args):
                              log_options={'strict': args.strict})
 
 
-def _frames(source, ids):
-    """Yield the frames of ``source``, noting the 29-bit identifiers seen in ``ids``."""
-    note = ids.add
-    for frame in source:
-        if frame.is_extended and not frame.is_error:
-            note(frame.arbitration_id)
-        yield frame
+def _batches(source, decoder, ids):
+    """
+    Yield the DecodedBatch of each chunk of ``source`` (``read_arrays``, numpy throughout).
+
+    The 29-bit identifiers of non-error frames seen are added to ``ids``. Same values,
+    order and counters as decoding frame by frame (:func:`decode_arrays`).
+    """
+    from brake_monitor.j1939.batch import decode_arrays
+    for arrays in source.read_arrays():
+        extended = arrays.arbitration_id[arrays.is_extended & ~arrays.is_error]
+        if extended.size:
+            ids.update(np.unique(extended).tolist())
+        yield decode_arrays(decoder, arrays)
+
+
+def _csv_field(text):
+    """Return ``text`` as one CSV field (quoted as csv.writer would)."""
+    if text == '':
+        return ''
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator='\n').writerow((text,))
+    return buf.getvalue()[:-1]
+
+
+def csv_text(batch, pgns=None):
+    """
+    Return ``(text, rows)``: the CSV rows of ``batch`` (columns of :data:`CSV_HEADER`).
+
+    Rows in frame order, signal order within a frame (as frame-by-frame decoding gives them);
+    ``%.6f`` time stamps and ``.12g`` values, each distinct string formatted once.
+    """
+    cols = [c for c in batch.columns.values() if pgns is None or c.pgn in pgns]
+    if not cols:
+        return '', 0
+    index = np.concatenate([c.index for c in cols])
+    which = np.concatenate([np.full(len(c.index), k, np.int64) for k, c in enumerate(cols)])
+    order = np.lexsort((which, index))
+    index, which = index[order], which[order]
+    ts = np.concatenate([c.timestamp for c in cols])[order]
+    sa = np.concatenate([c.source_address for c in cols])[order]
+    value = np.concatenate([c.value for c in cols])[order]
+    n = index.size
+    first = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
+    stamp = np.array(['%.6f' % t for t in ts[first].tolist()], dtype=object)
+    stamp = stamp[np.cumsum(np.r_[True, index[1:] != index[:-1]]) - 1]
+    mid_key, mid_inv = np.unique(which * 256 + (sa & 0xFF) + (sa >> 8) * (len(cols) * 256),
+                                 return_inverse=True)
+    mids = []
+    for key in mid_key.tolist():
+        k = key % (len(cols) * 256) // 256
+        address = key % 256 + key // (len(cols) * 256) * 256
+        c = cols[k]
+        spn = '' if c.spn is None else c.spn
+        mids.append(f',{c.pgn},{address},{spn},{_csv_field(c.name)},')
+    val_key = np.empty(n, dtype=[('c', np.int64), ('v', np.int64)])
+    val_key['c'] = which
+    val_key['v'] = value.view(np.int64)
+    val_unique, val_inv = np.unique(val_key, return_inverse=True)
+    units = [',' + _csv_field(c.unit) for c in cols]
+    tails = [format(v, '.12g') + units[k] for k, v in zip(
+        val_unique['c'].tolist(), val_unique['v'].view(np.float64).tolist())]
+    parts = zip(stamp.tolist(), np.array(mids, dtype=object)[mid_inv.reshape(-1)].tolist(),
+                np.array(tails, dtype=object)[val_inv.reshape(-1)].tolist())
+    return '\n'.join(map(''.join, parts)) + '\n', n
 
 
 @contextmanager
@@ -133,21 +192,15 @@ def run(args):
     decoder = _decoder(args.params)
     pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
     source = _open_source(args)
-    decode = decoder.decode
     rows = 0
     ids = set()
     if args.csv:
         with _csv_output(args.csv) as out:
-            writer = csv.writer(out, lineterminator='\n')
-            writer.writerow(('timestamp', 'pgn', 'source_address', 'spn', 'name', 'value',
-                             'unit'))
-            for frame in _frames(source, ids):
-                for v in decode(frame):
-                    if pgns is None or v.pgn in pgns:
-                        writer.writerow((f'{v.timestamp:.6f}', v.pgn, v.source_address,
-                                         '' if v.spn is None else v.spn, v.name,
-                                         format(v.value, '.12g'), v.unit))
-                        rows += 1
+            out.write('timestamp,pgn,source_address,spn,name,value,unit\n')
+            for batch in _batches(source, decoder, ids):
+                text, n = csv_text(batch, pgns)
+                out.write(text)
+                rows += n
             decoder.finish()
         _print_warnings(source)
         skipped = source.malformed
@@ -159,11 +212,11 @@ def run(args):
             print(f'{printable(args.csv)}: {rows} values', file=sys.stderr)
         return _status(source)
     values = {}
-    for frame in _frames(source, ids):
-        for v in decode(frame):
-            if pgns is None or v.pgn in pgns:
-                key = (v.pgn, v.spn, v.name, v.unit)
-                values[key] = values.get(key, 0) + 1
+    for batch in _batches(source, decoder, ids):
+        for c in batch.columns.values():
+            if pgns is None or c.pgn in pgns:
+                key = (c.pgn, c.spn, c.name, c.unit)
+                values[key] = values.get(key, 0) + len(c.value)
     decoder.finish()
     _print_warnings(source)
     print(format_summary(printable(args.file), source, decoder, values, pgns, ids))

@@ -22,7 +22,7 @@ def add_arguments(parser):
     parser.add_argument('bag', metavar='BAG',
                         help='ROS 2 bag of can_msgs/msg/Frame (directory, .mcap, .db3) or a '
                              'CAN log file')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file (vehicle, drums, node settings); repeatable, '
                              'later files win over the package defaults')
     parser.add_argument('--csv', metavar='OUT', help='write one row per output step to OUT')

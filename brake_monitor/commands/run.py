@@ -64,7 +64,7 @@ def add_arguments(parser):
     """Add the main job's options."""
     parser.add_argument('--bag', metavar='BAG',
                         help=f'replay this bag or log instead of the bundled {DEFAULT_BAG}')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file (vehicle, drums, node settings); repeatable')
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic of the bag, with or without the leading '

@@ -27,7 +27,7 @@ def add_arguments(parser):
     parser.add_argument('--vehicle', action='append', default=[], metavar='YAML',
                         help='vehicle parameter file (ROS params YAML, like config/vehicle.yaml);'
                              ' repeatable, later files win')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='more parameter files (e.g. j1939.* proprietary PGNs); repeatable')
     parser.add_argument('--speed', type=float, metavar='KMH',
                         help="driver's target speed (km/h; default: the profile's, 60 on "

@@ -37,12 +37,14 @@ import io
 import os
 from pathlib import Path
 import re
-from typing import Any, Optional, TextIO, Union
+from typing import Any, BinaryIO, NamedTuple, Optional, Sequence, TextIO, Union
 
 from brake_monitor.errors import InputError
-from brake_monitor.frames import CanFrame, new_frame
+from brake_monitor.frames import CanFrame, FrameArrays, new_frame
 from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
 from brake_monitor.sources.base import register_reader
+import numpy as np
+from numpy.typing import NDArray
 
 StrPath = Union[str, 'os.PathLike[str]']
 #: A console line's ``(stamp text, stamp value, frame)`` waiting for the stamp mode.
@@ -253,6 +255,145 @@ def _parse_date_stamp(text: str) -> float:
     return datetime.strptime(text, '%Y-%m-%d %H:%M:%S.%f').timestamp()
 
 
+# ---------------------------------------------------------------------------------------------
+# candump -l in columns: numpy over whole blocks of lines (brake-monitor decode, replay)
+# ---------------------------------------------------------------------------------------------
+
+#: Bytes parsed at a time by the columnar candump reader (whole lines; about 90,000 frames).
+CHUNK_BYTES = 1 << 22
+#: A line still without its newline after this many bytes has MAX_LINE characters or more
+#: (UTF-8: at most 4 bytes a character); it is dropped in pieces, never held whole.
+_LONG_BYTES = 4 * MAX_LINE
+
+
+def _byte_table(chars: bytes, values: Optional[Sequence[int]] = None) -> NDArray[np.uint8]:
+    """Return a 256-entry lookup table: ``values`` (or 1) at ``chars``, else 0xFF (or 0)."""
+    table = np.full(256, 0xFF if values is not None else 0, np.uint8)
+    table[np.frombuffer(chars, np.uint8)] = values if values is not None else 1
+    return table
+
+
+_HEX_DIGITS = b'0123456789ABCDEFabcdef'
+_HEX_VALUE = _byte_table(_HEX_DIGITS, list(range(16)) + list(range(10, 16)))
+_NOT_HEX = _HEX_VALUE == 0xFF
+_NOT_STAMP = _byte_table(b'0123456789.') == 0
+_IS_DOT = _byte_table(b'.').astype(bool)
+#: Bytes a fast-path line may hold: printable ASCII and the space (all else: the line parser).
+_NOT_PLAIN = _byte_table(bytes(range(0x20, 0x7F)) + b'\n') == 0
+#: ``)``, space and ``#``: a plain candump -l line has exactly these four, in this order.
+_SEPARATOR = _byte_table(b') #').astype(bool)
+
+
+def _range_counts(mask: NDArray[np.bool_], lo: NDArray[np.intp],
+                  hi: NDArray[np.intp]) -> NDArray[np.intp]:
+    """Return, per row, how many of ``mask[lo:hi]`` are set (prefix sums, no Python loop)."""
+    prefix = np.zeros(mask.size + 1, np.int32)
+    np.cumsum(mask, out=prefix[1:])
+    return prefix[hi] - prefix[lo]
+
+
+def _gather(b: NDArray[np.uint8], lo: NDArray[np.intp], width: int,
+            count: NDArray[np.intp]) -> NDArray[np.uint8]:
+    """Return ``rows x width`` bytes ``b[lo + j]`` for ``j < count`` (0 beyond), per row."""
+    cols = np.arange(width)
+    idx = lo[:, None] + cols
+    inside = cols < count[:, None]
+    np.minimum(idx, b.size - 1, out=idx)
+    return np.where(inside, b[idx], 0).astype(np.uint8)
+
+
+def _hex_number(b: NDArray[np.uint8], lo: NDArray[np.intp], digits: int) -> NDArray[np.int64]:
+    """Return the ``digits``-digit hex numbers starting at ``lo`` (checked hex by the caller)."""
+    nib = _HEX_VALUE[b[lo[:, None] + np.arange(digits)]].astype(np.int64)
+    out = np.zeros(lo.size, np.int64)
+    for j in range(digits):
+        out = (out << 4) | nib[:, j]
+    return out
+
+
+class CandumpBlock(NamedTuple):
+    """One block of candump ``-l`` lines parsed in columns, before merging with the others."""
+
+    arrays: FrameArrays  # the plain lines' frames, in line order
+    line: NDArray[np.intp]  # each frame's line index in the block
+    other: NDArray[np.intp]  # indices of the lines the line parser must read
+    starts: NDArray[np.intp]  # byte offset of every line
+    ends: NDArray[np.intp]  # byte offset of every line's newline
+
+
+def parse_candump_block(block: bytes) -> CandumpBlock:
+    """
+    Parse the plain lines of ``block`` (complete, newline-terminated candump ``-l`` lines).
+
+    A plain line is ``(digits.digits) channel ID#DATA``: single spaces, printable ASCII, a 3-
+    or 8-digit hex ID and 0 to 8 hex bytes. Their frames are exactly what
+    :func:`parse_candump_line` returns (time stamps by numpy's correctly rounded string
+    conversion, as ``float()``); every other line (remote, CAN FD, DLC 9..F, R/T flag, tabs,
+    damage, out-of-range IDs) is listed in ``other`` for that function.
+    """
+    b = np.frombuffer(block, np.uint8)
+    ends = np.flatnonzero(b == 10)
+    starts = np.empty_like(ends)
+    starts[:1] = 0
+    starts[1:] = ends[:-1] + 1
+    sep = np.flatnonzero(_SEPARATOR[b])
+    first = np.searchsorted(sep, starts)
+    ok = (np.searchsorted(sep, ends) - first == 4) & (ends - starts < MAX_LINE)
+    odd = np.flatnonzero(_NOT_PLAIN[b])
+    if odd.size:
+        ok[np.searchsorted(ends, odd)] = False
+    rows = np.flatnonzero(ok)
+    k = first[rows]
+    s, e = starts[rows], ends[rows]
+    p1, p2, p3, p4 = sep[k], sep[k + 1], sep[k + 2], sep[k + 3]
+    id_len = p4 - p3 - 1
+    hex_len = e - p4 - 1
+    stamp_len = p1 - s - 1
+    good = ((b[s] == 40) & (b[p1] == 41) & (p2 == p1 + 1) & (b[p2] == 32) & (b[p3] == 32)
+            & (b[p4] == 35) & (p3 > p2 + 1) & ((id_len == 3) | (id_len == 8))
+            & (hex_len % 2 == 0) & (hex_len <= 16) & (stamp_len >= 1))
+    not_hex = _NOT_HEX[b]
+    good &= _range_counts(not_hex, p3 + 1, e) == 1  # the '#' only
+    dots = _range_counts(_IS_DOT[b], s + 1, p1)
+    good &= (_range_counts(_NOT_STAMP[b], s + 1, p1) == 0) & (dots <= 1) & (stamp_len > dots)
+    keep = np.flatnonzero(good)
+    rows, s, e, p1, p2, p3, p4 = (a[keep] for a in (rows, s, e, p1, p2, p3, p4))
+    id_len, hex_len, stamp_len = id_len[keep], hex_len[keep], stamp_len[keep]
+    ext = id_len == 8
+    cid = np.zeros(rows.size, np.int64)
+    for digits, m in ((8, ext), (3, ~ext)):
+        if m.any():
+            cid[m] = _hex_number(b, p3[m] + 1, digits)
+    err = ext & (cid & CAN_ERR_FLAG != 0)
+    in_range = err | (cid <= np.where(ext, CAN_EFF_MASK, CAN_SFF_MASK))
+    if not in_range.all():  # out of range: the line parser says so
+        keep = np.flatnonzero(in_range)
+        rows, s, e, p1, p2, p3, p4 = (a[keep] for a in (rows, s, e, p1, p2, p3, p4))
+        id_len, hex_len, stamp_len = id_len[keep], hex_len[keep], stamp_len[keep]
+        ext, cid, err = ext[keep], cid[keep], err[keep]
+    n = rows.size
+    width = int(stamp_len.max()) if n else 1
+    stamps = _gather(b, s + 1, width, stamp_len).view(f'S{width}').reshape(-1)
+    ts = stamps.astype(np.float64) if n else np.zeros(0)
+    nbytes = hex_len // 2
+    digits = _HEX_VALUE[_gather(b, p4 + 1, 16, hex_len)].reshape(n, 8, 2)
+    data = ((digits[:, :, 0] << 4) | digits[:, :, 1]).astype(np.uint8)
+    data[np.arange(8) >= nbytes[:, None]] = 0
+    chan_len = p3 - p2 - 1
+    cwidth = int(chan_len.max()) if n else 1
+    chan_text = _gather(b, p2 + 1, cwidth, chan_len).view(f'S{cwidth}').reshape(-1)
+    names, channel = np.unique(chan_text, return_inverse=True)
+    length = nbytes.astype(np.int16)
+    arrays = FrameArrays(ts, (cid & CAN_EFF_MASK).astype(np.uint32), ext, err,
+                         np.zeros(n, bool), length, length, data,
+                         channel.astype(np.int16).reshape(-1),
+                         tuple(x.decode('ascii') for x in names.tolist()))
+    plain = np.zeros(ends.size, bool)
+    plain[rows] = True
+    other = np.flatnonzero(~plain)
+    return CandumpBlock(arrays, rows, other, starts, ends)
+
+
 class LogFrameReader(FrameReader):
     """
     Iterate over the CanFrames of a CAN log file.
@@ -350,6 +491,139 @@ class LogFrameReader(FrameReader):
             except (ValueError, IndexError) as err:
                 if line.strip():
                     self._bad_line(lineno, str(err))
+
+    # -- candump -l in columns ------------------------------------------------------------------
+
+    def read_arrays(self, chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield the frames as FrameArrays of ``chunk_size`` rows (the last fewer).
+
+        candump ``-l`` logs are parsed in columns, ``CHUNK_BYTES`` of lines at a time
+        (:func:`parse_candump_block`); the lines that are not plain go through
+        :func:`parse_candump_line`. The same frames, order, counters (``malformed``, with line
+        numbers), line bound and errors as iterating. Other formats: packed frames.
+        """
+        if chunk_size < 1:
+            raise InputError(f'{self.path}: chunk_size must be at least 1, not {chunk_size}')
+        if self.format != 'candump':
+            return super().read_arrays(chunk_size)
+        return self._candump_arrays(chunk_size)
+
+    def _candump_arrays(self, chunk_size: int) -> Iterator[FrameArrays]:
+        self.frames = self.malformed = 0
+        self.malformed_examples = []
+        pending: list[FrameArrays] = []
+        held = 0
+        lineno = 0
+        for block in self._line_blocks():
+            arrays, error = self._block_arrays(block, lineno)
+            lineno += block.count(b'\n')
+            if len(arrays):
+                pending.append(arrays)
+                held += len(arrays)
+                self.frames += len(arrays)
+            if held >= chunk_size or error is not None:
+                whole = FrameArrays.concatenate(pending)
+                cut = len(whole) if error is not None else len(whole) // chunk_size * chunk_size
+                for i in range(0, cut, chunk_size):
+                    yield whole.take(slice(i, min(i + chunk_size, cut)))
+                pending = [whole.take(slice(cut, None))]
+                held = len(pending[0])
+            if error is not None:
+                raise error
+        if held:
+            yield FrameArrays.concatenate(pending)
+        self._finish()
+
+    def _block_arrays(self, block: bytes,
+                      lineno: int) -> tuple[FrameArrays, Optional[InputError]]:
+        """
+        Return the frames of one block of lines (line ``lineno`` + 1 first) and a strict error.
+
+        With ``strict``, the error of the first malformed line comes back with the frames of
+        the lines before it (raised by the caller after yielding them).
+        """
+        parsed = parse_candump_block(block)
+        arrays = parsed.arrays
+        if not parsed.other.size:
+            return arrays, None
+        frames: list[CanFrame] = []
+        lines: list[int] = []
+        error: Optional[InputError] = None
+        stop = len(parsed.ends)
+        starts, ends = parsed.starts.tolist(), parsed.ends.tolist()
+        for i in parsed.other.tolist():
+            text = block[starts[i]:ends[i]].decode('utf-8', 'replace')
+            try:
+                if len(text) >= MAX_LINE:
+                    self._bad_line(lineno + i + 1, f'line of {MAX_LINE} characters or more '
+                                                   '(skipped unread)')
+                    continue
+                try:
+                    frames.append(parse_candump_line(text))
+                    lines.append(i)
+                except (ValueError, IndexError) as err:
+                    if text.strip():
+                        self._bad_line(lineno + i + 1, str(err))
+            except InputError as err:
+                error, stop = err, i
+                break
+        line = parsed.line
+        if frames:
+            arrays = FrameArrays.concatenate([arrays, FrameArrays.from_frames(frames)])
+            line = np.concatenate([line, np.array(lines, np.intp)])
+            order = np.argsort(line, kind='stable')
+            arrays, line = arrays.take(order), line[order]
+        if error is not None:
+            arrays = arrays.take(line < stop)
+        return arrays, error
+
+    def _line_blocks(self) -> Iterator[bytes]:
+        """
+        Yield the file as blocks of whole lines, each ending in a newline (LF).
+
+        CR LF and a lone CR end lines too, as text mode reads them (universal newlines). A
+        line without its newline after ``_LONG_BYTES`` is dropped as it is read and stands as
+        a line of MAX_LINE ``x`` (counted as too long where it was). A read error yields the whole lines before
+        it, then raises InputError.
+        """
+        _, gz = _suffixes(self.path)
+        try:
+            f: BinaryIO = gzip.open(self.path, 'rb') if gz else open(self.path, 'rb')
+        except OSError as err:
+            raise InputError(f'{self.path}: cannot read: {err}') from None
+        carry = b''
+        skipping = False
+        with f:
+            while True:
+                piece, err = _read_piece(f, gz)
+                data = carry + piece
+                cr = b''
+                if data.endswith(b'\r') and piece:
+                    data, cr = data[:-1], b'\r'  # may be the first half of \r\n
+                if b'\r' in data:
+                    data = data.replace(b'\r\n', b'\n').replace(b'\r', b'\n')
+                if not piece and err is None and data and not data.endswith(b'\n'):
+                    data += b'\n'  # the last line, without its newline
+                if skipping:
+                    nl = data.find(b'\n')
+                    if nl >= 0:
+                        data = b'x' * MAX_LINE + data[nl:]
+                        skipping = False
+                    else:
+                        data = b''
+                cut = data.rfind(b'\n') + 1
+                if cut:
+                    yield data[:cut]
+                carry = data[cut:] + cr
+                if err is not None:
+                    raise InputError(f'{self.path}: cannot read: {err}') from None
+                if not piece:
+                    if skipping:
+                        yield b'x' * MAX_LINE + b'\n'
+                    return
+                if len(carry) >= _LONG_BYTES:
+                    skipping, carry = True, b''
 
     # -- candump console ----------------------------------------------------------------------
 
@@ -455,6 +729,33 @@ class LogFrameReader(FrameReader):
             for lineno in f.long_lines:
                 self._bad_line(lineno, f'line of {MAX_LINE} characters or more (skipped unread)')
             f.long_lines.clear()
+
+
+def _read_piece(f: BinaryIO, gz: bool) -> tuple[bytes, Optional[BaseException]]:
+    """
+    Return the next ``CHUNK_BYTES`` (fewer at the end) of ``f`` and the error that stopped it.
+
+    A gzip stream is read in the small pieces its decompressor gives, so a corrupt or
+    truncated stream still gives the bytes before the damage (as the text reader does).
+    """
+    if not gz:
+        try:
+            return f.read(CHUNK_BYTES), None
+        except OSError as err:
+            return b'', err
+    parts: list[bytes] = []
+    size = 0
+    read1 = f.read1  # type: ignore[attr-defined]  # GzipFile
+    try:
+        while size < CHUNK_BYTES:
+            part = read1(CHUNK_BYTES - size)
+            if not part:
+                break
+            parts.append(part)
+            size += len(part)
+    except (OSError, EOFError) as err:
+        return b''.join(parts), err
+    return b''.join(parts), None
 
 
 def _python_can_reader(path: Path) -> Any:
