@@ -584,8 +584,8 @@ class LogFrameReader(FrameReader):
 
         CR LF and a lone CR end lines too, as text mode reads them (universal newlines). A
         line without its newline after ``_LONG_BYTES`` is dropped as it is read and stands as
-        a line of MAX_LINE ``x`` (counted as too long where it was). A read error yields the whole lines before
-        it, then raises InputError.
+        a line of MAX_LINE ``x`` (counted as too long where it was). A read error yields the
+        whole lines before it, then raises InputError.
         """
         _, gz = _suffixes(self.path)
         try:
