@@ -41,11 +41,19 @@ def add_arguments(parser):
                         help='a malformed log line is fatal (default: counted and skipped)')
 
 
-def _decoder(param_files):
-    """Return the decoder of the package's j1939 settings plus ``param_files`` (as can_ingest)."""
-    from brake_monitor.j1939.config import load_j1939_config
+def _decoder(param_files, parameters=None):
+    """
+    Return the decoder of the package's j1939 settings plus ``param_files`` (as can_ingest).
+
+    ``parameters``: the ParameterSet of those files when already loaded (read once).
+    """
+    from brake_monitor.j1939.config import J1939Config, NODE
     from brake_monitor.j1939.decoder import J1939Decoder
-    cfg = load_j1939_config(param_files)
+    from brake_monitor.settings.files import load_parameters
+    if parameters is None:
+        parameters = load_parameters(param_files)
+    cfg = J1939Config.from_params(parameters.for_node(NODE),
+                                  source=', '.join(str(f) for f in param_files) or None)
     return J1939Decoder(cfg.table(), bam_timeout_s=cfg.bam_timeout_s)
 
 
@@ -72,11 +80,13 @@ def parse_pgns(items, table):
     return pgns
 
 
-def _open_source(args):
+def _open_source(args, parameters=None):
     from brake_monitor.commands.replay import bag_topic
     from brake_monitor.settings.files import load_parameters
     from brake_monitor.sources import open_frame_source
-    topic = bag_topic(args.topic, load_parameters(args.params))
+    if parameters is None:
+        parameters = load_parameters(args.params)
+    topic = bag_topic(args.topic, parameters)
     return open_frame_source(args.file, bag_options={'topic': topic},
                              log_options={'strict': args.strict})
 
@@ -189,9 +199,11 @@ def _status(source):
 def run(args):
     """Decode the file; write CSV rows or print the summary. Return 0 (3: damage read past)."""
     from brake_monitor.sources.paths import printable
-    decoder = _decoder(args.params)
+    from brake_monitor.settings.files import load_parameters
+    parameters = load_parameters(args.params)
+    decoder = _decoder(args.params, parameters)
     pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
-    source = _open_source(args)
+    source = _open_source(args, parameters)
     rows = 0
     ids = set()
     if args.csv:

@@ -97,6 +97,8 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
             sinks.append(recorder)
         if out_path:
             sinks.append(_mcap_output(out_path, pipeline))
+            if is_bag:
+                reference_error = _carry_reference(sinks[-1], bag) or reference_error
         bar = _Progress(source.message_count, progress)
         try:
             summary = pipeline.run_arrays(chunks, Outputs(sinks) if sinks else None,
@@ -188,6 +190,7 @@ def bag_topic(option, parameters):
 def _mcap_output(path, pipeline):
     """Return the MCAP sink writing what can_ingest, estimator and advisor would publish."""
     from brake_monitor.ros_messages import estimate_messages as em
+    from brake_monitor.ros_messages.diagnostic_messages import ReplayDiagnostics
     from brake_monitor.ros_messages.mcap_output import McapOutput
     pset = pipeline.parameters
     est = pset.for_node('estimator')
@@ -200,7 +203,20 @@ def _mcap_output(path, pipeline):
 
     def advice_messages(advice):
         return em.advice_messages(advice, adv_frame, max_m, sigma)
-    return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages)
+    diagnostics = ReplayDiagnostics(pipeline.estimator, est, adv)
+    return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages,
+                      diagnostics.messages)
+
+
+def _carry_reference(mcap, bag):
+    """Copy the bag's thermocouple and truth topics into the MCAP; return an InputError or None."""
+    from brake_monitor.errors import InputError
+    from brake_monitor.replay.outputs import carried_topics
+    try:
+        mcap.copy(carried_topics(bag))
+    except InputError as err:
+        return err
+    return None
 
 
 def format_summary(summary, pipeline, rows=None):

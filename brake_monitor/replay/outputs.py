@@ -196,6 +196,43 @@ def read_reference(bag_path: StrPath,
     return ref
 
 
+#: Topics of a source bag that ``replay --out`` carries into its MCAP as they were recorded
+#: (prefixes, with or without the leading slash): test-rig thermocouples and simulator truth.
+CARRIED_PREFIXES = ('test_rig/', 'truth/')
+#: One message carried over: (topic, message type, log time in ns, CDR bytes).
+CarriedMessage = tuple[str, str, int, bytes]
+
+
+def carried_topics(bag_path: StrPath,
+                   prefixes: Sequence[str] = CARRIED_PREFIXES) -> Iterable[CarriedMessage]:
+    """
+    Yield the messages of the bag's reference topics (``prefixes``), raw, in log-time order.
+
+    What the MCAP of ``replay --out`` copies through unchanged (thermocouples, truth), so a
+    viewer shows them beside the estimates. A bag that is not a ROS 2 bag yields nothing;
+    an unreadable one raises InputError naming it.
+    """
+    from rosbags.highlevel import AnyReader
+    path = Path(bag_path)
+    wanted = tuple(topic_key(p) for p in prefixes)
+    paths = [path]
+    if path.is_dir() and not (path / 'metadata.yaml').exists():
+        paths = sorted(p for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
+    try:
+        with AnyReader(paths) as reader:
+            conns = [c for c in reader.connections if topic_key(c.topic).startswith(wanted)]
+            if not conns:
+                return
+            for conn, t_ns, raw in reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, t_ns, bytes(raw)
+    except InputError:
+        raise
+    except Exception as err:  # rosbags / storage errors
+        text = str(err).strip().splitlines()
+        raise InputError(f'{path}: cannot read reference topics: {type(err).__name__}'
+                         f'{": " + text[0] if text else ""}') from None
+
+
 # ---------------------------------------------------------------------------------------------
 # Rows
 # ---------------------------------------------------------------------------------------------

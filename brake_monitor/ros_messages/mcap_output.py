@@ -7,10 +7,27 @@ It lives beside the nodes, not in the core, because it builds and serialises the
 messages (:mod:`~brake_monitor.ros_messages.conversions`,
 :mod:`~brake_monitor.ros_messages.estimate_messages`);
 ``brake-monitor replay --out`` imports it only when an MCAP is asked for.
+
+What a viewer (Foxglove, PlotJuggler; ``layouts/``) finds in it:
+
+- every topic under its absolute name, as ``ros2 bag record`` stores a graph's topics
+  (``/vehicle/velocity``, ``/brake/drum_temperature/drive``, ``/diagnostics``);
+- the nodes' messages, unchanged (``/vehicle/*``, ``/brake/*``, ``/road/grade``,
+  ``/advice/*``), so a recording of the ROS graph and a replay open the same way;
+- ``/signals/<measurement name>``: ``std_msgs/Float64``, one message per decoded signal
+  update (SI value, log time = the frame's receive time): the plot-friendly form of the
+  ``/vehicle/*`` groups, whose JointState and Joy slots a frame does not carry are NaN or -1;
+- ``/diagnostics``: the estimator's and the advisor's DiagnosticArray on the stream clock
+  (:mod:`~brake_monitor.ros_messages.diagnostic_messages`);
+- the source bag's reference topics, copied as recorded (:meth:`McapOutput.copy`:
+  ``/test_rig/drum_temperature/*`` thermocouples, ``/truth/*``);
+- zstd-compressed chunks.
 """
 
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence, TYPE_CHECKING, Union
+from typing import Any, Callable, Iterable, Optional, Sequence, TYPE_CHECKING, Union
+
+from brake_monitor.errors import InputError
 
 if TYPE_CHECKING:  # annotations only
     import os
@@ -22,6 +39,13 @@ if TYPE_CHECKING:  # annotations only
 
 #: ``[(topic, rclpy message)]`` a node publishes for one Estimate or Advice.
 Messages = list[tuple[str, Any]]
+#: Topic prefix of the one-message-per-signal-update topics (``/signals/<measurement name>``).
+SIGNALS_PREFIX = '/signals/'
+
+
+def absolute(topic: str) -> str:
+    """Return ``topic`` as ``ros2 bag record`` stores it: fully qualified, leading slash."""
+    return topic if topic.startswith('/') else '/' + topic
 
 
 class McapOutput:
@@ -43,8 +67,11 @@ class McapOutput:
     def __init__(self, path: Union[str, 'os.PathLike[str]'],
                  ingest_params: Optional[dict[str, Any]] = None,
                  estimate_messages: Optional[Callable[['Estimate'], Messages]] = None,
-                 advice_messages: Optional[Callable[['Advice'], Messages]] = None) -> None:
+                 advice_messages: Optional[Callable[['Advice'], Messages]] = None,
+                 diagnostics_messages: Optional[Callable[['Step'], Messages]] = None,
+                 signals: bool = True) -> None:
         from rclpy.serialization import serialize_message
+        from std_msgs.msg import Float64
 
         from brake_monitor.ros_messages import conversions
         from brake_monitor.sources.bag import BagFrameWriter
@@ -60,15 +87,24 @@ class McapOutput:
             p.get('retarder_reference_torque_nm') or None)
         self._estimate_messages = estimate_messages
         self._advice_messages = advice_messages
+        self._diagnostics_messages = diagnostics_messages
+        self._signals = signals
+        self._float64 = Float64
         # Written under a temporary name, renamed by close(): never a half-written bag.
         self._pending = PendingOutput(self.path, overwrite=False)
-        self._bag = BagFrameWriter(self._pending.temp, storage='mcap', topic=None)
+        self._bag = BagFrameWriter(self._pending.temp, storage='mcap', topic=None,
+                                   compress=True)
         self._added: set[str] = set()
         self.messages = 0
         self.topics: dict[str, str] = {}
 
     def write(self, topic: str, msg: Any, timestamp: float) -> None:
-        """Write one rclpy message on ``topic``; log time: its header stamp, else ``timestamp``."""
+        """
+        Write one rclpy message on ``topic`` (made absolute).
+
+        Log time: the message's header stamp, else ``timestamp``.
+        """
+        topic = absolute(topic)
         if topic not in self._added:
             module = type(msg).__module__.split('.')[0]
             msgtype = f'{module}/msg/{type(msg).__name__}'
@@ -86,6 +122,43 @@ class McapOutput:
         stamp = measurements[0].timestamp
         for topic, msg in self.builder.build(measurements):
             self.write(topic, msg, stamp)
+        if self._signals:
+            for topic, msg, t in self.signal_messages(measurements):
+                self.write(topic, msg, t)
+
+    def signal_messages(self, measurements: Sequence['Measurement']
+                        ) -> list[tuple[str, Any, float]]:
+        """Return ``[(topic, Float64, time)]``: one per measurement, ``/signals/<name>``."""
+        make = self._float64
+        return [(SIGNALS_PREFIX + m.name, make(data=float(m.value)), m.timestamp)
+                for m in measurements]
+
+    def copy(self, messages: Iterable[tuple[str, str, int, bytes]]) -> int:
+        """
+        Write messages recorded elsewhere as they are: ``(topic, type, log time ns, CDR)``.
+
+        The reference topics of the source bag (``replay.outputs.carried_topics``); topics
+        made absolute, types from the Jazzy typestore (a type it does not know is skipped).
+        Return the number of messages written.
+        """
+        n = 0
+        skipped: set[str] = set()
+        for topic, msgtype, t_ns, raw in messages:
+            topic = absolute(topic)
+            if topic in skipped:
+                continue
+            if topic not in self._added:
+                try:
+                    self._bag.add_topic(topic, msgtype)
+                except InputError:  # not a Jazzy type: not carried
+                    skipped.add(topic)
+                    continue
+                self._added.add(topic)
+                self.topics[topic] = msgtype
+            self._bag.write_raw(topic, raw, t_ns)
+            n += 1
+        self.messages += n
+        return n
 
     def step(self, step: 'Step') -> None:
         """Write the estimator's and the advisor's messages of one Step."""
@@ -94,6 +167,9 @@ class McapOutput:
                 self.write(topic, msg, step.timestamp)
         if self._advice_messages is not None and step.advice is not None:
             for topic, msg in self._advice_messages(step.advice):
+                self.write(topic, msg, step.timestamp)
+        if self._diagnostics_messages is not None:
+            for topic, msg in self._diagnostics_messages(step):
                 self.write(topic, msg, step.timestamp)
 
     def discard(self) -> None:

@@ -266,49 +266,134 @@ CHUNK_BYTES = 1 << 22
 _LONG_BYTES = 4 * MAX_LINE
 
 
-def _byte_table(chars: bytes, values: Optional[Sequence[int]] = None) -> NDArray[np.uint8]:
-    """Return a 256-entry lookup table: ``values`` (or 1) at ``chars``, else 0xFF (or 0)."""
-    table = np.full(256, 0xFF if values is not None else 0, np.uint8)
-    table[np.frombuffer(chars, np.uint8)] = values if values is not None else 1
-    return table
+#: Longest line the columnar parser reads itself (a candump -l line has about 45 characters).
+_PLAIN_MAX = 127
 
 
-_HEX_DIGITS = b'0123456789ABCDEFabcdef'
-_HEX_VALUE = _byte_table(_HEX_DIGITS, list(range(16)) + list(range(10, 16)))
-_NOT_HEX = _HEX_VALUE == 0xFF
-_NOT_STAMP = _byte_table(b'0123456789.') == 0
-_IS_DOT = _byte_table(b'.').astype(bool)
-#: Bytes a fast-path line may hold: printable ASCII and the space (all else: the line parser).
-_NOT_PLAIN = _byte_table(bytes(range(0x20, 0x7F)) + b'\n') == 0
-#: ``)``, space and ``#``: a plain candump -l line has exactly these four, in this order.
-_SEPARATOR = _byte_table(b') #').astype(bool)
+def _below(x: NDArray[np.uint8], lo: int, span: int) -> NDArray[np.bool_]:
+    """Return ``lo <= x < lo + span`` elementwise (uint8 arithmetic wraps below ``lo``)."""
+    return (x - np.uint8(lo)) < np.uint8(span)
 
 
-def _range_counts(mask: NDArray[np.bool_], lo: NDArray[np.intp],
-                  hi: NDArray[np.intp]) -> NDArray[np.intp]:
-    """Return, per row, how many of ``mask[lo:hi]`` are set (prefix sums, no Python loop)."""
-    prefix = np.zeros(mask.size + 1, np.int32)
-    np.cumsum(mask, out=prefix[1:])
-    return prefix[hi] - prefix[lo]
+def _is_hex(x: NDArray[np.uint8]) -> NDArray[np.bool_]:
+    """Return True where ``x`` is an ASCII hex digit (either case)."""
+    return _below(x, 48, 10) | _below(x | np.uint8(32), 97, 6)
 
 
-def _gather(b: NDArray[np.uint8], lo: NDArray[np.intp], width: int,
-            count: NDArray[np.intp]) -> NDArray[np.uint8]:
-    """Return ``rows x width`` bytes ``b[lo + j]`` for ``j < count`` (0 beyond), per row."""
-    cols = np.arange(width)
-    idx = lo[:, None] + cols
-    inside = cols < count[:, None]
-    np.minimum(idx, b.size - 1, out=idx)
-    return np.where(inside, b[idx], 0).astype(np.uint8)
+def _nibbles(x: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Return the values of ASCII hex digits ``x`` (``0-9``, ``A-F``, ``a-f``)."""
+    return (x & np.uint8(15)) + np.uint8(9) * (x >> np.uint8(6))
 
 
-def _hex_number(b: NDArray[np.uint8], lo: NDArray[np.intp], digits: int) -> NDArray[np.int64]:
-    """Return the ``digits``-digit hex numbers starting at ``lo`` (checked hex by the caller)."""
-    nib = _HEX_VALUE[b[lo[:, None] + np.arange(digits)]].astype(np.int64)
-    out = np.zeros(lo.size, np.int64)
-    for j in range(digits):
-        out = (out << 4) | nib[:, j]
-    return out
+class _Layout(NamedTuple):
+    """Columns of a plain candump -l line: ``)`` at p1, spaces at p2 and p3, ``#`` at p4."""
+
+    p1: int
+    p2: int
+    p3: int
+    p4: int
+    length: int
+
+
+def _layout(row: NDArray[np.uint8]) -> Optional[_Layout]:
+    """Return the layout of one line (``(stamp) chan ID#DATA``), or None if it is not plain."""
+    text = row.tobytes()
+    p1 = text.find(b')')
+    p3 = text.find(b' ', p1 + 2)
+    p4 = text.find(b'#', p3 + 1)
+    n = len(text)
+    if text[:1] != b'(' or p1 < 2 or text[p1 + 1:p1 + 2] != b' ' or p3 < p1 + 3 or \
+            p4 - p3 - 1 not in (3, 8) or (n - p4 - 1) % 2 or n - p4 - 1 > 16:
+        return None
+    return _Layout(p1, p1 + 1, p3, p4, n)
+
+
+def _match(rows: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
+    """Return which ``rows`` (lines of ``lay.length`` bytes) are plain lines of layout ``lay``."""
+    p1, p2, p3, p4 = lay.p1, lay.p2, lay.p3, lay.p4
+    ok = (rows[:, 0] == 40) & (rows[:, p1] == 41) & (rows[:, p2] == 32) & \
+        (rows[:, p3] == 32) & (rows[:, p4] == 35)
+    stamp = rows[:, 1:p1]
+    digit = _below(stamp, 48, 10)
+    dot = stamp == 46
+    ok &= (digit | dot).all(1) & (np.count_nonzero(dot, 1) <= 1) & digit.any(1)
+    ok &= _below(rows[:, p2 + 1:p3], 33, 94).all(1)  # the channel: printable, no space
+    ok &= _is_hex(rows[:, p3 + 1:p4]).all(1) & _is_hex(rows[:, p4 + 1:]).all(1)
+    return ok
+
+
+class _Plain(NamedTuple):
+    """The frames of the plain lines of one layout, as columns."""
+
+    line: NDArray[np.intp]
+    timestamp: NDArray[np.float64]
+    can_id: NDArray[np.int64]
+    extended: NDArray[np.bool_]
+    error: NDArray[np.bool_]
+    length: int
+    data: NDArray[np.uint8]
+    channel: NDArray[np.int16]
+    channels: tuple[str, ...]
+
+
+def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout) -> _Plain:
+    """
+    Return the frames of plain lines ``rows`` (line indices ``line``).
+
+    An identifier out of range (11-bit above 0x7FF, 29-bit with bit 30 or 31 and no error
+    flag) is left to :func:`parse_candump_line`, which names it.
+    """
+    p1, p3, p4 = lay.p1, lay.p3, lay.p4
+    stamp = np.ascontiguousarray(rows[:, 1:p1])
+    ts = stamp.view(f'S{p1 - 1}').reshape(-1).astype(np.float64)
+    nib = _nibbles(rows[:, p3 + 1:p4]).astype(np.int64)
+    cid = np.zeros(len(rows), np.int64)
+    for j in range(p4 - p3 - 1):
+        cid = (cid << 4) | nib[:, j]
+    extended = p4 - p3 - 1 == 8
+    err = (cid & CAN_ERR_FLAG != 0) if extended else np.zeros(len(rows), bool)
+    in_range = err | (cid <= (CAN_EFF_MASK if extended else CAN_SFF_MASK))
+    nbytes = (lay.length - p4 - 1) // 2
+    data = np.zeros((len(rows), 8), np.uint8)
+    if nbytes:
+        pairs = _nibbles(rows[:, p4 + 1:]).reshape(len(rows), nbytes, 2)
+        data[:, :nbytes] = (pairs[:, :, 0] << np.uint8(4)) | pairs[:, :, 1]
+    chan = np.ascontiguousarray(rows[:, lay.p2 + 1:p3])
+    if (chan == chan[0]).all():
+        names = (chan[0].tobytes().decode('ascii'),)
+        channel = np.zeros(len(rows), np.int16)
+    else:
+        texts, inverse = np.unique(chan.view(f'S{p3 - lay.p2 - 1}').reshape(-1),
+                                   return_inverse=True)
+        names = tuple(t.decode('ascii') for t in texts.tolist())
+        channel = inverse.reshape(-1).astype(np.int16)
+    k = in_range
+    return _Plain(line[k], ts[k], cid[k] & CAN_EFF_MASK, np.full(int(k.sum()), extended),
+                  err[k], nbytes, data[k], channel[k], names)
+
+
+def _join_plain(parts: list[_Plain]) -> tuple[FrameArrays, NDArray[np.intp]]:
+    """Return the FrameArrays of ``parts`` in line order, and each frame's line index."""
+    if not parts:
+        return FrameArrays.empty(), np.zeros(0, np.intp)
+    names: dict[str, int] = {}
+    channel = []
+    for p in parts:
+        remap = np.array([names.setdefault(c, len(names)) for c in p.channels], np.int16)
+        channel.append(remap[p.channel])
+    line = np.concatenate([p.line for p in parts])
+    lengths = np.concatenate([np.full(len(p.line), p.length, np.int16) for p in parts])
+    arrays = FrameArrays(np.concatenate([p.timestamp for p in parts]),
+                         np.concatenate([p.can_id for p in parts]).astype(np.uint32),
+                         np.concatenate([p.extended for p in parts]),
+                         np.concatenate([p.error for p in parts]),
+                         np.zeros(len(line), bool), lengths, lengths,
+                         np.concatenate([p.data for p in parts]), np.concatenate(channel),
+                         tuple(names))
+    if len(parts) > 1:
+        order = np.argsort(line, kind='stable')
+        arrays, line = arrays.take(order), line[order]
+    return arrays, line
 
 
 class CandumpBlock(NamedTuple):
@@ -326,7 +411,8 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
     Parse the plain lines of ``block`` (complete, newline-terminated candump ``-l`` lines).
 
     A plain line is ``(digits.digits) channel ID#DATA``: single spaces, printable ASCII, a 3-
-    or 8-digit hex ID and 0 to 8 hex bytes. Their frames are exactly what
+    or 8-digit hex ID and 0 to 8 hex bytes. Lines of one length and one layout (the columns of
+    ``)``, the spaces and ``#``) are read as one byte matrix. Their frames are exactly what
     :func:`parse_candump_line` returns (time stamps by numpy's correctly rounded string
     conversion, as ``float()``); every other line (remote, CAN FD, DLC 9..F, R/T flag, tabs,
     damage, out-of-range IDs) is listed in ``other`` for that function.
@@ -336,63 +422,36 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
     starts = np.empty_like(ends)
     starts[:1] = 0
     starts[1:] = ends[:-1] + 1
-    sep = np.flatnonzero(_SEPARATOR[b])
-    first = np.searchsorted(sep, starts)
-    ok = (np.searchsorted(sep, ends) - first == 4) & (ends - starts < MAX_LINE)
-    odd = np.flatnonzero(_NOT_PLAIN[b])
-    if odd.size:
-        ok[np.searchsorted(ends, odd)] = False
-    rows = np.flatnonzero(ok)
-    k = first[rows]
-    s, e = starts[rows], ends[rows]
-    p1, p2, p3, p4 = sep[k], sep[k + 1], sep[k + 2], sep[k + 3]
-    id_len = p4 - p3 - 1
-    hex_len = e - p4 - 1
-    stamp_len = p1 - s - 1
-    good = ((b[s] == 40) & (b[p1] == 41) & (p2 == p1 + 1) & (b[p2] == 32) & (b[p3] == 32)
-            & (b[p4] == 35) & (p3 > p2 + 1) & ((id_len == 3) | (id_len == 8))
-            & (hex_len % 2 == 0) & (hex_len <= 16) & (stamp_len >= 1))
-    not_hex = _NOT_HEX[b]
-    good &= _range_counts(not_hex, p3 + 1, e) == 1  # the '#' only
-    dots = _range_counts(_IS_DOT[b], s + 1, p1)
-    good &= (_range_counts(_NOT_STAMP[b], s + 1, p1) == 0) & (dots <= 1) & (stamp_len > dots)
-    keep = np.flatnonzero(good)
-    rows, s, e, p1, p2, p3, p4 = (a[keep] for a in (rows, s, e, p1, p2, p3, p4))
-    id_len, hex_len, stamp_len = id_len[keep], hex_len[keep], stamp_len[keep]
-    ext = id_len == 8
-    cid = np.zeros(rows.size, np.int64)
-    for digits, m in ((8, ext), (3, ~ext)):
-        if m.any():
-            cid[m] = _hex_number(b, p3[m] + 1, digits)
-    err = ext & (cid & CAN_ERR_FLAG != 0)
-    in_range = err | (cid <= np.where(ext, CAN_EFF_MASK, CAN_SFF_MASK))
-    if not in_range.all():  # out of range: the line parser says so
-        keep = np.flatnonzero(in_range)
-        rows, s, e, p1, p2, p3, p4 = (a[keep] for a in (rows, s, e, p1, p2, p3, p4))
-        id_len, hex_len, stamp_len = id_len[keep], hex_len[keep], stamp_len[keep]
-        ext, cid, err = ext[keep], cid[keep], err[keep]
-    n = rows.size
-    width = int(stamp_len.max()) if n else 1
-    stamps = _gather(b, s + 1, width, stamp_len).view(f'S{width}').reshape(-1)
-    ts = stamps.astype(np.float64) if n else np.zeros(0)
-    nbytes = hex_len // 2
-    digits = _HEX_VALUE[_gather(b, p4 + 1, 16, hex_len)].reshape(n, 8, 2)
-    data = ((digits[:, :, 0] << 4) | digits[:, :, 1]).astype(np.uint8)
-    data[np.arange(8) >= nbytes[:, None]] = 0
-    chan_len = p3 - p2 - 1
-    cwidth = int(chan_len.max()) if n else 1
-    chan_text = _gather(b, p2 + 1, cwidth, chan_len).view(f'S{cwidth}').reshape(-1)
-    names, channel = np.unique(chan_text, return_inverse=True)
-    length = nbytes.astype(np.int16)
-    arrays = FrameArrays(ts, (cid & CAN_EFF_MASK).astype(np.uint32), ext, err,
-                         np.zeros(n, bool), length, length, data,
-                         channel.astype(np.int16).reshape(-1),
-                         tuple(x.decode('ascii') for x in names.tolist()))
+    lens = ends - starts
     plain = np.zeros(ends.size, bool)
-    plain[rows] = True
-    other = np.flatnonzero(~plain)
-    return CandumpBlock(arrays, rows, other, starts, ends)
-
+    parts: list[_Plain] = []
+    uniform = ends.size > 0 and bool((lens == lens[0]).all())
+    for length in (lens[:1] if uniform else np.unique(lens)).tolist():
+        if length < 8 or length > _PLAIN_MAX:
+            continue
+        if uniform:
+            line = np.arange(ends.size)
+            matrix = b.reshape(ends.size, length + 1)[:, :length]
+        else:
+            line = np.flatnonzero(lens == length)
+            matrix = b[starts[line][:, None] + np.arange(length)]
+        for _ in range(4):  # a few layouts per line length (e.g. two channel names)
+            if not line.size:
+                break
+            lay = _layout(matrix[0])
+            if lay is None:
+                line, matrix = line[1:], matrix[1:]
+                continue
+            ok = _match(matrix, lay)
+            if ok.any():
+                found = _plain_frames(line[ok], matrix[ok], lay)
+                parts.append(found)
+                plain[found.line] = True
+            rest = ~ok
+            rest[0] = False  # the line the layout came from is not plain: the line parser's
+            line, matrix = line[rest], matrix[rest]
+    arrays, line_of = _join_plain(parts)
+    return CandumpBlock(arrays, line_of, np.flatnonzero(~plain), starts, ends)
 
 class LogFrameReader(FrameReader):
     """

@@ -1,0 +1,185 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Benchmark (issue 11): ``brake-monitor decode`` of a candump log against a cantools script.
+
+Both run as whole processes (interpreter start, imports, reading, decoding, output), on the
+same ``--frames`` candump ``-l`` log:
+
+- the log: the 13 single-frame J1939 groups of the signal table (EEC1, CCVS1, ETC2, ERC1,
+  EBC1, EBC5, VP, VDS, AMB, CVW, VDHR, TCO1, TIRE1), encoded by our encoder from random
+  in-range values (``bench_decoder.make_frames``: a pool of ``--pool`` frames from several
+  source addresses and priorities, repeated with fresh time stamps, one frame per 0.5 ms);
+- the DBC: written from the same signal table (``bench_decoder.dbc_text``: same start bits,
+  lengths, scaling), loaded by cantools with ``frame_id_mask=0x03FFFF00`` (match on the PGN,
+  whatever the priority and source address);
+- the cantools script (this file's ``cantools`` sub-command): reads the log line by line,
+  parses ``(time) channel ID#DATA`` with ``str.split`` / ``int`` / ``bytes.fromhex``, looks
+  each identifier's message up once (a cache, as our decoder keeps one) and decodes the
+  payload with ``message.decode(data, decode_choices=False)``; in summary mode it counts the
+  values per signal, in CSV mode it writes the rows ``brake-monitor decode --csv`` writes
+  (same columns, same number formats);
+- ours: ``brake-monitor decode LOG`` (the summary) and ``brake-monitor decode LOG --csv OUT``.
+
+The CSV files of both are compared byte for byte before the times are printed; each time is
+the best of ``--repeat`` runs. Target (issue 11): ours >= 5x faster, 1,000,000 frames.
+
+Usage: ``python benchmarks/bench_decode_vs_cantools.py [--frames 1000000] [--repeat 2]
+[--pool 100000] [--keep DIR]``.
+"""
+
+import argparse
+import csv
+import os
+from pathlib import Path
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from bench_decoder import dbc_text, make_frames, MASK  # noqa: E402,I100
+
+from brake_monitor.j1939.signals import pgn_of  # noqa: E402,I100,I202
+
+
+def write_log(path, n, pool):
+    """Write ``n`` candump -l lines cycling through ``pool`` encoded frames; return defs."""
+    frames, defs = make_frames(min(n, pool))
+    texts = [f'{f.arbitration_id:08X}#{f.data.hex().upper()}' for f in frames]
+    t0 = 1_700_000_000.0
+    with open(path, 'w', encoding='ascii') as out:
+        step = 100_000
+        for start in range(0, n, step):
+            out.write(''.join(
+                f'({t0 + i * 0.0005:.6f}) can0 {texts[i % len(texts)]}\n'
+                for i in range(start, min(start + step, n))))
+    return defs
+
+
+def cantools_main(log, dbc, csv_out):
+    """The reference script: line-by-line parsing, cantools decoding, counts or CSV rows."""
+    import cantools
+    db = cantools.database.load_file(dbc, frame_id_mask=MASK)
+    spn_of, unit_of = {}, {}
+    for msg in db.messages:
+        for sig in msg.signals:
+            spn_of[sig.name] = sig.comment or ''
+            unit_of[sig.name] = sig.unit or ''
+    get = db.get_message_by_frame_id
+    messages = {}
+    counts = {}
+    out = writer = None
+    if csv_out:
+        out = open(csv_out, 'w', newline='', encoding='utf-8')
+        writer = csv.writer(out, lineterminator='\n')
+        writer.writerow(('timestamp', 'pgn', 'source_address', 'spn', 'name', 'value',
+                         'unit'))
+    with open(log, encoding='utf-8') as f:
+        for line in f:
+            stamp, _, frame = line.split()
+            cid_text, _, data_text = frame.partition('#')
+            cid = int(cid_text, 16)
+            msg = messages.get(cid)
+            if msg is None:
+                try:
+                    msg = messages[cid] = get(cid, force_extended_id=True)
+                except KeyError:
+                    continue
+            values = msg.decode(bytes.fromhex(data_text), decode_choices=False)
+            if writer is None:
+                for name in values:
+                    counts[name] = counts.get(name, 0) + 1
+                continue
+            ts = float(stamp[1:-1])
+            pgn, sa, _, _ = pgn_of(cid)
+            for name, value in values.items():
+                writer.writerow((f'{ts:.6f}', pgn, sa, spn_of[name], name,
+                                 format(value, '.12g'), unit_of[name]))
+    if out is not None:
+        out.close()
+    else:
+        print(f'decoded values: {sum(counts.values())}')
+
+
+def dbc_with_spns(defs):
+    """Return the DBC text with each signal's SPN as its comment (for the CSV column)."""
+    text = dbc_text(defs)
+    comments = []
+    for d in defs:
+        from brake_monitor.j1939.signals import make_id
+        frame_id = make_id(d.pgn, 0xFE, d.priority) | 0x80000000
+        for s in d.signals:
+            comments.append(f'CM_ SG_ {frame_id} {s.name} "{s.spn}";')
+    return text + '\n'.join(comments) + '\n'
+
+
+#: The processes' environment: bytecode caching on (as an installed package has its .pyc
+#: files), whatever this shell says; the first, untimed runs write the caches.
+ENV = {k: v for k, v in os.environ.items() if k != 'PYTHONDONTWRITEBYTECODE'}
+
+
+def timed(cmd, repeat):
+    """Return the best wall time of ``repeat`` runs of ``cmd`` (exit on failure)."""
+    best = float('inf')
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=ENV)
+        elapsed = time.perf_counter() - t0
+        if proc.returncode != 0:
+            sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
+                     f'{proc.stderr.decode(errors="replace")}')
+        best = min(best, elapsed)
+    return best
+
+
+def main(argv=None):
+    """Write the log and the DBC, time both tools in both modes, print times and ratios."""
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    sub = ap.add_subparsers(dest='mode')
+    worker = sub.add_parser('cantools', help='the reference script (run by the benchmark)')
+    worker.add_argument('log')
+    worker.add_argument('dbc')
+    worker.add_argument('--csv')
+    ap.add_argument('--frames', type=int, default=1_000_000)
+    ap.add_argument('--pool', type=int, default=100_000)
+    ap.add_argument('--repeat', type=int, default=2)
+    ap.add_argument('--keep', metavar='DIR', help='write the log, DBC and CSVs here')
+    args = ap.parse_args(argv)
+    if args.mode == 'cantools':
+        cantools_main(args.log, args.dbc, args.csv)
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(args.keep or tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        log, dbc = work / 'bench.log', work / 'bench.dbc'
+        t0 = time.perf_counter()
+        defs = write_log(log, args.frames, args.pool)
+        dbc.write_text(dbc_with_spns(defs), encoding='ascii')
+        print(f'log: {args.frames} frames, {log.stat().st_size / 1e6:.1f} MB, written in '
+              f'{time.perf_counter() - t0:.1f} s ({platform.python_version()}, '
+              f'{platform.machine()})')
+        ours = [sys.executable, '-m', 'brake_monitor.cli', 'decode', str(log)]
+        theirs = [sys.executable, __file__, 'cantools', str(log), str(dbc)]
+        ours_csv, theirs_csv = work / 'ours.csv', work / 'cantools.csv'
+        subprocess.run(ours + ['--csv', str(ours_csv)], check=True, stderr=subprocess.DEVNULL,
+                       env=ENV)
+        subprocess.run(theirs + ['--csv', str(theirs_csv)], check=True, env=ENV)
+        if ours_csv.read_bytes() != theirs_csv.read_bytes():
+            sys.exit(f'CSV differs: {ours_csv} vs {theirs_csv}')
+        rows = sum(1 for _ in open(ours_csv, encoding='utf-8')) - 1
+        print(f'CSV outputs identical: {rows} values')
+        for label, extra in (('summary', []), ('CSV', ['--csv', str(work / 'timed.csv')])):
+            t_ours = timed(ours + extra, args.repeat)
+            t_theirs = timed(theirs + extra, args.repeat)
+            print(f'{label:>8}: brake-monitor decode {t_ours:6.2f} s '
+                  f'({args.frames / t_ours / 1e3:6.0f} kframes/s), cantools script '
+                  f'{t_theirs:6.2f} s ({args.frames / t_theirs / 1e3:6.0f} kframes/s): '
+                  f'{t_theirs / t_ours:.1f}x (target >= 5x)')
+
+
+if __name__ == '__main__':
+    main()
