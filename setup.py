@@ -18,6 +18,9 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        # viewer layouts for the replay MCAP (Foxglove JSON, PlotJuggler XML, README.md)
+        ('share/' + package_name + '/layouts', glob('layouts/*.json') + glob('layouts/*.xml')
+         + glob('layouts/*.md')),
         # bundled field-test bags: single files (.mcap, .db3, README.md) and bag folders
         ('share/' + package_name + '/bags', [f for f in glob('bags/*') if os.path.isfile(f)]),
     ] + [('share/' + package_name + '/' + d.rstrip('/'), glob(d + '*')) for d in glob('bags/*/')],

@@ -33,6 +33,7 @@ import csv
 import os
 from pathlib import Path
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -123,17 +124,26 @@ ENV = {k: v for k, v in os.environ.items() if k != 'PYTHONDONTWRITEBYTECODE'}
 
 
 def timed(cmd, repeat):
-    """Return the best wall time of ``repeat`` runs of ``cmd`` (exit on failure)."""
-    best = float('inf')
+    """
+    Return the best wall time and the best CPU time (user + sys) of ``repeat`` runs of ``cmd``.
+
+    The CPU time of the child process (``RUSAGE_CHILDREN``) does not grow with other load on
+    the machine the way wall time does. Exits on a failed run.
+    """
+    best = best_cpu = float('inf')
     for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=ENV)
         elapsed = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+        best_cpu = min(best_cpu, cpu)
         if proc.returncode != 0:
             sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
                      f'{proc.stderr.decode(errors="replace")}')
         best = min(best, elapsed)
-    return best
+    return best, best_cpu
 
 
 def main(argv=None):
@@ -173,12 +183,13 @@ def main(argv=None):
         rows = sum(1 for _ in open(ours_csv, encoding='utf-8')) - 1
         print(f'CSV outputs identical: {rows} values')
         for label, extra in (('summary', []), ('CSV', ['--csv', str(work / 'timed.csv')])):
-            t_ours = timed(ours + extra, args.repeat)
-            t_theirs = timed(theirs + extra, args.repeat)
+            t_ours, cpu_ours = timed(ours + extra, args.repeat)
+            t_theirs, cpu_theirs = timed(theirs + extra, args.repeat)
             print(f'{label:>8}: brake-monitor decode {t_ours:6.2f} s '
-                  f'({args.frames / t_ours / 1e3:6.0f} kframes/s), cantools script '
-                  f'{t_theirs:6.2f} s ({args.frames / t_theirs / 1e3:6.0f} kframes/s): '
-                  f'{t_theirs / t_ours:.1f}x (target >= 5x)')
+                  f'({args.frames / t_ours / 1e3:4.0f} kframes/s, CPU {cpu_ours:5.2f} s), '
+                  f'cantools script {t_theirs:6.2f} s ({args.frames / t_theirs / 1e3:4.0f} '
+                  f'kframes/s, CPU {cpu_theirs:5.2f} s): {t_theirs / t_ours:.1f}x wall, '
+                  f'{cpu_theirs / cpu_ours:.1f}x CPU (target >= 5x)')
 
 
 if __name__ == '__main__':

@@ -115,12 +115,26 @@ def _csv_field(text):
     return buf.getvalue()[:-1]
 
 
+def _column_parts(c):
+    """Return the per-row ``,pgn,sa,spn,name,`` and ``value,unit`` strings of one column."""
+    spn = '' if c.spn is None else c.spn
+    name = _csv_field(c.name)
+    addresses, where = np.unique(c.source_address, return_inverse=True)
+    mids = np.array([f',{c.pgn},{a},{spn},{name},' for a in addresses.tolist()],
+                    dtype=object)[where.reshape(-1)]
+    unit = ',' + _csv_field(c.unit)
+    bits, where = np.unique(c.value.view(np.int64), return_inverse=True)
+    tails = np.array([format(v, '.12g') + unit for v in bits.view(np.float64).tolist()],
+                     dtype=object)[where.reshape(-1)]
+    return mids, tails
+
+
 def csv_text(batch, pgns=None):
     """
-    Return ``(text, rows)``: the CSV rows of ``batch`` (columns of :data:`CSV_HEADER`).
+    Return ``(text, rows)``: the CSV rows of ``batch`` (columns of the ``--csv`` header).
 
     Rows in frame order, signal order within a frame (as frame-by-frame decoding gives them);
-    ``%.6f`` time stamps and ``.12g`` values, each distinct string formatted once.
+    ``%.6f`` time stamps and ``.12g`` values, each distinct value formatted once per signal.
     """
     cols = [c for c in batch.columns.values() if pgns is None or c.pgn in pgns]
     if not cols:
@@ -128,33 +142,16 @@ def csv_text(batch, pgns=None):
     index = np.concatenate([c.index for c in cols])
     which = np.concatenate([np.full(len(c.index), k, np.int64) for k, c in enumerate(cols)])
     order = np.lexsort((which, index))
-    index, which = index[order], which[order]
+    index = index[order]
+    parts = [_column_parts(c) for c in cols]
+    mids = np.concatenate([m for m, _ in parts])[order]
+    tails = np.concatenate([t for _, t in parts])[order]
+    first = np.r_[True, index[1:] != index[:-1]]
     ts = np.concatenate([c.timestamp for c in cols])[order]
-    sa = np.concatenate([c.source_address for c in cols])[order]
-    value = np.concatenate([c.value for c in cols])[order]
-    n = index.size
-    first = np.flatnonzero(np.r_[True, index[1:] != index[:-1]])
-    stamp = np.array(['%.6f' % t for t in ts[first].tolist()], dtype=object)
-    stamp = stamp[np.cumsum(np.r_[True, index[1:] != index[:-1]]) - 1]
-    mid_key, mid_inv = np.unique(which * 256 + (sa & 0xFF) + (sa >> 8) * (len(cols) * 256),
-                                 return_inverse=True)
-    mids = []
-    for key in mid_key.tolist():
-        k = key % (len(cols) * 256) // 256
-        address = key % 256 + key // (len(cols) * 256) * 256
-        c = cols[k]
-        spn = '' if c.spn is None else c.spn
-        mids.append(f',{c.pgn},{address},{spn},{_csv_field(c.name)},')
-    val_key = np.empty(n, dtype=[('c', np.int64), ('v', np.int64)])
-    val_key['c'] = which
-    val_key['v'] = value.view(np.int64)
-    val_unique, val_inv = np.unique(val_key, return_inverse=True)
-    units = [',' + _csv_field(c.unit) for c in cols]
-    tails = [format(v, '.12g') + units[k] for k, v in zip(
-        val_unique['c'].tolist(), val_unique['v'].view(np.float64).tolist())]
-    parts = zip(stamp.tolist(), np.array(mids, dtype=object)[mid_inv.reshape(-1)].tolist(),
-                np.array(tails, dtype=object)[val_inv.reshape(-1)].tolist())
-    return '\n'.join(map(''.join, parts)) + '\n', n
+    stamps = np.array(['%.6f' % t for t in ts[first].tolist()], dtype=object)
+    stamps = stamps[np.cumsum(first) - 1]
+    rows = zip(stamps.tolist(), mids.tolist(), tails.tolist())
+    return '\n'.join(map(''.join, rows)) + '\n', index.size
 
 
 @contextmanager

@@ -14,7 +14,7 @@ What a viewer (Foxglove, PlotJuggler; ``layouts/``) finds in it:
   (``/vehicle/velocity``, ``/brake/drum_temperature/drive``, ``/diagnostics``);
 - the nodes' messages, unchanged (``/vehicle/*``, ``/brake/*``, ``/road/grade``,
   ``/advice/*``), so a recording of the ROS graph and a replay open the same way;
-- ``/signals/<measurement name>``: ``std_msgs/Float64``, one message per decoded signal
+- ``/signals/<measurement name>`` (:func:`signal_topic`): ``std_msgs/Float64``, one message per decoded signal
   update (SI value, log time = the frame's receive time): the plot-friendly form of the
   ``/vehicle/*`` groups, whose JointState and Joy slots a frame does not carry are NaN or -1;
 - ``/diagnostics``: the estimator's and the advisor's DiagnosticArray on the stream clock
@@ -24,7 +24,9 @@ What a viewer (Foxglove, PlotJuggler; ``layouts/``) finds in it:
 - zstd-compressed chunks.
 """
 
+import math
 from pathlib import Path
+import struct
 from typing import Any, Callable, Iterable, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import InputError
@@ -41,6 +43,35 @@ if TYPE_CHECKING:  # annotations only
 Messages = list[tuple[str, Any]]
 #: Topic prefix of the one-message-per-signal-update topics (``/signals/<measurement name>``).
 SIGNALS_PREFIX = '/signals/'
+
+
+FLOAT64 = 'std_msgs/msg/Float64'
+_CDR_LE = b'\x00\x01\x00\x00'  # CDR encapsulation header: little-endian, no options
+_DOUBLE = struct.Struct('<d')
+
+
+def float64_cdr(value: float) -> bytes:
+    """Return the CDR serialisation of std_msgs/msg/Float64 ``value`` (as rclpy writes it)."""
+    return _CDR_LE + _DOUBLE.pack(value)
+
+
+def stamp_ns(t: float) -> int:
+    """Return ``t`` seconds as integer nanoseconds, rounded as ``conversions.to_stamp``."""
+    sec = math.floor(t)
+    return sec * 1_000_000_000 + int(round((t - sec) * 1e9))
+
+
+def signal_topic(name: str) -> str:
+    """
+    Return the ``/signals/...`` topic of measurement ``name``, a valid ROS 2 topic name.
+
+    ``drum_temperature_c.drive`` -> ``/signals/drum_temperature_c/drive``: a dot becomes a
+    level, any other character a name may not hold an underscore.
+    """
+    tokens = ''.join(c if c.isascii() and (c.isalnum() or c == '_') else '/' if c == '.'
+                     else '_' for c in name).split('/')
+    return SIGNALS_PREFIX + '/'.join(t if t and not t[0].isdigit() else f'_{t}'
+                                     for t in tokens)
 
 
 def absolute(topic: str) -> str:
@@ -71,7 +102,6 @@ class McapOutput:
                  diagnostics_messages: Optional[Callable[['Step'], Messages]] = None,
                  signals: bool = True) -> None:
         from rclpy.serialization import serialize_message
-        from std_msgs.msg import Float64
 
         from brake_monitor.ros_messages import conversions
         from brake_monitor.sources.bag import BagFrameWriter
@@ -89,7 +119,7 @@ class McapOutput:
         self._advice_messages = advice_messages
         self._diagnostics_messages = diagnostics_messages
         self._signals = signals
-        self._float64 = Float64
+        self._signal_topics: dict[str, str] = {}
         # Written under a temporary name, renamed by close(): never a half-written bag.
         self._pending = PendingOutput(self.path, overwrite=False)
         self._bag = BagFrameWriter(self._pending.temp, storage='mcap', topic=None,
@@ -123,15 +153,27 @@ class McapOutput:
         for topic, msg in self.builder.build(measurements):
             self.write(topic, msg, stamp)
         if self._signals:
-            for topic, msg, t in self.signal_messages(measurements):
-                self.write(topic, msg, t)
+            self.signals(measurements)
 
-    def signal_messages(self, measurements: Sequence['Measurement']
-                        ) -> list[tuple[str, Any, float]]:
-        """Return ``[(topic, Float64, time)]``: one per measurement, ``/signals/<name>``."""
-        make = self._float64
-        return [(SIGNALS_PREFIX + m.name, make(data=float(m.value)), m.timestamp)
-                for m in measurements]
+    def signals(self, measurements: Sequence['Measurement']) -> None:
+        """
+        Write one ``/signals/<name>`` std_msgs/Float64 per measurement (SI value).
+
+        Serialised here (:func:`float64_cdr`, the bytes rclpy writes): one message per signal
+        update is the most numerous topic of the file. Log time: the measurement's time.
+        """
+        write_raw = self._bag.write_raw
+        topics = self._signal_topics
+        for m in measurements:
+            topic = topics.get(m.name)
+            if topic is None:
+                topic = topics[m.name] = signal_topic(m.name)
+            if topic not in self._added:
+                self._bag.add_topic(topic, FLOAT64)
+                self._added.add(topic)
+                self.topics[topic] = FLOAT64
+            write_raw(topic, float64_cdr(m.value), stamp_ns(m.timestamp))
+        self.messages += len(measurements)
 
     def copy(self, messages: Iterable[tuple[str, str, int, bytes]]) -> int:
         """

@@ -270,29 +270,24 @@ _LONG_BYTES = 4 * MAX_LINE
 _PLAIN_MAX = 127
 
 
-def _below(x: NDArray[np.uint8], lo: int, span: int) -> NDArray[np.bool_]:
-    """Return ``lo <= x < lo + span`` elementwise (uint8 arithmetic wraps below ``lo``)."""
-    return (x - np.uint8(lo)) < np.uint8(span)
-
-
-def _is_hex(x: NDArray[np.uint8]) -> NDArray[np.bool_]:
-    """Return True where ``x`` is an ASCII hex digit (either case)."""
-    return _below(x, 48, 10) | _below(x | np.uint8(32), 97, 6)
-
-
 def _nibbles(x: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """Return the values of ASCII hex digits ``x`` (``0-9``, ``A-F``, ``a-f``)."""
     return (x & np.uint8(15)) + np.uint8(9) * (x >> np.uint8(6))
 
 
 class _Layout(NamedTuple):
-    """Columns of a plain candump -l line: ``)`` at p1, spaces at p2 and p3, ``#`` at p4."""
+    """
+    Columns of a plain candump -l line: ``)`` at p1, spaces at p2 and p3, ``#`` at p4.
+
+    ``dot``: the column of the time stamp's decimal point (None: a stamp of digits only).
+    """
 
     p1: int
     p2: int
     p3: int
     p4: int
     length: int
+    dot: Optional[int]
 
 
 def _layout(row: NDArray[np.uint8]) -> Optional[_Layout]:
@@ -302,24 +297,38 @@ def _layout(row: NDArray[np.uint8]) -> Optional[_Layout]:
     p3 = text.find(b' ', p1 + 2)
     p4 = text.find(b'#', p3 + 1)
     n = len(text)
+    dot = text.find(b'.', 1, max(p1, 1))
     if text[:1] != b'(' or p1 < 2 or text[p1 + 1:p1 + 2] != b' ' or p3 < p1 + 3 or \
-            p4 - p3 - 1 not in (3, 8) or (n - p4 - 1) % 2 or n - p4 - 1 > 16:
+            p4 - p3 - 1 not in (3, 8) or (n - p4 - 1) % 2 or n - p4 - 1 > 16 or \
+            (dot >= 0 and p1 == 2):
         return None
-    return _Layout(p1, p1 + 1, p3, p4, n)
+    return _Layout(p1, p1 + 1, p3, p4, n, dot if dot >= 0 else None)
 
 
 def _match(rows: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
-    """Return which ``rows`` (lines of ``lay.length`` bytes) are plain lines of layout ``lay``."""
-    p1, p2, p3, p4 = lay.p1, lay.p2, lay.p3, lay.p4
-    ok = (rows[:, 0] == 40) & (rows[:, p1] == 41) & (rows[:, p2] == 32) & \
-        (rows[:, p3] == 32) & (rows[:, p4] == 35)
-    stamp = rows[:, 1:p1]
-    digit = _below(stamp, 48, 10)
-    dot = stamp == 46
-    ok &= (digit | dot).all(1) & (np.count_nonzero(dot, 1) <= 1) & digit.any(1)
-    ok &= _below(rows[:, p2 + 1:p3], 33, 94).all(1)  # the channel: printable, no space
-    ok &= _is_hex(rows[:, p3 + 1:p4]).all(1) & _is_hex(rows[:, p4 + 1:]).all(1)
-    return ok
+    """
+    Return which ``rows`` (lines of ``lay.length`` bytes) are plain lines of layout ``lay``.
+
+    Every byte is checked against its column's class (digit, the separators, printable
+    channel name, hex digit) into one matrix of failures, reduced 8 bytes at a time.
+    """
+    p1, p2, p3, p4, n = lay.p1, lay.p2, lay.p3, lay.p4, lay.length
+    width = (n + 7) // 8 * 8
+    bad = np.zeros((len(rows), width), bool)
+    bad[:, 1:p1] = (rows[:, 1:p1] - np.uint8(48)) >= np.uint8(10)
+    if lay.dot is not None:
+        bad[:, lay.dot] = rows[:, lay.dot] != 46
+    bad[:, p2 + 1:p3] = (rows[:, p2 + 1:p3] - np.uint8(33)) >= np.uint8(94)
+    hexes = rows[:, p3 + 1:]
+    bad[:, p3 + 1:n] = ((hexes - np.uint8(48)) >= np.uint8(10)) & \
+        (((hexes | np.uint8(32)) - np.uint8(97)) >= np.uint8(6))
+    for col, char in ((0, 40), (p1, 41), (p2, 32), (p3, 32), (p4, 35)):
+        bad[:, col] = rows[:, col] != char
+    words = bad.view(np.uint64)
+    any_bad = words[:, 0].copy()
+    for j in range(1, words.shape[1]):
+        any_bad |= words[:, j]
+    return any_bad == 0
 
 
 class _Plain(NamedTuple):
@@ -346,17 +355,20 @@ def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout)
     p1, p3, p4 = lay.p1, lay.p3, lay.p4
     stamp = np.ascontiguousarray(rows[:, 1:p1])
     ts = stamp.view(f'S{p1 - 1}').reshape(-1).astype(np.float64)
-    nib = _nibbles(rows[:, p3 + 1:p4]).astype(np.int64)
-    cid = np.zeros(len(rows), np.int64)
-    for j in range(p4 - p3 - 1):
-        cid = (cid << 4) | nib[:, j]
-    extended = p4 - p3 - 1 == 8
-    err = (cid & CAN_ERR_FLAG != 0) if extended else np.zeros(len(rows), bool)
+    n = len(rows)
+    nib = _nibbles(rows[:, p3 + 1:])  # ID, '#' (ignored) and data digits
+    digits = p4 - p3 - 1
+    extended = digits == 8
+    id_nib = nib[:, :digits] if extended else np.concatenate(
+        [np.zeros((n, 1), np.uint8), nib[:, :digits]], axis=1)  # 0x7FF -> 0 7 F F
+    id_bytes = np.ascontiguousarray((id_nib[:, 0::2] << np.uint8(4)) | id_nib[:, 1::2])
+    cid = id_bytes.view('>u4' if extended else '>u2').reshape(-1).astype(np.int64)
+    err = (cid & CAN_ERR_FLAG != 0) if extended else np.zeros(n, bool)
     in_range = err | (cid <= (CAN_EFF_MASK if extended else CAN_SFF_MASK))
     nbytes = (lay.length - p4 - 1) // 2
-    data = np.zeros((len(rows), 8), np.uint8)
+    data = np.zeros((n, 8), np.uint8)
     if nbytes:
-        pairs = _nibbles(rows[:, p4 + 1:]).reshape(len(rows), nbytes, 2)
+        pairs = nib[:, digits + 1:].reshape(n, nbytes, 2)
         data[:, :nbytes] = (pairs[:, :, 0] << np.uint8(4)) | pairs[:, :, 1]
     chan = np.ascontiguousarray(rows[:, lay.p2 + 1:p3])
     if (chan == chan[0]).all():
@@ -367,9 +379,11 @@ def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout)
                                    return_inverse=True)
         names = tuple(t.decode('ascii') for t in texts.tolist())
         channel = inverse.reshape(-1).astype(np.int16)
-    k = in_range
-    return _Plain(line[k], ts[k], cid[k] & CAN_EFF_MASK, np.full(int(k.sum()), extended),
-                  err[k], nbytes, data[k], channel[k], names)
+    if not in_range.all():
+        k = in_range
+        line, ts, cid, err, data, channel = (a[k] for a in (line, ts, cid, err, data, channel))
+    return _Plain(line, ts, cid & CAN_EFF_MASK, np.full(len(line), extended), err, nbytes,
+                  data, channel, names)
 
 
 def _join_plain(parts: list[_Plain]) -> tuple[FrameArrays, NDArray[np.intp]]:
@@ -443,6 +457,11 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
                 line, matrix = line[1:], matrix[1:]
                 continue
             ok = _match(matrix, lay)
+            if ok.all():
+                found = _plain_frames(line, matrix, lay)
+                parts.append(found)
+                plain[found.line] = True
+                break
             if ok.any():
                 found = _plain_frames(line[ok], matrix[ok], lay)
                 parts.append(found)
@@ -575,8 +594,8 @@ class LogFrameReader(FrameReader):
         held = 0
         lineno = 0
         for block in self._line_blocks():
-            arrays, error = self._block_arrays(block, lineno)
-            lineno += block.count(b'\n')
+            arrays, error, block_lines = self._block_arrays(block, lineno)
+            lineno += block_lines
             if len(arrays):
                 pending.append(arrays)
                 held += len(arrays)
@@ -595,9 +614,9 @@ class LogFrameReader(FrameReader):
         self._finish()
 
     def _block_arrays(self, block: bytes,
-                      lineno: int) -> tuple[FrameArrays, Optional[InputError]]:
+                      lineno: int) -> tuple[FrameArrays, Optional[InputError], int]:
         """
-        Return the frames of one block of lines (line ``lineno`` + 1 first) and a strict error.
+        Return ``(frames, strict error, lines)`` of one block (line ``lineno`` + 1 first).
 
         With ``strict``, the error of the first malformed line comes back with the frames of
         the lines before it (raised by the caller after yielding them).
@@ -605,7 +624,7 @@ class LogFrameReader(FrameReader):
         parsed = parse_candump_block(block)
         arrays = parsed.arrays
         if not parsed.other.size:
-            return arrays, None
+            return arrays, None, len(parsed.ends)
         frames: list[CanFrame] = []
         lines: list[int] = []
         error: Optional[InputError] = None
@@ -635,7 +654,7 @@ class LogFrameReader(FrameReader):
             arrays, line = arrays.take(order), line[order]
         if error is not None:
             arrays = arrays.take(line < stop)
-        return arrays, error
+        return arrays, error, len(parsed.ends)
 
     def _line_blocks(self) -> Iterator[bytes]:
         """
