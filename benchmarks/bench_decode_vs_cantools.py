@@ -62,7 +62,7 @@ def write_log(path, n, pool):
 
 
 def cantools_main(log, dbc, csv_out):
-    """The reference script: line-by-line parsing, cantools decoding, counts or CSV rows."""
+    """Run the reference script: line-by-line parsing, cantools decoding, counts or CSV rows."""
     import cantools
     db = cantools.database.load_file(dbc, frame_id_mask=MASK)
     spn_of, unit_of = {}, {}

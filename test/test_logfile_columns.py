@@ -158,7 +158,7 @@ def test_blocks_of_plain_lines_and_lines_across_blocks(tmp_path):
 
 
 def test_time_stamps_are_those_float_gives():
-    """numpy's string conversion is correctly rounded, as float(): checked on 20,000 stamps."""
+    """Time stamps are numpy's correctly rounded conversion, as float(): 20,000 stamps."""
     r = random.Random(5)
     stamps = [f'{r.randrange(10 ** 10)}.{r.randrange(10 ** 6):06d}' for _ in range(10_000)]
     stamps += [f'{r.randrange(1000)}.{r.randrange(10 ** 9)}' for _ in range(10_000)]

@@ -96,8 +96,11 @@ def test_mcap_read_back_by_mcap_ros2(replayed):
         for _, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             header = getattr(decoded, 'header', None)
-            if header is None:
-                assert channel.topic == em.GEAR_TOPIC  # std_msgs/UInt8: no header
+            if channel.topic.startswith(('/truth/', '/test_rig/')):
+                continue  # the source bag's reference topics, copied as recorded
+            if header is None:  # std_msgs/UInt8 gear and the /signals/* Float64: no header
+                assert channel.topic == '/' + em.GEAR_TOPIC or \
+                    channel.topic.startswith('/signals/'), channel.topic
                 continue
             stamp = header.stamp
             if stamp.sec * 1_000_000_000 + stamp.nanosec != message.log_time:
@@ -113,13 +116,13 @@ def test_mcap_read_back_by_mcap_ros2(replayed):
     # the estimator's and the advisor's topics, with the nodes' message types
     for topic, kind in {**em.estimate_topics(groups), **em.advice_topics(groups)}.items():
         expected[topic] = f'{kind.__module__.split(".")[0]}/msg/{kind.__name__}'
-        assert counts[topic] == len(rows), topic  # one of each per output step
+        assert counts['/' + topic] == len(rows), topic  # one of each per output step
     for topic, msgtype in expected.items():
-        assert types.get(topic) == msgtype, topic
+        assert types.get('/' + topic) == msgtype, topic  # absolute, as ros2 bag record
     # every type is a standard (common_interfaces) one
     assert all(t.split('/')[0] in ('geometry_msgs', 'sensor_msgs', 'std_msgs', 'nav_msgs',
                                    'diagnostic_msgs') for t in types.values()), types
-    assert counts['vehicle/velocity'] == len(rows)  # one CCVS1 speed per step
+    assert counts['/vehicle/velocity'] == len(rows)  # one CCVS1 speed per step
 
 
 def test_plot_is_a_png_with_content(replayed):

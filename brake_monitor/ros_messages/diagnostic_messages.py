@@ -89,7 +89,8 @@ class ReplayDiagnostics:
         t = step.timestamp
         est = self.estimator
         if est is not None and self._due(0, t, self._est['diagnostics.period_s']):
-            state = policy.estimator_status(step.estimate, est.counters, est.drum.counters, 0,
+            counters: dict[str, Any] = dict(est.counters)  # counts (typed as floats there)
+            state = policy.estimator_status(step.estimate, counters, est.drum.counters, 0,
                                             0.0, self._est['diagnostics.stale_s'])
             state = policy.with_input_drops(state, {}, 0, False)
             out.append((DIAGNOSTICS_TOPIC, diagnostics_msg(t, [status_msg(

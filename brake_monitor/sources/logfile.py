@@ -37,7 +37,7 @@ import io
 import os
 from pathlib import Path
 import re
-from typing import Any, BinaryIO, NamedTuple, Optional, Sequence, TextIO, Union
+from typing import Any, NamedTuple, Optional, TextIO, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame, FrameArrays, new_frame
@@ -381,7 +381,8 @@ def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout)
         channel = inverse.reshape(-1).astype(np.int16)
     if not in_range.all():
         k = in_range
-        line, ts, cid, err, data, channel = (a[k] for a in (line, ts, cid, err, data, channel))
+        line, ts, cid, err = line[k], ts[k], cid[k], err[k]
+        data, channel = data[k], channel[k]
     return _Plain(line, ts, cid & CAN_EFF_MASK, np.full(len(line), extended), err, nbytes,
                   data, channel, names)
 
@@ -471,6 +472,7 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
             line, matrix = line[rest], matrix[rest]
     arrays, line_of = _join_plain(parts)
     return CandumpBlock(arrays, line_of, np.flatnonzero(~plain), starts, ends)
+
 
 class LogFrameReader(FrameReader):
     """
@@ -593,7 +595,16 @@ class LogFrameReader(FrameReader):
         pending: list[FrameArrays] = []
         held = 0
         lineno = 0
-        for block in self._line_blocks():
+        blocks = self._line_blocks()
+        while True:
+            try:
+                block = next(blocks, None)
+            except InputError:  # unreadable past here: the frames before it, then the error
+                if held:
+                    yield FrameArrays.concatenate(pending)
+                raise
+            if block is None:
+                break
             arrays, error, block_lines = self._block_arrays(block, lineno)
             lineno += block_lines
             if len(arrays):
@@ -667,21 +678,21 @@ class LogFrameReader(FrameReader):
         """
         _, gz = _suffixes(self.path)
         try:
-            f: BinaryIO = gzip.open(self.path, 'rb') if gz else open(self.path, 'rb')
+            f: io.BufferedIOBase = gzip.open(self.path, 'rb') if gz else open(self.path, 'rb')
         except OSError as err:
             raise InputError(f'{self.path}: cannot read: {err}') from None
         carry = b''
         skipping = False
         with f:
             while True:
-                piece, err = _read_piece(f, gz)
+                piece, failure = _read_piece(f, gz)
                 data = carry + piece
                 cr = b''
                 if data.endswith(b'\r') and piece:
                     data, cr = data[:-1], b'\r'  # may be the first half of \r\n
                 if b'\r' in data:
                     data = data.replace(b'\r\n', b'\n').replace(b'\r', b'\n')
-                if not piece and err is None and data and not data.endswith(b'\n'):
+                if not piece and failure is None and data and not data.endswith(b'\n'):
                     data += b'\n'  # the last line, without its newline
                 if skipping:
                     nl = data.find(b'\n')
@@ -694,8 +705,8 @@ class LogFrameReader(FrameReader):
                 if cut:
                     yield data[:cut]
                 carry = data[cut:] + cr
-                if err is not None:
-                    raise InputError(f'{self.path}: cannot read: {err}') from None
+                if failure is not None:
+                    raise InputError(f'{self.path}: cannot read: {failure}') from None
                 if not piece:
                     if skipping:
                         yield b'x' * MAX_LINE + b'\n'
@@ -809,7 +820,7 @@ class LogFrameReader(FrameReader):
             f.long_lines.clear()
 
 
-def _read_piece(f: BinaryIO, gz: bool) -> tuple[bytes, Optional[BaseException]]:
+def _read_piece(f: io.BufferedIOBase, gz: bool) -> tuple[bytes, Optional[BaseException]]:
     """
     Return the next ``CHUNK_BYTES`` (fewer at the end) of ``f`` and the error that stopped it.
 
@@ -823,7 +834,7 @@ def _read_piece(f: BinaryIO, gz: bool) -> tuple[bytes, Optional[BaseException]]:
             return b'', err
     parts: list[bytes] = []
     size = 0
-    read1 = f.read1  # type: ignore[attr-defined]  # GzipFile
+    read1 = f.read1
     try:
         while size < CHUNK_BYTES:
             part = read1(CHUNK_BYTES - size)
