@@ -15,8 +15,9 @@ What a viewer (Foxglove, PlotJuggler; ``layouts/``) finds in it:
 - the nodes' messages, unchanged (``/vehicle/*``, ``/brake/*``, ``/road/grade``,
   ``/advice/*``), so a recording of the ROS graph and a replay open the same way;
 - ``/signals/<measurement name>`` (:func:`signal_topic`): ``std_msgs/Float64``, one message
-  per decoded signal update (SI value, log time = the frame's receive time): the plot-friendly form of the
-  ``/vehicle/*`` groups, whose JointState and Joy slots a frame does not carry are NaN or -1;
+  per decoded signal update (SI value, log time = the frame's receive time): the
+  plot-friendly form of the ``/vehicle/*`` groups, whose JointState and Joy slots a frame
+  does not carry are NaN or -1;
 - ``/diagnostics``: the estimator's and the advisor's DiagnosticArray on the stream clock
   (:mod:`~brake_monitor.ros_messages.diagnostic_messages`);
 - the source bag's reference topics, copied as recorded (:meth:`McapOutput.copy`:
