@@ -11,6 +11,22 @@ advisor:
     gear:
       rpm_margin: 50.0
       hysteresis_fraction: 0.05
+      hold_s: 10.0                  # at most one change of gear advice per 10 s (issue 10)
+      speak_force_fraction: 0.005   # speak on a descent when service brakes carry > 0.5 % of m g
+      quiet_force_fraction: 0.002   # ... and fall silent below 0.2 % of m g
     diagnostics:
       period_s: 1.0
-      stale_s: 2.0
+      stale_s: 0.5                  # STALE within 1 s of the last estimate (checked every 0.1 s)
+    warning_temperature_c: 200.0    # warn 60 K below the 260 degC fade limit (chosen)
+    status:
+      hold_s: 10.0                  # a lower level only after 10 s lower
+      hysteresis_c: 5.0
+      check_period_s: 0.1
+      no_speed_s: 10.0
+    gearbox:
+      tolerance_fraction: 0.05      # learned ratio 5 % off the configured one: WARN
+      min_samples: 30               # 3 s of 10 Hz estimates in the gear
+      min_speed_mps: 3.0
+    max_speed:
+      ceiling_mps: 25.0             # 90 km/h, the EU truck speed limiter
+      step_mps: 0.25

@@ -22,7 +22,8 @@ GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSetting
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',
                   'diagnostics.period_s', 'diagnostics.stale_s'},
-    'advisor': {'frame_id', 'hardware_id', 'diagnostics.period_s', 'diagnostics.stale_s'},
+    'advisor': {'frame_id', 'hardware_id', 'diagnostics.period_s', 'diagnostics.stale_s',
+                'status.check_period_s', 'status.no_speed_s'},
 }
 _ROS_TYPE = {str: 'string', float: 'double', int: 'integer', bool: 'bool'}
 

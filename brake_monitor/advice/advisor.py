@@ -20,17 +20,41 @@ each drum then follows the thermal model's exact solution for constant inputs (E
   engine_max_rpm] (a new one ``gear.rpm_margin`` inside), the one with the largest engine
   braking force, so that the engine brake carries the load whenever any gear can; the
   previous recommendation is kept unless another gives ``gear.hysteresis_fraction`` more
-  force or its engine speed leaves the range.
+  force or its engine speed leaves the range. The gears are the configured gearbox's until
+  the learned one (:mod:`brake_monitor.advice.gearbox`) disagrees, then the observed ones;
+- gear advice (what the driver is told, ``gear_advice``; 0 = "no change"): only while it
+  matters, i.e. on a descent with the service brakes carrying more than
+  ``gear.speak_force_fraction`` of m g in the engaged gear (until below
+  ``gear.quiet_force_fraction``), or with the hottest group predicted to reach
+  ``warning_temperature_c`` within the horizon; then the recommended gear if it is not the
+  engaged one. It changes at most once per ``gear.hold_s`` unless the status worsens; an
+  advice the driver followed turns into "no change" at once;
+- maximum safe speed: the highest speed of a grid (``min_speed_mps`` to
+  ``max_speed.ceiling_mps`` in ``max_speed.step_mps``) at which every group stays below
+  ``warning_temperature_c`` to the end of the horizon, in the strongest braking gear at that
+  speed, from ``T0 + k sigma`` with the brake power ``+ k sigma``; GSRS's weight-specific
+  speed for the same grade and horizon beside it (:mod:`brake_monitor.physics.gsrs`);
+- status (:func:`brake_monitor.advice.status.advice_level`, with
+  :class:`~brake_monitor.advice.status.LevelHysteresis`): ERROR at or predicted to reach
+  fade, WARN predicted to reach the warning limit or a degraded input, with the reasons.
+
+The prediction over the road ahead is :meth:`Advisor._predict_ahead`, one vectorised call
+per estimate for the engaged gear, the recommended gear and the speed grid; a look-ahead
+along a known road replaces that one method.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Iterable, Optional, Sequence, TYPE_CHECKING, Union
+from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
 
-from brake_monitor.errors import ParameterSource
+from brake_monitor.advice.gearbox import GearboxLearner
+from brake_monitor.advice.status import advice_level, AdviceLevel, Level, LevelHysteresis
+from brake_monitor.errors import ConfigError, ParameterSource
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import EngineBrakeCurve
+from brake_monitor.physics.gsrs import c_to_f, emergency_stop_rise_f, final_temperature_f, \
+    LB_PER_KG, M_PER_MILE, MPH_PER_MPS
 from brake_monitor.physics.resistances import G
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
@@ -53,7 +77,7 @@ class AdvisorSettings(ParameterGroup):
 
     Types, ranges and choices are the schema's (:mod:`brake_monitor.settings.typed`);
     ``gear_rpm_margin`` is ``gear.rpm_margin``, ``gear_hysteresis_fraction``
-    ``gear.hysteresis_fraction``. No rule spans two fields: :meth:`validate` is the base's.
+    ``gear.hysteresis_fraction`` (a field ``a_b`` is the parameter ``a.b``).
     """
 
     NODE = NODE
@@ -65,6 +89,30 @@ class AdvisorSettings(ParameterGroup):
     confidence_sigma: float
     gear_rpm_margin: float
     gear_hysteresis_fraction: float
+    warning_temperature_c: float
+    status_hold_s: float
+    status_hysteresis_c: float
+    gear_hold_s: float
+    gear_speak_force_fraction: float
+    gear_quiet_force_fraction: float
+    gearbox_tolerance_fraction: float
+    gearbox_min_samples: int
+    gearbox_min_speed_mps: float
+    max_speed_ceiling_mps: float
+    max_speed_step_mps: float
+
+    def validate(self, source: ParameterSource = None) -> None:
+        """Cross-field rules: quiet below speak, ceiling above the minimum speed."""
+        super().validate(source)
+        if self.gear_quiet_force_fraction > self.gear_speak_force_fraction:
+            raise ConfigError('gear.quiet_force_fraction',
+                              f'{self.gear_quiet_force_fraction:g} is above '
+                              f'gear.speak_force_fraction {self.gear_speak_force_fraction:g}',
+                              source)
+        if self.max_speed_ceiling_mps <= self.min_speed_mps:
+            raise ConfigError('max_speed.ceiling_mps',
+                              f'{self.max_speed_ceiling_mps:g} is not above min_speed_mps '
+                              f'{self.min_speed_mps:g}', source)
 
 
 @dataclass(frozen=True)
@@ -73,8 +121,14 @@ class Advice:
     Advice at one estimate, stamped with its time (SI; per-group tuples in group order).
 
     ``safe_distance_m`` is ``math.inf`` when no drum ever reaches the fade temperature at the
-    current grade and speed, NaN below ``min_speed_mps``; ``recommended_gear`` None when no
-    gear keeps the engine speed in range.
+    current grade and speed, NaN below ``min_speed_mps``; ``recommended_gear`` (the strongest
+    braking gear in range) None when no gear keeps the engine speed in range.
+    ``gear_advice`` is what the driver is told: the gear to select, 0 for "no change".
+    ``max_safe_speed_mps`` keeps the hottest group below ``warning_temperature_c`` to the end
+    of the horizon at ``confidence_sigma`` (``..._nominal_mps`` on the estimate itself), in
+    ``max_safe_speed_gear``; ``gsrs_safe_speed_mps`` is GSRS's weight-specific speed for the
+    same grade and horizon. ``status_level`` is a :class:`~brake_monitor.advice.status.Level`
+    value with ``status_message`` its reasons.
     """
 
     timestamp: float
@@ -95,6 +149,18 @@ class Advice:
     recommended_engine_brake_force_n: float
     engine_brake_carries_load: bool
     safe_distance_recommended_m: float
+    warning_temperature_c: float = math.nan
+    time_to_warning_s: float = math.nan
+    gear_advice: int = 0
+    speaking: bool = False
+    max_safe_speed_mps: float = math.nan
+    max_safe_speed_nominal_mps: float = math.nan
+    max_safe_speed_gear: Optional[int] = None
+    gsrs_safe_speed_mps: float = math.nan
+    status_level: int = 0
+    status_message: str = ''
+    gearbox_disagrees: bool = False
+    observed_gear_ratios: tuple[tuple[int, float], ...] = ()
 
     def row(self) -> dict[str, float]:
         """Return the replay CSV columns of the advice (SI, units in the names)."""
@@ -110,7 +176,19 @@ class Advice:
                     'recommended_gear': self.recommended_gear or 0,
                     'recommended_engine_speed_rpm': self.recommended_engine_speed_rpm,
                     'safe_distance_recommended_m': self.safe_distance_recommended_m})
+        out.update(self.advice_columns())
         return out
+
+    def advice_columns(self) -> dict[str, float]:
+        """Return the columns of issue 10: gear advice, maximum safe speed, status."""
+        return {'gear_advice': self.gear_advice,
+                'time_to_warning_s': self.time_to_warning_s,
+                'max_safe_speed_mps': self.max_safe_speed_mps,
+                'max_safe_speed_nominal_mps': self.max_safe_speed_nominal_mps,
+                'max_safe_speed_gear': self.max_safe_speed_gear or 0,
+                'gsrs_safe_speed_mps': self.gsrs_safe_speed_mps,
+                'status_level': self.status_level,
+                'gearbox_disagrees': int(self.gearbox_disagrees)}
 
 
 def _time_to_reach(t0: float, target: float, rate: float, steady: float) -> float:
@@ -132,12 +210,45 @@ def time_to_reach_s(temp_c: ArrayLike, target_c: ArrayLike, rate_per_s: ArrayLik
     return np.vectorize(_time_to_reach, otypes=[float])(temp_c, target_c, rate_per_s, steady_c)
 
 
+class Prediction(NamedTuple):
+    """
+    Drum temperatures ahead at constant speeds: arrays of shape (groups, speeds).
+
+    ``temperature_c`` / ``std_c`` at the end of the horizon; ``conservative_c`` the same from
+    ``T0 + k sigma`` with the brake power ``+ k sigma`` (``confidence_sigma``); ``peak_c`` the
+    highest nominal temperature on the way (the status compares it with the limits);
+    ``steady_c`` / ``steady_conservative_c`` and ``rate_per_s`` the exact solution's
+    ``T_ss`` and ``a`` (Eq. 11), from which times to a limit follow.
+    """
+
+    temperature_c: NDArray[np.float64]
+    std_c: NDArray[np.float64]
+    conservative_c: NDArray[np.float64]
+    peak_c: NDArray[np.float64]
+    steady_c: NDArray[np.float64]
+    steady_conservative_c: NDArray[np.float64]
+    rate_per_s: NDArray[np.float64]
+
+
+def _times_to(temp_c: NDArray[np.float64], target_c: float, rate: NDArray[np.float64],
+              steady: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Return :func:`time_to_reach_s` for arrays, without np.vectorize (the hot path)."""
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = np.log((steady - temp_c) / (steady - target_c)) / rate
+    t = np.where(steady > target_c, t, math.inf)
+    return np.where(temp_c >= target_c, 0.0, t)
+
+
 class Advisor:
     """
     Turn Estimates into Advice (offline and in the ``advisor`` node).
 
-    ``advise(estimate) -> Advice``; keeps the previous gear recommendation for hysteresis.
+    ``advise(estimate) -> Advice``; keeps the previous gear recommendation, the gear advice and
+    the status for hysteresis, and learns the gearbox (:mod:`~brake_monitor.advice.gearbox`).
     ``config`` is a Config; ``params`` the flat parameter dict of node ``advisor``.
+
+    Everything about the road ahead goes through :meth:`_predict_ahead` (today: the current
+    grade held); a look-ahead along a known road profile replaces that one method.
     """
 
     def __init__(self, config: 'Config', params: Optional[dict] = None,
@@ -147,14 +258,35 @@ class Advisor:
             params = load_parameters().for_node(NODE)
         self.config = config
         self.settings = AdvisorSettings.from_params(params, source)
-        self.model = make_thermal_model(self.settings.thermal_model, config)
+        s = self.settings
+        if s.warning_temperature_c >= config.drums.fade_temperature_c:
+            raise ConfigError('warning_temperature_c',
+                              f'{s.warning_temperature_c:g} is not below '
+                              f'drums.fade_temperature_c {config.drums.fade_temperature_c:g}',
+                              source)
+        self.model = make_thermal_model(s.thermal_model, config)
         self.vehicle = config.vehicle
         self.drums = config.drums
         self.engine_curve = EngineBrakeCurve(config)
+        self.gearbox = GearboxLearner(config.vehicle, s.gearbox_tolerance_fraction,
+                                      s.gearbox_min_samples, s.gearbox_min_speed_mps)
         self.recommended: Optional[int] = None
         self._unit_share = np.asarray(drum_power_split_w(1.0, self.drums), dtype=float)
         self._coef_key: Optional[tuple[float, float]] = None
         self._coef: Optional[tuple[list[float], list[float]]] = None
+        n_grid = int(math.floor((s.max_speed_ceiling_mps - s.min_speed_mps)
+                                / s.max_speed_step_mps + 1e-9)) + 1
+        self.speed_grid_mps = s.min_speed_mps + s.max_speed_step_mps * np.arange(n_grid)
+        self._grid_gears: Optional[tuple[object, NDArray[np.int64], NDArray[np.float64]]] = None
+        self._grid_coef: Optional[tuple[NDArray[np.float64], NDArray[np.float64]]] = None
+        self._factors_key: Optional[tuple[tuple[int, float], ...]] = None
+        self._factors: list[tuple[int, float, float]] = []
+        self.level = LevelHysteresis(s.status_hold_s)
+        self.speaking = False
+        self.gear_advice = 0
+        self._advice_changed_at = -math.inf
+        #: The look-ahead hook: None = the current grade held (see :meth:`_predict_ahead`).
+        self.lookahead: Optional[object] = None
 
     @classmethod
     def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Advisor':
@@ -171,19 +303,48 @@ class Advisor:
         The energy balance (Eq. 2, 6, 13) at a = 0 before engine braking and retarder: what
         all brakes together must take; the grade is clipped to ``road.max_abs_grade``.
         """
+        return float(self._required_force_n(estimate, estimate.speed_mps))
+
+    def _required_force_n(self, estimate: 'Estimate', speed_mps: ArrayLike) -> ArrayLike:
+        """Return :meth:`required_force_n` at ``speed_mps`` (numpy-vectorised)."""
         road, e = self.config.road, estimate
         grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
-        return energy_balance(  # type: ignore[return-value]  # scalar inputs: a float
-            self.vehicle, road, e.mass_kg, e.speed_mps, grade,
+        return energy_balance(  # type: ignore[return-value]  # float or array as speed_mps
+            self.vehicle, road, e.mass_kg, speed_mps, grade,
             air_density=e.air_density_kg_m3).net_force_n
+
+    # -- the gearbox in use ------------------------------------------------------------------
+
+    def gear_factors(self) -> list[tuple[int, float, float]]:
+        """
+        Return ``[(gear, rpm per m/s, N at the wheels per N m)]`` of the gearbox in use.
+
+        The configured one (Eq. 15, Eq. 14 with Table 2's ratios) until the learned gearbox
+        disagrees with it, then the observed overall ratios.
+        """
+        if not self.gearbox.disagrees:
+            curve = self.engine_curve
+            return [(g, curve.rpm_per_mps[g - 1], curve.force_per_nm[g - 1])
+                    for g in range(1, self.vehicle.gear_count + 1)]
+        ratios = tuple(sorted(self.gearbox.ratios_in_use().items()))
+        if ratios != self._factors_key:
+            veh = self.vehicle
+            r = veh.tyre_rolling_radius_m
+            self._factors = [(g, i * 60.0 / (2.0 * math.pi * r), i * veh.driveline_efficiency / r)
+                             for g, i in ratios]
+            self._factors_key = ratios
+        return self._factors
 
     def engine_brake_force(self, speed_mps: float,
                            gear: Optional[int]) -> tuple[float, float]:
         """Return ``(force N, engine speed rpm)`` of engine braking in ``gear`` (Eq. 14-15)."""
         if gear is None:
             return 0.0, math.nan
-        force, rpm, _ = self.engine_curve.force_n(speed_mps, gear)
-        return force, rpm
+        for g, rpm_per_mps, force_per_nm in self.gear_factors():
+            if g == gear:
+                rpm = rpm_per_mps * abs(speed_mps)
+                return self.engine_curve.torque_nm(rpm)[0] * force_per_nm, rpm
+        return 0.0, math.nan  # a gear of neither the configured nor the observed gearbox
 
     def recommend_gear(self, speed_mps: float) -> tuple[Optional[int], float, float]:
         """
@@ -198,11 +359,11 @@ class Advisor:
         best = None
         keep = None
         curve = self.engine_curve
-        for gear in range(1, veh.gear_count + 1):
-            rpm = curve.rpm_per_mps[gear - 1] * speed_mps
+        for gear, rpm_per_mps, force_per_nm in self.gear_factors():
+            rpm = rpm_per_mps * speed_mps
             if not lo <= rpm <= hi:
                 continue
-            force = curve.torque_nm(rpm)[0] * curve.force_per_nm[gear - 1]
+            force = curve.torque_nm(rpm)[0] * force_per_nm
             if gear == self.recommended:
                 keep = (gear, rpm, force)
             if lo + s.gear_rpm_margin <= rpm <= hi - s.gear_rpm_margin and \
@@ -214,6 +375,36 @@ class Advisor:
         self.recommended = best[0] if best is not None else None
         return best if best is not None else (None, math.nan, 0.0)
 
+    def best_gears(self, speeds_mps: NDArray[np.float64]
+                   ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """
+        Return ``(gear, engine brake force N)`` of the strongest braking gear at each speed.
+
+        Gears whose engine speed lies in [engine_idle_rpm, engine_max_rpm]; gear 0 and no force
+        where none does (no hysteresis: what a driver settling at that speed would select).
+        """
+        veh, curve = self.vehicle, self.engine_curve
+        gears = np.zeros(speeds_mps.shape, dtype=np.int64)
+        force = np.zeros(speeds_mps.shape)
+        rpm_table, torque_table = curve._rpm, curve._torque  # Table 6 at its rows (Eq. 14)
+        for gear, rpm_per_mps, force_per_nm in self.gear_factors():
+            rpm = rpm_per_mps * speeds_mps
+            f = np.interp(rpm, rpm_table, torque_table) * force_per_nm
+            better = (rpm >= veh.engine_idle_rpm) & (rpm <= veh.engine_max_rpm) & (f > force)
+            gears = np.where(better, gear, gears)
+            force = np.where(better, f, force)
+        return gears, force
+
+    def _grid_gears_now(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """Return :meth:`best_gears` on the speed grid, cached for the gearbox in use."""
+        self.gear_factors()  # brings _factors_key up to date
+        key = self._factors_key if self.gearbox.disagrees else None
+        if self._grid_gears is None or self._grid_gears[0] != key:
+            self._grid_gears = (key, *self.best_gears(self.speed_grid_mps))
+        return self._grid_gears[1], self._grid_gears[2]
+
+    # -- thermal coefficients -----------------------------------------------------------------
+
     def _coefficients(self, speed_mps: float,
                       ambient_c: float) -> tuple[list[float], list[float]]:
         """
@@ -224,13 +415,30 @@ class Advisor:
         """
         key = (speed_mps, ambient_c)
         if key != self._coef_key:
-            n = len(self.drums.groups)
-            a, _ = self.model.rate_coefficients(np.zeros(n), speed_mps, ambient_c)
-            gain = self.model.power_gain_k_per_w(speed_mps)
-            self._coef = ((np.asarray(a, dtype=float) * np.ones(n)).tolist(),
-                          (np.asarray(gain, dtype=float) * self._unit_share).tolist())
+            self._coef = self._coefficients_at(speed_mps, ambient_c)
             self._coef_key = key
         return self._coef  # type: ignore[return-value]  # set above on the first call
+
+    def _coefficients_at(self, speed_mps: float,
+                         ambient_c: float) -> tuple[list[float], list[float]]:
+        n = len(self.drums.groups)
+        a, _ = self.model.rate_coefficients(np.zeros(n), speed_mps, ambient_c)
+        gain = self.model.power_gain_k_per_w(speed_mps)
+        return ((np.asarray(a, dtype=float) * np.ones(n)).tolist(),
+                (np.asarray(gain, dtype=float) * self._unit_share).tolist())
+
+    def _grid_coefficients(self, ambient_c: float) -> tuple[NDArray[np.float64],
+                                                            NDArray[np.float64]]:
+        """
+        Return ``(a, g)`` of :meth:`_coefficients` on the speed grid, (groups, speeds).
+
+        Computed once: in both models ``a`` and ``g`` depend on speed only (Eq. 10-11's
+        ``h A / (m c)`` and ``eta / (h A)``; GSRS's K1 and K2), not on the ambient.
+        """
+        if self._grid_coef is None:
+            cols = [self._coefficients_at(float(v), ambient_c) for v in self.speed_grid_mps]
+            self._grid_coef = (np.array([c[0] for c in cols]).T, np.array([c[1] for c in cols]).T)
+        return self._grid_coef
 
     def _safe_distance(self, speed: float, temps: Sequence[float], a: Sequence[float],
                        t_ss: Sequence[float]) -> tuple[list[float], list[float]]:
@@ -245,9 +453,46 @@ class Advisor:
             dists.append(math.inf if d > limit else d)
         return times, dists
 
+    # -- the prediction: the one place a look-ahead replaces ---------------------------------
+
+    def _predict_ahead(self, estimate: 'Estimate', speeds_mps: NDArray[np.float64],
+                       engine_brake_force_n: NDArray[np.float64],
+                       rate_per_s: NDArray[np.float64],
+                       gain_k_per_w: NDArray[np.float64]) -> Prediction:
+        """
+        Return the :class:`Prediction` at constant ``speeds_mps`` with these engine brakes.
+
+        Today the current grade held for ``horizon_s``: the service brakes take what the
+        resistances, the engine brake and the retarder leave of the grade force (Eq. 2, 6,
+        13 at a = 0) and each group follows Eq. 11's exact solution
+        ``T(t) = T_ss + (T0 - T_ss) exp(-a t)``; monotone, so the peak is ``max(T0, T(h))``.
+        ``rate_per_s`` / ``gain_k_per_w`` are the model's ``a`` and ``dT_ss/dP`` per group
+        and speed. A look-ahead along a known road (``self.lookahead``) replaces this method.
+        """
+        e, s = estimate, self.settings
+        k, h = s.confidence_sigma, s.horizon_s
+        temps = np.asarray(e.drum_temperature_c, dtype=float)[:, None]
+        stds = np.asarray(e.drum_temperature_std_c, dtype=float)[:, None]
+        required = np.asarray(self._required_force_n(e, speeds_mps), dtype=float)
+        service = np.maximum(required - engine_brake_force_n - e.retarder_force_n, 0.0)
+        power = service * speeds_mps
+        # Brake power uncertainty: the estimator's persistent errors and the grade's.
+        power_std = math.hypot(e.force_std_n, e.mass_kg * G * e.grade_std) * speeds_mps
+        t_ss = e.ambient_c + gain_k_per_w * power
+        t_ss_cons = t_ss + gain_k_per_w * (k * power_std)
+        phi = np.exp(-rate_per_s * h)
+        predicted = t_ss + (temps - t_ss) * phi
+        predicted_std = np.hypot(phi * stds, (1.0 - phi) * gain_k_per_w * power_std)
+        conservative = t_ss_cons + (temps + k * stds - t_ss_cons) * phi
+        return Prediction(predicted, predicted_std, conservative, np.maximum(temps, predicted),
+                          t_ss, t_ss_cons, rate_per_s)
+
+    # -- advice ------------------------------------------------------------------------------
+
     def advise(self, estimate: 'Estimate') -> Advice:
         """Return the Advice for ``estimate`` (an :class:`~.estimator.Estimate`)."""
         e, s = estimate, self.settings
+        self.gearbox.update(e)
         v, amb, k = e.speed_mps, e.ambient_c, s.confidence_sigma
         temps = [float(x) for x in e.drum_temperature_c]
         stds = [float(x) for x in e.drum_temperature_std_c]
@@ -260,44 +505,158 @@ class Advisor:
             f_eb = e.engine_brake_force_n
         else:
             f_eb, _ = self.engine_brake_force(v, gear)
-        service = max(required - f_eb - e.retarder_force_n, 0.0)
-        a, gain = self._coefficients(v, amb)
-        # Brake power uncertainty: the estimator's persistent errors and the grade's.
-        power_std = math.hypot(e.force_std_n, e.mass_kg * G * e.grade_std) * v
-        t_ss = [amb + g * service * v for g in gain]
-        t_ss_cons = [ss + g * k * power_std for ss, g in zip(t_ss, gain)]
-        h = s.horizon_s
-        phi = [math.exp(-rate * h) for rate in a]
-        predicted = [ss + (t0 - ss) * f for ss, t0, f in zip(t_ss, temps, phi)]
-        predicted_std = [math.hypot(f * sd, (1.0 - f) * g * power_std)
-                         for f, sd, g in zip(phi, stds, gain)]
-        hottest = max(range(len(temps)), key=predicted.__getitem__)
         if moving:
-            t_fade, dist = self._safe_distance(v, temps, a, t_ss)
-            _, dist_cons = self._safe_distance(
-                v, [t0 + k * sd for t0, sd in zip(temps, stds)], a, t_ss_cons)
-            if any(math.isfinite(x) for x in t_fade):
-                hottest = min(range(len(temps)), key=t_fade.__getitem__)
             rec_gear, rec_rpm, rec_force = self.recommend_gear(v)
-            rec_service = max(required - rec_force - e.retarder_force_n, 0.0)
-            _, rec_dist = self._safe_distance(v, temps, a,
-                                              [amb + g * rec_service * v for g in gain])
-            safe, safe_cons, rec_safe = min(dist), min(dist_cons), min(rec_dist)
-            ttf = t_fade[hottest]
         else:
             rec_gear, rec_rpm, rec_force = None, math.nan, 0.0
             self.recommended = None
+        # One prediction: now (engaged gear), in the recommended gear, and on the speed grid.
+        grid = self.speed_grid_mps
+        grid_gears, grid_force = self._grid_gears_now()
+        a_now, g_now = self._coefficients(v, amb)
+        a_grid, g_grid = self._grid_coefficients(amb)
+        speeds = np.concatenate(([v, v], grid))
+        rates = np.column_stack((a_now, a_now, a_grid))
+        gains = np.column_stack((g_now, g_now, g_grid))
+        pred = self._predict_ahead(e, speeds, np.concatenate(([f_eb, rec_force], grid_force)),
+                                   rates, gains)
+        fade, warning = self.drums.fade_temperature_c, s.warning_temperature_c
+        predicted = pred.temperature_c[:, 0].tolist()
+        hottest = max(range(len(temps)), key=predicted.__getitem__)
+        t0 = np.asarray(temps)
+        t_warn = _times_to(t0, warning, pred.rate_per_s[:, 0], pred.steady_c[:, 0])
+        if moving:
+            t_fade = _times_to(t0, fade, pred.rate_per_s[:, 0], pred.steady_c[:, 0]).tolist()
+            t_fade_cons = _times_to(t0 + k * np.asarray(stds), fade, pred.rate_per_s[:, 0],
+                                    pred.steady_conservative_c[:, 0])
+            t_fade_rec = _times_to(t0, fade, pred.rate_per_s[:, 1], pred.steady_c[:, 1])
+            if any(math.isfinite(x) for x in t_fade):
+                hottest = min(range(len(temps)), key=t_fade.__getitem__)
+            safe = self._distance(v, min(t_fade))
+            safe_cons = self._distance(v, float(np.min(t_fade_cons)))
+            rec_safe = self._distance(v, float(np.min(t_fade_rec)))
+            ttf = t_fade[hottest]
+        else:
             safe = safe_cons = rec_safe = ttf = math.nan
-        first = hottest
+        ttw = float(np.min(t_warn))
+        max_speed, max_nominal, max_gear = self._max_safe_speed(pred, grid_gears, warning)
+        level = self._status(e, temps, pred, moving)
+        advice_gear = self._gear_advice(e, moving, required - f_eb - e.retarder_force_n,
+                                        rec_gear, pred, level)
+        observed = self.gearbox.observed()
         return Advice(
-            timestamp=e.timestamp, group_names=e.group_names, horizon_s=h,
-            predicted_temperature_c=tuple(predicted), predicted_std_c=tuple(predicted_std),
-            fade_temperature_c=self.drums.fade_temperature_c,
-            hottest_group=e.group_names[first], time_to_fade_s=ttf, safe_distance_m=safe,
-            safe_distance_conservative_m=safe_cons, required_brake_force_n=required,
-            service_brake_power_w=service * v, current_gear=gear,
-            recommended_gear=rec_gear, recommended_engine_speed_rpm=rec_rpm,
+            timestamp=e.timestamp, group_names=e.group_names, horizon_s=s.horizon_s,
+            predicted_temperature_c=tuple(predicted),
+            predicted_std_c=tuple(pred.std_c[:, 0].tolist()),
+            fade_temperature_c=fade, hottest_group=e.group_names[hottest], time_to_fade_s=ttf,
+            safe_distance_m=safe, safe_distance_conservative_m=safe_cons,
+            required_brake_force_n=required,
+            service_brake_power_w=max(required - f_eb - e.retarder_force_n, 0.0) * v,
+            current_gear=gear, recommended_gear=rec_gear, recommended_engine_speed_rpm=rec_rpm,
             recommended_engine_brake_force_n=rec_force,
             engine_brake_carries_load=bool(moving and rec_gear is not None and
                                            rec_force + e.retarder_force_n >= required),
-            safe_distance_recommended_m=rec_safe)
+            safe_distance_recommended_m=rec_safe, warning_temperature_c=warning,
+            time_to_warning_s=ttw, gear_advice=advice_gear, speaking=self.speaking,
+            max_safe_speed_mps=max_speed, max_safe_speed_nominal_mps=max_nominal,
+            max_safe_speed_gear=max_gear, gsrs_safe_speed_mps=self._gsrs_speed(e),
+            status_level=int(level.level), status_message=level.message,
+            gearbox_disagrees=self.gearbox.disagrees,
+            observed_gear_ratios=tuple(sorted(observed.items())))
+
+    def _distance(self, speed_mps: float, time_s: float) -> float:
+        """Return ``v t`` (m), ``math.inf`` beyond ``max_distance_m``."""
+        d = time_s * speed_mps
+        return math.inf if d > self.settings.max_distance_m else d
+
+    def _max_safe_speed(self, pred: Prediction, grid_gears: NDArray[np.int64],
+                        warning_c: float) -> tuple[float, float, Optional[int]]:
+        """
+        Return ``(conservative, nominal maximum safe speed m/s, its gear)`` from the grid.
+
+        The highest grid speed (columns 2.. of ``pred``) at which every group's temperature at
+        the end of the horizon stays below ``warning_c``: conservative from ``T0 + k sigma``
+        and power ``+ k sigma``, nominal on the estimate; 0 when no speed does.
+        """
+        grid = self.speed_grid_mps
+
+        def highest(temps: NDArray[np.float64]) -> tuple[float, int]:
+            ok = np.flatnonzero(np.max(temps[:, 2:], axis=0) < warning_c)
+            if ok.size == 0:
+                return 0.0, 0
+            i = int(ok[-1])
+            return float(grid[i]), int(grid_gears[i])
+
+        cons, gear = highest(pred.conservative_c)
+        nominal, _ = highest(pred.temperature_c)
+        return cons, nominal, (gear or None)
+
+    def _gsrs_speed(self, estimate: 'Estimate') -> float:
+        """
+        Return GSRS's weight-specific speed on the current grade over the horizon (m/s).
+
+        The FHWA check (models/gsrs.md: T_f + T_e <= T_max) of one segment at the current
+        descent grade, as long as the truck travels in ``horizon_s`` at each grid speed,
+        from the hottest group's temperature now; NaN without GSRS coefficients, 0 when no
+        grid speed passes. GSRS's own engine braking (63.3 hp) and limit (T_max) apply.
+        """
+        coeffs = getattr(self.config, 'gsrs', None)
+        if coeffs is None:
+            return math.nan
+        e = estimate
+        mph = self.speed_grid_mps * MPH_PER_MPS
+        length_mi = self.speed_grid_mps * self.settings.horizon_s / M_PER_MILE
+        weight_lb = e.mass_kg * LB_PER_KG
+        t0_f = float(c_to_f(max(e.drum_temperature_c)))
+        t_f = final_temperature_f(t0_f, float(c_to_f(e.ambient_c)), weight_lb, -e.grade,
+                                  length_mi, mph, coeffs)
+        ok = np.flatnonzero(np.asarray(t_f) + np.asarray(
+            emergency_stop_rise_f(weight_lb, mph, coeffs)) <= coeffs.max_temperature_f)
+        return float(self.speed_grid_mps[ok[-1]]) if ok.size else 0.0
+
+    def _status(self, e: 'Estimate', temps: Sequence[float], pred: Prediction,
+                moving: bool) -> AdviceLevel:
+        """Return the status with hysteresis (:func:`.status.advice_level`)."""
+        s = self.settings
+        peak = pred.peak_c[:, 0]
+        i = int(np.argmax(peak))
+        degraded = []
+        if e.grade_outage:
+            degraded.append('grade sensors (altitude, pitch) silent')
+        if not e.ambient_known:
+            degraded.append('ambient temperature not received')
+        if moving and e.gear is None:
+            degraded.append('engaged gear unknown')
+        if self.gearbox.disagrees:
+            degraded.append('gearbox differs from vehicle.gear_ratios, observed overall '
+                            f'ratios {self.gearbox.describe()}')
+        held = self.level.reported.level if self.level.reported is not None else Level.OK
+        proposed = advice_level(e.group_names[i], max(temps), float(peak[i]),
+                                s.warning_temperature_c, self.drums.fade_temperature_c,
+                                s.horizon_s, tuple(degraded), held, s.status_hysteresis_c)
+        return self.level.update(e.timestamp, proposed)
+
+    def _gear_advice(self, e: 'Estimate', moving: bool, service_force_n: float,
+                     rec_gear: Optional[int], pred: Prediction, level: AdviceLevel) -> int:
+        """
+        Return the gear to tell the driver, 0 for "no change" (see the module docstring).
+
+        Speaks while the service brakes carry more than ``gear.speak_force_fraction`` of
+        ``m g`` on a descent (silent again below ``gear.quiet_force_fraction``) or the hottest
+        group is predicted to reach the warning limit within the horizon. A change is held
+        ``gear.hold_s`` unless the status worsened; a followed advice is "no change" at once.
+        """
+        s = self.settings
+        share = service_force_n / (e.mass_kg * G)
+        warm = bool(np.max(pred.peak_c[:, 0]) >= s.warning_temperature_c)
+        threshold = s.gear_quiet_force_fraction if self.speaking else s.gear_speak_force_fraction
+        self.speaking = moving and ((e.grade < 0.0 and share > threshold) or warm)
+        wanted = rec_gear if self.speaking and rec_gear is not None and rec_gear != e.gear else 0
+        if wanted == self.gear_advice:
+            return wanted
+        followed = self.gear_advice != 0 and (e.gear == self.gear_advice or not moving)
+        if followed or e.timestamp - self._advice_changed_at >= s.gear_hold_s or \
+                self.level.worsened_since(self._advice_changed_at):
+            self.gear_advice = wanted
+            self._advice_changed_at = e.timestamp
+        return self.gear_advice

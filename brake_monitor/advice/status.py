@@ -21,6 +21,7 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
 - :func:`with_input_drops`: a node's status with the input values it dropped (WARN when new).
 """
 
+from collections import deque
 import enum
 import math
 from typing import Any, NamedTuple, Optional, TYPE_CHECKING
@@ -239,3 +240,109 @@ def source_level(bus_state: Optional[str], last_error: str, ended: bool,
     elif age_s > stale_s and message != 'end of file':
         level, message = Level.ERROR, f'no frame for {age_s:.1f} s'
     return level, message
+
+
+# ---------------------------------------------------------------------------------------------
+# The advice's own status (issue 10): levels from the prediction, reasons, hysteresis
+# ---------------------------------------------------------------------------------------------
+
+class AdviceLevel(NamedTuple):
+    """A level with its reasons (most severe first), as the advisor core decides it."""
+
+    level: Level
+    reasons: tuple[str, ...]
+
+    @property
+    def message(self) -> str:
+        """Return the reasons as one line ('drums within limits' when there are none)."""
+        return '; '.join(self.reasons) if self.reasons else 'drums within limits'
+
+
+def advice_level(group: str, now_c: float, peak_c: float, warning_c: float, fade_c: float,
+                 horizon_s: float, degraded: tuple[str, ...] = (),
+                 held: Level = Level.OK, hysteresis_c: float = 0.0) -> AdviceLevel:
+    """
+    Return the advice's level: ERROR at or towards fade, WARN towards the warning limit.
+
+    ``now_c`` is the hottest group's temperature now, ``peak_c`` the highest it is predicted
+    to reach within ``horizon_s`` (group ``group``). ERROR when ``now_c >= fade_c`` or
+    ``peak_c >= fade_c``; WARN when ``peak_c >= warning_c`` or an input is ``degraded`` (one
+    reason each). Hysteresis in temperature: while ``held`` is at a level, its limit is
+    lowered by ``hysteresis_c``.
+    """
+    fade = fade_c - (hysteresis_c if held >= Level.ERROR else 0.0)
+    warning = warning_c - (hysteresis_c if held >= Level.WARN else 0.0)
+    horizon_min = horizon_s / 60.0
+    if now_c >= fade_c:
+        level, reasons = Level.ERROR, [f'{group} drums {now_c:.0f} degC, above fade '
+                                       f'{fade_c:.0f} degC']
+    elif peak_c >= fade:
+        level, reasons = Level.ERROR, [f'{group} drums reach fade {fade_c:.0f} degC within '
+                                       f'{horizon_min:g} min']
+    elif peak_c >= warning:
+        level, reasons = Level.WARN, [f'{group} drums reach warning {warning_c:.0f} degC '
+                                      f'within {horizon_min:g} min']
+    else:
+        level, reasons = Level.OK, []
+    if degraded:
+        level = max(level, Level.WARN)
+        reasons.extend(degraded)
+    return AdviceLevel(level, tuple(reasons))
+
+
+class LevelHysteresis:
+    """
+    Hysteresis in time of a level: a higher level at once, a lower one after ``hold_s``.
+
+    ``update(t, proposed)`` returns the level to report at time ``t`` (s): the highest level
+    proposed within the last ``hold_s`` (a sliding maximum), with the reasons of the latest
+    proposal of that level. So a rise is reported at once and a fall only once nothing
+    higher was proposed for ``hold_s``. ``worsened_since(t)`` tells whether the reported
+    level rose after ``t``.
+    """
+
+    def __init__(self, hold_s: float) -> None:
+        self.hold_s = hold_s
+        self._window: deque[tuple[float, AdviceLevel]] = deque()  # levels decreasing
+        self.reported: Optional[AdviceLevel] = None
+        self._rose_at = -math.inf
+
+    def update(self, t: float, proposed: AdviceLevel) -> AdviceLevel:
+        """Return the level to report at ``t`` given the ``proposed`` one."""
+        window = self._window
+        while window and window[-1][1].level <= proposed.level:
+            window.pop()
+        window.append((t, proposed))
+        while window[0][0] < t - self.hold_s:
+            window.popleft()
+        out = window[0][1]
+        if self.reported is None or out.level > self.reported.level:
+            self._rose_at = t
+        self.reported = out
+        return out
+
+    def worsened_since(self, t: float) -> bool:
+        """Return True when the reported level rose after time ``t``."""
+        return self._rose_at > t
+
+
+def staleness(last_s: Optional[float], now_s: float, stale_s: float,
+              started_s: float, no_speed_s: float) -> Optional[AdviceLevel]:
+    """
+    Return STALE / ERROR for the age of the last estimate, or None when it is fresh.
+
+    ``last_s`` is when the last estimate arrived (None: none yet), ``now_s`` the time now,
+    ``started_s`` when the consumer started (all on one clock). No estimate at all for
+    ``no_speed_s`` is ERROR (no speed: the estimator makes one per speed sample); a last one
+    older than ``stale_s`` STALE.
+    """
+    if last_s is None:
+        if now_s - started_s >= no_speed_s:
+            return AdviceLevel(Level.ERROR, (f'no speed: no estimate in {now_s - started_s:.1f} '
+                                             's',))
+        return AdviceLevel(Level.STALE, ('no estimate received yet',))
+    age = now_s - last_s
+    if age > stale_s:
+        return AdviceLevel(Level.STALE, (f'stale: last estimate {age:.1f} s ago (timeout '
+                                         f'{stale_s:g} s)',))
+    return None

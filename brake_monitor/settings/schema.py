@@ -484,6 +484,49 @@ _ADVISOR = _specs(
               600.0, node=_ADV),
     ParamSpec('hardware_id', 'string', 'hardware_id in /diagnostics (the vehicle).',
               node=_ADV),
+    ParamSpec('warning_temperature_c', 'double',
+              'Drum temperature the driver is warned of (deg C, below '
+              'drums.fade_temperature_c): WARN when the hottest group is predicted to reach '
+              'it within the horizon; the maximum safe speed keeps below it.', 50.0, 1000.0,
+              node=_ADV),
+    ParamSpec('status.hold_s', 'double',
+              'A lower status level is reported only after the state has been lower for this '
+              'long (s, estimate time); a higher one at once.', 0.0, 600.0, node=_ADV),
+    ParamSpec('status.hysteresis_c', 'double',
+              'WARN (ERROR) for a predicted temperature clears only when the prediction is this '
+              'far below the warning (fade) temperature (K).', 0.0, 100.0, node=_ADV),
+    ParamSpec('status.check_period_s', 'double',
+              'The node checks for a stale estimate this often and publishes /diagnostics at '
+              'once when the level changes (s, node clock).', 0.01, 10.0, node=_ADV),
+    ParamSpec('status.no_speed_s', 'double',
+              'ERROR (no speed) when no estimate has arrived this long after the node started '
+              '(s, node clock); STALE before.', 0.1, 3600.0, node=_ADV),
+    ParamSpec('gear.hold_s', 'double',
+              'Gear advice changes at most once in this time (s) unless the status worsens '
+              '(a followed advice becomes "no change" at once).', 0.0, 600.0, node=_ADV),
+    ParamSpec('gear.speak_force_fraction', 'double',
+              'Gear advice is given on a descent when the service brakes would carry more '
+              'than this fraction of the weight m g at the current speed and gear.', 0.0,
+              0.2, node=_ADV),
+    ParamSpec('gear.quiet_force_fraction', 'double',
+              'Once given, gear advice stops when that service-brake share falls below this '
+              'fraction of m g (force hysteresis; at most gear.speak_force_fraction).', 0.0,
+              0.2, node=_ADV),
+    ParamSpec('gearbox.tolerance_fraction', 'double',
+              'The learned overall ratio of a gear (engine speed SPN 190 over wheel speed '
+              'SPN 84) disagrees with vehicle.gear_ratios x final_drive_ratio beyond this '
+              'relative difference: WARN, advice from the observed ratios.', 0.001, 1.0,
+              node=_ADV),
+    ParamSpec('gearbox.min_samples', 'integer',
+              'Samples (estimates in the gear, moving) before a gear counts as learned.', 1,
+              100000, node=_ADV),
+    ParamSpec('gearbox.min_speed_mps', 'double',
+              'Gear ratios are learned only above this speed (m/s).', 0.5, 30.0, node=_ADV),
+    ParamSpec('max_speed.ceiling_mps', 'double',
+              'Highest speed the maximum safe speed is searched up to (m/s; the legal or '
+              'governed top speed of the truck).', 1.0, 60.0, node=_ADV),
+    ParamSpec('max_speed.step_mps', 'double',
+              'Speed grid of the maximum safe speed search (m/s).', 0.05, 5.0, node=_ADV),
 )
 
 _J1939_NODE = 'can_ingest'
