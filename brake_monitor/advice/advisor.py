@@ -55,7 +55,7 @@ from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import EngineBrakeCurve
 from brake_monitor.physics.gsrs import c_to_f, emergency_stop_rise_f, final_temperature_f, \
     LB_PER_KG, M_PER_MILE, MPH_PER_MPS
-from brake_monitor.physics.resistances import G
+from brake_monitor.physics.resistances import FloatOrArray, G
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
@@ -276,7 +276,8 @@ class Advisor:
         self._coef: Optional[tuple[list[float], list[float]]] = None
         n_grid = int(math.floor((s.max_speed_ceiling_mps - s.min_speed_mps)
                                 / s.max_speed_step_mps + 1e-9)) + 1
-        self.speed_grid_mps = s.min_speed_mps + s.max_speed_step_mps * np.arange(n_grid)
+        self.speed_grid_mps: NDArray[np.float64] = (
+            s.min_speed_mps + s.max_speed_step_mps * np.arange(n_grid, dtype=float))
         self._grid_gears: Optional[tuple[object, NDArray[np.int64], NDArray[np.float64]]] = None
         self._grid_coef: Optional[tuple[NDArray[np.float64], NDArray[np.float64]]] = None
         self._factors_key: Optional[tuple[tuple[int, float], ...]] = None
@@ -305,11 +306,11 @@ class Advisor:
         """
         return float(self._required_force_n(estimate, estimate.speed_mps))
 
-    def _required_force_n(self, estimate: 'Estimate', speed_mps: ArrayLike) -> ArrayLike:
+    def _required_force_n(self, estimate: 'Estimate', speed_mps: ArrayLike) -> FloatOrArray:
         """Return :meth:`required_force_n` at ``speed_mps`` (numpy-vectorised)."""
         road, e = self.config.road, estimate
         grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
-        return energy_balance(  # type: ignore[return-value]  # float or array as speed_mps
+        return energy_balance(
             self.vehicle, road, e.mass_kg, speed_mps, grade,
             air_density=e.air_density_kg_m3).net_force_n
 

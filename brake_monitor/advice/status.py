@@ -15,8 +15,10 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
   silent, the engine speed is outside the paper's Table 6 engine-brake curve, implausible
   values were dropped (counts per signal) or the brake switches disagree with the energy
   balance.
-- :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
-  WARN when it is predicted above it (or reaches it) within the horizon.
+- :func:`advice_status`: the advisor's: STALE / ERROR (no speed) for a missing estimate, else
+  the level the advisor core gave its Advice (:func:`advice_level` through
+  :class:`LevelHysteresis`): ERROR at or predicted to reach the fade temperature within the
+  horizon, WARN the warning temperature or a degraded input, with the reasons.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
 - :func:`with_input_drops`: a node's status with the input values it dropped (WARN when new).
 """
@@ -171,41 +173,46 @@ def with_input_drops(state: Status, dropped: dict[str, int], rejected: int,
 
 
 def advice_status(advice: Optional['Advice'], estimate: Optional['Estimate'], advised: int,
-                  age_s: Optional[float], stale_s: float) -> Status:
+                  age_s: Optional[float], stale_s: float, waiting_s: Optional[float] = None,
+                  no_speed_s: float = math.inf) -> Status:
     """
-    Return the advisor's status: staleness, then the brake state against the fade temperature.
+    Return the advisor's status: staleness, then the advice's own level and reasons.
 
     ``advice`` is the last :class:`~brake_monitor.advice.advisor.Advice` and ``estimate`` the
     Estimate it came from (both None before the first), ``advised`` how many were given,
-    ``age_s`` the age of the last one on the node's clock (None: none yet). ERROR when the
-    hottest drum is at or above the fade temperature, WARN when the prediction over the
-    horizon reaches it (or the time to fade is within the horizon).
+    ``age_s`` the age of the last one on the node's clock (None: none yet), ``waiting_s`` how
+    long the node has waited (None: not known). STALE when the last estimate is older than
+    ``stale_s``; before the first, STALE, and ERROR (no speed) after ``no_speed_s``.
+    Otherwise the Advice's level (:func:`advice_level`, with its hysteresis): ERROR at or
+    predicted to reach fade within the horizon, WARN the warning limit or a degraded input.
     """
     values: dict[str, object] = {'advice': advised}
     level, message = stale_check(age_s, stale_s)
     if advice is None:
+        if waiting_s is not None and waiting_s >= no_speed_s:
+            level, message = Level.ERROR, f'no speed: no estimate in {waiting_s:.1f} s'
         return Status(level, message, values)
     a = advice
-    fade = a.fade_temperature_c
     hottest = max(estimate.drum_temperature_c)  # type: ignore[union-attr]  # given with advice
-    predicted = max(a.predicted_temperature_c)
     values.update({
         'hottest_group': a.hottest_group, 'drum_max_c': hottest,
-        'drum_predicted_max_c': predicted, 'horizon_s': a.horizon_s,
-        'fade_temperature_c': fade, 'safe_distance_m': a.safe_distance_m,
+        'drum_predicted_max_c': max(a.predicted_temperature_c), 'horizon_s': a.horizon_s,
+        'warning_temperature_c': a.warning_temperature_c,
+        'fade_temperature_c': a.fade_temperature_c, 'safe_distance_m': a.safe_distance_m,
         'safe_distance_conservative_m': a.safe_distance_conservative_m,
+        'time_to_warning_s': a.time_to_warning_s,
         'current_gear': a.current_gear if a.current_gear is not None else 'unknown',
         'recommended_gear': a.recommended_gear or 'none',
-        'engine_brake_carries_load': a.engine_brake_carries_load})
+        'gear_advice': a.gear_advice or 'no change',
+        'max_safe_speed_mps': a.max_safe_speed_mps,
+        'max_safe_speed_nominal_mps': a.max_safe_speed_nominal_mps,
+        'gsrs_safe_speed_mps': a.gsrs_safe_speed_mps,
+        'engine_brake_carries_load': a.engine_brake_carries_load,
+        'gearbox_disagrees': a.gearbox_disagrees})
+    for gear, ratio in a.observed_gear_ratios:
+        values[f'observed_ratio_gear_{gear}'] = ratio
     if level == Level.OK:
-        if hottest >= fade:
-            level, message = Level.ERROR, f'{a.hottest_group} drums above fade'
-        elif predicted >= fade or (math.isfinite(a.time_to_fade_s)
-                                   and a.time_to_fade_s <= a.horizon_s):
-            level, message = Level.WARN, (f'{a.hottest_group} drums reach fade in '
-                                          f'{a.safe_distance_m / 1000.0:.1f} km')
-        else:
-            message = 'drums within limits'
+        level, message = Level(a.status_level), a.status_message
     return Status(level, message, values)
 
 
@@ -325,24 +332,3 @@ class LevelHysteresis:
         """Return True when the reported level rose after time ``t``."""
         return self._rose_at > t
 
-
-def staleness(last_s: Optional[float], now_s: float, stale_s: float,
-              started_s: float, no_speed_s: float) -> Optional[AdviceLevel]:
-    """
-    Return STALE / ERROR for the age of the last estimate, or None when it is fresh.
-
-    ``last_s`` is when the last estimate arrived (None: none yet), ``now_s`` the time now,
-    ``started_s`` when the consumer started (all on one clock). No estimate at all for
-    ``no_speed_s`` is ERROR (no speed: the estimator makes one per speed sample); a last one
-    older than ``stale_s`` STALE.
-    """
-    if last_s is None:
-        if now_s - started_s >= no_speed_s:
-            return AdviceLevel(Level.ERROR, (f'no speed: no estimate in {now_s - started_s:.1f} '
-                                             's',))
-        return AdviceLevel(Level.STALE, ('no estimate received yet',))
-    age = now_s - last_s
-    if age > stale_s:
-        return AdviceLevel(Level.STALE, (f'stale: last estimate {age:.1f} s ago (timeout '
-                                         f'{stale_s:g} s)',))
-    return None

@@ -370,6 +370,35 @@ def _advice_lines(rows):
     out.append(f'  recommended gear at the end {gears[-1][0] or "none"} (engaged '
                f'{gears[-1][1] or "unknown"}); a different gear advised in '
                f'{100 * differ / len(gears):.0f} % of steps')
+    out.extend(_gear_advice_lines(rows))
+    return out
+
+
+def _gear_advice_lines(rows):
+    """Gear advice share and changes, maximum safe speed range, status levels (issue 10)."""
+    if not rows or 'gear_advice' not in rows[0]:
+        return []
+    advice = [int(r['gear_advice'] or 0) for r in rows]
+    changes = sum(1 for a, b in zip(advice, advice[1:]) if a != b)
+    km = (rows[-1]['distance_m'] - rows[0]['distance_m']) / 1000.0
+    per_km = f'{changes / km:.2f} per km' if km > 0 else 'no distance'
+    out = [f'  gear advice in {100 * sum(1 for a in advice if a) / len(advice):.0f} % of steps, '
+           f'{changes} changes ({per_km})']
+    speeds = [r['max_safe_speed_mps'] * 3.6 for r in rows
+              if r.get('max_safe_speed_mps') is not None]
+    gsrs = [r['gsrs_safe_speed_mps'] * 3.6 for r in rows
+            if r.get('gsrs_safe_speed_mps') is not None and
+            math.isfinite(r['gsrs_safe_speed_mps'])]
+    if speeds:
+        line = (f'  maximum safe speed {min(speeds):.0f}-{max(speeds):.0f} km/h (at the end '
+                f'{speeds[-1]:.0f})')
+        if gsrs:
+            line += f'; GSRS weight-specific speed {min(gsrs):.0f}-{max(gsrs):.0f} km/h'
+        out.append(line)
+    levels = [int(r.get('status_level') or 0) for r in rows]
+    names = ('OK', 'WARN', 'ERROR', 'STALE')
+    out.append('  status: ' + ', '.join(f'{names[lv]} {100 * levels.count(lv) / len(levels):.0f} %'
+                                        for lv in range(4) if levels.count(lv)))
     return out
 
 

@@ -1,17 +1,21 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-``advisor`` node: drum temperature ahead, safe distance before fade, recommended gear.
+``advisor`` node: drum temperature ahead, safe distance, gear advice, maximum safe speed, status.
 
 Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscribes to the
 estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds the exact
 :class:`~brake_monitor.estimation.estimator.Estimate` and feeds the same
-:class:`~brake_monitor.advice.advisor.Advisor` offline replay uses; publishes
-``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance`` and
-``advice/recommended_gear`` (:mod:`brake_monitor.ros_messages.estimate_messages`) stamped with the
-estimate's time. ``/diagnostics`` carries the brake state for the driver's display
-(:func:`brake_monitor.advice.status.advice_status`): WARN when a drum group is predicted above
-the fade temperature within the horizon, ERROR above it now; an estimate it cannot use (a
+:class:`~brake_monitor.advice.advisor.Advisor` offline replay uses; publishes, stamped with the
+estimate's time (:mod:`brake_monitor.ros_messages.estimate_messages`):
+``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance``,
+``advice/safe_distance_conservative``, ``advice/recommended_gear`` (the gear advice, 0 = no
+change), ``advice/max_safe_speed``, ``advice/max_safe_speed_gsrs`` and ``advice/status``.
+``/diagnostics`` carries the brake state for the driver's display
+(:func:`brake_monitor.advice.status.advice_status`): the advice's level and reasons, STALE
+when no estimate came for ``diagnostics.stale_s`` (checked every ``status.check_period_s`` and
+published at once on a change of level, so within 1 s), ERROR (no speed) when none came in
+``status.no_speed_s``; one console line per change of level. An estimate it cannot use (a
 non-finite drum temperature, ...) is dropped, counted (``rejected_inputs``) and WARN.
 """
 
@@ -54,8 +58,11 @@ class AdvisorNode(Node):
             JointState, estimate_messages.ESTIMATE_TOPIC, self._on_estimate,
             qos_profile_sensor_data,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._no_speed_s = p['status.no_speed_s']
+        self._started = self.get_clock().now()
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
+        self.create_timer(p['status.check_period_s'], self._check_level)
 
     def _on_estimate(self, msg):
         try:
@@ -68,23 +75,37 @@ class AdvisorNode(Node):
         s = self.core.settings
         for topic, out in estimate_messages.advice_messages(advice, self._frame_id,
                                                             s.max_distance_m,
-                                                            s.confidence_sigma):
+                                                            s.confidence_sigma,
+                                                            self._hardware_id):
             self._pubs[topic].publish(out)
         self.last_estimate, self.last_advice = estimate, advice
         self.advised += 1
         self._last_clock = self.get_clock().now()
+        self._check_level()
 
-    def _publish_diagnostics(self):
+    def _state(self):
+        now = self.get_clock().now()
         age = None
         if self._last_clock is not None:
-            age = (self.get_clock().now() - self._last_clock).nanoseconds * 1e-9
-        state = status.advice_status(self.last_advice, self.last_estimate, self.advised, age,
-                                     self._stale_s)
-        state = status.with_input_drops(state, {}, self.rejected,
+            age = (now - self._last_clock).nanoseconds * 1e-9
+        waiting = (now - self._started).nanoseconds * 1e-9
+        return status.advice_status(self.last_advice, self.last_estimate, self.advised, age,
+                                    self._stale_s, waiting, self._no_speed_s)
+
+    def _status_name(self):
+        return f'{self.get_name()}: brake advice'
+
+    def _check_level(self):
+        """Publish /diagnostics at once when the level changed (STALE within 1 s)."""
+        before = self._diag.last_level(self._status_name())
+        if before is not None and int(self._state().level) != before:
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self):
+        state = status.with_input_drops(self._state(), {}, self.rejected,
                                         self.rejected > self._reported_rejected)
         self._reported_rejected = self.rejected
-        self._diag.publish([diag.from_status(f'{self.get_name()}: brake advice',
-                                             self._hardware_id, state)])
+        self._diag.publish([diag.from_status(self._status_name(), self._hardware_id, state)])
 
 
 main = main_for(AdvisorNode, NODE_NAME)

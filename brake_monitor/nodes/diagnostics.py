@@ -75,11 +75,40 @@ def make_array(stamp, statuses):
 
 
 class DiagnosticsPublisher:
-    """Publish statuses on ``/diagnostics`` stamped with the node's clock."""
+    """
+    Publish statuses on ``/diagnostics`` stamped with the node's clock.
+
+    Logs one console line per change of a status's level (and its first level): INFO for
+    OK, WARN for WARN and STALE, ERROR for ERROR, e.g. ``advisor: brake advice: OK -> WARN:
+    drive drums reach warning 200 degC within 5 min``.
+    """
 
     def __init__(self, node, qos=None):
         self._node = node
         self._pub = node.create_publisher(DiagnosticArray, TOPIC, qos or QoSProfile(depth=10))
+        self._levels = {}
+
+    def last_level(self, name):
+        """Return the level (int 0..3) last published for status ``name`` (None: none yet)."""
+        return self._levels.get(name)
+
+    def _log_changes(self, statuses):
+        logger = self._node.get_logger()
+        for st in statuses:
+            level = level_value(st.level)
+            before = self._levels.get(st.name)
+            if before == level:
+                continue
+            self._levels[st.name] = level
+            names = {level_value(k): v for k, v in LEVEL_NAMES.items()}
+            line = f'{st.name}: {names.get(before, "none")} -> {names.get(level, level)}: ' \
+                f'{st.message}'
+            if level == level_value(ERROR):
+                logger.error(line)
+            elif level == level_value(OK):
+                logger.info(line)
+            else:
+                logger.warn(line)
 
     @property
     def publisher(self):
@@ -88,9 +117,11 @@ class DiagnosticsPublisher:
 
     def publish(self, statuses):
         """Publish ``statuses`` (an iterable of DiagnosticStatus) as one array."""
+        statuses = list(statuses)
         stamp = self._node.get_clock().now().to_msg()
         msg = make_array(stamp, statuses)
         self._pub.publish(msg)
+        self._log_changes(statuses)
         return msg
 
 

@@ -401,7 +401,8 @@ def plot_replay(rows: list[Row], path: StrPath, groups: Sequence[str],
     Panels against distance travelled (km): speed (km/h, with the truth); grade (%) with its
     +- 2 sigma band and the truth; each drum group's temperature with its +- 2 sigma band, the
     group's true mean temperature and its thermocouples' mean; safe distance (km) with
-    recommended and engaged gear. An unlimited safe distance (the drums never reach the fade
+    recommended and engaged gear and the gear advice; the maximum safe speed and GSRS's
+    weight-specific speed on the speed panel. An unlimited safe distance (the drums never reach the fade
     temperature) is drawn at ``unlimited_m``.
     """
     import matplotlib
@@ -477,7 +478,20 @@ def _speed_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
     if 'truth_speed_mps' in names:
         ax.plot(x, np.array(_column(rows, 'truth_speed_mps')) * 3.6, lw=0.8, ls='--',
                 color='k', label='truth')
+    _max_speed_lines(ax, x, rows, names)
     ax.set_ylabel('speed (km/h)')
+
+
+def _max_speed_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
+                     names: Sequence[str]) -> None:
+    """Draw the advisor's maximum safe speed (km/h) and GSRS's weight-specific speed."""
+    import numpy as np
+    if 'max_safe_speed_mps' in names:
+        ax.step(x, np.array(_column(rows, 'max_safe_speed_mps')) * 3.6, where='post', lw=0.8,
+                color='tab:red', label='maximum safe speed (+2 sigma)')
+    if 'gsrs_safe_speed_mps' in names:
+        ax.step(x, np.array(_column(rows, 'gsrs_safe_speed_mps')) * 3.6, where='post', lw=0.8,
+                ls=':', color='tab:purple', label='GSRS weight-specific speed')
 
 
 def _grade_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
@@ -565,6 +579,11 @@ def _gear_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row], names: Se
     if 'gear' in names:
         lines += ax.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
                          color=colours[2], label='engaged gear')
+    if 'gear_advice' in names:
+        advice = [(xi, g) for xi, g in zip(x.tolist(), _column(rows, 'gear_advice')) if g > 0]
+        if advice:
+            lines += ax.plot([a[0] for a in advice], [a[1] for a in advice], ls='none',
+                             marker='v', ms=3, color='tab:red', label='gear advice (shift to)')
     ax.set_ylabel('gear')
     ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     gears = [v for n in ('recommended_gear', 'gear') if n in names

@@ -27,7 +27,26 @@ consumers subscribe with ``qos_profile_sensor_data``):
   ``drums.fade_temperature_c``; +Inf when it never gets there (REP 117: nothing within
   range), NaN below the advisor's minimum speed; ``max_range`` = ``max_distance_m``,
   variance from the conservative distance.
-- ``advice/recommended_gear``: std_msgs/UInt8, the gear (1 = lowest), 0 = no recommendation.
+- ``advice/recommended_gear``: std_msgs/UInt8, the gear advice (1 = lowest): the gear to
+  select, 0 = "no change" (issue 10; before, every step carried the strongest braking gear
+  and 0 meant "no gear in range"). Common interfaces have no stamped integer: the stamped
+  gear advice is in ``advice/status`` (key ``gear_advice``).
+- ``advice/safe_distance_conservative``: sensor_msgs/Range, the conservative bound of the safe
+  distance (drum temperature and brake power ``+ confidence_sigma`` standard deviations).
+- ``advice/max_safe_speed``: geometry_msgs/TwistStamped, ``twist.linear.x`` = the maximum safe
+  speed (m/s, forward in ``frame_id``, REP 103) at ``confidence_sigma``: the highest constant
+  speed at which the hottest group stays below ``warning_temperature_c`` for the horizon; 0 =
+  no speed does. A speed limit is a velocity, so the stamped velocity type carries it; the
+  other components are 0.
+- ``advice/max_safe_speed_gsrs``: geometry_msgs/TwistStamped, GSRS's weight-specific speed
+  for the same grade and horizon (the second opinion; NaN without GSRS coefficients).
+- ``advice/status``: diagnostic_msgs/DiagnosticArray stamped with the estimate's time, one
+  DiagnosticStatus: the advice's level (OK/WARN/ERROR; STALE is the node's, on
+  ``/diagnostics``), its reasons as the message, and key/values with units in the keys:
+  ``gear_advice`` (a gear or ``no change``), ``recommended_gear``, ``max_safe_speed_mps``,
+  ``max_safe_speed_nominal_mps``, ``gsrs_safe_speed_mps``, ``time_to_warning_s``,
+  ``safe_distance_m``, the observed gear ratios. The standard header-carrying type whose
+  fields mean a level with reasons.
 """
 
 import dataclasses
@@ -36,7 +55,8 @@ from typing import Any, Iterable, Optional, TYPE_CHECKING
 
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.ros_messages.conversions import from_stamp, to_stamp
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from sensor_msgs.msg import JointState, Range, Temperature
 from std_msgs.msg import UInt8
 
@@ -49,6 +69,12 @@ GRADE_TOPIC = 'road/grade'
 PREDICTED_TOPIC = 'advice/drum_temperature_predicted/'
 SAFE_DISTANCE_TOPIC = 'advice/safe_distance'
 GEAR_TOPIC = 'advice/recommended_gear'
+SAFE_DISTANCE_CONSERVATIVE_TOPIC = 'advice/safe_distance_conservative'
+MAX_SPEED_TOPIC = 'advice/max_safe_speed'
+GSRS_SPEED_TOPIC = 'advice/max_safe_speed_gsrs'
+STATUS_TOPIC = 'advice/status'
+#: name of the DiagnosticStatus on advice/status
+STATUS_NAME = 'advisor: brake advice'
 #: Variance of the pose components road/grade does not estimate (x, y, roll, yaw).
 NOT_ESTIMATED = 1.0e9
 _Z, _PITCH = 2, 4  # indices in the 6x6 pose covariance (x, y, z, roll, pitch, yaw)
@@ -67,6 +93,10 @@ def advice_topics(group_names: Iterable[str]) -> dict[str, type]:
     out = {PREDICTED_TOPIC + g: Temperature for g in group_names}
     out[SAFE_DISTANCE_TOPIC] = Range
     out[GEAR_TOPIC] = UInt8
+    out[SAFE_DISTANCE_CONSERVATIVE_TOPIC] = Range
+    out[MAX_SPEED_TOPIC] = TwistStamped
+    out[GSRS_SPEED_TOPIC] = TwistStamped
+    out[STATUS_TOPIC] = DiagnosticArray
     return out
 
 
@@ -221,7 +251,8 @@ def safe_distance_msg(advice: 'Advice', frame_id: str = 'base_link',
 
 
 def advice_messages(advice: 'Advice', frame_id: str = 'base_link', max_distance_m: float = 1.0e5,
-                    confidence_sigma: float = 2.0) -> list[tuple[str, Any]]:
+                    confidence_sigma: float = 2.0,
+                    hardware_id: str = 'truck') -> list[tuple[str, Any]]:
     """Return ``[(topic, msg)]`` the advisor publishes for one Advice."""
     stamp = to_stamp(advice.timestamp)
     out = [(PREDICTED_TOPIC + g, _temperature(stamp, frame_id, t, s))
@@ -229,8 +260,77 @@ def advice_messages(advice: 'Advice', frame_id: str = 'base_link', max_distance_
                               advice.predicted_std_c)]
     out.append((SAFE_DISTANCE_TOPIC, safe_distance_msg(advice, frame_id, max_distance_m,
                                                        confidence_sigma)))
-    out.append((GEAR_TOPIC, UInt8(data=int(advice.recommended_gear or 0))))
+    out.append((GEAR_TOPIC, UInt8(data=int(advice.gear_advice))))
+    out.extend(advice_extra_messages(advice, frame_id, max_distance_m, hardware_id))
     return out
+
+
+def advice_extra_messages(advice: 'Advice', frame_id: str = 'base_link',
+                          max_distance_m: float = 1.0e5,
+                          hardware_id: str = 'truck') -> list[tuple[str, Any]]:
+    """Return the topics of issue 10: conservative distance, maximum safe speeds, status."""
+    stamp = to_stamp(advice.timestamp)
+    cons = Range(radiation_type=Range.ULTRASOUND, field_of_view=0.0, min_range=0.0,
+                 max_range=float(max_distance_m),
+                 range=float(advice.safe_distance_conservative_m), variance=0.0)
+    cons.header.stamp = stamp
+    cons.header.frame_id = frame_id
+    return [(SAFE_DISTANCE_CONSERVATIVE_TOPIC, cons),
+            (MAX_SPEED_TOPIC, speed_msg(stamp, frame_id, advice.max_safe_speed_mps)),
+            (GSRS_SPEED_TOPIC, speed_msg(stamp, frame_id, advice.gsrs_safe_speed_mps)),
+            (STATUS_TOPIC, status_array(advice, hardware_id))]
+
+
+def speed_msg(stamp: Any, frame_id: str, speed_mps: float) -> TwistStamped:
+    """Return a TwistStamped with ``twist.linear.x = speed_mps`` (a speed limit, m/s)."""
+    msg = TwistStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.twist.linear.x = float(speed_mps)
+    return msg
+
+
+def advice_status_values(advice: 'Advice') -> dict[str, object]:
+    """Return the key/values of advice/status (keys with units; gear 0 = ``no change``)."""
+    values: dict[str, object] = {
+        'gear_advice': advice.gear_advice or 'no change',
+        'recommended_gear': advice.recommended_gear or 'none',
+        'current_gear': advice.current_gear if advice.current_gear is not None else 'unknown',
+        'max_safe_speed_mps': advice.max_safe_speed_mps,
+        'max_safe_speed_nominal_mps': advice.max_safe_speed_nominal_mps,
+        'max_safe_speed_gear': advice.max_safe_speed_gear or 'none',
+        'gsrs_safe_speed_mps': advice.gsrs_safe_speed_mps,
+        'time_to_warning_s': advice.time_to_warning_s,
+        'time_to_fade_s': advice.time_to_fade_s,
+        'safe_distance_m': advice.safe_distance_m,
+        'safe_distance_conservative_m': advice.safe_distance_conservative_m,
+        'hottest_group': advice.hottest_group,
+        'warning_temperature_c': advice.warning_temperature_c,
+        'fade_temperature_c': advice.fade_temperature_c,
+        'gearbox_disagrees': advice.gearbox_disagrees}
+    for gear, ratio in advice.observed_gear_ratios:
+        values[f'observed_ratio_gear_{gear}'] = ratio
+    return values
+
+
+def _format(value: object) -> str:
+    """Format a key/value value: bools lower-case, floats to 6 significant digits."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        return 'nan' if math.isnan(value) else f'{value:.6g}'
+    return str(value)
+
+
+def status_array(advice: 'Advice', hardware_id: str = 'truck') -> DiagnosticArray:
+    """Return advice/status: the advice's level and reasons, stamped with the estimate's time."""
+    st = DiagnosticStatus(level=bytes([int(advice.status_level)]), name=STATUS_NAME,
+                          message=advice.status_message, hardware_id=hardware_id or 'truck',
+                          values=[KeyValue(key=k, value=_format(v))
+                                  for k, v in advice_status_values(advice).items()])
+    array = DiagnosticArray(status=[st])
+    array.header.stamp = to_stamp(advice.timestamp)
+    return array
 
 
 def stamp_of(msg: Any) -> Optional[float]:
