@@ -23,7 +23,8 @@ import pytest
 #: Column name endings that carry the unit (SI), and the dimensionless names.
 UNIT_SUFFIXES = ('_s', '_m', '_mps', '_mps2', '_c', '_w', '_n', '_kg', '_rpm', '_rad_s')
 DIMENSIONLESS = {'grade', 'grade_std', 'gear', 'braking', 'recommended_gear', 'truth_grade',
-                 'truth_gear'}
+                 'truth_gear', 'gear_advice', 'max_safe_speed_gear', 'status_level',
+                 'gearbox_disagrees'}
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 
 

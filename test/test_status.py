@@ -79,27 +79,28 @@ def test_cool_drums_far_from_fade_are_ok(config):
     assert st.values['drum_predicted_max_c'] == 110.0 and st.values['fade_temperature_c'] == 260.0
 
 
-def test_fade_predicted_within_the_horizon_warns(config):
-    advice, e = _advice(config, predicted_temperature_c=(200.0, 270.0, 230.0),
-                        hottest_group='drive', safe_distance_m=4250.0,
-                        time_to_fade_s=math.inf)
+def test_the_advice_level_and_reasons_are_reported(config):
+    """Fresh: the level and reasons the advisor core gave its advice (advice_level)."""
+    advice, e = _advice(config, status_level=int(Level.WARN),
+                        status_message='drive drums reach warning 200 degC within 5 min')
     st = status.advice_status(advice, e, 1, 0.1, 2.0)
-    assert (st.level, st.message) == (Level.WARN, 'drive drums reach fade in 4.2 km')
+    assert (st.level, st.message) == (Level.WARN,
+                                      'drive drums reach warning 200 degC within 5 min')
+    assert {'gear_advice', 'max_safe_speed_mps', 'gsrs_safe_speed_mps',
+            'time_to_warning_s'} <= set(st.values)
 
 
-def test_time_to_fade_within_the_horizon_warns(config):
-    advice, e = _advice(config, predicted_temperature_c=(100.0, 110.0, 105.0),
-                        hottest_group='drive', safe_distance_m=1000.0)
-    advice = dataclasses.replace(advice, time_to_fade_s=advice.horizon_s)
-    assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.WARN
-    advice = dataclasses.replace(advice, time_to_fade_s=advice.horizon_s + 1.0)
-    assert status.advice_status(advice, e, 1, 0.1, 2.0).level == Level.OK
+def test_fade_predicted_within_the_horizon_is_an_error(config):
+    """Hot drums on 6 %: the advisor predicts fade within the horizon, ERROR with the reason."""
+    advice, e = _advice(config, temps=(230.0, 240.0, 235.0))
+    st = status.advice_status(advice, e, 1, 0.1, 2.0)
+    assert st.level == Level.ERROR and 'drums reach fade 260 degC within 5 min' in st.message
 
 
 def test_a_drum_above_fade_now_is_an_error(config):
     advice, e = _advice(config, temps=(100.0, 260.0, 150.0), hottest_group='drive')
     st = status.advice_status(advice, e, 1, 0.1, 2.0)
-    assert (st.level, st.message) == (Level.ERROR, 'drive drums above fade')
+    assert (st.level, st.message) == (Level.ERROR, 'drive drums 260 degC, above fade 260 degC')
 
 
 def test_stale_advice_is_stale_even_above_fade(config):

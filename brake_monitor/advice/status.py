@@ -320,7 +320,7 @@ class LevelHysteresis:
         while window and window[-1][1].level <= proposed.level:
             window.pop()
         window.append((t, proposed))
-        while window[0][0] < t - self.hold_s:
+        while len(window) > 1 and window[0][0] <= t - self.hold_s:
             window.popleft()
         out = window[0][1]
         if self.reported is None or out.level > self.reported.level:
