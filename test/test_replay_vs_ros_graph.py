@@ -328,9 +328,9 @@ def test_same_advice(graph_and_offline):
             assert msg.range == p.safe_distance_m or (math.isnan(msg.range) and
                                                       math.isnan(p.safe_distance_m))
     gears = [m.data for m in recorded[em.GEAR_TOPIC]]
-    assert gears == [a.recommended_gear or 0 for a in exact]
-    assert gears == [a.recommended_gear or 0 for a in plain]
-    assert any(gears)  # the advisor recommended a gear
+    assert gears == [a.gear_advice for a in exact]
+    assert gears == [a.gear_advice for a in plain]
+    assert any(gears)  # the advisor advised a gear on the steep descent
     for g_name in groups:
         i = groups.index(g_name)
         msgs = recorded[em.PREDICTED_TOPIC + g_name]
@@ -338,3 +338,38 @@ def test_same_advice(graph_and_offline):
             [a.predicted_temperature_c[i] for a in exact], rel=1e-9)
         assert [m.temperature for m in msgs] == pytest.approx(
             [a.predicted_temperature_c[i] for a in plain], abs=0.05)
+
+
+def test_same_speeds_status_and_conservative_distance(graph_and_offline):
+    """
+    The maximum safe speeds, the conservative distance and advice/status equal offline advice.
+
+    By stamp: exactly the offline advice through the nodes' conversions; the plain offline
+    replay within one grid step (its drum temperatures differ by < 0.01 K).
+    """
+    recorded, offline, groups, outputs, as_graph = graph_and_offline
+    exact = as_graph[1]
+    plain = [s.advice for s in offline.steps]
+    step = load_parameters().for_node('advisor')['max_speed.step_mps']
+    for topic, field in ((em.MAX_SPEED_TOPIC, 'max_safe_speed_mps'),
+                         (em.GSRS_SPEED_TOPIC, 'gsrs_safe_speed_mps')):
+        got = recorded[topic]
+        assert len(got) == len(exact) == len(plain), (topic, outputs['advisor'])
+        for msg, e, p in zip(got, exact, plain):
+            assert _ns(msg.header.stamp) == _ns(cv.to_stamp(e.timestamp))
+            assert msg.twist.linear.x == getattr(e, field), topic
+            assert abs(msg.twist.linear.x - getattr(p, field)) <= step + 1e-9, topic
+    cons = recorded[em.SAFE_DISTANCE_CONSERVATIVE_TOPIC]
+    assert [_close(m.range, _float32(e.safe_distance_conservative_m), 0.0)
+            for m, e in zip(cons, exact)] == [True] * len(exact)
+    arrays = recorded[em.STATUS_TOPIC]
+    assert len(arrays) == len(exact)
+    for msg, e in zip(arrays, exact):
+        assert _ns(msg.header.stamp) == _ns(cv.to_stamp(e.timestamp))
+        (st,) = msg.status
+        assert st.level == bytes([e.status_level]) and st.message == e.status_message
+        values = {kv.key: kv.value for kv in st.values}
+        assert values['gear_advice'] == (str(e.gear_advice) if e.gear_advice else 'no change')
+    levels = [a.status_level for a in plain]
+    assert [a.status_level for a in exact] == levels
+    assert max(levels) >= 1  # the steep descent warns

@@ -98,7 +98,7 @@ class AdvisorNode(Node):
     def _check_level(self):
         """Publish /diagnostics at once when the level changed (STALE within 1 s)."""
         before = self._diag.last_level(self._status_name())
-        if before is not None and int(self._state().level) != before:
+        if before is None or int(self._state().level) != before:
             self._publish_diagnostics()
 
     def _publish_diagnostics(self):
