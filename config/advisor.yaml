@@ -30,3 +30,4 @@ advisor:
     max_speed:
       ceiling_mps: 25.0             # 90 km/h, the EU truck speed limiter
       step_mps: 0.25
+    grade_sigma: 1.0                # status and gear advice on the grade 1 sigma towards level

@@ -151,7 +151,7 @@ def test_force_hysteresis(config):
     grades = np.linspace(-0.01, -0.06, 51)
     mid = next(g for g in grades if 0.005 < share(g) < 0.015)
     steep = next(g for g in grades if share(g) > 0.03)
-    kw = dict(gear=12, speed=50 / 3.6)
+    kw = {'gear': 12, 'speed': 50 / 3.6}
     assert not _drive(advisor, config, t0=0.0, grade=mid, **kw).speaking
     assert _drive(advisor, config, t0=1.0, grade=steep, **kw).speaking
     assert _drive(advisor, config, t0=2.0, grade=mid, **kw).speaking  # still above quiet
@@ -161,7 +161,7 @@ def test_force_hysteresis(config):
 def test_at_most_one_change_per_hold_unless_the_status_worsens(config):
     """A new gear advice waits gear.hold_s (10 s); a worse status lets it through at once."""
     advisor = _advisor(config)
-    kw = dict(grade=-0.04, gear=12, temps=(40.0, 40.0, 40.0))
+    kw = {'grade': -0.04, 'gear': 12, 'temps': (40.0, 40.0, 40.0)}
     slow, fast = 50 / 3.6, 80 / 3.6
     first = _drive(advisor, config, t0=100.0, speed=slow, **kw)
     assert first.gear_advice and first.status_level == Level.OK
@@ -174,7 +174,7 @@ def test_at_most_one_change_per_hold_unless_the_status_worsens(config):
     held = _drive(advisor, config, t0=112.0, speed=slow, **kw)
     assert held.recommended_gear == first.gear_advice and held.gear_advice == fresh
     # ... unless the status worsens (drums near fade now: ERROR).
-    worse = _drive(advisor, config, t0=113.0, speed=slow, **dict(kw, temps=(255.0,) * 3))
+    worse = _drive(advisor, config, t0=113.0, speed=slow, **{**kw, 'temps': (255.0,) * 3})
     assert worse.status_level == Level.ERROR and worse.gear_advice == first.gear_advice
 
 
@@ -236,7 +236,11 @@ def test_degraded_inputs_warn_with_their_reason(config):
     assert advice.status_level == Level.WARN
     assert 'grade sensors (altitude, pitch) silent' in advice.status_message
     assert 'ambient temperature not received' in advice.status_message
-    unknown = _drive(_advisor(config), config, grade=0.0, gear=None)
+    # the gear unknown (neutral, or no SPN 523 and no ratio match) longer than a shift
+    advisor = _advisor(config)
+    shifting = _drive(advisor, config, t0=0.0, n=40, grade=0.0, gear=None)  # 4 s
+    assert shifting.status_level == Level.OK
+    unknown = _drive(advisor, config, t0=4.0, n=20, grade=0.0, gear=None)
     assert unknown.status_level == Level.WARN and 'engaged gear unknown' in \
         unknown.status_message
 
@@ -278,9 +282,8 @@ def test_max_safe_speed_is_the_highest_speed_below_the_warning_limit(config):
     warning = PARAMS['warning_temperature_c']
     assert PARAMS['min_speed_mps'] < v < PARAMS['max_speed.ceiling_mps']
     assert _horizon_temp_c(config, e, v, e.drum_temperature_c).max() < warning
-    above = [s for s in np.arange(v + PARAMS['max_speed.step_mps'],
-                                  PARAMS['max_speed.ceiling_mps'] + 1e-9,
-                                  PARAMS['max_speed.step_mps'])]
+    above = np.arange(v + PARAMS['max_speed.step_mps'], PARAMS['max_speed.ceiling_mps'] + 1e-9,
+                      PARAMS['max_speed.step_mps'])
     assert all(_horizon_temp_c(config, e, s, e.drum_temperature_c).max() >= warning
                for s in above)
     # with zero uncertainty the conservative speed is the nominal one

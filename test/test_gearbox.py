@@ -17,11 +17,10 @@ from brake_monitor.advice.gearbox import GearboxLearner
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.sim.writer import LoggerSettings
 from brake_monitor.sources.logfile import LogFrameReader
+from helpers.bag_replay_helpers import ROOT, simulate_bag
 import pytest
 from test_advisor import estimate
 import yaml
-
-from helpers.bag_replay_helpers import ROOT, simulate_bag
 
 ZF_RATIOS = (16.688, 12.924, 9.926, 7.688, 5.895, 4.565, 3.655, 2.831, 2.174, 1.684, 1.291,
              1.000)
@@ -29,13 +28,13 @@ ZF_FINAL_DRIVE = 3.36
 
 
 def _learner(config, **kw):
-    s = dict(tolerance_fraction=0.05, min_samples=5, min_speed_mps=3.0)
+    s = {'tolerance_fraction': 0.05, 'min_samples': 5, 'min_speed_mps': 3.0}
     s.update(kw)
     return GearboxLearner(config.vehicle, **s)
 
 
 def _estimate_in(config, gear, overall_ratio, speed=15.0, **kw):
-    """An Estimate in ``gear`` whose engine speed shows ``overall_ratio`` (SPN 190 / SPN 84)."""
+    """Return an Estimate in ``gear`` whose engine speed shows ``overall_ratio`` (SPN 190/84)."""
     rpm = overall_ratio * speed / config.vehicle.tyre_rolling_radius_m * 60.0 / (2 * math.pi)
     return estimate(config, speed=speed, gear=gear, engine_speed_rpm=rpm, **kw)
 
@@ -53,7 +52,7 @@ def test_the_configured_gearbox_agrees_with_itself(config):
 
 
 def test_ratio_is_engine_speed_over_wheel_speed(config):
-    """i = (2 pi n / 60) / (v / r): 1,500 rpm at 20 m/s on r = 0.5377 m is 4.2226."""
+    """Overall ratio (2 pi n / 60) / (v / r): 1,500 rpm at 20 m/s on r = 0.5377 m is 4.2226."""
     learner = _learner(config)
     e = estimate(config, speed=20.0, gear=12, engine_speed_rpm=1500.0)
     assert learner.sample_ratio(e) == pytest.approx(1500 * 2 * math.pi / 60 / (20 / 0.5377))

@@ -330,7 +330,7 @@ def test_same_advice(graph_and_offline):
     gears = [m.data for m in recorded[em.GEAR_TOPIC]]
     assert gears == [a.gear_advice for a in exact]
     assert gears == [a.gear_advice for a in plain]
-    assert any(gears)  # the advisor advised a gear on the steep descent
+    assert any(a.recommended_gear for a in plain)  # a gear in range throughout
     for g_name in groups:
         i = groups.index(g_name)
         msgs = recorded[em.PREDICTED_TOPIC + g_name]

@@ -43,6 +43,7 @@ per estimate for the engaged gear, the recommended gear and the speed grid; a lo
 along a known road replaces that one method.
 """
 
+import dataclasses
 from dataclasses import dataclass
 import math
 from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
@@ -68,6 +69,9 @@ if TYPE_CHECKING:  # annotations only
     from brake_monitor.settings.model import Config
 
 NODE = 'advisor'
+#: An engaged gear unknown (SPN 523 neutral or missing) longer than this is a degraded input (s);
+#: a shift with the clutch open takes about 1 s.
+GEAR_UNKNOWN_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -100,6 +104,7 @@ class AdvisorSettings(ParameterGroup):
     gearbox_min_speed_mps: float
     max_speed_ceiling_mps: float
     max_speed_step_mps: float
+    grade_sigma: float
 
     def validate(self, source: ParameterSource = None) -> None:
         """Cross-field rules: quiet below speak, ceiling above the minimum speed."""
@@ -286,6 +291,7 @@ class Advisor:
         self.speaking = False
         self.gear_advice = 0
         self._advice_changed_at = -math.inf
+        self._gear_known_at: Optional[float] = None
         #: The look-ahead hook: None = the current grade held (see :meth:`_predict_ahead`).
         self.lookahead: Optional[object] = None
 
@@ -541,9 +547,15 @@ class Advisor:
             safe = safe_cons = rec_safe = ttf = math.nan
         ttw = float(np.min(t_warn))
         max_speed, max_nominal, max_gear = self._max_safe_speed(pred, grid_gears, warning)
-        level = self._status(e, temps, pred, moving)
-        advice_gear = self._gear_advice(e, moving, required - f_eb - e.retarder_force_n,
-                                        rec_gear, pred, level)
+        # Status and gear advice judge the engaged gear on the grade grade_sigma standard
+        # deviations towards level: grade noise on a level road must not speak.
+        judged = dataclasses.replace(e, grade=self.judged_grade(e))
+        judged_pred = self._predict_ahead(judged, speeds[:1], np.array([f_eb]), rates[:, :1],
+                                          gains[:, :1])
+        level = self._status(e, temps, judged_pred, moving)
+        advice_gear = self._gear_advice(
+            e, moving, self.required_force_n(judged) - f_eb - e.retarder_force_n, rec_gear,
+            judged_pred, level)
         observed = self.gearbox.observed()
         return Advice(
             timestamp=e.timestamp, group_names=e.group_names, horizon_s=s.horizon_s,
@@ -564,6 +576,13 @@ class Advisor:
             status_level=int(level.level), status_message=level.message,
             gearbox_disagrees=self.gearbox.disagrees,
             observed_gear_ratios=tuple(sorted(observed.items())))
+
+    def judged_grade(self, estimate: 'Estimate') -> float:
+        """Return the grade ``grade_sigma`` standard deviations towards level (0 at most)."""
+        e, k = estimate, self.settings.grade_sigma
+        if e.grade < 0.0:
+            return min(e.grade + k * e.grade_std, 0.0)
+        return max(e.grade - k * e.grade_std, 0.0)
 
     def _distance(self, speed_mps: float, time_s: float) -> float:
         """Return ``v t`` (m), ``math.inf`` beyond ``max_distance_m``."""
@@ -626,7 +645,9 @@ class Advisor:
             degraded.append('grade sensors (altitude, pitch) silent')
         if not e.ambient_known:
             degraded.append('ambient temperature not received')
-        if moving and e.gear is None:
+        if e.gear is not None or not moving or self._gear_known_at is None:
+            self._gear_known_at = e.timestamp
+        elif e.timestamp - self._gear_known_at > GEAR_UNKNOWN_S:  # longer than a shift
             degraded.append('engaged gear unknown')
         if self.gearbox.disagrees:
             degraded.append('gearbox differs from vehicle.gear_ratios, observed overall '

@@ -331,4 +331,3 @@ class LevelHysteresis:
     def worsened_since(self, t: float) -> bool:
         """Return True when the reported level rose after time ``t``."""
         return self._rose_at > t
-

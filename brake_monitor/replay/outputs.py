@@ -402,8 +402,8 @@ def plot_replay(rows: list[Row], path: StrPath, groups: Sequence[str],
     +- 2 sigma band and the truth; each drum group's temperature with its +- 2 sigma band, the
     group's true mean temperature and its thermocouples' mean; safe distance (km) with
     recommended and engaged gear and the gear advice; the maximum safe speed and GSRS's
-    weight-specific speed on the speed panel. An unlimited safe distance (the drums never reach the fade
-    temperature) is drawn at ``unlimited_m``.
+    weight-specific speed on the speed panel. An unlimited safe distance (the drums never
+    reach the fade temperature) is drawn at ``unlimited_m``.
     """
     import matplotlib
     matplotlib.use('Agg')

@@ -527,6 +527,11 @@ _ADVISOR = _specs(
               'governed top speed of the truck).', 1.0, 60.0, node=_ADV),
     ParamSpec('max_speed.step_mps', 'double',
               'Speed grid of the maximum safe speed search (m/s).', 0.05, 5.0, node=_ADV),
+    ParamSpec('grade_sigma', 'double',
+              'The status and the gear advice judge the engaged gear on the grade this many '
+              'standard deviations towards level, so that grade noise on a level road does '
+              'not speak (the displayed predictions use the estimate itself).', 0.0, 5.0,
+              node=_ADV),
 )
 
 _J1939_NODE = 'can_ingest'
