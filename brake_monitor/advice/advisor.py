@@ -33,7 +33,8 @@ each drum then follows the thermal model's exact solution for constant inputs (E
   ``max_speed.ceiling_mps`` in ``max_speed.step_mps``) at which every group stays below
   ``warning_temperature_c`` to the end of the horizon, in the strongest braking gear at that
   speed, from ``T0 + k sigma`` with the brake power ``+ k sigma``; GSRS's weight-specific
-  speed for the same grade and horizon beside it (:mod:`brake_monitor.physics.gsrs`);
+  speed for the same grade and horizon beside it (:mod:`brake_monitor.physics.gsrs`); both
+  recomputed once per :data:`MAX_SPEED_PERIOD_S` of estimate time and held in between;
 - status (:func:`brake_monitor.advice.status.advice_level`, with
   :class:`~brake_monitor.advice.status.LevelHysteresis`): ERROR at or predicted to reach
   fade, WARN predicted to reach the warning limit or a degraded input, with the reasons.
@@ -43,7 +44,7 @@ per estimate for the engaged gear, the recommended gear and the speed grid; a lo
 along a known road replaces that one method.
 """
 
-import dataclasses
+import bisect
 from dataclasses import dataclass
 import math
 from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
@@ -69,6 +70,10 @@ if TYPE_CHECKING:  # annotations only
     from brake_monitor.settings.model import Config
 
 NODE = 'advisor'
+#: Predictions of at most this many columns (speeds) run in plain Python, not numpy.
+SCALAR_COLUMNS = 4
+#: The maximum safe speeds are recomputed at most this often (s of estimate time).
+MAX_SPEED_PERIOD_S = 1.0
 #: An engaged gear unknown (SPN 523 neutral or missing) longer than this is a degraded input (s);
 #: a shift with the clutch open takes about 1 s.
 GEAR_UNKNOWN_S = 5.0
@@ -223,7 +228,8 @@ class Prediction(NamedTuple):
     ``T0 + k sigma`` with the brake power ``+ k sigma`` (``confidence_sigma``); ``peak_c`` the
     highest nominal temperature on the way (the status compares it with the limits);
     ``steady_c`` / ``steady_conservative_c`` and ``rate_per_s`` the exact solution's
-    ``T_ss`` and ``a`` (Eq. 11), from which times to a limit follow.
+    ``T_ss`` and ``a`` (Eq. 11), from which times to a limit follow; ``required_force_n``
+    (one per speed) what all brakes must take to hold the speed (Eq. 2, 6, 13 at a = 0).
     """
 
     temperature_c: NDArray[np.float64]
@@ -233,15 +239,7 @@ class Prediction(NamedTuple):
     steady_c: NDArray[np.float64]
     steady_conservative_c: NDArray[np.float64]
     rate_per_s: NDArray[np.float64]
-
-
-def _times_to(temp_c: NDArray[np.float64], target_c: float, rate: NDArray[np.float64],
-              steady: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Return :func:`time_to_reach_s` for arrays, without np.vectorize (the hot path)."""
-    with np.errstate(divide='ignore', invalid='ignore'):
-        t = np.log((steady - temp_c) / (steady - target_c)) / rate
-    t = np.where(steady > target_c, t, math.inf)
-    return np.where(temp_c >= target_c, 0.0, t)
+    required_force_n: NDArray[np.float64]
 
 
 class Advisor:
@@ -292,6 +290,8 @@ class Advisor:
         self.gear_advice = 0
         self._advice_changed_at = -math.inf
         self._gear_known_at: Optional[float] = None
+        self._max_speed: Optional[tuple[float, float, Optional[int], float]] = None
+        self._max_speed_at = -math.inf
         #: The look-ahead hook: None = the current grade held (see :meth:`_predict_ahead`).
         self.lookahead: Optional[object] = None
 
@@ -312,10 +312,12 @@ class Advisor:
         """
         return float(self._required_force_n(estimate, estimate.speed_mps))
 
-    def _required_force_n(self, estimate: 'Estimate', speed_mps: ArrayLike) -> FloatOrArray:
-        """Return :meth:`required_force_n` at ``speed_mps`` (numpy-vectorised)."""
+    def _required_force_n(self, estimate: 'Estimate', speed_mps: ArrayLike,
+                          grade: Optional[ArrayLike] = None) -> FloatOrArray:
+        """Return :meth:`required_force_n` at ``speed_mps`` and ``grade`` (vectorised)."""
         road, e = self.config.road, estimate
-        grade = min(max(e.grade, -road.max_abs_grade), road.max_abs_grade)
+        grade = np.clip(e.grade if grade is None else grade, -road.max_abs_grade,
+                        road.max_abs_grade)
         return energy_balance(
             self.vehicle, road, e.mass_kg, speed_mps, grade,
             air_density=e.air_density_kg_m3).net_force_n
@@ -350,8 +352,25 @@ class Advisor:
         for g, rpm_per_mps, force_per_nm in self.gear_factors():
             if g == gear:
                 rpm = rpm_per_mps * abs(speed_mps)
-                return self.engine_curve.torque_nm(rpm)[0] * force_per_nm, rpm
+                return self._torque_nm(rpm) * force_per_nm, rpm
         return 0.0, math.nan  # a gear of neither the configured nor the observed gearbox
+
+    def _torque_nm(self, engine_rpm: float) -> float:
+        """
+        Return Table 6's braking torque at ``engine_rpm`` (N m), as EngineBrakeCurve.torque_nm.
+
+        The same piecewise-linear curve through the rows, held at the edge rows, in plain
+        Python (bisect): a scalar np.interp costs more than the rest of the gear search.
+        """
+        rpm, torque = self.engine_curve._rpm, self.engine_curve._torque
+        if engine_rpm <= rpm[0]:
+            return torque[0]
+        if engine_rpm >= rpm[-1]:
+            return torque[-1]
+        i = bisect.bisect_right(rpm, engine_rpm)
+        x0, x1 = rpm[i - 1], rpm[i]
+        y0, y1 = torque[i - 1], torque[i]
+        return y0 + (y1 - y0) * (engine_rpm - x0) / (x1 - x0)
 
     def recommend_gear(self, speed_mps: float) -> tuple[Optional[int], float, float]:
         """
@@ -365,12 +384,11 @@ class Advisor:
         lo, hi = veh.engine_idle_rpm, veh.engine_max_rpm
         best = None
         keep = None
-        curve = self.engine_curve
         for gear, rpm_per_mps, force_per_nm in self.gear_factors():
             rpm = rpm_per_mps * speed_mps
             if not lo <= rpm <= hi:
                 continue
-            force = curve.torque_nm(rpm)[0] * force_per_nm
+            force = self._torque_nm(rpm) * force_per_nm
             if gear == self.recommended:
                 keep = (gear, rpm, force)
             if lo + s.gear_rpm_margin <= rpm <= hi - s.gear_rpm_margin and \
@@ -462,25 +480,33 @@ class Advisor:
 
     # -- the prediction: the one place a look-ahead replaces ---------------------------------
 
-    def _predict_ahead(self, estimate: 'Estimate', speeds_mps: NDArray[np.float64],
-                       engine_brake_force_n: NDArray[np.float64],
-                       rate_per_s: NDArray[np.float64],
-                       gain_k_per_w: NDArray[np.float64]) -> Prediction:
+    def _predict_ahead(self, estimate: 'Estimate', speeds_mps: ArrayLike,
+                       engine_brake_force_n: ArrayLike,
+                       rate_per_s: NDArray[np.float64], gain_k_per_w: NDArray[np.float64],
+                       grades: ArrayLike) -> Prediction:
         """
         Return the :class:`Prediction` at constant ``speeds_mps`` with these engine brakes.
 
-        Today the current grade held for ``horizon_s``: the service brakes take what the
+        One column per speed. Today the grade of each column (``grades``: the current one,
+        or it judged towards level) held for ``horizon_s``: the service brakes take what the
         resistances, the engine brake and the retarder leave of the grade force (Eq. 2, 6,
         13 at a = 0) and each group follows Eq. 11's exact solution
         ``T(t) = T_ss + (T0 - T_ss) exp(-a t)``; monotone, so the peak is ``max(T0, T(h))``.
         ``rate_per_s`` / ``gain_k_per_w`` are the model's ``a`` and ``dT_ss/dP`` per group
         and speed. A look-ahead along a known road (``self.lookahead``) replaces this method.
         """
+        if len(speeds_mps) <= SCALAR_COLUMNS:  # type: ignore[arg-type]  # a sequence
+            return self._predict_held_scalar(estimate, speeds_mps,  # type: ignore[arg-type]
+                                             engine_brake_force_n,  # type: ignore[arg-type]
+                                             rate_per_s, gain_k_per_w,
+                                             grades)  # type: ignore[arg-type]
+        speeds_mps = np.asarray(speeds_mps, dtype=float)
+        engine_brake_force_n = np.asarray(engine_brake_force_n, dtype=float)
         e, s = estimate, self.settings
         k, h = s.confidence_sigma, s.horizon_s
         temps = np.asarray(e.drum_temperature_c, dtype=float)[:, None]
         stds = np.asarray(e.drum_temperature_std_c, dtype=float)[:, None]
-        required = np.asarray(self._required_force_n(e, speeds_mps), dtype=float)
+        required = np.asarray(self._required_force_n(e, speeds_mps, grades), dtype=float)
         service = np.maximum(required - engine_brake_force_n - e.retarder_force_n, 0.0)
         power = service * speeds_mps
         # Brake power uncertainty: the estimator's persistent errors and the grade's.
@@ -492,7 +518,54 @@ class Advisor:
         predicted_std = np.hypot(phi * stds, (1.0 - phi) * gain_k_per_w * power_std)
         conservative = t_ss_cons + (temps + k * stds - t_ss_cons) * phi
         return Prediction(predicted, predicted_std, conservative, np.maximum(temps, predicted),
-                          t_ss, t_ss_cons, rate_per_s)
+                          t_ss, t_ss_cons, rate_per_s, required)
+
+    def _predict_held_scalar(self, estimate: 'Estimate', speeds_mps: Sequence[float],
+                             engine_brake_force_n: Sequence[float],
+                             rate_per_s: NDArray[np.float64], gain_k_per_w: NDArray[np.float64],
+                             grades: Sequence[float]) -> Prediction:
+        """
+        Return :meth:`_predict_ahead`'s current-grade-held prediction for a few columns.
+
+        The same equations in plain Python floats: the per-estimate columns are a handful,
+        where numpy's per-call overhead would cost several times the arithmetic.
+        """
+        e, s = estimate, self.settings
+        k, h = s.confidence_sigma, s.horizon_s
+        road = self.config.road
+        # Python floats throughout: arithmetic on numpy scalars costs ten times as much.
+        power_std_per_mps = math.hypot(float(e.force_std_n), float(e.mass_kg * G * e.grade_std))
+        rates, gains = rate_per_s.tolist(), gain_k_per_w.tolist()
+        temps = [float(x) for x in e.drum_temperature_c]
+        stds = [float(x) for x in e.drum_temperature_std_c]
+        ambient, retarder = float(e.ambient_c), float(e.retarder_force_n)
+        required: dict[tuple[float, float], float] = {}
+        cols = []
+        for j, (v, f_eb, grade) in enumerate(zip(speeds_mps, engine_brake_force_n, grades)):
+            v, f_eb, grade = float(v), float(f_eb), float(grade)
+            key = (v, grade)
+            if key not in required:
+                clipped = min(max(grade, -road.max_abs_grade), road.max_abs_grade)
+                required[key] = float(energy_balance(
+                    self.vehicle, road, e.mass_kg, v, clipped,
+                    air_density=e.air_density_kg_m3).net_force_n)
+            power = max(required[key] - f_eb - retarder, 0.0) * v
+            power_std = power_std_per_mps * v
+            col = []
+            for t0, sd, a_row, g_row in zip(temps, stds, rates, gains):
+                a, g = a_row[j], g_row[j]
+                t_ss = ambient + g * power
+                t_ss_cons = t_ss + g * (k * power_std)
+                phi = math.exp(-a * h)
+                predicted = t_ss + (t0 - t_ss) * phi
+                col.append((predicted, math.hypot(phi * sd, (1.0 - phi) * g * power_std),
+                            t_ss_cons + (t0 + k * sd - t_ss_cons) * phi, max(t0, predicted),
+                            t_ss, t_ss_cons, a))
+            cols.append(col)
+        # fields x groups x columns
+        fields = np.array(cols, dtype=float).transpose(2, 1, 0)
+        req = np.array([required[(float(v), float(g))] for v, g in zip(speeds_mps, grades)])
+        return Prediction(*fields, req)  # type: ignore[call-arg]  # 7 arrays + required
 
     # -- advice ------------------------------------------------------------------------------
 
@@ -503,7 +576,6 @@ class Advisor:
         v, amb, k = e.speed_mps, e.ambient_c, s.confidence_sigma
         temps = [float(x) for x in e.drum_temperature_c]
         stds = [float(x) for x in e.drum_temperature_std_c]
-        required = self.required_force_n(e)
         moving = v >= s.min_speed_mps
         gear = e.gear
         if not moving:
@@ -517,45 +589,64 @@ class Advisor:
         else:
             rec_gear, rec_rpm, rec_force = None, math.nan, 0.0
             self.recommended = None
-        # One prediction: now (engaged gear), in the recommended gear, and on the speed grid.
-        grid = self.speed_grid_mps
-        grid_gears, grid_force = self._grid_gears_now()
+        # One prediction, one column each: the engaged gear, the recommended gear, the engaged
+        # gear on the grade judged towards level (status and gear advice: grade noise on a
+        # level road must not speak), and once per MAX_SPEED_PERIOD_S of estimate time the
+        # speed grid of the maximum safe speed.
+        due = self._max_speed is None or \
+            abs(e.timestamp - self._max_speed_at) >= MAX_SPEED_PERIOD_S
         a_now, g_now = self._coefficients(v, amb)
-        a_grid, g_grid = self._grid_coefficients(amb)
-        speeds = np.concatenate(([v, v], grid))
-        rates = np.column_stack((a_now, a_now, a_grid))
-        gains = np.column_stack((g_now, g_now, g_grid))
-        pred = self._predict_ahead(e, speeds, np.concatenate(([f_eb, rec_force], grid_force)),
-                                   rates, gains)
+        judged_grade = self.judged_grade(e)
+        speeds: ArrayLike = [v, v, v]
+        forces: ArrayLike = [f_eb, rec_force, f_eb]
+        grades: ArrayLike = [e.grade, e.grade, judged_grade]
+        rates = np.array([a_now, a_now, a_now]).T
+        gains = np.array([g_now, g_now, g_now]).T
+        if due:
+            grid_gears, grid_force = self._grid_gears_now()
+            a_grid, g_grid = self._grid_coefficients(amb)
+            n_grid = len(self.speed_grid_mps)
+            speeds = np.concatenate((speeds, self.speed_grid_mps))
+            forces = np.concatenate((forces, grid_force))
+            grades = np.concatenate((grades, np.full(n_grid, e.grade)))
+            rates = np.concatenate((rates, a_grid), axis=1)
+            gains = np.concatenate((gains, g_grid), axis=1)
+        pred = self._predict_ahead(e, speeds, forces, rates, gains, grades)
+        required = float(pred.required_force_n[0])
         fade, warning = self.drums.fade_temperature_c, s.warning_temperature_c
         predicted = pred.temperature_c[:, 0].tolist()
         hottest = max(range(len(temps)), key=predicted.__getitem__)
-        t0 = np.asarray(temps)
-        t_warn = _times_to(t0, warning, pred.rate_per_s[:, 0], pred.steady_c[:, 0])
+        # Times to the limits (scalar closed form; a handful of groups): warning and fade in
+        # the engaged gear, fade from T0 + k sigma (conservative), fade in the recommended gear.
+        rate = pred.rate_per_s[:, :2].tolist()
+        steady = pred.steady_c[:, :2].tolist()
+        steady_cons = pred.steady_conservative_c[:, 0].tolist()
+        ttw = min(_time_to_reach(t, warning, r[0], ss[0])
+                  for t, r, ss in zip(temps, rate, steady))
         if moving:
-            t_fade = _times_to(t0, fade, pred.rate_per_s[:, 0], pred.steady_c[:, 0]).tolist()
-            t_fade_cons = _times_to(t0 + k * np.asarray(stds), fade, pred.rate_per_s[:, 0],
-                                    pred.steady_conservative_c[:, 0])
-            t_fade_rec = _times_to(t0, fade, pred.rate_per_s[:, 1], pred.steady_c[:, 1])
+            t_fade = [_time_to_reach(t, fade, r[0], ss[0])
+                      for t, r, ss in zip(temps, rate, steady)]
             if any(math.isfinite(x) for x in t_fade):
                 hottest = min(range(len(temps)), key=t_fade.__getitem__)
             safe = self._distance(v, min(t_fade))
-            safe_cons = self._distance(v, float(np.min(t_fade_cons)))
-            rec_safe = self._distance(v, float(np.min(t_fade_rec)))
+            safe_cons = self._distance(v, min(
+                _time_to_reach(t + k * sd, fade, r[0], ss)
+                for t, sd, r, ss in zip(temps, stds, rate, steady_cons)))
+            rec_safe = self._distance(v, min(_time_to_reach(t, fade, r[1], ss[1])
+                                             for t, r, ss in zip(temps, rate, steady)))
             ttf = t_fade[hottest]
         else:
             safe = safe_cons = rec_safe = ttf = math.nan
-        ttw = float(np.min(t_warn))
-        max_speed, max_nominal, max_gear = self._max_safe_speed(pred, grid_gears, warning)
-        # Status and gear advice judge the engaged gear on the grade grade_sigma standard
-        # deviations towards level: grade noise on a level road must not speak.
-        judged = dataclasses.replace(e, grade=self.judged_grade(e))
-        judged_pred = self._predict_ahead(judged, speeds[:1], np.array([f_eb]), rates[:, :1],
-                                          gains[:, :1])
-        level = self._status(e, temps, judged_pred, moving)
+        if due:
+            self._max_speed = (*self._max_safe_speed(pred, grid_gears, warning),
+                               self._gsrs_speed(e))
+            self._max_speed_at = e.timestamp
+        max_speed, max_nominal, max_gear, gsrs_speed = self._max_speed  # type: ignore[misc]
+        judged = pred.peak_c[:, 2].tolist()
+        level = self._status(e, temps, judged, moving)
         advice_gear = self._gear_advice(
-            e, moving, self.required_force_n(judged) - f_eb - e.retarder_force_n, rec_gear,
-            judged_pred, level)
+            e, moving, float(pred.required_force_n[2]) - f_eb - e.retarder_force_n, rec_gear,
+            judged, level)
         observed = self.gearbox.observed()
         return Advice(
             timestamp=e.timestamp, group_names=e.group_names, horizon_s=s.horizon_s,
@@ -572,7 +663,7 @@ class Advisor:
             safe_distance_recommended_m=rec_safe, warning_temperature_c=warning,
             time_to_warning_s=ttw, gear_advice=advice_gear, speaking=self.speaking,
             max_safe_speed_mps=max_speed, max_safe_speed_nominal_mps=max_nominal,
-            max_safe_speed_gear=max_gear, gsrs_safe_speed_mps=self._gsrs_speed(e),
+            max_safe_speed_gear=max_gear, gsrs_safe_speed_mps=gsrs_speed,
             status_level=int(level.level), status_message=level.message,
             gearbox_disagrees=self.gearbox.disagrees,
             observed_gear_ratios=tuple(sorted(observed.items())))
@@ -594,14 +685,14 @@ class Advisor:
         """
         Return ``(conservative, nominal maximum safe speed m/s, its gear)`` from the grid.
 
-        The highest grid speed (columns 2.. of ``pred``) at which every group's temperature at
+        The highest grid speed (columns 3.. of ``pred``) at which every group's temperature at
         the end of the horizon stays below ``warning_c``: conservative from ``T0 + k sigma``
         and power ``+ k sigma``, nominal on the estimate; 0 when no speed does.
         """
         grid = self.speed_grid_mps
 
         def highest(temps: NDArray[np.float64]) -> tuple[float, int]:
-            ok = np.flatnonzero(np.max(temps[:, 2:], axis=0) < warning_c)
+            ok = np.flatnonzero(np.max(temps[:, 3:], axis=0) < warning_c)
             if ok.size == 0:
                 return 0.0, 0
             i = int(ok[-1])
@@ -634,12 +725,12 @@ class Advisor:
             emergency_stop_rise_f(weight_lb, mph, coeffs)) <= coeffs.max_temperature_f)
         return float(self.speed_grid_mps[ok[-1]]) if ok.size else 0.0
 
-    def _status(self, e: 'Estimate', temps: Sequence[float], pred: Prediction,
+    def _status(self, e: 'Estimate', temps: Sequence[float], peak_c: Sequence[float],
                 moving: bool) -> AdviceLevel:
         """Return the status with hysteresis (:func:`.status.advice_level`)."""
         s = self.settings
-        peak = pred.peak_c[:, 0]
-        i = int(np.argmax(peak))
+        peak = peak_c
+        i = max(range(len(peak)), key=peak.__getitem__)
         degraded = []
         if e.grade_outage:
             degraded.append('grade sensors (altitude, pitch) silent')
@@ -659,7 +750,8 @@ class Advisor:
         return self.level.update(e.timestamp, proposed)
 
     def _gear_advice(self, e: 'Estimate', moving: bool, service_force_n: float,
-                     rec_gear: Optional[int], pred: Prediction, level: AdviceLevel) -> int:
+                     rec_gear: Optional[int], peak_c: Sequence[float],
+                     level: AdviceLevel) -> int:
         """
         Return the gear to tell the driver, 0 for "no change" (see the module docstring).
 
@@ -670,7 +762,7 @@ class Advisor:
         """
         s = self.settings
         share = service_force_n / (e.mass_kg * G)
-        warm = bool(np.max(pred.peak_c[:, 0]) >= s.warning_temperature_c)
+        warm = max(peak_c) >= s.warning_temperature_c
         threshold = s.gear_quiet_force_fraction if self.speaking else s.gear_speak_force_fraction
         self.speaking = moving and ((e.grade < 0.0 and share > threshold) or warm)
         wanted = rec_gear if self.speaking and rec_gear is not None and rec_gear != e.gear else 0
