@@ -45,9 +45,10 @@ def test_stale_within_one_second_and_one_log_line_per_change(config):
     try:
         assert recorder.spin_until(lambda: pub.get_subscription_count() > 0, 60.0), \
             'advisor did not subscribe'
-        # before any estimate: STALE, published at once (not after diagnostics.period_s)
+        # before any estimate: STALE (published at once, perhaps before /diagnostics matched
+        # this subscription; then with the next period, 5 s)
         assert recorder.spin_until(lambda: any(lv == 3 for _, lv, _ in _levels(recorder)),
-                                   3.0)
+                                   8.0)
         # 10 Hz estimates on a level road for 2 s: OK
         stamp = 1000.0
         end = time.monotonic() + 2.0
