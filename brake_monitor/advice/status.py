@@ -15,12 +15,15 @@ units in the key (``speed_mps``, ``drum_<group>_c``).
   silent, the engine speed is outside the paper's Table 6 engine-brake curve, implausible
   values were dropped (counts per signal) or the brake switches disagree with the energy
   balance.
-- :func:`advice_status`: ERROR when the hottest drum group is above the fade temperature now,
-  WARN when it is predicted above it (or reaches it) within the horizon.
+- :func:`advice_status`: the advisor's: STALE / ERROR (no speed) for a missing estimate, else
+  the level the advisor core gave its Advice (:func:`advice_level` through
+  :class:`LevelHysteresis`): ERROR at or predicted to reach the fade temperature within the
+  horizon, WARN the warning temperature or a degraded input, with the reasons.
 - :func:`source_level`: the frame source of can_ingest (bus state, failure, silence).
 - :func:`with_input_drops`: a node's status with the input values it dropped (WARN when new).
 """
 
+from collections import deque
 import enum
 import math
 from typing import Any, NamedTuple, Optional, TYPE_CHECKING
@@ -170,41 +173,46 @@ def with_input_drops(state: Status, dropped: dict[str, int], rejected: int,
 
 
 def advice_status(advice: Optional['Advice'], estimate: Optional['Estimate'], advised: int,
-                  age_s: Optional[float], stale_s: float) -> Status:
+                  age_s: Optional[float], stale_s: float, waiting_s: Optional[float] = None,
+                  no_speed_s: float = math.inf) -> Status:
     """
-    Return the advisor's status: staleness, then the brake state against the fade temperature.
+    Return the advisor's status: staleness, then the advice's own level and reasons.
 
     ``advice`` is the last :class:`~brake_monitor.advice.advisor.Advice` and ``estimate`` the
     Estimate it came from (both None before the first), ``advised`` how many were given,
-    ``age_s`` the age of the last one on the node's clock (None: none yet). ERROR when the
-    hottest drum is at or above the fade temperature, WARN when the prediction over the
-    horizon reaches it (or the time to fade is within the horizon).
+    ``age_s`` the age of the last one on the node's clock (None: none yet), ``waiting_s`` how
+    long the node has waited (None: not known). STALE when the last estimate is older than
+    ``stale_s``; before the first, STALE, and ERROR (no speed) after ``no_speed_s``.
+    Otherwise the Advice's level (:func:`advice_level`, with its hysteresis): ERROR at or
+    predicted to reach fade within the horizon, WARN the warning limit or a degraded input.
     """
     values: dict[str, object] = {'advice': advised}
     level, message = stale_check(age_s, stale_s)
     if advice is None:
+        if waiting_s is not None and waiting_s >= no_speed_s:
+            level, message = Level.ERROR, f'no speed: no estimate in {waiting_s:.1f} s'
         return Status(level, message, values)
     a = advice
-    fade = a.fade_temperature_c
     hottest = max(estimate.drum_temperature_c)  # type: ignore[union-attr]  # given with advice
-    predicted = max(a.predicted_temperature_c)
     values.update({
         'hottest_group': a.hottest_group, 'drum_max_c': hottest,
-        'drum_predicted_max_c': predicted, 'horizon_s': a.horizon_s,
-        'fade_temperature_c': fade, 'safe_distance_m': a.safe_distance_m,
+        'drum_predicted_max_c': max(a.predicted_temperature_c), 'horizon_s': a.horizon_s,
+        'warning_temperature_c': a.warning_temperature_c,
+        'fade_temperature_c': a.fade_temperature_c, 'safe_distance_m': a.safe_distance_m,
         'safe_distance_conservative_m': a.safe_distance_conservative_m,
+        'time_to_warning_s': a.time_to_warning_s,
         'current_gear': a.current_gear if a.current_gear is not None else 'unknown',
         'recommended_gear': a.recommended_gear or 'none',
-        'engine_brake_carries_load': a.engine_brake_carries_load})
+        'gear_advice': a.gear_advice or 'no change',
+        'max_safe_speed_mps': a.max_safe_speed_mps,
+        'max_safe_speed_nominal_mps': a.max_safe_speed_nominal_mps,
+        'gsrs_safe_speed_mps': a.gsrs_safe_speed_mps,
+        'engine_brake_carries_load': a.engine_brake_carries_load,
+        'gearbox_disagrees': a.gearbox_disagrees})
+    for gear, ratio in a.observed_gear_ratios:
+        values[f'observed_ratio_gear_{gear}'] = ratio
     if level == Level.OK:
-        if hottest >= fade:
-            level, message = Level.ERROR, f'{a.hottest_group} drums above fade'
-        elif predicted >= fade or (math.isfinite(a.time_to_fade_s)
-                                   and a.time_to_fade_s <= a.horizon_s):
-            level, message = Level.WARN, (f'{a.hottest_group} drums reach fade in '
-                                          f'{a.safe_distance_m / 1000.0:.1f} km')
-        else:
-            message = 'drums within limits'
+        level, message = Level(a.status_level), a.status_message
     return Status(level, message, values)
 
 
@@ -239,3 +247,87 @@ def source_level(bus_state: Optional[str], last_error: str, ended: bool,
     elif age_s > stale_s and message != 'end of file':
         level, message = Level.ERROR, f'no frame for {age_s:.1f} s'
     return level, message
+
+
+# ---------------------------------------------------------------------------------------------
+# The advice's own status (issue 10): levels from the prediction, reasons, hysteresis
+# ---------------------------------------------------------------------------------------------
+
+class AdviceLevel(NamedTuple):
+    """A level with its reasons (most severe first), as the advisor core decides it."""
+
+    level: Level
+    reasons: tuple[str, ...]
+
+    @property
+    def message(self) -> str:
+        """Return the reasons as one line ('drums within limits' when there are none)."""
+        return '; '.join(self.reasons) if self.reasons else 'drums within limits'
+
+
+def advice_level(group: str, now_c: float, peak_c: float, warning_c: float, fade_c: float,
+                 horizon_s: float, degraded: tuple[str, ...] = (),
+                 held: Level = Level.OK, hysteresis_c: float = 0.0) -> AdviceLevel:
+    """
+    Return the advice's level: ERROR at or towards fade, WARN towards the warning limit.
+
+    ``now_c`` is the hottest group's temperature now, ``peak_c`` the highest it is predicted
+    to reach within ``horizon_s`` (group ``group``). ERROR when ``now_c >= fade_c`` or
+    ``peak_c >= fade_c``; WARN when ``peak_c >= warning_c`` or an input is ``degraded`` (one
+    reason each). Hysteresis in temperature: while ``held`` is at a level, its limit is
+    lowered by ``hysteresis_c``.
+    """
+    fade = fade_c - (hysteresis_c if held >= Level.ERROR else 0.0)
+    warning = warning_c - (hysteresis_c if held >= Level.WARN else 0.0)
+    horizon_min = horizon_s / 60.0
+    if now_c >= fade_c:
+        level, reasons = Level.ERROR, [f'{group} drums {now_c:.0f} degC, above fade '
+                                       f'{fade_c:.0f} degC']
+    elif peak_c >= fade:
+        level, reasons = Level.ERROR, [f'{group} drums reach fade {fade_c:.0f} degC within '
+                                       f'{horizon_min:g} min']
+    elif peak_c >= warning:
+        level, reasons = Level.WARN, [f'{group} drums reach warning {warning_c:.0f} degC '
+                                      f'within {horizon_min:g} min']
+    else:
+        level, reasons = Level.OK, []
+    if degraded:
+        level = max(level, Level.WARN)
+        reasons.extend(degraded)
+    return AdviceLevel(level, tuple(reasons))
+
+
+class LevelHysteresis:
+    """
+    Hysteresis in time of a level: a higher level at once, a lower one after ``hold_s``.
+
+    ``update(t, proposed)`` returns the level to report at time ``t`` (s): the highest level
+    proposed within the last ``hold_s`` (a sliding maximum), with the reasons of the latest
+    proposal of that level. So a rise is reported at once and a fall only once nothing
+    higher was proposed for ``hold_s``. ``worsened_since(t)`` tells whether the reported
+    level rose after ``t``.
+    """
+
+    def __init__(self, hold_s: float) -> None:
+        self.hold_s = hold_s
+        self._window: deque[tuple[float, AdviceLevel]] = deque()  # levels decreasing
+        self.reported: Optional[AdviceLevel] = None
+        self._rose_at = -math.inf
+
+    def update(self, t: float, proposed: AdviceLevel) -> AdviceLevel:
+        """Return the level to report at ``t`` given the ``proposed`` one."""
+        window = self._window
+        while window and window[-1][1].level <= proposed.level:
+            window.pop()
+        window.append((t, proposed))
+        while len(window) > 1 and window[0][0] <= t - self.hold_s:
+            window.popleft()
+        out = window[0][1]
+        if self.reported is None or out.level > self.reported.level:
+            self._rose_at = t
+        self.reported = out
+        return out
+
+    def worsened_since(self, t: float) -> bool:
+        """Return True when the reported level rose after time ``t``."""
+        return self._rose_at > t
