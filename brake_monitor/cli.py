@@ -26,6 +26,8 @@ COMMANDS = {
     'simulate': 'simulate',
     'replay': 'replay',
     'run': 'run',
+    'calibrate': 'calibrate',
+    'evaluate': 'evaluate',
 }
 
 

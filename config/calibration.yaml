@@ -33,3 +33,7 @@
       max_distance_m: 5000.0              # chosen: the paper's simulated road is 5 km long
       design_speed_kmh: 80                # Table 8 row: 50 -> 70 km/h (change 20 km/h)
       # Drag area C S = 0.6 x 8.5 = 5.1 m^2 comes from vehicle.yaml (chosen there).
+    calibration:
+      # x the engine braking force the estimator forms (Table 6 / ERC1); fitted to a truck by
+      # brake-monitor calibrate (issue 9), 1.0 = the model as it is
+      engine_brake_scale: 1.0

@@ -177,6 +177,8 @@ class Estimator:
         self.vehicle = config.vehicle
         self.road = config.road
         self.engine_curve = EngineBrakeCurve(config)
+        # calibrate's factor on the engine braking force (issue 9; 1 = the model as it is)
+        self.engine_brake_scale = float(params.get('calibration.engine_brake_scale', 1.0))
         self._density_key: Optional[tuple[float, Optional[float]]] = None
         self._density: Optional[float] = None
         self._latest: dict[str, tuple[float, float]] = {}  # name -> (timestamp, value)
@@ -500,6 +502,7 @@ class Estimator:
             if retarder is not None:  # a driveline retarder: after the gearbox
                 f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
                          / veh.tyre_rolling_radius_m)
+        f_eb *= self.engine_brake_scale  # calibration.engine_brake_scale (calibrate, issue 9)
         return _Braking(f_eb, f_ret, engine_rpm, engine_braking, in_range, measured)
 
     def _brake_switch(self, t: float) -> Optional[bool]:

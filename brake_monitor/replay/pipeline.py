@@ -116,8 +116,13 @@ class ReplayPipeline:
     """
 
     def __init__(self, param_files: Iterable[Union[str, os.PathLike[str]]] = (),
-                 estimate: bool = True) -> None:
+                 estimate: bool = True, thermocouples: bool = True) -> None:
         self.param_files = tuple(str(f) for f in param_files)
+        # False: estimate blind (drum.use_thermocouples off: no thermocouple updates at all)
+        self.use_thermocouples = thermocouples
+        # measurements from other topics of the source (thermocouples), merged in time order
+        self._extra: list[Measurement] = []
+        self._extra_index = 0
         source = ', '.join(self.param_files) or None
         self.parameters = load_parameters(self.param_files, complete_groups=COMPLETE_GROUPS)
         self.ingest = J1939Ingest(J1939Config.from_params(
@@ -137,6 +142,8 @@ class ReplayPipeline:
         from brake_monitor.settings.model import config_from_params
         from brake_monitor.estimation.estimator import Estimator
         params = self.parameters.for_node(ESTIMATOR_NODE)
+        if not self.use_thermocouples:
+            params = {**params, 'drum.use_thermocouples': False}
         self.config = config_from_params(params, source)
         self.estimator = Estimator(self.config, params, source)
         params = self.parameters.for_node(ADVISOR_NODE)
@@ -257,6 +264,29 @@ class ReplayPipeline:
         summary.stamps = source.stamps
         return summary
 
+    def add_measurements(self, measurements: Iterable[Measurement]) -> None:
+        """
+        Add measurements of other topics (a bag's thermocouples) to the next replay.
+
+        They reach the estimator merged in time order with the decoded frames' measurements
+        (not the sinks: they are not what can_ingest publishes); those after the last frame
+        before the end.
+        """
+        self._extra = sorted([*self._extra, *measurements], key=lambda m: m.timestamp)
+
+    def _merged(self, measurements: Sequence[Measurement]) -> Iterator[Measurement]:
+        """Yield ``measurements`` with the added ones stamped before each, in time order."""
+        extra = self._extra
+        i = self._extra_index
+        n = len(extra)
+        for m in measurements:
+            while i < n and extra[i].timestamp < m.timestamp:
+                yield extra[i]
+                i += 1
+            self._extra_index = i
+            yield m
+        self._extra_index = i
+
     def _consume(self, batches: Iterable[_Batch], sink: Optional[ReplaySink]) -> ReplaySummary:
         """
         Run the estimator and advisor over batches of measurements; return the ReplaySummary.
@@ -273,6 +303,8 @@ class ReplayPipeline:
         on_step = sink.step if sink is not None else None
         n_meas = n_steps = n_advice = 0
         n, last = self.frames, self.last_timestamp
+        self._extra_index = 0
+        merge = bool(self._extra) and update is not None
         try:
             for n, last, measurements, frame_index in batches:
                 if not measurements:
@@ -285,7 +317,7 @@ class ReplayPipeline:
                         for part in _split_by_frame(measurements, frame_index):
                             on_measurements(part)
                 if update is not None:
-                    for m in measurements:
+                    for m in (self._merged(measurements) if merge else measurements):
                         for est in update(m):
                             step = make_step(est)
                             n_steps += 1
@@ -294,6 +326,14 @@ class ReplayPipeline:
                             if on_step is not None:
                                 on_step(step)
             self.frames, self.last_timestamp = n, last
+            if merge and update is not None:
+                for m in self._extra[self._extra_index:]:
+                    for est in update(m):
+                        n_steps += 1
+                        step = make_step(est)
+                        n_advice += step.advice is not None
+                        if on_step is not None:
+                            on_step(step)
             for step in self.finish():
                 n_steps += 1
                 if step.advice is not None:

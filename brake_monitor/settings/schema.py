@@ -263,6 +263,9 @@ _PHYSICS = _specs(
     ParamSpec('critical_length.design_speed_kmh', 'integer',
               'Design speed whose Table 8 row sets the critical length (60, 80, 100, 120).',
               60, 120),
+    ParamSpec('calibration.engine_brake_scale', 'double',
+              'Factor on the engine braking force the estimator forms (Table 6 or ERC1, '
+              'Eq. 14); fitted by brake-monitor calibrate, 1 = the model as it is.', 0.1, 5.0),
 )
 
 _EST = 'estimator'
@@ -390,6 +393,14 @@ _ESTIMATOR = _specs(
               'Service brake heat only while the brake switch (SPN 597/1121) or foundation '
               'brake use (SPN 2919) says braking; when neither was received, from the force '
               'balance alone.', node=_EST),
+    ParamSpec('thermocouples.topic_pattern', 'string',
+              'Topics of test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or '
+              'without the leading /: <group> is a drum group, <k> the drum number; they '
+              'become measurements drum_temperature_c.<group>_<k>.', node=_EST),
+    ParamSpec('thermocouples.subscribe', 'bool',
+              'Node: subscribe to the thermocouple topics of thermocouples.topic_pattern '
+              '(one per drum of drums.*) and use them as measurements (replay reads them '
+              'from the bag unless --no-thermocouples).', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's

@@ -20,16 +20,18 @@ from typing import Any, Optional, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.frames import CanFrame, FrameArrays, iter_frame_arrays
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.sources import bag_storage
 from brake_monitor.sources.base import FOLDER, FrameReader, FrameWriter, one_line
 from brake_monitor.sources.base import register_reader
 from brake_monitor.sources.frame_cdr import decode_frame_cdr, DEFAULT_FRAME_ID
 from brake_monitor.sources.frame_cdr import encode_frame_cdr
-from brake_monitor.sources.topics import resolve_topic
+from brake_monitor.sources.topics import resolve_topic, thermocouple_sensor
+from brake_monitor.sources.topics import THERMOCOUPLE_PATTERN
 
 __all__ = ['BagFrameReader', 'BagFrameWriter', 'decode_frame_cdr', 'encode_frame_cdr',
-           'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag', 'typestore',
-           'write_bag']
+           'FRAME_MSG', 'FRAME_TYPE', 'FrameArrays', 'is_bag_path', 'read_bag',
+           'read_thermocouples', 'typestore', 'write_bag']
 
 FRAME_TYPE = 'can_msgs/msg/Frame'
 DEFAULT_TOPIC = 'from_can_bus'
@@ -496,3 +498,61 @@ def write_bag(path: StrPath, frames: Iterable[CanFrame], storage: str = 'mcap',
     """Write an iterable of CanFrame to a new bag at ``path``; return the frame count."""
     with BagFrameWriter(path, storage=storage, topic=topic) as writer:
         return writer.write_frames(frames)
+
+
+# ---------------------------------------------------------------------------------------------
+# Thermocouple topics beside the CAN frames
+# ---------------------------------------------------------------------------------------------
+
+TEMPERATURE_TYPE = 'sensor_msgs/msg/Temperature'
+
+
+def _storage_paths(path: Path) -> list[Path]:
+    """Return what rosbags' AnyReader opens: a bag folder, or its storage files."""
+    if path.is_dir() and not (path / 'metadata.yaml').exists():
+        return sorted(p for p in path.iterdir() if p.suffix in BAG_SUFFIXES)
+    return [path]
+
+
+def read_thermocouples(path: StrPath,
+                       pattern: str = THERMOCOUPLE_PATTERN) -> list[Measurement]:
+    """
+    Return the drum thermocouple Measurements recorded in the bag at ``path``, time-sorted.
+
+    Topics of ``sensor_msgs/msg/Temperature`` whose name fits ``pattern`` (with or without the
+    leading slash, :func:`~brake_monitor.sources.topics.thermocouple_sensor`) become
+    ``drum_temperature_c.<group>_<k>`` (deg C) stamped with the header stamp (the bag's log
+    time when the stamp is zero), source address None. Non-finite readings are skipped; a bag
+    without such topics gives an empty list. ValueError: a pattern without ``<group>``;
+    InputError: the bag cannot be read.
+    """
+    import math
+
+    from rosbags.highlevel import AnyReader
+    bag = Path(path)
+    out: list[Measurement] = []
+    try:
+        with AnyReader(_storage_paths(bag)) as reader:
+            sensors: dict[int, str] = {}
+            for conn in reader.connections:
+                name = thermocouple_sensor(conn.topic, pattern)
+                if name is not None and conn.msgtype == TEMPERATURE_TYPE:
+                    sensors[conn.id] = DRUM_TEMPERATURE_PREFIX + name
+            conns = [c for c in reader.connections if c.id in sensors]
+            if not conns:
+                return out
+            for conn, t_ns, raw in reader.messages(connections=conns):
+                msg = reader.deserialize(raw, conn.msgtype)
+                value = float(msg.temperature)
+                if not math.isfinite(value):
+                    continue
+                stamp = msg.header.stamp
+                t = stamp.sec + stamp.nanosec * 1e-9 if stamp.sec or stamp.nanosec \
+                    else t_ns * 1e-9
+                out.append(Measurement(t, sensors[conn.id], value, None))
+    except (InputError, ValueError):
+        raise
+    except Exception as err:  # rosbags / storage errors
+        raise InputError(f'{bag}: cannot read thermocouple topics: {one_line(err)}') from None
+    out.sort(key=lambda m: (m.timestamp, m.name))
+    return out

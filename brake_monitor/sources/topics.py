@@ -11,6 +11,7 @@ reference topics of a replay, any topic given on the command line) goes through
 """
 
 from collections.abc import Iterable
+import re
 from typing import Optional
 
 
@@ -35,3 +36,50 @@ def resolve_topic(wanted: str, available: Iterable[str]) -> Optional[str]:
     if wanted in names:
         return wanted
     return next((n for n in names if same_topic(n, wanted)), None)
+
+
+#: Default topic pattern of test-rig drum thermocouples (``sensor_msgs/msg/Temperature``).
+THERMOCOUPLE_PATTERN = 'test_rig/drum_temperature/<group>_<k>'
+_PLACEHOLDERS = {'<group>': r'(?P<group>[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z][A-Za-z0-9]*)*)',
+                 '<k>': r'(?P<k>[0-9]+)'}
+
+
+def _pattern_regex(pattern: str) -> re.Pattern[str]:
+    """Return the compiled regex of a thermocouple topic pattern (``<group>``, ``<k>``)."""
+    key = topic_key(pattern)
+    if '<group>' not in key:
+        raise ValueError(f"thermocouple topic pattern '{pattern}' has no <group>")
+    parts = re.split(r'(<group>|<k>)', key)
+    return re.compile(''.join(_PLACEHOLDERS.get(p, re.escape(p)) for p in parts) + r'\Z')
+
+
+def thermocouple_sensor(topic: str, pattern: str = THERMOCOUPLE_PATTERN) -> Optional[str]:
+    """
+    Return the sensor name ``<group>_<k>`` (or ``<group>``) a topic of ``pattern`` names.
+
+    ``pattern`` holds ``<group>`` (a drum group name) and optionally ``<k>`` (the drum's
+    number); both it and ``topic`` are compared without their leading slash, so
+    ``/test_rig/drum_temperature/steer_1`` gives ``steer_1``. None: not such a topic.
+    """
+    match = _pattern_regex(pattern).match(topic_key(topic))
+    if match is None:
+        return None
+    k = match.groupdict().get('k')
+    return match['group'] if k is None else f"{match['group']}_{k}"
+
+
+def thermocouple_topics(pattern: str, groups: Iterable[tuple[str, int]]) -> dict[str, str]:
+    """
+    Return ``{topic: sensor}`` of ``pattern`` for drum groups ``(name, count)``.
+
+    With ``<k>`` in the pattern one topic per drum (k = 1..count), else one per group. The
+    topics keep the pattern's spelling (relative: ``test_rig/...``).
+    """
+    _pattern_regex(pattern)  # ValueError for a pattern without <group>
+    out = {}
+    for name, count in groups:
+        ks = range(1, count + 1) if '<k>' in pattern else [None]
+        for k in ks:
+            topic = pattern.replace('<group>', name).replace('<k>', str(k))
+            out[topic] = name if k is None else f'{name}_{k}'
+    return out

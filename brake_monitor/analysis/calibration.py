@@ -1,0 +1,535 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Calibration of the drum model to a real truck: a least-squares fit against thermocouples.
+
+Each bag is replayed once through the pipeline (``replay.recording``); what the fit needs of it
+is a :class:`FitInputs`: per output step the speed, ambient, engine braking force and the rest
+of the energy balance (Eq. 2, 6, 13), and the thermocouple readings. For one parameter vector
+the drum temperatures follow open loop from the **same** thermal model the estimator runs
+(:meth:`~brake_monitor.physics.drum_model.DrumThermalModel.transition`, Eq. 7-11, exact over
+each step with the inputs held), with the service-brake force of the energy balance::
+
+    F_sb = max(F_rest - s F_eb, 0)        (zero where the brake switch gated it off)
+    P_j  = beta_j / n_j F_sb v            (drum_power_split_w, Eq. 11's beta)
+
+Fitted (:class:`CalibrationParameters`): the brake force share beta_j of each group (they sum
+to 1: the last is one minus the others), the effective heat capacity m_d c_d of one drum of
+each group (written as ``drums.mass_kg`` at the configured c_d), a convection factor k_j per
+group on Eq. 10's law (h A = k_j A_j (h0 + h1 V exp(-decay V)), written as
+``drums.outer_area_m2``), optionally Eq. 10's h1 itself (shared), the engine-brake scale s
+(``calibration.engine_brake_scale``) and each bag's initial drum temperature per group (a
+nuisance, not written). ``scipy.optimize.least_squares`` (trust region reflective, bounds).
+
+A first-order model sees per group only a steady gain (beta_j P / (n_j h A)) and a time
+constant (m c / h A): scaling beta_j, m c and h A of a group together is invisible in its
+temperatures. So every physical parameter carries a weak prior around the configured value
+(``PRIORS``: a residual (theta - theta_0) / sigma); the data decide where they can, the prior
+where they cannot, and the standard errors (from the Jacobian) say which is which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+import math
+from typing import Optional, Sequence, TYPE_CHECKING
+
+from brake_monitor.errors import InputError
+from brake_monitor.physics.drum_model import drum_power_split_w
+from brake_monitor.physics.thermal_model import make_thermal_model
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from brake_monitor.settings.model import Config, Drums
+
+Floats = NDArray[np.float64]
+
+#: Prior standard deviations of the physical parameters (see the module docstring): share
+#: (absolute), heat capacity and convection factor (relative), engine-brake scale, h1
+#: (relative). Chosen: a drawing gives a drum's mass to about 15 %, airflow over a drum is
+#: known to 30 %, Table 6 against a real engine to 30 %.
+PRIORS = {'share': 0.10, 'heat_capacity': 0.15, 'convection': 0.30, 'engine_brake': 0.30,
+          'h1': 0.30}
+#: Bounds of the fitted values: share (absolute), heat capacity, convection and h1 (factors
+#: on the configured value), engine-brake scale, initial temperature (deg C).
+BOUNDS = {'share': (0.02, 0.9), 'heat_capacity': (0.4, 2.5), 'convection': (0.25, 4.0),
+          'engine_brake': (0.2, 3.0), 'h1': (0.25, 4.0), 'initial': (-40.0, 600.0)}
+#: Less than this rise of the hottest thermocouple over ambient (K) is too little braking.
+MIN_RISE_K = 20.0
+#: The standard deviation of a thermocouple residual the residuals are divided by (K).
+OBSERVATION_STD_K = 1.0
+#: Model errors against a thermocouple stay correlated for about this long (s): a group's
+#: residuals in a bag count as duration / this independent samples (their weight).
+CORRELATION_S = 30.0
+#: Steps of the drum model solved in closed form at once (open_loop_temperatures).
+_CHUNK = 2048
+
+
+@dataclass
+class FitInputs:
+    """
+    What the fit needs of one bag: per output step inputs, thermocouple readings per group.
+
+    Step arrays (length N): ``time_s``, ``speed_mps``, ``ambient_c``, ``engine_brake_force_n``
+    (the force the replay formed, at ``engine_brake_scale``), ``rest_force_n`` (the energy
+    balance's net force before engine braking: F_net + F_eb), ``gated`` (the brake switch held
+    the service-brake force at zero). ``observations``: group name -> (times, readings) of
+    every thermocouple of that group (several drums concatenated, time-sorted).
+    """
+
+    name: str
+    time_s: Floats
+    speed_mps: Floats
+    ambient_c: Floats
+    engine_brake_force_n: Floats
+    rest_force_n: Floats
+    gated: NDArray[np.bool_]
+    engine_brake_scale: float = 1.0
+    observations: dict[str, tuple[Floats, Floats]] = field(default_factory=dict)
+
+    def service_force_n(self, scale: float) -> Floats:
+        """Return the service-brake force (N) with the engine braking force times ``scale``."""
+        f = self.rest_force_n - (scale / self.engine_brake_scale) * self.engine_brake_force_n
+        return np.where(self.gated, 0.0, np.maximum(f, 0.0))
+
+    def braking_energy_j(self, scale: Optional[float] = None) -> float:
+        """Return the service-brake friction energy of the bag (J)."""
+        power = self.service_force_n(self.engine_brake_scale if scale is None else scale) * \
+            np.abs(self.speed_mps)
+        return float(np.sum(power[:-1] * np.diff(self.time_s)))
+
+    def max_rise_k(self) -> float:
+        """Return the largest thermocouple reading above the ambient (K); 0 without any."""
+        rise = 0.0
+        for times, values in self.observations.values():
+            if len(times):
+                amb = np.interp(times, self.time_s, self.ambient_c)
+                rise = max(rise, float(np.max(values - amb)))
+        return rise
+
+
+@dataclass(frozen=True)
+class CalibrationParameters:
+    """Physical parameters of a fit (per group tuples in ``drums.groups`` order)."""
+
+    share: tuple[float, ...]
+    heat_capacity_j_per_k: tuple[float, ...]
+    convection_factor: tuple[float, ...]
+    engine_brake_scale: float
+    convection_h1_per_kmh: float
+
+    @classmethod
+    def of_config(cls, config: Config, engine_brake_scale: float = 1.0) -> \
+            CalibrationParameters:
+        """Return the parameters a configuration has (convection factors 1)."""
+        groups = config.drums.groups
+        assert config.thermal is not None  # the paper model's calibration
+        return cls(tuple(g.brake_force_share for g in groups),
+                   tuple(g.heat_capacity_j_per_k for g in groups), (1.0,) * len(groups),
+                   engine_brake_scale, config.thermal.convection_h1_per_kmh)
+
+    def apply(self, config: Config) -> Config:
+        """Return ``config`` with these drums (share, mass at c_d, area x factor) and h1."""
+        groups = tuple(replace(g, brake_force_share=self.share[i],
+                               mass_kg=self.heat_capacity_j_per_k[i]
+                               / g.specific_heat_j_per_kg_k,
+                               outer_area_m2=g.outer_area_m2 * self.convection_factor[i])
+                       for i, g in enumerate(config.drums.groups))
+        thermal = config.thermal
+        if thermal is not None:
+            thermal = replace(thermal, convection_h1_per_kmh=self.convection_h1_per_kmh)
+        return replace(config, drums=replace(config.drums, groups=groups), thermal=thermal)
+
+
+def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale: float,
+                           initial_c: Sequence[float], model_name: str = 'paper') -> Floats:
+    """
+    Return the drum group temperatures (N x G, deg C) at the output steps, open loop.
+
+    From ``initial_c`` at the first step; step k's inputs held to step k+1, as the drum
+    filter holds them; the model's exact transition (Eq. 11 form) for each step.
+    """
+    drums = config.drums
+    model = make_thermal_model(model_name, config)
+    force = inputs.service_force_n(engine_brake_scale)
+    speed = np.abs(inputs.speed_mps)
+    power = drum_power_split_w(force * speed, drums)  # N x G, one drum of each group
+    dt = np.diff(inputs.time_s)
+    n, g = power.shape
+    if n == 0:
+        return np.zeros((0, g))
+    f, u = model.transition(power[:-1], speed[:-1, None], inputs.ambient_c[:-1, None],
+                            dt[:, None], [grp for grp in drums.groups])
+    f_all = np.broadcast_to(np.asarray(f, dtype=float), (n - 1, g))
+    u_all = np.broadcast_to(np.asarray(u, dtype=float), (n - 1, g))
+    out = np.empty((n, g))
+    out[0] = np.asarray(initial_c, dtype=float)
+    for a in range(0, n - 1, _CHUNK):  # T_{k+1} = F_k T_k + u_k in closed form per chunk
+        b = min(a + _CHUNK, n - 1)
+        out[a + 1:b + 1] = _linear_recurrence(out[a], f_all[a:b], u_all[a:b])
+    return out
+
+
+def _linear_recurrence(t0: Floats, f: Floats, u: Floats) -> Floats:
+    """
+    Return T_1..T_n of T_{k+1} = F_k T_k + u_k from T_0 (rows: steps, columns: groups).
+
+    T_k = Q_k (T_0 + sum_{i<k} u_i / Q_{i+1}) with Q_k = prod_{i<k} F_i; a chunk of
+    :data:`_CHUNK` steps keeps Q_k far from underflow (F = exp(-a dt) near 1).
+    """
+    q = np.exp(np.cumsum(np.log(np.maximum(f, 1e-300)), axis=0))
+    return q * (t0 + np.cumsum(u / q, axis=0))
+
+
+def at_times(time_s: Floats, temps: Floats, times: Floats) -> Floats:
+    """Return ``temps`` (one group, at the steps) interpolated at ``times``."""
+    return np.interp(times, time_s, temps)
+
+
+@dataclass(frozen=True)
+class ErrorStats:
+    """Errors of a temperature against its reference: mean absolute, RMS, maximum (K)."""
+
+    mae: float
+    rmse: float
+    max_abs: float
+    samples: int
+
+    @classmethod
+    def of(cls, errors: Floats) -> ErrorStats:
+        """Return the statistics of an error array (NaN when empty)."""
+        e = np.asarray(errors, dtype=float)
+        e = e[np.isfinite(e)]
+        if not len(e):
+            return cls(math.nan, math.nan, math.nan, 0)
+        return cls(float(np.mean(np.abs(e))), float(np.sqrt(np.mean(e * e))),
+                   float(np.max(np.abs(e))), len(e))
+
+
+# ---------------------------------------------------------------------------------------------
+# The fit
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class FitResult:
+    """
+    A calibration: the fitted parameters, their standard errors, per bag initial temperatures.
+
+    ``names``/``values``/``std_errors``: the physical parameters in print order;
+    ``problems``: why the fit is not to be trusted (empty: a good fit); ``errors``: (bag,
+    group) -> ErrorStats of the open-loop model against the thermocouples, for fitted and
+    ``holdout`` bags.
+    """
+
+    parameters: CalibrationParameters
+    names: list[str]
+    values: list[float]
+    std_errors: list[float]
+    initial_c: dict[str, tuple[float, ...]]
+    errors: dict[tuple[str, str], ErrorStats]
+    holdout: set[str]
+    problems: list[str]
+    braking_energy_mj: dict[str, float]
+    max_rise_k: dict[str, float]
+    cost: float
+    nfev: int
+    condition_number: float
+
+
+class _Layout:
+    """The parameter vector: G-1 shares, G heat capacities, G factors, [h1], s, G T0 per bag."""
+
+    def __init__(self, config: Config, bags: Sequence[FitInputs], fit_h1: bool,
+                 base_scale: float) -> None:
+        self.config = config
+        self.g = g = len(config.drums.groups)
+        self.fit_h1 = fit_h1
+        self.nominal = CalibrationParameters.of_config(config, base_scale)
+        self.bags = bags
+        self.i_share = 0
+        self.i_cap = g - 1
+        self.i_conv = 2 * g - 1
+        self.i_h1 = 3 * g - 1
+        self.i_eb = self.i_h1 + (1 if fit_h1 else 0)
+        self.i_t0 = self.i_eb + 1
+        self.size = self.i_t0 + g * len(bags)
+
+    def x0(self) -> Floats:
+        nom = self.nominal
+        x = [*nom.share[:-1], *([1.0] * self.g), *([1.0] * self.g)]
+        if self.fit_h1:
+            x.append(1.0)
+        x.append(nom.engine_brake_scale)
+        for bag in self.bags:
+            x.extend(_first_readings(bag, self.config.drums))
+        return np.array(x)
+
+    def bounds(self) -> tuple[Floats, Floats]:
+        lo: list[float] = []
+        hi: list[float] = []
+        for key, count in (('share', self.g - 1), ('heat_capacity', self.g),
+                           ('convection', self.g), ('h1', 1 if self.fit_h1 else 0),
+                           ('engine_brake', 1), ('initial', self.g * len(self.bags))):
+            a, b = BOUNDS[key]
+            lo.extend([a] * count)
+            hi.extend([b] * count)
+        return np.array(lo), np.array(hi)
+
+    def parameters(self, x: Floats) -> CalibrationParameters:
+        g, nom = self.g, self.nominal
+        shares = list(x[:g - 1])
+        shares.append(1.0 - sum(shares))
+        h1 = nom.convection_h1_per_kmh * (x[self.i_h1] if self.fit_h1 else 1.0)
+        return CalibrationParameters(
+            tuple(float(v) for v in shares),
+            tuple(float(c * f) for c, f in zip(nom.heat_capacity_j_per_k,
+                                               x[self.i_cap:self.i_cap + g])),
+            tuple(float(v) for v in x[self.i_conv:self.i_conv + g]),
+            float(x[self.i_eb]), float(h1))
+
+    def initial(self, x: Floats, b: int) -> Floats:
+        return x[self.i_t0 + self.g * b:self.i_t0 + self.g * (b + 1)]
+
+    def priors(self, x: Floats) -> Floats:
+        """Return the prior residuals (theta - theta_0) / sigma."""
+        g, nom = self.g, self.nominal
+        out = [(x[i] - nom.share[i]) / PRIORS['share'] for i in range(g - 1)]
+        last = 1.0 - float(np.sum(x[:g - 1]))
+        out.append((last - nom.share[-1]) / PRIORS['share'])
+        out.extend((x[self.i_cap:self.i_cap + g] - 1.0) / PRIORS['heat_capacity'])
+        out.extend((x[self.i_conv:self.i_conv + g] - 1.0) / PRIORS['convection'])
+        if self.fit_h1:
+            out.append((x[self.i_h1] - 1.0) / PRIORS['h1'])
+        out.append((x[self.i_eb] - nom.engine_brake_scale) / PRIORS['engine_brake'])
+        return np.array(out, dtype=float)
+
+
+def _first_readings(bag: FitInputs, drums: Drums) -> list[float]:
+    """Return each group's first thermocouple reading (the mean of those at the first time)."""
+    out = []
+    for grp in drums.groups:
+        obs = bag.observations.get(grp.name)
+        if obs is None or not len(obs[0]):
+            out.append(float(bag.ambient_c[0]))
+            continue
+        times, values = obs
+        first = values[times <= times[0] + 1.0]
+        out.append(float(np.mean(first)))
+    return out
+
+
+def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
+                 initial_c: Sequence[float], model_name: str = 'paper'
+                 ) -> dict[str, Floats]:
+    """Return group -> open-loop model minus thermocouple readings (K) for one bag."""
+    temps = open_loop_temperatures(params.apply(config), bag, params.engine_brake_scale,
+                                   initial_c, model_name)
+    out = {}
+    for j, grp in enumerate(config.drums.groups):
+        obs = bag.observations.get(grp.name)
+        if obs is None or not len(obs[0]):
+            continue
+        times, values = obs
+        out[grp.name] = at_times(bag.time_s, temps[:, j], times) - values
+    return out
+
+
+def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] = (),
+        fit_h1: bool = False, model_name: str = 'paper',
+        min_rise_k: float = MIN_RISE_K) -> FitResult:
+    """
+    Fit the drum model of ``config`` to the thermocouples of ``bags``; return a FitResult.
+
+    ``holdout`` bags are not fitted: their errors use the fitted parameters and each group's
+    first thermocouple reading as the initial temperature. ``fit_h1`` also fits Eq. 10's h1
+    (needs bags at several speeds). InputError: a bag without thermocouples of any group.
+    """
+    from scipy.optimize import least_squares
+    if not bags:
+        raise InputError('calibrate: no bag to fit')
+    for bag in [*bags, *holdout]:
+        if not any(len(o[0]) for o in bag.observations.values()):
+            raise InputError(f'{bag.name}: no thermocouple of a drum group '
+                             f'({", ".join(config.drums.names)}) in the bag')
+    base_scale = bags[0].engine_brake_scale
+    layout = _Layout(config, bags, fit_h1, base_scale)
+
+    weights = [{g: _weight(obs) for g, obs in bag.observations.items()} for bag in bags]
+
+    def residuals(x: Floats) -> Floats:
+        params = layout.parameters(x)
+        parts = []
+        for b, bag in enumerate(bags):
+            errs = model_errors(config, params, bag, layout.initial(x, b), model_name)
+            parts.extend(e * weights[b][g] for g, e in errs.items())
+        data = np.concatenate(parts) / OBSERVATION_STD_K if parts else np.zeros(0)
+        return np.concatenate([data, layout.priors(x)])
+
+    lo, hi = layout.bounds()
+    x0 = np.clip(layout.x0(), lo, hi)
+    sol = least_squares(residuals, x0, bounds=(lo, hi), x_scale='jac', method='trf')
+    x = sol.x
+    params = layout.parameters(x)
+    jac = sol.jac
+    n_data = len(sol.fun) - len(layout.priors(x))
+    problems: list[str] = []
+    std, cond = _standard_errors(jac, sol.fun, n_data, layout.size)
+    if not math.isfinite(cond) or cond > 1e10:
+        problems.append(f'singular Jacobian (condition number {cond:.3g}): the bags do not '
+                        'determine the parameters')
+    names, values, errors = _physical(layout, x, std, config)
+    _check_bounds(layout, x, lo, hi, names, problems)
+    energy = {b.name: b.braking_energy_j(params.engine_brake_scale) / 1e6
+              for b in [*bags, *holdout]}
+    rise = {b.name: b.max_rise_k() for b in [*bags, *holdout]}
+    for bag in bags:
+        if rise[bag.name] < min_rise_k:
+            problems.append(f'too little braking in {bag.name}: the thermocouples rose '
+                            f'{rise[bag.name]:.1f} K above ambient at most '
+                            f'(service-brake energy {energy[bag.name]:.1f} MJ); at least '
+                            f'{min_rise_k:g} K are needed to fit heat capacity and cooling')
+    if not sol.success:
+        problems.append(f'the fit did not converge: {sol.message}')
+    initial = {bag.name: tuple(float(v) for v in layout.initial(x, b))
+               for b, bag in enumerate(bags)}
+    stats: dict[tuple[str, str], ErrorStats] = {}
+    for bag in bags:
+        for grp, err in model_errors(config, params, bag, initial[bag.name],
+                                     model_name).items():
+            stats[(bag.name, grp)] = ErrorStats.of(err)
+    for bag in holdout:
+        init = _first_readings(bag, config.drums)
+        for grp, err in model_errors(config, params, bag, init, model_name).items():
+            stats[(bag.name, grp)] = ErrorStats.of(err)
+    return FitResult(params, names, values, errors, initial, stats,
+                     {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
+                     int(sol.nfev), cond)
+
+
+def _weight(observation: tuple[Floats, Floats]) -> float:
+    """
+    Return the weight of one group's residuals in a bag: sqrt(independent / samples).
+
+    Independent samples: the readings' time span over :data:`CORRELATION_S` (at least 1).
+    """
+    times = observation[0]
+    if not len(times):
+        return 1.0
+    independent = max((float(times[-1] - times[0])) / CORRELATION_S, 1.0)
+    return math.sqrt(min(independent / len(times), 1.0))
+
+
+def _standard_errors(jac: Floats, fun: Floats, n_data: int, size: int
+                     ) -> tuple[Floats, float]:
+    """
+    Return ``(standard errors of x, condition number of J)`` from the Jacobian at the optimum.
+
+    cov = s^2 (J'J)^-1 with s^2 the data residuals' reduced chi^2 (at least 1). Residuals
+    of a thermocouple are correlated in time, so these are lower bounds.
+    """
+    j = np.asarray(jac, dtype=float)
+    sv = np.linalg.svd(j, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else math.inf
+    dof = max(n_data - size, 1)
+    s2 = max(float(np.sum(fun[:n_data] ** 2)) / dof, 1.0)
+    try:
+        cov = np.linalg.pinv(j.T @ j) * s2
+    except np.linalg.LinAlgError:
+        return np.full(size, math.nan), math.inf
+    return np.sqrt(np.maximum(np.diag(cov), 0.0)), cond
+
+
+def _physical(layout: _Layout, x: Floats, std: Floats, config: Config
+              ) -> tuple[list[str], list[float], list[float]]:
+    """Return names, values and standard errors of the physical parameters."""
+    g, nom = layout.g, layout.nominal
+    names, values, errs = [], [], []
+    groups = config.drums.names
+    share_std = list(std[:g - 1])
+    # the last share is 1 - sum of the others: its variance from theirs (independent approx.)
+    share_std.append(float(np.sqrt(np.sum(np.square(share_std)))))
+    params = layout.parameters(x)
+    for j, name in enumerate(groups):
+        names.append(f'drums.brake_force_share[{name}]')
+        values.append(params.share[j])
+        errs.append(share_std[j])
+    for j, name in enumerate(groups):
+        names.append(f'heat capacity of one {name} drum (J/K)')
+        values.append(params.heat_capacity_j_per_k[j])
+        errs.append(float(std[layout.i_cap + j]) * nom.heat_capacity_j_per_k[j])
+    for j, name in enumerate(groups):
+        names.append(f'convection factor {name} (x Eq. 10 h A)')
+        values.append(params.convection_factor[j])
+        errs.append(float(std[layout.i_conv + j]))
+    if layout.fit_h1:
+        names.append('thermal.convection_h1_per_kmh')
+        values.append(params.convection_h1_per_kmh)
+        errs.append(float(std[layout.i_h1]) * nom.convection_h1_per_kmh)
+    names.append('calibration.engine_brake_scale')
+    values.append(params.engine_brake_scale)
+    errs.append(float(std[layout.i_eb]))
+    return names, values, errs
+
+
+def _check_bounds(layout: _Layout, x: Floats, lo: Floats, hi: Floats, names: list[str],
+                  problems: list[str]) -> None:
+    """Add a problem for each physical parameter at (within 0.1 % of) its bound."""
+    span = hi - lo
+    at = (x - lo < 1e-3 * span) | (hi - x < 1e-3 * span)
+    g = layout.g
+    # x index -> physical name index (the last share has no x of its own)
+    index = list(range(g - 1)) + list(range(g, layout.i_t0 + 1))
+    for i in range(layout.i_t0):
+        if at[i]:
+            problems.append(f'{names[index[i]]} is at its bound ({x[i]:.4g} in '
+                            f'[{lo[i]:g}, {hi[i]:g}])')
+    last = 1.0 - float(np.sum(x[:g - 1]))
+    a, b = BOUNDS['share']
+    if not a <= last <= b:
+        problems.append(f'{names[g - 1]} = {last:.4g} is outside [{a:g}, {b:g}]')
+
+
+# ---------------------------------------------------------------------------------------------
+# The parameter file
+# ---------------------------------------------------------------------------------------------
+
+def _round(x: float) -> float:
+    """Return ``x`` to 6 significant digits (a readable YAML value)."""
+    return float(f'{x:.6g}')
+
+
+def parameters_yaml(config: Config, result: FitResult, header: Sequence[str] = ()) -> str:
+    """
+    Return the ``--params-file`` YAML of a fit (``/**: ros__parameters:``).
+
+    The whole ``drums`` group (a file that sets part of it must set all: fitted share, mass
+    = heat capacity / c_d, area = A x convection factor; count, c_d and fade limit as
+    configured), ``calibration.engine_brake_scale``, and Eq. 10's ``thermal.*`` when h1 was
+    fitted. ``header``: comment lines (the command, the fit's figures).
+    """
+    import yaml
+    fitted = result.parameters.apply(config)
+    groups = fitted.drums.groups
+    drums = {
+        'groups': [g.name for g in groups],
+        'count': [g.count for g in groups],
+        'mass_kg': [_round(g.mass_kg) for g in groups],
+        'specific_heat_j_per_kg_k': [_round(g.specific_heat_j_per_kg_k) for g in groups],
+        'outer_area_m2': [_round(g.outer_area_m2) for g in groups],
+        'brake_force_share': [_round(g.brake_force_share) for g in groups],
+        'fade_temperature_c': _round(fitted.drums.fade_temperature_c),
+    }
+    shares = drums['brake_force_share']
+    shares[-1] = _round(1.0 - sum(shares[:-1]))  # sums to 1 after rounding
+    body: dict[str, object] = {'drums': drums, 'calibration': {
+        'engine_brake_scale': _round(result.parameters.engine_brake_scale)}}
+    if any(n.startswith('thermal.') for n in result.names) and fitted.thermal is not None:
+        t = fitted.thermal
+        body['thermal'] = {'heat_fraction': _round(t.heat_fraction),
+                           'convection_h0_w_per_m2k': _round(t.convection_h0_w_per_m2k),
+                           'convection_h1_per_kmh': _round(t.convection_h1_per_kmh),
+                           'convection_decay_per_kmh': _round(t.convection_decay_per_kmh)}
+    text = yaml.safe_dump({'/**': {'ros__parameters': body}}, sort_keys=False,
+                          default_flow_style=None)
+    return ''.join(f'# {line}\n' for line in header) + text

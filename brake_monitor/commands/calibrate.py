@@ -1,0 +1,153 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``brake-monitor calibrate BAG... --out FILE.yaml``: fit the drum model to a truck's thermocouples.
+
+Each bag is replayed once, blind (:func:`brake_monitor.replay.recording.record_bag`); then
+``scipy.optimize.least_squares`` fits the drum model alone against the thermocouples
+(:mod:`brake_monitor.analysis.calibration`): brake force share, effective heat capacity and
+convection factor of each drum group, the engine-brake scale, (``--fit-speed-law``) Eq. 10's
+h1, and each bag's initial drum temperatures. Prints per bag and group MAE, RMSE and maximum
+error on the fitted and the ``--holdout`` bags, the fitted values with their standard errors,
+and writes a ``--params-file`` YAML. A bad fit (too little braking, a parameter at its bound,
+a singular Jacobian) is named on stderr and not written unless ``--force`` (exit status 1).
+"""
+
+import math
+import sys
+
+HELP = "Fit the drum model (shares, heat capacity, convection, engine brake) to a truck's bags."
+
+
+def add_arguments(parser):
+    """Add the calibrate options."""
+    parser.add_argument('bags', nargs='+', metavar='BAG',
+                        help='ROS 2 bags with the CAN frames and drum thermocouples to fit')
+    parser.add_argument('--out', required=True, metavar='FILE.yaml',
+                        help='write the fitted parameters here (a --params-file YAML)')
+    parser.add_argument('--holdout', nargs='+', default=[], metavar='BAG',
+                        help='bags not fitted, only scored with the fitted parameters')
+    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+                        help='ROS parameter file of the truck (vehicle, drums, ...); '
+                             'repeatable, the starting point of the fit')
+    parser.add_argument('--topic',
+                        help='can_msgs/msg/Frame topic of the bags, with or without the '
+                             'leading / (default: source.bag_topic of --params, from_can_bus)')
+    parser.add_argument('--fit-speed-law', action='store_true',
+                        help="also fit Eq. 10's h1 (thermal.convection_h1_per_kmh); needs "
+                             'bags at several speeds')
+    parser.add_argument('--min-rise', type=float, default=None, metavar='K',
+                        help='least rise of the hottest thermocouple over ambient for a bag '
+                             'to be fitted (default 20 K)')
+    parser.add_argument('--force', action='store_true',
+                        help='write the file even when the fit is bad (said on stderr)')
+
+
+def record_all(bags, params, topic, label):
+    """Replay each bag blind once; return their BagRecordings (prints one line per bag)."""
+    from brake_monitor.replay.recording import record_bag
+    from brake_monitor.sources.paths import printable
+    out = []
+    for bag in bags:
+        rec = record_bag(bag, params, topic)
+        n = sum(len(t) for t, _ in rec.thermocouples.values())
+        print(f'{label} {printable(bag)}: {len(rec.inputs.time_s)} steps, '
+              f'{len(rec.thermocouples)} thermocouples ({rec.thermocouple_source}, '
+              f'{n} readings)')
+        out.append(rec)
+    return out
+
+
+def _unique_names(recordings):
+    """Give recordings with the same file name distinct names (name, name#2, ...)."""
+    seen = {}
+    for rec in recordings:
+        k = seen.get(rec.name, 0) + 1
+        seen[rec.name] = k
+        if k > 1:
+            rec.name = rec.inputs.name = f'{rec.name}#{k}'
+
+
+def format_fit(result, groups):
+    """Return the report lines of a FitResult: errors per bag and group, fitted values."""
+    lines = ['errors of the calibrated drum model (open loop) against the thermocouples, K:',
+             f'  {"bag":<28} {"set":<8} {"group":<10} {"MAE":>6} {"RMSE":>6} {"max":>6} '
+             f'{"n":>6}']
+    for (bag, group), st in result.errors.items():
+        kind = 'held-out' if bag in result.holdout else 'fit'
+        lines.append(f'  {bag:<28} {kind:<8} {group:<10} {st.mae:6.2f} {st.rmse:6.2f} '
+                     f'{st.max_abs:6.2f} {st.samples:6d}')
+    for kind, holdout in (('fit', False), ('held-out', True)):
+        for g in groups:
+            errs = [st for (bag, grp), st in result.errors.items()
+                    if grp == g and (bag in result.holdout) == holdout]
+            if errs:
+                n = sum(e.samples for e in errs)
+                mae = sum(e.mae * e.samples for e in errs) / n
+                rmse = math.sqrt(sum(e.rmse ** 2 * e.samples for e in errs) / n)
+                worst = max(e.max_abs for e in errs)
+                lines.append(f'  {"all " + kind + " bags":<28} {kind:<8} {g:<10} {mae:6.2f} '
+                             f'{rmse:6.2f} {worst:6.2f} {n:6d}')
+    lines.append('fitted parameters (+- standard error from the Jacobian; a lower bound, '
+                 'the residuals are correlated in time):')
+    for name, value, std in zip(result.names, result.values, result.std_errors):
+        lines.append(f'  {name:<44} {value:12.5g} +- {std:.3g}')
+    for bag, init in result.initial_c.items():
+        temps = ', '.join(f'{g} {t:.1f}' for g, t in zip(groups, init))
+        lines.append(f'  initial drum temperatures of {bag} (not written): {temps} degC')
+    for bag, e in result.braking_energy_mj.items():
+        lines.append(f'  {bag}: service-brake energy {e:.1f} MJ, hottest thermocouple '
+                     f'{result.max_rise_k[bag]:.0f} K over ambient')
+    lines.append(f'  cost {result.cost:.4g}, {result.nfev} model evaluations of the '
+                 f'least-squares iterations, Jacobian condition number '
+                 f'{result.condition_number:.3g}')
+    return lines
+
+
+def run(args):
+    """Record, fit, report; write the parameter file unless the fit is bad (or --force)."""
+    from pathlib import Path
+
+    from brake_monitor.analysis import calibration as cal
+    from brake_monitor.errors import ConfigError
+    from brake_monitor.settings.files import load_parameters
+    from brake_monitor.settings.model import load_config
+    from brake_monitor.sources.paths import atomic_output, printable
+    if args.min_rise is not None and not args.min_rise >= 0.0:
+        raise ConfigError('--min-rise', f'{args.min_rise:g} K must not be negative')
+    config = load_config(args.params)
+    model = load_parameters(args.params).for_node('estimator')['drum.thermal_model']
+    if model != 'paper':
+        raise ConfigError('drum.thermal_model', f"calibrate fits the paper model, not '{model}'")
+    fitted = record_all(args.bags, args.params, args.topic, 'fit')
+    held = record_all(args.holdout, args.params, args.topic, 'held-out')
+    _unique_names(fitted + held)
+    result = cal.fit(config, [r.inputs for r in fitted], [r.inputs for r in held],
+                     fit_h1=args.fit_speed_law,
+                     min_rise_k=cal.MIN_RISE_K if args.min_rise is None else args.min_rise)
+    for line in format_fit(result, config.drums.names):
+        print(line)
+    for problem in result.problems:
+        print(f'brake-monitor calibrate: bad fit: {problem}', file=sys.stderr)
+    if result.problems and not args.force:
+        print(f'brake-monitor calibrate: {printable(args.out)} not written (bad fit; '
+              '--force writes it anyway)', file=sys.stderr)
+        return 1
+    header = ['brake-monitor calibrate: drum model fitted to the thermocouples of',
+              *[f'  {printable(b)}' for b in args.bags],
+              *([f'  (held out: {", ".join(printable(b) for b in args.holdout)})']
+                if args.holdout else []),
+              'load with --params (commands) or --params-file (nodes) after the truck file',
+              *[f'{n}: {v:.5g} +- {s:.3g}' for n, v, s in zip(result.names, result.values,
+                                                            result.std_errors)],
+              *([f'BAD FIT, written with --force: {p}' for p in result.problems])]
+    text = cal.parameters_yaml(config, result, header)
+    try:
+        with atomic_output(Path(args.out)) as tmp:
+            tmp.write_text(text, encoding='utf-8')
+    except OSError as err:
+        from brake_monitor.errors import InputError
+        raise InputError(f'{printable(args.out)}: cannot write: {err.strerror}') from None
+    load_parameters([*args.params, args.out])  # the file loads as every command loads it
+    print(f'parameters: {printable(args.out)}')
+    return 0

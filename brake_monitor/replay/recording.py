@@ -1,0 +1,171 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+One blind replay of a bag, kept as arrays: what ``calibrate`` fits and ``evaluate`` scores.
+
+:func:`record_bag` replays a bag through :class:`~brake_monitor.replay.pipeline.ReplayPipeline`
+with the thermocouples not fed (``drum.use_thermocouples`` off), and keeps per output step the
+estimate (drum temperatures and sigma, grade) and the inputs of the drum model (speed, ambient,
+engine braking force, the rest of the energy balance, the brake-switch gate), plus the bag's
+thermocouples (test-rig topics of ``thermocouples.topic_pattern``; the proprietary CAN PGN's
+``drum_temperature_c.*`` when the bag has no such topic) and its truth topics. One replay per
+bag: the fit then runs the drum model alone
+(:func:`brake_monitor.analysis.calibration.open_loop_temperatures`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+from typing import Optional, Union
+
+from brake_monitor.analysis.calibration import FitInputs
+from brake_monitor.errors import ConfigError
+from brake_monitor.estimation.estimator import Estimate
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
+from brake_monitor.physics.energy_balance import energy_balance
+from brake_monitor.replay.pipeline import ESTIMATOR_NODE, ReplayPipeline, ReplaySummary, Step
+from brake_monitor.settings.model import Config
+import numpy as np
+from numpy.typing import NDArray
+
+StrPath = Union[str, 'os.PathLike[str]']
+Floats = NDArray[np.float64]
+
+
+@dataclass
+class BagRecording:
+    """
+    A blind replay of one bag as arrays (step order), with its thermocouples and truth.
+
+    ``temperature_c``/``temperature_std_c``: N x G estimates; ``thermocouples``: sensor ->
+    (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none'; ``truth_drum``:
+    group -> (times, group-mean truth); ``truth_grade``: (times, grade) or None.
+    """
+
+    name: str
+    path: str
+    groups: tuple[str, ...]
+    inputs: FitInputs
+    temperature_c: Floats
+    temperature_std_c: Floats
+    grade: Floats
+    thermocouples: dict[str, tuple[Floats, Floats]]
+    thermocouple_source: str
+    truth_drum: dict[str, tuple[Floats, Floats]] = field(default_factory=dict)
+    truth_grade: Optional[tuple[Floats, Floats]] = None
+    summary: Optional[ReplaySummary] = None
+
+
+class _Keeper:
+    """Replay sink: keep every Estimate and the CAN thermocouple measurements."""
+
+    def __init__(self) -> None:
+        self.estimates: list[Estimate] = []
+        self.can_thermocouples: list[Measurement] = []
+
+    def measurements(self, measurements: Sequence[Measurement]) -> None:
+        for m in measurements:
+            if m.name.startswith(DRUM_TEMPERATURE_PREFIX):
+                self.can_thermocouples.append(m)
+
+    def step(self, step: Step) -> None:
+        self.estimates.append(step.estimate)
+
+
+def thermocouple_pattern(pipeline: ReplayPipeline) -> str:
+    """Return the estimator's ``thermocouples.topic_pattern`` (ConfigError if unusable)."""
+    pattern = pipeline.parameters.for_node(ESTIMATOR_NODE)['thermocouples.topic_pattern']
+    if '<group>' not in pattern:
+        raise ConfigError('thermocouples.topic_pattern', f"'{pattern}' has no <group>",
+                          ', '.join(pipeline.param_files) or None)
+    return pattern
+
+
+def record_bag(bag: StrPath, params: Sequence[StrPath] = (),
+               topic: Optional[str] = None) -> BagRecording:
+    """Replay ``bag`` blind with parameter files ``params``; return its BagRecording."""
+    from brake_monitor.replay.outputs import read_reference
+    from brake_monitor.sources.bag import BagFrameReader, read_thermocouples
+    pipeline = ReplayPipeline(params, thermocouples=False)
+    if topic is None:
+        topic = pipeline.parameters.for_node('can_ingest')['source.bag_topic']
+    keeper = _Keeper()
+    with BagFrameReader(bag, topic=topic) as source:
+        summary = pipeline.run_source(source, keeper)
+    assert pipeline.estimator is not None and pipeline.config is not None
+    tcs = read_thermocouples(bag, thermocouple_pattern(pipeline))
+    kind = 'topics'
+    if not tcs:
+        tcs, kind = keeper.can_thermocouples, 'can' if keeper.can_thermocouples else 'none'
+    series: dict[str, tuple[list[float], list[float]]] = {}
+    for m in tcs:
+        times, values = series.setdefault(m.name[len(DRUM_TEMPERATURE_PREFIX):], ([], []))
+        times.append(m.timestamp)
+        values.append(m.value)
+    thermocouples = {k: (np.array(t), np.array(v)) for k, (t, v) in series.items()}
+    ests = keeper.estimates
+    if not ests:
+        from brake_monitor.errors import InputError
+        raise InputError(f'{bag}: no output step (no '
+                         f'{pipeline.estimator.settings.speed_measurement} in the bag)')
+    config = pipeline.config
+    est_params = pipeline.parameters.for_node(ESTIMATOR_NODE)
+    inputs = _fit_inputs(Path(bag).name, ests, config, est_params['drum.require_brake_switch'],
+                         pipeline.estimator.engine_brake_scale)
+    drum = pipeline.estimator.drum
+    for sensor, (times, values) in thermocouples.items():
+        where = drum.group_of(sensor)
+        if where is None:
+            continue
+        name = config.drums.groups[where[0]].name
+        old = inputs.observations.get(name)
+        if old is not None:
+            times = np.concatenate([old[0], times])
+            values = np.concatenate([old[1], values])
+        order = np.argsort(times, kind='stable')
+        inputs.observations[name] = (times[order], values[order])
+    ref = read_reference(bag)
+    truth_drum = {}
+    for g in config.drums.names:
+        key = f'truth_drum_{g}_c'
+        if key in ref.series:
+            t, v = ref.series[key]
+            truth_drum[g] = (np.array(t), np.array(v))
+    truth_grade = None
+    if 'truth_grade' in ref.series:
+        t, v = ref.series['truth_grade']
+        truth_grade = (np.array(t), np.array(v))
+    return BagRecording(
+        Path(bag).name, str(bag), config.drums.names, inputs,
+        np.array([e.drum_temperature_c for e in ests]),
+        np.array([e.drum_temperature_std_c for e in ests]),
+        np.array([e.grade for e in ests]), thermocouples, kind, truth_drum, truth_grade,
+        summary)
+
+
+def _fit_inputs(name: str, ests: Sequence[Estimate], config: Config, require_switch: bool,
+                scale: float) -> FitInputs:
+    """Return the drum model's per step inputs of a replay's Estimates (the energy balance)."""
+    road = config.road
+
+    def col(attr: str) -> Floats:
+        return np.array([float(getattr(e, attr)) for e in ests])
+
+    grade = np.nan_to_num(col('grade'), nan=0.0)
+    grade = np.clip(grade, -road.max_abs_grade, road.max_abs_grade)
+    f_eb = col('engine_brake_force_n')
+    balance = energy_balance(config.vehicle, road, col('mass_kg'), col('speed_mps'), grade,
+                             col('acceleration_mps2'), f_eb, col('retarder_force_n'),
+                             col('air_density_kg_m3'))
+    net = np.asarray(balance.net_force_n, dtype=float)
+    switch_off = np.array([e.braking is False for e in ests])
+    gated = switch_off & (col('service_brake_force_n') == 0.0) if require_switch else \
+        np.zeros(len(ests), dtype=bool)
+    start = next((k for k, e in enumerate(ests) if e.drum_initialised), len(ests))
+    keep = slice(start, None)  # the drum filter starts at its initialisation
+    return FitInputs(name, col('timestamp')[keep], col('speed_mps')[keep],
+                     col('ambient_c')[keep], f_eb[keep], (net + f_eb)[keep], gated[keep],
+                     scale)
