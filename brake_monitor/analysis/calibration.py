@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 import math
-from typing import Optional, Sequence, TYPE_CHECKING
+from typing import Any, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.errors import InputError
 from brake_monitor.physics.drum_model import drum_power_split_w
@@ -143,7 +143,8 @@ class CalibrationParameters:
 
 
 def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale: float,
-                           initial_c: Sequence[float], model_name: str = 'paper') -> Floats:
+                           initial_c: Union[Sequence[float], Floats],
+                           model_name: str = 'paper') -> Floats:
     """
     Return the drum group temperatures (N x G, deg C) at the output steps, open loop.
 
@@ -160,7 +161,7 @@ def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale
     if n == 0:
         return np.zeros((0, g))
     f, u = model.transition(power[:-1], speed[:-1, None], inputs.ambient_c[:-1, None],
-                            dt[:, None], [grp for grp in drums.groups])
+                            dt[:, None], list(drums.groups))
     f_all = np.broadcast_to(np.asarray(f, dtype=float), (n - 1, g))
     u_all = np.broadcast_to(np.asarray(u, dtype=float), (n - 1, g))
     out = np.empty((n, g))
@@ -320,7 +321,7 @@ def _first_readings(bag: FitInputs, drums: Drums) -> list[float]:
 
 
 def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
-                 initial_c: Sequence[float], model_name: str = 'paper'
+                 initial_c: Union[Sequence[float], Floats], model_name: str = 'paper'
                  ) -> dict[str, Floats]:
     """Return group -> open-loop model minus thermocouple readings (K) for one bag."""
     temps = open_loop_temperatures(params.apply(config), bag, params.engine_brake_scale,
@@ -359,7 +360,7 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
 
     def residuals(x: Floats) -> Floats:
         params = layout.parameters(x)
-        parts = []
+        parts: list[Floats] = []
         for b, bag in enumerate(bags):
             errs = model_errors(config, params, bag, layout.initial(x, b), model_name)
             parts.extend(e * weights[b][g] for g, e in errs.items())
@@ -511,7 +512,7 @@ def parameters_yaml(config: Config, result: FitResult, header: Sequence[str] = (
     import yaml
     fitted = result.parameters.apply(config)
     groups = fitted.drums.groups
-    drums = {
+    drums: dict[str, Any] = {
         'groups': [g.name for g in groups],
         'count': [g.count for g in groups],
         'mass_kg': [_round(g.mass_kg) for g in groups],

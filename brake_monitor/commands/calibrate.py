@@ -43,13 +43,13 @@ def add_arguments(parser):
                         help='write the file even when the fit is bad (said on stderr)')
 
 
-def record_all(bags, params, topic, label):
+def record_all(bags, params, topic, label, initial='ambient'):
     """Replay each bag blind once; return their BagRecordings (prints one line per bag)."""
     from brake_monitor.replay.recording import record_bag
     from brake_monitor.sources.paths import printable
     out = []
     for bag in bags:
-        rec = record_bag(bag, params, topic)
+        rec = record_bag(bag, params, topic, initial)
         n = sum(len(t) for t, _ in rec.thermocouples.values())
         print(f'{label} {printable(bag)}: {len(rec.inputs.time_s)} steps, '
               f'{len(rec.thermocouples)} thermocouples ({rec.thermocouple_source}, '
@@ -138,8 +138,8 @@ def run(args):
               *([f'  (held out: {", ".join(printable(b) for b in args.holdout)})']
                 if args.holdout else []),
               'load with --params (commands) or --params-file (nodes) after the truck file',
-              *[f'{n}: {v:.5g} +- {s:.3g}' for n, v, s in zip(result.names, result.values,
-                                                            result.std_errors)],
+              *[f'{n}: {v:.5g} +- {s:.3g}'
+                for n, v, s in zip(result.names, result.values, result.std_errors)],
               *([f'BAD FIT, written with --force: {p}' for p in result.problems])]
     text = cal.parameters_yaml(config, result, header)
     try:

@@ -36,7 +36,15 @@ def add_arguments(parser):
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr: auto = on a terminal, for replays '
                              'longer than a second (default)')
+    add_thermocouple_argument(parser)
     parser.add_argument('--quiet', '-q', action='store_true', help='no summary')
+
+
+def add_thermocouple_argument(parser):
+    """Add ``--no-thermocouples`` (replay and run)."""
+    parser.add_argument('--no-thermocouples', dest='thermocouples', action='store_false',
+                        help="estimate blind: no drum thermocouple updates (the bag's "
+                             'thermocouple topics stay the accuracy reference)')
 
 
 class _Progress:
@@ -69,7 +77,7 @@ class _Progress:
 
 
 def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
-                      topic=None, progress='never', keep_rows=False):
+                      topic=None, progress='never', keep_rows=False, thermocouples=True):
     """
     Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
 
@@ -77,14 +85,18 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     ``params``). ``rows`` are the Step rows (dicts) when a plot was requested or
     ``keep_rows``; else None. Every output is written under a temporary name and renamed when
     the whole replay succeeded: a failed replay leaves none of them. The shared
-    implementation of ``replay`` and ``run``.
+    implementation of ``replay`` and ``run``. ``thermocouples``: the bag's thermocouple topics
+    (``thermocouples.topic_pattern``) are measurements beside the CAN frames (replacing the
+    proprietary PGN's drum temperatures); False: no thermocouple updates at all (blind).
     """
     from brake_monitor.replay.pipeline import ReplayPipeline
     from brake_monitor.replay.outputs import CsvOutput, Outputs, plot_replay, StepRecorder
     from brake_monitor.sources.paths import printable
 
-    pipeline = ReplayPipeline(params)
+    pipeline = ReplayPipeline(params, thermocouples=thermocouples)
     source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
+    if is_bag and thermocouples:
+        _add_thermocouples(bag, pipeline)
     reference, reference_error = _read_reference(bag, is_bag and bool(
         csv_path or plot_path or keep_rows))
     recorder = None
@@ -124,6 +136,13 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         if path:
             summary.outputs[kind] = str(path)
     return summary, pipeline, rows
+
+
+def _add_thermocouples(bag, pipeline):
+    """Feed the bag's thermocouple topics to the estimator (replay.recording's pattern)."""
+    from brake_monitor.replay.recording import thermocouple_pattern
+    from brake_monitor.sources.bag import read_thermocouples
+    pipeline.add_thermocouples(read_thermocouples(bag, thermocouple_pattern(pipeline)))
 
 
 def _open_chunks(bag, pipeline, topic):
@@ -376,7 +395,8 @@ def _advice_lines(rows):
 def run(args):
     """Replay, write the outputs, print the summary."""
     summary, pipeline, rows = replay_to_outputs(
-        args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress)
+        args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress,
+        thermocouples=args.thermocouples)
     if not args.quiet:
         for line in format_summary(summary, pipeline, rows):
             print(line)

@@ -75,6 +75,8 @@ def add_arguments(parser):
                         help='also write replay.mcap (decoded signals, estimates, advice)')
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr (default: auto, on a terminal)')
+    from brake_monitor.commands.replay import add_thermocouple_argument
+    add_thermocouple_argument(parser)
 
 
 def run(args):
@@ -94,7 +96,7 @@ def run(args):
             mcap.unlink()  # the main job's own output of an earlier run
     summary, pipeline, rows = replay_to_outputs(
         bag, args.params, out / 'replay.csv', mcap, out / 'replay.png', topic=args.topic,
-        progress=args.progress)
+        progress=args.progress, thermocouples=args.thermocouples)
     print(f'brake-monitor run: replayed {printable(bag)}')
     for line in format_summary(summary, pipeline, rows):
         print(line)

@@ -5,7 +5,8 @@
 
 Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscriptions to
 can_ingest's topics (:data:`brake_monitor.ros_messages.conversions.TOPICS`, drum thermocouples on
-``vehicle/drum_temperature/<group>`` and ``<group>_<k>``) with ``qos_profile_sensor_data``
+``vehicle/drum_temperature/<group>`` and ``<group>_<k>``; with ``thermocouples.subscribe`` the
+test rig's ``thermocouples.topic_pattern`` topics too) with ``qos_profile_sensor_data``
 (REP 2003, depth and reliability overridable through ``qos_overrides``); the messages become
 :class:`~brake_monitor.j1939.ingest.Measurement` s again and go, in measurement-time
 order, to the same :class:`~brake_monitor.estimation.estimator.Estimator` offline replay uses.
@@ -25,12 +26,14 @@ conversion and counted per name (``dropped_<name>``), measurements the core refu
 (:func:`brake_monitor.advice.status.with_input_drops`).
 """
 
+import math
 import time
 
 from brake_monitor.advice import status
-from brake_monitor.errors import BrakeMonitorError
+from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.estimation.reorder import ReorderBuffer
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
@@ -79,6 +82,7 @@ class EstimatorNode(Node):
                                                qos_profile_sensor_data,
                                                qos_overriding_options=overrides)
                       for topic, kind in topics.items()]
+        self._subs.extend(self._subscribe_test_rig(p, overrides))
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
         self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -97,6 +101,43 @@ class EstimatorNode(Node):
                                        throttle_duration_sec=5.0)
             now = time.monotonic()
             self._reorder.push(topic, measurements, now)
+            self._feed(self._reorder.pop_ready(now))
+        return on_message
+
+    def _subscribe_test_rig(self, p, overrides):
+        """
+        Subscribe to the test rig's thermocouples when ``thermocouples.subscribe`` (issue 9).
+
+        One ``sensor_msgs/msg/Temperature`` topic per drum of ``drums.*`` from
+        ``thermocouples.topic_pattern``; each reading becomes ``drum_temperature_c.<sensor>``
+        stamped with its header, as replay reads them from a bag.
+        """
+        if not p['thermocouples.subscribe']:
+            return []
+        from brake_monitor.sources.topics import thermocouple_topics
+        from sensor_msgs.msg import Temperature
+        try:
+            topics = thermocouple_topics(p['thermocouples.topic_pattern'],
+                                         [(g.name, g.count) for g in p.config.drums.groups])
+        except ValueError as err:
+            raise ConfigError('thermocouples.topic_pattern', str(err)) from None
+        return [self.create_subscription(Temperature, topic, self._test_rig_callback(
+            topic, sensor), qos_profile_sensor_data, qos_overriding_options=overrides)
+            for topic, sensor in topics.items()]
+
+    def _test_rig_callback(self, topic, sensor):
+        name = DRUM_TEMPERATURE_PREFIX + sensor
+
+        def on_message(msg):
+            value = float(msg.temperature)
+            if not math.isfinite(value):
+                self.dropped[name] = self.dropped.get(name, 0) + 1
+                self.get_logger().warn(f'{topic}: non-finite value dropped',
+                                       throttle_duration_sec=5.0)
+                return
+            m = Measurement(conversions.from_stamp(msg.header.stamp), name, value, None)
+            now = time.monotonic()
+            self._reorder.push(topic, [m], now)
             self._feed(self._reorder.pop_ready(now))
         return on_message
 

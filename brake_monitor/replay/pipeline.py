@@ -31,7 +31,7 @@ from brake_monitor.frames import CanFrame, FrameArrays
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.decoder import DecoderStats
 from brake_monitor.j1939.ingest import J1939Ingest
-from brake_monitor.measurement import Measurement
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 from brake_monitor.sources.base import FrameReader
 from brake_monitor.sources.stamps import StampFilter, StampStats
@@ -123,6 +123,7 @@ class ReplayPipeline:
         # measurements from other topics of the source (thermocouples), merged in time order
         self._extra: list[Measurement] = []
         self._extra_index = 0
+        self._drop_can_thermocouples = False
         source = ', '.join(self.param_files) or None
         self.parameters = load_parameters(self.param_files, complete_groups=COMPLETE_GROUPS)
         self.ingest = J1939Ingest(J1939Config.from_params(
@@ -274,12 +275,26 @@ class ReplayPipeline:
         """
         self._extra = sorted([*self._extra, *measurements], key=lambda m: m.timestamp)
 
+    def add_thermocouples(self, measurements: Iterable[Measurement]) -> None:
+        """
+        Add a bag's thermocouple topics (``drum_temperature_c.*``) to the next replay.
+
+        As :meth:`add_measurements`; they replace the drum temperatures of the proprietary
+        CAN PGN (the same sensors relayed: never counted twice), when there are any.
+        """
+        measurements = list(measurements)
+        self._drop_can_thermocouples = bool(measurements) or self._drop_can_thermocouples
+        self.add_measurements(measurements)
+
     def _merged(self, measurements: Sequence[Measurement]) -> Iterator[Measurement]:
         """Yield ``measurements`` with the added ones stamped before each, in time order."""
         extra = self._extra
         i = self._extra_index
         n = len(extra)
+        drop = DRUM_TEMPERATURE_PREFIX if self._drop_can_thermocouples else None
         for m in measurements:
+            if drop is not None and m.name.startswith(drop):
+                continue
             while i < n and extra[i].timestamp < m.timestamp:
                 yield extra[i]
                 i += 1

@@ -26,7 +26,8 @@ from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
-from brake_monitor.replay.pipeline import ESTIMATOR_NODE, ReplayPipeline, ReplaySummary, Step
+from brake_monitor.replay.pipeline import ESTIMATOR_NODE, ReplayPipeline, ReplaySummary
+from brake_monitor.replay.pipeline import Step
 from brake_monitor.settings.model import Config
 import numpy as np
 from numpy.typing import NDArray
@@ -40,7 +41,8 @@ class BagRecording:
     """
     A blind replay of one bag as arrays (step order), with its thermocouples and truth.
 
-    ``temperature_c``/``temperature_std_c``: N x G estimates; ``thermocouples``: sensor ->
+    ``step_time_s``: the N output steps; ``temperature_c``/``temperature_std_c``: N x G
+    estimates (``inputs`` starts where the drum filter was initialised); ``thermocouples``: sensor ->
     (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none'; ``truth_drum``:
     group -> (times, group-mean truth); ``truth_grade``: (times, grade) or None.
     """
@@ -49,6 +51,7 @@ class BagRecording:
     path: str
     groups: tuple[str, ...]
     inputs: FitInputs
+    step_time_s: Floats
     temperature_c: Floats
     temperature_std_c: Floats
     grade: Floats
@@ -84,19 +87,38 @@ def thermocouple_pattern(pipeline: ReplayPipeline) -> str:
     return pattern
 
 
-def record_bag(bag: StrPath, params: Sequence[StrPath] = (),
-               topic: Optional[str] = None) -> BagRecording:
-    """Replay ``bag`` blind with parameter files ``params``; return its BagRecording."""
+#: ``record_bag(initial='thermocouples')``: the thermocouple readings of the first this many
+#: seconds are fed (the drums' initial temperature), the rest not.
+INITIAL_WINDOW_S = 10.0
+
+
+def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str] = None,
+               initial: str = 'ambient') -> BagRecording:
+    """
+    Replay ``bag`` blind with parameter files ``params``; return its BagRecording.
+
+    ``initial``: 'ambient' (the estimator's own start: ambient + ``drum.initial_offset_c``)
+    or 'thermocouples' (the readings of the first :data:`INITIAL_WINDOW_S` s of the
+    thermocouple topics are fed, the drums' temperature at the start of a test; then blind).
+    """
     from brake_monitor.replay.outputs import read_reference
     from brake_monitor.sources.bag import BagFrameReader, read_thermocouples
-    pipeline = ReplayPipeline(params, thermocouples=False)
+    if initial not in ('ambient', 'thermocouples'):
+        raise ConfigError('initial', f"'{initial}' is neither ambient nor thermocouples")
+    pipeline = ReplayPipeline(params, thermocouples=initial == 'thermocouples')
     if topic is None:
         topic = pipeline.parameters.for_node('can_ingest')['source.bag_topic']
+    tcs = read_thermocouples(bag, thermocouple_pattern(pipeline))
+    if initial == 'thermocouples':
+        if not tcs:
+            from brake_monitor.errors import InputError
+            raise InputError(f'{bag}: no thermocouple topic to start the drums from')
+        start = tcs[0].timestamp
+        pipeline.add_thermocouples(m for m in tcs if m.timestamp <= start + INITIAL_WINDOW_S)
     keeper = _Keeper()
     with BagFrameReader(bag, topic=topic) as source:
         summary = pipeline.run_source(source, keeper)
     assert pipeline.estimator is not None and pipeline.config is not None
-    tcs = read_thermocouples(bag, thermocouple_pattern(pipeline))
     kind = 'topics'
     if not tcs:
         tcs, kind = keeper.can_thermocouples, 'can' if keeper.can_thermocouples else 'none'
@@ -116,17 +138,17 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (),
     inputs = _fit_inputs(Path(bag).name, ests, config, est_params['drum.require_brake_switch'],
                          pipeline.estimator.engine_brake_scale)
     drum = pipeline.estimator.drum
-    for sensor, (times, values) in thermocouples.items():
+    for sensor, (times_s, readings) in thermocouples.items():
         where = drum.group_of(sensor)
         if where is None:
             continue
         name = config.drums.groups[where[0]].name
         old = inputs.observations.get(name)
         if old is not None:
-            times = np.concatenate([old[0], times])
-            values = np.concatenate([old[1], values])
-        order = np.argsort(times, kind='stable')
-        inputs.observations[name] = (times[order], values[order])
+            times_s = np.concatenate([old[0], times_s])
+            readings = np.concatenate([old[1], readings])
+        order = np.argsort(times_s, kind='stable')
+        inputs.observations[name] = (times_s[order], readings[order])
     ref = read_reference(bag)
     truth_drum = {}
     for g in config.drums.names:
@@ -140,7 +162,7 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (),
         truth_grade = (np.array(t), np.array(v))
     return BagRecording(
         Path(bag).name, str(bag), config.drums.names, inputs,
-        np.array([e.drum_temperature_c for e in ests]),
+        np.array([e.timestamp for e in ests]), np.array([e.drum_temperature_c for e in ests]),
         np.array([e.drum_temperature_std_c for e in ests]),
         np.array([e.grade for e in ests]), thermocouples, kind, truth_drum, truth_grade,
         summary)

@@ -542,7 +542,7 @@ def read_thermocouples(path: StrPath,
             if not conns:
                 return out
             for conn, t_ns, raw in reader.messages(connections=conns):
-                msg = reader.deserialize(raw, conn.msgtype)
+                msg: Any = reader.deserialize(raw, conn.msgtype)
                 value = float(msg.temperature)
                 if not math.isfinite(value):
                     continue
