@@ -55,7 +55,8 @@ PRIORS = {'share': 0.10, 'heat_capacity': 0.15, 'convection': 0.30, 'engine_brak
 #: on the configured value), engine-brake scale, initial temperature (deg C).
 BOUNDS = {'share': (0.02, 0.9), 'heat_capacity': (0.4, 2.5), 'convection': (0.25, 4.0),
           'engine_brake': (0.2, 3.0), 'h1': (0.25, 4.0), 'initial': (-40.0, 600.0)}
-#: Less than this rise of the hottest thermocouple over ambient (K) is too little braking.
+#: Less than this rise of the hottest group's thermocouples during a bag (K) is too little
+#: braking (heat capacity and cooling are then not determined).
 MIN_RISE_K = 20.0
 #: The standard deviation of a thermocouple residual the residuals are divided by (K).
 OBSERVATION_STD_K = 1.0
@@ -100,12 +101,12 @@ class FitInputs:
         return float(np.sum(power[:-1] * np.diff(self.time_s)))
 
     def max_rise_k(self) -> float:
-        """Return the largest thermocouple reading above the ambient (K); 0 without any."""
+        """Return the largest rise of a group's thermocouples over the bag (K; 0: none)."""
         rise = 0.0
         for times, values in self.observations.values():
             if len(times):
-                amb = np.interp(times, self.time_s, self.ambient_c)
-                rise = max(rise, float(np.max(values - amb)))
+                first = float(np.mean(values[times <= times[0] + 1.0]))
+                rise = max(rise, float(np.max(values)) - first)
         return rise
 
 
@@ -387,7 +388,7 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
     for bag in bags:
         if rise[bag.name] < min_rise_k:
             problems.append(f'too little braking in {bag.name}: the thermocouples rose '
-                            f'{rise[bag.name]:.1f} K above ambient at most '
+                            f'{rise[bag.name]:.1f} K at most over the bag '
                             f'(service-brake energy {energy[bag.name]:.1f} MJ); at least '
                             f'{min_rise_k:g} K are needed to fit heat capacity and cooling')
     if not sol.success:

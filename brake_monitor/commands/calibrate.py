@@ -37,8 +37,8 @@ def add_arguments(parser):
                         help="also fit Eq. 10's h1 (thermal.convection_h1_per_kmh); needs "
                              'bags at several speeds')
     parser.add_argument('--min-rise', type=float, default=None, metavar='K',
-                        help='least rise of the hottest thermocouple over ambient for a bag '
-                             'to be fitted (default 20 K)')
+                        help="least rise of the hottest group's thermocouples during a bag "
+                             'for it to be fitted (default 20 K)')
     parser.add_argument('--force', action='store_true',
                         help='write the file even when the fit is bad (said on stderr)')
 
@@ -96,8 +96,8 @@ def format_fit(result, groups):
         temps = ', '.join(f'{g} {t:.1f}' for g, t in zip(groups, init))
         lines.append(f'  initial drum temperatures of {bag} (not written): {temps} degC')
     for bag, e in result.braking_energy_mj.items():
-        lines.append(f'  {bag}: service-brake energy {e:.1f} MJ, hottest thermocouple '
-                     f'{result.max_rise_k[bag]:.0f} K over ambient')
+        lines.append(f'  {bag}: service-brake energy {e:.1f} MJ, thermocouples rose by up '
+                     f'to {result.max_rise_k[bag]:.0f} K')
     lines.append(f'  cost {result.cost:.4g}, {result.nfev} model evaluations of the '
                  f'least-squares iterations, Jacobian condition number '
                  f'{result.condition_number:.3g}')
