@@ -95,8 +95,8 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
     pipeline = ReplayPipeline(params, thermocouples=thermocouples)
     source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
-    if is_bag and thermocouples:
-        _add_thermocouples(bag, pipeline)
+    thermocouple_error = _add_thermocouples(bag, pipeline) if is_bag and thermocouples \
+        else None
     reference, reference_error = _read_reference(bag, is_bag and bool(
         csv_path or plot_path or keep_rows))
     recorder = None
@@ -115,8 +115,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                           bar.callback)
         finally:
             bar.close()
-        if reference_error is not None and not source.warnings:
-            raise reference_error
+        for error in (reference_error, thermocouple_error):
+            if error is not None and not source.warnings:
+                raise error
         Outputs(sinks).close()  # CSV and MCAP renamed into place
         rows = recorder.rows if recorder is not None else None
         if plot_path:
@@ -129,8 +130,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         raise
     summary.stamps = source.stamps
     summary.source_warnings = [printable(w) for w in source.warnings]
-    if reference_error is not None:  # a damaged bag: its frames were read, its reference not
-        summary.source_warnings.append(printable(str(reference_error)))
+    for error in (reference_error, thermocouple_error):
+        if error is not None:  # a damaged bag: its frames were read, these topics not
+            summary.source_warnings.append(printable(str(error)))
     summary.reference = reference
     for kind, path in (('csv', csv_path), ('mcap', out_path), ('plot', plot_path)):
         if path:
@@ -139,10 +141,21 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
 
 def _add_thermocouples(bag, pipeline):
-    """Feed the bag's thermocouple topics to the estimator (replay.recording's pattern)."""
+    """
+    Feed the bag's thermocouple topics to the estimator; return an InputError or None.
+
+    Unreadable topics (a damaged bag) are returned, not raised, as the reference topics are:
+    the frames are replayed as far as they can be read, and the damage reported after them.
+    """
+    from brake_monitor.errors import InputError
     from brake_monitor.replay.recording import thermocouple_pattern
     from brake_monitor.sources.bag import read_thermocouples
-    pipeline.add_thermocouples(read_thermocouples(bag, thermocouple_pattern(pipeline)))
+    pattern = thermocouple_pattern(pipeline)
+    try:
+        pipeline.add_thermocouples(read_thermocouples(bag, pattern))
+    except InputError as err:
+        return err
+    return None
 
 
 def _open_chunks(bag, pipeline, topic):
