@@ -57,10 +57,14 @@ def group_mean(series: list[Series]) -> Optional[Series]:
 
 
 def drum_score(step_time_s: Floats, estimate_c: Floats, std_c: Floats,
-               reference: Series) -> DrumScore:
-    """Return the DrumScore of one group: estimate (at the steps) at the reference's times."""
+               reference: Series, from_s: float = -math.inf) -> DrumScore:
+    """
+    Return the DrumScore of one group: estimate (at the steps) at the reference's times.
+
+    Only reference samples within the steps and at or after ``from_s`` count.
+    """
     times, values = reference
-    inside = (times >= step_time_s[0]) & (times <= step_time_s[-1])
+    inside = (times >= max(step_time_s[0], from_s)) & (times <= step_time_s[-1])
     times, values = times[inside], values[inside]
     if not len(times):
         return DrumScore(math.nan, math.nan, math.nan, math.nan, 0, math.nan)

@@ -35,7 +35,8 @@ def add_arguments(parser):
                              'thermocouples, or auto (truth where the bag has it; default)')
     parser.add_argument('--initial', choices=('ambient', 'thermocouples'), default='ambient',
                         help="initial drum temperature: the estimator's own (ambient, "
-                             'default) or the thermocouples of the first 10 s (then blind)')
+                             'default) or the thermocouples of the first 10 s (then blind; '
+                             'scored after them)')
     parser.add_argument('--csv', metavar='OUT', help='write one row per bag and group')
     parser.add_argument('--plot', metavar='OUT.png',
                         help='plot each bag: estimates +- 2 sigma against the references')
@@ -80,7 +81,8 @@ def score_recording(rec, choice):
         if g not in refs:
             continue
         kind, series = refs[g]
-        s = drum_score(t, rec.temperature_c[:, j], rec.temperature_std_c[:, j], series)
+        s = drum_score(t, rec.temperature_c[:, j], rec.temperature_std_c[:, j], series,
+                       rec.scored_from_s)
         rows.append({'bag': rec.name, 'group': g, 'reference': kind, 'hottest': 0,
                      'mae_k': s.mae, 'rmse_k': s.rmse, 'max_abs_k': s.max_abs,
                      'coverage_2sigma': s.coverage, 'samples': s.samples,

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+import math
 import os
 from pathlib import Path
 from typing import Optional, Union
@@ -60,6 +61,8 @@ class BagRecording:
     truth_drum: dict[str, tuple[Floats, Floats]] = field(default_factory=dict)
     truth_grade: Optional[tuple[Floats, Floats]] = None
     summary: Optional[ReplaySummary] = None
+    #: scores count from here (s): after the fed readings of ``initial='thermocouples'``
+    scored_from_s: float = -math.inf
 
 
 class _Keeper:
@@ -113,8 +116,10 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         if not tcs:
             from brake_monitor.errors import InputError
             raise InputError(f'{bag}: no thermocouple topic to start the drums from')
-        start = tcs[0].timestamp
-        pipeline.add_thermocouples(m for m in tcs if m.timestamp <= start + INITIAL_WINDOW_S)
+        scored_from = tcs[0].timestamp + INITIAL_WINDOW_S
+        pipeline.add_thermocouples(m for m in tcs if m.timestamp <= scored_from)
+    else:
+        scored_from = -math.inf
     keeper = _Keeper()
     with BagFrameReader(bag, topic=topic) as source:
         summary = pipeline.run_source(source, keeper)
@@ -165,7 +170,7 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         np.array([e.timestamp for e in ests]), np.array([e.drum_temperature_c for e in ests]),
         np.array([e.drum_temperature_std_c for e in ests]),
         np.array([e.grade for e in ests]), thermocouples, kind, truth_drum, truth_grade,
-        summary)
+        summary, scored_from)
 
 
 def _fit_inputs(name: str, ests: Sequence[Estimate], config: Config, require_switch: bool,
