@@ -35,7 +35,7 @@ def best(fn, repeat):
 
 
 def stepped(config, inputs, initial):
-    """The same model stepped one step at a time in Python (the reference)."""
+    """Return the same model stepped one step at a time in Python (the reference)."""
     from brake_monitor.physics.drum_model import drum_power_split_w
     from brake_monitor.physics.thermal_model import make_thermal_model
     model = make_thermal_model('paper', config)

@@ -107,7 +107,7 @@ def known_truck(tmp_path_factory, config):
 
 @pytest.fixture(scope='module')
 def known_recordings(known_truck):
-    """The blind replays (BagRecording) of the two known-truck bags, package defaults."""
+    """Return the blind replays (BagRecording) of the two known-truck bags, package defaults."""
     _, (fit_bag, _), (holdout_bag, _) = known_truck
     return record_bag(fit_bag), record_bag(holdout_bag)
 
@@ -180,7 +180,7 @@ def test_open_loop_model_is_the_estimators(config, known_recordings):
 
 
 def test_calibrate_recovers_the_known_truck(known_truck, config, capsys):
-    """calibrate writes a params file that reproduces the known truck on a held-out bag."""
+    """Calibrate writes a params file that reproduces the known truck on a held-out bag."""
     tmp, (fit_bag, _), (holdout_bag, (t_b, temps_b)) = known_truck
     out = tmp / 'truck_calibration.yaml'
     status = cli.main(['calibrate', str(fit_bag), '--out', str(out),
@@ -315,7 +315,7 @@ def test_pipeline_merges_added_measurements_in_time_order(known_truck):
 
 
 def test_engine_brake_scale_reaches_the_estimator(config):
-    """calibration.engine_brake_scale multiplies the engine braking force the estimator forms."""
+    """The engine_brake_scale parameter multiplies the engine braking force formed."""
     from brake_monitor.estimation.estimator import Estimator
     from brake_monitor.settings.files import load_parameters
     params = load_parameters().for_node('estimator')

@@ -43,8 +43,8 @@ class BagRecording:
     A blind replay of one bag as arrays (step order), with its thermocouples and truth.
 
     ``step_time_s``: the N output steps; ``temperature_c``/``temperature_std_c``: N x G
-    estimates (``inputs`` starts where the drum filter was initialised); ``thermocouples``: sensor ->
-    (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none'; ``truth_drum``:
+    estimates (``inputs`` starts where the drum filter was initialised); ``thermocouples``:
+    sensor -> (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none'; ``truth_drum``:
     group -> (times, group-mean truth); ``truth_grade``: (times, grade) or None.
     """
 
