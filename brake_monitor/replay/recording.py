@@ -44,8 +44,8 @@ class BagRecording:
 
     ``step_time_s``: the N output steps; ``temperature_c``/``temperature_std_c``: N x G
     estimates (``inputs`` starts where the drum filter was initialised); ``thermocouples``:
-    sensor -> (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none'; ``truth_drum``:
-    group -> (times, group-mean truth); ``truth_grade``: (times, grade) or None.
+    sensor -> (times, readings); ``thermocouple_source``: 'topics', 'can' or 'none';
+    ``truth_drum``: group -> (times, group-mean truth); ``truth_grade``: (times, grade) or None.
     """
 
     name: str
