@@ -39,10 +39,10 @@ import re
 from typing import Optional, TYPE_CHECKING
 
 from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.estimation.kalman import KalmanFilter
 from brake_monitor.physics.drum_model import DrumThermalModel
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
-from filterpy.kalman import KalmanFilter
 import numpy as np
 from numpy.typing import NDArray
 

@@ -24,8 +24,8 @@ import math
 from typing import Optional
 
 from brake_monitor.errors import ConfigError, ParameterSource
+from brake_monitor.estimation.kalman import KalmanFilter
 from brake_monitor.settings.typed import ParameterGroup
-from filterpy.kalman import KalmanFilter
 import numpy as np
 from numpy.typing import NDArray
 
