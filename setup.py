@@ -33,6 +33,7 @@ setup(
             'can_ingest = brake_monitor.nodes.can_ingest_node:main',
             'estimator = brake_monitor.nodes.estimator_node:main',
             'advisor = brake_monitor.nodes.advisor_node:main',
+            'suite = brake_monitor.nodes.suite:main',
             'brake-monitor = brake_monitor.cli:main',
         ],
     },

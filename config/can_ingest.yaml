@@ -24,6 +24,7 @@ can_ingest:
       wait_for_subscribers: 0      # ... or (> 0) until every topic has this many, at most that
       publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
       clock_period_s: 0.01
+      max_lead_s: 1.0              # flow control: at most 1 s of frame time ahead of brake/estimate
     diagnostics:
       period_s: 1.0
       source_stale_s: 2.0
@@ -43,3 +44,4 @@ can_ingest:
     hardware_id: ""
     engine_reference_torque_nm: 0.0     # 0 = wait for EC1 (SPN 544)
     retarder_reference_torque_nm: 0.0   # 0 = wait for RC (SPN 556)
+    batch_period_s: 0.01                # decode and publish the received frames every 10 ms

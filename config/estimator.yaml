@@ -8,6 +8,7 @@ estimator:
     fuel_cut_demand_fraction: 0.02         # SPN 512 <= 2 %: fuel cut, engine braking
     retarder_location: "engine"            # ERC1 of SA 0x0F = engine braking; "driveline": 0x10
     reorder_window_s: 0.5                  # node: time-order measurements from many topics
+    input_batch: true                      # node: vehicle/measurements (one stream) not vehicle/*
     frame_id: "base_link"
     profile_frame_id: "road_profile"
     hardware_id: "truck"

@@ -24,7 +24,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PKG = 'brake_monitor'
-EXECUTABLES = ('can_ingest', 'estimator', 'advisor', 'brake-monitor')
+EXECUTABLES = ('can_ingest', 'estimator', 'advisor', 'suite', 'brake-monitor')
 GUARD = 'BRAKE_MONITOR_COLCON_TEST'
 _SKIP_TOP = {'.git', '.venv', 'build', 'install', 'log', '.pytest_cache', '.hypothesis',
              'brake_monitor.egg-info'}
@@ -139,10 +139,13 @@ def test_launch_file_compiles_and_names_installed_things(name):
     tree, calls = _launch_calls(path)
     setup = (ROOT / 'setup.py').read_text()
     executables = {c['executable'].value for c in calls}
-    assert executables == {'can_ingest', 'estimator', 'advisor'}
+    # the three nodes, and (brake_monitor.launch.py, single_process:=true) the suite of them
+    assert executables - {'suite'} == {'can_ingest', 'estimator', 'advisor'}
     for exe in executables:
         assert f"'{exe} = brake_monitor.nodes." in setup  # a console script of the package
-    names = [c['name'].value for c in calls]
+    assert all('name' in c for c in calls if c['executable'].value != 'suite')
+    assert not any('name' in c for c in calls if c['executable'].value == 'suite')  # 3 names
+    names = [c['name'].value for c in calls if 'name' in c]
     assert sorted(names) == ['advisor', 'can_ingest', 'estimator']  # = the YAML sections
     for node in names:
         assert (ROOT / 'config' / f'{node}.yaml').is_file() or node != 'can_ingest'

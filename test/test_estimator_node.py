@@ -119,7 +119,9 @@ def test_nodes_over_dds_match_offline_cores(descent, tmp_path):
     est_qos = _reliable_inputs(tmp_path / 'estimator_qos.yaml',
                                conversions.topic_types(['drive_1']), 'estimator')
     adv_qos = _reliable_inputs(tmp_path / 'advisor_qos.yaml', [em.ESTIMATE_TOPIC], 'advisor')
-    est_proc = _node_process('estimator', '--params-file', est_qos)
+    # the per-signal topics (input_batch false): their order across topics is the reorder
+    # buffer's work, by each topic's measured period
+    est_proc = _node_process('estimator', '--params-file', est_qos, '-p', 'input_batch:=false')
     adv_proc = _node_process('advisor', '--params-file', adv_qos)
     rclpy.init()
     node = rclpy.create_node('estimator_node_test')

@@ -44,7 +44,8 @@ def test_estimator_drops_and_counts_non_finite_inputs(tmp_path):
                      gear=9, duration_s=20.0, seed=3)
     types = conversions.topic_types()
     qos = _reliable_inputs(tmp_path / 'estimator_qos.yaml', types, 'estimator')
-    proc = _node_process('estimator', '--params-file', qos, '-p', 'diagnostics.period_s:=0.2')
+    proc = _node_process('estimator', '--params-file', qos, '-p', 'diagnostics.period_s:=0.2',
+                         '-p', 'input_batch:=false')  # per-signal topics
     rclpy.init()
     node = rclpy.create_node('node_faults_publisher')
     estimates, diagnostics = [], []

@@ -163,7 +163,7 @@ def graph_and_offline(tmp_path_factory):
         assert recorder.spin_until(
             lambda: node.count_subscribers(em.ESTIMATE_TOPIC) >= 2 and
             node.count_publishers(em.ESTIMATE_TOPIC) >= 1 and
-            node.count_subscribers('vehicle/velocity') >= 2, 60.0), \
+            node.count_subscribers('vehicle/measurements') >= 1, 60.0), \
             'estimator and advisor did not come up'
         procs['can_ingest'] = _node(
             'can_ingest', '-p', 'use_sim_time:=true', '-p', 'source.type:=bag',

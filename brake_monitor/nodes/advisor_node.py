@@ -4,7 +4,8 @@
 ``advisor`` node: drum temperature ahead, safe distance before fade, recommended gear.
 
 Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscribes to the
-estimator's ``brake/estimate`` (``qos_profile_sensor_data``, REP 2003), rebuilds the exact
+estimator's ``brake/estimate`` (reliable, depth 100: one message per step, each one an advice;
+overridable through ``qos_overrides``), rebuilds the exact
 :class:`~brake_monitor.estimation.estimator.Estimate` and feeds the same
 :class:`~brake_monitor.advice.advisor.Advisor` offline replay uses; publishes
 ``advice/drum_temperature_predicted/<group>``, ``advice/safe_distance`` and
@@ -23,11 +24,13 @@ from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import estimate_messages
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos import QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
 
 NODE_NAME = 'advisor'
+# brake/estimate as the estimator publishes it (reliable): a fast replay loses no step.
+ESTIMATE_QOS = QoSProfile(depth=100)
 
 
 class AdvisorNode(Node):
@@ -51,8 +54,7 @@ class AdvisorNode(Node):
                       for topic, kind in estimate_messages.advice_topics(
                           p.config.drums.names).items()}
         self._sub = self.create_subscription(
-            JointState, estimate_messages.ESTIMATE_TOPIC, self._on_estimate,
-            qos_profile_sensor_data,
+            JointState, estimate_messages.ESTIMATE_TOPIC, self._on_estimate, ESTIMATE_QOS,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)

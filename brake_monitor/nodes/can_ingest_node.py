@@ -4,10 +4,18 @@
 Node ``can_ingest``: J1939 frames (live bus, bag or log) -> SI vehicle topics.
 
 A thin node around :class:`~brake_monitor.j1939.ingest.J1939Ingest` (decoding, source
-selection) and the frame sources of :mod:`brake_monitor.sources`: one worker thread reads
-frames, decodes them and publishes the messages of :mod:`brake_monitor.ros_messages.conversions`,
-each stamped with its frame's receive time. With a bag or log it publishes ``/clock`` from the
-frame times. ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
+selection) and the frame sources of :mod:`brake_monitor.sources`. A live bus is read by a
+receive thread that only receives and queues (:meth:`LiveFrameSource.start`, the socket
+receive buffer sized for 1 s of a full bus); a bag or log by a reader thread (paced,
+``replay.rate``). A decoding thread takes what is queued every ``batch_period_s``, decodes it
+in columns (:meth:`J1939Ingest.feed_arrays`) and publishes the messages of
+:mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time, and
+the same measurements as one ``vehicle/measurements`` batch
+(:mod:`brake_monitor.ros_messages.batch`, reliable), the estimator's input. With a bag or log
+it publishes ``/clock`` from the frame times, and paces itself by the estimator
+(``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate``), so a replay as
+fast as possible loses nothing. Frames lost on a live bus (socket buffer or decoder queue
+overflow) are counted in the source diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
 age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a live bus
 without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal (stale or not;
 one never received in ``stale.learning_period_s`` of traffic is OK "not sent by this vehicle",
@@ -16,32 +24,48 @@ CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`) 
 after ``source.silence_reopen_s`` without a frame.
 """
 
+import collections
 import math
 import threading
 import time
 
 from brake_monitor.advice import status
 from brake_monitor.errors import BrakeMonitorError, ConfigError
+from brake_monitor.frames import FrameArrays
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
+from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions
+from brake_monitor.ros_messages.estimate_messages import ESTIMATE_TOPIC
 from brake_monitor.sources import open_frame_source
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
 
 NODE_NAME = 'can_ingest'
 # REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
 SENSOR_QOS = QoSProfile(depth=10)
 # A replay faster than real time bursts: a deeper writer history keeps reliable delivery.
 REPLAY_QOS = QoSProfile(depth=1000)
+# vehicle/measurements, reliable: 1 s of 10 ms batches live; a replay paces itself on top.
+BATCH_QOS = QoSProfile(depth=100)
+#: Most frames decoded as one batch (a replay as fast as possible; live: 1/4 s at 4,000/s).
+MAX_BATCH_FRAMES = 1000
+#: Most frame time in one batch of a replay (s), so that pacing keeps several in flight.
+REPLAY_BATCH_SPAN_S = 0.25
+#: Frames the replay reader thread may queue ahead of the decoder.
+REPLAY_QUEUE_FRAMES = 20000
+#: A replay stops waiting for the estimator when no brake/estimate came for this long (s of
+#: wall time), until the next one comes: a recording without speed, or no estimator.
+PACE_TIMEOUT_S = 1.0
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
 
 
@@ -94,6 +118,10 @@ class CanIngestNode(Node):
         self.publishers_by_topic = {
             topic: self.create_publisher(msg_type, topic, qos)
             for topic, msg_type in conversions.topic_types(drums).items()}
+        self.batch_pub = self.create_publisher(JointState, batch_messages.BATCH_TOPIC,
+                                               REPLAY_QOS if self.replaying else BATCH_QOS)
+        self._frame_id = p['frame_id']
+        self.batch_period_s = p['batch_period_s']
         self.diagnostics = diagnostics.DiagnosticsPublisher(self)
         self.clock_pub = None
         if self.replaying and p['replay.publish_clock']:
@@ -116,6 +144,11 @@ class CanIngestNode(Node):
         self._end_wait_started = None
         self._failure = None
         self._stop = threading.Event()
+        self._replay_queue = collections.deque()
+        self._replay_read = False  # the reader thread reached the end of the recording
+        self._progress = (None, -math.inf)  # (newest brake/estimate stamp, wall time)
+        self._pacing_off = False
+        self.paced_waits = 0  # batches held back for the estimator (replay)
         self.source, self.frames, self.hardware_id = self._open_source(p)
         self._opened_at = time.monotonic()
         self.done = Future()
@@ -125,6 +158,10 @@ class CanIngestNode(Node):
                 not self.get_parameter('use_sim_time').value:
             self.get_logger().info('replaying with /clock; run with use_sim_time:=true so that '
                                    'diagnostic ages are measured in replay time')
+        self._max_lead_s = p['replay.max_lead_s'] if self.replaying else 0.0
+        if self._max_lead_s > 0:
+            self.create_subscription(JointState, ESTIMATE_TOPIC, self._on_estimate,
+                                     qos_profile_sensor_data)
         self.create_timer(p['diagnostics.period_s'], self.publish_diagnostics)
         # Wall-clock housekeeping: notices the end of a replay even when sim time stands still.
         self.create_timer(0.1, self._housekeeping,
@@ -177,12 +214,19 @@ class CanIngestNode(Node):
 
     def _run(self):
         try:
-            if self.replaying and not self._wait_before_replay():
+            if self.replaying:
+                if not self._wait_before_replay():
+                    return
+                reader = threading.Thread(target=self._read_replay, name='can_ingest-reader',
+                                          daemon=True)
+                reader.start()
+                self._decode_loop(self._take_replay,
+                                  lambda: self._replay_read and not self._replay_queue)
+            else:
+                self.source.start(self._stop)
+                self._decode_loop(self.source.take, lambda: False)
+            if self._failure is not None:
                 return
-            for frame in self.frames:
-                self._handle(frame)
-                if self._stop.is_set():
-                    break
             with self._lock:
                 self.ingest.finish()
                 last_ts = self._last_frame_ts
@@ -194,10 +238,91 @@ class CanIngestNode(Node):
             self._failure = str(err)
         except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
             self._failure = f'{type(err).__name__}: {err}'
-        self._ended = True
+        finally:
+            self._ended = True
+
+    def _read_replay(self):
+        """Reader thread of a bag or log: paced frames into the decoder's queue."""
+        queue, stop = self._replay_queue, self._stop
+        try:
+            for frame in self.frames:
+                while len(queue) >= REPLAY_QUEUE_FRAMES and not stop.is_set():
+                    stop.wait(0.002)
+                if stop.is_set():
+                    break
+                queue.append(frame)
+        except BrakeMonitorError as err:
+            self._failure = str(err)
+        except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
+            self._failure = f'{type(err).__name__}: {err}'
+        finally:
+            self._replay_read = True
+
+    def _take_replay(self, limit):
+        """Return up to ``limit`` queued replay frames within REPLAY_BATCH_SPAN_S."""
+        queue, out = self._replay_queue, []
+        while queue and len(out) < limit:
+            if out and queue[0].timestamp - out[0].timestamp > REPLAY_BATCH_SPAN_S:
+                break
+            out.append(queue.popleft())
+        return out
+
+    def _decode_loop(self, take, finished):
+        """Every batch_period_s (at once while a full batch waits): take, decode, publish."""
+        period, stop = self.batch_period_s, self._stop
+        next_tick = time.monotonic()
+        while not stop.is_set() and self._failure is None:
+            frames = take(MAX_BATCH_FRAMES)
+            if frames:
+                self._handle_batch(frames)
+                if self._max_lead_s > 0:
+                    self._pace(frames[-1].timestamp)
+            elif finished():
+                break
+            if len(frames) >= MAX_BATCH_FRAMES or (self.replaying and
+                                                   len(self._replay_queue) > len(frames)):
+                next_tick = time.monotonic()
+                continue
+            next_tick += period
+            delay = next_tick - time.monotonic()
+            if delay > 0:
+                stop.wait(delay)
+            else:
+                next_tick = time.monotonic()
+
+    def _publish_clock(self, frames):
+        """Publish /clock at the frame times due (replay.clock_period_s apart, or back)."""
+        period = self.params['replay.clock_period_s']
+        for frame in frames:
+            ts, last = frame.timestamp, self._last_clock_ts
+            if last is None or ts - last >= period or ts < last:
+                self._last_clock_ts = ts
+                self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(ts)))
+
+    def _on_estimate(self, msg):
+        self._progress = (conversions.from_stamp(msg.header.stamp), time.monotonic())
+        self._pacing_off = False
+
+    def _pace(self, ts):
+        """Flow control of a replay: wait until the estimator is within max_lead_s of ``ts``."""
+        if self._pacing_off or self.batch_pub.get_subscription_count() == 0:
+            return
+        start = time.monotonic()
+        waited = False
+        while not self._stop.is_set():
+            stamp, wall = self._progress
+            if stamp is not None and ts - stamp <= self._max_lead_s:
+                break
+            if time.monotonic() - max(wall, start) > PACE_TIMEOUT_S:
+                self._pacing_off = True  # until the next brake/estimate
+                break
+            waited = True
+            self._stop.wait(0.001)
+        self.paced_waits += waited
 
     def _all_publishers(self):
-        pubs = list(self.publishers_by_topic.values()) + [self.diagnostics.publisher]
+        pubs = list(self.publishers_by_topic.values()) + [self.batch_pub,
+                                                          self.diagnostics.publisher]
         return pubs + ([self.clock_pub] if self.clock_pub is not None else [])
 
     def _wait_before_replay(self):
@@ -216,26 +341,50 @@ class CanIngestNode(Node):
                 return False
         return True
 
-    def _handle(self, frame):
-        ts = frame.timestamp
+    def _decode(self, frames):
+        """Return the Measurements of ``frames`` in frame order, grouped by frame."""
+        try:
+            arrays = FrameArrays.from_frames(frames, keep_dlc=False, keep_channel=False)
+        except (OverflowError, TypeError, ValueError):  # frames numpy cannot hold
+            return [self.ingest.feed(f) for f in frames]
+        batch = self.ingest.feed_arrays(arrays)
+        measurements, index = batch.to_list(), batch.frame_index.tolist()
+        groups, start = [], 0
+        for i in range(1, len(measurements) + 1):
+            if i == len(measurements) or index[i] != index[start]:
+                groups.append(measurements[start:i])
+                start = i
+        return groups
+
+    def _handle_batch(self, frames):
+        """Decode ``frames`` (in order) and publish their messages and one batch."""
         with self._lock:
-            measurements = self.ingest.feed(frame)
-            self._frames += 1
-            if self._last_frame_ts is None or ts > self._last_frame_ts:
-                self._last_frame_ts = ts
+            groups = self._decode(frames)
+            self._frames += len(frames)
+            newest = max(f.timestamp for f in frames)
+            if self._last_frame_ts is None or newest > self._last_frame_ts:
+                self._last_frame_ts = newest
             if self._first_frame_ts is None:
-                self._first_frame_ts = ts
-            for m in measurements:
-                prev = self._last_value.get(m.name)
-                self._last_value[m.name] = (m.timestamp, m.value, (prev[2] if prev else 0) + 1)
-            messages = self.builder.build(measurements) if measurements else ()
-        if self.clock_pub is not None and (
-                self._last_clock_ts is None or ts - self._last_clock_ts >=
-                self.params['replay.clock_period_s'] or ts < self._last_clock_ts):
-            self._last_clock_ts = ts
-            self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(ts)))
+                self._first_frame_ts = frames[0].timestamp
+            last_value = self._last_value
+            messages = []
+            for measurements in groups:
+                for m in measurements:
+                    prev = last_value.get(m.name)
+                    last_value[m.name] = (m.timestamp, m.value, (prev[2] if prev else 0) + 1)
+                if measurements:
+                    messages += self.builder.build(measurements)
+        if self.clock_pub is not None:
+            self._publish_clock(frames)
+        pubs, vehicle = self.publishers_by_topic, conversions.TOPICS
+        carried = []
         for topic, msg in messages:
-            self.publishers_by_topic[topic].publish(msg)
+            pubs[topic].publish(msg)
+            if topic in vehicle:
+                carried += conversions.measurements_from_msg(topic, msg)
+        msg = batch_messages.batch_message(carried, self._frame_id)
+        if msg is not None:
+            self.batch_pub.publish(msg)
 
     def _housekeeping(self):
         if self.done.done():
@@ -318,7 +467,10 @@ class CanIngestNode(Node):
             values.update({'bus_state': st.bus_state, 'connected': st.connected,
                            'listen_only': st.listen_only, 'bus_off_count': st.bus_off_count,
                            'reconnects': st.reconnects, 'retry_in_s': st.retry_in_s,
-                           'last_error': st.last_error})
+                           'last_error': st.last_error, 'frames_lost': st.frames_lost,
+                           'receive_buffer_bytes': st.receive_buffer_bytes,
+                           'receive_buffer_s': st.receive_buffer_s,
+                           'queued_frames': st.queued})
             bus_state, last_error = st.bus_state, st.last_error
             if last_ts is None:
                 waiting = time.monotonic() - self._opened_at

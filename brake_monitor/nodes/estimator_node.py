@@ -3,17 +3,23 @@
 """
 ``estimator`` node: road grade and drum temperatures from can_ingest's measurements.
 
-Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); subscriptions to
-can_ingest's topics (:data:`brake_monitor.ros_messages.conversions.TOPICS`, drum thermocouples on
-``vehicle/drum_temperature/<group>`` and ``<group>_<k>``) with ``qos_profile_sensor_data``
-(REP 2003, depth and reliability overridable through ``qos_overrides``); the messages become
-:class:`~brake_monitor.j1939.ingest.Measurement` s again and go, in measurement-time
-order, to the same :class:`~brake_monitor.estimation.estimator.Estimator` offline replay uses.
+Thin: parameters from the schema (:mod:`brake_monitor.nodes.ros_params`); inputs: can_ingest's
+``vehicle/measurements`` batch (:mod:`brake_monitor.ros_messages.batch`; reliable, depth 100:
+one ordered stream, one wake-up per batch instead of one per message of about 30 topics),
+or with ``input_batch: false`` the per-signal topics
+(:data:`brake_monitor.ros_messages.conversions.TOPICS`), and the drum thermocouples on
+``vehicle/drum_temperature/<group>`` and ``<group>_<k>``, with ``qos_profile_sensor_data``
+(REP 2003); depth and reliability of every subscription are overridable through
+``qos_overrides``. The messages become :class:`~brake_monitor.j1939.ingest.Measurement` s
+again and go, in measurement-time order, to the same
+:class:`~brake_monitor.estimation.estimator.Estimator` offline replay uses.
 
 Time order across topics: DDS keeps each topic in order, not the topics among themselves, so
 the measurements pass through the core's :class:`~brake_monitor.estimation.reorder.ReorderBuffer`
-(window ``reorder_window_s``, a watermark per fast topic, a silent topic stops holding the
-others back), fed with the node's monotonic wall clock; when it reports idle (nothing for
+(the batch is an ordered stream and waits for nothing; a per-signal topic holds the others
+until its next period, measured in stamp time; an overdue topic stops holding after
+``reorder_window_s`` of stamp time), fed with the node's monotonic wall clock; when it
+reports idle (nothing for
 :data:`~brake_monitor.estimation.reorder.IDLE_FLUSH_S`, a replay ended) the buffer is drained
 and the pending step finished. Outputs
 (:mod:`brake_monitor.ros_messages.estimate_messages`) are stamped with the time of the speed
@@ -34,13 +40,17 @@ from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
+from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions, estimate_messages
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import JointState
 
 NODE_NAME = 'estimator'
+# vehicle/measurements: reliable, as published; 1 s of 10 ms batches.
+BATCH_QOS = QoSProfile(depth=100)
 
 
 def thermocouple_names(drums):
@@ -75,10 +85,17 @@ class EstimatorNode(Node):
                           p.config.drums.names).items()}
         topics = conversions.topic_types(thermocouple_names(p.config.drums))
         overrides = QoSOverridingOptions.with_default_policies()
+        self.input_batch = p['input_batch']
+        if self.input_batch:  # the vehicle signals come in the batch
+            topics = {t: k for t, k in topics.items() if t not in conversions.TOPICS}
         self._subs = [self.create_subscription(kind, topic, self._callback(topic),
                                                qos_profile_sensor_data,
                                                qos_overriding_options=overrides)
                       for topic, kind in topics.items()]
+        if self.input_batch:
+            self._subs.append(self.create_subscription(
+                JointState, batch_messages.BATCH_TOPIC, self._on_batch, BATCH_QOS,
+                qos_overriding_options=overrides))
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
         self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -99,6 +116,21 @@ class EstimatorNode(Node):
             self._reorder.push(topic, measurements, now)
             self._feed(self._reorder.pop_ready(now))
         return on_message
+
+    def _on_batch(self, msg):
+        topic = batch_messages.BATCH_TOPIC
+        dropped = sum(self.dropped.values())
+        try:
+            measurements = batch_messages.measurements_from_batch(msg, self.dropped)
+        except (KeyError, ValueError, TypeError) as err:
+            self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+            return
+        if sum(self.dropped.values()) > dropped:
+            self.get_logger().warn(f'{topic}: non-finite value dropped',
+                                   throttle_duration_sec=5.0)
+        now = time.monotonic()
+        self._reorder.push(topic, measurements, now, ordered=True)
+        self._feed(self._reorder.pop_ready(now))
 
     def _feed(self, measurements):
         for m in measurements:

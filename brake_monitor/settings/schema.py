@@ -203,6 +203,15 @@ _CAN_INGEST = _specs(
     ParamSpec('retarder_reference_torque_nm', 'double',
               'Retarder reference torque (N m) until RC (SPN 556) is received; 0 = none.',
               0.0, 20000.0, node=_CI),
+    ParamSpec('batch_period_s', 'double',
+              'Frames are decoded and published together at most this often: the per-signal '
+              'topics and one vehicle/measurements batch per period (s).', 0.001, 1.0,
+              node=_CI),
+    ParamSpec('replay.max_lead_s', 'double',
+              'Flow control of a bag or log replay: stay at most this far (frame time) ahead '
+              'of the newest brake/estimate while vehicle/measurements has a subscriber, so a '
+              'replay faster than the estimator loses nothing; 0 = no pacing (s).',
+              0.0, 3600.0, node=_CI),
 )
 
 _PHYSICS = _specs(
@@ -390,6 +399,11 @@ _ESTIMATOR = _specs(
               'Service brake heat only while the brake switch (SPN 597/1121) or foundation '
               'brake use (SPN 2919) says braking; when neither was received, from the force '
               'balance alone.', node=_EST),
+    ParamSpec('input_batch', 'bool',
+              'ROS node only: take the vehicle measurements from can_ingest\'s '
+              'vehicle/measurements batch (one ordered stream, one wake-up per batch) instead '
+              'of the per-signal vehicle/* topics; drum thermocouple topics are subscribed '
+              'either way.', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's

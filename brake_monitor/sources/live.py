@@ -29,6 +29,8 @@ snapshot for diagnostics.
 from collections import deque
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+import os
+import socket
 import threading
 import time
 from typing import Any, NoReturn, Optional
@@ -36,6 +38,7 @@ from typing import Any, NoReturn, Optional
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.frames import CanFrame
 from brake_monitor.sources.base import FrameReader, one_line
+from brake_monitor.sources.can_import import import_can
 
 # linux/can/error.h
 CAN_ERR_TX_TIMEOUT = 0x001
@@ -55,11 +58,66 @@ CAN_ERR_CRTL_ACTIVE = 0x40
 BUS_STATES = ('connecting', 'active', 'error_warning', 'error_passive', 'bus_off',
               'disconnected', 'closed')
 
+#: Bits of a 29-bit CAN frame with 8 data bytes before bit stuffing: the shortest such frame,
+#: so bit rate / FRAME_BITS bounds the frames a bus carries per second (250 kbit/s: 1,908).
+FRAME_BITS = 131
+#: Bit rate assumed for the receive buffer when the interface has none (udp_multicast).
+DEFAULT_BUFFER_BITRATE = 1_000_000
+#: Kernel memory one queued frame takes in a socket receive buffer (skb truesize, B): about
+#: 1,280 for a udp_multicast datagram on loopback and 1,000 for a CAN frame.
+SKB_BYTES_PER_FRAME = 1280
+#: Traffic the socket receive buffer holds while the receive thread is not scheduled (s).
+RECEIVE_BUFFER_S = 1.0
+#: Frames the receive thread may queue for the decoder before it counts them lost (s of a
+#: full bus at the buffer bit rate).
+QUEUE_S = 10.0
+SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)  # Linux: beyond rmem_max (CAP_NET_ADMIN)
+
+
+def frames_per_s(bitrate: Optional[int]) -> float:
+    """Return the most frames/s a bus of ``bitrate`` carries (DEFAULT_BUFFER_BITRATE if None)."""
+    return (bitrate or DEFAULT_BUFFER_BITRATE) / FRAME_BITS
+
+
+def size_receive_buffer(sock: socket.socket, want_bytes: int) -> int:
+    """
+    Ask for a socket receive buffer of ``want_bytes``; return the size the kernel granted.
+
+    Linux doubles the value given (its bookkeeping share) and caps SO_RCVBUF at
+    ``net.core.rmem_max``; SO_RCVBUFFORCE (root or CAP_NET_ADMIN) is tried first.
+    """
+    for option in (SO_RCVBUFFORCE, socket.SO_RCVBUF):
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, option, max(want_bytes // 2, 1))
+            break
+        except OSError:
+            continue
+    return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+
+
+def udp_drops(sock: socket.socket) -> Optional[int]:
+    """Return the datagrams the kernel dropped for ``sock`` (/proc/net/udp*), None if unknown."""
+    try:
+        inode = str(os.fstat(sock.fileno()).st_ino)
+    except (OSError, ValueError):
+        return None
+    for table in ('/proc/net/udp', '/proc/net/udp6'):
+        try:
+            with open(table) as f:
+                next(f, None)
+                for line in f:
+                    cols = line.split()
+                    if len(cols) > 12 and cols[9] == inode:
+                        return int(cols[12])
+        except OSError:
+            continue
+    return None
+
 
 def _listen_only_kwargs(interface: str) -> Optional[dict[str, Any]]:
     """Return the python-can keyword arguments selecting listen-only mode, or None."""
     if interface in ('pcan', 'systec'):
-        import can
+        can = import_can()
         return {'state': can.BusState.PASSIVE}
     modes: dict[str, dict[str, Any]] = {
         'kvaser': {'driver_mode': False},
@@ -82,6 +140,14 @@ class ReceiveOnlyBus:
     def __init__(self, bus: Any) -> None:
         self.__bus = bus
         self.channel_info = getattr(bus, 'channel_info', '')
+
+    def receive_socket(self) -> Optional[socket.socket]:
+        """Return the OS socket frames arrive on (socketcan, udp_multicast), else None."""
+        bus = self.__bus
+        sock = getattr(bus, 'socket', None)  # socketcan
+        if sock is None:
+            sock = getattr(getattr(bus, '_multicast', None), '_socket', None)  # udp_multicast
+        return sock if isinstance(sock, socket.socket) else None
 
     def recv(self, timeout: Optional[float] = None) -> Any:
         """Return the next python-can Message, or None after ``timeout`` seconds."""
@@ -114,7 +180,7 @@ def open_receive_only(interface: str, channel: Any = None, bitrate: Optional[int
                       can_filters: Optional[list[dict[str, Any]]] = None,
                       **kwargs: Any) -> tuple[ReceiveOnlyBus, bool]:
     """Open a python-can bus as a ReceiveOnlyBus; return (bus, listen_only_in_effect)."""
-    import can
+    can = import_can()
     params: dict[str, Any] = {'interface': interface, 'receive_own_messages': False}
     if channel is not None:
         params['channel'] = channel
@@ -148,6 +214,10 @@ class LiveState:
     connect_attempts: int
     retry_in_s: float
     last_error: str
+    frames_lost: int = 0  # socket buffer overflow (kernel) + decoder queue overflow
+    receive_buffer_bytes: int = 0  # granted SO_RCVBUF, 0 = no OS socket
+    receive_buffer_s: float = float('nan')  # of a full bus at the bit rate
+    queued: int = 0  # received, not yet taken by the decoder
 
 
 class LiveFrameSource(FrameReader):
@@ -172,7 +242,7 @@ class LiveFrameSource(FrameReader):
                  reconnect_max_s: float = 30.0, rate_window_s: float = 5.0,
                  silence_reopen_s: Optional[float] = None,
                  clock: Callable[[], float] = time.monotonic, **extra: Any) -> None:
-        import can
+        can = import_can()
         if not interface or interface not in can.interfaces.VALID_INTERFACES:
             raise ConfigError('interface', f'unknown python-can interface {interface!r} '
                               f'(known: {", ".join(sorted(can.interfaces.VALID_INTERFACES))})')
@@ -211,8 +281,16 @@ class LiveFrameSource(FrameReader):
         self._attempts = 0
         self._ever_connected = False
         self._last_error = ''
-        # receive times (clock) within rate_window_s
-        self._recent: deque[float] = deque(maxlen=200_000)
+        # (receive time (clock), frames) within rate_window_s
+        self._recent: deque[tuple[float, int]] = deque(maxlen=200_000)
+        # the receive thread (start()): python-can Messages waiting for take()
+        self._queue: deque[Any] = deque()
+        self.queue_limit = int(frames_per_s(bitrate) * QUEUE_S)
+        self._queue_lost = 0
+        self._kernel_lost = 0  # drops of the sockets closed since (reconnects)
+        self._socket: Optional[socket.socket] = None
+        self._rcvbuf = 0
+        self._receiver: Optional[threading.Thread] = None
         self._first_rx: Optional[float] = None
         # back-off delays used, in order (diagnostics and tests)
         self.open_delays_s: list[float] = []
@@ -239,8 +317,14 @@ class LiveFrameSource(FrameReader):
         except Exception as err:  # OSError, CanError: interface absent or unplugged
             self._failed(err)
             return False
+        sock = bus.receive_socket()
+        granted = 0
+        if sock is not None:
+            granted = size_receive_buffer(sock, int(frames_per_s(self.bitrate) *
+                                                    RECEIVE_BUFFER_S * SKB_BYTES_PER_FRAME))
         with self._lock:
             self._bus, self._silent = bus, silent
+            self._socket, self._rcvbuf = sock, granted
             if self._ever_connected:
                 self._reconnects += 1
             self._ever_connected = True
@@ -262,7 +346,8 @@ class LiveFrameSource(FrameReader):
         """Drop a bus whose recv failed; the first reopen is immediate, then back-off."""
         bus = self._bus
         with self._lock:
-            self._bus = None
+            self._kernel_lost += self._socket_drops()
+            self._bus, self._socket = None, None
             self._last_error = one_line(err)
             self._bus_state = 'disconnected'
             self._next_attempt = self.clock()
@@ -280,6 +365,11 @@ class LiveFrameSource(FrameReader):
 
         Reconnects when the bus is lost (waiting out the back-off within ``timeout``).
         """
+        msg = self._receive_message(timeout)
+        return None if msg is None else self._accept(msg)
+
+    def _receive_message(self, timeout: float) -> Any:
+        """Return the next python-can Message or None; reconnect and silence checks."""
         if self._closed:
             return None
         if self._bus is None:
@@ -306,30 +396,83 @@ class LiveFrameSource(FrameReader):
                 if self.clock() - since > self.silence_reopen_s:
                     self._lost(TimeoutError(f'no frame for {self.silence_reopen_s} s'))
             return None
-        return self._accept(msg)
+        self._last_rx = self.clock()
+        return msg
+
+    def _to_frame(self, msg: Any) -> CanFrame:
+        chan = msg.channel if msg.channel is not None else self.channel
+        return CanFrame(msg.timestamp or time.time(), msg.arbitration_id, msg.is_extended_id,
+                        bytes(msg.data), msg.dlc, msg.is_error_frame, msg.is_remote_frame,
+                        None if chan is None else str(chan), bool(msg.is_fd))
 
     def _accept(self, msg: Any) -> CanFrame:
+        frame = self._to_frame(msg)
+        self._account([frame])
+        return frame
+
+    def _account(self, frames: list[CanFrame]) -> None:
+        """Count received frames (rate, error frames, bus state) under the lock."""
         now = self.clock()
-        stamp = msg.timestamp or time.time()
-        data = bytes(msg.data)
-        chan = msg.channel if msg.channel is not None else self.channel
-        frame = CanFrame(stamp, msg.arbitration_id, msg.is_extended_id, data, msg.dlc,
-                         msg.is_error_frame, msg.is_remote_frame,
-                         None if chan is None else str(chan), bool(msg.is_fd))
         with self._lock:
-            self._frames += 1
-            self._last_rx = now
+            self._frames += len(frames)
             if self._first_rx is None:
                 self._first_rx = now
             recent = self._recent
-            recent.append(now)
-            if recent[0] < now - self.rate_window_s:
+            recent.append((now, len(frames)))
+            while recent[0][0] < now - self.rate_window_s:
                 recent.popleft()
-            if frame.is_error:
-                self._error_frame(frame)
-            elif self._bus_state in ('bus_off', 'connecting', 'disconnected'):
-                self._bus_state = 'active'  # traffic again: the controller recovered
-        return frame
+            for frame in frames:
+                if frame.is_error:
+                    self._error_frame(frame)
+                elif self._bus_state in ('bus_off', 'connecting', 'disconnected'):
+                    self._bus_state = 'active'  # traffic again: the controller recovered
+
+    # -- the receive thread: receives and queues, nothing else ---------------------------------
+
+    def start(self, stop: Optional[threading.Event] = None, timeout: float = 0.2) -> None:
+        """
+        Start a thread that only receives and queues (until ``stop`` or close()).
+
+        The decoder takes the queue with :meth:`take`; a full queue (``QUEUE_S`` of a full
+        bus) counts frames as lost instead of growing.
+        """
+        stop = stop or threading.Event()
+        self._receiver = threading.Thread(target=self._receive_loop, args=(stop, timeout),
+                                          name='can-receive', daemon=True)
+        self._receiver.start()
+
+    def _receive_loop(self, stop: threading.Event, timeout: float) -> None:
+        queue, receive = self._queue, self._receive_message
+        while not stop.is_set() and not self._closed:
+            msg = receive(timeout)
+            if msg is None:
+                continue
+            if len(queue) >= self.queue_limit:
+                self._queue_lost += 1
+            else:
+                queue.append(msg)
+
+    def take(self, limit: Optional[int] = None) -> list[CanFrame]:
+        """Return the frames the receive thread queued (at most ``limit``), oldest first."""
+        queue = self._queue
+        n = len(queue) if limit is None else min(limit, len(queue))
+        if not n:
+            return []
+        pop, to_frame = queue.popleft, self._to_frame
+        frames = [to_frame(pop()) for _ in range(n)]
+        self._account(frames)
+        return frames
+
+    def _socket_drops(self) -> int:
+        sock = self._socket
+        drops = udp_drops(sock) if sock is not None and sock.type == socket.SOCK_DGRAM and \
+            sock.family in (socket.AF_INET, socket.AF_INET6) else None
+        return drops or 0
+
+    @property
+    def frames_lost(self) -> int:
+        """Return frames lost: kernel socket-buffer drops (UDP) and decoder queue overflow."""
+        return self._kernel_lost + self._socket_drops() + self._queue_lost
 
     def _error_frame(self, frame: CanFrame) -> None:
         cls = frame.arbitration_id & 0x1FFFFFFF
@@ -369,13 +512,13 @@ class LiveFrameSource(FrameReader):
         now = self.clock()
         with self._lock:
             recent = self._recent
-            while recent and recent[0] < now - self.rate_window_s:
+            while recent and recent[0][0] < now - self.rate_window_s:
                 recent.popleft()
             # before a whole window has passed, the rate is over the time since the first frame
             span = 0.0
             if self._first_rx is not None:
                 span = min(self.rate_window_s, now - self._first_rx)
-            rate = len(recent) / span if span >= 0.1 else 0.0
+            rate = sum(n for _, n in recent) / span if span >= 0.1 else 0.0
             bus_state = 'closed' if self._closed else self._bus_state
             return LiveState(
                 interface=self.interface,
@@ -387,7 +530,12 @@ class LiveFrameSource(FrameReader):
                 last_frame_age_s=None if self._last_rx is None else now - self._last_rx,
                 reconnects=self._reconnects, connect_attempts=self._attempts,
                 retry_in_s=(max(self._next_attempt - now, 0.0) if self._bus is None else 0.0),
-                last_error=self._last_error)
+                last_error=self._last_error, frames_lost=self.frames_lost,
+                receive_buffer_bytes=self._rcvbuf,
+                receive_buffer_s=(self._rcvbuf / (frames_per_s(self.bitrate) *
+                                                  SKB_BYTES_PER_FRAME)
+                                  if self._rcvbuf else float('nan')),
+                queued=len(self._queue))
 
     def close(self) -> None:
         """Close the bus; frames() ends."""

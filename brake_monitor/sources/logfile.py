@@ -464,10 +464,11 @@ def _python_can_reader(path: Path) -> Any:
     Done here rather than by ``can.LogReader`` because that drops keyword arguments for
     ``.gz`` files, and ASC needs ``relative_timestamp=False`` to keep absolute receive times.
     """
-    import can
+    from brake_monitor.sources.can_import import import_can
+    inner, gz = _suffixes(path)
+    can = import_can(mf4=inner == '.mf4')  # asammdf (+ pandas) only for MF4
     from can.io.generic import TextIOMessageReader
     from can.io.player import MESSAGE_READERS
-    inner, gz = _suffixes(path)
     cls = MESSAGE_READERS.get(inner)
     if cls is None:
         return can.LogReader(path)
