@@ -24,7 +24,7 @@ can_ingest:
       wait_for_subscribers: 0      # ... or (> 0) until every topic has this many, at most that
       publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
       clock_period_s: 0.01
-      max_lead_s: 1.0              # flow control: at most 1 s of frame time ahead of brake/estimate
+      max_lead_s: 1.0              # flow control: <= 1 s of frame time ahead of estimate, advice
     diagnostics:
       period_s: 1.0
       source_stale_s: 2.0

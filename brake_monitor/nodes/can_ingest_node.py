@@ -40,7 +40,7 @@ from brake_monitor.nodes.node_main import main_for
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions
-from brake_monitor.ros_messages.estimate_messages import ESTIMATE_TOPIC
+from brake_monitor.ros_messages.estimate_messages import ESTIMATE_TOPIC, SAFE_DISTANCE_TOPIC
 from brake_monitor.sources import open_frame_source
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -48,7 +48,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Range
 
 NODE_NAME = 'can_ingest'
 # REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
@@ -146,7 +146,7 @@ class CanIngestNode(Node):
         self._stop = threading.Event()
         self._replay_queue = collections.deque()
         self._replay_read = False  # the reader thread reached the end of the recording
-        self._progress = (None, -math.inf)  # (newest brake/estimate stamp, wall time)
+        self._progress = {}  # consumer output topic -> (newest stamp, wall time)
         self._pacing_off = False
         self.paced_waits = 0  # batches held back for the estimator (replay)
         self.source, self.frames, self.hardware_id = self._open_source(p)
@@ -159,9 +159,10 @@ class CanIngestNode(Node):
             self.get_logger().info('replaying with /clock; run with use_sim_time:=true so that '
                                    'diagnostic ages are measured in replay time')
         self._max_lead_s = p['replay.max_lead_s'] if self.replaying else 0.0
-        if self._max_lead_s > 0:
-            self.create_subscription(JointState, ESTIMATE_TOPIC, self._on_estimate,
-                                     qos_profile_sensor_data)
+        if self._max_lead_s > 0:  # the last outputs of the chain: estimator, then advisor
+            for kind, topic in ((JointState, ESTIMATE_TOPIC), (Range, SAFE_DISTANCE_TOPIC)):
+                self.create_subscription(kind, topic, self._on_progress(topic),
+                                         qos_profile_sensor_data)
         self.create_timer(p['diagnostics.period_s'], self.publish_diagnostics)
         # Wall-clock housekeeping: notices the end of a replay even when sim time stands still.
         self.create_timer(0.1, self._housekeeping,
@@ -299,18 +300,27 @@ class CanIngestNode(Node):
                 self._last_clock_ts = ts
                 self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(ts)))
 
-    def _on_estimate(self, msg):
-        self._progress = (conversions.from_stamp(msg.header.stamp), time.monotonic())
-        self._pacing_off = False
+    def _on_progress(self, topic):
+        def on_message(msg):
+            self._progress[topic] = (conversions.from_stamp(msg.header.stamp), time.monotonic())
+            self._pacing_off = False
+        return on_message
 
     def _pace(self, ts):
-        """Flow control of a replay: wait until the estimator is within max_lead_s of ``ts``."""
+        """
+        Flow control of a replay: wait until the consumers are within max_lead_s of ``ts``.
+
+        The consumers' progress is the newest stamp of brake/estimate and of
+        advice/safe_distance (one per step each), the slower of those heard from.
+        """
         if self._pacing_off or self.batch_pub.get_subscription_count() == 0:
             return
         start = time.monotonic()
         waited = False
         while not self._stop.is_set():
-            stamp, wall = self._progress
+            progress = list(self._progress.values())
+            stamp = min(p[0] for p in progress) if progress else None
+            wall = max(p[1] for p in progress) if progress else -math.inf
             if stamp is not None and ts - stamp <= self._max_lead_s:
                 break
             if time.monotonic() - max(wall, start) > PACE_TIMEOUT_S:

@@ -209,8 +209,9 @@ _CAN_INGEST = _specs(
               node=_CI),
     ParamSpec('replay.max_lead_s', 'double',
               'Flow control of a bag or log replay: stay at most this far (frame time) ahead '
-              'of the newest brake/estimate while vehicle/measurements has a subscriber, so a '
-              'replay faster than the estimator loses nothing; 0 = no pacing (s).',
+              'of the newest brake/estimate and advice/safe_distance while '
+              'vehicle/measurements has a subscriber, so a replay faster than the estimator '
+              'or the advisor loses nothing; 0 = no pacing (s).',
               0.0, 3600.0, node=_CI),
 )
 
