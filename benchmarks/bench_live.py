@@ -45,6 +45,7 @@ MODULES = {'can_ingest': 'can_ingest_node', 'estimator': 'estimator_node',
            'advisor': 'advisor_node', 'suite': 'suite'}
 BITRATE = 1_000_000
 TICK_S = 0.001
+VERBOSE = bool(os.environ.get('BENCH_LIVE_VERBOSE'))
 
 
 # -- the sender process --------------------------------------------------------------------
@@ -207,6 +208,9 @@ def run_case(layout, rate, duration_s, warmup_s):
         i = bisect.bisect_right(ccvs, stamp + 1e-3) - 1  # the CCVS1 sent just before the stamp
         if i >= 0 and stamp - ccvs[i] < 0.005 and ccvs[i] - t_first >= warmup_s:
             latencies.append((arrival - ccvs[i]) * 1e3)
+            if VERBOSE and latencies[-1] > 50.0:
+                print(f'  late advice: CCVS1 at {ccvs[i] - t_first:.2f} s, '
+                      f'{latencies[-1]:.1f} ms', flush=True)
     window = cpu1[1] - cpu0[1] if cpu0 else float('nan')
     cpu = {n: 100.0 * (cpu1[0][n] - cpu0[0][n]) / window for n in procs} if cpu0 else {}
     received = int(ingest_values.get('frames', 0))

@@ -13,8 +13,9 @@ import sys
 import threading
 import time
 
-from brake_monitor.ros_messages.batch import batch_message, measurements_from_batch
 from brake_monitor.measurement import Measurement
+from brake_monitor.ros_messages.batch import batch_message, measurements_from_batch
+from brake_monitor.ros_messages.conversions import to_stamp
 from brake_monitor.sources import live
 import pytest
 
@@ -102,6 +103,9 @@ def test_batch_message_round_trip_is_exact():
     assert msg.header.stamp.sec == 1700000000 and msg.header.stamp.nanosec == 125000000
     assert measurements_from_batch(msg) == ms  # floats carried as float64: bit-exact
     assert batch_message([]) is None
+    empty = batch_message([], watermark=1700000000.5)  # frames without measurements
+    assert empty.name == [] and empty.header.stamp.nanosec == 500000000
+    assert batch_message(ms, watermark=1700000000.2).header.stamp == to_stamp(1700000000.2)
 
 
 def test_batch_with_bad_columns_or_values():

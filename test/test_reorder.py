@@ -39,6 +39,17 @@ def test_one_ordered_stream_waits_for_nothing():
     assert stamps(buf.pop_ready(5.01)) == [0.02, 0.03] and len(buf) == 0
 
 
+def test_an_ordered_stream_is_complete_up_to_its_watermark():
+    """A batch stamped with its last frame's time: nothing older can come on that stream."""
+    buf = ReorderBuffer(WINDOW)
+    buf.push('vehicle/measurements', [meas(1.0)], now=5.0, ordered=True, watermark=1.004)
+    assert buf.release_point(5.0) == pytest.approx(1.004)
+    buf.push('vehicle/drum_temperature/steer', [meas(0.5, 'drum_temperature_c.steer')], 5.0)
+    buf.push('vehicle/drum_temperature/steer', [meas(1.5, 'drum_temperature_c.steer')], 5.0)
+    buf.push('vehicle/measurements', [], now=5.01, ordered=True, watermark=1.014)
+    assert buf.release_point(5.01) == pytest.approx(1.014)  # the thermocouple is due at 2.5
+
+
 def test_the_period_is_measured_between_bursts():
     """vehicle/fix: VP and VDS 1.4 ms apart twice a second is a 0.5 s period, bursty."""
     clock = TopicClock()

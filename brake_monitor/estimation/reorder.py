@@ -116,11 +116,12 @@ class ReorderBuffer:
         return len(self._heap)
 
     def push(self, topic: str, measurements: Iterable[Measurement], now: float,
-             ordered: bool = False) -> None:
+             ordered: bool = False, watermark: Optional[float] = None) -> None:
         """
         Add the measurements of one message of ``topic`` received at wall time ``now``.
 
-        ``ordered``: the topic is one ordered stream, complete up to its newest stamp.
+        ``ordered``: the topic is one ordered stream, complete up to its newest stamp, or up
+        to ``watermark`` when the message says so (can_ingest's last frame time).
         """
         clock = self.clocks.get(topic)
         if clock is None:
@@ -134,6 +135,9 @@ class ReorderBuffer:
             if t > self._newest:
                 self._newest = t
             clock.update(t)
+        if watermark is not None and watermark > clock.last:
+            clock.last = watermark
+            self._newest = max(self._newest, watermark)
         clock.wall = now
         self._last_input_wall = now
 

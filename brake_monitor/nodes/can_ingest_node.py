@@ -392,9 +392,8 @@ class CanIngestNode(Node):
             pubs[topic].publish(msg)
             if topic in vehicle:
                 carried += conversions.measurements_from_msg(topic, msg)
-        msg = batch_messages.batch_message(carried, self._frame_id)
-        if msg is not None:
-            self.batch_pub.publish(msg)
+        watermark = max(frames[-1].timestamp, self._last_frame_ts)
+        self.batch_pub.publish(batch_messages.batch_message(carried, self._frame_id, watermark))
 
     def _housekeeping(self):
         if self.done.done():

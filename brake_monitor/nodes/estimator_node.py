@@ -31,6 +31,7 @@ conversion and counted per name (``dropped_<name>``), measurements the core refu
 (:func:`brake_monitor.advice.status.with_input_drops`).
 """
 
+import math
 import time
 
 from brake_monitor.advice import status
@@ -75,6 +76,7 @@ class EstimatorNode(Node):
         self._hardware_id = p['hardware_id'] or 'truck'
         self._stale_s = p['diagnostics.stale_s']
         self._reorder = ReorderBuffer(p['reorder_window_s'])
+        self._fed_last = -math.inf  # newest stamp given to the core
         self._last_estimate_clock = None
         self.published = 0
         self.dropped = {}  # measurement name -> non-finite values received
@@ -129,10 +131,19 @@ class EstimatorNode(Node):
             self.get_logger().warn(f'{topic}: non-finite value dropped',
                                    throttle_duration_sec=5.0)
         now = time.monotonic()
-        self._reorder.push(topic, measurements, now, ordered=True)
+        watermark = conversions.from_stamp(msg.header.stamp)
+        self._reorder.push(topic, measurements, now, ordered=True, watermark=watermark)
         self._feed(self._reorder.pop_ready(now))
+        # Every measurement up to the watermark is in: the step pending at an older stamp
+        # would be finished by the next measurement, so finish it now (same result).
+        if self._fed_last < watermark and not len(self._reorder) and \
+                self._reorder.release_point(now) >= watermark:
+            self._fed_last = watermark
+            self._flush_core()
 
     def _feed(self, measurements):
+        if measurements:
+            self._fed_last = max(self._fed_last, measurements[-1].timestamp)
         for m in measurements:
             try:
                 estimates = self.core.update(m)

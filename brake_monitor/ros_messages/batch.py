@@ -16,8 +16,10 @@ The message is the standard ``sensor_msgs/JointState`` (no custom interface: the
 ament_python and builds no messages), used as a table of named float64 columns, as the
 package already does for ``brake/estimate``:
 
-- ``header.stamp``: the newest measurement time of the batch; every measurement up to it has
-  been sent (the stream's watermark). ``header.frame_id``: the vehicle frame.
+- ``header.stamp``: the receive time of the batch's last frame (at least its newest
+  measurement time): every measurement up to it has been sent, the stream's watermark (a batch
+  of frames that carried no measurement is sent empty, for the watermark alone).
+  ``header.frame_id``: the vehicle frame.
 - ``name[i]``: measurement name (:mod:`brake_monitor.measurement`), SI unit in the name.
 - ``position[i]``: its value (SI).
 - ``velocity[i]``: its measurement time, seconds since the epoch as float64, exactly the
@@ -36,14 +38,20 @@ BATCH_TOPIC = 'vehicle/measurements'
 NAN = math.nan
 
 
-def batch_message(measurements: Iterable[Measurement], frame_id: str = 'base_link') -> Any:
-    """Return the JointState batch of ``measurements`` (in their order), or None if empty."""
+def batch_message(measurements: Iterable[Measurement], frame_id: str = 'base_link',
+                  watermark: Optional[float] = None) -> Any:
+    """
+    Return the JointState batch of ``measurements`` (in their order), stamped ``watermark``.
+
+    None when there are no measurements and no watermark.
+    """
     ms = list(measurements)
-    if not ms:
+    if not ms and watermark is None:
         return None
+    newest = max((m.timestamp for m in ms), default=-math.inf)
     msg = JointState()
     msg.header.frame_id = frame_id
-    msg.header.stamp = to_stamp(max(m.timestamp for m in ms))
+    msg.header.stamp = to_stamp(newest if watermark is None else max(watermark, newest))
     msg.name = [m.name for m in ms]
     msg.position = [float(m.value) for m in ms]
     msg.velocity = [float(m.timestamp) for m in ms]
