@@ -119,15 +119,19 @@ def percentile(values, q):
     return s[min(len(s) - 1, max(0, int(round(q * len(s) + 0.5)) - 1))]
 
 
+CODE_ROOT = None  # --code-root: run the nodes of another checkout (a before/after figure)
+
+
 def start(executable, *ros_args):
     """Start a node executable (its console script if installed) with ``ros_args``."""
     script = Path(sys.executable).parent / executable
-    cmd = [str(script)] if script.exists() else [
+    cmd = [str(script)] if script.exists() and CODE_ROOT is None else [
         sys.executable, '-c',
         f'import sys; from brake_monitor.nodes.{MODULES[executable]} import main; '
         'sys.exit(main())']
-    return subprocess.Popen(cmd + ['--ros-args', *ros_args], cwd=ROOT, env=dict(os.environ),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(cmd + ['--ros-args', *ros_args], cwd=CODE_ROOT or ROOT,
+                            env=dict(os.environ), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
 
 
 def stop(proc):
@@ -178,7 +182,8 @@ def run_case(layout, rate, duration_s, warmup_s):
         while time.monotonic() < end and not (
                 ingest_values.get('connected') == 'true' and
                 node.count_publishers('advice/safe_distance') and
-                node.count_subscribers('vehicle/measurements')):
+                (node.count_subscribers('vehicle/measurements') or
+                 node.count_subscribers('vehicle/velocity'))):
             rclpy.spin_once(node, timeout_sec=0.05)
         time.sleep(1.0)
         sender = subprocess.Popen([sys.executable, __file__, '--send', str(rate),
@@ -242,8 +247,11 @@ def main():
     parser.add_argument('--warmup-s', type=float, default=3.0)
     parser.add_argument('--layouts', nargs='+', default=['three', 'suite'],
                         choices=['three', 'suite'])
+    parser.add_argument('--code-root', help='run the nodes of this checkout (python -c there)')
     parser.add_argument('--send', type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    global CODE_ROOT
+    CODE_ROOT = args.code_root
     if args.send:
         send(args.send, args.duration_s)
         return 0
@@ -255,7 +263,8 @@ def main():
         return subprocess.call(['unshare', '-n', 'sh', '-c', inner], env=env)
     sys.path.insert(0, str(ROOT))
     print(f'bench_live: {args.duration_s:g} s per case, first {args.warmup_s:g} s not '
-          f'measured; {os.cpu_count()} CPUs', flush=True)
+          f'measured; {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}; nodes of '
+          f'{CODE_ROOT or ROOT}', flush=True)
     results = []
     for layout in args.layouts:
         for rate in args.rates:

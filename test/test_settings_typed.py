@@ -21,7 +21,7 @@ GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSetting
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',
-                  'diagnostics.period_s', 'diagnostics.stale_s'},
+                  'diagnostics.period_s', 'diagnostics.stale_s', 'input_batch'},
     'advisor': {'frame_id', 'hardware_id', 'diagnostics.period_s', 'diagnostics.stale_s'},
 }
 _ROS_TYPE = {str: 'string', float: 'double', int: 'integer', bool: 'bool'}

@@ -12,14 +12,15 @@ in columns (:meth:`J1939Ingest.feed_arrays`) and publishes the messages of
 :mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time, and
 the same measurements as one ``vehicle/measurements`` batch
 (:mod:`brake_monitor.ros_messages.batch`, reliable), the estimator's input. With a bag or log
-it publishes ``/clock`` from the frame times, and paces itself by the estimator
-(``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate``), so a replay as
-fast as possible loses nothing. Frames lost on a live bus (socket buffer or decoder queue
-overflow) are counted in the source diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus state,
-age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a live bus
-without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal (stale or not;
-one never received in ``stale.learning_period_s`` of traffic is OK "not sent by this vehicle",
-or ERROR when in ``stale.required_signals``), on the node's clock. It never transmits on the
+it publishes ``/clock`` from the frame times, and paces itself by its consumers
+(``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
+``advice/safe_distance``), so a replay as fast as possible loses nothing. Frames lost on a
+live bus (socket buffer or decoder queue overflow) are counted in the source diagnostics
+(``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus
+state, age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a
+live bus without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal
+(stale or not; one never received in ``stale.learning_period_s`` of traffic is OK "not sent by
+this vehicle", or ERROR when in ``stale.required_signals``), on the node's clock. It never transmits on the
 CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`) and reopened
 after ``source.silence_reopen_s`` without a frame.
 """

@@ -401,7 +401,7 @@ _ESTIMATOR = _specs(
               'brake use (SPN 2919) says braking; when neither was received, from the force '
               'balance alone.', node=_EST),
     ParamSpec('input_batch', 'bool',
-              'ROS node only: take the vehicle measurements from can_ingest\'s '
+              "ROS node only: take the vehicle measurements from can_ingest's "
               'vehicle/measurements batch (one ordered stream, one wake-up per batch) instead '
               'of the per-signal vehicle/* topics; drum thermocouple topics are subscribed '
               'either way.', node=_EST),

@@ -63,8 +63,9 @@ BUS_STATES = ('connecting', 'active', 'error_warning', 'error_passive', 'bus_off
 FRAME_BITS = 131
 #: Bit rate assumed for the receive buffer when the interface has none (udp_multicast).
 DEFAULT_BUFFER_BITRATE = 1_000_000
-#: Kernel memory one queued frame takes in a socket receive buffer (skb truesize, B): about
-#: 1,280 for a udp_multicast datagram on loopback and 1,000 for a CAN frame.
+#: Kernel memory one queued frame takes in a socket receive buffer (skb truesize, B), with a
+#: margin: measured 832 for a python-can udp_multicast datagram (164 B) on loopback; a
+#: SocketCAN frame takes less.
 SKB_BYTES_PER_FRAME = 1280
 #: Traffic the socket receive buffer holds while the receive thread is not scheduled (s).
 RECEIVE_BUFFER_S = 1.0
