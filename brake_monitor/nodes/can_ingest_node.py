@@ -20,9 +20,9 @@ live bus (socket buffer or decoder queue overflow) are counted in the source dia
 state, age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a
 live bus without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal
 (stale or not; one never received in ``stale.learning_period_s`` of traffic is OK "not sent by
-this vehicle", or ERROR when in ``stale.required_signals``), on the node's clock. It never transmits on the
-CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`) and reopened
-after ``source.silence_reopen_s`` without a frame.
+this vehicle", or ERROR when in ``stale.required_signals``), on the node's clock. It never
+transmits on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`)
+and reopened after ``source.silence_reopen_s`` without a frame.
 """
 
 import collections
