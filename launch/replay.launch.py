@@ -7,7 +7,8 @@ Replay a recording through all three nodes on simulated time, then stop.
 can_ingest reads the recording, publishes /clock from the frame times (every node runs with
 use_sim_time) and exits at the end of the recording, which ends the launch. Without ``bag``
 and ``log`` it replays the bundled field-test bag (``share/brake_monitor/bags``) if there is
-one.
+one. ``single_process:=true`` runs the three nodes in one process (the ``suite`` executable),
+which then ends the launch at the end of the recording.
 """
 
 from glob import glob
@@ -29,6 +30,7 @@ ARGUMENTS = (
     ('rate', '1.0', 'Replay speed, x real time (0 = as fast as possible).'),
     ('params_file', '', 'Parameter file applied after the package defaults.'),
     ('namespace', '', 'Namespace of the nodes and their (relative) topics.'),
+    ('single_process', 'false', 'Run the three nodes in one process on one executor (suite).'),
 )
 
 
@@ -60,6 +62,16 @@ def _nodes(context):
     sim = {'use_sim_time': True}
     common = {'package': PACKAGE, 'namespace': arg('namespace'), 'output': 'screen',
               'emulate_tty': True}
+    if arg('single_process').strip().lower() in ('true', '1', 'yes', 'on'):
+        scoped = []
+        for key, value in ingest.items():
+            text = str(value).lower() if isinstance(value, bool) else str(value)
+            scoped += ['-p', f'can_ingest:{key}:={text}']
+        suite = Node(executable='suite', parameters=files + [sim], ros_arguments=scoped,
+                     **common)
+        return [suite, RegisterEventHandler(OnProcessExit(
+            target_action=suite, on_exit=[EmitEvent(event=Shutdown(
+                reason='end of the recording'))]))]
     ingest_node = Node(executable='can_ingest', name='can_ingest',
                        parameters=files + [ingest, sim], **common)
     return [
