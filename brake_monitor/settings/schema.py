@@ -203,6 +203,16 @@ _CAN_INGEST = _specs(
     ParamSpec('retarder_reference_torque_nm', 'double',
               'Retarder reference torque (N m) until RC (SPN 556) is received; 0 = none.',
               0.0, 20000.0, node=_CI),
+    ParamSpec('batch_period_s', 'double',
+              'Frames are decoded and published together at most this often: the per-signal '
+              'topics and one vehicle/measurements batch per period (s).', 0.001, 1.0,
+              node=_CI),
+    ParamSpec('replay.max_lead_s', 'double',
+              'Flow control of a bag or log replay: stay at most this far (frame time) ahead '
+              'of the newest brake/estimate and advice/safe_distance while '
+              'vehicle/measurements has a subscriber, so a replay faster than the estimator '
+              'or the advisor loses nothing; 0 = no pacing (s).',
+              0.0, 3600.0, node=_CI),
 )
 
 _PHYSICS = _specs(
@@ -401,6 +411,11 @@ _ESTIMATOR = _specs(
               'Node: subscribe to the thermocouple topics of thermocouples.topic_pattern '
               '(one per drum of drums.*) and use them as measurements (replay reads them '
               'from the bag unless --no-thermocouples).', node=_EST),
+    ParamSpec('input_batch', 'bool',
+              "ROS node only: take the vehicle measurements from can_ingest's "
+              'vehicle/measurements batch (one ordered stream, one wake-up per batch) instead '
+              'of the per-signal vehicle/* topics; drum thermocouple topics are subscribed '
+              'either way.', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
