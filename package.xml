@@ -28,7 +28,6 @@
   <exec_depend>python3-msgpack</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-filterpy-pip</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
@@ -38,6 +37,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-cantools-pip</test_depend>
+  <!-- the reference estimation/kalman.py is checked against (test_kalman.py) -->
+  <test_depend>python3-filterpy-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
