@@ -26,6 +26,7 @@ COMMANDS = {
     'simulate': 'simulate',
     'replay': 'replay',
     'run': 'run',
+    'fleet': 'fleet',
 }
 
 

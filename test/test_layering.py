@@ -26,6 +26,7 @@ LAYERS = (
     ('estimation', 'analysis', 'sim'),
     ('advice',),
     ('replay',),
+    ('fleet',),
     ('ros_messages',),
     ('nodes', 'commands'),
     ('cli',),
