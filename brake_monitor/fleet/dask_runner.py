@@ -90,8 +90,10 @@ def _client(workers: int, scheduler: Optional[str]) -> tuple[Any, Any]:
             raise InputError(f'{scheduler}: cannot reach the Dask scheduler: {err}') from None
     if workers < 1:
         raise ConfigError('--workers', f'must be at least 1, not {workers}')
+    # no dashboard; the scheduler's own HTTP routes on a free port (never a clash on 8787)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=None, silence_logs=logging.ERROR,
+                           scheduler_kwargs={'dashboard': False, 'dashboard_address': ':0'})
     return Client(cluster), cluster
 
 

@@ -11,8 +11,9 @@ the drives in flight. :meth:`FleetTable.merge` folds the parts into ``drives.par
 fleet driver merges every few seconds, at the end, and on Ctrl-C. A later ``--resume`` reads
 the table and any parts left behind.
 
-A row is keyed by ``(source_path, size_bytes, mtime_ns)``: a drive whose file changed is
-replayed again. Columns differ between trucks (one set of ``peak_<group>_*`` per drum group);
+The table holds one row per source path; a drive counts as done when its row has the same
+``(source_path, size_bytes, mtime_ns)`` key: a drive whose file changed is replayed again, and
+its new row replaces the old one. Columns differ between trucks (one set of ``peak_<group>_*`` per drum group);
 the table holds their union (empty where a truck has no such group).
 """
 
@@ -21,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 import os
 from pathlib import Path
+import time
 from typing import Any, Optional
 import uuid
 
@@ -127,14 +129,14 @@ class FleetTable:
         except OSError as err:
             raise InputError(f'{printable(self.out)}: cannot create the output folder: '
                              f'{err.strerror}') from None
-        self.rows: dict[Key, Row] = {}
+        self.rows: dict[str, Row] = {}  # source path -> row
         if resume:
             if (self.out / PARQUET).exists():
                 for r in read_rows(self.out / PARQUET):
-                    self.rows[row_key(r)] = r
+                    self.rows[str(r['source_path'])] = r
             for part in self._part_files():
                 for r in read_rows(part):
-                    self.rows[row_key(r)] = r
+                    self.rows[str(r['source_path'])] = r
         else:
             for part in self._part_files():
                 part.unlink(missing_ok=True)
@@ -146,13 +148,13 @@ class FleetTable:
 
     def done(self, key: Key) -> bool:
         """Return True when the drive of ``key`` has a row that is not a failure."""
-        row = self.rows.get(key)
-        return row is not None and row.get('status') != 'failed'
+        row = self.rows.get(key[0])
+        return row is not None and row_key(row) == key and row.get('status') != 'failed'
 
     def add(self, row: Row) -> None:
         """Record a finished drive: a one-row part on disk now, the table at the next merge."""
-        self.rows[row_key(row)] = row
-        name = f'part-{len(self.rows):08d}-{uuid.uuid4().hex[:8]}.parquet'
+        self.rows[str(row['source_path'])] = row
+        name = f'part-{time.time_ns():020d}-{uuid.uuid4().hex[:8]}.parquet'  # sorts in time
         import pyarrow.parquet as pq
         temp = self.parts / f'.{name}.partial'
         pq.write_table(to_arrow([row]), temp)
