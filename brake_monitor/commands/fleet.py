@@ -37,12 +37,12 @@ def add_arguments(parser):
     parser.add_argument('--scheduler', metavar='ADDRESS',
                         help='run on an existing Dask cluster (tcp://host:8786) instead')
     parser.add_argument('--csv-per-drive', action='store_true',
-                        help='also write each drive\'s replay CSV to DIR/drives/')
+                        help="also write each drive's replay CSV to DIR/drives/")
     parser.add_argument('--resume', action='store_true',
                         help='skip drives already in DIR/drives.parquet (same path, size, '
                              'modification time); failed drives are tried again')
     parser.add_argument('--warning-c', type=float, metavar='DEGC',
-                        help='warning limit of the drum temperature (default: each truck\'s '
+                        help="warning limit of the drum temperature (default: each truck's "
                              'drums.fade_temperature_c - 50 K)')
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic of the bags (default: source.bag_topic '

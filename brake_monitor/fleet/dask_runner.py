@@ -118,12 +118,13 @@ class _Bar:
             self.bar.close()
 
 
-def _failed_row(drive: Drive, truck: str, params: tuple[str, ...], err: BaseException) -> dict[str, Any]:
+def _failed_row(drive: Drive, truck: str, params: tuple[str, ...],
+                err: BaseException) -> dict[str, Any]:
     """Return the row of a drive whose task failed outside replay_drive (a lost worker)."""
     row = base_row(drive, truck, params)
     text = str(err).splitlines()[0] if str(err) else ''
-    row.update(status=FAILED, error=f'{printable(drive.path)}: worker failed: '
-               f'{type(err).__name__}{": " + text if text else ""}')
+    why = f'{type(err).__name__}: {text}' if text else type(err).__name__
+    row.update(status=FAILED, error=f'{printable(drive.path)}: worker failed: {why}')
     return row
 
 

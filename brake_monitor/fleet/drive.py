@@ -52,7 +52,6 @@ def warning_limit_c(pipeline: ReplayPipeline, warning_c: Optional[float]) -> flo
     return pipeline.config.drums.fade_temperature_c - WARNING_MARGIN_K
 
 
-
 def base_row(drive: Drive, truck: str, params: tuple[str, ...]) -> dict[str, Any]:
     """Return the identifying columns of a drive's row (the same for success and failure)."""
     return {'source_path': drive.path, 'size_bytes': drive.size_bytes,

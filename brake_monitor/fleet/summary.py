@@ -177,7 +177,7 @@ class DriveSummary:
             self._episode = (advised, t)
 
     def close(self) -> None:
-        """Nothing to close (an OutputSink of :class:`~brake_monitor.replay.outputs.Outputs`)."""
+        """Finish: nothing to write (the figures are in :meth:`row`)."""
 
     def discard(self) -> None:
         """Nothing to delete."""
@@ -197,7 +197,7 @@ class DriveSummary:
         return self._fix_lat[best], self._fix_lon[best]
 
     def row(self) -> dict[str, Any]:
-        """Return the drive's figures as one row (column -> value)."""
+        """Return the drive's figures: column name -> value."""
         row: dict[str, Any] = {
             'steps': self.steps,
             'distance_m': self.last_distance_m,

@@ -13,8 +13,9 @@ the table and any parts left behind.
 
 The table holds one row per source path; a drive counts as done when its row has the same
 ``(source_path, size_bytes, mtime_ns)`` key: a drive whose file changed is replayed again, and
-its new row replaces the old one. Columns differ between trucks (one set of ``peak_<group>_*`` per drum group);
-the table holds their union (empty where a truck has no such group).
+its new row replaces the old one. Columns differ between trucks (one set of
+``peak_<group>_*`` per drum group); the table holds their union (empty where a truck has no
+such group).
 """
 
 from __future__ import annotations
