@@ -21,6 +21,7 @@ from datetime import datetime, timezone
 import itertools
 import math
 import os
+import sys
 import time
 from typing import Any, Optional
 
@@ -93,7 +94,18 @@ def replay_drive(drive: Drive, params: tuple[str, ...] = (), truck: str = '',
         row.update(status=FAILED, error=f'{printable(drive.path)}: {one_line(err)}')
     row['wall_s'] = time.perf_counter() - t0
     row['worker_pid'] = os.getpid()
+    row['worker_peak_rss_mb'] = peak_rss_mb()
     return row
+
+
+def peak_rss_mb() -> float:
+    """Return this process's peak resident memory so far (MB; NaN where unknown)."""
+    try:
+        import resource
+    except ImportError:  # not POSIX
+        return math.nan
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / (1 << 20) if sys.platform == 'darwin' else kb / 1024.0  # bytes on macOS
 
 
 def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
