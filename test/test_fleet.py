@@ -265,7 +265,7 @@ def test_fleet_on_a_two_worker_cluster_equals_single_replays(drives, tmp_path, c
     captured = capsys.readouterr()
     assert status == 3  # one drive failed
     assert 'drives: 5 (4 replayed, 1 failed, 0 already in the table)' in captured.out
-    assert 'on 2 workers' in captured.out
+    assert 'on 2 worker(s)' in captured.out
     assert 'failed: ' + str(drives / 'fleet' / 'truck_b' / 'corrupt.mcap') in captured.err
     rows = {Path(r['source_path']).name: r for r in read_rows(out / 'drives.parquet')}
     assert sorted(rows) == ['corrupt.mcap', 'd1', 'd2', 'd3', 'd4.log']

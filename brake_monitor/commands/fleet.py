@@ -60,7 +60,7 @@ def format_result(result):
              'problems']
     if result.replayed:
         lines.append(f'replayed {result.drive_s / 3600.0:.2f} drive-hours in '
-                     f'{result.wall_s:.1f} s on {result.workers} workers '
+                     f'{result.wall_s:.1f} s on {result.workers} worker(s) '
                      f'({result.drive_hours_per_hour:.0f} drive-hours per hour)')
     for kind, path in result.outputs.items():
         lines.append(f'{kind}: {printable(path)}')
