@@ -37,6 +37,17 @@ def worst_drives(rows: Sequence[dict[str, Any]], n: int = WORST) -> tuple[list[A
     return hot, short
 
 
+def _bins(values: Sequence[float], width: float) -> list[float]:
+    """Return histogram edges ``width`` apart over ``values`` (at most 60 bins)."""
+    if not values:
+        return [0.0, width]
+    lo, hi = min(values), max(values)
+    width = max(width, (hi - lo) / 60.0)
+    start = math.floor(lo / width) * width
+    n = max(1, math.ceil((hi - start) / width + 1e-9))
+    return [start + i * width for i in range(n + 1)]
+
+
 def _label(row: dict[str, Any]) -> str:
     name = Path(str(row.get('source_path', ''))).name
     return f'{row.get("truck_id", "")} {name}'[:48]
@@ -55,7 +66,7 @@ def plot_fleet(rows: Sequence[dict[str, Any]], path: str | Path, title: str = ''
     ax_s = fig.add_subplot(grid[1, 0])
     ax_txt = fig.add_subplot(grid[:, 1])
     peaks = _finite([r.get('peak_temperature_c') for r in done])
-    ax_t.hist(peaks, bins=max(5, min(40, len(peaks))), color='tab:red', alpha=0.8)
+    ax_t.hist(peaks, bins=_bins(peaks, 10.0), color='tab:red', alpha=0.8, edgecolor='white')
     warn = _finite([r.get('warning_c') for r in done])
     if warn:
         ax_t.axvline(min(warn), color='tab:orange', ls='--', label=f'warning {min(warn):.0f}')
@@ -66,7 +77,7 @@ def plot_fleet(rows: Sequence[dict[str, Any]], path: str | Path, title: str = ''
     safe_all = [r.get('min_safe_distance_m') for r in done]
     safe = [s / 1000.0 for s in _finite(safe_all)]
     unlimited = sum(1 for s in safe_all if s == math.inf)
-    ax_s.hist(safe, bins=max(5, min(40, len(safe))), color='tab:blue', alpha=0.8)
+    ax_s.hist(safe, bins=_bins(safe, 0.5), color='tab:blue', alpha=0.8, edgecolor='white')
     ax_s.set_xlabel('shortest safe distance before fade (km)')
     ax_s.set_ylabel('drives')
     ax_s.set_title(f'{unlimited} drive(s) never limited (not shown)', fontsize=9)
@@ -78,6 +89,9 @@ def plot_fleet(rows: Sequence[dict[str, Any]], path: str | Path, title: str = ''
     lines += ['', 'shortest safe distance:']
     lines += [f'  {float(r["min_safe_distance_m"]) / 1000.0:6.2f} km  {_label(r)}'
               for r in short]
+    if failed:
+        lines += ['', 'failed (error in drives.parquet):']
+        lines += [f'  {_label(r)}' for r in rows if r.get('status') == 'failed'][:WORST]
     ax_txt.axis('off')
     ax_txt.text(0.0, 1.0, '\n'.join(lines), va='top', ha='left', family='monospace',
                 fontsize=8.5, transform=ax_txt.transAxes)
