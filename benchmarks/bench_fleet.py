@@ -107,7 +107,8 @@ def main():
     print(f'speed-up 2 workers / 1 worker: {figures[2] / figures[1]:.2f}x')
     if args.memory:
         for seconds in (args.duration, 4 * args.duration):
-            path = make_drives(args.cache, 1, seconds, 'g4218', 1000.0) / f'g4218_00_{int(seconds)}s'
+            folder = make_drives(args.cache, 1, seconds, 'g4218', 1000.0)
+            path = folder / f'g4218_00_{int(seconds)}s'
             rss, frames, dur, heap = memory_of_one_drive(path)
             print(f'one drive of {dur:.0f} s ({frames} frames, '
                   f'{sum(p.stat().st_size for p in path.iterdir()) / 1e6:.1f} MB): peak RSS '
