@@ -61,6 +61,21 @@ def drives(tmp_path_factory):
     return root
 
 
+def _default_warning_c(fade_c):
+    """
+    Return the default warning limit: the advisor's warning_temperature_c, else fade - 50 K.
+
+    The advisor's parameter comes with issue 10 (config/advisor.yaml: 200 degC); before it the
+    fleet warns 50 K below the truck's fade temperature.
+    """
+    from brake_monitor.settings.files import load_parameters
+    advisor = load_parameters().for_node('advisor')
+    if 'warning_temperature_c' in advisor:
+        assert advisor['warning_temperature_c'] == 200.0  # config/advisor.yaml
+        return 200.0
+    return fade_c - 50.0
+
+
 def _replayed(path, params=()):
     """Return ``(summary, rows)`` of one ``brake-monitor replay`` of ``path``."""
     summary, _, rows = replay_to_outputs(path, params, keep_rows=True)
@@ -167,7 +182,7 @@ def test_drive_row_equals_a_single_replay(drives):
     _check_row_against_replay(row, summary, rows)
     # the place of the peak: the bag's GNSS fix, within the simulated road's area
     assert 29.0 < row['peak_steer_lat_deg'] < 31.0 and 102.0 < row['peak_steer_lon_deg'] < 104.0
-    assert row['warning_c'] == 210.0  # default: fade 260 degC (vehicle.yaml) - 50 K
+    assert row['warning_c'] == _default_warning_c(260.0)  # fade 260 degC (vehicle.yaml)
 
 
 def test_drive_row_of_a_can_log_with_other_params(drives):
@@ -176,7 +191,7 @@ def test_drive_row_of_a_can_log_with_other_params(drives):
     row = replay_drive(drive_of(path), params)
     summary, rows = _replayed(path, params)
     _check_row_against_replay(row, summary, rows)
-    assert row['warning_c'] == 190.0  # the truck's own fade temperature, 240 degC, - 50 K
+    assert row['warning_c'] == _default_warning_c(240.0)  # the truck's own fade temperature
     assert row['peak_drive_c'] != replay_drive(drive_of(path))['peak_drive_c']
 
 

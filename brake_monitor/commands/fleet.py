@@ -42,8 +42,9 @@ def add_arguments(parser):
                         help='skip drives already in DIR/drives.parquet (same path, size, '
                              'modification time); failed drives are tried again')
     parser.add_argument('--warning-c', type=float, metavar='DEGC',
-                        help="warning limit of the drum temperature (default: each truck's "
-                             'drums.fade_temperature_c - 50 K)')
+                        help="warning limit of the drum temperature (default: the advisor's "
+                             "warning_temperature_c, else each truck's drums.fade_temperature_c "
+                             '- 50 K)')
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic of the bags (default: source.bag_topic '
                              'of the parameters, from_can_bus)')

@@ -29,13 +29,15 @@ from brake_monitor.errors import BrakeMonitorError, InputError
 from brake_monitor.fleet.discovery import Drive
 from brake_monitor.fleet.summary import DriveSummary, quality_row
 from brake_monitor.j1939.config import NODE as INGEST_NODE
-from brake_monitor.replay.pipeline import ReplayPipeline
+from brake_monitor.replay.pipeline import ADVISOR_NODE, ReplayPipeline
 from brake_monitor.sources.base import one_line
 from brake_monitor.sources.paths import printable
 
 #: Row status values.
 OK, DATA_PROBLEMS, FAILED = 'ok', 'data problems', 'failed'
-#: The default warning limit lies this far below the fade temperature (K).
+#: The advisor's warning limit (deg C), the default of ``warning_c`` where the schema has it.
+WARNING_PARAMETER = 'warning_temperature_c'
+#: Without it, the default warning limit lies this far below the fade temperature (K).
 WARNING_MARGIN_K = 50.0
 
 
@@ -43,11 +45,15 @@ def warning_limit_c(pipeline: ReplayPipeline, warning_c: Optional[float]) -> flo
     """
     Return the warning limit of a drive (deg C).
 
-    ``warning_c`` when given (``--warning-c``), else the drive's own
-    ``drums.fade_temperature_c`` less :data:`WARNING_MARGIN_K`.
+    ``warning_c`` when given (``--warning-c``), else the advisor's ``warning_temperature_c``
+    of the drive's parameters (the advisor's warning limit, where the schema has it), else the
+    drive's own ``drums.fade_temperature_c`` less :data:`WARNING_MARGIN_K`.
     """
     if warning_c is not None:
         return float(warning_c)
+    advisor = pipeline.parameters.for_node(ADVISOR_NODE)
+    if WARNING_PARAMETER in advisor:
+        return float(advisor[WARNING_PARAMETER])
     if pipeline.config is None:
         return math.nan
     return pipeline.config.drums.fade_temperature_c - WARNING_MARGIN_K
