@@ -28,6 +28,7 @@ COMMANDS = {
     'run': 'run',
     'calibrate': 'calibrate',
     'evaluate': 'evaluate',
+    'fleet': 'fleet',
 }
 
 
