@@ -19,6 +19,8 @@ MEASUREMENT_NAMES = (
     'engine_speed_rad_s',  # SPN 190
     'driver_demand_torque_fraction',  # SPN 512
     'actual_engine_torque_fraction',  # SPN 513
+    'nominal_friction_torque_fraction',  # SPN 514 (EEC3)
+    'engine_parasitic_loss_fraction',  # SPN 2978 (EEC3)
     'engine_reference_torque_nm',  # SPN 544
     'retarder_torque_fraction',  # SPN 520
     'retarder_reference_torque_nm',  # SPN 556

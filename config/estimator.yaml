@@ -44,3 +44,10 @@ estimator:
       drum_spread_std_fraction: 0.06       # +-10 % uniform brake factor spread: 5.8 %
       gate_sigma: 8.0
       require_brake_switch: true
+    engine_torque:                         # issue 9: engine torque as the bus reports it
+      use_eec3: true                       # EEC3 SPN 514 friction where received
+      friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m
+                                           # at 1,200 rpm, 180 at 2,000 (13 l, FMEP 1-1.6 bar)
+      friction_std_fraction: 0.3           # uncalibrated; calibrate fits friction_nm
+      reported_std_fraction: 0.03          # ECU torque estimate: a few % of SPN 544
+      without_retarder: "table6"           # no engine-retarder ERC1: Table 6 as the paper

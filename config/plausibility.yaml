@@ -11,6 +11,8 @@ estimator:
       engine_speed_rad_s: [0.0, 420.0, 0.0]       # 0..4,000 rpm
       driver_demand_torque_fraction: [-1.25, 1.25, 0.0]
       actual_engine_torque_fraction: [-1.25, 1.25, 0.0]
+      nominal_friction_torque_fraction: [0.0, 1.25, 0.0]   # EEC3 SPN 514: friction >= 0
+      engine_parasitic_loss_fraction: [0.0, 1.25, 0.0]     # EEC3 SPN 2978
       engine_reference_torque_nm: [100.0, 10000.0, 0.0]
       retarder_torque_fraction: [-1.25, 1.25, 0.0]
       retarder_reference_torque_nm: [0.0, 20000.0, 0.0]

@@ -34,6 +34,7 @@ VALUES = {
     'gross_combination_weight_kg': 49000.0, 'powered_vehicle_weight_kg': 18000.0,
     'total_distance_m': 123455.0, 'tire_temperature_c': 55.0,
     'engine_reference_torque_nm': 2400.0, 'retarder_reference_torque_nm': 3000.0,
+    'nominal_friction_torque_fraction': 0.05, 'engine_parasitic_loss_fraction': 0.02,
 }
 
 

@@ -175,15 +175,20 @@ def _with_retarder(truth, fraction=-0.5, reference=2000.0, sa=15):
     return sorted(truth.measurements + extra, key=lambda m: m.timestamp)
 
 
-def test_engine_retarder_torque_replaces_the_table6_model(config):
-    """ERC1 of the engine retarder is the engine braking torque: Eq. 14 of 1,000 N m."""
+def test_engine_retarder_torque_plus_friction_replaces_the_table6_model(config):
+    """ERC1 of SA 0x0F is the compression brake alone (signals.md): 1,000 N m + friction."""
     truth = simulate(config, road((3000.0, -0.07)), duration_s=20.0, gear=9)
-    est = Estimator(config).update_all(_with_retarder(truth))[-1]
+    estimator = Estimator(config)
+    est = estimator.update_all(_with_retarder(truth))[-1]
     veh = config.vehicle
-    eq14 = 1000.0 * veh.gear_ratio(9) * veh.final_drive_ratio * veh.driveline_efficiency / \
+    per_nm = veh.gear_ratio(9) * veh.final_drive_ratio * veh.driveline_efficiency / \
         veh.tyre_rolling_radius_m
+    friction = estimator.engine_torque.friction_model().torque_nm(est.engine_speed_rpm)
+    assert friction > 50.0
+    eq14 = (1000.0 + friction) * per_nm
     assert est.engine_brake_measured and est.retarder_force_n == 0.0
     assert est.engine_brake_force_n == pytest.approx(eq14)
+    assert est.engine_friction_torque_nm == pytest.approx(friction)
     table6 = Estimator(config).update_all(truth.measurements)[-1]
     assert not table6.engine_brake_measured
     assert est.service_brake_force_n == pytest.approx(

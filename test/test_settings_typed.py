@@ -12,12 +12,14 @@ from brake_monitor.estimation.estimator import EstimatorSettings
 from brake_monitor.estimation.grade import GradeFilterParams
 from brake_monitor.estimation.plausibility import PlausibilityLimits
 from brake_monitor.physics import thermal_model
+from brake_monitor.physics.engine_torque import EngineTorqueParams
 from brake_monitor.settings.files import default_config_dir, load_parameters
 from brake_monitor.settings.model import load_config
 from brake_monitor.settings.schema import SCHEMA, THERMAL_MODELS
 import pytest
 
-GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings)
+GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings,
+          EngineTorqueParams)
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',

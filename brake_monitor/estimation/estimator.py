@@ -41,6 +41,8 @@ from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
     torque_to_wheel_force_n
+from brake_monitor.physics.engine_torque import compose_engine_torque, EngineTorque, \
+    EngineTorqueParams, source_label, TorqueErrors, TorqueInputs
 from brake_monitor.physics.resistances import air_density, G
 from brake_monitor.settings.typed import ParameterGroup
 
@@ -111,6 +113,12 @@ class Estimate:
     drum_power_w: tuple[float, ...]
     force_std_n: float
     altitude_grade_cov: float = 0.0
+    # issue 9: engine torque as the bus reports it (physics/engine_torque.py)
+    engine_brake_source: float = 0.0  # code of ENGINE_BRAKE_SOURCES (0 none, 1 table6, ...)
+    engine_brake_std_n: float = 0.0
+    engine_friction_torque_nm: float = 0.0
+    drive_force_n: float = 0.0
+    drive_force_std_n: float = 0.0
 
     def temperature_of(self, group: str) -> tuple[float, float]:
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
@@ -152,6 +160,10 @@ class _Braking(NamedTuple):
     engine_braking: bool
     in_range: bool
     measured: bool
+    torque: EngineTorque  # the flywheel composition (source, stds, friction, drive)
+    engine_std_n: float
+    drive_n: float
+    drive_std_n: float
 
 
 class Estimator:
@@ -177,6 +189,11 @@ class Estimator:
         self.vehicle = config.vehicle
         self.road = config.road
         self.engine_curve = EngineBrakeCurve(config)
+        self.engine_torque = EngineTorqueParams.from_params(params, source)
+        self._friction_model = self.engine_torque.friction_model()
+        self._torque_errors = TorqueErrors(
+            self.engine_torque.reported_std_fraction,
+            self.drum.params.retarder_std_fraction, self.drum.params.engine_brake_std_fraction)
         self._density_key: Optional[tuple[float, Optional[float]]] = None
         self._density: Optional[float] = None
         self._latest: dict[str, tuple[float, float]] = {}  # name -> (timestamp, value)
@@ -422,8 +439,9 @@ class Estimator:
             grade = 0.0
         gear = self.gear_at(t, speed)
         forces = self._braking_forces(t, speed, gear)
-        balance = energy_balance(self.vehicle, road, mass, speed, grade, accel, forces.engine_n,
-                                 forces.retarder_n, rho)
+        # fuel on, the drive force (EEC1 SPN 513 - friction) enters as a negative engine brake
+        balance = energy_balance(self.vehicle, road, mass, speed, grade, accel,
+                                 forces.engine_n - forces.drive_n, forces.retarder_n, rho)
         # scalar inputs: the balance's parts are floats
         net: float = balance.net_force_n  # type: ignore[assignment]
         resist: float = balance.resistance_n  # type: ignore[assignment]
@@ -445,7 +463,11 @@ class Estimator:
                 'engine_brake_measured': forces.measured,
                 'engine_brake_force_n': forces.engine_n, 'engine_brake_in_range': forces.in_range,
                 'retarder_force_n': forces.retarder_n, 'braking': braking,
-                'service_brake_force_n': f_sb, 'service_brake_power_w': f_sb * speed}
+                'service_brake_force_n': f_sb, 'service_brake_power_w': f_sb * speed,
+                'engine_brake_source': float(forces.torque.code),
+                'engine_brake_std_n': forces.engine_std_n,
+                'engine_friction_torque_nm': forces.torque.friction_nm,
+                'drive_force_n': forces.drive_n, 'drive_force_std_n': forces.drive_std_n}
         return inputs, info
 
     def _air_density(self, ambient_c: float, pressure_pa: Optional[float]) -> float:
@@ -466,11 +488,14 @@ class Estimator:
 
     def _braking_forces(self, t: float, speed: float, gear: Optional[int]) -> _Braking:
         """
-        Return the engine braking and retarder forces at the wheels (a :class:`_Braking`).
+        Return the engine braking, drive and retarder forces at the wheels (a :class:`_Braking`).
 
-        Engine braking: Table 6 at the measured engine speed (or Eq. 15) while the fuel is cut,
-        to the wheels by Eq. 14, or an engine retarder's ERC1 torque (SPN 520 x 556). A
-        driveline retarder's ERC1 torque acts after the gearbox (final drive only).
+        The flywheel torque is composed by :func:`~brake_monitor.physics.engine_torque.
+        compose_engine_torque`: in fuel cut, friction (EEC3 SPN 514 x 544, else the friction
+        model) + the engine retarder's ERC1 (|SPN 520| x 556), or Table 6 at the measured
+        engine speed (or Eq. 15) without ERC1; with fuel on, the drive torque SPN 513 x 544
+        minus friction. Both reach the wheels by Eq. 14. A driveline retarder's ERC1 torque
+        acts after the gearbox (final drive only).
         """
         veh, s = self.vehicle, self.settings
         engine_rad_s = self._fresh('engine_speed_rad_s', t)
@@ -479,28 +504,56 @@ class Estimator:
         clutch = self._fresh('clutch_switch', t)
         coupled_engine = gear is not None and clutch != 1.0
         retarder = self._retarder_torque_nm(t)
-        f_eb, f_ret, in_range, measured = 0.0, 0.0, True, False
-        if s.retarder_location == 'engine' and retarder is not None:
-            # ERC1 of the engine retarder reports the engine's braking torque: a measurement
-            # of what Table 6 models, so it replaces the model while it is received.
-            engine_braking = measured = coupled_engine
-            if engine_braking:  # coupled: gear is not None
-                f_eb = float(torque_to_wheel_force_n(retarder, gear,  # type: ignore[arg-type]
-                                                     veh))  # Eq. 14
-        else:
-            engine_braking = coupled_engine and (demand is None
-                                                 or demand <= s.fuel_cut_demand_fraction)
-            if engine_braking:  # coupled: gear is not None, scalar speed: a float
-                if engine_rad_s is None:
-                    engine_rpm = engine_speed_rpm(  # type: ignore[assignment]  # Eq. 15
-                        speed, gear, veh)  # type: ignore[arg-type]
-                torque, in_range = self.engine_curve.torque_nm(engine_rpm)
-                f_eb = float(torque_to_wheel_force_n(torque, gear,  # type: ignore[arg-type]
-                                                     veh))
-            if retarder is not None:  # a driveline retarder: after the gearbox
-                f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
-                         / veh.tyre_rolling_radius_m)
-        return _Braking(f_eb, f_ret, engine_rpm, engine_braking, in_range, measured)
+        engine_retarder = retarder if s.retarder_location == 'engine' else None
+        # fuel is cut: no driver demand, or the engine retarder brakes (it cuts the fuel)
+        fuel_cut = (demand is None or demand <= s.fuel_cut_demand_fraction
+                    or bool(engine_retarder))
+        if coupled_engine and engine_rad_s is None:
+            engine_rpm = engine_speed_rpm(  # type: ignore[assignment]  # Eq. 15, scalar
+                speed, gear, veh)  # type: ignore[arg-type]  # coupled: gear is not None
+        table6, in_range = 0.0, True
+        if coupled_engine and fuel_cut and engine_retarder is None:
+            table6, in_range = self.engine_curve.torque_nm(engine_rpm)
+        torque = compose_engine_torque(self._torque_inputs(
+            t, coupled_engine, fuel_cut, engine_rpm, engine_retarder, table6),
+            self._friction_model, self._torque_errors, self.engine_torque.without_retarder)
+        per_nm = self._wheel_force_per_nm(gear)
+        f_eb = self._engine_brake_force_n(torque, gear)
+        f_ret = 0.0
+        if retarder is not None and s.retarder_location == 'driveline':  # after the gearbox
+            f_ret = (retarder * veh.final_drive_ratio * veh.driveline_efficiency
+                     / veh.tyre_rolling_radius_m)
+        in_range = in_range or torque.source != 'table6'  # Table 6's fitted range only
+        measured = torque.source in ('eec3', 'eec3+erc1', 'model+erc1')
+        return _Braking(f_eb, f_ret, engine_rpm, coupled_engine and fuel_cut, in_range,
+                        measured, torque, torque.braking_std_nm * per_nm,
+                        torque.drive_nm * per_nm, torque.drive_std_nm * per_nm)
+
+    def _torque_inputs(self, t: float, coupled: bool, fuel_cut: bool, engine_rpm: float,
+                       engine_retarder_nm: Optional[float], table6_nm: float) -> TorqueInputs:
+        """Return the bus values the flywheel torque is composed of (EEC1, EEC3, EC1, ERC1)."""
+        reference = self._held('engine_reference_torque_nm') or self.vehicle.max_torque_nm
+        friction = (self._fresh('nominal_friction_torque_fraction', t)
+                    if self.engine_torque.use_eec3 else None)
+        return TorqueInputs(coupled, fuel_cut, engine_rpm, reference, friction,
+                            self._fresh('actual_engine_torque_fraction', t), engine_retarder_nm,
+                            table6_nm)
+
+    def _wheel_force_per_nm(self, gear: Optional[int]) -> float:
+        """Return the wheel force of 1 N m at the flywheel in ``gear`` (Eq. 14; 0 uncoupled)."""
+        if gear is None:
+            return 0.0
+        return float(torque_to_wheel_force_n(1.0, gear, self.vehicle))
+
+    def _engine_brake_force_n(self, torque: EngineTorque, gear: Optional[int]) -> float:
+        """
+        Return the engine braking force at the wheels (N): the one place it is formed.
+
+        Flywheel braking torque (friction + engine retarder, or Table 6) through gearbox,
+        final drive and driveline efficiency to the tyre radius (Eq. 14). A calibration factor
+        of the engine braking belongs here.
+        """
+        return torque.braking_nm * self._wheel_force_per_nm(gear)
 
     def _brake_switch(self, t: float) -> Optional[bool]:
         """Return True when any brake switch is on, False when all are off, None: none known."""
@@ -557,9 +610,8 @@ class Estimator:
         theta = math.atan(grade)
         mass_sens = abs(G * math.sin(theta) + resist / mass + accel)
         # Persistent errors (the force-error state): mass, engine brake, retarder, resistances.
-        eb_std = p.retarder_std_fraction if forces.measured else p.engine_brake_std_fraction
         force_var = ((p.mass_std_fraction * mass * mass_sens) ** 2
-                     + (eb_std * forces.engine_n) ** 2
+                     + forces.engine_std_n ** 2 + forces.drive_std_n ** 2
                      + (p.retarder_std_fraction * forces.retarder_n) ** 2
                      + (p.resistance_std_fraction * resist) ** 2)
         # The grade filter's error decorrelates over its memory, tau = P_gg / (q v) (a random
@@ -569,6 +621,22 @@ class Estimator:
         white = (2.0 * grade_force_std ** 2 * tau_grade
                  + (mass * p.acceleration_std_mps2) ** 2 * self.settings.acceleration_window_s)
         return math.sqrt(force_var), white
+
+    # -- issue 9: what the engine-torque composition used (diagnostics) ------------------------
+    def model_diagnostics(self) -> dict[str, object]:
+        """
+        Return the key/values the estimator node adds to /diagnostics about its inputs' models.
+
+        Engine braking source (``physics.engine_torque.ENGINE_BRAKE_SOURCES``) and its std,
+        friction and drive force of the last estimate.
+        """
+        e = self.last_estimate
+        if e is None:
+            return {}
+        return {'engine_brake_source': source_label(e.engine_brake_source),
+                'engine_brake_std_n': e.engine_brake_std_n,
+                'engine_friction_torque_nm': e.engine_friction_torque_nm,
+                'drive_force_n': e.drive_force_n, 'drive_force_std_n': e.drive_force_std_n}
 
     def _retarder_torque_nm(self, t: float) -> Optional[float]:
         """Return the retarder braking torque |SPN 520 x 556| (N m), None when not received."""

@@ -53,6 +53,8 @@ SPN_MEASUREMENTS = {
     190: ('engine_speed_rad_s', 2 * math.pi / 60.0),
     512: ('driver_demand_torque_fraction', 0.01),
     513: ('actual_engine_torque_fraction', 0.01),
+    514: ('nominal_friction_torque_fraction', 0.01),  # EEC3, of SPN 544
+    2978: ('engine_parasitic_loss_fraction', 0.01),  # EEC3, of SPN 544
     544: ('engine_reference_torque_nm', 1.0),
     520: ('retarder_torque_fraction', 0.01),
     556: ('retarder_reference_torque_nm', 1.0),

@@ -147,6 +147,7 @@ class EstimatorNode(Node):
         state = status.with_input_drops(state, self.dropped, self.rejected,
                                         problems > self._reported_drops)
         self._reported_drops = problems
+        state.values.update(core.model_diagnostics())  # engine braking source, std (issue 9)
         self._diag.publish([diag.from_status(f'{self.get_name()}: estimator',
                                              self._hardware_id, state)])
 

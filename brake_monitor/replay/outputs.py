@@ -29,6 +29,7 @@ import warnings
 
 from brake_monitor.errors import InputError
 from brake_monitor.measurement import Measurement
+from brake_monitor.physics.engine_torque import source_label
 from brake_monitor.replay.pipeline import ReplaySink, Step
 from brake_monitor.sources.paths import atomic_output, PendingOutput, printable
 from brake_monitor.sources.topics import topic_key
@@ -232,12 +233,29 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
                 row[k] = est[k]
     row.update((k, adv[k]) for k in ADVICE_COLUMNS if k in adv)
     row.update((k, v) for k, v in est.items() if k not in row)
+    row.update(model_columns(step.estimate))
     row.update((k, v) for k, v in adv.items() if k not in row)
     if reference:
         t = step.timestamp
         for name in reference.names:
             row[name] = reference.at(name, t)
     return row
+
+
+def model_columns(estimate: Any) -> Row:
+    """
+    Return the CSV columns of issue 9: engine braking source and std, friction, drive force.
+
+    ``engine_brake_source`` is the label of :data:`~brake_monitor.physics.engine_torque.
+    ENGINE_BRAKE_SOURCES` (``table6``, ``eec3+erc1``, ``model+erc1``, ...).
+    """
+    if not hasattr(estimate, 'engine_brake_source'):
+        return {}
+    return {'engine_brake_source': source_label(estimate.engine_brake_source),
+            'engine_brake_std_n': estimate.engine_brake_std_n,
+            'engine_friction_torque_nm': estimate.engine_friction_torque_nm,
+            'drive_force_n': estimate.drive_force_n,
+            'drive_force_std_n': estimate.drive_force_std_n}
 
 
 def _format(value: Any) -> str:

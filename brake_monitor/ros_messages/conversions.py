@@ -40,6 +40,7 @@ class TopicSpec(NamedTuple):
 # Joint / axis / button layouts (slot order is part of the interface).
 ENGINE_JOINTS = ('engine', 'engine_demand', 'engine_reference')
 RETARDER_JOINTS = ('retarder', 'retarder_reference')
+FRICTION_JOINTS = ('engine_friction', 'engine_parasitic_loss', 'engine_reference')
 GEAR_AXES = ('current_gear', 'selected_gear', 'gear_ratio')
 GEAR_BUTTONS = ('clutch_switch',)
 BRAKE_AXES = ('brake_pedal_fraction',)
@@ -62,6 +63,10 @@ TOPICS = {t.topic: t for t in (
                'driver_demand_torque_fraction', 'engine_reference_torque_nm'),
               'joints engine (velocity rad/s SPN 190, effort N m SPN 513 x 544), '
               'engine_demand (effort N m, SPN 512 x 544), engine_reference (effort N m, 544)'),
+    TopicSpec('vehicle/engine/friction', JointState,
+              ('nominal_friction_torque_fraction', 'engine_parasitic_loss_fraction'),
+              'joints engine_friction (effort N m, EEC3 SPN 514 x 544), engine_parasitic_loss '
+              '(effort N m, SPN 2978 x 544), engine_reference (effort N m, 544)'),
     TopicSpec('vehicle/retarder', JointState,
               ('retarder_torque_fraction', 'retarder_reference_torque_nm'),
               'joints retarder (effort N m, SPN 520 x 556, negative = braking), '
@@ -195,6 +200,8 @@ class MessageBuilder:
             return self._engine(ts, v)
         if topic == 'vehicle/retarder':
             return self._retarder(ts, v)
+        if topic == 'vehicle/engine/friction':
+            return self._friction(ts, v)
         if topic == 'vehicle/odometer':
             return self._joints(ts, ('odometer',), position=[float(v['total_distance_m'])])
         if kind is Joy:
@@ -232,6 +239,15 @@ class MessageBuilder:
             return None
         return self._joints(ts, ENGINE_JOINTS, velocity=[float(speed), NAN, NAN],
                             effort=effort)
+
+    def _friction(self, ts: float, v: dict[str, float]) -> Optional[JointState]:
+        """Return EEC3's friction and parasitic losses (SPN 514, 2978) in N m (x SPN 544)."""
+        ref = self.engine_reference_nm
+        if not ref:
+            return None
+        effort = [v[n] * ref if n in v else NAN
+                  for n in ('nominal_friction_torque_fraction', 'engine_parasitic_loss_fraction')]
+        return self._joints(ts, FRICTION_JOINTS, effort=effort + [float(ref)])
 
     def _retarder(self, ts: float, v: dict[str, float]) -> Optional[JointState]:
         if 'retarder_reference_torque_nm' in v:
@@ -345,7 +361,11 @@ def _from_joints(ts: float, msg: JointState) -> list[Measurement]:
             ('engine_demand', None, 'driver_demand_torque_fraction',
              'engine_reference', None),
             ('retarder', None, 'retarder_torque_fraction', 'retarder_reference',
-             'retarder_reference_torque_nm')):
+             'retarder_reference_torque_nm'),
+            ('engine_friction', None, 'nominal_friction_torque_fraction', 'engine_reference',
+             None),
+            ('engine_parasitic_loss', None, 'engine_parasitic_loss_fraction',
+             'engine_reference', None)):
         if joint not in joints:
             continue
         ref = get('effort', ref_joint)

@@ -390,6 +390,27 @@ _ESTIMATOR = _specs(
               'Service brake heat only while the brake switch (SPN 597/1121) or foundation '
               'brake use (SPN 2919) says braking; when neither was received, from the force '
               'balance alone.', node=_EST),
+    # Engine torque as the bus reports it (issue 9): EEC3 friction, ERC1, EEC1 drive torque.
+    ParamSpec('engine_torque.use_eec3', 'bool',
+              'Use the engine friction EEC3 SPN 514 (x EC1 SPN 544) where received; false: '
+              'the friction model engine_torque.friction_nm always.', node=_EST),
+    ParamSpec('engine_torque.friction_nm', 'double_array',
+              'Engine friction without EEC3: T_f = c0 + c1 u + c2 u^2 (N m), u = engine speed '
+              '/ 1000 rpm (FMEP form; calibrate fits it). Used with ERC1 of the engine '
+              'retarder (compression brake) and for the drive torque.', -10000.0, 10000.0,
+              length=(3, 3), node=_EST),
+    ParamSpec('engine_torque.friction_std_fraction', 'double',
+              'Relative standard deviation of the friction model (fraction).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('engine_torque.reported_std_fraction', 'double',
+              'Standard deviation of an ECU torque percentage, SPN 513 or 514 (fraction of '
+              'the reference torque SPN 544; 1 % resolution, a few % accuracy).', 0.0, 0.5,
+              node=_EST),
+    ParamSpec('engine_torque.without_retarder', 'string',
+              'Engine braking in fuel cut when no ERC1 of the engine retarder is received: '
+              'table6 (the paper model, friction and compression brake together) or friction '
+              '(an engine without a compression brake: EEC3 or the friction model alone).',
+              choices=('table6', 'friction'), node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
@@ -401,6 +422,9 @@ PLAUSIBILITY_SIGNALS = (
     ('engine_speed_rad_s', 'engine speed, SPN 190 (rad/s)'),
     ('driver_demand_torque_fraction', 'driver demand torque, SPN 512 (fraction)'),
     ('actual_engine_torque_fraction', 'actual engine torque, SPN 513 (fraction)'),
+    ('nominal_friction_torque_fraction', 'nominal friction torque, EEC3 SPN 514 (fraction)'),
+    ('engine_parasitic_loss_fraction', 'estimated engine parasitic losses, EEC3 SPN 2978 '
+     '(fraction)'),
     ('engine_reference_torque_nm', 'engine reference torque, SPN 544 (N m)'),
     ('retarder_torque_fraction', 'retarder torque, SPN 520 (fraction)'),
     ('retarder_reference_torque_nm', 'retarder reference torque, SPN 556 (N m)'),
