@@ -25,6 +25,20 @@ estimator:
       gate_sigma: 5.0
       reset_after_rejections: 5
       outage_s: 3.0
+      use_force_balance: true              # issue 9: grade and mass from the force balance
+      force_balance:
+        period_s: 1.0                      # one window: acceleration over 1 s
+        bias_std: 0.003                    # torque 3 %, resistance 20 %, mass 5 %: ~0.3 %
+        bias_distance_m: 2000.0
+        min_speed_mps: 5.0
+        max_accel_mps2: 1.5
+        speed_std_mps: 0.02                # CCVS 1/256 km/h, jitter
+        settle_s: 1.5                      # after a shift, clutch or brake release
+      rotating_mass_factor: 1.04           # 3-5 % of m in top gears
+      mass_change_std_per_sqrt_km: 0.001
+      use_cvw: true                        # CVW SPN 1760 when plausible
+      mass_cvw_std_fraction: 0.03          # an EBS estimate: a few %
+      mass_cvw_range: [0.3, 1.5]           # x vehicle.mass_kg
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups

@@ -36,6 +36,9 @@ from typing import Any, Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 from brake_monitor.errors import ParameterSource
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
+from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
+from brake_monitor.estimation.mass import CvwMass, MASS_SOURCES, mass_source, \
+    mass_source_label
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
@@ -43,7 +46,8 @@ from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurv
     torque_to_wheel_force_n
 from brake_monitor.physics.engine_torque import compose_engine_torque, EngineTorque, \
     EngineTorqueParams, source_label, TorqueErrors, TorqueInputs
-from brake_monitor.physics.resistances import air_density, G
+from brake_monitor.physics.resistances import air_density, air_drag_force, G, \
+    rolling_resistance_coefficient
 from brake_monitor.settings.typed import ParameterGroup
 
 if TYPE_CHECKING:
@@ -119,6 +123,11 @@ class Estimate:
     engine_friction_torque_nm: float = 0.0
     drive_force_n: float = 0.0
     drive_force_std_n: float = 0.0
+    # issue 9: grade from the force balance and the mass (estimation/grade_force_balance.py)
+    grade_force_balance: float = math.nan  # the last window's grade alone (NaN: none yet)
+    grade_force_balance_std: float = math.nan
+    mass_std_kg: float = 0.0
+    mass_source: float = 0.0  # code of estimation.mass.MASS_SOURCES (0 prior, 1 cvw, 2 est.)
 
     def temperature_of(self, group: str) -> tuple[float, float]:
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
@@ -183,9 +192,15 @@ class Estimator:
             params = load_parameters().for_node(NODE)
         self.config = config
         self.settings = EstimatorSettings.from_params(params, source)
-        self.grade = GradeEstimator(GradeFilterParams.from_params(params, source))
         self.drum = DrumEstimator(config, DrumFilterParams.from_params(params, config.drums,
                                                                        source))
+        # the mass is a state of the grade filter: prior vehicle.mass_kg, drum.mass_std_fraction
+        grade_params = GradeFilterParams.from_params(params, source)
+        self.grade = GradeEstimator(grade_params, config.vehicle.mass_kg,
+                                    self.drum.params.mass_std_fraction)
+        self.balance_window = ForceBalanceWindow(grade_params)
+        self.cvw = CvwMass(grade_params, config.vehicle.mass_kg)
+        self._fb_grade = (math.nan, math.nan)  # last force-balance window: grade, std
         self.vehicle = config.vehicle
         self.road = config.road
         self.engine_curve = EngineBrakeCurve(config)
@@ -301,6 +316,10 @@ class Estimator:
         elif name == 'pitch_rad':
             self.grade.predict_to(self.distance_at(t))
             self.grade.update_pitch(value, t)
+        elif name == 'gross_combination_weight_kg':
+            self._latest[name] = (t, value)
+            self.grade.predict_to(self.distance_at(t))
+            self.cvw.apply(value, self.grade)  # CVW SPN 1760: a mass measurement if plausible
         elif name.startswith(DRUM_TEMPERATURE_PREFIX):
             if self.drum.initialised:
                 if self._in_gap(t):
@@ -343,6 +362,7 @@ class Estimator:
         # standstill over the gap; its end widens the drum covariance (DrumEstimator.end_gap)
         self.drum.begin_gap()
         self._speed_history.clear()  # no speed difference across the gap
+        self.balance_window.reset()
 
     def _fresh(self, name: str, now: float) -> Optional[float]:
         item = self._latest.get(name)
@@ -427,7 +447,7 @@ class Estimator:
                 accel: float) -> tuple[DrumInputs, dict[str, Any]]:
         """Return the drum filter's DrumInputs and the Estimate's other fields at one step."""
         road, p = self.road, self.drum.params
-        mass = self._held('gross_combination_weight_kg') or self.vehicle.mass_kg
+        mass = self.grade.mass_kg  # CVW SPN 1760 when plausible, else the force balance
         if not 0.0 < mass < math.inf:  # whatever the plausibility table lets through
             mass = self.vehicle.mass_kg
         ambient = self._fresh('ambient_temperature_c', t)
@@ -447,6 +467,7 @@ class Estimator:
         resist: float = balance.resistance_n  # type: ignore[assignment]
         f_raw = max(net, 0.0)
         braking = self._brake_switch(t)
+        self._force_balance(t, speed, gear, braking, forces, rho, mass)
         force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
         if p.require_brake_switch and braking is False and not self._switch_disagrees(
                 t, f_raw, mass, grade, force_std):
@@ -467,7 +488,11 @@ class Estimator:
                 'engine_brake_source': float(forces.torque.code),
                 'engine_brake_std_n': forces.engine_std_n,
                 'engine_friction_torque_nm': forces.torque.friction_nm,
-                'drive_force_n': forces.drive_n, 'drive_force_std_n': forces.drive_std_n}
+                'drive_force_n': forces.drive_n, 'drive_force_std_n': forces.drive_std_n,
+                'grade_force_balance': self._fb_grade[0],
+                'grade_force_balance_std': self._fb_grade[1],
+                'mass_std_kg': self.grade.mass_std_kg,
+                'mass_source': float(MASS_SOURCES.index(mass_source(self.grade)))}
         return inputs, info
 
     def _air_density(self, ambient_c: float, pressure_pa: Optional[float]) -> float:
@@ -610,7 +635,7 @@ class Estimator:
         theta = math.atan(grade)
         mass_sens = abs(G * math.sin(theta) + resist / mass + accel)
         # Persistent errors (the force-error state): mass, engine brake, retarder, resistances.
-        force_var = ((p.mass_std_fraction * mass * mass_sens) ** 2
+        force_var = ((self.grade.mass_std_kg * mass_sens) ** 2  # the mass state's std
                      + forces.engine_std_n ** 2 + forces.drive_std_n ** 2
                      + (p.retarder_std_fraction * forces.retarder_n) ** 2
                      + (p.resistance_std_fraction * resist) ** 2)
@@ -621,6 +646,46 @@ class Estimator:
         white = (2.0 * grade_force_std ** 2 * tau_grade
                  + (mass * p.acceleration_std_mps2) ** 2 * self.settings.acceleration_window_s)
         return math.sqrt(force_var), white
+
+    # -- issue 9: grade from the force balance ----------------------------------------------
+    def _service_free(self, t: float, gear: Optional[int], braking: Optional[bool]) -> bool:
+        """Return True when the service-brake force is known zero (grade_force_balance.py)."""
+        # switches off while the balance has evidence of braking (issue 8): not known zero
+        if (braking is not False or self.brake_switch_distrusted or gear is None
+                or self._switch_evidence > 0.0):
+            return False
+        pedal = self._fresh('brake_pedal_fraction', t)
+        clutch = self._fresh('clutch_switch', t)
+        selected = self._fresh('selected_gear', t)
+        current = self._fresh('current_gear', t)
+        shifting = selected is not None and current is not None and selected != current
+        return (pedal is None or pedal <= 0.0) and clutch != 1.0 and not shifting
+
+    def _force_balance(self, t: float, speed: float, gear: Optional[int],
+                       braking: Optional[bool], forces: _Braking, rho: float,
+                       mass: float) -> None:
+        """Feed one step to the force-balance window; update grade and mass when it closes."""
+        p = self.drum.params
+        engine_known = forces.engine_braking or (
+            gear is not None and self._fresh('actual_engine_torque_fraction', t) is not None)
+        air = float(air_drag_force(speed, self.vehicle, rho))
+        f = float(rolling_resistance_coefficient(speed, self.road))
+        resist_var = (p.resistance_std_fraction * (air + mass * G * f)) ** 2
+        wheel = forces.drive_n - forces.engine_n - forces.retarder_n
+        wheel_var = (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
+                     + (p.retarder_std_fraction * forces.retarder_n) ** 2)
+        step = BalanceStep(t, speed, wheel, wheel_var, air, f, resist_var,
+                           engine_known and self._service_free(t, gear, braking), gear)
+        sample = self.balance_window.push(step, mass)
+        if sample is None:
+            return
+        grade_alone = self.grade.force_balance_grade(sample.wheel_minus_air_n,
+                                                     sample.accel_mps2,
+                                                     sample.rolling_coefficient)
+        std_alone = math.sqrt(sample.variance_n2) / (mass * G)
+        self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
+                                        sample.rolling_coefficient, sample.variance_n2, t)
+        self._fb_grade = (grade_alone, std_alone)
 
     # -- issue 9: what the engine-torque composition used (diagnostics) ------------------------
     def model_diagnostics(self) -> dict[str, object]:
@@ -636,7 +701,14 @@ class Estimator:
         return {'engine_brake_source': source_label(e.engine_brake_source),
                 'engine_brake_std_n': e.engine_brake_std_n,
                 'engine_friction_torque_nm': e.engine_friction_torque_nm,
-                'drive_force_n': e.drive_force_n, 'drive_force_std_n': e.drive_force_std_n}
+                'drive_force_n': e.drive_force_n, 'drive_force_std_n': e.drive_force_std_n,
+                'mass_kg': e.mass_kg, 'mass_std_kg': e.mass_std_kg,
+                'mass_source': mass_source_label(e.mass_source),
+                'grade_force_balance': e.grade_force_balance,
+                'grade_force_balance_bias': self.grade.force_balance_bias,
+                'force_balance_windows': self.balance_window.counters['windows'],
+                'force_balance_updates': self.grade.force_balance_updates,
+                **self.cvw.counters}
 
     def _retarder_torque_nm(self, t: float) -> Optional[float]:
         """Return the retarder braking torque |SPN 520 x 556| (N m), None when not received."""

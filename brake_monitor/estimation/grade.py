@@ -17,6 +17,18 @@ Outages: with no fix the filter only predicts, so ``grade_std`` grows with dista
 ``grade.outage_s`` without a fix, or ``grade.reset_after_rejections`` rejected altitude fixes in
 a row (a datum jump), the next altitude fix re-acquires the altitude (its variance set to the
 fix's, its correlation with the grade dropped) while the grade estimate is kept.
+
+Force balance (issue 9, :mod:`brake_monitor.estimation.grade_force_balance`): two more states,
+``b`` the grade-equivalent bias of the force balance (torque, resistance and mass-model errors
+that persist; Gauss-Markov over distance, ``grade.force_balance.bias_std`` /
+``bias_distance_m``) and ``r = m / m_prior`` the vehicle mass relative to its prior (random
+walk over distance, ``grade.mass_change_std_per_sqrt_km``). A window of service-brake-free
+driving gives ``y = (F_wheel - F_air) / (m_prior G)`` with the model
+``h = r (delta a / G + sin(theta) + b + f cos(theta))``, ``tan(theta) = g``: an EKF update
+(linearised at the state) that ties grade and mass together (Sahlholm and Johansson 2010;
+Vahidi et al. 2005). A gross combination weight (CVW SPN 1760) updates ``r`` directly. Without
+force-balance updates the two states stay at their priors, uncorrelated, and altitude and
+grade evolve as in the two-state filter.
 """
 
 from dataclasses import dataclass
@@ -29,8 +41,16 @@ from filterpy.kalman import KalmanFilter
 import numpy as np
 from numpy.typing import NDArray
 
-_H_ALT = np.array([[1.0, 0.0]])
-_H_GRADE = np.array([[0.0, 1.0]])
+_H_ALT = np.array([[1.0, 0.0, 0.0, 0.0]])
+_H_GRADE = np.array([[0.0, 1.0, 0.0, 0.0]])
+_H_MASS = np.array([[0.0, 0.0, 0.0, 1.0]])
+#: State indices: altitude, grade, force-balance bias, relative mass.
+I_ALT, I_GRADE, I_BIAS, I_MASS = 0, 1, 2, 3
+_G = 9.80665  # standard gravity, as physics.resistances.G
+#: While altitude or pitch are being received, the force balance waits until they brought the
+#: grade std below this: a service brake the switches do not report (issue 8) would otherwise
+#: pull an unconverged grade onto the balance's, and the gate could not catch it later.
+FORCE_BALANCE_WAIT_STD = 0.01
 
 
 @dataclass(frozen=True)
@@ -50,6 +70,20 @@ class GradeFilterParams(ParameterGroup):
     gate_sigma: float
     reset_after_rejections: int
     outage_s: float
+    # issue 9: the force-balance grade measurement and the mass state
+    use_force_balance: bool
+    force_balance_period_s: float
+    force_balance_bias_std: float
+    force_balance_bias_distance_m: float
+    force_balance_min_speed_mps: float
+    force_balance_max_accel_mps2: float
+    force_balance_speed_std_mps: float
+    force_balance_settle_s: float
+    rotating_mass_factor: float
+    mass_change_std_per_sqrt_km: float
+    use_cvw: bool
+    mass_cvw_std_fraction: float
+    mass_cvw_range: tuple
 
     def validate(self, source: ParameterSource = None) -> None:
         """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
@@ -84,7 +118,8 @@ class GradeEstimator:
     :class:`GradeFilterParams` (None: :meth:`GradeFilterParams.defaults`, from config/).
     """
 
-    def __init__(self, params: Optional[GradeFilterParams] = None) -> None:
+    def __init__(self, params: Optional[GradeFilterParams] = None,
+                 mass_prior_kg: float = 1.0, mass_prior_std_fraction: float = 0.05) -> None:
         if params is None:
             params = GradeFilterParams.defaults()
         else:
@@ -93,10 +128,19 @@ class GradeEstimator:
         p = self.params
         self._q = p.change_std_per_sqrt_km ** 2 / 1000.0
         self._max_var = p.max_std ** 2
-        self._p0 = np.array(p.initial_covariance, dtype=float).reshape(2, 2)
-        self.kf = KalmanFilter(dim_x=2, dim_z=1)
+        self._p0 = np.zeros((4, 4))
+        self._p0[:2, :2] = np.array(p.initial_covariance, dtype=float).reshape(2, 2)
+        self._p0[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2
+        self._p0[I_MASS, I_MASS] = max(mass_prior_std_fraction, 1e-6) ** 2
+        self.mass_prior_kg = float(mass_prior_kg)
+        self.mass_prior_std_fraction = float(mass_prior_std_fraction)
+        self.kf = KalmanFilter(dim_x=4, dim_z=1)
         self.kf.P = self._p0.copy()
-        self.kf.x = np.zeros((2, 1))
+        self.kf.x = np.zeros((4, 1))
+        self.kf.x[I_MASS, 0] = 1.0
+        self.mass_measured = False  # a CVW weight was applied
+        self.force_balance_updates = 0
+        self.last_sensor_time: Optional[float] = None  # last accepted altitude or pitch
         self.distance_m = 0.0
         self.initialised = False  # altitude state tied to a fix
         self.last_fix_time: Optional[float] = None       # last accepted altitude or pitch
@@ -129,7 +173,27 @@ class GradeEstimator:
     @property
     def covariance(self) -> NDArray[np.float64]:
         """Return a copy of the 2x2 covariance of [altitude, grade]."""
+        return self.kf.P[:2, :2].copy()
+
+    @property
+    def full_covariance(self) -> NDArray[np.float64]:
+        """Return a copy of the 4x4 covariance of [altitude, grade, bias, relative mass]."""
         return self.kf.P.copy()
+
+    @property
+    def mass_kg(self) -> float:
+        """Return the vehicle mass estimate (kg): the prior times the relative mass state."""
+        return self.mass_prior_kg * float(self.kf.x[I_MASS, 0])
+
+    @property
+    def mass_std_kg(self) -> float:
+        """Return the standard deviation of the mass estimate (kg)."""
+        return self.mass_prior_kg * math.sqrt(max(float(self.kf.P[I_MASS, I_MASS]), 0.0))
+
+    @property
+    def force_balance_bias(self) -> float:
+        """Return the force balance's grade-equivalent bias estimate (fraction)."""
+        return float(self.kf.x[I_BIAS, 0])
 
     def memory_s(self, speed_mps: float) -> float:
         """
@@ -153,7 +217,16 @@ class GradeEstimator:
         step = distance_m - self.distance_m
         if not step > 0.0:
             return
-        f, q = random_walk_process(step, self._q)
+        f2, q2 = random_walk_process(step, self._q)
+        p = self.params
+        phi = math.exp(-step / p.force_balance_bias_distance_m)
+        f = np.eye(4)
+        f[:2, :2] = f2
+        f[I_BIAS, I_BIAS] = phi
+        q = np.zeros((4, 4))
+        q[:2, :2] = q2
+        q[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2 * (1.0 - phi * phi)
+        q[I_MASS, I_MASS] = p.mass_change_std_per_sqrt_km ** 2 * step / 1000.0
         self.kf.predict(F=f, Q=q)
         self._cap_grade_variance()
         self.distance_m = float(distance_m)
@@ -162,7 +235,7 @@ class GradeEstimator:
         var = float(self.kf.P[1, 1])
         if var > self._max_var:
             s = math.sqrt(self._max_var / var)
-            scale = np.array([1.0, s])
+            scale = np.array([1.0, s, 1.0, 1.0])
             self.kf.P = self.kf.P * np.outer(scale, scale)
 
     # -- measurements -----------------------------------------------------------------------
@@ -187,6 +260,7 @@ class GradeEstimator:
         self.rejected_in_row = 0
         self.last_altitude_time = now
         self.last_fix_time = now
+        self.last_sensor_time = now
         return True
 
     def _acquire_altitude(self, altitude_m: float, r: float) -> None:
@@ -194,7 +268,8 @@ class GradeEstimator:
             self.counters['reacquired'] += 1
         self.kf.x[0, 0] = altitude_m
         self.kf.P[0, 0] = r
-        self.kf.P[0, 1] = self.kf.P[1, 0] = 0.0
+        self.kf.P[0, 1:] = 0.0
+        self.kf.P[1:, 0] = 0.0
         self.initialised = True
 
     def update_pitch(self, pitch_rad: float, now: float) -> bool:
@@ -210,6 +285,7 @@ class GradeEstimator:
         if not self._scalar_update(grade, _H_GRADE, r):
             return False
         self.last_fix_time = now
+        self.last_sensor_time = now
         return True
 
     def _scalar_update(self, z: float, h: NDArray[np.float64], r: float) -> bool:
@@ -220,4 +296,75 @@ class GradeEstimator:
             self.counters['rejected'] += 1
             return False
         self.kf.update(np.array([[z]]), R=np.array([[r]]), H=h)
+        return True
+
+    # -- issue 9: force balance and mass ------------------------------------------------------
+    def update_force_balance(self, wheel_minus_air_n: float, accel_mps2: float,
+                             rolling_coefficient: float, variance_n2: float,
+                             now: float) -> bool:
+        """
+        Apply one force-balance window (EKF); return True when accepted.
+
+        ``wheel_minus_air_n``: engine drive minus engine braking and retarder at the wheels,
+        minus air drag (N), over a window without service braking; ``accel_mps2`` the window's
+        acceleration, ``rolling_coefficient`` f (Eq. 4), ``variance_n2`` the force variance
+        from the input sigmas. Model ``y = r (delta a / G + sin(theta) + b + f cos(theta))``.
+        """
+        p = self.params
+        m0 = self.mass_prior_kg
+        if not p.use_force_balance or not (math.isfinite(wheel_minus_air_n)
+                                           and math.isfinite(accel_mps2)
+                                           and math.isfinite(variance_n2) and m0 > 0.0):
+            return False
+        sensors = self.last_sensor_time is not None and now - self.last_sensor_time <= \
+            p.outage_s
+        if sensors and self.grade_std > FORCE_BALANCE_WAIT_STD:
+            self.counters['force_balance_waiting'] = \
+                self.counters.get('force_balance_waiting', 0) + 1
+            return False
+        x = self.kf.x[:, 0]
+        g, b, r = float(x[I_GRADE]), float(x[I_BIAS]), float(x[I_MASS])
+        c = 1.0 / math.sqrt(1.0 + g * g)
+        sin_t = g * c
+        base = p.rotating_mass_factor * accel_mps2 / _G + sin_t + b + rolling_coefficient * c
+        h_val = r * base
+        # d sin/d tan = c^3, d cos/d tan = -tan c^3
+        h = np.array([[0.0, r * (c ** 3) * (1.0 - rolling_coefficient * g), r, base]])
+        y = wheel_minus_air_n / (m0 * _G)
+        rr = variance_n2 / (m0 * _G) ** 2
+        innovation = y - h_val
+        s = float((h @ self.kf.P @ h.T)[0, 0]) + rr
+        if not s > 0.0 or innovation * innovation > p.gate_sigma ** 2 * s:
+            self.counters['force_balance_rejected'] = \
+                self.counters.get('force_balance_rejected', 0) + 1
+            return False
+        z_lin = innovation + float((h @ self.kf.x)[0, 0])
+        self.kf.update(np.array([[z_lin]]), R=np.array([[rr]]), H=h)
+        self._cap_grade_variance()
+        self.force_balance_updates += 1
+        self.counters['force_balance_updates'] = self.force_balance_updates
+        self._note_time(now)
+        self.last_fix_time = now
+        return True
+
+    def force_balance_grade(self, wheel_minus_air_n: float, accel_mps2: float,
+                            rolling_coefficient: float) -> float:
+        """Return the grade the window alone implies at the current mass and bias (fraction)."""
+        r = float(self.kf.x[I_MASS, 0])
+        m = self.mass_prior_kg * r
+        if not m > 0.0:
+            return math.nan
+        sin_t = (wheel_minus_air_n / (m * _G) - self.params.rotating_mass_factor * accel_mps2
+                 / _G - rolling_coefficient - self.force_balance_bias)
+        sin_t = min(max(sin_t, -0.95), 0.95)
+        return sin_t / math.sqrt(1.0 - sin_t * sin_t)
+
+    def update_mass(self, mass_kg: float, std_kg: float) -> bool:
+        """Apply a mass measurement (kg, e.g. CVW SPN 1760) with its std; True when accepted."""
+        m0 = self.mass_prior_kg
+        if not (math.isfinite(mass_kg) and std_kg > 0.0 and m0 > 0.0):
+            return False
+        if not self._scalar_update(mass_kg / m0, _H_MASS, (std_kg / m0) ** 2):
+            return False
+        self.mass_measured = True
         return True

@@ -28,6 +28,7 @@ from typing import Any, Optional, Protocol, TYPE_CHECKING, Union
 import warnings
 
 from brake_monitor.errors import InputError
+from brake_monitor.estimation.mass import mass_source_label
 from brake_monitor.measurement import Measurement
 from brake_monitor.physics.engine_torque import source_label
 from brake_monitor.replay.pipeline import ReplaySink, Step
@@ -244,7 +245,8 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
 
 def model_columns(estimate: Any) -> Row:
     """
-    Return the CSV columns of issue 9: engine braking source and std, friction, drive force.
+    Return the CSV columns of issue 9: engine braking source and std, friction, drive force,
+    the force-balance grade of the last window and the mass std and source.
 
     ``engine_brake_source`` is the label of :data:`~brake_monitor.physics.engine_torque.
     ENGINE_BRAKE_SOURCES` (``table6``, ``eec3+erc1``, ``model+erc1``, ...).
@@ -255,7 +257,11 @@ def model_columns(estimate: Any) -> Row:
             'engine_brake_std_n': estimate.engine_brake_std_n,
             'engine_friction_torque_nm': estimate.engine_friction_torque_nm,
             'drive_force_n': estimate.drive_force_n,
-            'drive_force_std_n': estimate.drive_force_std_n}
+            'drive_force_std_n': estimate.drive_force_std_n,
+            'grade_force_balance': estimate.grade_force_balance,
+            'grade_force_balance_std': estimate.grade_force_balance_std,
+            'mass_std_kg': estimate.mass_std_kg,
+            'mass_source': mass_source_label(estimate.mass_source)}
 
 
 def _format(value: Any) -> str:

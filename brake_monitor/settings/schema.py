@@ -332,6 +332,47 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.outage_s', 'double',
               'No altitude or pitch for this long is a grade-sensor outage (flagged; altitude '
               're-acquired on the next fix) (s).', 0.5, 3600.0, node=_EST),
+    # Issue 9: grade from the force balance (state b) and the vehicle mass (state r = m/m0).
+    ParamSpec('grade.use_force_balance', 'bool',
+              'Update grade and mass with the longitudinal force balance in windows without '
+              'service braking (brake switches off, no pedal, clutch closed, no gear shift).',
+              node=_EST),
+    ParamSpec('grade.force_balance.period_s', 'double',
+              'Length of one force-balance window: acceleration = speed difference over it, '
+              'forces averaged (s).', 0.2, 30.0, node=_EST),
+    ParamSpec('grade.force_balance.bias_std', 'double',
+              'Stationary std of the force balance grade-equivalent bias (engine torque, '
+              'resistance and mass-model errors that persist) (fraction).', 0.0001, 0.1,
+              node=_EST),
+    ParamSpec('grade.force_balance.bias_distance_m', 'double',
+              'Correlation distance of that bias (m; Gauss-Markov over distance).', 10.0,
+              1.0e6, node=_EST),
+    ParamSpec('grade.force_balance.min_speed_mps', 'double',
+              'No force-balance window below this speed (m/s): rolling resistance and '
+              'torque estimates are poor at crawling speed.', 0.0, 40.0, node=_EST),
+    ParamSpec('grade.force_balance.max_accel_mps2', 'double',
+              'No force-balance window with a larger |acceleration| (m/s^2).', 0.05, 10.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.speed_std_mps', 'double',
+              'Std of one wheel-speed sample for the window acceleration (m/s).', 0.0, 2.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.settle_s', 'double',
+              'A window starts this long after a gear change, clutch or brake event (s).',
+              0.0, 30.0, node=_EST),
+    ParamSpec('grade.rotating_mass_factor', 'double',
+              'm_eff = factor x m: rotating inertia of wheels and driveline (3-5 % of m in top '
+              'gears).', 1.0, 2.0, node=_EST),
+    ParamSpec('grade.mass_change_std_per_sqrt_km', 'double',
+              'Random walk of the relative mass state (fraction per sqrt(km)).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('grade.use_cvw', 'bool',
+              'Use the gross combination weight CVW SPN 1760 (an EBS estimate) as a mass '
+              'measurement when plausible (mass_cvw_range of vehicle.mass_kg).', node=_EST),
+    ParamSpec('grade.mass_cvw_std_fraction', 'double',
+              'Relative std of one CVW weight (fraction).', 0.001, 0.5, node=_EST),
+    ParamSpec('grade.mass_cvw_range', 'double_array',
+              'A CVW weight outside [low, high] x vehicle.mass_kg is implausible and not used.',
+              0.0, 10.0, length=(2, 2), node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
