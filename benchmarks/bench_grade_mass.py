@@ -52,10 +52,10 @@ def pgn_of(can_id: int) -> int:
     return pgn & 0x3FF00 if pf < 240 else pgn
 
 
-def replay(frames, drop_pgns, config):
-    """Return the Estimates of ``frames`` without the PGNs ``drop_pgns``."""
+def replay(frames, drop_pgns, config, params=None):
+    """Return the Estimates of ``frames`` without the PGNs ``drop_pgns`` (and the Estimator)."""
     ingest = J1939Ingest()
-    est = Estimator(config)
+    est = Estimator(config, params)
     drop = set(drop_pgns)
     out = []
     for f in frames:

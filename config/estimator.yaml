@@ -39,6 +39,8 @@ estimator:
       use_cvw: true                        # CVW SPN 1760 when plausible
       mass_cvw_std_fraction: 0.03          # an EBS estimate: a few %
       mass_cvw_range: [0.3, 1.5]           # x vehicle.mass_kg
+      altitude_bias_std_m: 4.0             # GNSS vertical error, Gauss-Markov
+      altitude_bias_distance_m: 2000.0     # ~2 min at 60 km/h
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups
@@ -65,3 +67,4 @@ estimator:
       friction_std_fraction: 0.3           # uncalibrated; calibrate fits friction_nm
       reported_std_fraction: 0.03          # ECU torque estimate: a few % of SPN 544
       without_retarder: "table6"           # no engine-retarder ERC1: Table 6 as the paper
+      add_parasitic_losses: true           # SPN 2978 reported apart from 514 (sim/engine.py)

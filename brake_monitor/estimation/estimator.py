@@ -560,6 +560,8 @@ class Estimator:
         reference = self._held('engine_reference_torque_nm') or self.vehicle.max_torque_nm
         friction = (self._fresh('nominal_friction_torque_fraction', t)
                     if self.engine_torque.use_eec3 else None)
+        if friction is not None and self.engine_torque.add_parasitic_losses:
+            friction += self._fresh('engine_parasitic_loss_fraction', t) or 0.0
         return TorqueInputs(coupled, fuel_cut, engine_rpm, reference, friction,
                             self._fresh('actual_engine_torque_fraction', t), engine_retarder_nm,
                             table6_nm)

@@ -29,6 +29,12 @@ driving gives ``y = (F_wheel - F_air) / (m_prior G)`` with the model
 Vahidi et al. 2005). A gross combination weight (CVW SPN 1760) updates ``r`` directly. Without
 force-balance updates the two states stay at their priors, uncorrelated, and altitude and
 grade evolve as in the two-state filter.
+
+GNSS altitude bias: a fifth state ``b_z`` (Gauss-Markov over distance,
+``grade.altitude_bias_std_m`` / ``grade.altitude_bias_distance_m``), the slowly wandering
+error of GNSS altitude, so that an altitude fix measures ``z + b_z`` (``H = [1, 0, 0, 0, 1]``)
+and ``grade.altitude_std_m`` is its fast part. With the force balance fixing the grade, a
+drifting GNSS altitude moves ``b_z``, not the grade.
 """
 
 from dataclasses import dataclass
@@ -41,16 +47,19 @@ from filterpy.kalman import KalmanFilter
 import numpy as np
 from numpy.typing import NDArray
 
-_H_ALT = np.array([[1.0, 0.0, 0.0, 0.0]])
-_H_GRADE = np.array([[0.0, 1.0, 0.0, 0.0]])
-_H_MASS = np.array([[0.0, 0.0, 0.0, 1.0]])
-#: State indices: altitude, grade, force-balance bias, relative mass.
-I_ALT, I_GRADE, I_BIAS, I_MASS = 0, 1, 2, 3
+_H_ALT = np.array([[1.0, 0.0, 0.0, 0.0, 1.0]])
+_H_GRADE = np.array([[0.0, 1.0, 0.0, 0.0, 0.0]])
+_H_MASS = np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])
+#: State indices: altitude, grade, force-balance bias, relative mass, GNSS altitude bias.
+I_ALT, I_GRADE, I_BIAS, I_MASS, I_ALT_BIAS = 0, 1, 2, 3, 4
+N_STATES = 5
 _G = 9.80665  # standard gravity, as physics.resistances.G
 #: While altitude or pitch are being received, the force balance waits until they brought the
-#: grade std below this: a service brake the switches do not report (issue 8) would otherwise
-#: pull an unconverged grade onto the balance's, and the gate could not catch it later.
+#: grade std below this, or for at most FORCE_BALANCE_WAIT_S after the first fix: a service
+#: brake the switches do not report (issue 8) would otherwise pull an unconverged grade onto
+#: the balance's, where the gate could not catch it later.
 FORCE_BALANCE_WAIT_STD = 0.01
+FORCE_BALANCE_WAIT_S = 20.0
 
 
 @dataclass(frozen=True)
@@ -84,6 +93,8 @@ class GradeFilterParams(ParameterGroup):
     use_cvw: bool
     mass_cvw_std_fraction: float
     mass_cvw_range: tuple
+    altitude_bias_std_m: float
+    altitude_bias_distance_m: float
 
     def validate(self, source: ParameterSource = None) -> None:
         """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
@@ -128,19 +139,21 @@ class GradeEstimator:
         p = self.params
         self._q = p.change_std_per_sqrt_km ** 2 / 1000.0
         self._max_var = p.max_std ** 2
-        self._p0 = np.zeros((4, 4))
+        self._p0 = np.zeros((N_STATES, N_STATES))
         self._p0[:2, :2] = np.array(p.initial_covariance, dtype=float).reshape(2, 2)
         self._p0[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2
         self._p0[I_MASS, I_MASS] = max(mass_prior_std_fraction, 1e-6) ** 2
+        self._p0[I_ALT_BIAS, I_ALT_BIAS] = p.altitude_bias_std_m ** 2
         self.mass_prior_kg = float(mass_prior_kg)
         self.mass_prior_std_fraction = float(mass_prior_std_fraction)
-        self.kf = KalmanFilter(dim_x=4, dim_z=1)
+        self.kf = KalmanFilter(dim_x=N_STATES, dim_z=1)
         self.kf.P = self._p0.copy()
-        self.kf.x = np.zeros((4, 1))
+        self.kf.x = np.zeros((N_STATES, 1))
         self.kf.x[I_MASS, 0] = 1.0
         self.mass_measured = False  # a CVW weight was applied
         self.force_balance_updates = 0
         self.last_sensor_time: Optional[float] = None  # last accepted altitude or pitch
+        self.first_sensor_time: Optional[float] = None
         self.distance_m = 0.0
         self.initialised = False  # altitude state tied to a fix
         self.last_fix_time: Optional[float] = None       # last accepted altitude or pitch
@@ -177,7 +190,7 @@ class GradeEstimator:
 
     @property
     def full_covariance(self) -> NDArray[np.float64]:
-        """Return a copy of the 4x4 covariance of [altitude, grade, bias, relative mass]."""
+        """Return a copy of the covariance of [altitude, grade, bias, rel. mass, alt. bias]."""
         return self.kf.P.copy()
 
     @property
@@ -220,12 +233,15 @@ class GradeEstimator:
         f2, q2 = random_walk_process(step, self._q)
         p = self.params
         phi = math.exp(-step / p.force_balance_bias_distance_m)
-        f = np.eye(4)
+        phi_z = math.exp(-step / p.altitude_bias_distance_m)
+        f = np.eye(N_STATES)
         f[:2, :2] = f2
         f[I_BIAS, I_BIAS] = phi
-        q = np.zeros((4, 4))
+        f[I_ALT_BIAS, I_ALT_BIAS] = phi_z
+        q = np.zeros((N_STATES, N_STATES))
         q[:2, :2] = q2
         q[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2 * (1.0 - phi * phi)
+        q[I_ALT_BIAS, I_ALT_BIAS] = p.altitude_bias_std_m ** 2 * (1.0 - phi_z * phi_z)
         q[I_MASS, I_MASS] = p.mass_change_std_per_sqrt_km ** 2 * step / 1000.0
         self.kf.predict(F=f, Q=q)
         self._cap_grade_variance()
@@ -235,7 +251,8 @@ class GradeEstimator:
         var = float(self.kf.P[1, 1])
         if var > self._max_var:
             s = math.sqrt(self._max_var / var)
-            scale = np.array([1.0, s, 1.0, 1.0])
+            scale = np.ones(N_STATES)
+            scale[I_GRADE] = s
             self.kf.P = self.kf.P * np.outer(scale, scale)
 
     # -- measurements -----------------------------------------------------------------------
@@ -261,12 +278,14 @@ class GradeEstimator:
         self.last_altitude_time = now
         self.last_fix_time = now
         self.last_sensor_time = now
+        if self.first_sensor_time is None:
+            self.first_sensor_time = now
         return True
 
     def _acquire_altitude(self, altitude_m: float, r: float) -> None:
         if self.initialised:
             self.counters['reacquired'] += 1
-        self.kf.x[0, 0] = altitude_m
+        self.kf.x[0, 0] = altitude_m - float(self.kf.x[I_ALT_BIAS, 0])
         self.kf.P[0, 0] = r
         self.kf.P[0, 1:] = 0.0
         self.kf.P[1:, 0] = 0.0
@@ -286,6 +305,8 @@ class GradeEstimator:
             return False
         self.last_fix_time = now
         self.last_sensor_time = now
+        if self.first_sensor_time is None:
+            self.first_sensor_time = now
         return True
 
     def _scalar_update(self, z: float, h: NDArray[np.float64], r: float) -> bool:
@@ -316,9 +337,7 @@ class GradeEstimator:
                                            and math.isfinite(accel_mps2)
                                            and math.isfinite(variance_n2) and m0 > 0.0):
             return False
-        sensors = self.last_sensor_time is not None and now - self.last_sensor_time <= \
-            p.outage_s
-        if sensors and self.grade_std > FORCE_BALANCE_WAIT_STD:
+        if self._waiting_for_sensors(now):
             self.counters['force_balance_waiting'] = \
                 self.counters.get('force_balance_waiting', 0) + 1
             return False
@@ -329,7 +348,7 @@ class GradeEstimator:
         base = p.rotating_mass_factor * accel_mps2 / _G + sin_t + b + rolling_coefficient * c
         h_val = r * base
         # d sin/d tan = c^3, d cos/d tan = -tan c^3
-        h = np.array([[0.0, r * (c ** 3) * (1.0 - rolling_coefficient * g), r, base]])
+        h = np.array([[0.0, r * (c ** 3) * (1.0 - rolling_coefficient * g), r, base, 0.0]])
         y = wheel_minus_air_n / (m0 * _G)
         rr = variance_n2 / (m0 * _G) ** 2
         innovation = y - h_val
@@ -346,6 +365,13 @@ class GradeEstimator:
         self._note_time(now)
         self.last_fix_time = now
         return True
+
+    def _waiting_for_sensors(self, now: float) -> bool:
+        """Return True while altitude / pitch, being received, have not converged yet."""
+        last, first = self.last_sensor_time, self.first_sensor_time
+        if last is None or first is None or now - last > self.params.outage_s:
+            return False
+        return self.grade_std > FORCE_BALANCE_WAIT_STD and now - first < FORCE_BALANCE_WAIT_S
 
     def force_balance_grade(self, wheel_minus_air_n: float, accel_mps2: float,
                             rolling_coefficient: float) -> float:

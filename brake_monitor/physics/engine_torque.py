@@ -14,7 +14,8 @@ the friction. A driveline retarder (SA 0x10) brakes after the gearbox and is not
 part and its standard deviation:
 
 - fuel cut, engine coupled: braking torque ``T_eb = T_friction + T_retarder`` (N m, >= 0) with
-  ``T_friction = SPN 514 x SPN 544`` (source ``eec3``), else the rpm-dependent friction model
+  ``T_friction = SPN 514 x SPN 544`` (source ``eec3``; plus the accessories' SPN 2978 with
+  ``engine_torque.add_parasitic_losses``, for ECUs that report them apart), else the rpm-dependent friction model
   :class:`FrictionModel` (``model``), and ``T_retarder = |SPN 520| x SPN 556`` of the engine
   retarder. Without the engine retarder's ERC1 the whole engine braking is the paper's
   Table 6 (``table6``, which contains the friction), or the friction alone when configured
@@ -87,6 +88,7 @@ class EngineTorqueParams(ParameterGroup):
     friction_std_fraction: float
     reported_std_fraction: float
     without_retarder: str
+    add_parasitic_losses: bool
 
     def friction_model(self) -> FrictionModel:
         """Return the :class:`FrictionModel` of ``friction_nm`` and its std."""
@@ -107,7 +109,7 @@ class TorqueInputs(NamedTuple):
     fuel_cut: bool
     engine_rpm: float
     reference_nm: Optional[float]
-    friction_fraction: Optional[float]
+    friction_fraction: Optional[float]  # SPN 514, plus SPN 2978 where configured
     actual_fraction: Optional[float]
     retarder_nm: Optional[float]
     table6_nm: float

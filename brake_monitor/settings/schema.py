@@ -373,6 +373,12 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.mass_cvw_range', 'double_array',
               'A CVW weight outside [low, high] x vehicle.mass_kg is implausible and not used.',
               0.0, 10.0, length=(2, 2), node=_EST),
+    ParamSpec('grade.altitude_bias_std_m', 'double',
+              'Stationary std of the slowly wandering GNSS altitude error (m); a state of the '
+              'filter, grade.altitude_std_m is the fast part.', 0.01, 100.0, node=_EST),
+    ParamSpec('grade.altitude_bias_distance_m', 'double',
+              'Correlation distance of the GNSS altitude error (m; Gauss-Markov over '
+              'distance).', 10.0, 1.0e6, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
@@ -452,6 +458,10 @@ _ESTIMATOR = _specs(
               'table6 (the paper model, friction and compression brake together) or friction '
               '(an engine without a compression brake: EEC3 or the friction model alone).',
               choices=('table6', 'friction'), node=_EST),
+    ParamSpec('engine_torque.add_parasitic_losses', 'bool',
+              'Add EEC3 SPN 2978 (accessory parasitic losses) to SPN 514 friction: true for '
+              'ECUs (and the simulator) that report the accessories apart; false where SPN 514 '
+              'already includes them (its J1939-71 definition).', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
