@@ -7,7 +7,10 @@ Simulated routes (``sim.truck.simulate`` + ``sim.writer.FieldLogger``, the frame
 records, decoded by ``J1939Ingest`` and fed to the ``Estimator``): a rolling route (climbs and
 descents of +-3 % around -0.5 %, driving and engine braking without service brakes) and the
 first G4218 test section (descents, service brakes). The truck's mass differs from
-``vehicle.mass_kg`` (``--mass``). Each route is replayed three ways:
+``vehicle.mass_kg`` (``--mass``); by default the simulator's independent truth (its own
+engine friction, compression brake and road loads, reported in EEC1/EEC3/ERC1 as an ECU
+reports them; ``--truth paper`` for the paper truth, whose ERC1 carries the whole Table 6
+engine brake and whose SPN 513 is the net torque). Each route is replayed three ways:
 
 - ``gnss``: all streams (GNSS altitude with Gauss-Markov errors, tunnels, CVW);
 - ``no_gnss``: VP and VDS dropped (no altitude at all);
@@ -80,12 +83,13 @@ def figures(result, estimates, start_s, warmup_s):
     return rms, float(np.mean(fb)), estimates[k5].mass_kg, estimates[k5].mass_std_kg
 
 
-def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s):
+def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
+              truth='independent', params=None):
     """Simulate one route and print its figures per case."""
     config = load_config()
     t0 = time.perf_counter()
     result = simulate(profile, config, speed_kmh=speed_kmh, duration_s=duration_s, seed=seed,
-                      truck=TruckSettings(mass_kg=mass_kg))
+                      truck=TruckSettings(mass_kg=mass_kg, truth=truth))
     settings = LoggerSettings()
     frames = list(FieldLogger(result, settings).frames())
     drive_s = float(np.sum(np.asarray(result.arrays['throttle']) > 0) * result.dt_s)
@@ -94,7 +98,7 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s):
           f'{drive_s:.0f} s, simulated in {time.perf_counter() - t0:.1f} s')
     rows = {}
     for case, drop in CASES.items():
-        estimates, est = replay(frames, drop, config)
+        estimates, est = replay(frames, drop, config, params)
         rms, share, mass, mass_std = figures(result, estimates, settings.start_time_s,
                                              warmup_s)
         err = mass / result.mass_kg - 1.0
@@ -113,13 +117,16 @@ def main():
                         help='truth mass (kg); vehicle.mass_kg is the estimator prior')
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--warmup', type=float, default=30.0)
+    parser.add_argument('--truth', default='independent', choices=('independent', 'paper'),
+                        help="simulator truth: a truck of its own (default) or the paper's")
     args = parser.parse_args()
+    print(f'truth: {args.truth}')
     routes = (('rolling 60 km/h', rolling_profile(args.seed), 60.0),
               ('g4218_section1 48 km/h', get_profile('g4218_section1', args.seed), 48.0))
     results = {}
     for name, profile, speed in routes:
         results[name] = run_route(name, profile, speed, args.mass, args.duration, args.seed,
-                                  args.warmup)
+                                  args.warmup, args.truth)
     print('targets: grade RMS <= 0.20 % with GNSS, <= 0.50 % without; |mass error| <= 3 % '
           'after 5 min')
     for name, rows in results.items():
