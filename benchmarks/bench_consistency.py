@@ -120,7 +120,8 @@ def main():
         drum, grade = nees(result, estimates_of(frames), settings.start_time_s)
         print(f'{profile} {speed:g} km/h, {truth} truth, {result.duration_s:.0f} s:')
         for n in (drum, grade):
-            print(f'  {n.name:6s} mean NEES {n.mean:6.2f} (k = {n.states}, N_eff {n.samples:5.1f}) '
+            print(f'  {n.name:6s} mean NEES {n.mean:6.2f} (k = {n.states}, '
+                  f'N_eff {n.samples:5.1f}) '
                   f'95 % bounds [{n.low:5.2f}, {n.high:5.2f}] '
                   f'{"inside" if n.inside else "OUTSIDE"}')
 

@@ -16,7 +16,7 @@ from brake_monitor.physics.engine_brake import engine_brake_torque_nm
 from brake_monitor.physics.resistances import rolling_resistance_coefficient
 from brake_monitor.sim.engine import EngineMaps, TruthEngine
 from brake_monitor.sim.profiles import builtin_profile
-from brake_monitor.sim.roadload import air_force_n, rolling_coefficient, RoadLoadLaw
+from brake_monitor.sim.roadload import air_force_n, RoadLoadLaw, rolling_coefficient
 from brake_monitor.sim.truck import simulate, TruckSettings
 from brake_monitor.sim.writer import bus_capacity_fps, can_frame_bits, FieldLogger, \
     LoggerSettings, stuffed_frame_bits

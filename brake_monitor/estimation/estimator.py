@@ -37,8 +37,8 @@ from brake_monitor.errors import ParameterSource
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
-from brake_monitor.estimation.mass import CvwMass, MASS_SOURCES, mass_source, \
-    mass_source_label
+from brake_monitor.estimation.mass import CvwMass, mass_source, mass_source_label, \
+    MASS_SOURCES
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance

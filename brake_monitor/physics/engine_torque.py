@@ -15,12 +15,13 @@ part and its standard deviation:
 
 - fuel cut, engine coupled: braking torque ``T_eb = T_friction + T_retarder`` (N m, >= 0) with
   ``T_friction = SPN 514 x SPN 544`` (source ``eec3``; plus the accessories' SPN 2978 with
-  ``engine_torque.add_parasitic_losses``, for ECUs that report them apart), else the rpm-dependent friction model
-  :class:`FrictionModel` (``model``), and ``T_retarder = |SPN 520| x SPN 556`` of the engine
-  retarder. Without the engine retarder's ERC1 the whole engine braking is the paper's
-  Table 6 (``table6``, which contains the friction), or the friction alone when configured
-  (``engine_torque.without_retarder: friction``). Never one torque twice: Table 6 is used
-  only where neither friction nor compression brake is composed from the bus.
+  ``engine_torque.add_parasitic_losses``, for ECUs that report them apart), else the
+  rpm-dependent friction model :class:`FrictionModel` (``model``), and
+  ``T_retarder = |SPN 520| x SPN 556`` of the engine retarder. Without the engine retarder's
+  ERC1 the whole engine braking is the paper's Table 6 (``table6``, which contains the
+  friction), or the friction alone when configured (``engine_torque.without_retarder:
+  friction``). Never one torque twice: Table 6 is used only where neither friction nor
+  compression brake is composed from the bus.
 - fuel on, engine coupled: drive torque ``T_drive = (SPN 513 - friction) x SPN 544``
   (model friction where EEC3 is missing); braking 0.
 - not coupled (neutral, clutch open): both 0, source ``none``.

@@ -245,8 +245,10 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
 
 def model_columns(estimate: Any) -> Row:
     """
-    Return the CSV columns of issue 9: engine braking source and std, friction, drive force,
-    the force-balance grade of the last window and the mass std and source.
+    Return the CSV columns of issue 9 (engine braking, force-balance grade, mass).
+
+    Engine braking source and std, friction, drive force, the force-balance grade of the last
+    window and the mass std and source.
 
     ``engine_brake_source`` is the label of :data:`~brake_monitor.physics.engine_torque.
     ENGINE_BRAKE_SOURCES` (``table6``, ``eec3+erc1``, ``model+erc1``, ...).

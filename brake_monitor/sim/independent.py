@@ -156,4 +156,3 @@ class IndependentTruck(Truck):
             'wind_from_deg': round(math.degrees(self.wind.from_rad) % 360.0, 1),
             'hubs': self.hubs.as_dict(),
         }
-
