@@ -46,7 +46,9 @@ def test_converges_on_a_constant_grade():
     errors = np.array([r[3] - r[2] for r in settled])
     stds = np.array([r[4] for r in settled])
     assert abs(np.mean(errors)) < 0.003
-    assert stds.max() < 0.012  # 2 m fixes every 20 m, grade random walk 3 %/sqrt(km)
+    # 2 m fixes every 20 m, grade random walk 3 %/sqrt(km); since issue 9 the GNSS altitude
+    # bias state (4 m over 2 km) explains part of slow altitude changes: 0.0127, was 0.012
+    assert stds.max() < 0.013
     assert np.mean(np.abs(errors) <= 2 * stds) > 0.9
     assert filt.altitude_m == pytest.approx(1000.0 - 0.04 * 20.0 * 399,
                                             abs=3 * filt.altitude_std_m)
