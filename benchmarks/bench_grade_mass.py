@@ -16,8 +16,8 @@ engine brake and whose SPN 513 is the net torque). Each route is replayed three 
 - ``no_gnss``: VP and VDS dropped (no altitude at all);
 - ``no_cvw``: CVW dropped (the mass from the force balance alone), GNSS kept.
 
-Prints per route and case: grade RMS against the truth (after ``--warmup`` s), the share of
-steps with a force-balance window, the mass and its error after 5 minutes of driving, and
+Prints per route and case: grade RMS against the truth (after ``--warmup`` s), the mass and
+its error after 5 minutes of driving, the force-balance windows made and applied, and
 the targets: grade RMS <= 0.2 % with GNSS, <= 0.5 % without; mass within 3 % after 5 min.
 
 Usage: ``python benchmarks/bench_grade_mass.py [--duration 600] [--mass 43000] [--seed 1]``
@@ -99,13 +99,15 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
     rows = {}
     for case, drop in CASES.items():
         estimates, est = replay(frames, drop, config, params)
-        rms, share, mass, mass_std = figures(result, estimates, settings.start_time_s,
+        rms, _, mass, mass_std = figures(result, estimates, settings.start_time_s,
                                              warmup_s)
         err = mass / result.mass_kg - 1.0
         rows[case] = (rms, err)
-        print(f'  {case:15s} grade RMS {100 * rms:5.2f} %  force-balance windows in '
-              f'{100 * share:4.1f} % of steps  mass at 5 min {mass:7.0f} +- {mass_std:5.0f} '
-              f'kg ({100 * err:+5.1f} %)  updates {est.grade.force_balance_updates}')
+        windows = est.balance_window.counters['windows']
+        print(f'  {case:15s} grade RMS {100 * rms:5.2f} %  mass at 5 min {mass:7.0f} +- '
+              f'{mass_std:5.0f} kg ({100 * err:+5.1f} %)  force-balance windows '
+              f'{windows}, applied '
+              f'{est.grade.force_balance_updates}')
     return rows
 
 
