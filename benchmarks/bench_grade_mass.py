@@ -99,8 +99,7 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
     rows = {}
     for case, drop in CASES.items():
         estimates, est = replay(frames, drop, config, params)
-        rms, _, mass, mass_std = figures(result, estimates, settings.start_time_s,
-                                             warmup_s)
+        rms, _, mass, mass_std = figures(result, estimates, settings.start_time_s, warmup_s)
         err = mass / result.mass_kg - 1.0
         rows[case] = (rms, err)
         windows = est.balance_window.counters['windows']
