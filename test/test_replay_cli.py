@@ -21,9 +21,13 @@ from helpers.bag_replay_helpers import ROOT, simulate_bag, truncated_copy, write
 import pytest
 
 #: Column name endings that carry the unit (SI), and the dimensionless names.
-UNIT_SUFFIXES = ('_s', '_m', '_mps', '_mps2', '_c', '_w', '_n', '_kg', '_rpm', '_rad_s')
+UNIT_SUFFIXES = ('_s', '_m', '_mps', '_mps2', '_c', '_w', '_n', '_kg', '_rpm', '_rad_s',
+                 '_nm')  # N m: engine_friction_torque_nm (issue 9)
 DIMENSIONLESS = {'grade', 'grade_std', 'gear', 'braking', 'recommended_gear', 'truth_grade',
-                 'truth_gear'}
+                 'truth_gear',
+                 # issue 9: source labels and the force-balance grade
+                 'engine_brake_source', 'mass_source', 'grade_force_balance',
+                 'grade_force_balance_std'}
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 
 

@@ -54,12 +54,12 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
-def _replay(tmp_path, capsys, lines):
+def _replay(tmp_path, capsys, lines, params=()):
     """Replay ``lines`` as a log; return ``(status, stdout, stderr, CSV rows)``."""
     log, out = tmp_path / 'edited.log', tmp_path / 'edited.csv'
     log.write_text('\n'.join(lines) + '\n')
     capsys.readouterr()
-    status = cli.main(['replay', str(log), '--csv', str(out)])
+    status = cli.main(['replay', str(log), '--csv', str(out), *params])
     captured = capsys.readouterr()
     return status, captured.out, captured.err, _rows(out)
 
@@ -291,7 +291,12 @@ def test_a_gap_while_the_truck_kept_braking_widens_the_drum_spread_to_cover_it(
     t0 = _stamp(lines[0])
     lost = (t0 + 40.0, t0 + 100.0)
     edited = [line for line in lines if not lost[0] <= _stamp(line) < lost[1]]
-    status, out, err, rows = _replay(tmp_path, capsys, edited)
+    # the paper truth's ERC1 carries the whole engine brake, friction included (issue 9): no
+    # friction model beside it, or the held service force before the gap is too small
+    params = tmp_path / 'paper_truth_engine.yaml'
+    params.write_text('estimator:\n  ros__parameters:\n    engine_torque:\n'
+                      '      friction_nm: [0.0, 0.0, 0.0]\n')
+    status, out, err, rows = _replay(tmp_path, capsys, edited, ('--params', str(params)))
     assert status == cli.EXIT_DATA_PROBLEMS
     after = next(r for r in rows if float(r['time_s']) >= lost[1])
     truth = _rows(ok_log[1])
