@@ -345,6 +345,53 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.outage_s', 'double',
               'No altitude or pitch for this long is a grade-sensor outage (flagged; altitude '
               're-acquired on the next fix) (s).', 0.5, 3600.0, node=_EST),
+    # Issue 9: grade from the force balance (state b) and the vehicle mass (state r = m/m0).
+    ParamSpec('grade.use_force_balance', 'bool',
+              'Update grade and mass with the longitudinal force balance in windows without '
+              'service braking (brake switches off, no pedal, clutch closed, no gear shift).',
+              node=_EST),
+    ParamSpec('grade.force_balance.period_s', 'double',
+              'Length of one force-balance window: acceleration = speed difference over it, '
+              'forces averaged (s).', 0.2, 30.0, node=_EST),
+    ParamSpec('grade.force_balance.bias_std', 'double',
+              'Stationary std of the force balance grade-equivalent bias (engine torque, '
+              'resistance and mass-model errors that persist) (fraction).', 0.0001, 0.1,
+              node=_EST),
+    ParamSpec('grade.force_balance.bias_distance_m', 'double',
+              'Correlation distance of that bias (m; Gauss-Markov over distance).', 10.0,
+              1.0e6, node=_EST),
+    ParamSpec('grade.force_balance.min_speed_mps', 'double',
+              'No force-balance window below this speed (m/s): rolling resistance and '
+              'torque estimates are poor at crawling speed.', 0.0, 40.0, node=_EST),
+    ParamSpec('grade.force_balance.max_accel_mps2', 'double',
+              'No force-balance window with a larger |acceleration| (m/s^2).', 0.05, 10.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.speed_std_mps', 'double',
+              'Std of one wheel-speed sample for the window acceleration (m/s).', 0.0, 2.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.settle_s', 'double',
+              'A window starts this long after a gear change, clutch or brake event (s).',
+              0.0, 30.0, node=_EST),
+    ParamSpec('grade.rotating_mass_factor', 'double',
+              'm_eff = factor x m: rotating inertia of wheels and driveline (3-5 % of m in top '
+              'gears).', 1.0, 2.0, node=_EST),
+    ParamSpec('grade.mass_change_std_per_sqrt_km', 'double',
+              'Random walk of the relative mass state (fraction per sqrt(km)).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('grade.use_cvw', 'bool',
+              'Use the gross combination weight CVW SPN 1760 (an EBS estimate) as a mass '
+              'measurement when plausible (mass_cvw_range of vehicle.mass_kg).', node=_EST),
+    ParamSpec('grade.mass_cvw_std_fraction', 'double',
+              'Relative std of one CVW weight (fraction).', 0.001, 0.5, node=_EST),
+    ParamSpec('grade.mass_cvw_range', 'double_array',
+              'A CVW weight outside [low, high] x vehicle.mass_kg is implausible and not used.',
+              0.0, 10.0, length=(2, 2), node=_EST),
+    ParamSpec('grade.altitude_bias_std_m', 'double',
+              'Stationary std of the slowly wandering GNSS altitude error (m); a state of the '
+              'filter, grade.altitude_std_m is the fast part.', 0.01, 100.0, node=_EST),
+    ParamSpec('grade.altitude_bias_distance_m', 'double',
+              'Correlation distance of the GNSS altitude error (m; Gauss-Markov over '
+              'distance).', 10.0, 1.0e6, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
@@ -416,6 +463,31 @@ _ESTIMATOR = _specs(
               'vehicle/measurements batch (one ordered stream, one wake-up per batch) instead '
               'of the per-signal vehicle/* topics; drum thermocouple topics are subscribed '
               'either way.', node=_EST),
+    # Engine torque as the bus reports it (issue 9): EEC3 friction, ERC1, EEC1 drive torque.
+    ParamSpec('engine_torque.use_eec3', 'bool',
+              'Use the engine friction EEC3 SPN 514 (x EC1 SPN 544) where received; false: '
+              'the friction model engine_torque.friction_nm always.', node=_EST),
+    ParamSpec('engine_torque.friction_nm', 'double_array',
+              'Engine friction without EEC3: T_f = c0 + c1 u + c2 u^2 (N m), u = engine speed '
+              '/ 1000 rpm (FMEP form; calibrate fits it). Used with ERC1 of the engine '
+              'retarder (compression brake) and for the drive torque.', -10000.0, 10000.0,
+              length=(3, 3), node=_EST),
+    ParamSpec('engine_torque.friction_std_fraction', 'double',
+              'Relative standard deviation of the friction model (fraction).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('engine_torque.reported_std_fraction', 'double',
+              'Standard deviation of an ECU torque percentage, SPN 513 or 514 (fraction of '
+              'the reference torque SPN 544; 1 % resolution, a few % accuracy).', 0.0, 0.5,
+              node=_EST),
+    ParamSpec('engine_torque.without_retarder', 'string',
+              'Engine braking in fuel cut when no ERC1 of the engine retarder is received: '
+              'table6 (the paper model, friction and compression brake together) or friction '
+              '(an engine without a compression brake: EEC3 or the friction model alone).',
+              choices=('table6', 'friction'), node=_EST),
+    ParamSpec('engine_torque.add_parasitic_losses', 'bool',
+              'Add EEC3 SPN 2978 (accessory parasitic losses) to SPN 514 friction: true for '
+              'ECUs (and the simulator) that report the accessories apart; false where SPN 514 '
+              'already includes them (its J1939-71 definition).', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
@@ -427,6 +499,9 @@ PLAUSIBILITY_SIGNALS = (
     ('engine_speed_rad_s', 'engine speed, SPN 190 (rad/s)'),
     ('driver_demand_torque_fraction', 'driver demand torque, SPN 512 (fraction)'),
     ('actual_engine_torque_fraction', 'actual engine torque, SPN 513 (fraction)'),
+    ('nominal_friction_torque_fraction', 'nominal friction torque, EEC3 SPN 514 (fraction)'),
+    ('engine_parasitic_loss_fraction', 'estimated engine parasitic losses, EEC3 SPN 2978 '
+     '(fraction)'),
     ('engine_reference_torque_nm', 'engine reference torque, SPN 544 (N m)'),
     ('retarder_torque_fraction', 'retarder torque, SPN 520 (fraction)'),
     ('retarder_reference_torque_nm', 'retarder reference torque, SPN 556 (N m)'),
