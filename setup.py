@@ -17,6 +17,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        # bundled road profiles (brake-monitor assess, advisor lookahead.road_profile_file)
+        ('share/' + package_name + '/config/roads', glob('config/roads/*')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         # bundled field-test bags: single files (.mcap, .db3, README.md) and bag folders
         ('share/' + package_name + '/bags', [f for f in glob('bags/*') if os.path.isfile(f)]),

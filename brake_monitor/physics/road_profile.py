@@ -51,6 +51,11 @@ class RoadProfile:
     tunnels_m: Optional[tuple[tuple[float, float], ...]] = None
     # (start_m, end_m, grade) design grades
     segments: tuple[tuple[float, float, float], ...] = field(default=(), repr=False)
+    # WGS 84 position (deg) of every point, for map matching (None: not known)
+    lat_deg: Optional[NDArray[np.float64]] = field(default=None, repr=False)
+    lon_deg: Optional[NDArray[np.float64]] = field(default=None, repr=False)
+    # (start chainage m, name) of named grade sections, e.g. Table 1's two G4218 sections
+    sections: tuple[tuple[float, str], ...] = field(default=(), repr=False)
     if TYPE_CHECKING:  # set by __post_init__; not dataclass fields at run time
         _grades: NDArray[np.float64] = field(init=False)
         _x: NDArray[np.float64] = field(init=False)
@@ -63,6 +68,26 @@ class RoadProfile:
         object.__setattr__(self, 'elevation_m', z)
         object.__setattr__(self, '_grades', np.diff(z) / np.diff(x))
         object.__setattr__(self, '_x', x - x[0])
+        self._set_positions()
+
+    def _set_positions(self) -> None:
+        """Check lat/lon: both or neither, one per point (ConfigError('profile'))."""
+        if (self.lat_deg is None) != (self.lon_deg is None):
+            raise ConfigError('profile', 'give both lat_deg and lon_deg or neither')
+        if self.lat_deg is None or self.lon_deg is None:
+            return
+        lat = np.asarray(self.lat_deg, dtype=float)
+        lon = np.asarray(self.lon_deg, dtype=float)
+        if lat.shape != self.chainage_m.shape or lon.shape != self.chainage_m.shape:
+            raise ConfigError('profile', f'{lat.size} positions for {self.chainage_m.size} '
+                              'points')
+        object.__setattr__(self, 'lat_deg', lat)
+        object.__setattr__(self, 'lon_deg', lon)
+
+    @property
+    def has_positions(self) -> bool:
+        """Return True when every point has a WGS 84 position (map matching possible)."""
+        return self.lat_deg is not None
 
     @classmethod
     def from_grades(cls, segments: Sequence[tuple[float, float]],
