@@ -14,3 +14,15 @@ advisor:
     diagnostics:
       period_s: 1.0
       stale_s: 2.0
+    lookahead:                      # the road ahead (advice/lookahead.py)
+      road_profile_file: ""         # e.g. "g4218.csv" (config/roads/); "" = current grade held
+      warning_temperature_c: 200.0  # chosen: 60 K below drums.fade_temperature_c (260 = GSRS T_max)
+      step_m: 25.0
+      period_s: 2.0
+      bottom_rise_m: 10.0
+      min_speed_kmh: 10.0
+      speed_step_kmh: 5.0
+      gnss_sigma_m: 5.0             # the simulated logger: 2 m Gauss-Markov + latency 0.15 s
+      odometry_error_fraction: 0.02 # wheel speed within +-2 % (the simulated one reads 1.2 % high)
+      max_offset_m: 50.0
+      search_m: 200.0

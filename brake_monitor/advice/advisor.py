@@ -40,7 +40,10 @@ from numpy.typing import ArrayLike, NDArray
 if TYPE_CHECKING:  # annotations only
     import os
 
+    from brake_monitor.advice.lookahead import LookAhead, RoadAhead
     from brake_monitor.estimation.estimator import Estimate
+    from brake_monitor.measurement import Measurement
+    from brake_monitor.physics.road_profile import RoadProfile
     from brake_monitor.settings.model import Config
 
 NODE = 'advisor'
@@ -95,6 +98,8 @@ class Advice:
     recommended_engine_brake_force_n: float
     engine_brake_carries_load: bool
     safe_distance_recommended_m: float
+    # the look-ahead on a known road (None without a road profile): advice/lookahead.py
+    road_ahead: Optional['RoadAhead'] = None
 
     def row(self) -> dict[str, float]:
         """Return the replay CSV columns of the advice (SI, units in the names)."""
@@ -110,6 +115,8 @@ class Advice:
                     'recommended_gear': self.recommended_gear or 0,
                     'recommended_engine_speed_rpm': self.recommended_engine_speed_rpm,
                     'safe_distance_recommended_m': self.safe_distance_recommended_m})
+        if self.road_ahead is not None:
+            out.update(self.road_ahead.row())
         return out
 
 
@@ -155,6 +162,7 @@ class Advisor:
         self._unit_share = np.asarray(drum_power_split_w(1.0, self.drums), dtype=float)
         self._coef_key: Optional[tuple[float, float]] = None
         self._coef: Optional[tuple[list[float], list[float]]] = None
+        self._init_lookahead(params, source)
 
     @classmethod
     def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Advisor':
@@ -289,6 +297,7 @@ class Advisor:
             self.recommended = None
             safe = safe_cons = rec_safe = ttf = math.nan
         first = hottest
+        road_ahead = self.road_ahead(e)
         return Advice(
             timestamp=e.timestamp, group_names=e.group_names, horizon_s=h,
             predicted_temperature_c=tuple(predicted), predicted_std_c=tuple(predicted_std),
@@ -300,4 +309,66 @@ class Advisor:
             recommended_engine_brake_force_n=rec_force,
             engine_brake_carries_load=bool(moving and rec_gear is not None and
                                            rec_force + e.retarder_force_n >= required),
-            safe_distance_recommended_m=rec_safe)
+            safe_distance_recommended_m=rec_safe, road_ahead=road_ahead)
+
+    # -- the look-ahead on a known road (advice/lookahead.py) ---------------------------------
+
+    def _init_lookahead(self, params: dict, source: ParameterSource) -> None:
+        """Load ``lookahead.road_profile_file`` when set (ConfigError / InputError otherwise)."""
+        from brake_monitor.advice import lookahead as la
+        self.lookahead_settings = la.lookahead_settings(params, source)
+        self.lookahead: Optional['LookAhead'] = None
+        s = self.lookahead_settings
+        if s is not None and s.road_profile_file:
+            self.lookahead = la.LookAhead.from_file(self, s.road_profile_file, s)
+
+    def set_road_profile(self, profile: Optional['RoadProfile']) -> None:
+        """Use ``profile`` for the look-ahead from now on (None: current grade only)."""
+        from brake_monitor.advice import lookahead as la
+        if profile is None:
+            self.lookahead = None
+            return
+        if self.lookahead_settings is None:
+            self.lookahead_settings = la.LookAheadSettings.defaults()
+        self.lookahead = la.LookAhead(self, profile, self.lookahead_settings)
+
+    def observe(self, measurement: 'Measurement') -> None:
+        """Take a measurement the look-ahead uses (GNSS latitude / longitude); others ignored."""
+        if self.lookahead is not None:
+            self.lookahead.observe(measurement)
+
+    def road_ahead(self, estimate: 'Estimate') -> Optional['RoadAhead']:
+        """Return the prediction ahead on the known road, or None without a profile."""
+        return self.lookahead.update(estimate) if self.lookahead is not None else None
+
+    def service_force_ahead_n(self, estimate: 'Estimate', grades: ArrayLike, speed_mps: float,
+                              gear: Optional[int]) -> NDArray[np.float64]:
+        """
+        Return the service-brake force (N) at constant ``speed_mps`` on each of ``grades``.
+
+        The energy balance of :meth:`required_force_n` (Eq. 2, 6, 13, a = 0) on each grade,
+        less the present retarder force and the Table 6 engine brake (Eq. 14-15), clipped at
+        0: the look-ahead's brake load. ``gear`` held, or None for the gear as driven: on each
+        grade the one with the largest engine braking that does not exceed the force needed
+        (the engine brake carries what it can without slowing the truck, the service brakes
+        the rest; the speed-holding driver of the paper's Figure 6 and docs/simulator.md).
+        """
+        road, e = self.config.road, estimate
+        g = np.clip(np.asarray(grades, dtype=float), -road.max_abs_grade, road.max_abs_grade)
+        required = energy_balance(self.vehicle, road, e.mass_kg, speed_mps, g,
+                                  air_density=e.air_density_kg_m3).net_force_n
+        need = np.asarray(required, dtype=float) - e.retarder_force_n
+        if gear is not None:
+            f_eb, _ = self.engine_brake_force(speed_mps, gear)
+            return np.maximum(need - f_eb, 0.0)
+        forces = np.sort(np.array([0.0] + [self.engine_brake_force(speed_mps, k)[0]
+                                           for k in self.gears_in_range(speed_mps)]))
+        used = forces[np.searchsorted(forces, need, side='right') - 1]
+        return np.maximum(need - used, 0.0)
+
+    def gears_in_range(self, speed_mps: float) -> list[int]:
+        """Return the gears whose engine speed (Eq. 15) lies in [idle, max] at ``speed_mps``."""
+        veh, curve = self.vehicle, self.engine_curve
+        return [k for k in range(1, veh.gear_count + 1)
+                if veh.engine_idle_rpm <= curve.rpm_per_mps[k - 1] * speed_mps
+                <= veh.engine_max_rpm]

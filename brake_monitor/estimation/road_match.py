@@ -11,7 +11,10 @@ filter along the road:
 
 - **odometry** (the estimator's integrated speed, ``Estimate.distance_m``, along the road
   surface, turned into chainage with the profile's grade) moves the chainage between fixes and
-  through GNSS outages; its variance grows by ``(odometry_error_fraction * distance)^2``;
+  through GNSS outages. The filter's state is ``[chainage, odometry scale error k]``: a wheel
+  speed that reads 1.2 % high would otherwise leave the chainage ever further ahead of the
+  fixes. ``k`` starts with the standard deviation ``odometry_error_fraction``; the chainage
+  walks by ``WALK_M2_PER_M`` per metre (slip, a lane change, the profile's own error);
 - a **GNSS fix** is projected onto the track's segments (local tangent plane of the profile's
   first point). Continuity: once matched, only segments within the search window around the
   predicted chainage (``search_m`` plus three standard deviations) are candidates, and among
@@ -79,32 +82,38 @@ class Projection:
     offset_m: float
 
 
+#: Random walk of the chainage against odometry (m^2 per m travelled): 1 m after 100 m.
+WALK_M2_PER_M = 0.01
+
+
 class RoadMatcher:
     """
     The truck's chainage on ``profile`` (m from its start, horizontal) from odometry and GNSS.
 
     ``odometry(distance_m)`` with the estimator's cumulative distance, ``fix(lat, lon)`` with
     each GNSS position; ``chainage_m`` (NaN until matched when the profile has positions),
-    ``std_m``, ``matched``; ``fixes_used`` and ``fixes_refused`` count.
+    ``std_m``, ``scale_error`` (the odometry's, fraction), ``matched``; ``fixes_used`` and
+    ``fixes_refused`` count.
     """
 
     def __init__(self, profile: RoadProfile, settings: MatchSettings) -> None:
         self.profile = profile
         self.settings = settings
         self.chainage_m = math.nan
-        self.variance_m2 = math.inf
+        self.scale_error = 0.0
+        # covariance of [chainage, scale error]
+        self._p = [[math.inf, 0.0], [0.0, settings.odometry_error_fraction ** 2]]
         self.fixes_used = 0
         self.fixes_refused = 0
         self._odometer: Optional[float] = None
-        x = profile.distances_m
-        self._x = x
+        self._x = profile.distances_m
+        self._e: Optional[NDArray[np.float64]] = None
+        self._n: Optional[NDArray[np.float64]] = None
+        self._lat0 = self._lon0 = 0.0
         if profile.lat_deg is not None and profile.lon_deg is not None:
-            self._e, self._n = local_xy_m(profile.lat_deg, profile.lon_deg,
-                                          float(profile.lat_deg[0]), float(profile.lon_deg[0]))
-        else:
-            self._e = self._n = None
-        self._lat0 = float(profile.lat_deg[0]) if profile.lat_deg is not None else 0.0
-        self._lon0 = float(profile.lon_deg[0]) if profile.lon_deg is not None else 0.0
+            self._lat0, self._lon0 = float(profile.lat_deg[0]), float(profile.lon_deg[0])
+            self._e, self._n = local_xy_m(profile.lat_deg, profile.lon_deg, self._lat0,
+                                          self._lon0)
 
     @property
     def matched(self) -> bool:
@@ -112,9 +121,18 @@ class RoadMatcher:
         return math.isfinite(self.chainage_m)
 
     @property
+    def variance_m2(self) -> float:
+        """Return the variance of the chainage (m^2; inf until matched)."""
+        return self._p[0][0] if self.matched else math.inf
+
+    @property
     def std_m(self) -> float:
         """Return the standard deviation of the chainage (m; inf until matched)."""
-        return math.sqrt(self.variance_m2) if self.matched else math.inf
+        return math.sqrt(self.variance_m2)
+
+    def _start(self, chainage_m: float, variance_m2: float) -> None:
+        self.chainage_m, self.scale_error = chainage_m, 0.0
+        self._p = [[variance_m2, 0.0], [0.0, self.settings.odometry_error_fraction ** 2]]
 
     def odometry(self, distance_m: float) -> None:
         """Advance by the distance travelled since the last call (along the road surface)."""
@@ -123,14 +141,19 @@ class RoadMatcher:
         previous, self._odometer = self._odometer, float(distance_m)
         if previous is None:
             if self._e is None:  # no positions: the truck starts at the profile's start
-                self.chainage_m, self.variance_m2 = 0.0, 0.0
+                self._start(0.0, 0.0)
             return
         step = self._odometer - previous
         if step <= 0.0 or not self.matched:
             return
-        grade = float(self.profile.grade_at(self.chainage_m))
-        self.chainage_m += step / math.hypot(1.0, grade)
-        self.variance_m2 += (self.settings.odometry_error_fraction * step) ** 2
+        grade = float(self.profile.grade_at(min(self.chainage_m, self.profile.length_m)))
+        dx = step / math.hypot(1.0, grade)
+        # x' = x + dx (1 - k): a reading k too high covers dx (1 - k) of road
+        self.chainage_m += dx * (1.0 - self.scale_error)
+        (p00, p01), (_, p11) = self._p
+        p00 = p00 - 2.0 * dx * p01 + dx * dx * p11 + WALK_M2_PER_M * dx
+        p01 = p01 - dx * p11
+        self._p = [[p00, p01], [p01, p11]]
 
     def project(self, lat_deg: float, lon_deg: float, lo_m: float = -math.inf,
                 hi_m: float = math.inf,
@@ -139,7 +162,7 @@ class RoadMatcher:
         Return the best projection of a position on the segments within ``[lo_m, hi_m]``.
 
         Best: least offset, or with ``predicted_m`` the least ``(offset / sigma)^2 +
-        (along - predicted)^2 / variance``. None without positions or candidate segments.
+        (along - predicted)^2 / (variance + sigma^2)``. None without positions or candidates.
         """
         if self._e is None or self._n is None:
             return None
@@ -158,8 +181,8 @@ class RoadMatcher:
         if predicted_m is None:
             cost = offset
         else:
-            cost = (offset / self.settings.gnss_sigma_m) ** 2 + \
-                (along - predicted_m) ** 2 / max(self.variance_m2, 1e-6)
+            r = self.settings.gnss_sigma_m ** 2
+            cost = offset ** 2 / r + (along - predicted_m) ** 2 / (self.variance_m2 + r)
         k = int(np.argmin(cost))
         return Projection(float(along[k]), float(offset[k]))
 
@@ -169,7 +192,7 @@ class RoadMatcher:
             return False
         s = self.settings
         if self.matched:
-            window = s.search_m + 3.0 * math.sqrt(self.variance_m2)
+            window = s.search_m + 3.0 * self.std_m
             p = self.project(lat_deg, lon_deg, self.chainage_m - window,
                              self.chainage_m + window, self.chainage_m)
         else:
@@ -179,10 +202,14 @@ class RoadMatcher:
             return False
         r = s.gnss_sigma_m ** 2
         if not self.matched:
-            self.chainage_m, self.variance_m2 = p.chainage_m, r
+            self._start(p.chainage_m, r)
         else:
-            gain = self.variance_m2 / (self.variance_m2 + r)
-            self.chainage_m += gain * (p.chainage_m - self.chainage_m)
-            self.variance_m2 *= 1.0 - gain
+            (p00, p01), (_, p11) = self._p
+            innovation = p.chainage_m - self.chainage_m
+            k0, k1 = p00 / (p00 + r), p01 / (p00 + r)
+            self.chainage_m += k0 * innovation
+            self.scale_error += k1 * innovation
+            self._p = [[(1 - k0) * p00, (1 - k0) * p01],
+                       [(1 - k0) * p01, p11 - k1 * p01]]
         self.fixes_used += 1
         return True

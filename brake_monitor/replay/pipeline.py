@@ -160,10 +160,18 @@ class ReplayPipeline:
             return measurements, ()
         steps: list[Step] = []
         update = self.estimator.update
+        observe = self._observer()
         for m in measurements:
+            if observe is not None:
+                observe(m)
             for est in update(m):
                 steps.append(self._step(est))
         return measurements, steps
+
+    def _observer(self) -> Optional[Callable[[Measurement], None]]:
+        """Return the advisor's GNSS input when it has a road profile (look-ahead), else None."""
+        adv = self.advisor
+        return adv.observe if adv is not None and adv.lookahead is not None else None
 
     def _step(self, est: Estimate) -> Step:
         advice = self.advisor.advise(est) if self.advisor is not None else None
@@ -271,6 +279,7 @@ class ReplayPipeline:
         make_step = self._step
         on_measurements = sink.measurements if sink is not None else None
         on_step = sink.step if sink is not None else None
+        observe = self._observer()
         n_meas = n_steps = n_advice = 0
         n, last = self.frames, self.last_timestamp
         try:
@@ -286,6 +295,8 @@ class ReplayPipeline:
                             on_measurements(part)
                 if update is not None:
                     for m in measurements:
+                        if observe is not None:
+                            observe(m)
                         for est in update(m):
                             step = make_step(est)
                             n_steps += 1

@@ -484,6 +484,40 @@ _ADVISOR = _specs(
               600.0, node=_ADV),
     ParamSpec('hardware_id', 'string', 'hardware_id in /diagnostics (the vehicle).',
               node=_ADV),
+    # look-ahead on a known road (advice/lookahead.py)
+    ParamSpec('lookahead.road_profile_file', 'string',
+              'Road profile for the look-ahead: a CSV (chainage_m, elevation_m, optional '
+              'lat, lon, section) or GPX track with elevations; a bare name is looked up in '
+              "the package's config/roads/ (g4218.csv); '' = none (current grade held).",
+              node=_ADV),
+    ParamSpec('lookahead.warning_temperature_c', 'double',
+              'Drum temperature of the warning limit of the look-ahead (deg C), below '
+              'drums.fade_temperature_c.', 50.0, 800.0, node=_ADV),
+    ParamSpec('lookahead.step_m', 'double',
+              'Step of the prediction along the road ahead (m).', 1.0, 1000.0, node=_ADV),
+    ParamSpec('lookahead.period_s', 'double',
+              'The look-ahead is recomputed every this much estimate time (s).', 0.0, 600.0,
+              node=_ADV),
+    ParamSpec('lookahead.bottom_rise_m', 'double',
+              'The descent ends where the road climbs this much above its lowest point so far '
+              '(m).', 0.0, 1000.0, node=_ADV),
+    ParamSpec('lookahead.min_speed_kmh', 'double',
+              'Lowest speed of the safe-speed search (km/h).', 5.0, 100.0, node=_ADV),
+    ParamSpec('lookahead.speed_step_kmh', 'double',
+              'Speed step of the safe-speed search (km/h).', 0.5, 20.0, node=_ADV),
+    ParamSpec('lookahead.gnss_sigma_m', 'double',
+              'Standard deviation of a GNSS position for map matching (m).', 0.1, 100.0,
+              node=_ADV),
+    ParamSpec('lookahead.odometry_error_fraction', 'double',
+              'Odometry error per metre travelled between fixes (fraction).', 0.0, 0.5,
+              node=_ADV),
+    ParamSpec('lookahead.max_offset_m', 'double',
+              'A GNSS fix farther than this from the road profile is refused (m).', 1.0,
+              1000.0, node=_ADV),
+    ParamSpec('lookahead.search_m', 'double',
+              'Map matching looks for the truck this far (plus 3 sigma) around the chainage '
+              'odometry predicts, so it does not jump to a parallel branch (m).', 1.0, 10000.0,
+              node=_ADV),
 )
 
 _J1939_NODE = 'can_ingest'

@@ -102,7 +102,7 @@ def _number(text: str, path: Path, lineno: int, column: str) -> float:
 
 def _check_point(path: Path, lineno: int, x: float, z: float, xs: list[float],
                  zs: list[float], max_abs_grade: float) -> None:
-    """InputError for a chainage that does not increase, a grade too steep, a bad elevation."""
+    """Refuse (InputError) a chainage not increasing, a grade too steep, a bad elevation."""
     if not -500.0 <= z <= 9000.0:
         raise InputError(f'{path}: line {lineno}: elevation {z:g} m is not an elevation on '
                          'earth')
@@ -267,9 +267,11 @@ def read_road_gpx(path: StrPath, max_abs_grade: float = MAX_ABS_GRADE) -> RoadFi
     xs: list[float] = []
     zs: list[float] = []
     for k in np.nonzero(keep)[0]:
-        _check_point(path, pts[k][3], float(x[k]), float(pts[k][2]), xs, zs, max_abs_grade)
+        z = pts[k][2]
+        assert z is not None  # end() refuses a point without <ele>
+        _check_point(path, pts[k][3], float(x[k]), z, xs, zs, max_abs_grade)
         xs.append(float(x[k]))
-        zs.append(float(pts[k][2]))  # type: ignore[arg-type]  # checked in end()
+        zs.append(z)
     if len(xs) < 2:
         raise InputError(f'{path}: all track points are at one place')
     sections = tuple((float(x[min(i, len(x) - 1)]), name or f'track {n + 1}')
