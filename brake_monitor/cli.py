@@ -22,6 +22,7 @@ __all__ = ['build_parser', 'EXIT_DATA_PROBLEMS', 'main']
 # Subcommand name -> module in brake_monitor.commands (imported only when chosen).
 COMMANDS = {
     'critical-length': 'critical_length',
+    'assess': 'assess',
     'decode': 'decode',
     'simulate': 'simulate',
     'replay': 'replay',

@@ -173,3 +173,24 @@ class RoadProfile:
     def path_length_m(self) -> float:
         """Return the length along the road surface (m), slightly more than the chainage."""
         return float(np.sum(np.hypot(np.diff(self._x), np.diff(self.elevation_m))))
+
+    def between(self, start_m: float, end_m: float, name: Optional[str] = None) -> 'RoadProfile':
+        """
+        Return the part from ``start_m`` to ``end_m`` (horizontal, from the start; clamped).
+
+        Elevations at the cuts are interpolated; positions too when the profile has them.
+        ConfigError('profile') for a part shorter than 1 mm.
+        """
+        x = self._x
+        lo, hi = max(float(start_m), 0.0), min(float(end_m), float(x[-1]))
+        if not hi - lo > 1e-3:
+            raise ConfigError('profile', f'part {start_m:g}-{end_m:g} m is empty')
+        inside = (x > lo) & (x < hi)
+        xs = np.concatenate(([lo], x[inside], [hi]))
+        info: dict[str, Any] = {}
+        if self.lat_deg is not None and self.lon_deg is not None:
+            info = {'lat_deg': np.interp(xs, x, self.lat_deg),
+                    'lon_deg': np.interp(xs, x, self.lon_deg)}
+        return RoadProfile(name or self.name, xs - lo, np.interp(xs, x, self.elevation_m),
+                           source=self.source, description=self.description,
+                           default_speed_kmh=self.default_speed_kmh, **info)
