@@ -47,6 +47,9 @@ if TYPE_CHECKING:
 #: The paper's trucks (Tables 8-9): 5-8 kW/t at 49 t.
 PAPER_POWER_TO_WEIGHT_KW_PER_T = (5.0, 6.0, 7.0, 8.0)
 PAPER_MASS_KG = 49000.0
+#: JTG D20-2017 as the paper quotes it: below a 2.5 % average continuous descent the slope
+#: length is not limited; above it, it is.
+JTG_D20_UNLIMITED_BELOW = 0.025
 
 
 @dataclass(frozen=True)
@@ -87,6 +90,11 @@ class Section:
     drop_m: float
     mean_grade: float        # signed, negative downhill (drop over horizontal length)
     steepest_grade: float    # the most negative interval grade
+
+    @property
+    def jtg_d20_length_limited(self) -> bool:
+        """Return whether JTG D20 limits this section's length (mean descent above 2.5 %)."""
+        return -self.mean_grade > JTG_D20_UNLIMITED_BELOW
 
 
 def grade_sections(profile: RoadProfile) -> list[Section]:

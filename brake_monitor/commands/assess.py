@@ -113,7 +113,8 @@ def format_report(profile, results, design, warning, fade):
     for k, sec in enumerate(asm.grade_sections(profile)):
         lines.append(f'  {sec.name}: {sec.slope_length_m / 1000:.3f} km along the road, '
                      f'{sec.drop_m:.3f} m drop, mean {sec.mean_grade * 100:.3f} %, steepest '
-                     f'{sec.steepest_grade * 100:.2f} %')
+                     f'{sec.steepest_grade * 100:.2f} %; JTG D20 (mean descent above 2.5 %): '
+                     f'length {"limited" if sec.jtg_d20_length_limited else "not limited"}')
         lines.append(f'    {"truck":<10} {"L m":>7} {"Eq.19 m":>8} {"longer?":>7} '
                      f'{"in degC":>7} {"peak paper":>10} {"peak GSRS":>9} {"sign":>18} '
                      f'{"GSRS WSS":>8}')
@@ -145,7 +146,8 @@ def write_csv(path, results, design):
     """Write one row per truck and section: critical lengths, temperatures, the sign."""
     designs = sorted(cl.TABLE8)
     header = (['truck', 'rated_power_kw', 'mass_kg', 'speed_kmh', 'section', 'start_m',
-               'end_m', 'slope_length_m', 'drop_m', 'mean_grade_percent']
+               'end_m', 'slope_length_m', 'drop_m', 'mean_grade_percent',
+               'jtg_d20_length_limited']
               + [f'critical_length_m_design_{d}_kmh' for d in designs]
               + [f'eq19_table9_length_m_design_{d}_kmh' for d in designs]
               + [f'longer_than_critical_design_{design}_kmh', 'entry_paper_c', 'peak_paper_c',
@@ -161,7 +163,7 @@ def write_csv(path, results, design):
             rows.append([r.truck.name, f'{r.truck.rated_power_kw:g}', f'{r.truck.mass_kg:g}',
                          f'{r.speed_kmh:g}', sec.name, f'{sec.start_m:.1f}', f'{sec.end_m:.1f}',
                          f'{sec.slope_length_m:.1f}', f'{sec.drop_m:.3f}',
-                         f'{sec.mean_grade * 100:.4f}']
+                         f'{sec.mean_grade * 100:.4f}', sec.jtg_d20_length_limited]
                         + [cell(s.critical_length_m[d]) for d in designs]
                         + [cell(s.eq19_length_m.get(d)) for d in designs]
                         + [s.exceeds_critical(design), f'{s.entry_paper_c:.2f}',
