@@ -13,6 +13,15 @@ estimate's time. ``/diagnostics`` carries the brake state for the driver's displ
 (:func:`brake_monitor.advice.status.advice_status`): WARN when a drum group is predicted above
 the fade temperature within the horizon, ERROR above it now; an estimate it cannot use (a
 non-finite drum temperature, ...) is dropped, counted (``rejected_inputs``) and WARN.
+
+Look-ahead on a known road (:mod:`brake_monitor.advice.lookahead`): the profile comes from the
+parameter ``lookahead.road_profile_file`` or the latched ``road/profile`` topic (nav_msgs/Path,
+frames ``wgs84`` or ``road_profile``: :mod:`brake_monitor.ros_messages.road_messages`; a newer
+message replaces the profile, a bad one is refused with one WARN line); GNSS fixes from
+``vehicle/fix`` (NavSatFix, can_ingest) place the truck on it. While a profile is loaded the
+node also publishes ``advice/distance_to_bottom``, ``advice/distance_to_warning``,
+``advice/distance_to_fade`` (Range) and ``advice/bottom_temperature_predicted/<group>``
+(Temperature), stamped with the estimate's time.
 """
 
 from brake_monitor.advice import status
@@ -56,6 +65,7 @@ class AdvisorNode(Node):
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
+        self._init_road()
 
     def _on_estimate(self, msg):
         try:
@@ -70,6 +80,7 @@ class AdvisorNode(Node):
                                                             s.max_distance_m,
                                                             s.confidence_sigma):
             self._pubs[topic].publish(out)
+        self._publish_road_ahead(advice)
         self.last_estimate, self.last_advice = estimate, advice
         self.advised += 1
         self._last_clock = self.get_clock().now()
@@ -85,6 +96,55 @@ class AdvisorNode(Node):
         self._reported_rejected = self.rejected
         self._diag.publish([diag.from_status(f'{self.get_name()}: brake advice',
                                              self._hardware_id, state)])
+
+
+    # -- look-ahead on a known road --------------------------------------------------------
+
+    def _init_road(self):
+        """Subscribe to road/profile (latched) and vehicle/fix; the look-ahead publishers."""
+        from brake_monitor.ros_messages import road_messages
+        from nav_msgs.msg import Path
+        from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+        from sensor_msgs.msg import NavSatFix
+        self._road = road_messages
+        self.road_profiles = 0          # profiles received on the topic and loaded
+        self.road_profiles_refused = 0
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._road_sub = self.create_subscription(Path, road_messages.PROFILE_TOPIC,
+                                                  self._on_profile, latched)
+        self._fix_sub = self.create_subscription(NavSatFix, 'vehicle/fix', self._on_fix,
+                                                 qos_profile_sensor_data)
+        self._road_pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+                           for topic, kind in road_messages.road_ahead_topics(
+                               self.params.config.drums.names).items()}
+
+    def _on_profile(self, msg):
+        try:
+            profile = self._road.profile_from_path(msg, self.core.config.road.max_abs_grade)
+        except BrakeMonitorError as err:
+            self.road_profiles_refused += 1
+            self.get_logger().warn(f'road/profile refused: {err}')
+            return
+        self.core.set_road_profile(profile)
+        self.road_profiles += 1
+        self.get_logger().info(f'road/profile: {profile.length_m / 1000:.3f} km, '
+                               f'{profile.drop_m:.1f} m drop, '
+                               f'{"GNSS matching" if profile.has_positions else "odometry"}')
+
+    def _on_fix(self, msg):
+        la = self.core.lookahead
+        if la is not None and msg.status.status >= 0:
+            la.fix(float(msg.latitude), float(msg.longitude))
+
+    def _publish_road_ahead(self, advice):
+        ahead = advice.road_ahead
+        if ahead is None:
+            return
+        for topic, out in self._road.road_ahead_messages(
+                ahead, advice.group_names, self._frame_id, self.core.settings.max_distance_m,
+                advice.timestamp):
+            self._road_pubs[topic].publish(out)
 
 
 main = main_for(AdvisorNode, NODE_NAME)
