@@ -199,7 +199,12 @@ def _mcap_output(path, pipeline):
         return em.estimate_messages(estimate, frame, profile_frame)
 
     def advice_messages(advice):
-        return em.advice_messages(advice, adv_frame, max_m, sigma)
+        out = em.advice_messages(advice, adv_frame, max_m, sigma)
+        if advice.road_ahead is not None:  # a road profile is loaded: the node's road topics
+            from brake_monitor.ros_messages.road_messages import road_ahead_messages
+            out += road_ahead_messages(advice.road_ahead, advice.group_names, adv_frame, max_m,
+                                       advice.timestamp)
+        return out
     return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages)
 
 
