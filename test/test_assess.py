@@ -50,7 +50,9 @@ def test_g4218_sections_are_table1(weakest_on_g4218):
 
 def test_critical_length_per_section_uses_table8(weakest_on_g4218, config):
     """
-    Table 8 (design speed: slope-bottom / minimum speed): 120: 80/60, 100: 75/55, 80: 70/50,
+    Paper Table 8 gives the speeds of the critical length.
+
+    Design speed: slope-bottom / minimum speed: 120: 80/60, 100: 75/55, 80: 70/50,
     60: 55/40 km/h. The section's L is Eq. 16-18 at its mean slope between those speeds.
     """
     assert cl.TABLE8 == {120: (80.0, 60.0, 20.0), 100: (75.0, 55.0, 20.0),
@@ -68,8 +70,10 @@ def test_critical_length_per_section_uses_table8(weakest_on_g4218, config):
 
 def test_eq19_column_is_the_papers_table9(weakest_on_g4218):
     """
-    Paper Eq. 19 with Table 9's 5 kW/t row (P01 = 17.5105, P11 = -137.8414): between Table 8's
-    50 and 70 km/h, f(x, 70) - f(x, 50) = 20 (P01 + P11 x).
+    The Eq. 19 column is the paper's Table 9 surface.
+
+    Table 9's 5 kW/t row (P01 = 17.5105, P11 = -137.8414): between Table 8's 50 and 70 km/h,
+    f(x, 70) - f(x, 50) = 20 (P01 + P11 x).
     """
     sec1 = weakest_on_g4218.sections[0]
     x = -sec1.section.mean_grade

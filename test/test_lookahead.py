@@ -8,12 +8,12 @@ import math
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.advice.lookahead import bottom_index, exact_steps, ISA_LAPSE_K_PER_M, \
     LookAhead, LookAheadSettings
+from brake_monitor.estimation.estimator import Estimate
+from brake_monitor.physics.resistances import air_density
 from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.files import load_parameters
 import numpy as np
 import pytest
-from brake_monitor.estimation.estimator import Estimate
-from brake_monitor.physics.resistances import air_density
 
 
 def estimate(config, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=10, **kw):
@@ -65,8 +65,10 @@ def test_bottom_of_the_descent():
 
 def test_constant_grade_is_the_advisors_exponential(config, settings):
     """
-    A long constant grade at constant speed in a held gear: the look-ahead at the distance
-    v * horizon_s is the advisor's Eq. 11 exponential, but for the ISA ambient rise ahead.
+    On a long constant grade the look-ahead is the advisor's exponential.
+
+    At constant speed in a held gear the look-ahead at the distance v * horizon_s is the
+    advisor's Eq. 11 exponential, but for the ISA ambient rise ahead.
     """
     profile = RoadProfile.constant(20000.0, -0.06)
     advisor, la = _lookahead(config, profile, settings, step_m=5.0)
@@ -134,7 +136,9 @@ def test_safe_speed_keeps_below_the_limit_to_the_bottom(config, settings):
 
 def test_gear_as_driven_uses_the_engine_brake_where_it_is_needed(config, settings):
     """
-    Gear as driven: on each grade the gear whose engine brake carries most without exceeding
+    Gear as driven uses the engine brake where it is needed.
+
+    On each grade the gear whose engine brake carries most without exceeding
     the force needed (the speed-holding driver, docs/simulator.md); the service brakes the rest.
     """
     profile = RoadProfile.from_grades(((2000.0, -0.02), (2000.0, -0.06), (2000.0, -0.035)))

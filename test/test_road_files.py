@@ -65,7 +65,9 @@ def test_haversine_quarter_meridian():
 
 def test_bundled_g4218_is_table1(shared_dir):
     """
-    Paper Table 1: section 1 ZK81+930 to ZK63+700 (18.23 km, 436.983 m height difference), the
+    The bundled G4218 profile has paper Table 1's sections.
+
+    Table 1: section 1 ZK81+930 to ZK63+700 (18.23 km, 436.983 m height difference), the
     two sections 11.148 km apart, section 2 ZK52+510 to ZK33+545 (18.97 km, 384.01 m).
     """
     table1 = (shared_dir / 'seed' / '000_cde6c8591bca35a3.txt').read_text()
@@ -109,7 +111,8 @@ BAD_GPX = [
     (GPX.replace('<ele>960.0</ele>', ''), 'line 6: trkpt has no <ele>'),
     (GPX.replace('lat="30.009000" ', ''), 'line 6: trkpt has no lat attribute'),
     (GPX.replace('<ele>960.0</ele>', '<ele>high</ele>'), "line 6: ele 'high' is not a number"),
-    (GPX.replace('</trkseg></trk>\n  <trk>', '</trkseg>\n  <trk>'), 'line 11: not valid XML: mismatched tag'),
+    (GPX.replace('</trkseg></trk>\n  <trk>', '</trkseg>\n  <trk>'),
+     'line 11: not valid XML: mismatched tag'),
     ('<?xml version="1.0"?>\n<!DOCTYPE gpx [<!ENTITY a "aaaaaaaaaa">]>\n<gpx>&a;</gpx>\n',
      "entity declaration 'a' refused"),
     (GPX.replace('<ele>960.0</ele>', '<ele>500.0</ele>'), 'line 6: grade -50.0 %'),

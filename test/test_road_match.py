@@ -33,7 +33,7 @@ def _road(x, east, north, grade=-0.03):
 
 
 def curvy_road(length_m=8000.0, step_m=10.0):
-    """A road of tangents and 400 m radius curves; chainage = arc length."""
+    """Return a winding road (heading a sum of sines); chainage = arc length."""
     x = np.arange(0.0, length_m + step_m, step_m)
     heading = 0.6 * np.sin(x / 1500.0) + 0.3 * np.sin(x / 430.0)
     east = np.concatenate(([0.0], np.cumsum(np.sin(heading[:-1]) * step_m)))
@@ -108,6 +108,8 @@ def test_odometry_alone_drifts_without_the_scale_state():
 
 def test_continuity_keeps_the_leg_on_a_hairpin():
     """
+    Continuity keeps the match on its leg of a hairpin.
+
     The two legs run 30 m apart: fixes biased 20 m toward the other leg are nearer to it, but
     continuity keeps the truck on its own leg (a global nearest-point match would jump 2 km).
     """

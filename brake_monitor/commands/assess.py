@@ -22,7 +22,7 @@ from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import load_config
 import numpy as np
 
-HELP = ('Road designer\'s assessment of a road profile (CSV/GPX): drum temperature with the '
+HELP = ("Road designer's assessment of a road profile (CSV/GPX): drum temperature with the "
         'paper model and GSRS, limits, critical length, gear and safe speed per section.')
 
 
@@ -30,11 +30,11 @@ def add_arguments(parser):
     """Add the options of assess."""
     parser.add_argument('--profile', metavar='ROAD.csv|ROAD.gpx', required=True,
                         help='road profile: CSV (chainage_m, elevation_m, optional lat, lon, '
-                        "section) or GPX track with elevations; a bare name is looked up in "
+                        'section) or GPX track with elevations; a bare name is looked up in '
                         "the package's config/roads/ (g4218.csv)")
     parser.add_argument('--params', metavar='VEHICLE.yaml', action='append', default=[],
                         help='one truck per file (ROS 2 --params-file YAML over the defaults: '
-                        'vehicle.*, drums.*); default: the paper\'s 5-8 kW/t trucks at 49 t')
+                        "vehicle.*, drums.*); default: the paper's 5-8 kW/t trucks at 49 t")
     parser.add_argument('--speed', metavar='KMH', type=float, default=60.0,
                         help='constant speed of the assessment (km/h; default 60, the G4218 '
                         'test speed)')
@@ -97,7 +97,7 @@ def format_report(profile, results, design, warning, fade):
         f'braking in range; warning limit {warning:g} degC, fade {fade:g} degC. Drum '
         'temperatures: hottest group, paper model (Eq. 7-11) | GSRS.',
         f'Critical length L: speed rises {minimum:g} -> {bottom:g} km/h on engine braking '
-        f'alone (Eq. 16-18, Table 8 design speed {design} km/h); Eq. 19: the paper\'s Table 9 '
+        f'alone (Eq. 16-18, Table 8 design speed {design} km/h); Eq. 19: Table 9 of the paper '
         "surface for the same speeds; '-': never (a steady state first).",
         '',
         f'{"truck":<10} {"kW":>5} {"gear":>4} {"peak paper":>10} {"peak GSRS":>9} '

@@ -97,7 +97,6 @@ class AdvisorNode(Node):
         self._diag.publish([diag.from_status(f'{self.get_name()}: brake advice',
                                              self._hardware_id, state)])
 
-
     # -- look-ahead on a known road --------------------------------------------------------
 
     def _init_road(self):

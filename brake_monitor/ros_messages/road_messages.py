@@ -87,7 +87,7 @@ def profile_from_path(msg: Any, max_abs_grade: float = 0.30,
         raise InputError(f'{name}: grade {grades[k] * 100:.1f} % between poses {k} and {k + 1} '
                          f'is steeper than +-{max_abs_grade * 100:.0f} %')
     info: dict[str, Any] = {}
-    if lat is not None:
+    if lat is not None and lon is not None:
         info = {'lat_deg': lat, 'lon_deg': lon, 'start_lat_deg': float(lat[0]),
                 'start_lon_deg': float(lon[0])}
     return RoadProfile(name, x - x[0], z, source=f'topic {name} ({frame})', **info)
@@ -99,12 +99,14 @@ def path_from_profile(profile: RoadProfile, stamp_s: float = 0.0) -> Path:
     msg.header.stamp = to_stamp(stamp_s)
     geo = profile.lat_deg is not None and profile.lon_deg is not None
     msg.header.frame_id = WGS84_FRAME if geo else CHAINAGE_FRAME
+    lat = profile.lat_deg if profile.lat_deg is not None else profile.distances_m
+    lon = profile.lon_deg if profile.lon_deg is not None else profile.distances_m
     for k, (x, z) in enumerate(zip(profile.distances_m, profile.elevation_m)):
         pose = PoseStamped()
         pose.header = msg.header
         if geo:
-            pose.pose.position.x = float(profile.lon_deg[k])  # type: ignore[index]
-            pose.pose.position.y = float(profile.lat_deg[k])  # type: ignore[index]
+            pose.pose.position.x = float(lon[k])
+            pose.pose.position.y = float(lat[k])
         else:
             pose.pose.position.x = float(x)
         pose.pose.position.z = float(z)
