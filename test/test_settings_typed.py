@@ -6,6 +6,7 @@ import dataclasses
 import shutil
 
 from brake_monitor.advice.advisor import AdvisorSettings
+from brake_monitor.advice.lookahead import LookAheadSettings
 from brake_monitor.errors import ConfigError
 from brake_monitor.estimation.drums import DrumFilterParams
 from brake_monitor.estimation.estimator import EstimatorSettings
@@ -17,7 +18,8 @@ from brake_monitor.settings.model import load_config
 from brake_monitor.settings.schema import SCHEMA, THERMAL_MODELS
 import pytest
 
-GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings)
+GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings,
+          LookAheadSettings)
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',

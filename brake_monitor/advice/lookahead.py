@@ -34,8 +34,6 @@ profile changes); between updates the last :class:`RoadAhead` is reported, its d
 measured from where it was made.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -73,8 +71,8 @@ class LookAheadSettings(ParameterGroup):
     PREFIX = 'lookahead.'
 
     road_profile_file: str
-    warning_temperature_c: float
     step_m: float
+    warning_temperature_c: float
     period_s: float
     bottom_rise_m: float
     min_speed_kmh: float
