@@ -64,7 +64,7 @@ def main(argv=None):
     la.matcher.fix(float(la.profile.lat_deg[0]), float(la.profile.lon_deg[0]))
     steps = int(math.ceil(la.profile.length_m / la.settings.step_m))
     predict = _time(lambda: la.predict(e, 0.0, e.speed_mps, None), args.repeat)
-    search = _time(lambda: la.safe_speed(e, 0.0, la.settings.warning_temperature_c),
+    search = _time(lambda: la.safe_speed(e, 0.0, advisor.settings.warning_temperature_c),
                    args.repeat)
     whole = _time(lambda: la.assess(e), args.repeat)
     lat, lon = float(la.profile.lat_deg[100]), float(la.profile.lon_deg[100])

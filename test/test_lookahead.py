@@ -121,7 +121,7 @@ def test_safe_speed_keeps_below_the_limit_to_the_bottom(config, settings):
     e = estimate(config, grade=-0.08, temps=(120.0, 130.0, 125.0), speed=70 / 3.6, gear=12)
     la.matcher.odometry(e.distance_m)
     ahead = la.assess(e)
-    limit = la.settings.warning_temperature_c
+    limit = advisor.settings.warning_temperature_c
     assert ahead.distance_to_warning_m < ahead.distance_to_fade_m < 6000.0
     v, gear = ahead.warning_safe_speed_mps, ahead.warning_safe_gear
     assert gear is not None and v < e.speed_mps

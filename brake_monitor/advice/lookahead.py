@@ -20,7 +20,7 @@ service_force_ahead_n`, one code path with the current-grade advice):
   present ambient at the present elevation;
 - the **bottom of the descent** is the lowest point ahead before the road climbs more than
   ``lookahead.bottom_rise_m`` above it (or the end of the profile);
-- the distances at which the hottest group reaches ``lookahead.warning_temperature_c`` and
+- the distances at which the hottest group reaches the advisor's ``warning_temperature_c`` and
   ``drums.fade_temperature_c`` (linear between steps; ``inf``: not before the end of the
   profile);
 - the **safe speed and gear**: the highest speed on a ``lookahead.speed_step_kmh`` grid from
@@ -72,7 +72,6 @@ class LookAheadSettings(ParameterGroup):
 
     road_profile_file: str
     step_m: float
-    warning_temperature_c: float
     period_s: float
     bottom_rise_m: float
     min_speed_kmh: float
@@ -279,6 +278,7 @@ class LookAhead:
         engine brake carries most without slowing the truck; Advisor.service_force_ahead_n).
         """
         e, s = estimate, self.settings
+        warning = self.advisor.settings.warning_temperature_c
         chainage = self.matcher.chainage_m
         n = len(e.group_names)
         nan_groups = (math.nan,) * n
@@ -286,20 +286,20 @@ class LookAhead:
         if not math.isfinite(chainage) or chainage >= self.profile.length_m:
             return RoadAhead(e.timestamp, self.profile.name, chainage, self.matcher.std_m,
                              math.nan, None, math.nan, nan_groups, nan_groups, math.nan,
-                             math.nan, s.warning_temperature_c, math.nan, None, math.nan, None)
+                             math.nan, warning, math.nan, None, math.nan, None)
         v = e.speed_mps if speed_mps is None else speed_mps
         g = gear
         v = max(v, self.advisor.settings.min_speed_mps)
         pred = self.predict(e, max(chainage, 0.0), v, g)
-        warn_v, warn_g = self.safe_speed(e, chainage, s.warning_temperature_c)
+        warn_v, warn_g = self.safe_speed(e, chainage, warning)
         fade_v, fade_g = self.safe_speed(e, chainage, fade)
         k = pred.bottom_index
         return RoadAhead(
             e.timestamp, self.profile.name, chainage, self.matcher.std_m, v, g,
             pred.distance_to_bottom_m, tuple(float(t) for t in pred.temperature_c[k]),
             tuple(float(t) for t in pred.peak_to_bottom_c()),
-            pred.distance_to_reach_m(s.warning_temperature_c), pred.distance_to_reach_m(fade),
-            s.warning_temperature_c, warn_v, warn_g, fade_v, fade_g, pred)
+            pred.distance_to_reach_m(warning), pred.distance_to_reach_m(fade),
+            warning, warn_v, warn_g, fade_v, fade_g, pred)
 
     def _road_ahead(self, start_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                    NDArray[np.float64]]:

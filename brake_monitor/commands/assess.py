@@ -42,7 +42,7 @@ def add_arguments(parser):
                         help='Table 8 design speed of the critical length (default '
                         'critical_length.design_speed_kmh)')
     parser.add_argument('--warning-c', metavar='DEGC', type=float,
-                        help='warning limit (default advisor lookahead.warning_temperature_c)')
+                        help="warning limit (default the advisor's warning_temperature_c)")
     parser.add_argument('--csv', metavar='OUT.csv',
                         help='write the per-truck, per-section table as CSV')
     parser.add_argument('--trace-csv', metavar='OUT.csv',
@@ -71,7 +71,7 @@ def _limits(args, config):
     warning = args.warning_c
     if warning is None:
         warning = load_parameters(args.params).for_node('advisor').get(
-            'lookahead.warning_temperature_c', fade - 60.0)
+            'warning_temperature_c', fade - 60.0)
     if not 0.0 < warning < fade:
         raise ConfigError('--warning-c', f'{warning:g} degC must lie between 0 and the fade '
                           f'limit {fade:g} degC')

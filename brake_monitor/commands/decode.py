@@ -12,9 +12,11 @@ available / error / invalid / truncated, per SPN) and error counts.
 
 from contextlib import contextmanager
 import csv
+import io
 import sys
 
 from brake_monitor.errors import ConfigError, InputError
+import numpy as np
 
 HELP = 'Decode the J1939 frames of a bag or CAN log file (CSV or summary).'
 
@@ -32,18 +34,26 @@ def add_arguments(parser):
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic in a bag, with or without the leading / '
                              '(default: source.bag_topic of --params, from_can_bus)')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file with can_ingest j1939.* settings (proprietary '
                              'PGNs) over the package defaults; repeatable')
     parser.add_argument('--strict', action='store_true',
                         help='a malformed log line is fatal (default: counted and skipped)')
 
 
-def _decoder(param_files):
-    """Return the decoder of the package's j1939 settings plus ``param_files`` (as can_ingest)."""
-    from brake_monitor.j1939.config import load_j1939_config
+def _decoder(param_files, parameters=None):
+    """
+    Return the decoder of the package's j1939 settings plus ``param_files`` (as can_ingest).
+
+    ``parameters``: the ParameterSet of those files when already loaded (read once).
+    """
+    from brake_monitor.j1939.config import J1939Config, NODE
     from brake_monitor.j1939.decoder import J1939Decoder
-    cfg = load_j1939_config(param_files)
+    from brake_monitor.settings.files import load_parameters
+    if parameters is None:
+        parameters = load_parameters(param_files)
+    cfg = J1939Config.from_params(parameters.for_node(NODE),
+                                  source=', '.join(str(f) for f in param_files) or None)
     return J1939Decoder(cfg.table(), bam_timeout_s=cfg.bam_timeout_s)
 
 
@@ -70,22 +80,78 @@ def parse_pgns(items, table):
     return pgns
 
 
-def _open_source(args):
+def _open_source(args, parameters=None):
     from brake_monitor.commands.replay import bag_topic
     from brake_monitor.settings.files import load_parameters
     from brake_monitor.sources import open_frame_source
-    topic = bag_topic(args.topic, load_parameters(args.params))
+    if parameters is None:
+        parameters = load_parameters(args.params)
+    topic = bag_topic(args.topic, parameters)
     return open_frame_source(args.file, bag_options={'topic': topic},
                              log_options={'strict': args.strict})
 
 
-def _frames(source, ids):
-    """Yield the frames of ``source``, noting the 29-bit identifiers seen in ``ids``."""
-    note = ids.add
-    for frame in source:
-        if frame.is_extended and not frame.is_error:
-            note(frame.arbitration_id)
-        yield frame
+def _batches(source, decoder, ids):
+    """
+    Yield the DecodedBatch of each chunk of ``source`` (``read_arrays``, numpy throughout).
+
+    The 29-bit identifiers of non-error frames seen are added to ``ids``. Same values,
+    order and counters as decoding frame by frame (:func:`decode_arrays`).
+    """
+    from brake_monitor.j1939.batch import decode_arrays
+    for arrays in source.read_arrays():
+        extended = arrays.arbitration_id[arrays.is_extended & ~arrays.is_error]
+        if extended.size:
+            ids.update(np.unique(extended).tolist())
+        yield decode_arrays(decoder, arrays)
+
+
+def _csv_field(text):
+    """Return ``text`` as one CSV field (quoted as csv.writer would)."""
+    if text == '':
+        return ''
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator='\n').writerow((text,))
+    return buf.getvalue()[:-1]
+
+
+def _column_parts(c):
+    """Return the per-row ``,pgn,sa,spn,name,`` and ``value,unit`` strings of one column."""
+    spn = '' if c.spn is None else c.spn
+    name = _csv_field(c.name)
+    addresses, where = np.unique(c.source_address, return_inverse=True)
+    mids = np.array([f',{c.pgn},{a},{spn},{name},' for a in addresses.tolist()],
+                    dtype=object)[where.reshape(-1)]
+    unit = ',' + _csv_field(c.unit)
+    bits, where = np.unique(c.value.view(np.int64), return_inverse=True)
+    tails = np.array([format(v, '.12g') + unit for v in bits.view(np.float64).tolist()],
+                     dtype=object)[where.reshape(-1)]
+    return mids, tails
+
+
+def csv_text(batch, pgns=None):
+    """
+    Return ``(text, rows)``: the CSV rows of ``batch`` (columns of the ``--csv`` header).
+
+    Rows in frame order, signal order within a frame (as frame-by-frame decoding gives them);
+    ``%.6f`` time stamps and ``.12g`` values, each distinct value formatted once per signal.
+    """
+    cols = [c for c in batch.columns.values() if pgns is None or c.pgn in pgns]
+    if not cols:
+        return '', 0
+    index = np.concatenate([c.index for c in cols])
+    which = np.concatenate([np.full(len(c.index), k, np.int64) for k, c in enumerate(cols)])
+    order = np.lexsort((which, index))
+    index = index[order]
+    parts = [_column_parts(c) for c in cols]
+    mids = np.concatenate([m for m, _ in parts])[order]
+    tails = np.concatenate([t for _, t in parts])[order]
+    first = np.r_[True, index[1:] != index[:-1]]
+    ts = np.concatenate([c.timestamp for c in cols])[order]
+    stamps = np.array(['%.6f' % t for t in ts[first].tolist()], dtype=object)
+    stamps = stamps[np.cumsum(first) - 1]
+    rows = zip(stamps.tolist(), mids.tolist(), tails.tolist())
+    return '\n'.join(map(''.join, rows)) + '\n', index.size
 
 
 @contextmanager
@@ -130,24 +196,20 @@ def _status(source):
 def run(args):
     """Decode the file; write CSV rows or print the summary. Return 0 (3: damage read past)."""
     from brake_monitor.sources.paths import printable
-    decoder = _decoder(args.params)
+    from brake_monitor.settings.files import load_parameters
+    parameters = load_parameters(args.params)
+    decoder = _decoder(args.params, parameters)
     pgns = parse_pgns(args.pgn, decoder.table) if args.pgn else None
-    source = _open_source(args)
-    decode = decoder.decode
+    source = _open_source(args, parameters)
     rows = 0
     ids = set()
     if args.csv:
         with _csv_output(args.csv) as out:
-            writer = csv.writer(out, lineterminator='\n')
-            writer.writerow(('timestamp', 'pgn', 'source_address', 'spn', 'name', 'value',
-                             'unit'))
-            for frame in _frames(source, ids):
-                for v in decode(frame):
-                    if pgns is None or v.pgn in pgns:
-                        writer.writerow((f'{v.timestamp:.6f}', v.pgn, v.source_address,
-                                         '' if v.spn is None else v.spn, v.name,
-                                         format(v.value, '.12g'), v.unit))
-                        rows += 1
+            out.write('timestamp,pgn,source_address,spn,name,value,unit\n')
+            for batch in _batches(source, decoder, ids):
+                text, n = csv_text(batch, pgns)
+                out.write(text)
+                rows += n
             decoder.finish()
         _print_warnings(source)
         skipped = source.malformed
@@ -159,11 +221,11 @@ def run(args):
             print(f'{printable(args.csv)}: {rows} values', file=sys.stderr)
         return _status(source)
     values = {}
-    for frame in _frames(source, ids):
-        for v in decode(frame):
-            if pgns is None or v.pgn in pgns:
-                key = (v.pgn, v.spn, v.name, v.unit)
-                values[key] = values.get(key, 0) + 1
+    for batch in _batches(source, decoder, ids):
+        for c in batch.columns.values():
+            if pgns is None or c.pgn in pgns:
+                key = (c.pgn, c.spn, c.name, c.unit)
+                values[key] = values.get(key, 0) + len(c.value)
     decoder.finish()
     _print_warnings(source)
     print(format_summary(printable(args.file), source, decoder, values, pgns, ids))

@@ -22,7 +22,7 @@ def add_arguments(parser):
     parser.add_argument('bag', metavar='BAG',
                         help='ROS 2 bag of can_msgs/msg/Frame (directory, .mcap, .db3) or a '
                              'CAN log file')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file (vehicle, drums, node settings); repeatable, '
                              'later files win over the package defaults')
     parser.add_argument('--csv', metavar='OUT', help='write one row per output step to OUT')
@@ -97,6 +97,8 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
             sinks.append(recorder)
         if out_path:
             sinks.append(_mcap_output(out_path, pipeline))
+            if is_bag:
+                reference_error = _carry_reference(sinks[-1], bag) or reference_error
         bar = _Progress(source.message_count, progress)
         try:
             summary = pipeline.run_arrays(chunks, Outputs(sinks) if sinks else None,
@@ -188,6 +190,7 @@ def bag_topic(option, parameters):
 def _mcap_output(path, pipeline):
     """Return the MCAP sink writing what can_ingest, estimator and advisor would publish."""
     from brake_monitor.ros_messages import estimate_messages as em
+    from brake_monitor.ros_messages.diagnostic_messages import ReplayDiagnostics
     from brake_monitor.ros_messages.mcap_output import McapOutput
     pset = pipeline.parameters
     est = pset.for_node('estimator')
@@ -205,7 +208,20 @@ def _mcap_output(path, pipeline):
             out += road_ahead_messages(advice.road_ahead, advice.group_names, adv_frame, max_m,
                                        advice.timestamp)
         return out
-    return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages)
+    diagnostics = ReplayDiagnostics(pipeline.estimator, est, adv)
+    return McapOutput(path, pset.for_node('can_ingest'), estimate_messages, advice_messages,
+                      diagnostics.messages)
+
+
+def _carry_reference(mcap, bag):
+    """Copy the bag's thermocouple and truth topics into the MCAP; return an InputError or None."""
+    from brake_monitor.errors import InputError
+    from brake_monitor.replay.outputs import carried_topics
+    try:
+        mcap.copy(carried_topics(bag))
+    except InputError as err:
+        return err
+    return None
 
 
 def format_summary(summary, pipeline, rows=None):
@@ -375,6 +391,35 @@ def _advice_lines(rows):
     out.append(f'  recommended gear at the end {gears[-1][0] or "none"} (engaged '
                f'{gears[-1][1] or "unknown"}); a different gear advised in '
                f'{100 * differ / len(gears):.0f} % of steps')
+    out.extend(_gear_advice_lines(rows))
+    return out
+
+
+def _gear_advice_lines(rows):
+    """Gear advice share and changes, maximum safe speed range, status levels (issue 10)."""
+    if not rows or 'gear_advice' not in rows[0]:
+        return []
+    advice = [int(r['gear_advice'] or 0) for r in rows]
+    changes = sum(1 for a, b in zip(advice, advice[1:]) if a != b)
+    km = (rows[-1]['distance_m'] - rows[0]['distance_m']) / 1000.0
+    per_km = f'{changes / km:.2f} per km' if km > 0 else 'no distance'
+    out = [f'  gear advice in {100 * sum(1 for a in advice if a) / len(advice):.0f} % of steps, '
+           f'{changes} changes ({per_km})']
+    speeds = [r['max_safe_speed_mps'] * 3.6 for r in rows
+              if r.get('max_safe_speed_mps') is not None]
+    gsrs = [r['gsrs_safe_speed_mps'] * 3.6 for r in rows
+            if r.get('gsrs_safe_speed_mps') is not None and
+            math.isfinite(r['gsrs_safe_speed_mps'])]
+    if speeds:
+        line = (f'  maximum safe speed {min(speeds):.0f}-{max(speeds):.0f} km/h (at the end '
+                f'{speeds[-1]:.0f})')
+        if gsrs:
+            line += f'; GSRS weight-specific speed {min(gsrs):.0f}-{max(gsrs):.0f} km/h'
+        out.append(line)
+    levels = [int(r.get('status_level') or 0) for r in rows]
+    names = ('OK', 'WARN', 'ERROR', 'STALE')
+    out.append('  status: ' + ', '.join(f'{names[lv]} {100 * levels.count(lv) / len(levels):.0f} %'
+                                        for lv in range(4) if levels.count(lv)))
     return out
 
 

@@ -196,6 +196,43 @@ def read_reference(bag_path: StrPath,
     return ref
 
 
+#: Topics of a source bag that ``replay --out`` carries into its MCAP as they were recorded
+#: (prefixes, with or without the leading slash): test-rig thermocouples and simulator truth.
+CARRIED_PREFIXES = ('test_rig/', 'truth/')
+#: One message carried over: (topic, message type, log time in ns, CDR bytes).
+CarriedMessage = tuple[str, str, int, bytes]
+
+
+def carried_topics(bag_path: StrPath,
+                   prefixes: Sequence[str] = CARRIED_PREFIXES) -> Iterable[CarriedMessage]:
+    """
+    Yield the messages of the bag's reference topics (``prefixes``), raw, in log-time order.
+
+    What the MCAP of ``replay --out`` copies through unchanged (thermocouples, truth), so a
+    viewer shows them beside the estimates. A bag that is not a ROS 2 bag yields nothing;
+    an unreadable one raises InputError naming it.
+    """
+    from rosbags.highlevel import AnyReader
+    path = Path(bag_path)
+    wanted = tuple(topic_key(p) for p in prefixes)
+    paths = [path]
+    if path.is_dir() and not (path / 'metadata.yaml').exists():
+        paths = sorted(p for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
+    try:
+        with AnyReader(paths) as reader:
+            conns = [c for c in reader.connections if topic_key(c.topic).startswith(wanted)]
+            if not conns:
+                return
+            for conn, t_ns, raw in reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, t_ns, bytes(raw)
+    except InputError:
+        raise
+    except Exception as err:  # rosbags / storage errors
+        text = str(err).strip().splitlines()
+        raise InputError(f'{path}: cannot read reference topics: {type(err).__name__}'
+                         f'{": " + text[0] if text else ""}') from None
+
+
 # ---------------------------------------------------------------------------------------------
 # Rows
 # ---------------------------------------------------------------------------------------------
@@ -401,8 +438,9 @@ def plot_replay(rows: list[Row], path: StrPath, groups: Sequence[str],
     Panels against distance travelled (km): speed (km/h, with the truth); grade (%) with its
     +- 2 sigma band and the truth; each drum group's temperature with its +- 2 sigma band, the
     group's true mean temperature and its thermocouples' mean; safe distance (km) with
-    recommended and engaged gear. An unlimited safe distance (the drums never reach the fade
-    temperature) is drawn at ``unlimited_m``.
+    recommended and engaged gear and the gear advice; the maximum safe speed and GSRS's
+    weight-specific speed on the speed panel. An unlimited safe distance (the drums never
+    reach the fade temperature) is drawn at ``unlimited_m``.
     """
     import matplotlib
     matplotlib.use('Agg')
@@ -477,7 +515,20 @@ def _speed_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
     if 'truth_speed_mps' in names:
         ax.plot(x, np.array(_column(rows, 'truth_speed_mps')) * 3.6, lw=0.8, ls='--',
                 color='k', label='truth')
+    _max_speed_lines(ax, x, rows, names)
     ax.set_ylabel('speed (km/h)')
+
+
+def _max_speed_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
+                     names: Sequence[str]) -> None:
+    """Draw the advisor's maximum safe speed (km/h) and GSRS's weight-specific speed."""
+    import numpy as np
+    if 'max_safe_speed_mps' in names:
+        ax.step(x, np.array(_column(rows, 'max_safe_speed_mps')) * 3.6, where='post', lw=0.8,
+                color='tab:red', label='maximum safe speed (+2 sigma)')
+    if 'gsrs_safe_speed_mps' in names:
+        ax.step(x, np.array(_column(rows, 'gsrs_safe_speed_mps')) * 3.6, where='post', lw=0.8,
+                ls=':', color='tab:purple', label='GSRS weight-specific speed')
 
 
 def _grade_panel(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
@@ -565,6 +616,11 @@ def _gear_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row], names: Se
     if 'gear' in names:
         lines += ax.step(x, _column(rows, 'gear'), where='post', lw=0.8, ls='--',
                          color=colours[2], label='engaged gear')
+    if 'gear_advice' in names:
+        advice = [(xi, g) for xi, g in zip(x.tolist(), _column(rows, 'gear_advice')) if g > 0]
+        if advice:
+            lines += ax.plot([a[0] for a in advice], [a[1] for a in advice], ls='none',
+                             marker='v', ms=3, color='tab:red', label='gear advice (shift to)')
     ax.set_ylabel('gear')
     ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     gears = [v for n in ('recommended_gear', 'gear') if n in names

@@ -37,12 +37,14 @@ import io
 import os
 from pathlib import Path
 import re
-from typing import Any, Optional, TextIO, Union
+from typing import Any, NamedTuple, Optional, TextIO, Union
 
 from brake_monitor.errors import InputError
-from brake_monitor.frames import CanFrame, new_frame
+from brake_monitor.frames import CanFrame, FrameArrays, new_frame
 from brake_monitor.sources.base import FrameReader, FrameWriter, one_line, OTHER
 from brake_monitor.sources.base import register_reader
+import numpy as np
+from numpy.typing import NDArray
 
 StrPath = Union[str, 'os.PathLike[str]']
 #: A console line's ``(stamp text, stamp value, frame)`` waiting for the stamp mode.
@@ -253,6 +255,225 @@ def _parse_date_stamp(text: str) -> float:
     return datetime.strptime(text, '%Y-%m-%d %H:%M:%S.%f').timestamp()
 
 
+# ---------------------------------------------------------------------------------------------
+# candump -l in columns: numpy over whole blocks of lines (brake-monitor decode, replay)
+# ---------------------------------------------------------------------------------------------
+
+#: Bytes parsed at a time by the columnar candump reader (whole lines; about 90,000 frames).
+CHUNK_BYTES = 1 << 22
+#: A line still without its newline after this many bytes has MAX_LINE characters or more
+#: (UTF-8: at most 4 bytes a character); it is dropped in pieces, never held whole.
+_LONG_BYTES = 4 * MAX_LINE
+
+
+#: Longest line the columnar parser reads itself (a candump -l line has about 45 characters).
+_PLAIN_MAX = 127
+
+
+def _nibbles(x: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Return the values of ASCII hex digits ``x`` (``0-9``, ``A-F``, ``a-f``)."""
+    return (x & np.uint8(15)) + np.uint8(9) * (x >> np.uint8(6))
+
+
+class _Layout(NamedTuple):
+    """
+    Columns of a plain candump -l line: ``)`` at p1, spaces at p2 and p3, ``#`` at p4.
+
+    ``dot``: the column of the time stamp's decimal point (None: a stamp of digits only).
+    """
+
+    p1: int
+    p2: int
+    p3: int
+    p4: int
+    length: int
+    dot: Optional[int]
+
+
+def _layout(row: NDArray[np.uint8]) -> Optional[_Layout]:
+    """Return the layout of one line (``(stamp) chan ID#DATA``), or None if it is not plain."""
+    text = row.tobytes()
+    p1 = text.find(b')')
+    p3 = text.find(b' ', p1 + 2)
+    p4 = text.find(b'#', p3 + 1)
+    n = len(text)
+    dot = text.find(b'.', 1, max(p1, 1))
+    if text[:1] != b'(' or p1 < 2 or text[p1 + 1:p1 + 2] != b' ' or p3 < p1 + 3 or \
+            p4 - p3 - 1 not in (3, 8) or (n - p4 - 1) % 2 or n - p4 - 1 > 16 or \
+            (dot >= 0 and p1 == 2):
+        return None
+    return _Layout(p1, p1 + 1, p3, p4, n, dot if dot >= 0 else None)
+
+
+def _match(rows: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
+    """
+    Return which ``rows`` (lines of ``lay.length`` bytes) are plain lines of layout ``lay``.
+
+    Every byte is checked against its column's class (digit, the separators, printable
+    channel name, hex digit) into one matrix of failures, reduced 8 bytes at a time.
+    """
+    p1, p2, p3, p4, n = lay.p1, lay.p2, lay.p3, lay.p4, lay.length
+    width = (n + 7) // 8 * 8
+    bad = np.zeros((len(rows), width), bool)
+    bad[:, 1:p1] = (rows[:, 1:p1] - np.uint8(48)) >= np.uint8(10)
+    if lay.dot is not None:
+        bad[:, lay.dot] = rows[:, lay.dot] != 46
+    bad[:, p2 + 1:p3] = (rows[:, p2 + 1:p3] - np.uint8(33)) >= np.uint8(94)
+    hexes = rows[:, p3 + 1:]
+    bad[:, p3 + 1:n] = ((hexes - np.uint8(48)) >= np.uint8(10)) & \
+        (((hexes | np.uint8(32)) - np.uint8(97)) >= np.uint8(6))
+    for col, char in ((0, 40), (p1, 41), (p2, 32), (p3, 32), (p4, 35)):
+        bad[:, col] = rows[:, col] != char
+    words = bad.view(np.uint64)
+    any_bad = words[:, 0].copy()
+    for j in range(1, words.shape[1]):
+        any_bad |= words[:, j]
+    return any_bad == 0
+
+
+class _Plain(NamedTuple):
+    """The frames of the plain lines of one layout, as columns."""
+
+    line: NDArray[np.intp]
+    timestamp: NDArray[np.float64]
+    can_id: NDArray[np.int64]
+    extended: NDArray[np.bool_]
+    error: NDArray[np.bool_]
+    length: int
+    data: NDArray[np.uint8]
+    channel: NDArray[np.int16]
+    channels: tuple[str, ...]
+
+
+def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout) -> _Plain:
+    """
+    Return the frames of plain lines ``rows`` (line indices ``line``).
+
+    An identifier out of range (11-bit above 0x7FF, 29-bit with bit 30 or 31 and no error
+    flag) is left to :func:`parse_candump_line`, which names it.
+    """
+    p1, p3, p4 = lay.p1, lay.p3, lay.p4
+    stamp = np.ascontiguousarray(rows[:, 1:p1])
+    ts = stamp.view(f'S{p1 - 1}').reshape(-1).astype(np.float64)
+    n = len(rows)
+    nib = _nibbles(rows[:, p3 + 1:])  # ID, '#' (ignored) and data digits
+    digits = p4 - p3 - 1
+    extended = digits == 8
+    id_nib = nib[:, :digits] if extended else np.concatenate(
+        [np.zeros((n, 1), np.uint8), nib[:, :digits]], axis=1)  # 0x7FF -> 0 7 F F
+    id_bytes = np.ascontiguousarray((id_nib[:, 0::2] << np.uint8(4)) | id_nib[:, 1::2])
+    cid = id_bytes.view('>u4' if extended else '>u2').reshape(-1).astype(np.int64)
+    err = (cid & CAN_ERR_FLAG != 0) if extended else np.zeros(n, bool)
+    in_range = err | (cid <= (CAN_EFF_MASK if extended else CAN_SFF_MASK))
+    nbytes = (lay.length - p4 - 1) // 2
+    data = np.zeros((n, 8), np.uint8)
+    if nbytes:
+        pairs = nib[:, digits + 1:].reshape(n, nbytes, 2)
+        data[:, :nbytes] = (pairs[:, :, 0] << np.uint8(4)) | pairs[:, :, 1]
+    chan = np.ascontiguousarray(rows[:, lay.p2 + 1:p3])
+    if (chan == chan[0]).all():
+        names = (chan[0].tobytes().decode('ascii'),)
+        channel = np.zeros(len(rows), np.int16)
+    else:
+        texts, inverse = np.unique(chan.view(f'S{p3 - lay.p2 - 1}').reshape(-1),
+                                   return_inverse=True)
+        names = tuple(t.decode('ascii') for t in texts.tolist())
+        channel = inverse.reshape(-1).astype(np.int16)
+    if not in_range.all():
+        k = in_range
+        line, ts, cid, err = line[k], ts[k], cid[k], err[k]
+        data, channel = data[k], channel[k]
+    return _Plain(line, ts, cid & CAN_EFF_MASK, np.full(len(line), extended), err, nbytes,
+                  data, channel, names)
+
+
+def _join_plain(parts: list[_Plain]) -> tuple[FrameArrays, NDArray[np.intp]]:
+    """Return the FrameArrays of ``parts`` in line order, and each frame's line index."""
+    if not parts:
+        return FrameArrays.empty(), np.zeros(0, np.intp)
+    names: dict[str, int] = {}
+    channel = []
+    for p in parts:
+        remap = np.array([names.setdefault(c, len(names)) for c in p.channels], np.int16)
+        channel.append(remap[p.channel])
+    line = np.concatenate([p.line for p in parts])
+    lengths = np.concatenate([np.full(len(p.line), p.length, np.int16) for p in parts])
+    arrays = FrameArrays(np.concatenate([p.timestamp for p in parts]),
+                         np.concatenate([p.can_id for p in parts]).astype(np.uint32),
+                         np.concatenate([p.extended for p in parts]),
+                         np.concatenate([p.error for p in parts]),
+                         np.zeros(len(line), bool), lengths, lengths,
+                         np.concatenate([p.data for p in parts]), np.concatenate(channel),
+                         tuple(names))
+    if len(parts) > 1:
+        order = np.argsort(line, kind='stable')
+        arrays, line = arrays.take(order), line[order]
+    return arrays, line
+
+
+class CandumpBlock(NamedTuple):
+    """One block of candump ``-l`` lines parsed in columns, before merging with the others."""
+
+    arrays: FrameArrays  # the plain lines' frames, in line order
+    line: NDArray[np.intp]  # each frame's line index in the block
+    other: NDArray[np.intp]  # indices of the lines the line parser must read
+    starts: NDArray[np.intp]  # byte offset of every line
+    ends: NDArray[np.intp]  # byte offset of every line's newline
+
+
+def parse_candump_block(block: bytes) -> CandumpBlock:
+    """
+    Parse the plain lines of ``block`` (complete, newline-terminated candump ``-l`` lines).
+
+    A plain line is ``(digits.digits) channel ID#DATA``: single spaces, printable ASCII, a 3-
+    or 8-digit hex ID and 0 to 8 hex bytes. Lines of one length and one layout (the columns of
+    ``)``, the spaces and ``#``) are read as one byte matrix. Their frames are exactly what
+    :func:`parse_candump_line` returns (time stamps by numpy's correctly rounded string
+    conversion, as ``float()``); every other line (remote, CAN FD, DLC 9..F, R/T flag, tabs,
+    damage, out-of-range IDs) is listed in ``other`` for that function.
+    """
+    b = np.frombuffer(block, np.uint8)
+    ends = np.flatnonzero(b == 10)
+    starts = np.empty_like(ends)
+    starts[:1] = 0
+    starts[1:] = ends[:-1] + 1
+    lens = ends - starts
+    plain = np.zeros(ends.size, bool)
+    parts: list[_Plain] = []
+    uniform = ends.size > 0 and bool((lens == lens[0]).all())
+    for length in (lens[:1] if uniform else np.unique(lens)).tolist():
+        if length < 8 or length > _PLAIN_MAX:
+            continue
+        if uniform:
+            line = np.arange(ends.size)
+            matrix = b.reshape(ends.size, length + 1)[:, :length]
+        else:
+            line = np.flatnonzero(lens == length)
+            matrix = b[starts[line][:, None] + np.arange(length)]
+        for _ in range(4):  # a few layouts per line length (e.g. two channel names)
+            if not line.size:
+                break
+            lay = _layout(matrix[0])
+            if lay is None:
+                line, matrix = line[1:], matrix[1:]
+                continue
+            ok = _match(matrix, lay)
+            if ok.all():
+                found = _plain_frames(line, matrix, lay)
+                parts.append(found)
+                plain[found.line] = True
+                break
+            if ok.any():
+                found = _plain_frames(line[ok], matrix[ok], lay)
+                parts.append(found)
+                plain[found.line] = True
+            rest = ~ok
+            rest[0] = False  # the line the layout came from is not plain: the line parser's
+            line, matrix = line[rest], matrix[rest]
+    arrays, line_of = _join_plain(parts)
+    return CandumpBlock(arrays, line_of, np.flatnonzero(~plain), starts, ends)
+
+
 class LogFrameReader(FrameReader):
     """
     Iterate over the CanFrames of a CAN log file.
@@ -350,6 +571,148 @@ class LogFrameReader(FrameReader):
             except (ValueError, IndexError) as err:
                 if line.strip():
                     self._bad_line(lineno, str(err))
+
+    # -- candump -l in columns ------------------------------------------------------------------
+
+    def read_arrays(self, chunk_size: int = 65536) -> Iterator[FrameArrays]:
+        """
+        Yield the frames as FrameArrays of ``chunk_size`` rows (the last fewer).
+
+        candump ``-l`` logs are parsed in columns, ``CHUNK_BYTES`` of lines at a time
+        (:func:`parse_candump_block`); the lines that are not plain go through
+        :func:`parse_candump_line`. The same frames, order, counters (``malformed``, with line
+        numbers), line bound and errors as iterating. Other formats: packed frames.
+        """
+        if chunk_size < 1:
+            raise InputError(f'{self.path}: chunk_size must be at least 1, not {chunk_size}')
+        if self.format != 'candump':
+            return super().read_arrays(chunk_size)
+        return self._candump_arrays(chunk_size)
+
+    def _candump_arrays(self, chunk_size: int) -> Iterator[FrameArrays]:
+        self.frames = self.malformed = 0
+        self.malformed_examples = []
+        pending: list[FrameArrays] = []
+        held = 0
+        lineno = 0
+        blocks = self._line_blocks()
+        while True:
+            try:
+                block = next(blocks, None)
+            except InputError:  # unreadable past here: the frames before it, then the error
+                if held:
+                    yield FrameArrays.concatenate(pending)
+                raise
+            if block is None:
+                break
+            arrays, error, block_lines = self._block_arrays(block, lineno)
+            lineno += block_lines
+            if len(arrays):
+                pending.append(arrays)
+                held += len(arrays)
+                self.frames += len(arrays)
+            if held >= chunk_size or error is not None:
+                whole = FrameArrays.concatenate(pending)
+                cut = len(whole) if error is not None else len(whole) // chunk_size * chunk_size
+                for i in range(0, cut, chunk_size):
+                    yield whole.take(slice(i, min(i + chunk_size, cut)))
+                pending = [whole.take(slice(cut, None))]
+                held = len(pending[0])
+            if error is not None:
+                raise error
+        if held:
+            yield FrameArrays.concatenate(pending)
+        self._finish()
+
+    def _block_arrays(self, block: bytes,
+                      lineno: int) -> tuple[FrameArrays, Optional[InputError], int]:
+        """
+        Return ``(frames, strict error, lines)`` of one block (line ``lineno`` + 1 first).
+
+        With ``strict``, the error of the first malformed line comes back with the frames of
+        the lines before it (raised by the caller after yielding them).
+        """
+        parsed = parse_candump_block(block)
+        arrays = parsed.arrays
+        if not parsed.other.size:
+            return arrays, None, len(parsed.ends)
+        frames: list[CanFrame] = []
+        lines: list[int] = []
+        error: Optional[InputError] = None
+        stop = len(parsed.ends)
+        starts, ends = parsed.starts.tolist(), parsed.ends.tolist()
+        for i in parsed.other.tolist():
+            text = block[starts[i]:ends[i]].decode('utf-8', 'replace')
+            try:
+                if len(text) >= MAX_LINE:
+                    self._bad_line(lineno + i + 1, f'line of {MAX_LINE} characters or more '
+                                                   '(skipped unread)')
+                    continue
+                try:
+                    frames.append(parse_candump_line(text))
+                    lines.append(i)
+                except (ValueError, IndexError) as err:
+                    if text.strip():
+                        self._bad_line(lineno + i + 1, str(err))
+            except InputError as err:
+                error, stop = err, i
+                break
+        line = parsed.line
+        if frames:
+            arrays = FrameArrays.concatenate([arrays, FrameArrays.from_frames(frames)])
+            line = np.concatenate([line, np.array(lines, np.intp)])
+            order = np.argsort(line, kind='stable')
+            arrays, line = arrays.take(order), line[order]
+        if error is not None:
+            arrays = arrays.take(line < stop)
+        return arrays, error, len(parsed.ends)
+
+    def _line_blocks(self) -> Iterator[bytes]:
+        """
+        Yield the file as blocks of whole lines, each ending in a newline (LF).
+
+        CR LF and a lone CR end lines too, as text mode reads them (universal newlines). A
+        line without its newline after ``_LONG_BYTES`` is dropped as it is read and stands as
+        a line of MAX_LINE ``x`` (counted as too long where it was). A read error yields the
+        whole lines before it, then raises InputError.
+        """
+        _, gz = _suffixes(self.path)
+        try:
+            f: io.BufferedIOBase = gzip.open(self.path, 'rb') if gz else open(self.path, 'rb')
+        except OSError as err:
+            raise InputError(f'{self.path}: cannot read: {err}') from None
+        carry = b''
+        skipping = False
+        with f:
+            while True:
+                piece, failure = _read_piece(f, gz)
+                data = carry + piece
+                cr = b''
+                if data.endswith(b'\r') and piece:
+                    data, cr = data[:-1], b'\r'  # may be the first half of \r\n
+                if b'\r' in data:
+                    data = data.replace(b'\r\n', b'\n').replace(b'\r', b'\n')
+                if not piece and failure is None and data and not data.endswith(b'\n'):
+                    data += b'\n'  # the last line, without its newline
+                if skipping:
+                    nl = data.find(b'\n')
+                    if nl >= 0:
+                        data = b'x' * MAX_LINE + data[nl:]
+                        skipping = False
+                    else:
+                        data = b''
+                cut = data.rfind(b'\n') + 1
+                if cut:
+                    yield data[:cut]
+                carry = data[cut:] + cr
+                if failure is not None:
+                    raise InputError(f'{self.path}: cannot read: {failure}') from None
+                if not piece:
+                    if skipping:
+                        yield b'x' * MAX_LINE + b'\n'
+                    return
+                if len(carry) >= _LONG_BYTES:
+                    skipping, carry = True, b''
 
     # -- candump console ----------------------------------------------------------------------
 
@@ -455,6 +818,33 @@ class LogFrameReader(FrameReader):
             for lineno in f.long_lines:
                 self._bad_line(lineno, f'line of {MAX_LINE} characters or more (skipped unread)')
             f.long_lines.clear()
+
+
+def _read_piece(f: io.BufferedIOBase, gz: bool) -> tuple[bytes, Optional[BaseException]]:
+    """
+    Return the next ``CHUNK_BYTES`` (fewer at the end) of ``f`` and the error that stopped it.
+
+    A gzip stream is read in the small pieces its decompressor gives, so a corrupt or
+    truncated stream still gives the bytes before the damage (as the text reader does).
+    """
+    if not gz:
+        try:
+            return f.read(CHUNK_BYTES), None
+        except OSError as err:
+            return b'', err
+    parts: list[bytes] = []
+    size = 0
+    read1 = f.read1
+    try:
+        while size < CHUNK_BYTES:
+            part = read1(CHUNK_BYTES - size)
+            if not part:
+                break
+            parts.append(part)
+            size += len(part)
+    except (OSError, EOFError) as err:
+        return b''.join(parts), err
+    return b''.join(parts), None
 
 
 def _python_can_reader(path: Path) -> Any:
