@@ -277,7 +277,7 @@ class LookAhead:
         Defaults: the present speed, and the gear as driven (None: on each step the gear whose
         engine brake carries most without slowing the truck; Advisor.service_force_ahead_n).
         """
-        e, s = estimate, self.settings
+        e = estimate
         warning = self.advisor.settings.warning_temperature_c
         chainage = self.matcher.chainage_m
         n = len(e.group_names)

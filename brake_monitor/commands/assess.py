@@ -32,7 +32,8 @@ def add_arguments(parser):
                         help='road profile: CSV (chainage_m, elevation_m, optional lat, lon, '
                         'section) or GPX track with elevations; a bare name is looked up in '
                         "the package's config/roads/ (g4218.csv)")
-    parser.add_argument('--params', metavar='VEHICLE.yaml', action='append', default=[],
+    parser.add_argument('--params', '--params-file', metavar='VEHICLE.yaml', action='append',
+                        default=[],
                         help='one truck per file (ROS 2 --params-file YAML over the defaults: '
                         "vehicle.*, drums.*); default: the paper's 5-8 kW/t trucks at 49 t")
     parser.add_argument('--speed', metavar='KMH', type=float, default=60.0,
