@@ -31,3 +31,14 @@ advisor:
       ceiling_mps: 25.0             # 90 km/h, the EU truck speed limiter
       step_mps: 0.25
     grade_sigma: 1.0                # status and gear advice on the grade 1 sigma towards level
+    lookahead:                      # the road ahead (advice/lookahead.py)
+      road_profile_file: ""         # e.g. "g4218.csv" (config/roads/); "" = current grade held
+      step_m: 25.0
+      period_s: 2.0
+      bottom_rise_m: 10.0
+      min_speed_kmh: 10.0
+      speed_step_kmh: 5.0
+      gnss_sigma_m: 5.0             # the simulated logger: 2 m Gauss-Markov + latency 0.15 s
+      odometry_error_fraction: 0.02 # wheel speed within +-2 % (the simulated one reads 1.2 % high)
+      max_offset_m: 50.0
+      search_m: 200.0
