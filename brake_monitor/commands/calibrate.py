@@ -27,7 +27,7 @@ def add_arguments(parser):
                         help='write the fitted parameters here (a --params-file YAML)')
     parser.add_argument('--holdout', nargs='+', default=[], metavar='BAG',
                         help='bags not fitted, only scored with the fitted parameters')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file of the truck (vehicle, drums, ...); '
                              'repeatable, the starting point of the fit')
     parser.add_argument('--topic',

@@ -25,7 +25,7 @@ def add_arguments(parser):
     """Add the evaluate options."""
     parser.add_argument('bags', nargs='+', metavar='BAG',
                         help='ROS 2 bags with CAN frames and thermocouple or truth topics')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file (the truck, the calibration); repeatable')
     parser.add_argument('--topic',
                         help='can_msgs/msg/Frame topic of the bags, with or without the '

@@ -25,7 +25,7 @@ def add_arguments(parser):
                         help='bags, CAN logs, folders of them or glob patterns (quoted)')
     parser.add_argument('--out', required=True, metavar='DIR',
                         help='output folder: drives.parquet, drives.csv, fleet.png')
-    parser.add_argument('--params', action='append', default=[], metavar='FILE',
+    parser.add_argument('--params', '--params-file', action='append', default=[], metavar='FILE',
                         help='ROS parameter file for every drive; repeatable, later files win')
     parser.add_argument('--mapping', metavar='FILE',
                         help='YAML: drive path glob -> truck id and parameter files '

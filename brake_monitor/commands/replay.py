@@ -143,21 +143,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
 
 
 def _add_thermocouples(bag, pipeline):
-    """
-    Feed the bag's thermocouple topics to the estimator; return an InputError or None.
-
-    Unreadable topics (a damaged bag) are returned, not raised, as the reference topics are:
-    the frames are replayed as far as they can be read, and the damage reported after them.
-    """
-    from brake_monitor.errors import InputError
-    from brake_monitor.replay.recording import thermocouple_pattern
-    from brake_monitor.sources.bag import read_thermocouples
-    pattern = thermocouple_pattern(pipeline)
-    try:
-        pipeline.add_thermocouples(read_thermocouples(bag, pattern))
-    except InputError as err:
-        return err
-    return None
+    """Feed the bag's thermocouple topics to the estimator; return an InputError or None."""
+    from brake_monitor.replay.recording import add_bag_thermocouples
+    return add_bag_thermocouples(bag, pipeline)
 
 
 def _open_chunks(bag, pipeline, topic):

@@ -118,10 +118,15 @@ def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
             csv_path: Optional[str], topic: Optional[str]) -> dict[str, Any]:
     """Replay ``path``; return the summary columns (raises for a drive that cannot be read)."""
     from brake_monitor.replay.outputs import CsvOutput, Outputs, read_reference
+    from brake_monitor.replay.recording import add_bag_thermocouples
     from brake_monitor.sources.bag import BagFrameReader
-    pipeline = ReplayPipeline(params)
+    pipeline = ReplayPipeline(params, thermocouples=True)
     summary_sink = DriveSummary(warning_limit_c(pipeline, warning_c))
     source, chunks = _open(path, pipeline, topic)
+    # as replay does: the test rig's thermocouples are fed (an unreadable topic of a damaged
+    # bag fails the drive unless the frames were damaged too, then it is one more warning)
+    thermocouple_error = add_bag_thermocouples(path, pipeline) \
+        if isinstance(source, BagFrameReader) else None
     sinks: list[Any] = [summary_sink]
     if csv_path:
         reference = read_reference(path) if isinstance(source, BagFrameReader) else None
@@ -129,12 +134,16 @@ def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
     outputs = Outputs(sinks)
     try:
         summary = pipeline.run_arrays(chunks, outputs)
+        if thermocouple_error is not None and not source.warnings:
+            raise thermocouple_error
         outputs.close()
     except BaseException:
         outputs.discard()
         raise
     summary.stamps = source.stamps
     warnings = [printable(w) for w in source.warnings]
+    if thermocouple_error is not None:
+        warnings.append(printable(str(thermocouple_error)))
     out: dict[str, Any] = {}
     start = summary.first_timestamp
     out['start_time_s'] = start if start is not None else math.nan

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Optional, Union
 
 from brake_monitor.analysis.calibration import FitInputs
-from brake_monitor.errors import ConfigError
+from brake_monitor.errors import ConfigError, InputError
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
@@ -88,6 +88,22 @@ def thermocouple_pattern(pipeline: ReplayPipeline) -> str:
         raise ConfigError('thermocouples.topic_pattern', f"'{pattern}' has no <group>",
                           ', '.join(pipeline.param_files) or None)
     return pattern
+
+
+def add_bag_thermocouples(bag: StrPath, pipeline: ReplayPipeline) -> Optional[InputError]:
+    """
+    Feed the bag's thermocouple topics to the estimator; return an InputError or None.
+
+    The one way ``replay``, ``run`` and ``fleet`` feed them (the same numbers for the same
+    bag). Unreadable topics (a damaged bag) are returned, not raised, as the reference topics
+    are: the frames are replayed as far as they can be read, and the damage reported after.
+    """
+    from brake_monitor.sources.bag import read_thermocouples
+    try:
+        pipeline.add_thermocouples(read_thermocouples(bag, thermocouple_pattern(pipeline)))
+    except InputError as err:
+        return err
+    return None
 
 
 #: ``record_bag(initial='thermocouples')``: the thermocouple readings of the first this many
