@@ -25,6 +25,22 @@ estimator:
       gate_sigma: 5.0
       reset_after_rejections: 5
       outage_s: 3.0
+      use_force_balance: true              # issue 9: grade and mass from the force balance
+      force_balance:
+        period_s: 1.0                      # one window: acceleration over 1 s
+        bias_std: 0.003                    # torque 3 %, resistance 20 %, mass 5 %: ~0.3 %
+        bias_distance_m: 2000.0
+        min_speed_mps: 5.0
+        max_accel_mps2: 1.5
+        speed_std_mps: 0.02                # CCVS 1/256 km/h, jitter
+        settle_s: 1.5                      # after a shift, clutch or brake release
+      rotating_mass_factor: 1.04           # 3-5 % of m in top gears
+      mass_change_std_per_sqrt_km: 0.001
+      use_cvw: true                        # CVW SPN 1760 when plausible
+      mass_cvw_std_fraction: 0.03          # an EBS estimate: a few %
+      mass_cvw_range: [0.3, 1.5]           # x vehicle.mass_kg
+      altitude_bias_std_m: 4.0             # GNSS vertical error, Gauss-Markov
+      altitude_bias_distance_m: 2000.0     # ~2 min at 60 km/h
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups
@@ -44,3 +60,11 @@ estimator:
       drum_spread_std_fraction: 0.06       # +-10 % uniform brake factor spread: 5.8 %
       gate_sigma: 8.0
       require_brake_switch: true
+    engine_torque:                         # issue 9: engine torque as the bus reports it
+      use_eec3: true                       # EEC3 SPN 514 friction where received
+      friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m
+                                           # at 1,200 rpm, 180 at 2,000 (13 l, FMEP 1-1.6 bar)
+      friction_std_fraction: 0.3           # uncalibrated; calibrate fits friction_nm
+      reported_std_fraction: 0.03          # ECU torque estimate: a few % of SPN 544
+      without_retarder: "table6"           # no engine-retarder ERC1: Table 6 as the paper
+      add_parasitic_losses: true           # SPN 2978 reported apart from 514 (sim/engine.py)
