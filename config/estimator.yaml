@@ -68,3 +68,7 @@ estimator:
       reported_std_fraction: 0.03          # ECU torque estimate: a few % of SPN 544
       without_retarder: "table6"           # no engine-retarder ERC1: Table 6 as the paper
       add_parasitic_losses: true           # SPN 2978 reported apart from 514 (sim/engine.py)
+    thermocouples:
+      # test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or without leading /
+      topic_pattern: "test_rig/drum_temperature/<group>_<k>"
+      subscribe: false                     # node: also subscribe to these topics

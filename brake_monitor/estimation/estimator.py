@@ -209,6 +209,8 @@ class Estimator:
         self._torque_errors = TorqueErrors(
             self.engine_torque.reported_std_fraction,
             self.drum.params.retarder_std_fraction, self.drum.params.engine_brake_std_fraction)
+        # calibrate's factor on the engine braking force (issue 9; 1 = the model as it is)
+        self.engine_brake_scale = float(params.get('calibration.engine_brake_scale', 1.0))
         self._density_key: Optional[tuple[float, Optional[float]]] = None
         self._density: Optional[float] = None
         self._latest: dict[str, tuple[float, float]] = {}  # name -> (timestamp, value)
@@ -580,7 +582,9 @@ class Estimator:
         final drive and driveline efficiency to the tyre radius (Eq. 14). A calibration factor
         of the engine braking belongs here.
         """
-        return torque.braking_nm * self._wheel_force_per_nm(gear)
+        # calibration.engine_brake_scale (calibrate, issue 9; 1 = the model as it is)
+        return (torque.braking_nm * self._wheel_force_per_nm(gear)
+                * self.engine_brake_scale)
 
     def _brake_switch(self, t: float) -> Optional[bool]:
         """Return True when any brake switch is on, False when all are off, None: none known."""

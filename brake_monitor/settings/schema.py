@@ -263,6 +263,9 @@ _PHYSICS = _specs(
     ParamSpec('critical_length.design_speed_kmh', 'integer',
               'Design speed whose Table 8 row sets the critical length (60, 80, 100, 120).',
               60, 120),
+    ParamSpec('calibration.engine_brake_scale', 'double',
+              'Factor on the engine braking force the estimator forms (Table 6 or ERC1, '
+              'Eq. 14); fitted by brake-monitor calibrate, 1 = the model as it is.', 0.1, 5.0),
 )
 
 _EST = 'estimator'
@@ -462,6 +465,14 @@ _ESTIMATOR = _specs(
               'Add EEC3 SPN 2978 (accessory parasitic losses) to SPN 514 friction: true for '
               'ECUs (and the simulator) that report the accessories apart; false where SPN 514 '
               'already includes them (its J1939-71 definition).', node=_EST),
+    ParamSpec('thermocouples.topic_pattern', 'string',
+              'Topics of test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or '
+              'without the leading /: <group> is a drum group, <k> the drum number; they '
+              'become measurements drum_temperature_c.<group>_<k>.', node=_EST),
+    ParamSpec('thermocouples.subscribe', 'bool',
+              'Node: subscribe to the thermocouple topics of thermocouples.topic_pattern '
+              '(one per drum of drums.*) and use them as measurements (replay reads them '
+              'from the bag unless --no-thermocouples).', node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
