@@ -8,6 +8,9 @@
       convection_h0_w_per_m2k: 5.224      # Eq. 10, read as h = h0 + h1 V exp(-decay V)
       convection_h1_per_kmh: 1.55         # Eq. 10, V in km/h (docs/paper_comparison.md)
       convection_decay_per_kmh: 0.002778  # Eq. 10: 2.778e-3 = 0.01 / 3.6, V in km/h
+    radiation:                            # thermal_model paper_radiation only (issue 9)
+      emissivity: 0.7                     # chosen: oxidised cast iron 0.6-0.8 (Incropera Table A.11)
+      area_fraction: 0.6                  # chosen: outer surface that sees the open air
     gsrs:
       # Wyoming DOT update (WY-1901F, 2018) as in ../shared/models/gsrs.md; US units.
       k1_scale: 1.5

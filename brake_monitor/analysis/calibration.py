@@ -63,6 +63,14 @@ OBSERVATION_STD_K = 1.0
 #: Model errors against a thermocouple stay correlated for about this long (s): a group's
 #: residuals in a bag count as duration / this independent samples (their weight).
 CORRELATION_S = 30.0
+#: paper_radiation in open_loop_temperatures: passes of the closed-form solution, each with
+#: the radiative conductance h_r(T) at the previous pass's trajectory (the first at ambient).
+#: Three passes agree with a step-by-step solution within 0.05 K on the field set's descents
+#: (test_radiation_model).
+RADIATION_PASSES = 3
+#: Prior standard deviation (absolute) and bounds of a fitted emissivity (paper_radiation).
+EMISSIVITY_PRIOR = 0.15
+EMISSIVITY_BOUNDS = (0.05, 1.0)
 #: Steps of the drum model solved in closed form at once (open_loop_temperatures).
 _CHUNK = 2048
 
@@ -119,6 +127,8 @@ class CalibrationParameters:
     convection_factor: tuple[float, ...]
     engine_brake_scale: float
     convection_h1_per_kmh: float
+    #: paper_radiation's radiation.emissivity (None: the model has no radiation term)
+    radiation_emissivity: Optional[float] = None
 
     @classmethod
     def of_config(cls, config: Config, engine_brake_scale: float = 1.0) -> \
@@ -140,7 +150,11 @@ class CalibrationParameters:
         thermal = config.thermal
         if thermal is not None:
             thermal = replace(thermal, convection_h1_per_kmh=self.convection_h1_per_kmh)
-        return replace(config, drums=replace(config.drums, groups=groups), thermal=thermal)
+        params = config.params
+        if self.radiation_emissivity is not None:  # paper_radiation (physics/radiation.py)
+            params = {**params, 'radiation.emissivity': self.radiation_emissivity}
+        return replace(config, drums=replace(config.drums, groups=groups), thermal=thermal,
+                       params=params)
 
 
 def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale: float,
@@ -161,15 +175,20 @@ def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale
     n, g = power.shape
     if n == 0:
         return np.zeros((0, g))
-    f, u = model.transition(power[:-1], speed[:-1, None], inputs.ambient_c[:-1, None],
-                            dt[:, None], list(drums.groups))
-    f_all = np.broadcast_to(np.asarray(f, dtype=float), (n - 1, g))
-    u_all = np.broadcast_to(np.asarray(u, dtype=float), (n - 1, g))
     out = np.empty((n, g))
     out[0] = np.asarray(initial_c, dtype=float)
-    for a in range(0, n - 1, _CHUNK):  # T_{k+1} = F_k T_k + u_k in closed form per chunk
-        b = min(a + _CHUNK, n - 1)
-        out[a + 1:b + 1] = _linear_recurrence(out[a], f_all[a:b], u_all[a:b])
+    passes = RADIATION_PASSES if getattr(model, 'temperature_dependent', False) else 1
+    temps: Optional[Floats] = None
+    for _ in range(passes):  # paper_radiation: h_r(T) at the previous pass's trajectory
+        kwargs = {} if temps is None else {'temp_c': temps[:-1]}
+        f, u = model.transition(power[:-1], speed[:-1, None], inputs.ambient_c[:-1, None],
+                                dt[:, None], list(drums.groups), **kwargs)
+        f_all = np.broadcast_to(np.asarray(f, dtype=float), (n - 1, g))
+        u_all = np.broadcast_to(np.asarray(u, dtype=float), (n - 1, g))
+        for a in range(0, n - 1, _CHUNK):  # T_{k+1} = F_k T_k + u_k in closed form per chunk
+            b = min(a + _CHUNK, n - 1)
+            out[a + 1:b + 1] = _linear_recurrence(out[a], f_all[a:b], u_all[a:b])
+        temps = np.clip(out, -60.0, 1500.0)
     return out
 
 
@@ -243,17 +262,20 @@ class _Layout:
     """The parameter vector: G-1 shares, G heat capacities, G factors, [h1], s, G T0 per bag."""
 
     def __init__(self, config: Config, bags: Sequence[FitInputs], fit_h1: bool,
-                 base_scale: float) -> None:
+                 base_scale: float, fit_radiation: bool = False) -> None:
         self.config = config
         self.g = g = len(config.drums.groups)
         self.fit_h1 = fit_h1
+        self.fit_radiation = fit_radiation
         self.nominal = CalibrationParameters.of_config(config, base_scale)
+        self.emissivity0 = float(config.params.get('radiation.emissivity', 0.7))
         self.bags = bags
         self.i_share = 0
         self.i_cap = g - 1
         self.i_conv = 2 * g - 1
         self.i_h1 = 3 * g - 1
-        self.i_eb = self.i_h1 + (1 if fit_h1 else 0)
+        self.i_rad = self.i_h1 + (1 if fit_h1 else 0)
+        self.i_eb = self.i_rad + (1 if fit_radiation else 0)
         self.i_t0 = self.i_eb + 1
         self.size = self.i_t0 + g * len(bags)
 
@@ -262,6 +284,8 @@ class _Layout:
         x = [*nom.share[:-1], *([1.0] * self.g), *([1.0] * self.g)]
         if self.fit_h1:
             x.append(1.0)
+        if self.fit_radiation:
+            x.append(self.emissivity0)
         x.append(nom.engine_brake_scale)
         for bag in self.bags:
             x.extend(_first_readings(bag, self.config.drums))
@@ -272,8 +296,9 @@ class _Layout:
         hi: list[float] = []
         for key, count in (('share', self.g - 1), ('heat_capacity', self.g),
                            ('convection', self.g), ('h1', 1 if self.fit_h1 else 0),
+                           ('emissivity', 1 if self.fit_radiation else 0),
                            ('engine_brake', 1), ('initial', self.g * len(self.bags))):
-            a, b = BOUNDS[key]
+            a, b = EMISSIVITY_BOUNDS if key == 'emissivity' else BOUNDS[key]
             lo.extend([a] * count)
             hi.extend([b] * count)
         return np.array(lo), np.array(hi)
@@ -288,7 +313,8 @@ class _Layout:
             tuple(float(c * f) for c, f in zip(nom.heat_capacity_j_per_k,
                                                x[self.i_cap:self.i_cap + g])),
             tuple(float(v) for v in x[self.i_conv:self.i_conv + g]),
-            float(x[self.i_eb]), float(h1))
+            float(x[self.i_eb]), float(h1),
+            float(x[self.i_rad]) if self.fit_radiation else None)
 
     def initial(self, x: Floats, b: int) -> Floats:
         return x[self.i_t0 + self.g * b:self.i_t0 + self.g * (b + 1)]
@@ -303,6 +329,8 @@ class _Layout:
         out.extend((x[self.i_conv:self.i_conv + g] - 1.0) / PRIORS['convection'])
         if self.fit_h1:
             out.append((x[self.i_h1] - 1.0) / PRIORS['h1'])
+        if self.fit_radiation:
+            out.append((x[self.i_rad] - self.emissivity0) / EMISSIVITY_PRIOR)
         out.append((x[self.i_eb] - nom.engine_brake_scale) / PRIORS['engine_brake'])
         return np.array(out, dtype=float)
 
@@ -355,7 +383,7 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
             raise InputError(f'{bag.name}: no thermocouple of a drum group '
                              f'({", ".join(config.drums.names)}) in the bag')
     base_scale = bags[0].engine_brake_scale
-    layout = _Layout(config, bags, fit_h1, base_scale)
+    layout = _Layout(config, bags, fit_h1, base_scale, model_name == 'paper_radiation')
 
     weights = [{g: _weight(obs) for g, obs in bag.observations.items()} for bag in bags]
 
@@ -468,6 +496,10 @@ def _physical(layout: _Layout, x: Floats, std: Floats, config: Config
         names.append('thermal.convection_h1_per_kmh')
         values.append(params.convection_h1_per_kmh)
         errs.append(float(std[layout.i_h1]) * nom.convection_h1_per_kmh)
+    if layout.fit_radiation:
+        names.append('radiation.emissivity')
+        values.append(float(x[layout.i_rad]))
+        errs.append(float(std[layout.i_rad]))
     names.append('calibration.engine_brake_scale')
     values.append(params.engine_brake_scale)
     errs.append(float(std[layout.i_eb]))
@@ -532,6 +564,13 @@ def parameters_yaml(config: Config, result: FitResult, header: Sequence[str] = (
                            'convection_h0_w_per_m2k': _round(t.convection_h0_w_per_m2k),
                            'convection_h1_per_kmh': _round(t.convection_h1_per_kmh),
                            'convection_decay_per_kmh': _round(t.convection_decay_per_kmh)}
-    text = yaml.safe_dump({'/**': {'ros__parameters': body}}, sort_keys=False,
-                          default_flow_style=None)
+    if result.parameters.radiation_emissivity is not None:  # paper_radiation
+        body['radiation'] = {
+            'emissivity': _round(result.parameters.radiation_emissivity),
+            'area_fraction': _round(float(config.params.get('radiation.area_fraction', 0.6)))}
+    doc: dict[str, object] = {'/**': {'ros__parameters': body}}
+    if result.parameters.radiation_emissivity is not None:  # the file selects its model
+        doc['estimator'] = {'ros__parameters': {'drum': {'thermal_model': 'paper_radiation'}}}
+        doc['advisor'] = {'ros__parameters': {'thermal_model': 'paper_radiation'}}
+    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
     return ''.join(f'# {line}\n' for line in header) + text

@@ -117,13 +117,15 @@ def run(args):
         raise ConfigError('--min-rise', f'{args.min_rise:g} K must not be negative')
     config = load_config(args.params)
     model = load_parameters(args.params).for_node('estimator')['drum.thermal_model']
-    if model != 'paper':
-        raise ConfigError('drum.thermal_model', f"calibrate fits the paper model, not '{model}'")
+    if model not in ('paper', 'paper_radiation'):
+        raise ConfigError('drum.thermal_model', 'calibrate fits the paper model or '
+                          f"paper_radiation, not '{model}'")
     fitted = record_all(args.bags, args.params, args.topic, 'fit')
     held = record_all(args.holdout, args.params, args.topic, 'held-out')
     _unique_names(fitted + held)
     result = cal.fit(config, [r.inputs for r in fitted], [r.inputs for r in held],
                      fit_h1=args.fit_speed_law,
+                     model_name=model,
                      min_rise_k=cal.MIN_RISE_K if args.min_rise is None else args.min_rise)
     for line in format_fit(result, config.drums.names):
         print(line)

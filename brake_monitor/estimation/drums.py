@@ -285,7 +285,10 @@ class DrumEstimator:
         force_err, eps = x[i_f], x[i_e]
         one_eps = max(1.0 + eps, 0.2)
         speed = abs(u.speed_mps)
-        a0s, gains = self._coefficients(speed, u.ambient_c)
+        if getattr(self.model, 'temperature_dependent', False):  # paper_radiation: h_r(T)
+            a0s, gains = self._coefficients_at(speed, u.ambient_c, x[:g])
+        else:
+            a0s, gains = self._coefficients(speed, u.ambient_c)
         rho = math.exp(-dt / self.params.force_error_time_constant_s)
         x_new = list(x)
         x_new[i_f] = force_err * rho
@@ -339,6 +342,24 @@ class DrumEstimator:
                           (np.asarray(gain, dtype=float) * np.ones(g)).tolist())
             self._coef_key = key
         return self._coef  # type: ignore[return-value]  # set above on the first call
+
+    def _coefficients_at(self, speed: float, ambient_c: float, temps_c: list
+                         ) -> tuple[list[float], list[float]]:
+        """
+        Return ``(a, g)`` per group of a temperature-dependent model at the group temperatures.
+
+        paper_radiation: the radiative conductance h_r(T) A_r at the step's start temperature
+        (physics/radiation.py); not cached, the temperatures change every step.
+        """
+        temps = np.clip(np.nan_to_num(np.asarray(temps_c, dtype=float), nan=ambient_c),
+                        -60.0, 1500.0)  # NaN-free, bounded
+        a0, _ = self.model.rate_coefficients(  # type: ignore[call-arg]  # radiation model
+            self._zero_power, speed, ambient_c, temp_c=temps)
+        gain = self.model.power_gain_k_per_w(  # type: ignore[call-arg]  # radiation model
+            speed, ambient_c=ambient_c, temp_c=temps)
+        g = self.n_groups
+        return ((np.asarray(a0, dtype=float) * np.ones(g)).tolist(),
+                (np.asarray(gain, dtype=float) * np.ones(g)).tolist())
 
     def _cap_force_variance(self) -> None:
         i = self._i_force

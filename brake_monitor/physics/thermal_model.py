@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-The drum thermal models by name: ``thermal_model: paper`` (Eq. 7-11) or ``gsrs``.
+The drum thermal models by name: ``thermal_model: paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``.
 
 A module of its own because :mod:`~brake_monitor.physics.gsrs` builds on
 :mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither. The names
@@ -15,19 +15,22 @@ from typing import TYPE_CHECKING
 
 from brake_monitor.physics.drum_model import DrumThermalModel, PaperDrumModel
 from brake_monitor.physics.gsrs import GsrsDrumModel
+from brake_monitor.physics.radiation import RadiationDrumModel
 from brake_monitor.settings.schema import THERMAL_MODELS
 
 if TYPE_CHECKING:
     from brake_monitor.settings.model import Config
 
-_MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel}
+_MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel,
+           'paper_radiation': RadiationDrumModel}
 
 
 def make_thermal_model(name: str, config: Config) -> DrumThermalModel:
     """Return the DrumThermalModel called ``name`` (one of THERMAL_MODELS) for ``config``."""
+    model: type[DrumThermalModel]
     try:
         model = _MODELS[name]
     except KeyError:
         raise ValueError(f'unknown thermal model {name!r}; one of '
                          f'{", ".join(THERMAL_MODELS)}') from None
-    return model(config)
+    return model(config)  # type: ignore[call-arg]  # each takes the Config

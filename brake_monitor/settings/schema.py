@@ -18,7 +18,7 @@ SHARED = '/**'
 
 #: Drum thermal models (``drum.thermal_model``, the advisor's ``thermal_model``): Eq. 7-11 or GSRS;
 #: :func:`brake_monitor.physics.thermal_model.make_thermal_model` builds them by these names.
-THERMAL_MODELS = ('paper', 'gsrs')
+THERMAL_MODELS = ('paper', 'gsrs', 'paper_radiation')
 #: Treatments of the out-of-line 2,200 rpm row of Table 6 (``engine_brake.table6_2200_row``).
 TABLE6_2200_ROWS = ('extrapolated', 'as_published', 'omitted')
 
@@ -266,6 +266,15 @@ _PHYSICS = _specs(
     ParamSpec('calibration.engine_brake_scale', 'double',
               'Factor on the engine braking force the estimator forms (Table 6 or ERC1, '
               'Eq. 14); fitted by brake-monitor calibrate, 1 = the model as it is.', 0.1, 5.0),
+    # thermal_model paper_radiation (issue 9): Eq. 7-11 + eps sigma A_r (T^4 - T_inf^4)
+    ParamSpec('radiation.emissivity', 'double',
+              'paper_radiation: emissivity eps of the drum surface (Stefan-Boltzmann loss eps '
+              'sigma A_r (T^4 - T_inf^4)); oxidised cast iron 0.6-0.8; calibrate fits it.',
+              0.0, 1.0),
+    ParamSpec('radiation.area_fraction', 'double',
+              'paper_radiation: radiating area A_r as a fraction of the drum outer area A '
+              "(drums.outer_area_m2; the part that sees the open air, not wheel or hub).",
+              0.0, 2.0),
 )
 
 _EST = 'estimator'
