@@ -23,7 +23,7 @@ import yaml
 
 
 def test_stefan_boltzmann_constant_is_codata():
-    """sigma = 5.670374419e-8 W/(m^2 K^4): CODATA 2018, exact since the 2019 SI redefinition."""
+    """The constant sigma = 5.670374419e-8 W/(m^2 K^4): CODATA 2018 (exact in the 2019 SI)."""
     assert STEFAN_BOLTZMANN == 5.670374419e-8
 
 
@@ -48,7 +48,7 @@ def test_radiation_loss_of_a_hot_drum_by_hand(config):
 
 
 def test_zero_emissivity_is_the_paper_model(config):
-    """eps = 0: every coefficient and step is the paper's (Eq. 11) to rounding."""
+    """Zero emissivity: every coefficient and step is the paper's (Eq. 11) to rounding."""
     rad = RadiationDrumModel(config, emissivity=0.0, area_fraction=0.6)
     paper = PaperDrumModel(config)
     power = np.array([3000.0, 8000.0, 5000.0])
@@ -59,7 +59,7 @@ def test_zero_emissivity_is_the_paper_model(config):
 
 
 def test_radiation_model_conserves_energy(config):
-    """m c dT = eta P dt - convection - radiation over a heating and cooling cycle (< 0.2 %)."""
+    """Stored m c dT = eta P dt - convection - radiation over heating and cooling (< 0.2 %)."""
     model = make_thermal_model('paper_radiation', config)
     drive = config.drums.groups[1]
     cap = drive.heat_capacity_j_per_k
@@ -163,7 +163,7 @@ def test_filter_with_radiation_stays_finite_and_positive_definite(config):
 
 
 def _synthetic_bag(config, emissivity):
-    """A 20 min bag whose thermocouples follow paper_radiation at ``emissivity``."""
+    """Return a 20 min bag whose thermocouples follow paper_radiation at ``emissivity``."""
     n = 1201
     time = np.arange(n, dtype=float)
     speed = np.where(time < 900.0, 11.0, 20.0)
@@ -180,7 +180,7 @@ def _synthetic_bag(config, emissivity):
 
 
 def test_open_loop_passes_match_a_step_by_step_solution(config):
-    """calibrate's vectorised passes (h_r at the previous trajectory) = the filter's steps."""
+    """The vectorised passes of calibrate (h_r at the previous trajectory) = the filter's steps."""
     bag, temps = _synthetic_bag(config, 0.7)
     model = make_thermal_model('paper_radiation', config)
     power = drum_power_split_w(bag.service_force_n(1.0) * bag.speed_mps, config.drums)

@@ -116,7 +116,7 @@ class RadiationDrumModel(PaperDrumModel):
                           ambient_c: ArrayLike, group: DrumSelection = None,
                           temp_c: Optional[ArrayLike] = None
                           ) -> tuple[FloatOrArray, FloatOrArray]:
-        """Return ``(a, T_ss)`` with G = h A + h_r(T) A_r: a = G / (m c), T_ss = T_inf + eta P / G."""
+        """Return ``(a, T_ss)``, G = h A + h_r(T) A_r: a = G / (m c), T_ss = T_inf + eta P / G."""
         mass, c, _ = _as_groups(group, self.drums)
         conductance = np.asarray(self.total_conductance_w_per_k(speed_mps, ambient_c, group,
                                                                 temp_c))
@@ -135,7 +135,7 @@ class RadiationDrumModel(PaperDrumModel):
     def temperature_rate(self, temp_c: ArrayLike, brake_power_w: ArrayLike,
                          speed_mps: ArrayLike, ambient_c: ArrayLike,
                          group: DrumSelection = None) -> FloatOrArray:
-        """Return dT/dt (K/s): (eta P - h A (T - T_inf) - eps sigma A_r (T^4 - T_inf^4)) / (m c)."""
+        """Return dT/dt (K/s) = (eta P - h A (T - T_inf) - eps sigma A_r (T^4 - T_inf^4)) / m c."""
         t = np.asarray(temp_c, dtype=float)
         cap = np.asarray(self.heat_capacity_j_per_k(group))
         loss = (np.asarray(self.conductance_w_per_k(speed_mps, group))

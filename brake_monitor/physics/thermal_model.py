@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-The drum thermal models by name: ``thermal_model: paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``.
+The drum thermal models by name: ``paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``.
 
 A module of its own because :mod:`~brake_monitor.physics.gsrs` builds on
 :mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither. The names
@@ -27,10 +27,9 @@ _MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel,
 
 def make_thermal_model(name: str, config: Config) -> DrumThermalModel:
     """Return the DrumThermalModel called ``name`` (one of THERMAL_MODELS) for ``config``."""
-    model: type[DrumThermalModel]
     try:
         model = _MODELS[name]
     except KeyError:
         raise ValueError(f'unknown thermal model {name!r}; one of '
                          f'{", ".join(THERMAL_MODELS)}') from None
-    return model(config)  # type: ignore[call-arg]  # each takes the Config
+    return model(config)

@@ -273,7 +273,7 @@ _PHYSICS = _specs(
               0.0, 1.0),
     ParamSpec('radiation.area_fraction', 'double',
               'paper_radiation: radiating area A_r as a fraction of the drum outer area A '
-              "(drums.outer_area_m2; the part that sees the open air, not wheel or hub).",
+              '(drums.outer_area_m2; the part that sees the open air, not wheel or hub).',
               0.0, 2.0),
 )
 
