@@ -23,7 +23,8 @@ persist (so that their effect on the temperature accumulates instead of averagin
   stationary spread ``sigma_F`` the inputs imply: ``m g cos(theta) grade_std`` (the grade
   filter's uncertainty propagated), mass, engine brake, retarder and resistance errors; its
   variance is capped at ``sigma_F^2``;
-- ``eps`` relative error of the cooling rate (Eq. 10; radiation is not modelled), random walk.
+- ``eps`` relative error of the cooling rate (Eq. 10; with thermal_model paper_radiation
+  also of its radiation loss), random walk.
 
 Fast input errors (acceleration from speed differences) and unmodelled effects enter as white
 process noise. The filter is a linearised (extended) Kalman filter: filterpy's
