@@ -99,7 +99,8 @@ def test_a_missing_parameter_is_named(cls):
     (EstimatorSettings, 'input_timeout_s', 0.0, 'is below the minimum 0.1'),
     (EstimatorSettings, 'fuel_cut_demand_fraction', 1, 'expected a double, got 1; write 1.0'),
     (GradeFilterParams, 'grade.reset_after_rejections', 0, 'is below the minimum 1'),
-    (DrumFilterParams, 'drum.thermal_model', 'newton', 'is not one of paper, gsrs'),
+    (DrumFilterParams, 'drum.thermal_model', 'newton',
+     'is not one of paper, gsrs, paper_radiation'),
     (AdvisorSettings, 'min_speed_mps', float('nan'), 'is NaN'),
 ])
 def test_values_are_checked_by_the_schema(cls, name, value, problem):
