@@ -28,25 +28,81 @@ COMMANDS = {
     'run': 'run',
 }
 
+#: One-line help of the commands above, for ``brake-monitor --help`` without importing every
+#: command module (each module's ``HELP`` is the reference; test_cli_lazy checks they agree).
+#: A command missing here has its module imported for its HELP.
+HELP = {
+    'critical-length': 'Critical slope length on engine braking alone (paper Eq. 16-19): table, '
+                       'CSV, Figure 10 plot, Eq. 19 fit beside Table 9.',
+    'decode': 'Decode the J1939 frames of a bag or CAN log file (CSV or summary).',
+    'simulate': 'Simulate a truck descending a road profile and write a field-test bag or CAN '
+                'log.',
+    'replay': 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).',
+    'run': 'Run the main job: replay the bundled field-test bag, write CSV and plot, summarise.',
+}
+
+
+def _import(name):
+    """Return the module of command ``name``, or None when it is not installed."""
+    module = COMMANDS[name]
+    try:
+        return importlib.import_module(f'brake_monitor.commands.{module}')
+    except ModuleNotFoundError as err:
+        if err.name != f'brake_monitor.commands.{module}':
+            raise
+    return None
+
 
 def _available():
     found = {}
-    for name, module in COMMANDS.items():
-        try:
-            found[name] = importlib.import_module(f'brake_monitor.commands.{module}')
-        except ModuleNotFoundError as err:
-            if err.name != f'brake_monitor.commands.{module}':
-                raise
+    for name in COMMANDS:
+        module = _import(name)
+        if module is not None:
+            found[name] = module
     return found
 
 
-def build_parser():
-    """Return the argument parser with every available subcommand."""
+def _chosen(argv):
+    """Return the subcommand named in ``argv`` (the first word not an option), or None."""
+    for word in argv:
+        if word == '--':
+            return None
+        if not word.startswith('-'):
+            return word if word in COMMANDS else None
+    return None
+
+
+def _light_help(name):
+    """Return the one-line help of ``name`` without importing its module when known."""
+    if name in HELP:
+        return HELP[name]
+    module = _import(name)
+    return None if module is None else module.HELP
+
+
+def build_parser(argv=None):
+    """
+    Return the argument parser with every available subcommand.
+
+    With ``argv``, only the command it names is imported and given its options (start-up
+    time: ``decode`` need not import the analysis, physics and simulation modules); the
+    others are listed with their one-line help for ``--help``. Without it, every command
+    module is imported.
+    """
     parser = argparse.ArgumentParser(
         prog='brake-monitor',
         description='Drum brake temperature, safe distance and gear advice for heavy trucks.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    for name, module in _available().items():
+    chosen = None if argv is None else _chosen(argv)
+    for name in COMMANDS:
+        if argv is not None and name != chosen:
+            text = _light_help(name)
+            if text is not None:
+                sub.add_parser(name, help=text, description=text)
+            continue
+        module = _import(name)
+        if module is None:
+            continue
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
@@ -55,7 +111,7 @@ def build_parser():
 
 def main(argv=None):
     """Entry point of ``brake-monitor``."""
-    parser = build_parser()
+    parser = build_parser(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
     try:
         status = args._run(args)

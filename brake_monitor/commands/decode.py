@@ -102,7 +102,8 @@ def _batches(source, decoder, ids):
     for arrays in source.read_arrays():
         extended = arrays.arbitration_id[arrays.is_extended & ~arrays.is_error]
         if extended.size:
-            ids.update(np.unique(extended).tolist())
+            # return_counts: a bare np.unique imports numpy.ma (numpy 2.3+; start-up time)
+            ids.update(np.unique(extended, return_counts=True)[0].tolist())
         yield decode_arrays(decoder, arrays)
 
 

@@ -287,7 +287,7 @@ def _resolve_source_specific(table: SignalTable, defs: list[PgnDef], gid: NDArra
     index = {id(d): i for i, d in enumerate(defs)}
     p, s = pgn[sub], sa[sub]
     resolved = np.full(sub.size, -1, dtype=np.int16)
-    for pgn_value in np.unique(p).tolist():
+    for pgn_value in np.unique(p, return_counts=True)[0].tolist():  # no numpy.ma import
         m = p == pgn_value
         general = table.by_pgn.get(pgn_value)
         if general is not None:

@@ -36,6 +36,10 @@ COMPLETE_GROUPS = ('vehicle', 'drums')
 #: A flat ``{dotted name: value}`` dict of one node's (or the shared) parameters.
 Params = dict[str, Any]
 
+#: The YAML loader: libyaml's C SafeLoader when PyYAML was built with it (about 10x faster on
+#: the 16 default files, the same documents), else the pure-Python SafeLoader.
+YAML_LOADER: Any = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
 _ARRAY_ITEM = {'double_array': 'double', 'integer_array': 'integer',
                'string_array': 'string', 'bool_array': 'bool'}
 
@@ -139,7 +143,7 @@ def read_parameter_file(path: Union[str, 'os.PathLike[str]']) -> dict[str, Param
     except OSError as err:
         raise ConfigError('file', f'cannot read: {err.strerror}', path) from None
     try:
-        doc = yaml.safe_load(text)
+        doc = yaml.load(text, Loader=YAML_LOADER)  # noqa: S506 - a safe loader
     except yaml.YAMLError as err:
         mark = getattr(err, 'problem_mark', None)
         line = f' at line {mark.line + 1}' if mark else ''

@@ -441,7 +441,7 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
     plain = np.zeros(ends.size, bool)
     parts: list[_Plain] = []
     uniform = ends.size > 0 and bool((lens == lens[0]).all())
-    for length in (lens[:1] if uniform else np.unique(lens)).tolist():
+    for length in (lens[:1] if uniform else np.unique(lens, return_counts=True)[0]).tolist():
         if length < 8 or length > _PLAIN_MAX:
             continue
         if uniform:
