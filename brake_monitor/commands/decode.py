@@ -155,6 +155,172 @@ def csv_text(batch, pgns=None):
     return '\n'.join(map(''.join, rows)) + '\n', index.size
 
 
+# -- vectorised CSV rows (issue 11: the same text as csv_text, built as one byte matrix) ---------
+
+_NL = 10  # b'\n'
+
+
+def _byte_matrix(texts):
+    """Return ``texts`` (bytes) as an ``N x W`` uint8 matrix, NUL-padded."""
+    table = np.array(texts, dtype=bytes)
+    if table.dtype.itemsize == 0:
+        table = table.astype('S1')
+    return table.view(np.uint8).reshape(len(texts), table.dtype.itemsize)
+
+
+def stamp_matrix(ts):
+    """
+    Return the ``%.6f`` texts of time stamps ``ts`` as a NUL-padded uint8 matrix (one row each).
+
+    Whole seconds and microseconds by numpy for 0 <= t < 1e15 (``t - floor(t)`` is exact; the
+    microseconds are rounded from ``frac * 1e6``, whose error is below 1e-9, so only values
+    within 1e-6 of a half microsecond, and the rest of the range, go through ``'%.6f' % t``).
+    """
+    ts = np.asarray(ts, np.float64)
+    whole = np.floor(ts)
+    micro_f = (ts - whole) * 1e6
+    below = np.floor(micro_f)
+    fast = (ts >= 0) & (ts < 1e15) & (np.abs(micro_f - below - 0.5) > 1e-6)
+    micro = np.where(micro_f - below > 0.5, below + 1, below).astype(np.int64)
+    whole_i = np.where(fast, whole, 0).astype(np.int64)
+    carry = micro >= 1_000_000
+    whole_i += carry
+    micro[carry] -= 1_000_000
+    micro[~fast] = 0
+    change = np.r_[True, whole_i[1:] != whole_i[:-1]] if ts.size else np.zeros(0, bool)
+    seconds = _byte_matrix([b'%d.' % w for w in whole_i[change].tolist()] or [b''])
+    width = seconds.shape[1]
+    mat = np.empty((ts.size, width + 6), np.uint8)
+    mat[:, :width] = seconds[np.cumsum(change) - 1]
+    mat[:, width:width + 3] = _DIGITS3[micro // 1000]
+    mat[:, width + 3:] = _DIGITS3[micro % 1000]
+    slow = np.flatnonzero(~fast)
+    if slow.size:
+        texts = _byte_matrix([b'%.6f' % t for t in ts[slow].tolist()])
+        if texts.shape[1] > mat.shape[1]:
+            mat = np.pad(mat, ((0, 0), (0, texts.shape[1] - mat.shape[1])))
+        mat[slow] = 0
+        mat[slow, :texts.shape[1]] = texts
+    return mat
+
+
+#: ``000`` .. ``999`` as a 1000 x 3 uint8 matrix (microsecond digits by table look-up).
+_DIGITS3 = np.array([b'%03d' % i for i in range(1000)]).view(np.uint8).reshape(1000, 3)
+
+
+class ValueTexts:
+    """
+    The ``.12g`` + ``,unit`` texts of one signal's distinct values, kept across batches.
+
+    Keyed by the float64 bit pattern (``-0.0`` and ``0.0`` stay apart, as format gives them);
+    each distinct value of a recording is formatted once.
+    """
+
+    def __init__(self, unit_field):
+        self._suffix = ',' + unit_field
+        self.bits = np.zeros(0, np.int64)
+        self.table = np.zeros((0, 1), np.uint8)
+
+    def index(self, values):
+        """Return the row of ``table`` of each of ``values`` (new values formatted first)."""
+        bits = np.ascontiguousarray(values, np.float64).view(np.int64)
+        pos = np.searchsorted(self.bits, bits)
+        known = pos < self.bits.size
+        known[known] = self.bits[pos[known]] == bits[known]
+        if not known.all():
+            new = np.unique(bits[~known], return_counts=True)[0]
+            texts = _byte_matrix([(format(v, '.12g') + self._suffix).encode('utf-8')
+                                  for v in new.view(np.float64).tolist()])
+            width = max(texts.shape[1], self.table.shape[1])
+            table = np.zeros((self.bits.size + new.size, width), np.uint8)
+            table[:self.bits.size, :self.table.shape[1]] = self.table
+            table[self.bits.size:, :texts.shape[1]] = texts
+            order = np.argsort(np.concatenate([self.bits, new]), kind='stable')
+            self.bits = np.concatenate([self.bits, new])[order]
+            self.table = table[order]
+            pos = np.searchsorted(self.bits, bits)
+        return pos
+
+
+class CsvRows:
+    """
+    The ``--csv`` rows of decoded batches as bytes, built in numpy (same text as csv_text).
+
+    A row is time stamp, ``,pgn,sa,spn,name,`` and ``value,unit``: each part is a row of a
+    small NUL-padded byte table (time stamps by :func:`stamp_matrix`, values by
+    :class:`ValueTexts`), gathered into one ``rows x width`` matrix whose NULs are dropped.
+    Texts holding a NUL character go through csv_text instead.
+    """
+
+    def __init__(self, pgns=None):
+        self.pgns = pgns
+        self._values = {}
+        self._mids = {}
+
+    def _parts(self, c):
+        """Return ``(mid table, mid index, value table, value index)`` of column ``c``."""
+        key = (c.pgn, c.spn, c.name, c.unit)
+        texts = self._values.get(key)
+        if texts is None:
+            texts = self._values[key] = ValueTexts(_csv_field(c.unit))
+        value_index = texts.index(c.value)
+        sa = c.source_address
+        present = np.bincount(sa, minlength=256) if sa.size and sa.min() >= 0 else None
+        if present is not None and present.size == 256:  # J1939 addresses: by look-up
+            addresses = np.flatnonzero(present)
+            remap = np.zeros(256, np.intp)
+            remap[addresses] = np.arange(addresses.size)
+            where = remap[sa]
+        else:
+            addresses, where = np.unique(sa, return_inverse=True)
+        spn = '' if c.spn is None else c.spn
+        name = _csv_field(c.name)
+        mids = _byte_matrix([f',{c.pgn},{a},{spn},{name},'.encode('utf-8')
+                             for a in addresses.tolist()])
+        return mids, where.reshape(-1), texts.table, value_index
+
+    def encode(self, batch):
+        """Return ``(bytes, rows)``: the CSV rows of ``batch``."""
+        cols = [c for c in batch.columns.values() if self.pgns is None or c.pgn in self.pgns]
+        if not cols:
+            return b'', 0
+        if any('\0' in c.name or '\0' in c.unit for c in cols):
+            text, n = csv_text(batch, self.pgns)
+            return text.encode('utf-8'), n
+        index = np.concatenate([c.index for c in cols])
+        which = np.concatenate([np.full(len(c.index), k, np.int64) for k, c in enumerate(cols)])
+        order = np.lexsort((which, index))
+        index = index[order]
+        parts = [self._parts(c) for c in cols]
+        mids, mid_rows = _stack([(m, i) for m, i, _, _ in parts])
+        values, value_rows = _stack([(t, i) for _, _, t, i in parts])
+        first = np.r_[True, index[1:] != index[:-1]]
+        ts = np.concatenate([c.timestamp for c in cols])[order]
+        stamps = stamp_matrix(ts[first])
+        frame_of = np.cumsum(first) - 1
+        ws, wm, wv = stamps.shape[1], mids.shape[1], values.shape[1]
+        out = np.empty((index.size, ws + wm + wv + 1), np.uint8)
+        out[:, :ws] = stamps[frame_of]
+        out[:, ws:ws + wm] = mids[mid_rows[order]]
+        out[:, ws + wm:ws + wm + wv] = values[value_rows[order]]
+        out[:, -1] = _NL
+        return out[out != 0].tobytes(), index.size
+
+
+def _stack(pairs):
+    """Return one table of the ``(table, row index)`` pairs and the rows into it, in order."""
+    width = max(t.shape[1] for t, _ in pairs)
+    total = sum(t.shape[0] for t, _ in pairs)
+    table = np.zeros((total, width), np.uint8)
+    rows = []
+    at = 0
+    for t, i in pairs:
+        table[at:at + t.shape[0], :t.shape[1]] = t
+        rows.append(i + at)
+        at += t.shape[0]
+    return table, np.concatenate(rows)
+
+
 @contextmanager
 def _csv_output(target):
     """
@@ -179,6 +345,18 @@ def _csv_output(target):
         pending.discard()
         raise
     pending.commit()
+
+
+def _byte_writer(out):
+    """Return a function writing bytes to text stream ``out`` (its buffer when it has one)."""
+    buffer = getattr(out, 'buffer', None)
+    if buffer is None:
+        return lambda data: out.write(data.decode('utf-8'))
+    out.flush()
+
+    def write(data):
+        buffer.write(data)
+    return write
 
 
 def _print_warnings(source):
@@ -206,10 +384,12 @@ def run(args):
     ids = set()
     if args.csv:
         with _csv_output(args.csv) as out:
-            out.write('timestamp,pgn,source_address,spn,name,value,unit\n')
+            write = _byte_writer(out)
+            write(b'timestamp,pgn,source_address,spn,name,value,unit\n')
+            encoder = CsvRows(pgns)
             for batch in _batches(source, decoder, ids):
-                text, n = csv_text(batch, pgns)
-                out.write(text)
+                data, n = encoder.encode(batch)
+                write(data)
                 rows += n
             decoder.finish()
         _print_warnings(source)
