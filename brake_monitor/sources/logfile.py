@@ -331,6 +331,35 @@ def _match(rows: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
     return any_bad == 0
 
 
+#: Largest integer a double holds exactly (2**53): stamps of fewer digits convert by division.
+_EXACT_INT = 1 << 53
+
+
+def _stamps(digits: NDArray[np.uint8], dot: Optional[int]) -> NDArray[np.float64]:
+    """
+    Return the time stamps of the digit columns ``digits`` (a ``.`` at column ``dot``).
+
+    As ``float(text)``: the digits as one integer N and ``N / 10**decimals``, one correctly
+    rounded IEEE division of two exact doubles while N < 2**53 (Clinger's fast path; a
+    candump stamp of 10 + 6 digits is about 1.7e15); longer stamps by numpy's string
+    conversion (correctly rounded too).
+    """
+    cols = [j for j in range(digits.shape[1]) if j != dot]
+    value = (digits[:, cols[0]] - np.uint8(48)).astype(np.int64)
+    if len(cols) > 18:  # int64 would overflow: the string conversion
+        return np.ascontiguousarray(digits).view(f'S{digits.shape[1]}').reshape(-1).astype(
+            np.float64)
+    for j in cols[1:]:
+        value *= 10
+        value += digits[:, j] - np.uint8(48)
+    decimals = 0 if dot is None else digits.shape[1] - dot - 1
+    ts = value.astype(np.float64) / (10.0 ** decimals)
+    if decimals > 22 or not (value < _EXACT_INT).all():
+        ts = np.ascontiguousarray(digits).view(f'S{digits.shape[1]}').reshape(-1).astype(
+            np.float64)
+    return ts
+
+
 class _Plain(NamedTuple):
     """The frames of the plain lines of one layout, as columns."""
 
@@ -353,8 +382,7 @@ def _plain_frames(line: NDArray[np.intp], rows: NDArray[np.uint8], lay: _Layout)
     flag) is left to :func:`parse_candump_line`, which names it.
     """
     p1, p3, p4 = lay.p1, lay.p3, lay.p4
-    stamp = np.ascontiguousarray(rows[:, 1:p1])
-    ts = stamp.view(f'S{p1 - 1}').reshape(-1).astype(np.float64)
+    ts = _stamps(rows[:, 1:p1], None if lay.dot is None else lay.dot - 1)
     n = len(rows)
     nib = _nibbles(rows[:, p3 + 1:])  # ID, '#' (ignored) and data digits
     digits = p4 - p3 - 1
