@@ -22,7 +22,8 @@ same ``--frames`` candump ``-l`` log:
 - ours: ``brake-monitor decode LOG`` (the summary) and ``brake-monitor decode LOG --csv OUT``.
 
 The CSV files of both are compared byte for byte before the times are printed; each time is
-the best of ``--repeat`` runs. Target (issue 11): ours >= 5x faster, 1,000,000 frames.
+the best of ``--repeat`` runs (wall and CPU apart), with the process's peak RSS. Target
+(issue 11): ours >= 5x faster, 1,000,000 frames.
 
 Usage: ``python benchmarks/bench_decode_vs_cantools.py [--frames 1000000] [--repeat 2]
 [--pool 100000] [--keep DIR]``.
@@ -33,7 +34,6 @@ import csv
 import os
 from pathlib import Path
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -125,25 +125,28 @@ ENV = {k: v for k, v in os.environ.items() if k != 'PYTHONDONTWRITEBYTECODE'}
 
 def timed(cmd, repeat):
     """
-    Return the best wall time and the best CPU time (user + sys) of ``repeat`` runs of ``cmd``.
+    Return the best wall time, best CPU time (user + sys) and peak RSS (MB) of ``repeat`` runs.
 
-    The CPU time of the child process (``RUSAGE_CHILDREN``) does not grow with other load on
-    the machine the way wall time does. Exits on a failed run.
+    The CPU time and peak RSS are the child process's own (``os.wait4``); CPU time does not
+    grow with other load on the machine the way wall time does. Exits on a failed run.
     """
     best = best_cpu = float('inf')
+    peak_mb = 0.0
     for _ in range(repeat):
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=ENV)
-        elapsed = time.perf_counter() - t0
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
-        best_cpu = min(best_cpu, cpu)
-        if proc.returncode != 0:
-            sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
-                     f'{proc.stderr.decode(errors="replace")}')
+        with tempfile.TemporaryFile() as err:
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=ENV)
+            _, status, usage = os.wait4(proc.pid, 0)
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            elapsed = time.perf_counter() - t0
+            if proc.returncode != 0:
+                err.seek(0)
+                sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
+                         f'{err.read().decode(errors="replace")}')
+        best_cpu = min(best_cpu, usage.ru_utime + usage.ru_stime)
+        peak_mb = max(peak_mb, usage.ru_maxrss / 1024)  # ru_maxrss: kB on Linux
         best = min(best, elapsed)
-    return best, best_cpu
+    return best, best_cpu, peak_mb
 
 
 def main(argv=None):
@@ -183,13 +186,15 @@ def main(argv=None):
         rows = sum(1 for _ in open(ours_csv, encoding='utf-8')) - 1
         print(f'CSV outputs identical: {rows} values')
         for label, extra in (('summary', []), ('CSV', ['--csv', str(work / 'timed.csv')])):
-            t_ours, cpu_ours = timed(ours + extra, args.repeat)
-            t_theirs, cpu_theirs = timed(theirs + extra, args.repeat)
+            t_ours, cpu_ours, mb_ours = timed(ours + extra, args.repeat)
+            t_theirs, cpu_theirs, mb_theirs = timed(theirs + extra, args.repeat)
             print(f'{label:>8}: brake-monitor decode {t_ours:6.2f} s '
-                  f'({args.frames / t_ours / 1e3:4.0f} kframes/s, CPU {cpu_ours:5.2f} s), '
+                  f'({args.frames / t_ours / 1e3:4.0f} kframes/s, CPU {cpu_ours:5.2f} s, '
+                  f'peak RSS {mb_ours:4.0f} MB), '
                   f'cantools script {t_theirs:6.2f} s ({args.frames / t_theirs / 1e3:4.0f} '
-                  f'kframes/s, CPU {cpu_theirs:5.2f} s): {t_theirs / t_ours:.1f}x wall, '
-                  f'{cpu_theirs / cpu_ours:.1f}x CPU (target >= 5x)')
+                  f'kframes/s, CPU {cpu_theirs:5.2f} s, peak RSS {mb_theirs:4.0f} MB): '
+                  f'{t_theirs / t_ours:.1f}x wall, {cpu_theirs / cpu_ours:.1f}x CPU '
+                  '(target >= 5x)')
 
 
 if __name__ == '__main__':
