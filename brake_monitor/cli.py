@@ -13,6 +13,7 @@ is not UTF-8 prints too.
 
 import argparse
 import importlib
+import importlib.util
 import sys
 
 from brake_monitor.errors import BrakeMonitorError, EXIT_DATA_PROBLEMS
@@ -29,8 +30,9 @@ COMMANDS = {
 }
 
 #: One-line help of the commands above, for ``brake-monitor --help`` without importing every
-#: command module (each module's ``HELP`` is the reference; test_cli_lazy checks they agree).
-#: A command missing here has its module imported for its HELP.
+#: command module (each module's ``HELP`` is the reference; test_decode_fast checks they agree).
+#: A command missing here has its module imported for its HELP; one listed here whose module
+#: is not installed is left out.
 HELP = {
     'critical-length': 'Critical slope length on engine braking alone (paper Eq. 16-19): table, '
                        'CSV, Figure 10 plot, Eq. 19 fit beside Table 9.',
@@ -39,6 +41,12 @@ HELP = {
                 'log.',
     'replay': 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).',
     'run': 'Run the main job: replay the bundled field-test bag, write CSV and plot, summarise.',
+    'calibrate': "Fit the drum model (shares, heat capacity, convection, engine brake) to a "
+                 "truck's bags.",
+    'evaluate': 'Score the blind drum and grade estimates of bags against their thermocouples '
+                'or truth.',
+    'fleet': 'Replay every drive of a fleet on Dask: one row per drive (Parquet, CSV), fleet '
+             'plot.',
 }
 
 
@@ -75,7 +83,8 @@ def _chosen(argv):
 def _light_help(name):
     """Return the one-line help of ``name`` without importing its module when known."""
     if name in HELP:
-        return HELP[name]
+        found = importlib.util.find_spec(f'brake_monitor.commands.{COMMANDS[name]}')
+        return None if found is None else HELP[name]
     module = _import(name)
     return None if module is None else module.HELP
 

@@ -23,8 +23,18 @@ import yaml
 
 def test_light_help_table_matches_the_modules():
     for name, text in cli.HELP.items():
+        if name not in cli.COMMANDS:  # a command of another branch, before its merge
+            continue
         module = importlib.import_module(f'brake_monitor.commands.{cli.COMMANDS[name]}')
         assert module.HELP == text, name
+
+
+def test_light_help_leaves_out_commands_not_installed(monkeypatch):
+    monkeypatch.setitem(cli.COMMANDS, 'no-such', 'no_such_command')
+    monkeypatch.setitem(cli.HELP, 'no-such', 'Not here.')
+    parser = cli.build_parser(['decode', 'x.log'])
+    (sub,) = [a for a in parser._actions if a.__class__.__name__ == '_SubParsersAction']
+    assert 'no-such' not in sub.choices and 'decode' in sub.choices
 
 
 def test_help_lists_every_command_with_its_help(capsys):
