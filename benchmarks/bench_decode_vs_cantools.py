@@ -123,15 +123,31 @@ def dbc_with_spns(defs):
 ENV = {k: v for k, v in os.environ.items() if k != 'PYTHONDONTWRITEBYTECODE'}
 
 
+#: Runs ``argv[1:]`` and prints its peak RSS in kB. A child's ``ru_maxrss`` starts from its
+#: parent's high-water mark at fork (Linux keeps it across exec), so the measured process is
+#: started by this small interpreter rather than by the benchmark, which holds the frames.
+RSS_WRAPPER = ('import os, subprocess, sys\n'
+               'p = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL, '
+               'stderr=subprocess.DEVNULL)\n'
+               '_, status, usage = os.wait4(p.pid, 0)\n'
+               'print(usage.ru_maxrss if os.waitstatus_to_exitcode(status) == 0 else -1)\n')
+
+
+def peak_rss_mb(cmd):
+    """Return the peak RSS (MB) of one run of ``cmd`` (its own high-water mark)."""
+    out = subprocess.run([sys.executable, '-c', RSS_WRAPPER] + [str(c) for c in cmd],
+                         capture_output=True, text=True, env=ENV, check=True).stdout
+    return int(out) / 1024
+
+
 def timed(cmd, repeat):
     """
-    Return the best wall time, best CPU time (user + sys) and peak RSS (MB) of ``repeat`` runs.
+    Return the best wall time and best CPU time (user + sys) of ``repeat`` runs of ``cmd``.
 
-    The CPU time and peak RSS are the child process's own (``os.wait4``); CPU time does not
-    grow with other load on the machine the way wall time does. Exits on a failed run.
+    The CPU time is the child process's own (``os.wait4``); it does not grow with other load
+    on the machine the way wall time does. Exits on a failed run.
     """
     best = best_cpu = float('inf')
-    peak_mb = 0.0
     for _ in range(repeat):
         t0 = time.perf_counter()
         with tempfile.TemporaryFile() as err:
@@ -144,9 +160,8 @@ def timed(cmd, repeat):
                 sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
                          f'{err.read().decode(errors="replace")}')
         best_cpu = min(best_cpu, usage.ru_utime + usage.ru_stime)
-        peak_mb = max(peak_mb, usage.ru_maxrss / 1024)  # ru_maxrss: kB on Linux
         best = min(best, elapsed)
-    return best, best_cpu, peak_mb
+    return best, best_cpu
 
 
 def main(argv=None):
@@ -186,8 +201,9 @@ def main(argv=None):
         rows = sum(1 for _ in open(ours_csv, encoding='utf-8')) - 1
         print(f'CSV outputs identical: {rows} values')
         for label, extra in (('summary', []), ('CSV', ['--csv', str(work / 'timed.csv')])):
-            t_ours, cpu_ours, mb_ours = timed(ours + extra, args.repeat)
-            t_theirs, cpu_theirs, mb_theirs = timed(theirs + extra, args.repeat)
+            t_ours, cpu_ours = timed(ours + extra, args.repeat)
+            t_theirs, cpu_theirs = timed(theirs + extra, args.repeat)
+            mb_ours, mb_theirs = peak_rss_mb(ours + extra), peak_rss_mb(theirs + extra)
             print(f'{label:>8}: brake-monitor decode {t_ours:6.2f} s '
                   f'({args.frames / t_ours / 1e3:4.0f} kframes/s, CPU {cpu_ours:5.2f} s, '
                   f'peak RSS {mb_ours:4.0f} MB), '

@@ -41,7 +41,7 @@ HELP = {
                 'log.',
     'replay': 'Replay a bag or CAN log through ingest, estimator and advisor (CSV, MCAP, plot).',
     'run': 'Run the main job: replay the bundled field-test bag, write CSV and plot, summarise.',
-    'calibrate': "Fit the drum model (shares, heat capacity, convection, engine brake) to a "
+    'calibrate': 'Fit the drum model (shares, heat capacity, convection, engine brake) to a '
                  "truck's bags.",
     'evaluate': 'Score the blind drum and grade estimates of bags against their thermocouples '
                 'or truth.',
