@@ -44,6 +44,7 @@ estimator:
       drum_spread_std_fraction: 0.06       # +-10 % uniform brake factor spread: 5.8 %
       gate_sigma: 8.0
       require_brake_switch: true
+      offset_common_std_fraction: 0.002    # offsets of a group's sensors average zero
     thermocouples:
       # test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or without leading /
       topic_pattern: "test_rig/drum_temperature/<group>_<k>"

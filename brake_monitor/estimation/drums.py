@@ -77,6 +77,7 @@ class DrumFilterParams(ParameterGroup):
     drum_spread_std_fraction: float
     gate_sigma: float
     require_brake_switch: bool
+    offset_common_std_fraction: float
 
     def validate(self, drums: 'Drums',  # type: ignore[override]  # needs the drums
                  source: ParameterSource = None) -> 'DrumFilterParams':
@@ -153,6 +154,7 @@ class DrumEstimator:
         self._group_of: dict[str, Optional[tuple[int, bool]]] = {}
         # single-drum thermocouple -> index of its offset state
         self._sensor_index: dict[str, int] = {}
+        self._reset_offset_groups()
         self._resize(2 * g + 2)
         self._idx = np.arange(g)
         self._zero_power = np.zeros(g)
@@ -207,6 +209,7 @@ class DrumEstimator:
         self.kf.x = x
         self.kf.P = np.diag(var)
         self._sensor_index = {}
+        self._reset_offset_groups()
         self._resize(2 * g + 2)
         self.time = float(time_s)
         self.inputs = DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n)
@@ -321,6 +324,7 @@ class DrumEstimator:
         q[i_e, i_e] = drift
         for j in range(i_e + 1, len(x)):  # single-drum sensor offsets
             q[j, j] = drift
+        self._add_offset_drift_correlation(q, drift)
         q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
         return f, np.array(x_new), q
 
@@ -387,7 +391,84 @@ class DrumEstimator:
             self.kf = kf
             self._resize(n + 1)
             index = self._sensor_index[sensor] = n
+            self._correlate_offset(self.group_of(sensor)[0], index)  # type: ignore[index]
         return index
+
+    # -- offsets of several sensors in a group: deviations from the group mean -------------
+    def _reset_offset_groups(self) -> None:
+        # group index -> state indices of its correlated offsets (at most the group's count)
+        self._offset_members: dict[int, list[int]] = {}
+        self._offset_rows = np.zeros(0, dtype=int)
+        self._offset_cols = np.zeros(0, dtype=int)
+        self._offset_rho = np.zeros(0)
+
+    def offset_correlation(self, group: int) -> float:
+        """
+        Return the prior correlation of two sensor offsets in ``group`` (of n drums).
+
+        The offsets are the drums' deviations from the group mean (spread ``s`` =
+        ``drum.drum_spread_std_fraction``), so ``cov = s^2 (I - J/n)``: each has variance
+        ``s^2 (1 - 1/n)`` (as one sensor alone), two are correlated ``-1/(n-1)``, and with
+        all n drums measured they sum to exactly zero -- the group temperature is the mean
+        of its drums. ``drum.offset_common_std_fraction`` ``c`` adds a common-mode part
+        (``cov += c^2 (J - I)``): the mean offset of a fully measured group has standard
+        deviation ``c sqrt(1 - 1/n)``, and the covariance stays positive definite.
+        """
+        n = self.drums.groups[group].count
+        spread_var = self.params.drum_spread_std_fraction ** 2
+        if n < 2 or spread_var <= 0.0:
+            return 0.0
+        common_var = min(self.params.offset_common_std_fraction ** 2, spread_var)
+        rho = (common_var * n / spread_var - 1.0) / (n - 1)
+        return min(max(rho, -1.0 / (n - 1)), 0.0)
+
+    def _correlate_offset(self, group: int, index: int) -> None:
+        """
+        Tie the new offset state ``index`` to the group's earlier offsets (Gaussian conditioning).
+
+        Prior correlation :meth:`offset_correlation` (zero-sum deviations from the group mean:
+        a linear equality constraint as in Simon 2010, "Kalman filtering with state
+        constraints", IET Control Theory Appl. 4(8), here carried by the covariance). The new
+        offset ``d = A d_S + w`` with ``A = C_nS C_SS^-1`` from the prior of the earlier ones
+        ``S``, ``w`` independent: its mean and covariance follow the filter's ``d_S``. Sensors
+        beyond the group's drum count (two on one drum, a misnamed topic) stay independent.
+        """
+        members = self._offset_members.setdefault(group, [])
+        if len(members) >= self.drums.groups[group].count:
+            return
+        rho = self.offset_correlation(group)
+        if members and rho != 0.0:
+            k = len(members)
+            c_ss = (1.0 - rho) * np.eye(k) + rho * np.ones((k, k))
+            a = np.linalg.solve(c_ss, np.full(k, rho))  # C_SS symmetric: A' = C_SS^-1 C_Sn
+            var_w = float(self.kf.P[index, index]) * (1.0 - rho * float(a.sum()))
+            x, p = self.kf.x, self.kf.P
+            x[index, 0] = float(a @ x[members, 0])
+            cross = a @ p[members, :]
+            p[index, :] = cross
+            p[:, index] = cross
+            p[index, index] = float(a @ p[np.ix_(members, members)] @ a) + max(var_w, 0.0)
+        members.append(index)
+        self._set_offset_pairs()
+
+    def _set_offset_pairs(self) -> None:
+        rows, cols, rhos = [], [], []
+        for group, members in self._offset_members.items():
+            rho = self.offset_correlation(group)
+            for a in members:
+                for b in members:
+                    if a != b:
+                        rows.append(a)
+                        cols.append(b)
+                        rhos.append(rho)
+        self._offset_rows = np.array(rows, dtype=int)
+        self._offset_cols = np.array(cols, dtype=int)
+        self._offset_rho = np.array(rhos)
+
+    def _add_offset_drift_correlation(self, q: NDArray[np.float64], drift: float) -> None:
+        """Correlate the offsets' drift as their prior, so the zero sum holds over time."""
+        if self._offset_rho.size:
+            q[self._offset_rows, self._offset_cols] = drift * self._offset_rho
 
     def update_thermocouple(self, sensor: str, temp_c: float, time_s: float) -> bool:
         """

@@ -393,6 +393,11 @@ _ESTIMATOR = _specs(
               'Service brake heat only while the brake switch (SPN 597/1121) or foundation '
               'brake use (SPN 2919) says braking; when neither was received, from the force '
               'balance alone.', node=_EST),
+    ParamSpec('drum.offset_common_std_fraction', 'double',
+              'Thermocouples on several drums of a group: their offsets are deviations from '
+              'the group mean, so they average zero up to this common-mode part (fraction of '
+              'the rise above ambient; 0: exactly zero-sum when every drum is measured).',
+              0.0, 1.0, node=_EST),
     ParamSpec('thermocouples.topic_pattern', 'string',
               'Topics of test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or '
               'without the leading /: <group> is a drum group, <k> the drum number; they '
