@@ -31,6 +31,9 @@ process noise. The filter is a linearised (extended) Kalman filter: filterpy's
 Thermocouples (``drum_temperature_c.<name>``) update the group whose name ``<name>`` is or
 starts with; a sensor on a single drum gets a persistent offset state of its own (the
 drum-to-drum spread), so that it cannot make its group more certain than the spread allows.
+Offsets of several sensors in one group are deviations from the group mean (prior
+``s^2 (I - J/n)``, :meth:`DrumEstimator.offset_correlation`): they average zero, and the group
+temperature is the mean of its measured drums.
 """
 
 from dataclasses import dataclass, replace
