@@ -61,6 +61,7 @@ estimator:
       drum_spread_std_fraction: 0.06       # +-10 % uniform brake factor spread: 5.8 %
       gate_sigma: 8.0
       require_brake_switch: true
+      offset_common_std_fraction: 0.002    # offsets of a group's sensors average zero
     engine_torque:                         # issue 9: engine torque as the bus reports it
       use_eec3: true                       # EEC3 SPN 514 friction where received
       friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m
