@@ -265,6 +265,9 @@ def format_summary(summary, pipeline, rows=None):
     if st is not None and (st.fd_frames or st.overlength):
         lines.append(f'not classic CAN (skipped): CAN FD {st.fd_frames}, over 8 bytes '
                      f'{st.overlength}')
+    vi = getattr(summary, 'identification', None)
+    if vi is not None and vi.summary_line():
+        lines.append(vi.summary_line())
     damage = getattr(summary, 'source_warnings', ())
     if damage:
         lines.append(f'damaged input: {len(damage)} warning(s), read past (stderr)')

@@ -75,6 +75,9 @@ def add_arguments(parser):
     parser.add_argument('--truth-csv', metavar='CSV', help='also write the truth as CSV')
     parser.add_argument('--dt', type=float, default=0.05, metavar='S',
                         help='physics step (s; default: 0.05)')
+    parser.add_argument('--vin', type=_vin, default='', metavar='VIN',
+                        help='the engine ECU sends this VIN (VI, PGN 65260, by BAM) 1 s after '
+                             'the start, as it answers a request')
     parser.add_argument('--quiet', action='store_true', help='no progress bar, no summary')
 
 
@@ -142,6 +145,17 @@ def _variant(args):
     return f' ({", ".join(parts)})' if parts else ''
 
 
+def _vin(text):
+    """Return ``text`` if it can be sent as SPN 237 (printable ASCII, no '*')."""
+    import argparse
+    from brake_monitor.j1939.identification import vi_payload
+    try:
+        vi_payload(text)
+    except (ValueError, UnicodeEncodeError) as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
 def run(args):
     """Simulate, then write the bag or log; print a one-line summary."""
     from brake_monitor.settings.model import load_config
@@ -173,7 +187,7 @@ def run(args):
     overrides = {'start_time_s': _start_time(args.start_time),
                  'eec1_period_s': args.eec1_period, 'rate_scale': args.frame_rate_scale,
                  'extra_rate_fps': args.rate, 'thermocouple_pgn': not args.no_thermocouple_pgn,
-                 'bitrate': args.bitrate}
+                 'bitrate': args.bitrate, 'vin': args.vin}
     if args.no_gnss_outages:
         overrides['gnss_outages'] = False
     settings = LoggerSettings.ideal(**overrides) if args.ideal_sensors else \

@@ -162,7 +162,8 @@ def run_fleet(drives: Sequence[Drive], mapping: Mapping, out_dir: str | Path,
             result.workers = len(client.scheduler_info().get('workers', {}))
             futures = [client.submit(replay_drive, d, params, truck, warning_c,
                                      str(csv_dir / csv_name(d)) if csv_per_drive else None,
-                                     topic, key=f'drive-{i}-{csv_name(d)}', pure=False)
+                                     topic, key=f'drive-{i}-{csv_name(d)}', pure=False,
+                                     truck_from_rule=mapping.rule_truck(d.path) is not None)
                        for i, (d, params, truck) in enumerate(plans)]
             by_key = {f.key: plan for f, plan in zip(futures, plans)}
             _collect(futures, by_key, table, result, bar, on_row)

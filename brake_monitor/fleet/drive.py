@@ -27,7 +27,7 @@ from typing import Any, Optional
 
 from brake_monitor.errors import BrakeMonitorError, InputError
 from brake_monitor.fleet.discovery import Drive
-from brake_monitor.fleet.summary import DriveSummary, quality_row
+from brake_monitor.fleet.summary import DriveSummary, quality_row, vin_row
 from brake_monitor.j1939.config import NODE as INGEST_NODE
 from brake_monitor.replay.pipeline import ADVISOR_NODE, ReplayPipeline
 from brake_monitor.sources.base import one_line
@@ -81,18 +81,23 @@ def _open(path: str, pipeline: ReplayPipeline, topic: Optional[str]) -> tuple[An
 
 def replay_drive(drive: Drive, params: tuple[str, ...] = (), truck: str = '',
                  warning_c: Optional[float] = None, csv_path: Optional[str] = None,
-                 topic: Optional[str] = None) -> dict[str, Any]:
+                 topic: Optional[str] = None,
+                 truck_from_rule: bool = False) -> dict[str, Any]:
     """
     Replay one drive; return its row (``status`` ok / data problems / failed, ``error``).
 
     ``params``: the drive's parameter files (later win); ``truck``: its truck id;
     ``warning_c``: the warning limit (None: see :func:`warning_limit_c`); ``csv_path``: also
     write the replay CSV there (the same file ``brake-monitor replay --csv`` writes).
+    The VIN the bus carries (column ``vin``) replaces ``truck`` unless ``truck_from_rule``
+    (a mapping rule named the truck); see :func:`apply_vin`.
     """
     row = base_row(drive, truck, params)
+    row['vin'] = ''
     t0 = time.perf_counter()
     try:
         row.update(_replay(drive.path, params, warning_c, csv_path, topic))
+        apply_vin(row, truck_from_rule)
     except BrakeMonitorError as err:  # names the file, frame or parameter already
         lines = str(err).strip().splitlines()
         row.update(status=FAILED, error=lines[0] if lines else one_line(err))
@@ -102,6 +107,22 @@ def replay_drive(drive: Drive, params: tuple[str, ...] = (), truck: str = '',
     row['worker_pid'] = os.getpid()
     row['worker_peak_rss_mb'] = peak_rss_mb()
     return row
+
+
+def apply_vin(row: dict[str, Any], truck_from_rule: bool) -> None:
+    """
+    Set ``truck_id`` (and ``truck_id_from``) of a replayed row from its ``vin``.
+
+    Order: a mapping rule's ``truck`` > the VIN (VI, PGN 65260) > ``truck_pattern`` > the
+    folder name; the first is marked ``rule``, the last two ``path``.
+    """
+    if truck_from_rule:
+        row['truck_id_from'] = 'rule'
+    elif row.get('vin'):
+        row['truck_id'] = row['vin']
+        row['truck_id_from'] = 'vin'
+    else:
+        row['truck_id_from'] = 'path'
 
 
 def peak_rss_mb() -> float:
@@ -141,6 +162,7 @@ def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
     out['start_time_utc'] = (datetime.fromtimestamp(start, timezone.utc).isoformat()
                              if start is not None else '')
     out['duration_s'] = summary.duration_s
+    out.update(vin_row(summary))
     out.update(summary_sink.row())
     out.update(quality_row(summary, warnings))
     problems = bool(warnings or summary.implausible or summary.gaps

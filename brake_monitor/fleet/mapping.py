@@ -16,9 +16,10 @@ YAML, one list of rules, first match wins::
 
 A drive's parameter files are the ``--params`` files of the command, then those of its rule
 (later files win, as in ``brake-monitor replay --params``). Its truck id, in this order: the
-VIN the bus carries (when the decoder reads one), the rule's ``truck``, the named group
-``truck`` (else the first group) of ``truck_pattern`` searched in the path, else the name of
-the drive's folder.
+rule's ``truck`` (an explicit choice of the user wins), the VIN the bus carries (VI, PGN 65260,
+when the replay reads one; :func:`~brake_monitor.fleet.drive.replay_drive` applies it), the
+named group ``truck`` (else the first group) of ``truck_pattern`` searched in the path, else
+the name of the drive's folder.
 """
 
 from __future__ import annotations
@@ -64,6 +65,11 @@ class Mapping:
         """Return the parameter files of the drive at ``path`` (``--params`` then the rule's)."""
         rule = self.rule_for(path)
         return self.base_params + (rule.params if rule is not None else ())
+
+    def rule_truck(self, path: str) -> Optional[str]:
+        """Return the truck id the matching rule names (None: the VIN, if any, decides)."""
+        rule = self.rule_for(path)
+        return rule.truck if rule is not None and rule.truck else None
 
     def truck_for(self, path: str) -> str:
         """Return the truck id of ``path`` from the mapping (rule, pattern, else its folder)."""

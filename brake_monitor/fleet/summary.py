@@ -256,3 +256,26 @@ def quality_row(summary: ReplaySummary, warnings: Sequence[str]) -> dict[str, An
         'source_warnings': len(warnings),
         'first_warning': warnings[0] if warnings else '',
     }
+
+
+def vin_row(summary: ReplaySummary) -> dict[str, Any]:
+    """
+    Return the vehicle-identification columns of a replay (VI, PGN 65260 / SPN 237).
+
+    ``vin`` ('' when the bus carried none), ``vin_source_address`` (-1 without a VIN),
+    ``vi_messages``, ``vi_invalid`` (completed but not a VIN), ``vi_failed_transfers``
+    (corrupt or partial BAM transfers of VI) and ``vin_others`` (';'-joined, other sources'
+    VINs when they disagree).
+    """
+    vi = summary.identification
+    vin = summary.vin
+    sa = vi.source_of(vin) if vi is not None and vin else None
+    others = sorted(set(vi.vins.values()) - {vin}) if vi is not None else []
+    return {
+        'vin': vin,
+        'vin_source_address': sa if sa is not None else -1,
+        'vi_messages': vi.messages if vi is not None else 0,
+        'vi_invalid': vi.invalid if vi is not None else 0,
+        'vi_failed_transfers': vi.failed_transfers if vi is not None else 0,
+        'vin_others': ';'.join(others),
+    }

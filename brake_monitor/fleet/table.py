@@ -34,7 +34,7 @@ PARQUET = 'drives.parquet'
 CSV = 'drives.csv'
 PARTS = '.drives.parts'
 #: The first columns of the table, in this order; the others follow in order of appearance.
-LEADING = ('source_path', 'truck_id', 'status', 'error', 'start_time_utc', 'start_time_s',
+LEADING = ('source_path', 'truck_id', 'vin', 'status', 'error', 'start_time_utc', 'start_time_s',
            'duration_s', 'distance_m', 'descent_m', 'peak_temperature_c', 'peak_group',
            'min_safe_distance_m')
 Row = dict[str, Any]

@@ -27,6 +27,7 @@ from typing import Iterable, Iterator, Optional, TYPE_CHECKING, Union
 
 from brake_monitor.j1939.config import J1939Config
 from brake_monitor.j1939.decoder import DecoderStats, J1939Decoder
+from brake_monitor.j1939.identification import VehicleIdentification
 from brake_monitor.j1939.plan import DecodedValue, SourceState, Target
 from brake_monitor.j1939.signals import SignalTable
 from brake_monitor.measurement import Measurement, MEASUREMENT_NAMES
@@ -354,6 +355,9 @@ class J1939Ingest:
         self.table = self.config.table()
         self.decoder = J1939Decoder(self.table, self.config.bam_timeout_s)
         self.mapper = MeasurementMapper(self.config, self.table)
+        #: VI / SPN 237: the VIN as text, per source (not a Measurement; identification.py)
+        self.identification = VehicleIdentification()
+        self.identification.attach(self.decoder.transport)
         self.decoder.attach_measurements(self.mapper.targets(), Measurement,
                                          MeasurementMapper._switch, self.mapper.convert)
         self.decode = self.decoder.decode

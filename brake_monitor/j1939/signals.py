@@ -341,3 +341,14 @@ def check_definition(d: PgnDef) -> None:
 
 for _d in STANDARD_PGNS:
     check_definition(_d)
+
+
+# -- Text parameters (not in the numeric table: no scaling, no Measurement) ------------------
+#: VI, Vehicle Identification (J1939-71 PGN 65260, 0xFEEC): SPN 237 VIN, ASCII, variable
+#: length up to 200 bytes, '*'-delimited; sent on request (PGN 59904), by BAM when longer than
+#: 8 bytes (a 17-character ISO 3779 VIN and its '*' are 18 bytes, 3 TP.DT packets).
+PGN_VI = 0xFEEC
+SPN_VIN = 237
+VI_PRIORITY = 6  # J1939-71 default priority of VI
+VIN_MAX_BYTES = 200
+TEXT_DELIMITER = b'*'

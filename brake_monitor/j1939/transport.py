@@ -11,7 +11,7 @@ J1939-21 5.12.3) or a new announcement before the last packet discards the sessi
 Connection-mode (RTS/CTS) transfers are addressed to one node and are only counted here.
 """
 
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 BAM = 32
 RTS = 16
@@ -20,6 +20,9 @@ END_OF_MSG_ACK = 19
 ABORT = 255
 MAX_SIZE = 1785
 T1_S = 0.75
+
+#: Called with ``(timestamp, source address, PGN, payload)`` for every completed message.
+MessageListener = Callable[[float, int, int, bytes], None]
 
 COUNTERS = ('announcements', 'completed', 'timeouts', 'sequence_errors', 'replaced',
             'aborts', 'incomplete', 'orphan_packets', 'invalid_announcements',
@@ -44,6 +47,10 @@ class BamReassembler:
         # sa -> [pgn, size, packets, next_seq, bytearray, last_ts]
         self._sessions: dict[int, list[Any]] = {}
         self.stats = dict.fromkeys(COUNTERS, 0)
+        #: Announced sessions that ended without a message, per packeted PGN (any reason).
+        self.failed_per_pgn: dict[int, int] = {}
+        #: Callables given every completed message (e.g. the vehicle identification record).
+        self.listeners: list[MessageListener] = []
 
     def connection(self, timestamp: float, source_address: int, destination: int,
                    data: bytes) -> None:
@@ -60,7 +67,7 @@ class BamReassembler:
             pgn = data[5] | (data[6] << 8) | (data[7] << 16)
             if source_address in self._sessions:
                 st['replaced'] += 1
-                del self._sessions[source_address]
+                self._failed(self._sessions.pop(source_address))
             if (destination != 0xFF or not 9 <= size <= MAX_SIZE or packets != (size + 6) // 7
                     or pgn > 0x3FFFF):
                 st['invalid_announcements'] += 1
@@ -72,6 +79,7 @@ class BamReassembler:
             if s is not None and s[0] == data[5] | (data[6] << 8) | (data[7] << 16):
                 del self._sessions[source_address]
                 st['aborts'] += 1
+                self._failed(s)
             else:
                 st['connection_mode'] += 1
         else:
@@ -95,17 +103,22 @@ class BamReassembler:
             st['timeouts'] += 1
             del self._sessions[source_address]
             st['orphan_packets'] += 1
+            self._failed(s)
             return None
         if data[0] != s[3]:
             st['sequence_errors'] += 1
             del self._sessions[source_address]
+            self._failed(s)
             return None
         s[4] += data[1:8]
         s[5] = timestamp
         if s[3] == s[2]:
             del self._sessions[source_address]
             st['completed'] += 1
-            return s[0], bytes(s[4][:s[1]])
+            payload = bytes(s[4][:s[1]])
+            for listener in self.listeners:
+                listener(timestamp, source_address, s[0], payload)
+            return s[0], payload
         s[3] += 1
         return None
 
@@ -113,8 +126,13 @@ class BamReassembler:
         if not self._sessions:
             return
         for sa in [sa for sa, s in self._sessions.items() if now - s[5] > self.timeout_s]:
-            del self._sessions[sa]
+            self._failed(self._sessions.pop(sa))
             self.stats['timeouts'] += 1
+
+    def _failed(self, session: list[Any]) -> None:
+        """Count a session that ended without its message under its packeted PGN."""
+        pgn = session[0]
+        self.failed_per_pgn[pgn] = self.failed_per_pgn.get(pgn, 0) + 1
 
     @property
     def open_sessions(self) -> int:
@@ -124,4 +142,6 @@ class BamReassembler:
     def finish(self) -> None:
         """Count sessions still open (end of a recording) as incomplete and drop them."""
         self.stats['incomplete'] += len(self._sessions)
+        for s in self._sessions.values():
+            self._failed(s)
         self._sessions.clear()

@@ -30,6 +30,7 @@ from typing import NamedTuple, Optional, Protocol, TYPE_CHECKING, Union
 from brake_monitor.frames import CanFrame, FrameArrays
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.decoder import DecoderStats
+from brake_monitor.j1939.identification import VehicleIdentification
 from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
@@ -80,6 +81,8 @@ class ReplaySummary:
     gap_s: float = 0.0  # their total length (s)
     implausible: int = 0  # measurements the plausibility table dropped
     speed_measurement: str = ''  # the estimator's step signal (none received: no steps)
+    vin: str = ''  # the VIN the bus carried (VI, PGN 65260 / SPN 237), '' if none
+    identification: Optional[VehicleIdentification] = None  # the ingest's VI record
 
     @property
     def duration_s(self) -> float:
@@ -364,6 +367,8 @@ class ReplayPipeline:
             summary.first_timestamp = self.first_timestamp
             summary.last_timestamp = last
         summary.ingest_stats = self.ingest.stats
+        summary.identification = self.ingest.identification
+        summary.vin = self.ingest.identification.vin
         summary.measurement_counts = self.measurement_counts
         if self.estimator is not None:
             summary.gaps = int(self.estimator.counters['gaps'])

@@ -192,6 +192,12 @@ class LoggerSettings:
     friction_error_pct: float = 0.6      # EEC3 SPN 514 reads 0.6 % of reference torque high
     retarder_torque_error: float = -0.04  # ERC1 SPN 520 reads 4 % low
     indicated_torque_error: float = 0.02  # EEC1 SPN 513 reads 2 % high
+    # VI (PGN 65260, SPN 237): '' sends none. The engine ECU answers the logger's request at
+    # start-up (vin_at_s after the start), by BAM; vin_period_s > 0 repeats the answer (a
+    # logger that asks again, e.g. every 60 s, so cut recordings carry it too).
+    vin: str = ''
+    vin_at_s: float = 1.0
+    vin_period_s: float = 0.0
 
     @classmethod
     def ideal(cls, **overrides: Any) -> LoggerSettings:
@@ -406,6 +412,30 @@ class FieldLogger:
                     data.append(f.data)
         return Stream(name, ts, ids, np.frombuffer(b''.join(data), dtype=np.uint8))
 
+    def _vin_stream(self) -> Stream:
+        """
+        Return VI (PGN 65260) with ``vin`` from the engine (SA 0), by BAM (J1939-21).
+
+        Sent ``vin_at_s`` after the start, then every ``vin_period_s`` when that is positive.
+        Its own random numbers: the other streams are the same with and without a VIN.
+        """
+        from brake_monitor.j1939.identification import vi_frames
+        s = self.s
+        rng = np.random.default_rng([self.seed, 11])
+        clock = self._clock(SA_ENGINE)
+        times = (np.arange(s.vin_at_s, self.duration, s.vin_period_s * clock)
+                 if s.vin_period_s > 0.0 else np.array([s.vin_at_s]))
+        ts: list[float] = []
+        ids: list[int] = []
+        data: list[bytes] = []
+        for t in times:
+            for f in vi_frames(s.vin, SA_ENGINE, float(t), packet_interval_s=0.05):
+                if f.timestamp < self.duration:
+                    ts.append(f.timestamp + float(rng.uniform(0, 0.002)))
+                    ids.append(f.arbitration_id)
+                    data.append(f.data)
+        return Stream('VI', ts, ids, np.frombuffer(b''.join(data), dtype=np.uint8))
+
     # -- signals -----------------------------------------------------------------------------
     def thermocouples(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Return (times, readings N x drums) of the test-rig thermocouples, relative time."""
@@ -482,6 +512,8 @@ class FieldLogger:
             streams.extend(part())
         if s.thermocouple_pgn:
             streams.extend(self._thermocouple_streams())
+        if s.vin:
+            streams.append(self._vin_stream())
         if s.extra_rate_fps > 0.0:
             have = sum(len(x.times) for x in streams) / max(self.duration, 1e-9)
             streams.extend(background_streams(self, s.extra_rate_fps - have))
