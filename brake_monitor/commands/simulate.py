@@ -146,8 +146,10 @@ def _variant(args):
 
 
 def _vin(text):
-    """Return ``text`` if it can be sent as SPN 237 (printable ASCII, no '*')."""
+    """Return ``text`` if it can be sent as SPN 237 (printable ASCII, no '*'); '' = none."""
     import argparse
+    if not text:
+        return text
     from brake_monitor.j1939.identification import vi_payload
     try:
         vi_payload(text)

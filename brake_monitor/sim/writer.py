@@ -35,7 +35,7 @@ from typing import Any, Optional, TYPE_CHECKING, Union
 from brake_monitor.errors import ConfigError
 from brake_monitor.frames import CanFrame
 from brake_monitor.j1939.encoder import J1939Encoder
-from brake_monitor.j1939.signals import make_id
+from brake_monitor.j1939.signals import make_id, PGN_TP_CM
 from brake_monitor.physics.resistances import FloatOrArray
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -412,24 +412,29 @@ class FieldLogger:
                     data.append(f.data)
         return Stream(name, ts, ids, np.frombuffer(b''.join(data), dtype=np.uint8))
 
-    def _vin_stream(self) -> Stream:
+    def _vin_stream(self, streams: list[Stream]) -> Stream:
         """
         Return VI (PGN 65260) with ``vin`` from the engine (SA 0), by BAM (J1939-21).
 
-        Sent ``vin_at_s`` after the start, then every ``vin_period_s`` when that is positive.
-        Its own random numbers: the other streams are the same with and without a VIN.
+        Sent ``vin_at_s`` after the start, then every ``vin_period_s`` when that is positive;
+        each one waits until the engine's other BAM (EC1) is over, since J1939-21 allows one
+        BAM per sender at a time. Its own random numbers: the other streams are the same with
+        and without a VIN.
         """
-        from brake_monitor.j1939.identification import vi_frames
+        from brake_monitor.j1939.identification import vi_frames, vi_payload
         s = self.s
         rng = np.random.default_rng([self.seed, 11])
         clock = self._clock(SA_ENGINE)
         times = (np.arange(s.vin_at_s, self.duration, s.vin_period_s * clock)
                  if s.vin_period_s > 0.0 else np.array([s.vin_at_s]))
+        busy = _bam_busy(streams, make_id(PGN_TP_CM, SA_ENGINE, 7), 0.05)
+        span = ((len(vi_payload(s.vin)) + 6) // 7 + 1) * 0.05
         ts: list[float] = []
         ids: list[int] = []
         data: list[bytes] = []
         for t in times:
-            for f in vi_frames(s.vin, SA_ENGINE, float(t), packet_interval_s=0.05):
+            t = _free_time(float(t), span, busy)
+            for f in vi_frames(s.vin, SA_ENGINE, t, packet_interval_s=0.05):
                 if f.timestamp < self.duration:
                     ts.append(f.timestamp + float(rng.uniform(0, 0.002)))
                     ids.append(f.arbitration_id)
@@ -513,7 +518,7 @@ class FieldLogger:
         if s.thermocouple_pgn:
             streams.extend(self._thermocouple_streams())
         if s.vin:
-            streams.append(self._vin_stream())
+            streams.append(self._vin_stream(streams))
         if s.extra_rate_fps > 0.0:
             have = sum(len(x.times) for x in streams) / max(self.duration, 1e-9)
             streams.extend(background_streams(self, s.extra_rate_fps - have))
@@ -1000,6 +1005,25 @@ def background_streams(logger: FieldLogger, frames_per_s: float) -> list[Stream]
         budget -= rate
         k += 1
     return out
+
+
+def _bam_busy(streams: list[Stream], cm_id: int,
+              packet_interval_s: float) -> list[tuple[float, float]]:
+    """Return the ``(start, end)`` times of the BAM sessions announced with ``cm_id``."""
+    out: list[tuple[float, float]] = []
+    for st in streams:
+        m = (st.ids == cm_id) & (st.data[:, 0] == 32)  # TP.CM_BAM; byte 3: packets
+        for t, packets in zip(st.times[m].tolist(), st.data[m, 3].tolist()):
+            out.append((t, t + (packets + 1) * packet_interval_s + 0.005))
+    return sorted(out)
+
+
+def _free_time(t: float, span: float, busy: list[tuple[float, float]]) -> float:
+    """Return the first time from ``t`` at which ``span`` s overlap no ``busy`` interval."""
+    for start, end in busy:
+        if t < end and start < t + span:
+            t = end + 0.01
+    return t
 
 
 def logger_settings(**overrides: Any) -> LoggerSettings:
