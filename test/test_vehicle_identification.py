@@ -31,7 +31,7 @@ DT_ID = 0x1CEBFF00  # priority 7, PGN 0xEB00 (TP.DT), DA 255, SA 0
 
 
 def _bam(payload, sa=0x00, t0=100.0, dt=0.05, skip=(), cut=None):
-    """The frames of one BAM of PGN 65260 built by hand (J1939-21, see the module docstring)."""
+    """Return the frames of one BAM of PGN 65260 built by hand (J1939-21, module docstring)."""
     packets = (len(payload) + 6) // 7
     cm = bytes([32, len(payload) & 0xFF, len(payload) >> 8, packets, 0xFF,
                 0xEC, 0xFE, 0x00])  # PGN 65260 = 0x00FEEC, LSB first
