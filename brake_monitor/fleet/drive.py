@@ -109,17 +109,6 @@ def replay_drive(drive: Drive, params: tuple[str, ...] = (), truck: str = '',
     return row
 
 
-def _bag_thermocouples(path: str, pipeline: ReplayPipeline) -> Optional[InputError]:
-    """Feed a bag's thermocouple topics as ``brake-monitor replay`` does (same numbers)."""
-    from brake_monitor.replay.recording import thermocouple_pattern
-    from brake_monitor.sources.bag import read_thermocouples
-    try:
-        pipeline.add_thermocouples(read_thermocouples(path, thermocouple_pattern(pipeline)))
-    except InputError as err:
-        return err
-    return None
-
-
 def apply_vin(row: dict[str, Any], truck_from_rule: bool) -> None:
     """
     Set ``truck_id`` (and ``truck_id_from``) of a replayed row from its ``vin``.
@@ -154,8 +143,6 @@ def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
     pipeline = ReplayPipeline(params)
     summary_sink = DriveSummary(warning_limit_c(pipeline, warning_c))
     source, chunks = _open(path, pipeline, topic)
-    thermocouple_error = _bag_thermocouples(path, pipeline) \
-        if isinstance(source, BagFrameReader) else None
     sinks: list[Any] = [summary_sink]
     if csv_path:
         reference = read_reference(path) if isinstance(source, BagFrameReader) else None
@@ -169,8 +156,6 @@ def _replay(path: str, params: tuple[str, ...], warning_c: Optional[float],
         raise
     summary.stamps = source.stamps
     warnings = [printable(w) for w in source.warnings]
-    if thermocouple_error is not None:  # as replay: a damaged bag's topics, said after it
-        warnings.append(printable(str(thermocouple_error)))
     out: dict[str, Any] = {}
     start = summary.first_timestamp
     out['start_time_s'] = start if start is not None else math.nan
