@@ -137,11 +137,14 @@ def test_eec3_is_encoded_as_the_example_frame_of_signals_md():
     assert data[0] == 0x82 and data[4] == 0x7D
 
 
-def test_paper_truth_is_the_default_and_sends_no_eec3(config, tmp_path):
+def test_paper_truth_is_the_default_and_sends_its_own_eec3_only(config, tmp_path):
     r = simulate(builtin_profile('steep_short'), config, duration_s=20.0)
     assert r.truck_settings.truth == 'paper' and 'hub_temp_c' not in r.arrays
     frames = FieldLogger(r, LoggerSettings(extra_rate_fps=1500.0)).frames()
-    assert not np.any((frames.ids >> 8 & 0xFFFF) == 0xFEDF)   # background has no EEC3 either
+    eec3 = (frames.ids >> 8 & 0xFFFF) == 0xFEDF
+    # the engine's own EEC3 (friction, issue 9) every 250 ms; the background adds none
+    assert np.all(frames.ids[eec3] & 0xFF == SA_ENGINE)
+    assert np.sum(eec3) == pytest.approx(20.0 / 0.25, abs=1)
 
 
 def test_can_frame_length_and_bus_capacity():

@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 362446569472
+    nanoseconds: 362447264512
   files:
   - duration:
-      nanoseconds: 362446569472
-    message_count: 79872
+      nanoseconds: 362447264512
+    message_count: 81322
     path: steep_short.mcap
     starting_time:
       nanoseconds_since_epoch: 1747706400000000000
-  message_count: 79872
+  message_count: 81322
   relative_file_paths:
   - steep_short.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1747706400000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 62095
+  - message_count: 63545
     topic_metadata:
       name: from_can_bus
       offered_qos_profiles: []

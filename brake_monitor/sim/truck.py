@@ -30,6 +30,7 @@ from typing import Any, NamedTuple, Optional, TYPE_CHECKING
 from brake_monitor.errors import InputError
 from brake_monitor.physics import engine_brake as eb
 from brake_monitor.physics import resistances as res
+from brake_monitor.physics.engine_torque import FrictionModel
 from brake_monitor.physics.resistances import FloatOrArray
 from brake_monitor.sim.driver import Ambient, Controls, Driver, DriverSettings
 from brake_monitor.sim.thermal import OneNodeDrums
@@ -99,6 +100,10 @@ class TruckSettings:
     truth: str = 'paper'
     independent: IndependentTruth = field(default_factory=IndependentTruth)
     truck_seed: Optional[int] = None     # seed of the truck's own draws (None: the run's seed)
+    # paper truth on the bus: the friction share of Table 6 (EEC3 SPN 514), T_f = c0 + c1 u +
+    # c2 u^2 (N m, u = rpm / 1000), clamped to the Table 6 total; the rest is the compression
+    # brake (ERC1 SPN 520). The estimator's default engine_torque.friction_nm (estimator.yaml).
+    paper_friction_nm: tuple[float, float, float] = (40.0, 40.0, 15.0)
 
 
 class EngineTorques(NamedTuple):
@@ -106,11 +111,11 @@ class EngineTorques(NamedTuple):
 
     drive_nm: float        # net torque driving the truck (>= 0)
     brake_nm: float        # net torque braking it (>= 0): engine brake of Eq. 14 / the truth
-    available_nm: float    # engine (paper) or compression (independent) brake available
-    friction_nm: float     # basic engine friction (independent; EEC3 SPN 514)
-    parasitic_nm: float    # accessories (independent; EEC3 SPN 2978)
-    compression_nm: float  # compression brake acting (ERC1 SPN 520); paper: the whole brake
-    indicated_nm: float    # indicated torque while fuelled (EEC1 SPN 513); paper: the drive
+    available_nm: float    # compression brake available (ERC1 SPN 1717)
+    friction_nm: float     # basic engine friction (EEC3 SPN 514; paper: share of Table 6)
+    parasitic_nm: float    # accessories (independent; EEC3 SPN 2978; paper: 0, in Table 6)
+    compression_nm: float  # compression brake acting (ERC1 SPN 520; paper: Table 6 - friction)
+    indicated_nm: float    # indicated torque while fuelled (EEC1 SPN 513): drive + friction
 
 
 @dataclass(frozen=True)
@@ -279,13 +284,35 @@ class Truck:
 
     def engine_torques(self, rpm: float, throttle: float, engine_brake: bool,
                        t_s: float) -> EngineTorques:
-        """Return the engine's torques at ``rpm``: throttle drives, else Table 6 brakes."""
-        t_avail = self.engine_brake_torque_nm(rpm)
+        """
+        Return the engine's torques at ``rpm``: throttle drives, else Table 6 brakes.
+
+        The physics is Table 6 (its total brakes the truck); the parts are what a real ECU
+        reports of it (:meth:`paper_friction_nm`): friction (EEC3 SPN 514), the compression
+        brake remainder (ERC1 SPN 520, >= 0) and, fuelled, the indicated torque drive +
+        friction (EEC1 SPN 513). With the engine brake off in fuel cut nothing brakes, so
+        nothing is reported.
+        """
+        t_total = self.engine_brake_torque_nm(rpm)
+        friction = self.paper_friction_nm(rpm)
+        t_avail = t_total - friction
         if throttle > 0.0:
             t_drive = throttle * self.max_engine_torque_nm(rpm)
-            return EngineTorques(t_drive, 0.0, t_avail, 0.0, 0.0, 0.0, t_drive)
-        t_eb = t_avail if engine_brake else 0.0
-        return EngineTorques(0.0, t_eb, t_avail, 0.0, 0.0, t_eb, 0.0)
+            return EngineTorques(t_drive, 0.0, t_avail, friction, 0.0, 0.0, t_drive + friction)
+        if not engine_brake:
+            return EngineTorques(0.0, 0.0, t_avail, 0.0, 0.0, 0.0, 0.0)
+        return EngineTorques(0.0, t_total, t_avail, friction, 0.0, t_avail, 0.0)
+
+    def paper_friction_nm(self, rpm: float) -> float:
+        """
+        Return the friction share of Table 6 at ``rpm`` (N m, 0 <= share <= Table 6 total).
+
+        ``TruckSettings.paper_friction_nm``: the estimator's default friction model, so the
+        bus's friction + compression brake (EEC3 + ERC1) and the estimator's model + ERC1 both
+        add up to the Table 6 truth.
+        """
+        model = FrictionModel(self.settings.paper_friction_nm, 0.0)
+        return min(model.torque_nm(rpm), self.engine_brake_torque_nm(rpm))
 
     def advance(self, t_s: float, chainage_m: float, dt_s: float, air_density: float) -> None:
         """Set the state of the step starting at ``t_s`` (nothing in the paper truth)."""

@@ -504,28 +504,30 @@ class FieldLogger:
         """
         Return EEC1 (SPN 899, 512, 513, 190) at its engine-speed dependent rate, and EEC3.
 
-        Paper truth: SPN 513 is the net drive torque. Independent truth: SPN 513 is the
-        indicated torque (net + friction + accessories) while fuelled, 0 % in fuel cut, and
-        EEC3 (SPN 514 friction, 2978 accessories) comes every ``eec3_period_s``.
+        As a real ECU (both truths): SPN 513 is the indicated torque (net + friction, plus the
+        independent truth's accessories) while fuelled, 0 % in fuel cut, and EEC3 (SPN 514
+        friction, 2978 accessories) comes every ``eec3_period_s``. The paper truth reports its
+        Table 6 parts exactly (SPN 2978 0 %: Table 6 contains the accessories); only the
+        independent truth's ECU errs (``*_error`` settings).
         """
         ref_eng = float(self.result.config.vehicle.max_torque_nm)
+        ind = self.independent
         tm = self._eec1_times()
         fuelled = self._held('throttle', tm) > 0
-        if self.independent:
-            drive = self._at('indicated_torque_nm', tm) / ref_eng * 100.0 * (
-                1.0 + self.s.indicated_torque_error)
-            drive = np.where(fuelled, drive, 0.0)
-        else:
-            drive = self._at('engine_torque_nm', tm) / ref_eng * 100.0
+        drive = self._at('indicated_torque_nm', tm) / ref_eng * 100.0 * (
+            1.0 + (self.s.indicated_torque_error if ind else 0.0))
+        drive = np.where(fuelled, drive, 0.0)
         out = [self._encode('EEC1', PGN['EEC1'], SA_ENGINE, tm, {
             899: np.where(fuelled, 1.0, 0.0),
             512: drive, 513: drive, 190: self._at('engine_speed_rpm', tm)})]
-        if self.independent:
-            tm = self._periodic(self.s.eec3_period_s, SA_ENGINE)
-            fric = self._at('friction_torque_nm', tm) / ref_eng * 100.0 + \
-                self.s.friction_error_pct
-            para = self._held('parasitic_torque_nm', tm) / ref_eng * 100.0
-            out.append(self._encode('EEC3', PGN['EEC3'], SA_ENGINE, tm, {514: fric, 2978: para}))
+        # the paper truth's EEC3 phase from a stream of its own: the other ECUs' phases stay
+        phase = None if ind else float(np.random.default_rng([self.seed, 10]).uniform(
+            0.0, self.s.eec3_period_s / self.s.rate_scale))
+        tm = self._periodic(self.s.eec3_period_s, SA_ENGINE, phase)
+        fric = self._at('friction_torque_nm', tm) / ref_eng * 100.0 + \
+            (self.s.friction_error_pct if ind else 0.0)
+        para = self._held('parasitic_torque_nm', tm) / ref_eng * 100.0
+        out.append(self._encode('EEC3', PGN['EEC3'], SA_ENGINE, tm, {514: fric, 2978: para}))
         return out
 
     def _vehicle_speed_streams(self) -> list[Stream]:
@@ -560,10 +562,9 @@ class FieldLogger:
         ref_eng = float(r.config.vehicle.max_torque_nm)
         ref_ret = float(r.retarder_reference_torque_nm)
         tm = self._periodic(0.1, SA_ENGINE_RETARDER)
-        if self.independent:  # the compression brake only, as the retarder ECU estimates it
-            t_eb = at('compression_brake_torque_nm', tm) * (1.0 + self.s.retarder_torque_error)
-        else:
-            t_eb = at('engine_brake_torque_nm', tm)
+        # the compression brake only (friction is EEC3's), as the retarder ECU estimates it
+        t_eb = at('compression_brake_torque_nm', tm) * (
+            1.0 + (self.s.retarder_torque_error if self.independent else 0.0))
         out = [self._encode('ERC1', PGN['ERC1'], SA_ENGINE_RETARDER, tm, {
             900: np.where(held('engine_brake_on', tm) > 0, 1.0, 0.0),
             520: -t_eb / ref_ret * 100.0, 1667: np.where(t_eb > 0.1 * ref_ret, 1.0, 0.0),
@@ -931,8 +932,7 @@ def background_streams(logger: FieldLogger, frames_per_s: float) -> list[Stream]
     budget = frames_per_s
     for name, cid, period in _BACKGROUND:
         if name == 'EEC3':
-            # never random friction: the independent engine sends its own EEC3, and the paper
-            # truth's ERC1 carries the whole engine brake (an EEC3 would count friction twice)
+            # never random friction: the engine sends its own EEC3 (both truths)
             continue
         rate = logger.s.rate_scale / period
         if budget <= 0.0:
