@@ -197,7 +197,12 @@ def test_frames_decode_to_the_truth(ideal, result, j1939):
     ts, v = values['retarder_torque_fraction'].T
     ref = values['retarder_reference_torque_nm'][0, 1]
     assert ref == result.retarder_reference_torque_nm
-    assert np.abs(-v * ref - truth('engine_brake_torque_nm', ts)).max() < 0.005 * ref + 5.0
+    # ERC1 SPN 520: the compression brake only; EEC3 SPN 514 the friction (issue 9)
+    assert np.abs(-v * ref - truth('compression_brake_torque_nm', ts)).max() < \
+        0.005 * ref + 5.0
+    ts, v = values['nominal_friction_torque_fraction'].T
+    eng_ref = values['engine_reference_torque_nm'][0, 1]
+    assert np.abs(v * eng_ref - truth('friction_torque_nm', ts)).max() < 0.005 * eng_ref + 5.0
     ts, v = values['altitude_m'].T
     assert np.abs(v - truth('elevation_m', ts)).max() < 0.0625 + 0.05
 
