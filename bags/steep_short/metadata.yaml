@@ -3,10 +3,10 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 362447264512
+    nanoseconds: 362447121408
   files:
   - duration:
-      nanoseconds: 362447264512
+      nanoseconds: 362447121408
     message_count: 81322
     path: steep_short.mcap
     starting_time:

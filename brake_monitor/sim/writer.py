@@ -485,6 +485,8 @@ class FieldLogger:
         if s.extra_rate_fps > 0.0:
             have = sum(len(x.times) for x in streams) / max(self.duration, 1e-9)
             streams.extend(background_streams(self, s.extra_rate_fps - have))
+        if not self.independent:  # the paper truth's EEC3 last: the others' jitter draws stay
+            streams.sort(key=lambda x: x.name == 'EEC3')
         return streams
 
     def _at(self, name: str, times: FloatOrArray) -> Any:
