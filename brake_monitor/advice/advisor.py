@@ -45,12 +45,13 @@ along a known road replaces that one method.
 """
 
 import bisect
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 from typing import Iterable, NamedTuple, Optional, Sequence, TYPE_CHECKING, Union
 
 from brake_monitor.advice.gearbox import GearboxLearner
-from brake_monitor.advice.status import advice_level, AdviceLevel, Level, LevelHysteresis
+from brake_monitor.advice.status import advice_level, AdviceLevel, Level, LevelHysteresis, \
+    road_ahead_level
 from brake_monitor.errors import ConfigError, ParameterSource
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.energy_balance import energy_balance
@@ -176,6 +177,9 @@ class Advice:
     observed_gear_ratios: tuple[tuple[int, float], ...] = ()
     # the look-ahead on a known road (None without a road profile): advice/lookahead.py
     road_ahead: Optional['RoadAhead'] = None
+    # the current-grade (horizon) maximum safe speed; max_safe_speed_mps is the look-ahead's
+    # for the remaining descent when the truck is matched on a known road (issue 10)
+    max_safe_speed_horizon_mps: float = math.nan
 
     def row(self) -> dict[str, float]:
         """Return the replay CSV columns of the advice (SI, units in the names)."""
@@ -194,6 +198,7 @@ class Advice:
         out.update(self.advice_columns())
         if self.road_ahead is not None:
             out.update(self.road_ahead.row())
+            out['max_safe_speed_horizon_mps'] = self.max_safe_speed_horizon_mps
         return out
 
     def advice_columns(self) -> dict[str, float]:
@@ -301,6 +306,8 @@ class Advisor:
         self._max_speed_at = -math.inf
         #: The look-ahead on a known road (advice/lookahead.py); None = the current grade held.
         self._init_lookahead(params, source)
+        self._road_speed_cache: Optional[tuple[object, tuple[float, float, Optional[int]]]] = \
+            None
 
     @classmethod
     def from_files(cls, files: Iterable[Union[str, 'os.PathLike[str]']] = ()) -> 'Advisor':
@@ -649,13 +656,16 @@ class Advisor:
                                self._gsrs_speed(e))
             self._max_speed_at = e.timestamp
         max_speed, max_nominal, max_gear, gsrs_speed = self._max_speed  # type: ignore[misc]
+        horizon_speed = max_speed
+        road_ahead = self.road_ahead(e)
+        max_speed, max_nominal, max_gear = self._road_safe_speed(
+            e, road_ahead, (max_speed, max_nominal, max_gear))
         judged = pred.peak_c[:, 2].tolist()
-        level = self._status(e, temps, judged, moving)
+        level = self._status(e, temps, judged, moving, road_ahead)
         advice_gear = self._gear_advice(
             e, moving, float(pred.required_force_n[2]) - f_eb - e.retarder_force_n, rec_gear,
             judged, level)
         observed = self.gearbox.observed()
-        road_ahead = self.road_ahead(e)
         return Advice(
             timestamp=e.timestamp, group_names=e.group_names, horizon_s=s.horizon_s,
             predicted_temperature_c=tuple(predicted),
@@ -674,7 +684,8 @@ class Advisor:
             max_safe_speed_gear=max_gear, gsrs_safe_speed_mps=gsrs_speed,
             status_level=int(level.level), status_message=level.message,
             gearbox_disagrees=self.gearbox.disagrees,
-            observed_gear_ratios=tuple(sorted(observed.items())), road_ahead=road_ahead)
+            observed_gear_ratios=tuple(sorted(observed.items())), road_ahead=road_ahead,
+            max_safe_speed_horizon_mps=horizon_speed)
 
     def judged_grade(self, estimate: 'Estimate') -> float:
         """Return the grade ``grade_sigma`` standard deviations towards level (0 at most)."""
@@ -734,7 +745,7 @@ class Advisor:
         return float(self.speed_grid_mps[ok[-1]]) if ok.size else 0.0
 
     def _status(self, e: 'Estimate', temps: Sequence[float], peak_c: Sequence[float],
-                moving: bool) -> AdviceLevel:
+                moving: bool, road_ahead: Optional['RoadAhead'] = None) -> AdviceLevel:
         """Return the status with hysteresis (:func:`.status.advice_level`)."""
         s = self.settings
         peak = peak_c
@@ -755,6 +766,8 @@ class Advisor:
         proposed = advice_level(e.group_names[i], max(temps), float(peak[i]),
                                 s.warning_temperature_c, self.drums.fade_temperature_c,
                                 s.horizon_s, tuple(degraded), held, s.status_hysteresis_c)
+        if moving and road_ahead is not None:
+            proposed = self._road_ahead_level(e, road_ahead, proposed, held)
         return self.level.update(e.timestamp, proposed)
 
     def _gear_advice(self, e: 'Estimate', moving: bool, service_force_n: float,
@@ -844,3 +857,59 @@ class Advisor:
         return [k for k in range(1, veh.gear_count + 1)
                 if veh.engine_idle_rpm <= curve.rpm_per_mps[k - 1] * speed_mps
                 <= veh.engine_max_rpm]
+
+    # -- the look-ahead joined to the maximum safe speed and the status (issue 10) ------------
+
+    def _road_safe_speed(self, estimate: 'Estimate', road_ahead: Optional['RoadAhead'],
+                         horizon: tuple[float, float, Optional[int]]) -> \
+            tuple[float, float, Optional[int]]:
+        """
+        Return ``(conservative, nominal maximum safe speed m/s, its gear)`` to publish.
+
+        The look-ahead's known-road speed for the remaining descent (below
+        ``warning_temperature_c`` to its bottom) when the truck is matched on a profile with a
+        descent ahead: nominal from the estimate (:attr:`RoadAhead.warning_safe_speed_mps`),
+        conservative from ``T0 + k sigma`` (``confidence_sigma``), 0 when no grid speed is
+        safe. Otherwise ``horizon``, the current-grade figure (not matched, at the bottom).
+        """
+        ra = road_ahead
+        if ra is None or not math.isfinite(ra.chainage_m) or \
+                not ra.distance_to_bottom_m > 0.0 or self.lookahead is None:
+            return horizon
+        cached = self._road_speed_cache
+        if cached is None or cached[0] is not ra:
+            e, k = estimate, self.settings.confidence_sigma
+            hot = replace(e, drum_temperature_c=tuple(
+                float(t) + k * float(sd)
+                for t, sd in zip(e.drum_temperature_c, e.drum_temperature_std_c)))
+            cons, gear = self.lookahead.safe_speed(hot, ra.chainage_m,
+                                                   self.settings.warning_temperature_c)
+            nominal = ra.warning_safe_speed_mps
+            cached = (ra, (cons if math.isfinite(cons) else 0.0,
+                           nominal if math.isfinite(nominal) else 0.0, gear))
+            self._road_speed_cache = cached
+        return cached[1]
+
+    def _road_ahead_level(self, e: 'Estimate', road_ahead: 'RoadAhead',
+                          proposed: AdviceLevel, held: Level) -> AdviceLevel:
+        """
+        Return ``proposed`` raised by the warning / fade limit reached on the road ahead.
+
+        Within the distance covered in ``horizon_s`` at the present speed; the distances are
+        the look-ahead's, less the road travelled since it was made, to the limit lowered by
+        ``status_hysteresis_c`` while the held level is at it (the same hysteresis).
+        """
+        pred, s = road_ahead.prediction, self.settings
+        if pred is None or self.lookahead is None:
+            return proposed
+        hyst = s.status_hysteresis_c
+        warning = s.warning_temperature_c - (hyst if held >= Level.WARN else 0.0)
+        fade = self.drums.fade_temperature_c - (hyst if held >= Level.ERROR else 0.0)
+        travelled = self.lookahead.matcher.chainage_m - road_ahead.chainage_m
+        travelled = max(travelled, 0.0) if math.isfinite(travelled) else 0.0
+        peak = road_ahead.peak_temperature_c
+        group = e.group_names[max(range(len(peak)), key=peak.__getitem__)]
+        return road_ahead_level(
+            proposed, group, pred.distance_to_reach_m(warning) - travelled,
+            pred.distance_to_reach_m(fade) - travelled, e.speed_mps * s.horizon_s,
+            s.warning_temperature_c, self.drums.fade_temperature_c)

@@ -297,6 +297,28 @@ def advice_level(group: str, now_c: float, peak_c: float, warning_c: float, fade
     return AdviceLevel(level, tuple(reasons))
 
 
+def road_ahead_level(base: AdviceLevel, group: str, distance_to_warning_m: float,
+                     distance_to_fade_m: float, reach_m: float, warning_c: float,
+                     fade_c: float) -> AdviceLevel:
+    """
+    Return ``base`` raised by a limit the look-ahead reaches within ``reach_m`` on the road.
+
+    ERROR when the hottest group reaches ``fade_c`` within ``reach_m`` (the distance covered
+    in the horizon at the present speed), WARN ``warning_c``, with the reason "... in X km on
+    the road ahead" (first when it raises the level); NaN / inf distances: no change.
+    """
+    if distance_to_fade_m <= reach_m:
+        level, name, limit, d = Level.ERROR, 'fade', fade_c, distance_to_fade_m
+    elif distance_to_warning_m <= reach_m:
+        level, name, limit, d = Level.WARN, 'warning', warning_c, distance_to_warning_m
+    else:
+        return base
+    reason = (f'{group} drums reach {name} {limit:.0f} degC in {max(d, 0.0) / 1000.0:.1f} km '
+              f'on the road ahead')
+    reasons = (reason,) + base.reasons if level > base.level else base.reasons + (reason,)
+    return AdviceLevel(max(base.level, level), reasons)
+
+
 class LevelHysteresis:
     """
     Hysteresis in time of a level: a higher level at once, a lower one after ``hold_s``.

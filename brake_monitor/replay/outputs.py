@@ -552,6 +552,10 @@ def _max_speed_lines(ax: Axes, x: NDArray[np.float64], rows: Sequence[Row],
     if 'max_safe_speed_mps' in names:
         ax.step(x, np.array(_column(rows, 'max_safe_speed_mps')) * 3.6, where='post', lw=0.8,
                 color='tab:red', label='maximum safe speed (+2 sigma)')
+    if 'max_safe_speed_horizon_mps' in names:  # a road profile loaded: the current-grade one
+        ax.step(x, np.array(_column(rows, 'max_safe_speed_horizon_mps')) * 3.6, where='post',
+                lw=0.8, ls='--', color='tab:red', alpha=0.5,
+                label='maximum safe speed, current grade held')
     if 'gsrs_safe_speed_mps' in names:
         ax.step(x, np.array(_column(rows, 'gsrs_safe_speed_mps')) * 3.6, where='post', lw=0.8,
                 ls=':', color='tab:purple', label='GSRS weight-specific speed')
