@@ -76,12 +76,12 @@ def test_steep_descent_ahead_warns_before_the_horizon_prediction(config, params)
 
 def test_profile_ending_in_a_climb_allows_a_higher_safe_speed(config, params):
     """
-    On a 7 % descent with 1 km of it left, then a 4 % climb: faster than the grade held.
+    On a 7 % descent with 500 m of it left, then a 4 % climb: faster than the grade held.
 
     The horizon figure holds 7 % for 300 s; the known road only asks the drums to stay below
-    the warning limit to the bottom 1 km ahead. The horizon figure stays beside it.
+    the warning limit to the bottom 500 m ahead. The horizon figure stays beside it.
     """
-    profile = RoadProfile.from_grades(((1000.0, -0.07), (3000.0, 0.04)), 1500.0)
+    profile = RoadProfile.from_grades(((500.0, -0.07), (3000.0, 0.04)), 1500.0)
     plain, loaded = _pair(config, params, profile)
     e = estimate(config, grade=-0.07, speed=50.0 / 3.6, temps=(170.0, 180.0, 175.0),
                  distance_m=0.0, gear=10)
@@ -90,7 +90,8 @@ def test_profile_ending_in_a_climb_allows_a_higher_safe_speed(config, params):
     assert 0.0 < horizon.max_safe_speed_mps < plain.settings.max_speed_ceiling_mps
     assert known.max_safe_speed_horizon_mps == horizon.max_safe_speed_mps
     assert known.max_safe_speed_mps > horizon.max_safe_speed_mps
-    assert known.max_safe_speed_nominal_mps == known.road_ahead.warning_safe_speed_mps
+    assert known.max_safe_speed_nominal_mps == min(known.road_ahead.warning_safe_speed_mps,
+                                                   loaded.settings.max_speed_ceiling_mps)
     assert known.max_safe_speed_mps <= known.max_safe_speed_nominal_mps  # T0 + k sigma
     assert known.max_safe_speed_gear is not None
     # the published speed keeps the drums below the warning limit to the bottom (+k sigma)
@@ -104,6 +105,18 @@ def test_profile_ending_in_a_climb_allows_a_higher_safe_speed(config, params):
     assert row['max_safe_speed_horizon_mps'] == horizon.max_safe_speed_mps
     # without a profile the columns are the current-grade ones only
     assert 'max_safe_speed_horizon_mps' not in horizon.row()
+
+
+def test_known_road_speed_is_capped_at_the_ceiling(config, params):
+    """300 m of descent left: the road allows 100 km/h, the published figure stops at 90."""
+    profile = RoadProfile.from_grades(((300.0, -0.07), (3000.0, 0.04)), 1500.0)
+    _, loaded = _pair(config, params, profile)
+    e = estimate(config, grade=-0.07, speed=50.0 / 3.6, temps=(170.0, 180.0, 175.0),
+                 distance_m=0.0, gear=10)
+    known = loaded.advise(e)
+    ceiling = loaded.settings.max_speed_ceiling_mps
+    assert known.road_ahead.warning_safe_speed_mps > ceiling
+    assert known.max_safe_speed_nominal_mps == ceiling
 
 
 def test_unmatched_profile_keeps_the_horizon_figure(config, params):

@@ -870,7 +870,8 @@ class Advisor:
         ``warning_temperature_c`` to its bottom) when the truck is matched on a profile with a
         descent ahead: nominal from the estimate (:attr:`RoadAhead.warning_safe_speed_mps`),
         conservative from ``T0 + k sigma`` (``confidence_sigma``), 0 when no grid speed is
-        safe. Otherwise ``horizon``, the current-grade figure (not matched, at the bottom).
+        safe; both at most ``max_speed.ceiling_mps`` (the speed limiter, as the horizon's grid).
+        Otherwise ``horizon``, the current-grade figure (not matched, at the bottom).
         """
         ra = road_ahead
         if ra is None or not math.isfinite(ra.chainage_m) or \
@@ -884,9 +885,9 @@ class Advisor:
                 for t, sd in zip(e.drum_temperature_c, e.drum_temperature_std_c)))
             cons, gear = self.lookahead.safe_speed(hot, ra.chainage_m,
                                                    self.settings.warning_temperature_c)
-            nominal = ra.warning_safe_speed_mps
-            cached = (ra, (cons if math.isfinite(cons) else 0.0,
-                           nominal if math.isfinite(nominal) else 0.0, gear))
+            nominal, ceiling = ra.warning_safe_speed_mps, self.settings.max_speed_ceiling_mps
+            cached = (ra, (min(cons, ceiling) if math.isfinite(cons) else 0.0,
+                           min(nominal, ceiling) if math.isfinite(nominal) else 0.0, gear))
             self._road_speed_cache = cached
         return cached[1]
 
