@@ -36,7 +36,15 @@ def add_arguments(parser):
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr: auto = on a terminal, for replays '
                              'longer than a second (default)')
+    add_thermocouple_argument(parser)
     parser.add_argument('--quiet', '-q', action='store_true', help='no summary')
+
+
+def add_thermocouple_argument(parser):
+    """Add ``--no-thermocouples`` (replay and run)."""
+    parser.add_argument('--no-thermocouples', dest='thermocouples', action='store_false',
+                        help="estimate blind: no drum thermocouple updates (the bag's "
+                             'thermocouple topics stay the accuracy reference)')
 
 
 class _Progress:
@@ -69,7 +77,7 @@ class _Progress:
 
 
 def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
-                      topic=None, progress='never', keep_rows=False):
+                      topic=None, progress='never', keep_rows=False, thermocouples=True):
     """
     Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
 
@@ -77,14 +85,18 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     ``params``). ``rows`` are the Step rows (dicts) when a plot was requested or
     ``keep_rows``; else None. Every output is written under a temporary name and renamed when
     the whole replay succeeded: a failed replay leaves none of them. The shared
-    implementation of ``replay`` and ``run``.
+    implementation of ``replay`` and ``run``. ``thermocouples``: the bag's thermocouple topics
+    (``thermocouples.topic_pattern``) are measurements beside the CAN frames (replacing the
+    proprietary PGN's drum temperatures); False: no thermocouple updates at all (blind).
     """
     from brake_monitor.replay.pipeline import ReplayPipeline
     from brake_monitor.replay.outputs import CsvOutput, Outputs, plot_replay, StepRecorder
     from brake_monitor.sources.paths import printable
 
-    pipeline = ReplayPipeline(params)
+    pipeline = ReplayPipeline(params, thermocouples=thermocouples)
     source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
+    thermocouple_error = _add_thermocouples(bag, pipeline) if is_bag and thermocouples \
+        else None
     reference, reference_error = _read_reference(bag, is_bag and bool(
         csv_path or plot_path or keep_rows))
     recorder = None
@@ -105,8 +117,9 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
                                           bar.callback)
         finally:
             bar.close()
-        if reference_error is not None and not source.warnings:
-            raise reference_error
+        for error in (reference_error, thermocouple_error):
+            if error is not None and not source.warnings:
+                raise error
         Outputs(sinks).close()  # CSV and MCAP renamed into place
         rows = recorder.rows if recorder is not None else None
         if plot_path:
@@ -119,13 +132,32 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         raise
     summary.stamps = source.stamps
     summary.source_warnings = [printable(w) for w in source.warnings]
-    if reference_error is not None:  # a damaged bag: its frames were read, its reference not
-        summary.source_warnings.append(printable(str(reference_error)))
+    for error in (reference_error, thermocouple_error):
+        if error is not None:  # a damaged bag: its frames were read, these topics not
+            summary.source_warnings.append(printable(str(error)))
     summary.reference = reference
     for kind, path in (('csv', csv_path), ('mcap', out_path), ('plot', plot_path)):
         if path:
             summary.outputs[kind] = str(path)
     return summary, pipeline, rows
+
+
+def _add_thermocouples(bag, pipeline):
+    """
+    Feed the bag's thermocouple topics to the estimator; return an InputError or None.
+
+    Unreadable topics (a damaged bag) are returned, not raised, as the reference topics are:
+    the frames are replayed as far as they can be read, and the damage reported after them.
+    """
+    from brake_monitor.errors import InputError
+    from brake_monitor.replay.recording import thermocouple_pattern
+    from brake_monitor.sources.bag import read_thermocouples
+    pattern = thermocouple_pattern(pipeline)
+    try:
+        pipeline.add_thermocouples(read_thermocouples(bag, pattern))
+    except InputError as err:
+        return err
+    return None
 
 
 def _open_chunks(bag, pipeline, topic):
@@ -421,7 +453,8 @@ def _gear_advice_lines(rows):
 def run(args):
     """Replay, write the outputs, print the summary."""
     summary, pipeline, rows = replay_to_outputs(
-        args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress)
+        args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress,
+        thermocouples=args.thermocouples)
     if not args.quiet:
         for line in format_summary(summary, pipeline, rows):
             print(line)

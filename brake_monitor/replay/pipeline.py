@@ -31,7 +31,7 @@ from brake_monitor.frames import CanFrame, FrameArrays
 from brake_monitor.j1939.config import J1939Config, NODE as INGEST_NODE
 from brake_monitor.j1939.decoder import DecoderStats
 from brake_monitor.j1939.ingest import J1939Ingest
-from brake_monitor.measurement import Measurement
+from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.settings.files import COMPLETE_GROUPS, load_parameters
 from brake_monitor.sources.base import FrameReader
 from brake_monitor.sources.stamps import StampFilter, StampStats
@@ -116,8 +116,14 @@ class ReplayPipeline:
     """
 
     def __init__(self, param_files: Iterable[Union[str, os.PathLike[str]]] = (),
-                 estimate: bool = True) -> None:
+                 estimate: bool = True, thermocouples: bool = True) -> None:
         self.param_files = tuple(str(f) for f in param_files)
+        # False: estimate blind (drum.use_thermocouples off: no thermocouple updates at all)
+        self.use_thermocouples = thermocouples
+        # measurements from other topics of the source (thermocouples), merged in time order
+        self._extra: list[Measurement] = []
+        self._extra_index = 0
+        self._drop_can_thermocouples = False
         source = ', '.join(self.param_files) or None
         self.parameters = load_parameters(self.param_files, complete_groups=COMPLETE_GROUPS)
         self.ingest = J1939Ingest(J1939Config.from_params(
@@ -137,6 +143,8 @@ class ReplayPipeline:
         from brake_monitor.settings.model import config_from_params
         from brake_monitor.estimation.estimator import Estimator
         params = self.parameters.for_node(ESTIMATOR_NODE)
+        if not self.use_thermocouples:
+            params = {**params, 'drum.use_thermocouples': False}
         self.config = config_from_params(params, source)
         self.estimator = Estimator(self.config, params, source)
         params = self.parameters.for_node(ADVISOR_NODE)
@@ -257,6 +265,43 @@ class ReplayPipeline:
         summary.stamps = source.stamps
         return summary
 
+    def add_measurements(self, measurements: Iterable[Measurement]) -> None:
+        """
+        Add measurements of other topics (a bag's thermocouples) to the next replay.
+
+        They reach the estimator merged in time order with the decoded frames' measurements
+        (not the sinks: they are not what can_ingest publishes); those after the last frame
+        before the end.
+        """
+        self._extra = sorted([*self._extra, *measurements], key=lambda m: m.timestamp)
+
+    def add_thermocouples(self, measurements: Iterable[Measurement]) -> None:
+        """
+        Add a bag's thermocouple topics (``drum_temperature_c.*``) to the next replay.
+
+        As :meth:`add_measurements`; they replace the drum temperatures of the proprietary
+        CAN PGN (the same sensors relayed: never counted twice), when there are any.
+        """
+        measurements = list(measurements)
+        self._drop_can_thermocouples = bool(measurements) or self._drop_can_thermocouples
+        self.add_measurements(measurements)
+
+    def _merged(self, measurements: Sequence[Measurement]) -> Iterator[Measurement]:
+        """Yield ``measurements`` with the added ones stamped before each, in time order."""
+        extra = self._extra
+        i = self._extra_index
+        n = len(extra)
+        drop = DRUM_TEMPERATURE_PREFIX if self._drop_can_thermocouples else None
+        for m in measurements:
+            if drop is not None and m.name.startswith(drop):
+                continue
+            while i < n and extra[i].timestamp < m.timestamp:
+                yield extra[i]
+                i += 1
+            self._extra_index = i
+            yield m
+        self._extra_index = i
+
     def _consume(self, batches: Iterable[_Batch], sink: Optional[ReplaySink]) -> ReplaySummary:
         """
         Run the estimator and advisor over batches of measurements; return the ReplaySummary.
@@ -273,6 +318,8 @@ class ReplayPipeline:
         on_step = sink.step if sink is not None else None
         n_meas = n_steps = n_advice = 0
         n, last = self.frames, self.last_timestamp
+        self._extra_index = 0
+        merge = bool(self._extra) and update is not None
         try:
             for n, last, measurements, frame_index in batches:
                 if not measurements:
@@ -285,7 +332,7 @@ class ReplayPipeline:
                         for part in _split_by_frame(measurements, frame_index):
                             on_measurements(part)
                 if update is not None:
-                    for m in measurements:
+                    for m in (self._merged(measurements) if merge else measurements):
                         for est in update(m):
                             step = make_step(est)
                             n_steps += 1
@@ -294,6 +341,14 @@ class ReplayPipeline:
                             if on_step is not None:
                                 on_step(step)
             self.frames, self.last_timestamp = n, last
+            if merge and update is not None:
+                for m in self._extra[self._extra_index:]:
+                    for est in update(m):
+                        n_steps += 1
+                        step = make_step(est)
+                        n_advice += step.advice is not None
+                        if on_step is not None:
+                            on_step(step)
             for step in self.finish():
                 n_steps += 1
                 if step.advice is not None:
