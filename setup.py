@@ -17,6 +17,8 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        # bundled road profiles (brake-monitor assess, advisor lookahead.road_profile_file)
+        ('share/' + package_name + '/config/roads', glob('config/roads/*')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         # viewer layouts for the replay MCAP (Foxglove JSON, PlotJuggler XML, README.md)
         ('share/' + package_name + '/layouts', glob('layouts/*.json') + glob('layouts/*.xml')
