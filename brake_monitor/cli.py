@@ -38,6 +38,9 @@ COMMANDS = {
 #: A command missing here has its module imported for its HELP; one listed here whose module
 #: is not installed is left out.
 HELP = {
+    'assess': "Road designer's assessment of a road profile (CSV/GPX): drum temperature with "
+              'the paper model and GSRS, limits, critical length, gear and safe speed per '
+              'section.',
     'critical-length': 'Critical slope length on engine braking alone (paper Eq. 16-19): table, '
                        'CSV, Figure 10 plot, Eq. 19 fit beside Table 9.',
     'decode': 'Decode the J1939 frames of a bag or CAN log file (CSV or summary).',

@@ -195,7 +195,7 @@ def test_nodes_over_dds_match_offline_cores(descent, tmp_path):
     assert stamps == pytest.approx([e.timestamp for e in estimates], abs=1e-8)
     grades = [em.grade_from_msg(m)[0] for m in rec.grade]
     assert grades == pytest.approx([e.grade for e in estimates], rel=1e-6, abs=1e-9)
-    assert [m.data for m in rec.gear] == [a.recommended_gear or 0 for a in advice]
+    assert [m.data for m in rec.gear] == [a.gear_advice for a in advice]  # 0 = no change
     for m, a in zip(rec.safe, advice):
         if math.isfinite(a.safe_distance_m):
             assert m.range == pytest.approx(a.safe_distance_m, rel=1e-4)

@@ -157,14 +157,13 @@ def test_si_conversions():
 
 # Names added by issue 9 (EEC3, SPN 514 / 2978) whose docs/architecture.md line the docs owner
 # adds at merge time (branch h9est's report has the text); remove this set then.
-_DOCS_PENDING = {'nominal_friction_torque_fraction', 'engine_parasitic_loss_fraction'}
 
 
 def test_measurement_names_are_the_contract():
     text = (Path(__file__).resolve().parents[1] / 'docs' / 'architecture.md').read_text()
     contract = text[text.index('## Measurements'):]
     for name in measurement_names():
-        assert f'`{name}`' in contract or name in _DOCS_PENDING, name
+        assert f'`{name}`' in contract, name
 
 
 def _tp(t, sa, pgn, data):
