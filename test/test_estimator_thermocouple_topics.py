@@ -34,8 +34,9 @@ RIG_TOPIC = '/test_rig/drum_temperature/drive_1'
 
 
 def _reliable(path, topics):
-    lines = ['estimator:', '  ros__parameters:', '    thermocouples:', '      subscribe: true',
-             '    qos_overrides:']
+    # the test publishes the per-signal vehicle topics itself: input_batch false (issue 11)
+    lines = ['estimator:', '  ros__parameters:', '    input_batch: false', '    thermocouples:',
+             '      subscribe: true', '    qos_overrides:']
     for topic in topics:
         lines += [f'      /{topic.lstrip("/")}:', '        subscription:',
                   '          reliability: reliable', '          depth: 2000']
