@@ -67,6 +67,11 @@ REPLAY_QUEUE_FRAMES = 20000
 #: A replay stops waiting for the estimator when no brake/estimate came for this long (s of
 #: wall time), until the next one comes: a recording without speed, or no estimator.
 PACE_TIMEOUT_S = 1.0
+#: Before the consumers' first output (they are still starting): lead allowed from the first
+#: frame (s of stream time; the first step needs a speed frame, 10 Hz) and the wall-time wait
+#: for that first output (s), so a replay does not outrun consumers that are still importing.
+STARTUP_LEAD_S = 2.0
+STARTUP_TIMEOUT_S = 20.0
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
 
 
@@ -149,6 +154,7 @@ class CanIngestNode(Node):
         self._replay_read = False  # the reader thread reached the end of the recording
         self._progress = {}  # consumer output topic -> (newest stamp, wall time)
         self._pacing_off = False
+        self._first_paced_ts = None  # stream time of the first paced batch
         self.paced_waits = 0  # batches held back for the estimator (replay)
         self.source, self.frames, self.hardware_id = self._open_source(p)
         self._opened_at = time.monotonic()
@@ -317,6 +323,8 @@ class CanIngestNode(Node):
         if self._pacing_off or self.batch_pub.get_subscription_count() == 0:
             return
         start = time.monotonic()
+        if self._first_paced_ts is None:
+            self._first_paced_ts = ts
         waited = False
         while not self._stop.is_set():
             progress = list(self._progress.values())
@@ -324,7 +332,10 @@ class CanIngestNode(Node):
             wall = max(p[1] for p in progress) if progress else -math.inf
             if stamp is not None and ts - stamp <= self._max_lead_s:
                 break
-            if time.monotonic() - max(wall, start) > PACE_TIMEOUT_S:
+            if stamp is None and ts - self._first_paced_ts <= STARTUP_LEAD_S:
+                break  # consumers starting: the first step needs a little stream time
+            timeout = PACE_TIMEOUT_S if progress else STARTUP_TIMEOUT_S
+            if time.monotonic() - max(wall, start) > timeout:
                 self._pacing_off = True  # until the next brake/estimate
                 break
             waited = True
