@@ -116,7 +116,7 @@ BAD_CSV = [
     ('chainage_m,elevation_m\n0,100\n', None, 'at least two points'),
     ('chainage_m,elevation_m\n0,100\n5\n', 'line 3', 'columns'),
     ('chainage_m,elevation_m\n0,100\n10,nan\n', 'line 3', 'not finite'),
-    ('', None, 'empty profile'),
+    ('', None, 'empty road profile'),
 ]
 
 
@@ -132,12 +132,25 @@ def test_bad_csv_is_one_line_error(tmp_path, text, where, what):
         assert where in msg
 
 
+def test_csv_is_read_by_the_road_file_reader(tmp_path):
+    """The simulator's CSV is read by sources.road_files (one reader): its checks apply."""
+    path = tmp_path / 'road.csv'
+    path.write_text('chainage_m,elevation_m,lat,lon\n0,100,30,102\n10,99,95,102\n')
+    with pytest.raises(InputError, match=r'line 3: position \(95, 102\)'):
+        load_profile_csv(path)
+    path.write_text('chainage_m,elevation_m,lat\n0,100,30\n10,99,30\n')
+    with pytest.raises(InputError, match='line 1: give both lat and lon'):
+        load_profile_csv(path)
+    path.write_bytes('\ufeffchainage_m,elevation_m\n0,100\n10,99\n'.encode())
+    assert list(load_profile_csv(path).chainage_m) == [0.0, 10.0]
+
+
 def test_unreadable_files(tmp_path):
     with pytest.raises(InputError, match='cannot read'):
         load_profile_csv(tmp_path / 'missing.csv')
     binary = tmp_path / 'binary.csv'
     binary.write_bytes(b'\xff\xfe\x00\x81' * 10)
-    with pytest.raises(InputError, match='not a text CSV'):
+    with pytest.raises(InputError, match='not a text file'):
         load_profile_csv(binary)
     with pytest.raises(InputError, match='unknown profile'):
         get_profile('no_such_profile')

@@ -22,17 +22,15 @@ from collections.abc import Sequence
 import csv
 from dataclasses import dataclass
 import math
-import os
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any, Optional
 import zlib
 
 from brake_monitor.errors import InputError
 from brake_monitor.physics.road_profile import RoadProfile
+from brake_monitor.sources.road_files import MAX_ABS_GRADE, read_road_csv, StrPath
 import numpy as np
 from numpy.typing import NDArray
-
-StrPath = Union[str, 'os.PathLike[str]']
 
 #: Paper Table 1, section 1: ZK81+930 to ZK63+700 (m).
 SECTION1_LENGTH_M = 81930.0 - 63700.0
@@ -46,9 +44,6 @@ SECTION2_DROP_M = 384.01
 TABLE1_AVERAGE_SLOPE_PERCENT = (-2.06, -2.40)
 #: Paper Table 1: spacing between the two continuous downhill sections (km).
 TABLE1_SECTION_SPACING_M = 11148.0
-
-#: Largest |grade| a CSV profile may have (the schema's ``road.max_abs_grade`` upper bound).
-MAX_ABS_GRADE = 0.30
 
 
 def _segment_lengths(rng: np.random.Generator, total_m: float, lo_m: float,
@@ -181,69 +176,19 @@ def builtin_profile(name: str, seed: int = 1) -> RoadProfile:
     return synthetic_profile(name, blocks, start, seed, **options)
 
 
-def _number(text: str, path: Path, lineno: int, column: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise InputError(f'{path}: line {lineno}: {column} {text!r} is not a number') from None
-    if not math.isfinite(value):
-        raise InputError(f'{path}: line {lineno}: {column} {text!r} is not finite')
-    return value
-
-
 def load_profile_csv(path: StrPath, name: Optional[str] = None,
                      max_abs_grade: float = MAX_ABS_GRADE) -> RoadProfile:
     """
-    Read a profile CSV with columns ``chainage_m`` and ``elevation_m`` (others ignored).
+    Read a profile CSV with columns ``chainage_m`` and ``elevation_m`` (others not used).
 
-    Lines starting with ``#`` are comments. Chainage must increase strictly and no interval may
-    be steeper than ``max_abs_grade``. Any problem raises InputError naming file and line.
+    The file is read by :func:`brake_monitor.sources.road_files.read_road_csv`, the one road
+    CSV reader (its checks: strictly increasing chainage, no interval steeper than
+    ``max_abs_grade``, elevations on earth, lat/lon when given); any problem raises InputError
+    naming file and line. The simulator uses chainage and elevation only.
     """
-    path = Path(path)
-    try:
-        text = path.read_text()
-        if '\x00' in text:
-            raise UnicodeDecodeError('utf-8', b'', 0, 1, 'NUL byte')
-    except UnicodeDecodeError:
-        raise InputError(f'{path}: not a text CSV file') from None
-    except OSError as err:
-        raise InputError(f'{path}: cannot read profile: {err.strerror}') from None
-    rows = [(i + 1, line) for i, line in enumerate(text.splitlines())
-            if line.strip() and not line.lstrip().startswith('#')]
-    if not rows:
-        raise InputError(f'{path}: empty profile (want columns chainage_m, elevation_m)')
-    head_no, head = rows[0]
-    columns = [c.strip() for c in next(csv.reader([head]))]
-    for want in ('chainage_m', 'elevation_m'):
-        if want not in columns:
-            raise InputError(f'{path}: line {head_no}: header has no column {want!r} '
-                             f'(found: {", ".join(columns)[:200]!r})')
-    ci, ei = columns.index('chainage_m'), columns.index('elevation_m')
-    xs: list[float] = []
-    zs: list[float] = []
-    for lineno, line in rows[1:]:
-        cells = next(csv.reader([line]))
-        if len(cells) <= max(ci, ei):
-            raise InputError(f'{path}: line {lineno}: {len(cells)} columns, header has '
-                             f'{len(columns)}')
-        x = _number(cells[ci].strip(), path, lineno, 'chainage_m')
-        z = _number(cells[ei].strip(), path, lineno, 'elevation_m')
-        if xs and x <= xs[-1]:
-            raise InputError(f'{path}: line {lineno}: chainage_m {x:g} does not increase '
-                             f'(previous {xs[-1]:g})')
-        if xs and abs(z - zs[-1]) > max_abs_grade * (x - xs[-1]):
-            grade = (z - zs[-1]) / (x - xs[-1])
-            raise InputError(f'{path}: line {lineno}: grade {grade * 100:.1f} % is steeper '
-                             f'than +-{max_abs_grade * 100:.0f} %')
-        if not -500.0 <= z <= 9000.0:
-            raise InputError(f'{path}: line {lineno}: elevation_m {z:g} is not an elevation '
-                             'on earth')
-        xs.append(x)
-        zs.append(z)
-    if len(xs) < 2:
-        raise InputError(f'{path}: a profile needs at least two points, found {len(xs)}')
-    return RoadProfile(name or path.stem, np.array(xs), np.array(zs), source=str(path),
-                       description=f'profile from {path.name}')
+    road = read_road_csv(path, max_abs_grade)
+    return RoadProfile(name or road.name, road.chainage_m, road.elevation_m, source=road.source,
+                       description=f'profile from {Path(path).name}')
 
 
 def write_profile_csv(profile: RoadProfile, path: StrPath) -> None:

@@ -5,7 +5,9 @@ Road profile files: CSV (chainage, elevation, optional lat/lon/section) and GPX 
 
 Read into plain arrays (:class:`RoadFile`); ``estimation.road_match.load_road_profile`` turns
 them into the package's :class:`~brake_monitor.physics.road_profile.RoadProfile` (sources and
-physics are peers, so this module does not import physics).
+physics are peers, so this module does not import physics). :func:`read_road_csv` is the one
+road CSV reader: the simulator's ``--profile`` file (``sim.profiles.load_profile_csv``) is read
+by it too.
 
 - **CSV**: a header with ``chainage_m`` and ``elevation_m`` (required), ``lat`` and ``lon``
   (degrees WGS 84, optional, both or neither; ``latitude_deg`` / ``longitude_deg`` accepted)
