@@ -21,9 +21,9 @@ from brake_monitor.physics import gsrs
 from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_speed_rpm
 from brake_monitor.settings.files import load_parameters
+from helpers.advice_helpers import estimate, service_power_w
 import numpy as np
 import pytest
-from test_advisor import _service_power_w, estimate
 
 PARAMS = load_parameters().for_node('advisor')
 
@@ -56,7 +56,7 @@ def test_level_road_unlimited_distance_no_gear_advice(config):
 def _stepped_distance_m(config, e, gear, target_c, dt=0.5):
     """March Eq. 11 in ``dt`` steps at constant speed and grade until ``target_c`` (m)."""
     model = PaperDrumModel(config)
-    power = _service_power_w(config, e, gear)
+    power = service_power_w(config, e, gear)
     per_drum = np.asarray(drum_power_split_w(power, config.drums))
     temps = np.asarray(e.drum_temperature_c, dtype=float)
     t = 0.0
@@ -119,7 +119,7 @@ def test_no_advice_when_the_engine_brake_holds_the_speed(config):
     """2 % at 60 km/h in 10th: engine brake and resistances hold it, nothing to say."""
     veh = config.vehicle
     e = estimate(config, grade=-0.02, gear=10)
-    assert _service_power_w(config, e, 10) == 0.0  # the energy balance: no service braking
+    assert service_power_w(config, e, 10) == 0.0  # the energy balance: no service braking
     advice = _drive(_advisor(config), config, grade=-0.02, gear=10)
     assert advice.gear_advice == 0 and not advice.speaking
     assert engine_speed_rpm(e.speed_mps, 10, veh) < veh.engine_max_rpm

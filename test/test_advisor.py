@@ -9,20 +9,10 @@ from brake_monitor.advice.advisor import Advisor, AdvisorSettings, time_to_reach
 from brake_monitor.errors import ConfigError
 from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_speed_rpm
-from brake_monitor.physics.resistances import air_drag_force, grade_force, rolling_force
 from brake_monitor.settings.files import load_parameters
-from helpers.advice_helpers import estimate
+from helpers.advice_helpers import estimate, service_power_w
 import numpy as np
 import pytest
-
-
-def _service_power_w(config, e, gear):
-    """Energy balance at a = 0 (Eq. 2, 6, 13): service-brake power in ``gear`` (W)."""
-    m, v = e.mass_kg, e.speed_mps
-    need = (-grade_force(m, e.grade) - rolling_force(m, v, e.grade, config.road)
-            - air_drag_force(v, config.vehicle, e.air_density_kg_m3))
-    f_eb = engine_brake_force_n(v, gear, config.vehicle).force_n
-    return max(need - f_eb, 0.0) * v
 
 
 def test_required_force_is_the_balance_at_constant_speed(config):
@@ -54,7 +44,7 @@ def test_safe_distance_is_where_the_exact_solution_reaches_fade(config):
     advisor = Advisor(config)
     e = estimate(config, grade=-0.07)
     advice = advisor.advise(e)
-    power = drum_power_split_w(_service_power_w(config, e, e.gear), config.drums)
+    power = drum_power_split_w(service_power_w(config, e, e.gear), config.drums)
     model = PaperDrumModel(config)
     t = advice.safe_distance_m / e.speed_mps
     at_fade = model.step(np.array(e.drum_temperature_c), power, e.speed_mps, 15.0, t)
@@ -94,7 +84,7 @@ def test_predicted_temperature_is_the_model_step(config):
     """advice.predicted_temperature_c = PaperDrumModel.step over horizon_s (exact)."""
     e = estimate(config, grade=-0.065)
     advice = Advisor(config).advise(e)
-    power = drum_power_split_w(_service_power_w(config, e, e.gear), config.drums)
+    power = drum_power_split_w(service_power_w(config, e, e.gear), config.drums)
     expected = PaperDrumModel(config).step(np.array(e.drum_temperature_c), power, e.speed_mps,
                                            15.0, advice.horizon_s)
     assert advice.predicted_temperature_c == pytest.approx(tuple(expected), rel=1e-9)

@@ -12,9 +12,9 @@ import time
 
 from brake_monitor.ros_messages import estimate_messages as em
 from diagnostic_msgs.msg import DiagnosticArray
+from helpers.advice_helpers import estimate
 import pytest
 from sensor_msgs.msg import JointState
-from test_advisor import estimate
 from test_replay_vs_ros_graph import _node, _stop, Recorder
 
 pytestmark = pytest.mark.ros

@@ -176,7 +176,7 @@ def test_non_finite_values_from_a_topic_are_dropped_and_counted():
 def test_estimate_with_non_finite_numbers_is_refused(config, field, value):
     """Issue 8: the advisor node gets a brake/estimate it cannot use: one ValueError, no crash."""
     from brake_monitor.ros_messages import estimate_messages as em
-    from test_advisor import estimate
+    from helpers.advice_helpers import estimate
     msg = em.estimate_to_joint_state(estimate(config))
     assert em.estimate_from_joint_state(msg).gear == 10
     msg.position[msg.name.index(field)] = value

@@ -17,9 +17,9 @@ from brake_monitor.advice.gearbox import GearboxLearner
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.sim.writer import LoggerSettings
 from brake_monitor.sources.logfile import LogFrameReader
+from helpers.advice_helpers import estimate
 from helpers.bag_replay_helpers import ROOT, simulate_bag
 import pytest
-from test_advisor import estimate
 import yaml
 
 ZF_RATIOS = (16.688, 12.924, 9.926, 7.688, 5.895, 4.565, 3.655, 2.831, 2.174, 1.684, 1.291,

@@ -14,9 +14,8 @@ from brake_monitor.advice.advisor import Advisor
 from brake_monitor.advice.status import AdviceLevel, Level, road_ahead_level
 from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.files import load_parameters
+from helpers.advice_helpers import estimate
 import pytest
-
-from test_lookahead import estimate
 
 
 @pytest.fixture(scope='module')

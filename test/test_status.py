@@ -8,8 +8,8 @@ import math
 from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.advice.status import Level
+from helpers.advice_helpers import estimate
 import pytest
-from test_advisor import estimate
 
 COUNTERS = {'estimates': 12, 'measurements': 340, 'late': 2, 'repeated_altitude': 0}
 DRUM_COUNTERS = {'thermocouple_updates': 5}

@@ -13,6 +13,7 @@ Which level for which state is decided in :mod:`brake_monitor.advice.status` (pl
 import math
 
 from brake_monitor.advice import status as policy
+from brake_monitor.ros_messages.diagnostic_messages import format_value
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.qos import QoSProfile
 
@@ -32,19 +33,6 @@ def level_value(level):
 def as_level(value):
     """Return an int 0..3 (or a level) as the bytes constant DiagnosticStatus uses."""
     return bytes([level_value(value)])
-
-
-def format_value(value):
-    """Format one key/value value: bools lower-case, floats to 6 significant digits."""
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        if math.isnan(value):
-            return 'nan'
-        return f'{value:.6g}'
-    if value is None:
-        return ''
-    return str(value)
 
 
 def make_status(name, hardware_id, level, message, values=None):

@@ -55,6 +55,7 @@ from typing import Any, Iterable, Optional, TYPE_CHECKING
 
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.ros_messages.conversions import from_stamp, to_stamp
+from brake_monitor.ros_messages.diagnostic_messages import format_value
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from sensor_msgs.msg import JointState, Range, Temperature
@@ -313,20 +314,11 @@ def advice_status_values(advice: 'Advice') -> dict[str, object]:
     return values
 
 
-def _format(value: object) -> str:
-    """Format a key/value value: bools lower-case, floats to 6 significant digits."""
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return 'nan' if math.isnan(value) else f'{value:.6g}'
-    return str(value)
-
-
 def status_array(advice: 'Advice', hardware_id: str = 'truck') -> DiagnosticArray:
     """Return advice/status: the advice's level and reasons, stamped with the estimate's time."""
     st = DiagnosticStatus(level=bytes([int(advice.status_level)]), name=STATUS_NAME,
                           message=advice.status_message, hardware_id=hardware_id or 'truck',
-                          values=[KeyValue(key=k, value=_format(v))
+                          values=[KeyValue(key=k, value=format_value(v))
                                   for k, v in advice_status_values(advice).items()])
     array = DiagnosticArray(status=[st])
     array.header.stamp = to_stamp(advice.timestamp)

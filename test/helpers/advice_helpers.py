@@ -1,11 +1,13 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
-"""Estimates for the advice tests (test_advisor.py, test_lookahead.py): one steady state."""
+"""Steady-state Estimates and their energy balance, shared by the advice tests."""
 
 import math
 
 from brake_monitor.estimation.estimator import Estimate
-from brake_monitor.physics.resistances import air_density
+from brake_monitor.physics.engine_brake import engine_brake_force_n
+from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
+    rolling_force
 
 
 def estimate(config, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), gear=10, **kw):
@@ -24,3 +26,12 @@ def estimate(config, grade=-0.06, speed=60.0 / 3.6, temps=(80.0, 90.0, 85.0), ge
         'drum_power_w': (0.0, 0.0, 0.0), 'force_std_n': 0.0}
     values.update(kw)
     return Estimate(**values)
+
+
+def service_power_w(config, e, gear):
+    """Energy balance at a = 0 (Eq. 2, 6, 13): service-brake power in ``gear`` (W)."""
+    m, v = e.mass_kg, e.speed_mps
+    need = (-grade_force(m, e.grade) - rolling_force(m, v, e.grade, config.road)
+            - air_drag_force(v, config.vehicle, e.air_density_kg_m3))
+    f_eb = engine_brake_force_n(v, gear, config.vehicle).force_n
+    return max(need - f_eb, 0.0) * v
