@@ -182,3 +182,21 @@ def test_estimate_with_non_finite_numbers_is_refused(config, field, value):
     msg.position[msg.name.index(field)] = value
     with pytest.raises(ValueError, match=f'brake/estimate: {field} is'):
         em.estimate_from_joint_state(msg)
+
+
+def test_one_key_value_formatter_for_nodes_and_replay(config):
+    """The nodes' /diagnostics, the replay's and advice/status format values with one function."""
+    from brake_monitor.advice.advisor import Advisor
+    from brake_monitor.nodes import diagnostics as node_diagnostics
+    from brake_monitor.ros_messages import diagnostic_messages as dm
+    from brake_monitor.ros_messages import estimate_messages as em
+    from helpers.advice_helpers import estimate
+    assert node_diagnostics.format_value is dm.format_value
+    assert [dm.format_value(v) for v in (True, False, 1.0 / 3.0, math.nan, None, 7, 'drive')] \
+        == ['true', 'false', '0.333333', 'nan', '', '7', 'drive']
+    advice = Advisor(config).advise(estimate(config, grade=-0.07))
+    values = {kv.key: kv.value for kv in em.status_array(advice).status[0].values}
+    assert values['safe_distance_m'] == dm.format_value(advice.safe_distance_m)
+    assert values['gearbox_disagrees'] == dm.format_value(advice.gearbox_disagrees)
+    node = node_diagnostics.make_status('n', 'truck', 0, 'ok', {'x_m': 2.0 / 3.0, 'b': True})
+    assert node_diagnostics.status_values(node) == {'x_m': '0.666667', 'b': 'true'}

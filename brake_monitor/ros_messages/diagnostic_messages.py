@@ -26,7 +26,12 @@ DIAGNOSTICS_TOPIC = '/diagnostics'
 
 
 def format_value(value: Any) -> str:
-    """Format one key/value value: bools lower-case, floats to 6 significant digits."""
+    """
+    Format one key/value value: bools lower-case, floats to 6 significant digits, None ''.
+
+    The one formatter of diagnostic key/values: the nodes' ``/diagnostics``
+    (:mod:`brake_monitor.nodes.diagnostics`), the replay's and ``advice/status`` use it.
+    """
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, float):
