@@ -91,11 +91,12 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     """
     from brake_monitor.replay.pipeline import ReplayPipeline
     from brake_monitor.replay.outputs import CsvOutput, Outputs, plot_replay, StepRecorder
+    from brake_monitor.replay.recording import add_bag_thermocouples
     from brake_monitor.sources.paths import printable
 
     pipeline = ReplayPipeline(params, thermocouples=thermocouples)
     source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
-    thermocouple_error = _add_thermocouples(bag, pipeline) if is_bag and thermocouples \
+    thermocouple_error = add_bag_thermocouples(bag, pipeline) if is_bag and thermocouples \
         else None
     reference, reference_error = _read_reference(bag, is_bag and bool(
         csv_path or plot_path or keep_rows))
@@ -140,12 +141,6 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
         if path:
             summary.outputs[kind] = str(path)
     return summary, pipeline, rows
-
-
-def _add_thermocouples(bag, pipeline):
-    """Feed the bag's thermocouple topics to the estimator; return an InputError or None."""
-    from brake_monitor.replay.recording import add_bag_thermocouples
-    return add_bag_thermocouples(bag, pipeline)
 
 
 def _open_chunks(bag, pipeline, topic):
