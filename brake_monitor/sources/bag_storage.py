@@ -377,6 +377,19 @@ def _damage_in_chunk(error: Optional[Exception], off: int, cut: bool,
     return error
 
 
+def _wanted_channels(f: BinaryIO, topic: str) -> set[int]:
+    """
+    Check the MCAP magic of ``f`` (ValueError) and return its summary's channel ids of ``topic``.
+
+    ``f`` is left at its start, for :func:`_top_level`.
+    """
+    if f.read(8) != MCAP_MAGIC:
+        raise ValueError('not an MCAP file (bad magic)')
+    wanted = _summary_channels(f, topic)
+    f.seek(0)
+    return wanted
+
+
 def _summary_channels(f: BinaryIO, topic: str) -> set[int]:
     """
     Return the ids of the channels of ``topic`` listed in the summary section (none: empty).
@@ -416,10 +429,7 @@ def mcap_frames(files: Iterable[StrPath], topic: str, use_log: bool,
     """
     for file in files:
         with open(file, 'rb') as f:
-            if f.read(8) != MCAP_MAGIC:
-                raise ValueError('not an MCAP file (bad magic)')
-            wanted = _summary_channels(f, topic)
-            f.seek(0)
+            wanted = _wanted_channels(f, topic)
             for op, content, off, cut in _top_level(f, warn):
                 buf = _records_of(op, content, off, cut, warn)
                 if buf is None:
@@ -643,10 +653,7 @@ def mcap_arrays(files: Iterable[StrPath], topic: str, use_log: bool,
         pending = bytearray()  # records outside chunks, parsed together
         pending_at = 0
         with open(file, 'rb') as f:
-            if f.read(8) != MCAP_MAGIC:
-                raise ValueError('not an MCAP file (bad magic)')
-            wanted = _summary_channels(f, topic)
-            f.seek(0)
+            wanted = _wanted_channels(f, topic)
             for op, content, off, cut in _top_level(f, warn):
                 if op != _OP_CHUNK:
                     if not pending:
