@@ -17,7 +17,8 @@ from brake_monitor import cli
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.model import load_config
-from helpers.bag_replay_helpers import ROOT, simulate_bag, truncated_copy, write_other_bag
+from helpers.bag_replay_helpers import ROOT, steep_minute_bag, truncated_copy, \
+    write_other_bag
 import pytest
 
 #: Column name endings that carry the unit (SI), and the dimensionless names.
@@ -35,8 +36,7 @@ BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 @pytest.fixture(scope='module')
 def bag(tmp_path_factory):
     """One minute of the steep descent, background traffic included."""
-    return simulate_bag(tmp_path_factory.mktemp('replay_cli') / 'steep',
-                        '--profile', 'steep_short', '--duration', '60', '--rate', '400')
+    return steep_minute_bag(tmp_path_factory)
 
 
 @pytest.fixture(scope='module')

@@ -20,7 +20,7 @@ from brake_monitor import cli
 from brake_monitor.ros_messages.mcap_output import float64_cdr, signal_topic, stamp_ns
 from brake_monitor.ros_messages.mcap_output import SIGNALS_PREFIX
 from brake_monitor.settings.model import load_config
-from helpers.bag_replay_helpers import ROOT, simulate_bag
+from helpers.bag_replay_helpers import ROOT, steep_minute_bag
 import pytest
 
 LAYOUTS = ROOT / 'layouts'
@@ -29,8 +29,7 @@ LAYOUTS = ROOT / 'layouts'
 @pytest.fixture(scope='module')
 def bag(tmp_path_factory):
     """One minute of the steep descent with thermocouples and truth, as the bundled bag."""
-    return simulate_bag(tmp_path_factory.mktemp('mcap_src') / 'steep',
-                        '--profile', 'steep_short', '--duration', '60', '--rate', '400')
+    return steep_minute_bag(tmp_path_factory)
 
 
 @pytest.fixture(scope='module')

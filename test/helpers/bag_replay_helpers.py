@@ -22,6 +22,24 @@ def simulate_bag(path, *options):
     return Path(path)
 
 
+_STEEP_MINUTE = {}
+
+
+def steep_minute_bag(tmp_path_factory):
+    """
+    Return one minute of the steep descent as ``brake-monitor simulate`` writes it (read-only).
+
+    Thermocouples, truth and background traffic (400 frames/s), as the bundled bag; simulated
+    once per test session for the replay tests (test_replay_cli, test_replay_mcap).
+    """
+    key = str(tmp_path_factory.getbasetemp())
+    if key not in _STEEP_MINUTE:
+        _STEEP_MINUTE[key] = simulate_bag(tmp_path_factory.mktemp('steep_minute') / 'steep',
+                                          '--profile', 'steep_short', '--duration', '60',
+                                          '--rate', '400')
+    return _STEEP_MINUTE[key]
+
+
 def bag_file(bag):
     """Return the storage file (.mcap / .db3) of a bag folder."""
     bag = Path(bag)
