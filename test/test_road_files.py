@@ -97,16 +97,6 @@ BAD_CSV = [
 ]
 
 
-@pytest.mark.parametrize('text,message', BAD_CSV)
-def test_bad_csv_names_file_and_line(tmp_path, text, message):
-    path = tmp_path / 'bad.csv'
-    path.write_text(text)
-    with pytest.raises(InputError) as err:
-        read_road_file(path)
-    assert str(err.value).startswith(str(path)) and message in str(err.value)
-    assert '\n' not in str(err.value)
-
-
 BAD_GPX = [
     (GPX.replace('<ele>960.0</ele>', ''), 'line 6: trkpt has no <ele>'),
     (GPX.replace('lat="30.009000" ', ''), 'line 6: trkpt has no lat attribute'),
@@ -119,13 +109,16 @@ BAD_GPX = [
 ]
 
 
-@pytest.mark.parametrize('text,message', BAD_GPX)
-def test_bad_gpx_names_file_and_line(tmp_path, text, message):
-    path = tmp_path / 'bad.gpx'
+@pytest.mark.parametrize('name,text,message', [('bad.csv', *case) for case in BAD_CSV]
+                         + [('bad.gpx', *case) for case in BAD_GPX])
+def test_bad_file_names_file_and_line(tmp_path, name, text, message):
+    """A bad CSV or GPX is one line: file, line, what is wrong."""
+    path = tmp_path / name
     path.write_text(text)
     with pytest.raises(InputError) as err:
         read_road_file(path)
     assert str(err.value).startswith(str(path)) and message in str(err.value)
+    assert '\n' not in str(err.value)
 
 
 def test_unknown_suffix_and_missing_file(tmp_path):
