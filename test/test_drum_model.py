@@ -8,6 +8,7 @@ from brake_monitor.physics import drum_model as dm
 from brake_monitor.physics.engine_brake import engine_brake_force_n
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
+from helpers.numerics import rk4
 import numpy as np
 import pytest
 
@@ -15,17 +16,6 @@ import pytest
 @pytest.fixture(scope='module')
 def model(config):
     return dm.PaperDrumModel(config)
-
-
-def rk4(f, y, t_end, n):
-    h = t_end / n
-    for _ in range(n):
-        k1 = f(y)
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return y
 
 
 def test_eq10_reading(model, config):

@@ -17,6 +17,7 @@ from brake_monitor.physics.drum_model import drum_power_split_w, PaperDrumModel
 from brake_monitor.physics.radiation import RadiationDrumModel, STEFAN_BOLTZMANN
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.files import load_parameters
+from helpers.numerics import rk4
 import numpy as np
 import pytest
 import yaml
@@ -89,16 +90,8 @@ def test_step_matches_the_nonlinear_ode(config):
     temp_step = temp_rk = 80.0
     for _ in range(600):
         temp_step = model.step(temp_step, 12000.0, 10.0, 15.0, 1.0, drive)
-        for _ in range(20):
-            h = 0.05
-
-            def f(t):
-                return model.temperature_rate(t, 12000.0, 10.0, 15.0, drive)
-            k1 = f(temp_rk)
-            k2 = f(temp_rk + h / 2 * k1)
-            k3 = f(temp_rk + h / 2 * k2)
-            k4 = f(temp_rk + h * k3)
-            temp_rk += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        temp_rk = rk4(lambda t: model.temperature_rate(t, 12000.0, 10.0, 15.0, drive), temp_rk,
+                      1.0, 20)  # 20 steps of 0.05 s
     assert temp_rk > 250.0
     assert temp_step == pytest.approx(temp_rk, abs=0.05)
 

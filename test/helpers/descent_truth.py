@@ -25,6 +25,7 @@ from brake_monitor.physics.engine_brake import engine_brake_force_n, engine_spee
 from brake_monitor.physics.resistances import air_density, air_drag_force, grade_force, \
     rolling_force
 from brake_monitor.physics.road_profile import RoadProfile
+from helpers.numerics import rk4
 import numpy as np
 
 SIGMA_SB = 5.670374419e-8  # Stefan-Boltzmann (W/(m^2 K^4))
@@ -147,14 +148,7 @@ class _TruthDrums:
             return (power - h * self.area_m2 * (temp - ambient_c)
                     - emissivity * SIGMA_SB * self.area_m2 * (tk ** 4 - amb_k ** 4)) / (
                         self.mass_kg * self.specific_heat)
-        hs = dt / sub
-        for _ in range(sub):
-            k1 = rate(temps)
-            k2 = rate(temps + 0.5 * hs * k1)
-            k3 = rate(temps + 0.5 * hs * k2)
-            k4 = rate(temps + hs * k3)
-            temps = temps + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return temps
+        return rk4(rate, temps, dt, sub)
 
 
 def _truth_drums(groups, rng, spread):
