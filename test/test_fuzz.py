@@ -9,19 +9,12 @@ the real command line as its own process: no traceback, no abort caused by a sig
 partial output left, no non-finite estimate, and only the documented exit statuses.
 """
 
-import importlib.util
-from pathlib import Path
-
+from helpers.bench_loader import load_benchmark
 import pytest
-
-_BENCH = Path(__file__).resolve().parents[1] / 'benchmarks' / 'bench_fuzz.py'
 
 
 def _bench():
-    spec = importlib.util.spec_from_file_location('bench_fuzz', _BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark('bench_fuzz')
 
 
 @pytest.mark.slow
