@@ -14,24 +14,14 @@ Usage: ``python benchmarks/bench_calibrate.py [BAG ...] [--repeat 3]`` (default:
 
 import argparse
 from pathlib import Path
-import time
 
+from bench_timing import best
 from brake_monitor.analysis import calibration as cal
 from brake_monitor.replay.recording import record_bag
 from brake_monitor.settings.model import load_config
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def best(fn, repeat):
-    """Return ``(best wall time s, last result)`` of ``repeat`` calls of ``fn``."""
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def stepped(config, inputs, initial):

@@ -32,6 +32,7 @@ import shutil
 import tempfile
 import time
 
+from bench_timing import best
 from brake_monitor import cli
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.sources.bag import BagFrameReader
@@ -50,16 +51,6 @@ def make_bag(path, duration_s, rate_fps, speed_kmh=48.0):
     if status != 0:
         raise SystemExit(f'brake-monitor simulate failed ({status})')
     return time.perf_counter() - start
-
-
-def best(fn, repeat):
-    """Return (best wall seconds, result of the last call) of ``repeat`` calls."""
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def read_only(bag):

@@ -24,8 +24,8 @@ from pathlib import Path
 import platform
 import random
 import tempfile
-import time
 
+from bench_timing import best
 from brake_monitor.frames import CanFrame
 from brake_monitor.sources.bag import BagFrameReader, write_bag
 from brake_monitor.sources.logfile import LogFrameReader, write_candump
@@ -48,17 +48,6 @@ def make_frames(n, rate, seed=1):
             frames.append(CanFrame(t0 + i / rate, IDS[i % len(IDS)], True, data, 8,
                                    channel='can'))
     return frames
-
-
-def best(fn, repeat):
-    """Return (best seconds, result) of ``repeat`` calls."""
-    times = []
-    result = None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), result
 
 
 def count(iterable):
