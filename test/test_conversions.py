@@ -200,3 +200,24 @@ def test_one_key_value_formatter_for_nodes_and_replay(config):
     assert values['gearbox_disagrees'] == dm.format_value(advice.gearbox_disagrees)
     node = node_diagnostics.make_status('n', 'truck', 0, 'ok', {'x_m': 2.0 / 3.0, 'b': True})
     assert node_diagnostics.status_values(node) == {'x_m': '0.666667', 'b': 'true'}
+
+
+def test_safe_distance_and_road_ahead_ranges_are_built_alike(config):
+    """advice/safe_distance: range, max_range, variance ((d - d_cons) / sigma)^2, else 0."""
+    import dataclasses
+    from brake_monitor.advice.advisor import Advisor
+    from brake_monitor.ros_messages import estimate_messages as em
+    from helpers.advice_helpers import estimate
+    from sensor_msgs.msg import Range
+    advice = Advisor(config).advise(estimate(config, grade=-0.07))
+    msg = em.safe_distance_msg(advice, 'base_link', 5.0e4, 2.0)
+    d, cons = advice.safe_distance_m, advice.safe_distance_conservative_m
+    assert math.isfinite(d) and cons < d
+    assert (msg.range, msg.max_range, msg.min_range) == (pytest.approx(d), 5.0e4, 0.0)
+    assert msg.variance == pytest.approx(((d - cons) / 2.0) ** 2)
+    assert cv.from_stamp(msg.header.stamp) == pytest.approx(advice.timestamp)
+    endless = em.safe_distance_msg(dataclasses.replace(advice, safe_distance_m=math.inf))
+    assert endless.range == math.inf and endless.variance == 0.0
+    ahead = em.range_msg(msg.header.stamp, 'base_link', 1234.5, 5.0e4)
+    assert (ahead.radiation_type, ahead.field_of_view, ahead.variance) == \
+        (Range.ULTRASOUND, 0.0, 0.0) == (msg.radiation_type, msg.field_of_view, 0.0)

@@ -234,20 +234,31 @@ def _finite(values: dict[str, float], name: str) -> float:
 def safe_distance_msg(advice: 'Advice', frame_id: str = 'base_link',
                       max_distance_m: float = 1.0e5, confidence_sigma: float = 2.0) -> Range:
     """Return advice/safe_distance (sensor_msgs/Range) of an Advice."""
+    d = advice.safe_distance_m
+    cons = advice.safe_distance_conservative_m
+    variance = 0.0  # unknown
+    if math.isfinite(d) and math.isfinite(cons) and confidence_sigma > 0.0:
+        variance = ((d - cons) / confidence_sigma) ** 2
+    return range_msg(to_stamp(advice.timestamp), frame_id, d, max_distance_m, variance)
+
+
+def range_msg(stamp: Any, frame_id: str, distance_m: float, max_distance_m: float,
+              variance: float = 0.0) -> Range:
+    """
+    Return a sensor_msgs/Range of a distance ahead (m); ``variance`` 0 means unknown.
+
+    The advisor's distances (advice/safe_distance, the road-ahead topics) are not a ranger's:
+    radiation type and field of view carry no meaning.
+    """
     msg = Range()
-    msg.header.stamp = to_stamp(advice.timestamp)
+    msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.radiation_type = Range.ULTRASOUND  # not a ranger: the field has no meaning here
     msg.field_of_view = 0.0
     msg.min_range = 0.0
     msg.max_range = float(max_distance_m)
-    d = advice.safe_distance_m
-    msg.range = float(d)
-    cons = advice.safe_distance_conservative_m
-    if math.isfinite(d) and math.isfinite(cons) and confidence_sigma > 0.0:
-        msg.variance = float(((d - cons) / confidence_sigma) ** 2)
-    else:
-        msg.variance = 0.0  # unknown
+    msg.range = float(distance_m)
+    msg.variance = float(variance)
     return msg
 
 

@@ -35,6 +35,7 @@ from typing import Any, Iterable, Optional, TYPE_CHECKING
 from brake_monitor.errors import InputError
 from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.ros_messages.conversions import to_stamp
+from brake_monitor.ros_messages.estimate_messages import range_msg
 from brake_monitor.sources.road_files import horizontal_distances_m
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
@@ -122,19 +123,6 @@ def road_ahead_topics(group_names: Iterable[str]) -> dict[str, type]:
     return out
 
 
-def _range(stamp: Any, frame_id: str, distance_m: float, max_distance_m: float) -> Range:
-    msg = Range()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.radiation_type = Range.ULTRASOUND  # not a ranger: the field has no meaning here
-    msg.field_of_view = 0.0
-    msg.min_range = 0.0
-    msg.max_range = float(max_distance_m)
-    msg.range = float(distance_m)
-    msg.variance = 0.0  # unknown
-    return msg
-
-
 def road_ahead_messages(ahead: 'RoadAhead', group_names: Iterable[str],
                         frame_id: str = 'base_link',
                         max_distance_m: float = 1.0e5,
@@ -145,11 +133,11 @@ def road_ahead_messages(ahead: 'RoadAhead', group_names: Iterable[str],
     def limited(d: float) -> float:
         return math.inf if math.isfinite(d) and d > max_distance_m else d
     out: list[tuple[str, Any]] = [
-        (BOTTOM_TOPIC, _range(stamp, frame_id, ahead.distance_to_bottom_m, max_distance_m)),
-        (WARNING_TOPIC, _range(stamp, frame_id, limited(ahead.distance_to_warning_m),
-                               max_distance_m)),
-        (FADE_TOPIC, _range(stamp, frame_id, limited(ahead.distance_to_fade_m),
-                            max_distance_m))]
+        (BOTTOM_TOPIC, range_msg(stamp, frame_id, ahead.distance_to_bottom_m, max_distance_m)),
+        (WARNING_TOPIC, range_msg(stamp, frame_id, limited(ahead.distance_to_warning_m),
+                                  max_distance_m)),
+        (FADE_TOPIC, range_msg(stamp, frame_id, limited(ahead.distance_to_fade_m),
+                               max_distance_m))]
     for g, t in zip(group_names, ahead.bottom_temperature_c):
         msg = Temperature()
         msg.header.stamp = stamp
