@@ -28,7 +28,7 @@ from typing import Any, Optional
 import uuid
 
 from brake_monitor.errors import InputError
-from brake_monitor.sources.paths import PendingOutput, printable
+from brake_monitor.sources.paths import atomic_output, printable
 
 PARQUET = 'drives.parquet'
 CSV = 'drives.csv'
@@ -101,16 +101,11 @@ def _write(table: Any, path: Path, kind: str) -> None:
     """Write ``table`` to ``path`` as Parquet or CSV under a temporary name, then rename."""
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
-    pending = PendingOutput(path)
-    try:
+    with atomic_output(path) as temp:
         if kind == 'parquet':
-            pq.write_table(table, pending.temp)
+            pq.write_table(table, temp)
         else:
-            pacsv.write_csv(table, pending.temp)
-    except BaseException:
-        pending.discard()
-        raise
-    pending.commit()
+            pacsv.write_csv(table, temp)
 
 
 class FleetTable:
