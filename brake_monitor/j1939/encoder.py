@@ -14,11 +14,8 @@ import math
 from typing import Any, Iterable, Mapping, Optional, Union
 
 from brake_monitor.frames import CanFrame
-from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT, PgnDef
-from brake_monitor.j1939.signals import Signal, SignalTable, SpnKey
-from brake_monitor.j1939.transport import BAM
-
-TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
+from brake_monitor.j1939.signals import make_id, PgnDef, Signal, SignalTable, SpnKey
+from brake_monitor.j1939.transport import bam_transfer_frames
 
 
 class _ErrorCode:
@@ -114,18 +111,8 @@ class J1939Encoder:
         if not d.multipacket:
             return [CanFrame(timestamp, make_id(d.pgn, source_address, prio), True, data,
                              len(data), channel=channel)]
-        packets = (len(data) + 6) // 7
-        cm = bytes((BAM, len(data) & 0xFF, len(data) >> 8, packets, 0xFF, d.pgn & 0xFF,
-                    (d.pgn >> 8) & 0xFF, d.pgn >> 16))
-        frames = [CanFrame(timestamp, make_id(PGN_TP_CM, source_address, TP_PRIORITY,
-                                              GLOBAL_ADDRESS), True, cm, 8, channel=channel)]
-        dt_id = make_id(PGN_TP_DT, source_address, TP_PRIORITY, GLOBAL_ADDRESS)
-        for i in range(packets):
-            chunk = data[7 * i:7 * i + 7]
-            chunk = bytes((i + 1,)) + chunk + b'\xff' * (7 - len(chunk))
-            frames.append(CanFrame(timestamp + (i + 1) * packet_interval_s, dt_id, True,
-                                   chunk, 8, channel=channel))
-        return frames
+        return bam_transfer_frames(d.pgn, data, source_address, timestamp, packet_interval_s,
+                                   channel)
 
 
 _DEFAULT: Optional[J1939Encoder] = None

@@ -22,12 +22,11 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from brake_monitor.frames import CanFrame
-from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT
-from brake_monitor.j1939.signals import PGN_VI, TEXT_DELIMITER, VI_PRIORITY, VIN_MAX_BYTES
-from brake_monitor.j1939.transport import BAM, BamReassembler, MAX_SIZE
+from brake_monitor.j1939.signals import make_id, PGN_VI, TEXT_DELIMITER, VI_PRIORITY
+from brake_monitor.j1939.signals import VIN_MAX_BYTES
+from brake_monitor.j1939.transport import bam_transfer_frames, BamReassembler, MAX_SIZE
 
 _PADDING = b'\x00\xff '
-TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
 
 
 def decode_vin(payload: bytes) -> Optional[str]:
@@ -53,28 +52,16 @@ def bam_frames(pgn: int, payload: bytes, source_address: int, timestamp: float =
     """
     Return the frames sending ``payload`` of ``pgn``: one frame up to 8 bytes, else BAM.
 
-    J1939-21 5.10.3.5 / 5.10.4: TP.CM_BAM (control byte 32, total size LSB/MSB, packet count,
-    0xFF, packeted PGN LSB first) to the global address, then TP.DT packets with sequence
-    numbers 1..N and 7 data bytes each, the last one filled with 0xFF, ``packet_interval_s``
-    apart (J1939-21 asks 50..200 ms).
+    The BAM frames are :func:`~brake_monitor.j1939.transport.bam_transfer_frames` (J1939-21
+    5.10.3.5 / 5.10.4); a payload over 1785 bytes is a ValueError.
     """
     if len(payload) <= 8:
         return [CanFrame(timestamp, make_id(pgn, source_address, priority), True, payload,
                          len(payload), channel=channel)]
     if len(payload) > MAX_SIZE:
         raise ValueError(f'PGN {pgn}: {len(payload)} bytes, BAM carries at most {MAX_SIZE}')
-    packets = (len(payload) + 6) // 7
-    cm = bytes((BAM, len(payload) & 0xFF, len(payload) >> 8, packets, 0xFF, pgn & 0xFF,
-                (pgn >> 8) & 0xFF, pgn >> 16))
-    frames = [CanFrame(timestamp, make_id(PGN_TP_CM, source_address, TP_PRIORITY,
-                                          GLOBAL_ADDRESS), True, cm, 8, channel=channel)]
-    dt_id = make_id(PGN_TP_DT, source_address, TP_PRIORITY, GLOBAL_ADDRESS)
-    for i in range(packets):
-        chunk = payload[7 * i:7 * i + 7]
-        frames.append(CanFrame(timestamp + (i + 1) * packet_interval_s, dt_id, True,
-                               bytes((i + 1,)) + chunk + b'\xff' * (7 - len(chunk)), 8,
-                               channel=channel))
-    return frames
+    return bam_transfer_frames(pgn, payload, source_address, timestamp, packet_interval_s,
+                               channel)
 
 
 def vi_frames(vin: str, source_address: int = 0x00, timestamp: float = 0.0,

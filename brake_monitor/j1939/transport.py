@@ -9,9 +9,15 @@ destination global) carrying size, packet count and the packeted PGN, then sends
 A listener has nothing to answer: a wrong sequence number, a gap longer than T1 (750 ms,
 J1939-21 5.12.3) or a new announcement before the last packet discards the session, counted.
 Connection-mode (RTS/CTS) transfers are addressed to one node and are only counted here.
+
+:func:`bam_transfer_frames` builds the frames of a BAM transfer (for the encoder and the
+simulator's VI message); nothing here sends them.
 """
 
 from typing import Any, Callable, Optional
+
+from brake_monitor.frames import CanFrame
+from brake_monitor.j1939.signals import GLOBAL_ADDRESS, make_id, PGN_TP_CM, PGN_TP_DT
 
 BAM = 32
 RTS = 16
@@ -20,6 +26,7 @@ END_OF_MSG_ACK = 19
 ABORT = 255
 MAX_SIZE = 1785
 T1_S = 0.75
+TP_PRIORITY = 7  # J1939-21 default priority of TP.CM / TP.DT
 
 #: Called with ``(timestamp, source address, PGN, payload)`` for every completed message.
 MessageListener = Callable[[float, int, int, bytes], None]
@@ -145,3 +152,28 @@ class BamReassembler:
         for s in self._sessions.values():
             self._failed(s)
         self._sessions.clear()
+
+
+def bam_transfer_frames(pgn: int, payload: bytes, source_address: int, timestamp: float = 0.0,
+                        packet_interval_s: float = 0.05,
+                        channel: Optional[str] = None) -> list[CanFrame]:
+    """
+    Return the frames of a BAM transfer of ``payload`` (9..1785 bytes) of ``pgn``.
+
+    J1939-21 5.10.3.5 / 5.10.4: TP.CM_BAM (control byte 32, total size LSB/MSB, packet count,
+    0xFF, packeted PGN LSB first) to the global address, then TP.DT packets with sequence
+    numbers 1..N and 7 data bytes each, the last one filled with 0xFF, ``packet_interval_s``
+    apart (J1939-21 asks 50..200 ms).
+    """
+    packets = (len(payload) + 6) // 7
+    cm = bytes((BAM, len(payload) & 0xFF, len(payload) >> 8, packets, 0xFF, pgn & 0xFF,
+                (pgn >> 8) & 0xFF, pgn >> 16))
+    frames = [CanFrame(timestamp, make_id(PGN_TP_CM, source_address, TP_PRIORITY,
+                                          GLOBAL_ADDRESS), True, cm, 8, channel=channel)]
+    dt_id = make_id(PGN_TP_DT, source_address, TP_PRIORITY, GLOBAL_ADDRESS)
+    for i in range(packets):
+        chunk = payload[7 * i:7 * i + 7]
+        frames.append(CanFrame(timestamp + (i + 1) * packet_interval_s, dt_id, True,
+                               bytes((i + 1,)) + chunk + b'\xff' * (7 - len(chunk)), 8,
+                               channel=channel))
+    return frames
