@@ -124,9 +124,15 @@ def _column(pgn, spn, name, unit, index, ts, sa, values):
                         np.array(values, np.float64))
 
 
-def test_csv_rows_bytes_equal_csv_text_across_batches():
+@pytest.mark.parametrize('arrow, kept', [(True, None), (False, None), (True, 300), (True, 100)])
+def test_csv_rows_bytes_equal_csv_text_across_batches(arrow, kept, monkeypatch):
+    # arrow False: the bytes.join encoder used when pyarrow is not installed; kept: the
+    # per-signal value cache starting again (ValueTexts.MAX_KEPT) between and within batches
+    if kept is not None:
+        monkeypatch.setattr(decode.ValueTexts, 'MAX_KEPT', kept)
     rng = np.random.default_rng(7)
-    encoder = decode.CsvRows()
+    encoder = decode.CsvRows(arrow=arrow)
+    assert (encoder._pa is not None) == arrow
     for batch_no in range(3):
         n = 500
         ts = 1_700_000_000 + batch_no * 10 + np.arange(n) * 0.0005
@@ -144,6 +150,6 @@ def test_csv_rows_bytes_equal_csv_text_across_batches():
         text, rows = decode.csv_text(batch)
         data, rows2 = encoder.encode(batch)
         assert rows2 == rows == 3 * n // 2
-        assert data.decode('utf-8') == text
-        sub = decode.CsvRows({61444})
-        assert sub.encode(batch)[0].decode() == decode.csv_text(batch, {61444})[0]
+        assert bytes(data).decode('utf-8') == text
+        sub = decode.CsvRows({61444}, arrow=arrow)
+        assert bytes(sub.encode(batch)[0]).decode() == decode.csv_text(batch, {61444})[0]

@@ -155,9 +155,7 @@ def csv_text(batch, pgns=None):
     return '\n'.join(map(''.join, rows)) + '\n', index.size
 
 
-# -- vectorised CSV rows (issue 11: the same text as csv_text, built as one byte matrix) ---------
-
-_NL = 10  # b'\n'
+# -- vectorised CSV rows (issue 11: the same text as csv_text, built without Python per row) ----
 
 
 def _byte_matrix(texts):
@@ -208,117 +206,209 @@ def stamp_matrix(ts):
 _DIGITS3 = np.array([b'%03d' % i for i in range(1000)]).view(np.uint8).reshape(1000, 3)
 
 
+def _object_array(items):
+    """Return ``items`` as a 1-d object array (numpy would make bytes of equal length 2-d)."""
+    out = np.empty(len(items), object)
+    out[:] = items
+    return out
+
+
+def _stamp_texts(ts):
+    """Return the ``%.6f`` texts of ``ts`` as ``(bytes, offsets)`` (by :func:`stamp_matrix`)."""
+    mat = stamp_matrix(ts)
+    n, width = mat.shape
+    if n == 0 or mat[:, -1].all():  # every text of the full width: no padding to remove
+        return mat.tobytes(), np.arange(0, (n + 1) * width, width, dtype=np.int64)
+    lengths = np.count_nonzero(mat, axis=1)
+    return mat[mat != 0].tobytes(), np.r_[0, np.cumsum(lengths)].astype(np.int64)
+
+
 class ValueTexts:
     """
-    The ``.12g`` + ``,unit`` texts of one signal's distinct values, kept across batches.
+    The ``value,unit`` + newline texts (bytes) of one signal's distinct values, across batches.
 
     Keyed by the float64 bit pattern (``-0.0`` and ``0.0`` stay apart, as format gives them);
-    each distinct value of a recording is formatted once.
+    each distinct value of a recording is formatted once (``.12g``). ``texts`` (a list of
+    bytes) holds them in the order they were first seen; :meth:`index` gives each value's
+    position there. After ``MAX_KEPT`` distinct values the cache starts again (bounded memory
+    on a recording of ever-new values).
     """
 
+    MAX_KEPT = 1 << 20
+
     def __init__(self, unit_field):
-        self._suffix = ',' + unit_field
-        self.bits = np.zeros(0, np.int64)
-        self.table = np.zeros((0, 1), np.uint8)
+        self._suffix = ',' + unit_field + '\n'
+        self.reset()
+
+    def reset(self):
+        """Forget the texts formatted so far."""
+        self.bits = np.zeros(0, np.int64)  # sorted keys
+        self.ids = np.zeros(0, np.int64)  # position in ``texts`` of each sorted key
+        self.texts = []
 
     def index(self, values):
-        """Return the row of ``table`` of each of ``values`` (new values formatted first)."""
+        """Return the position in ``texts`` of each of ``values`` (new values formatted first)."""
         bits = np.ascontiguousarray(values, np.float64).view(np.int64)
         pos = np.searchsorted(self.bits, bits)
         known = pos < self.bits.size
         known[known] = self.bits[pos[known]] == bits[known]
         if not known.all():
             new = np.unique(bits[~known], return_counts=True)[0]
-            texts = _byte_matrix([(format(v, '.12g') + self._suffix).encode('utf-8')
-                                  for v in new.view(np.float64).tolist()])
-            width = max(texts.shape[1], self.table.shape[1])
-            table = np.zeros((self.bits.size + new.size, width), np.uint8)
-            table[:self.bits.size, :self.table.shape[1]] = self.table
-            table[self.bits.size:, :texts.shape[1]] = texts
+            if self.texts and len(self.texts) + new.size > self.MAX_KEPT:
+                self.reset()
+                return self.index(values)
+            suffix = self._suffix
+            ids = np.arange(len(self.texts), len(self.texts) + new.size)
+            self.texts += [(format(v, '.12g') + suffix).encode('utf-8')
+                           for v in new.view(np.float64).tolist()]
             order = np.argsort(np.concatenate([self.bits, new]), kind='stable')
             self.bits = np.concatenate([self.bits, new])[order]
-            self.table = table[order]
+            self.ids = np.concatenate([self.ids, ids])[order]
             pos = np.searchsorted(self.bits, bits)
-        return pos
+        return self.ids[pos]
+
+
+def _arrow():
+    """Return pyarrow, or None when it is not installed (the bytes.join encoder then)."""
+    try:
+        import pyarrow
+    except ImportError:
+        return None
+    return pyarrow
 
 
 class CsvRows:
     """
-    The ``--csv`` rows of decoded batches as bytes, built in numpy (same text as csv_text).
+    The ``--csv`` rows of decoded batches as bytes (same text as csv_text).
 
-    A row is time stamp, ``,pgn,sa,spn,name,`` and ``value,unit``: each part is a row of a
-    small NUL-padded byte table (time stamps by :func:`stamp_matrix`, values by
-    :class:`ValueTexts`), gathered into one ``rows x width`` matrix whose NULs are dropped.
-    Texts holding a NUL character go through csv_text instead.
+    A row is three pieces: the time stamp (one text per frame, by :func:`stamp_matrix`),
+    ``,pgn,sa,spn,name,`` (one per signal and source address) and ``value,unit`` + newline
+    (one per distinct value of a signal, :class:`ValueTexts`). Each text is built once; numpy
+    computes which piece goes where, and one ``take`` over all pieces (pyarrow, a dependency
+    of the fleet tables: a variable-length gather in C++) copies them into the rows. Without
+    pyarrow (``arrow=False`` or not installed) the pieces are joined by ``bytes.join``
+    (same bytes, about 3x slower). No NUL-padded byte matrix in either.
     """
 
-    def __init__(self, pgns=None):
+    def __init__(self, pgns=None, arrow=True):
         self.pgns = pgns
         self._values = {}
         self._mids = {}
+        self._pa = _arrow() if arrow else None
+        self._binary = {}  # cache key -> (text list, its length then, pyarrow array)
 
-    def _parts(self, c):
-        """Return ``(mid table, mid index, value table, value index)`` of column ``c``."""
+    def _mid_table(self, c):
+        """Return the 256 ``,pgn,sa,spn,name,`` texts of column ``c`` (sa = 0..255)."""
+        key = (c.pgn, c.spn, c.name)
+        table = self._mids.get(key)
+        if table is None:
+            spn = '' if c.spn is None else c.spn
+            name = _csv_field(c.name)
+            table = self._mids[key] = [f',{c.pgn},{a},{spn},{name},'.encode('utf-8')
+                                       for a in range(256)]
+        return table
+
+    def _mid_pieces(self, c):
+        """
+        Return ``(cache key, texts, row indices)``: the ``,pgn,sa,spn,name,`` piece of each row.
+
+        J1939 addresses (0..255) index a table of 256 kept per signal; other numbers (a
+        hand-built batch) get texts of their own (cache key None).
+        """
+        sa = c.source_address
+        if not sa.size or (0 <= sa.min() and sa.max() < 256):
+            return ('mid', c.pgn, c.spn, c.name), self._mid_table(c), sa
+        addresses, where = np.unique(sa, return_inverse=True)
+        spn = '' if c.spn is None else c.spn
+        name = _csv_field(c.name)
+        return None, [f',{c.pgn},{a},{spn},{name},'.encode('utf-8')
+                      for a in addresses.tolist()], where.reshape(-1)
+
+    def _value_pieces(self, c):
+        """Return ``(cache key, texts, row indices)``: the ``value,unit`` + newline pieces."""
         key = (c.pgn, c.spn, c.name, c.unit)
         texts = self._values.get(key)
         if texts is None:
             texts = self._values[key] = ValueTexts(_csv_field(c.unit))
-        value_index = texts.index(c.value)
-        sa = c.source_address
-        present = np.bincount(sa, minlength=256) if sa.size and sa.min() >= 0 else None
-        if present is not None and present.size == 256:  # J1939 addresses: by look-up
-            addresses = np.flatnonzero(present)
-            remap = np.zeros(256, np.intp)
-            remap[addresses] = np.arange(addresses.size)
-            where = remap[sa]
-        else:
-            addresses, where = np.unique(sa, return_inverse=True)
-        spn = '' if c.spn is None else c.spn
-        name = _csv_field(c.name)
-        mids = _byte_matrix([f',{c.pgn},{a},{spn},{name},'.encode('utf-8')
-                             for a in addresses.tolist()])
-        return mids, where.reshape(-1), texts.table, value_index
+        where = texts.index(c.value)
+        return ('value',) + key, texts.texts, where
 
     def encode(self, batch):
-        """Return ``(bytes, rows)``: the CSV rows of ``batch``."""
+        """Return ``(data, rows)``: the CSV rows of ``batch`` (``data`` bytes-like)."""
         cols = [c for c in batch.columns.values() if self.pgns is None or c.pgn in self.pgns]
         if not cols:
             return b'', 0
-        if any('\0' in c.name or '\0' in c.unit for c in cols):
-            text, n = csv_text(batch, self.pgns)
-            return text.encode('utf-8'), n
         index = np.concatenate([c.index for c in cols])
-        which = np.concatenate([np.full(len(c.index), k, np.int64) for k, c in enumerate(cols)])
-        order = np.lexsort((which, index))
+        # stable: rows of one frame keep the columns' (signal-table) order, as lexsort gave
+        order = np.argsort(index, kind='stable')
         index = index[order]
-        parts = [self._parts(c) for c in cols]
-        mids, mid_rows = _stack([(m, i) for m, i, _, _ in parts])
-        values, value_rows = _stack([(t, i) for _, _, t, i in parts])
+        n = index.size
         first = np.r_[True, index[1:] != index[:-1]]
-        ts = np.concatenate([c.timestamp for c in cols])[order]
-        stamps = stamp_matrix(ts[first])
-        frame_of = np.cumsum(first) - 1
-        ws, wm, wv = stamps.shape[1], mids.shape[1], values.shape[1]
-        out = np.empty((index.size, ws + wm + wv + 1), np.uint8)
-        out[:, :ws] = stamps[frame_of]
-        out[:, ws:ws + wm] = mids[mid_rows[order]]
-        out[:, ws + wm:ws + wm + wv] = values[value_rows[order]]
-        out[:, -1] = _NL
-        return out[out != 0].tobytes(), index.size
+        ts = np.concatenate([c.timestamp for c in cols])[order][first]
+        stamps = _stamp_texts(ts)
+        tables = []  # (cache key, text list), in the order of the pieces' numbering
+        mid_rows, value_rows = [], []
+        at = len(ts)
+        for c in cols:
+            for rows, (key, texts, where) in ((mid_rows, self._mid_pieces(c)),
+                                              (value_rows, self._value_pieces(c))):
+                rows.append(where + at)
+                tables.append((key, texts))
+                at += len(texts)
+        pieces = np.empty(3 * n, np.int64)
+        pieces[0::3] = np.cumsum(first) - 1
+        pieces[1::3] = np.concatenate(mid_rows)[order]
+        pieces[2::3] = np.concatenate(value_rows)[order]
+        if self._pa is not None:
+            return self._arrow_take(stamps, tables, pieces), n
+        data, offsets = stamps
+        texts = [data[a:b] for a, b in zip(offsets[:-1].tolist(), offsets[1:].tolist())]
+        for _, t in tables:
+            texts += t
+        return b''.join(_object_array(texts)[pieces].tolist()), n
 
+    # -- pyarrow: the pieces as large_binary arrays, gathered by one take ---------------------
 
-def _stack(pairs):
-    """Return one table of the ``(table, row index)`` pairs and the rows into it, in order."""
-    width = max(t.shape[1] for t, _ in pairs)
-    total = sum(t.shape[0] for t, _ in pairs)
-    table = np.zeros((total, width), np.uint8)
-    rows = []
-    at = 0
-    for t, i in pairs:
-        table[at:at + t.shape[0], :t.shape[1]] = t
-        rows.append(i + at)
-        at += t.shape[0]
-    return table, np.concatenate(rows)
+    def _from_buffers(self, data, offsets):
+        """Return the large_binary array of ``data`` cut at ``offsets`` (int64, n + 1)."""
+        pa = self._pa
+        return pa.Array.from_buffers(pa.large_binary(), len(offsets) - 1, [
+            None, pa.py_buffer(np.ascontiguousarray(offsets, np.int64)), pa.py_buffer(data)])
+
+    def _texts_array(self, texts):
+        """Return the large_binary array of the bytes in list ``texts``."""
+        lengths = np.fromiter(map(len, texts), np.int64, len(texts))
+        return self._from_buffers(b''.join(texts), np.r_[0, np.cumsum(lengths)])
+
+    def _arrow_array(self, key, texts):
+        """
+        Return the array of text list ``texts``; kept under ``key`` across batches.
+
+        A kept list that has grown (new values) gets only its new texts converted and
+        appended; a different list under the key (ValueTexts reset) is converted whole.
+        """
+        if key is None:
+            return self._texts_array(texts)
+        kept = self._binary.get(key)
+        if kept is not None and kept[0] is texts and kept[1] == len(texts):
+            return kept[2]
+        if kept is not None and kept[0] is texts:
+            array = self._pa.concat_arrays([kept[2], self._texts_array(texts[kept[1]:])])
+        else:
+            array = self._texts_array(texts)
+        self._binary[key] = (texts, len(texts), array)
+        return array
+
+    def _arrow_take(self, stamps, tables, pieces):
+        """Return the bytes of ``pieces`` (numbers into stamps, then ``tables``) gathered."""
+        pa = self._pa
+        table = pa.concat_arrays([self._from_buffers(*stamps)] +
+                                 [self._arrow_array(key, t) for key, t in tables])
+        rows = table.take(pa.Array.from_buffers(pa.int64(), len(pieces),
+                                                [None, pa.py_buffer(pieces)]))
+        _, offsets, data = rows.buffers()
+        bounds = np.frombuffer(offsets, np.int64)[[rows.offset, rows.offset + len(rows)]]
+        return memoryview(data)[int(bounds[0]):int(bounds[1])]
 
 
 @contextmanager
@@ -351,7 +441,7 @@ def _byte_writer(out):
     """Return a function writing bytes to text stream ``out`` (its buffer when it has one)."""
     buffer = getattr(out, 'buffer', None)
     if buffer is None:
-        return lambda data: out.write(data.decode('utf-8'))
+        return lambda data: out.write(bytes(data).decode('utf-8'))
     out.flush()
 
     def write(data):
