@@ -153,3 +153,18 @@ def test_csv_rows_bytes_equal_csv_text_across_batches(arrow, kept, monkeypatch):
         assert bytes(data).decode('utf-8') == text
         sub = decode.CsvRows({61444}, arrow=arrow)
         assert bytes(sub.encode(batch)[0]).decode() == decode.csv_text(batch, {61444})[0]
+
+
+@pytest.mark.parametrize('slots, kept', [(4, 1 << 20), (1 << 16, 1 << 20), (16, 50)])
+def test_value_texts_give_each_value_its_own_text(slots, kept, monkeypatch):
+    # slots 4: nearly every look-up collides in the hash table and goes to the sorted keys;
+    # kept 50: the cache starts again within a batch
+    monkeypatch.setattr(decode.ValueTexts, 'MAX_SLOTS', slots)
+    monkeypatch.setattr(decode.ValueTexts, 'MAX_KEPT', kept)
+    rng = np.random.default_rng(5)
+    texts = decode.ValueTexts('°C')
+    for _ in range(4):
+        values = np.r_[-0.0, 0.0, rng.integers(-40, 40, 300) * 0.03125, rng.random(30) * 1e9]
+        rng.shuffle(values)
+        got = [texts.texts[i] for i in texts.index(values).tolist()]
+        assert got == [(format(v, '.12g') + ',°C\n').encode() for v in values.tolist()]

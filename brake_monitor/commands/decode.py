@@ -230,11 +230,15 @@ class ValueTexts:
     Keyed by the float64 bit pattern (``-0.0`` and ``0.0`` stay apart, as format gives them);
     each distinct value of a recording is formatted once (``.12g``). ``texts`` (a list of
     bytes) holds them in the order they were first seen; :meth:`index` gives each value's
-    position there. After ``MAX_KEPT`` distinct values the cache starts again (bounded memory
-    on a recording of ever-new values).
+    position there: a direct-mapped hash table (numpy, multiplicative hash of the bits) finds
+    most values, the sorted keys (``searchsorted``) the others. After ``MAX_KEPT`` distinct
+    values the cache starts again (bounded memory on a recording of ever-new values).
     """
 
     MAX_KEPT = 1 << 20
+    #: Largest hash table (slots); it grows to twice the distinct values up to this.
+    MAX_SLOTS = 1 << 16
+    _MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)  # 2**64 / golden ratio (Fibonacci hashing)
 
     def __init__(self, unit_field):
         self._suffix = ',' + unit_field + '\n'
@@ -245,10 +249,41 @@ class ValueTexts:
         self.bits = np.zeros(0, np.int64)  # sorted keys
         self.ids = np.zeros(0, np.int64)  # position in ``texts`` of each sorted key
         self.texts = []
+        self._rehash(1 << 10)
+
+    def _slots(self, bits):
+        """Return the hash table slot of each of ``bits`` (int64)."""
+        return ((bits.view(np.uint64) * self._MULTIPLIER) >> np.uint64(64 - self._shift)).astype(
+            np.intp)
+
+    def _rehash(self, size):
+        """Make a hash table of ``size`` slots (a power of 2) holding the sorted keys."""
+        self._shift = size.bit_length() - 1
+        self._slot_ids = np.full(size, -1, np.int64)
+        self._slot_bits = np.zeros(size, np.int64)
+        self._store(self.bits, self.ids)
+
+    def _store(self, bits, ids):
+        """Put keys ``bits`` with their ``ids`` into the hash table (a later key wins a slot)."""
+        slots = self._slots(bits)
+        self._slot_bits[slots] = bits
+        self._slot_ids[slots] = ids
 
     def index(self, values):
         """Return the position in ``texts`` of each of ``values`` (new values formatted first)."""
         bits = np.ascontiguousarray(values, np.float64).view(np.int64)
+        slots = self._slots(bits)
+        ids = self._slot_ids[slots]
+        miss = (self._slot_bits[slots] != bits) | (ids < 0)
+        if miss.any():
+            texts = self.texts
+            ids[miss] = self._sorted_index(bits[miss])
+            if self.texts is not texts:  # the cache started again: the hits' ids are stale
+                return self._sorted_index(bits)
+        return ids
+
+    def _sorted_index(self, bits):
+        """Return the ids of keys ``bits`` by the sorted keys, adding the new ones."""
         pos = np.searchsorted(self.bits, bits)
         known = pos < self.bits.size
         known[known] = self.bits[pos[known]] == bits[known]
@@ -256,7 +291,7 @@ class ValueTexts:
             new = np.unique(bits[~known], return_counts=True)[0]
             if self.texts and len(self.texts) + new.size > self.MAX_KEPT:
                 self.reset()
-                return self.index(values)
+                return self._sorted_index(bits)
             suffix = self._suffix
             ids = np.arange(len(self.texts), len(self.texts) + new.size)
             self.texts += [(format(v, '.12g') + suffix).encode('utf-8')
@@ -265,7 +300,12 @@ class ValueTexts:
             self.bits = np.concatenate([self.bits, new])[order]
             self.ids = np.concatenate([self.ids, ids])[order]
             pos = np.searchsorted(self.bits, bits)
-        return self.ids[pos]
+            size = self._slot_ids.size
+            if size < self.MAX_SLOTS and 2 * self.bits.size > size:
+                self._rehash(min(self.MAX_SLOTS, 1 << (2 * self.bits.size - 1).bit_length()))
+        ids = self.ids[pos]
+        self._store(bits, ids)
+        return ids
 
 
 def _arrow():

@@ -300,10 +300,31 @@ def compile_group(definition: PgnDef) -> CompiledGroup:
     def emit(i: int, e: PlanEntry) -> list[str]:
         return [f'append(_new(_DV, (ts, {pgn}, sa, {e.spn!r}, {e.name!r}, {_value(i, e)}, '
                 f'{e.unit!r})))']
-    namespace: dict[str, Any] = {'_generic': decode_generic, '_DV': DecodedValue}
-    fast = _function('fast', plan, pgn, needed, emit, '_generic', namespace,
-                     f'plan {definition.acronym}')
-    return CompiledGroup(definition, plan, fast, needed)
+    def generate() -> DecodeFn:
+        namespace: dict[str, Any] = {'_generic': decode_generic, '_DV': DecodedValue}
+        return _function('fast', plan, pgn, needed, emit, '_generic', namespace,
+                         f'plan {definition.acronym}')
+    return CompiledGroup(definition, plan, _lazy(generate), needed)
+
+
+def _lazy(generate: Callable[[], DecodeFn]) -> DecodeFn:
+    """
+    Return a stand-in for the function ``generate()`` makes, generated on its first call.
+
+    Generating (``compile`` of the text) is most of a decoder's start-up, and a log holds a
+    few of the table's groups (``brake-monitor decode``; the batch decoder reads the plan,
+    not the function). The stand-in puts the real function into the route it is called with
+    (``route[1]``, where the decoder keeps it), so later frames call it directly.
+    """
+    real: list[DecodeFn] = []
+
+    def fast(ts: float, sa: int, data: bytes, route: Route) -> list[DecodedValue]:
+        if not real:
+            real.append(generate())
+        if route is not None and len(route) > 1 and route[1] is fast:
+            route[1] = real[0]
+        return real[0](ts, sa, data, route)
+    return fast
 
 
 def compile_measure(group: CompiledGroup, targets: Mapping[str, Target],

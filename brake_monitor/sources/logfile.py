@@ -305,30 +305,64 @@ def _layout(row: NDArray[np.uint8]) -> Optional[_Layout]:
     return _Layout(p1, p1 + 1, p3, p4, n, dot if dot >= 0 else None)
 
 
-def _match(rows: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
+def _class_table() -> bytes:
     """
-    Return which ``rows`` (lines of ``lay.length`` bytes) are plain lines of layout ``lay``.
+    Return the ``bytes.translate`` table of byte classes :func:`_match` compares.
 
-    Every byte is checked against its column's class (digit, the separators, printable
-    channel name, hex digit) into one matrix of failures, reduced 8 bytes at a time.
+    Printable non-space bytes have bit 7 set: digits 0xC0, hex letters 0xA0, ``( ) # .``
+    0x81 .. 0x84, the others 0x88; space 0x01, newline 0x02; everything else 0 (never valid).
+    OR-ing a column's mask merges the classes it accepts: 0x60 makes digits and hex letters
+    0xE0 (a hex digit), 0x7F makes every printable byte 0xFF (a channel name).
     """
+    table = bytearray(256)
+    for c in range(33, 127):
+        table[c] = 0x88
+    for c in b'0123456789':
+        table[c] = 0xC0
+    for c in b'abcdefABCDEF':
+        table[c] = 0xA0
+    for char, code in zip(b'()#. \n', (0x81, 0x82, 0x83, 0x84, 0x01, 0x02)):
+        table[char] = code
+    return bytes(table)
+
+
+_CLASSES = _class_table()
+_HEX, _HEX_MASK, _PRINTABLE, _PRINTABLE_MASK, _DIGIT = 0xE0, 0x60, 0xFF, 0x7F, 0xC0
+
+
+def _pattern(lay: _Layout, width: int) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    """Return the per-column OR mask and expected class of layout ``lay`` (``width`` columns)."""
+    mask = np.zeros(width, np.uint8)
+    want = np.zeros(width, np.uint8)
     p1, p2, p3, p4, n = lay.p1, lay.p2, lay.p3, lay.p4, lay.length
-    width = (n + 7) // 8 * 8
-    bad = np.zeros((len(rows), width), bool)
-    bad[:, 1:p1] = (rows[:, 1:p1] - np.uint8(48)) >= np.uint8(10)
+    want[1:p1] = _DIGIT
     if lay.dot is not None:
-        bad[:, lay.dot] = rows[:, lay.dot] != 46
-    bad[:, p2 + 1:p3] = (rows[:, p2 + 1:p3] - np.uint8(33)) >= np.uint8(94)
-    hexes = rows[:, p3 + 1:]
-    bad[:, p3 + 1:n] = ((hexes - np.uint8(48)) >= np.uint8(10)) & \
-        (((hexes | np.uint8(32)) - np.uint8(97)) >= np.uint8(6))
+        want[lay.dot] = _CLASSES[46]
+    want[p2 + 1:p3], mask[p2 + 1:p3] = _PRINTABLE, _PRINTABLE_MASK
+    want[p3 + 1:n], mask[p3 + 1:n] = _HEX, _HEX_MASK
     for col, char in ((0, 40), (p1, 41), (p2, 32), (p3, 32), (p4, 35)):
-        bad[:, col] = rows[:, col] != char
-    words = bad.view(np.uint64)
-    any_bad = words[:, 0].copy()
-    for j in range(1, words.shape[1]):
-        any_bad |= words[:, j]
-    return any_bad == 0
+        want[col], mask[col] = _CLASSES[char], 0
+    if width > n:
+        want[n] = _CLASSES[10]  # the newline, when the rows carry it
+    return mask, want
+
+
+def _match(classes: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
+    """
+    Return which lines are plain lines of layout ``lay``, from their byte classes.
+
+    ``classes``: the lines' bytes translated by ``_CLASSES`` (one row each, ``lay.length``
+    columns, or one more with the newline). Every byte is checked against its column's class
+    (digit, the separators, printable channel name, hex digit): one OR of the column masks
+    and one XOR with the expected classes leave zeros on a plain line; checked over the whole
+    matrix at once, row by row only when some line is not plain.
+    """
+    mask, want = _pattern(lay, classes.shape[1])
+    diff = classes | mask
+    diff ^= want
+    if not diff.any():
+        return np.ones(len(classes), bool)
+    return ~diff.any(axis=1)
 
 
 #: Largest integer a double holds exactly (2**53): stamps of fewer digits convert by division.
@@ -469,23 +503,27 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
     plain = np.zeros(ends.size, bool)
     parts: list[_Plain] = []
     uniform = ends.size > 0 and bool((lens == lens[0]).all())
+    # byte classes of the whole block (bytes.translate: one C pass), checked by _match
+    classes_b = np.frombuffer(block.translate(_CLASSES), np.uint8)
     for length in (lens[:1] if uniform else np.unique(lens, return_counts=True)[0]).tolist():
         if length < 8 or length > _PLAIN_MAX:
             continue
         if uniform:
             line = np.arange(ends.size)
             matrix = b.reshape(ends.size, length + 1)[:, :length]
+            classes = classes_b.reshape(ends.size, length + 1)  # with the newline column
         else:
             line = np.flatnonzero(lens == length)
-            matrix = b[starts[line][:, None] + np.arange(length)]
+            cells = starts[line][:, None] + np.arange(length)
+            matrix, classes = b[cells], classes_b[cells]
         for _ in range(4):  # a few layouts per line length (e.g. two channel names)
             if not line.size:
                 break
             lay = _layout(matrix[0])
             if lay is None:
-                line, matrix = line[1:], matrix[1:]
+                line, matrix, classes = line[1:], matrix[1:], classes[1:]
                 continue
-            ok = _match(matrix, lay)
+            ok = _match(classes, lay)
             if ok.all():
                 found = _plain_frames(line, matrix, lay)
                 parts.append(found)
@@ -497,7 +535,7 @@ def parse_candump_block(block: bytes) -> CandumpBlock:
                 plain[found.line] = True
             rest = ~ok
             rest[0] = False  # the line the layout came from is not plain: the line parser's
-            line, matrix = line[rest], matrix[rest]
+            line, matrix, classes = line[rest], matrix[rest], classes[rest]
     arrays, line_of = _join_plain(parts)
     return CandumpBlock(arrays, line_of, np.flatnonzero(~plain), starts, ends)
 
