@@ -21,9 +21,11 @@ same ``--frames`` candump ``-l`` log:
   (same columns, same number formats);
 - ours: ``brake-monitor decode LOG`` (the summary) and ``brake-monitor decode LOG --csv OUT``.
 
-The CSV files of both are compared byte for byte before the times are printed; each time is
-the best of ``--repeat`` runs (wall and CPU apart), with the process's peak RSS. Target
-(issue 11): ours >= 5x faster, 1,000,000 frames.
+The CSV files of both are compared byte for byte before the times are printed; the two tools
+run alternately ``--repeat`` times each; printed: the best wall and best CPU time of each,
+their ratios, the spread (min .. max) of every figure and of the CPU ratio of paired runs, the
+load average before each mode (other work on the machine inflates both), and each process's
+peak RSS. Target (issue 11): ours >= 5x faster, 1,000,000 frames.
 
 Usage: ``python benchmarks/bench_decode_vs_cantools.py [--frames 1000000] [--repeat 2]
 [--pool 100000] [--keep DIR]``.
@@ -142,12 +144,12 @@ def peak_rss_mb(cmd):
 
 def timed(cmd, repeat):
     """
-    Return the best wall time and best CPU time (user + sys) of ``repeat`` runs of ``cmd``.
+    Return the wall times and CPU times (user + sys) of ``repeat`` runs of ``cmd`` (lists).
 
-    The CPU time is the child process's own (``os.wait4``); it does not grow with other load
-    on the machine the way wall time does. Exits on a failed run.
+    The CPU time is the child process's own (``os.wait4``); it grows less with other load
+    on the machine than wall time does. Exits on a failed run.
     """
-    best = best_cpu = float('inf')
+    walls, cpus = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         with tempfile.TemporaryFile() as err:
@@ -159,9 +161,22 @@ def timed(cmd, repeat):
                 err.seek(0)
                 sys.exit(f'{" ".join(map(str, cmd))}: exit {proc.returncode}\n'
                          f'{err.read().decode(errors="replace")}')
-        best_cpu = min(best_cpu, usage.ru_utime + usage.ru_stime)
-        best = min(best, elapsed)
-    return best, best_cpu
+        cpus.append(usage.ru_utime + usage.ru_stime)
+        walls.append(elapsed)
+    return walls, cpus
+
+
+def load_average():
+    """Return the 1-minute load average and the number of CPUs, as text."""
+    try:
+        return f'load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs'
+    except OSError:
+        return 'load average unknown'
+
+
+def spread(values):
+    """Return ``min .. max`` of ``values`` as text."""
+    return f'{min(values):.2f} .. {max(values):.2f}'
 
 
 def main(argv=None):
@@ -201,16 +216,31 @@ def main(argv=None):
         rows = sum(1 for _ in open(ours_csv, encoding='utf-8')) - 1
         print(f'CSV outputs identical: {rows} values')
         for label, extra in (('summary', []), ('CSV', ['--csv', str(work / 'timed.csv')])):
-            t_ours, cpu_ours = timed(ours + extra, args.repeat)
-            t_theirs, cpu_theirs = timed(theirs + extra, args.repeat)
+            print(f'{label}: {load_average()}')
+            # alternate the two tools, so that a burst of load elsewhere hits both alike
+            walls_o, cpus_o, walls_t, cpus_t = [], [], [], []
+            for _ in range(args.repeat):
+                w, c = timed(ours + extra, 1)
+                walls_o += w
+                cpus_o += c
+                w, c = timed(theirs + extra, 1)
+                walls_t += w
+                cpus_t += c
             mb_ours, mb_theirs = peak_rss_mb(ours + extra), peak_rss_mb(theirs + extra)
+            t_ours, cpu_ours, t_theirs, cpu_theirs = (min(walls_o), min(cpus_o), min(walls_t),
+                                                      min(cpus_t))
             print(f'{label:>8}: brake-monitor decode {t_ours:6.2f} s '
                   f'({args.frames / t_ours / 1e3:4.0f} kframes/s, CPU {cpu_ours:5.2f} s, '
                   f'peak RSS {mb_ours:4.0f} MB), '
                   f'cantools script {t_theirs:6.2f} s ({args.frames / t_theirs / 1e3:4.0f} '
                   f'kframes/s, CPU {cpu_theirs:5.2f} s, peak RSS {mb_theirs:4.0f} MB): '
                   f'{t_theirs / t_ours:.1f}x wall, {cpu_theirs / cpu_ours:.1f}x CPU '
-                  '(target >= 5x)')
+                  '(best of each; target >= 5x)')
+            ratios = [t / o for t, o in zip(cpus_t, cpus_o)]
+            print(f'{"":>8}  spread over {args.repeat} runs: ours CPU {spread(cpus_o)} s, wall '
+                  f'{spread(walls_o)} s; cantools CPU {spread(cpus_t)} s, wall '
+                  f'{spread(walls_t)} s; CPU ratio of paired runs {spread(ratios)}x')
+        print(f'end: {load_average()}')
 
 
 if __name__ == '__main__':

@@ -109,7 +109,8 @@ def test_stamp_matrix_random_is_percent_6f():
 
 def test_candump_stamps_convert_as_float_does():
     rng = np.random.default_rng(3)
-    for whole, decimals in ((10, 6), (1, 6), (16, 0), (12, 9), (17, 6)):
+    for whole, decimals in ((10, 6), (1, 6), (16, 0), (12, 9), (17, 6), (9, 9), (3, 2), (8, 0),
+                            (1, 0), (18, 0), (2, 7)):
         texts = [f'{a:0{whole}d}' + ('.' + f'{b:0{decimals}d}' if decimals else '')
                  for a, b in zip(rng.integers(0, 10 ** min(whole, 18), 3000).tolist(),
                                  rng.integers(0, 10 ** max(decimals, 1), 3000).tolist())]

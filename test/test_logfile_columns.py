@@ -22,7 +22,8 @@ from brake_monitor.frames import iter_frame_arrays
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.decoder import J1939Decoder
 from brake_monitor.sources.logfile import _LONG_BYTES, CHUNK_BYTES, LogFrameReader, MAX_LINE
-from brake_monitor.sources.logfile import parse_candump_block
+from brake_monitor.sources.logfile import _CLASSES, _layout, _match, parse_candump_block
+import numpy as np
 import pytest
 
 REAL = 'data/j1939_real'
@@ -207,3 +208,45 @@ def test_decode_csv_equals_frame_by_frame(shared_dir, tmp_path, capsys):
         assert main(['decode', str(path), '--csv', str(out)]) == 0
         capsys.readouterr()
         assert out.read_text() == frame_by_frame_csv(path), path.name
+
+
+def _plain_by_hand(line, lay):
+    """Return whether ``line`` (bytes, no newline) is plain in layout ``lay``, byte by byte."""
+    if len(line) != lay.length:
+        return False
+    for col, byte in enumerate(line):
+        if col == 0:
+            ok = byte == ord('(')
+        elif col in (lay.p1, lay.p2, lay.p3, lay.p4):
+            ok = byte == {lay.p1: ord(')'), lay.p2: 32, lay.p3: 32, lay.p4: ord('#')}[col]
+        elif col == lay.dot:
+            ok = byte == ord('.')
+        elif col < lay.p1:
+            ok = chr(byte) in '0123456789'
+        elif col < lay.p3:
+            ok = 33 <= byte <= 126
+        else:
+            ok = chr(byte) in '0123456789abcdefABCDEF'
+        if not ok:
+            return False
+    return True
+
+
+def test_byte_class_check_takes_exactly_the_plain_lines():
+    # every byte value in every column of a plain line: the vectorised class check
+    # (bytes.translate + OR/XOR, sources/logfile._match) against a byte-by-byte reference;
+    # what it takes is decoded in columns, what it leaves goes to the line parser
+    base = b'(1700000000.000500) can0 18FEF100#0011223344556677'
+    lay = _layout(np.frombuffer(base, np.uint8))
+    lines = [base]
+    for col in range(len(base)):
+        for byte in range(256):
+            if byte != 10:
+                lines.append(base[:col] + bytes([byte]) + base[col + 1:])
+    text = b''.join(line + b'\n' for line in lines)
+    classes = np.frombuffer(text.translate(_CLASSES), np.uint8).reshape(len(lines), -1)
+    got = _match(classes, lay).tolist()
+    assert got == [_plain_by_hand(line, lay) for line in lines]
+    assert got[0] and 0 < sum(got) < len(lines)
+    got_no_newline = _match(np.ascontiguousarray(classes[:, :-1]), lay).tolist()
+    assert got_no_newline == got

@@ -369,6 +369,37 @@ def _match(classes: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
 _EXACT_INT = 1 << 53
 
 
+def _digits_value(digits: NDArray[np.uint8], dot: Optional[int]) -> NDArray[np.int64]:
+    """
+    Return the integer of each row's decimal digits (at most 18; the ``.`` at ``dot`` left out).
+
+    Eight digits at a time (SWAR: a row's digits, left-padded with ``0`` to a multiple of 8,
+    read as little-endian uint64 words): pairs, quads and octets of digits are combined by
+    three multiply-add-mask steps on the words, then the octets by ``* 10**8``.
+    """
+    n, width = digits.shape
+    k = width - (dot is not None)
+    pad = -k % 8
+    padded = np.empty((n, pad + k), np.uint8)
+    padded[:, :pad] = 48
+    if dot is None:
+        padded[:, pad:] = digits
+    else:
+        padded[:, pad:pad + dot] = digits[:, :dot]
+        padded[:, pad + dot:] = digits[:, dot + 1:]
+    words = padded.view('<u8') - np.uint64(0x3030303030303030)
+    for factor, shift, keep in ((10, 8, 0x00FF00FF00FF00FF), (100, 16, 0x0000FFFF0000FFFF),
+                                (10000, 32, 0x00000000FFFFFFFF)):
+        words = words * np.uint64(factor) + (words >> np.uint64(shift))
+        words &= np.uint64(keep)
+    octets = words.astype(np.int64)
+    value = octets[:, 0].copy()
+    for j in range(1, octets.shape[1]):
+        value *= 10 ** 8
+        value += octets[:, j]
+    return value
+
+
 def _stamps(digits: NDArray[np.uint8], dot: Optional[int]) -> NDArray[np.float64]:
     """
     Return the time stamps of the digit columns ``digits`` (a ``.`` at column ``dot``).
@@ -379,13 +410,10 @@ def _stamps(digits: NDArray[np.uint8], dot: Optional[int]) -> NDArray[np.float64
     conversion (correctly rounded too).
     """
     cols = [j for j in range(digits.shape[1]) if j != dot]
-    value = (digits[:, cols[0]] - np.uint8(48)).astype(np.int64)
     if len(cols) > 18:  # int64 would overflow: the string conversion
         return np.ascontiguousarray(digits).view(f'S{digits.shape[1]}').reshape(-1).astype(
             np.float64)
-    for j in cols[1:]:
-        value *= 10
-        value += digits[:, j] - np.uint8(48)
+    value = _digits_value(digits, dot)
     decimals = 0 if dot is None else digits.shape[1] - dot - 1
     ts = value.astype(np.float64) / (10.0 ** decimals)
     if decimals > 22 or not (value < _EXACT_INT).all():
