@@ -156,7 +156,7 @@ def test_csv_rows_bytes_equal_csv_text_across_batches(arrow, kept, monkeypatch):
         assert bytes(sub.encode(batch)[0]).decode() == decode.csv_text(batch, {61444})[0]
 
 
-@pytest.mark.parametrize('slots, kept', [(4, 1 << 20), (1 << 16, 1 << 20), (16, 50)])
+@pytest.mark.parametrize('slots, kept', [(4, 1 << 16), (1 << 16, 1 << 16), (16, 50)])
 def test_value_texts_give_each_value_its_own_text(slots, kept, monkeypatch):
     # slots 4: nearly every look-up collides in the hash table and goes to the sorted keys;
     # kept 50: the cache starts again within a batch
@@ -169,3 +169,25 @@ def test_value_texts_give_each_value_its_own_text(slots, kept, monkeypatch):
         rng.shuffle(values)
         got = [texts.texts[i] for i in texts.index(values).tolist()]
         assert got == [(format(v, '.12g') + ',°C\n').encode() for v in values.tolist()]
+
+
+def test_group_functions_are_generated_on_first_call(monkeypatch):
+    # the generated per-group functions (j1939/plan.py) are most of a decoder's start-up:
+    # none before a frame of the group arrives, then one, kept in the frame's route
+    from brake_monitor.frames import CanFrame
+    from brake_monitor.j1939 import plan
+    from brake_monitor.j1939.decoder import J1939Decoder
+    made = []
+    real_function = plan._function
+    monkeypatch.setattr(plan, '_function', lambda name, *a: made.append(name) or
+                        real_function(name, *a))
+    decoder = J1939Decoder()
+    assert made == []
+    frame = CanFrame(1.0, 0x0CF00400, True, bytes.fromhex('F07D7D0000000000'), 8)
+    first = decoder.decode(frame)
+    second = decoder.decode(frame._replace(timestamp=2.0))
+    assert made == ['fast']
+    (route,) = decoder._routes.values()
+    assert route[1].__code__.co_filename == '<j1939 plan EEC1>'
+    assert [v.value for v in first] == [v.value for v in second] and first
+    assert all(v.pgn == 61444 for v in first)

@@ -21,8 +21,8 @@ from brake_monitor.errors import InputError
 from brake_monitor.frames import iter_frame_arrays
 from brake_monitor.j1939.config import load_j1939_config
 from brake_monitor.j1939.decoder import J1939Decoder
-from brake_monitor.sources.logfile import _LONG_BYTES, CHUNK_BYTES, LogFrameReader, MAX_LINE
 from brake_monitor.sources.logfile import _CLASSES, _layout, _match, parse_candump_block
+from brake_monitor.sources.logfile import _LONG_BYTES, CHUNK_BYTES, LogFrameReader, MAX_LINE
 import numpy as np
 import pytest
 

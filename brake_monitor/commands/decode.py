@@ -235,7 +235,7 @@ class ValueTexts:
     values the cache starts again (bounded memory on a recording of ever-new values).
     """
 
-    MAX_KEPT = 1 << 20
+    MAX_KEPT = 1 << 16
     #: Largest hash table (slots); it grows to twice the distinct values up to this.
     MAX_SLOTS = 1 << 16
     _MULTIPLIER = np.uint64(0x9E3779B97F4A7C15)  # 2**64 / golden ratio (Fibonacci hashing)

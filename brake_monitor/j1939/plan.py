@@ -300,6 +300,7 @@ def compile_group(definition: PgnDef) -> CompiledGroup:
     def emit(i: int, e: PlanEntry) -> list[str]:
         return [f'append(_new(_DV, (ts, {pgn}, sa, {e.spn!r}, {e.name!r}, {_value(i, e)}, '
                 f'{e.unit!r})))']
+
     def generate() -> DecodeFn:
         namespace: dict[str, Any] = {'_generic': decode_generic, '_DV': DecodedValue}
         return _function('fast', plan, pgn, needed, emit, '_generic', namespace,

@@ -362,7 +362,7 @@ def _match(classes: NDArray[np.uint8], lay: _Layout) -> NDArray[np.bool_]:
     diff ^= want
     if not diff.any():
         return np.ones(len(classes), bool)
-    return ~diff.any(axis=1)
+    return np.logical_not(np.any(diff, axis=1))
 
 
 #: Largest integer a double holds exactly (2**53): stamps of fewer digits convert by division.
