@@ -191,3 +191,16 @@ def test_group_functions_are_generated_on_first_call(monkeypatch):
     assert route[1].__code__.co_filename == '<j1939 plan EEC1>'
     assert [v.value for v in first] == [v.value for v in second] and first
     assert all(v.pgn == 61444 for v in first)
+
+
+@pytest.mark.parametrize('arrow', [True, False])
+def test_csv_rows_with_time_stamps_of_different_widths(arrow):
+    # seconds of 1 to 16 digits and negative stamps in one batch: the stamp texts are cut
+    # out of a NUL-padded matrix (decode._stamp_texts), not read at one width
+    ts = np.array([-1.5, 0.0, 0.25, 9.999_999_7, 10.5, 1_700_000_000.000_5, 3.7e15])
+    n = len(ts)
+    batch = DecodedBatch({190: _column(61444, 190, 'engine_speed', 'rpm', np.arange(n), ts,
+                                       np.zeros(n), np.arange(n) * 0.125)}, n)
+    data, rows = decode.CsvRows(arrow=arrow).encode(batch)
+    assert rows == n and bytes(data).decode() == decode.csv_text(batch)[0]
+    assert bytes(data).decode().splitlines()[0] == '-1.500000,61444,0,190,engine_speed,0,rpm'
