@@ -109,7 +109,8 @@ def test_stamp_matrix_random_is_percent_6f():
 
 def test_candump_stamps_convert_as_float_does():
     rng = np.random.default_rng(3)
-    for whole, decimals in ((10, 6), (1, 6), (16, 0), (12, 9), (17, 6)):
+    for whole, decimals in ((10, 6), (1, 6), (16, 0), (12, 9), (17, 6), (9, 9), (3, 2), (8, 0),
+                            (1, 0), (18, 0), (2, 7)):
         texts = [f'{a:0{whole}d}' + ('.' + f'{b:0{decimals}d}' if decimals else '')
                  for a, b in zip(rng.integers(0, 10 ** min(whole, 18), 3000).tolist(),
                                  rng.integers(0, 10 ** max(decimals, 1), 3000).tolist())]
@@ -124,9 +125,15 @@ def _column(pgn, spn, name, unit, index, ts, sa, values):
                         np.array(values, np.float64))
 
 
-def test_csv_rows_bytes_equal_csv_text_across_batches():
+@pytest.mark.parametrize('arrow, kept', [(True, None), (False, None), (True, 300), (True, 100)])
+def test_csv_rows_bytes_equal_csv_text_across_batches(arrow, kept, monkeypatch):
+    # arrow False: the bytes.join encoder used when pyarrow is not installed; kept: the
+    # per-signal value cache starting again (ValueTexts.MAX_KEPT) between and within batches
+    if kept is not None:
+        monkeypatch.setattr(decode.ValueTexts, 'MAX_KEPT', kept)
     rng = np.random.default_rng(7)
-    encoder = decode.CsvRows()
+    encoder = decode.CsvRows(arrow=arrow)
+    assert (encoder._pa is not None) == arrow
     for batch_no in range(3):
         n = 500
         ts = 1_700_000_000 + batch_no * 10 + np.arange(n) * 0.0005
@@ -144,6 +151,56 @@ def test_csv_rows_bytes_equal_csv_text_across_batches():
         text, rows = decode.csv_text(batch)
         data, rows2 = encoder.encode(batch)
         assert rows2 == rows == 3 * n // 2
-        assert data.decode('utf-8') == text
-        sub = decode.CsvRows({61444})
-        assert sub.encode(batch)[0].decode() == decode.csv_text(batch, {61444})[0]
+        assert bytes(data).decode('utf-8') == text
+        sub = decode.CsvRows({61444}, arrow=arrow)
+        assert bytes(sub.encode(batch)[0]).decode() == decode.csv_text(batch, {61444})[0]
+
+
+@pytest.mark.parametrize('slots, kept', [(4, 1 << 16), (1 << 16, 1 << 16), (16, 50)])
+def test_value_texts_give_each_value_its_own_text(slots, kept, monkeypatch):
+    # slots 4: nearly every look-up collides in the hash table and goes to the sorted keys;
+    # kept 50: the cache starts again within a batch
+    monkeypatch.setattr(decode.ValueTexts, 'MAX_SLOTS', slots)
+    monkeypatch.setattr(decode.ValueTexts, 'MAX_KEPT', kept)
+    rng = np.random.default_rng(5)
+    texts = decode.ValueTexts('°C')
+    for _ in range(4):
+        values = np.r_[-0.0, 0.0, rng.integers(-40, 40, 300) * 0.03125, rng.random(30) * 1e9]
+        rng.shuffle(values)
+        got = [texts.texts[i] for i in texts.index(values).tolist()]
+        assert got == [(format(v, '.12g') + ',°C\n').encode() for v in values.tolist()]
+
+
+def test_group_functions_are_generated_on_first_call(monkeypatch):
+    # the generated per-group functions (j1939/plan.py) are most of a decoder's start-up:
+    # none before a frame of the group arrives, then one, kept in the frame's route
+    from brake_monitor.frames import CanFrame
+    from brake_monitor.j1939 import plan
+    from brake_monitor.j1939.decoder import J1939Decoder
+    made = []
+    real_function = plan._function
+    monkeypatch.setattr(plan, '_function', lambda name, *a: made.append(name) or
+                        real_function(name, *a))
+    decoder = J1939Decoder()
+    assert made == []
+    frame = CanFrame(1.0, 0x0CF00400, True, bytes.fromhex('F07D7D0000000000'), 8)
+    first = decoder.decode(frame)
+    second = decoder.decode(frame._replace(timestamp=2.0))
+    assert made == ['fast']
+    (route,) = decoder._routes.values()
+    assert route[1].__code__.co_filename == '<j1939 plan EEC1>'
+    assert [v.value for v in first] == [v.value for v in second] and first
+    assert all(v.pgn == 61444 for v in first)
+
+
+@pytest.mark.parametrize('arrow', [True, False])
+def test_csv_rows_with_time_stamps_of_different_widths(arrow):
+    # seconds of 1 to 16 digits and negative stamps in one batch: the stamp texts are cut
+    # out of a NUL-padded matrix (decode._stamp_texts), not read at one width
+    ts = np.array([-1.5, 0.0, 0.25, 9.999_999_7, 10.5, 1_700_000_000.000_5, 3.7e15])
+    n = len(ts)
+    batch = DecodedBatch({190: _column(61444, 190, 'engine_speed', 'rpm', np.arange(n), ts,
+                                       np.zeros(n), np.arange(n) * 0.125)}, n)
+    data, rows = decode.CsvRows(arrow=arrow).encode(batch)
+    assert rows == n and bytes(data).decode() == decode.csv_text(batch)[0]
+    assert bytes(data).decode().splitlines()[0] == '-1.500000,61444,0,190,engine_speed,0,rpm'
