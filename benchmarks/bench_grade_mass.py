@@ -55,51 +55,132 @@ def pgn_of(can_id: int) -> int:
     return pgn & 0x3FF00 if pf < 240 else pgn
 
 
-def replay(frames, drop_pgns, config, params=None):
-    """Return the Estimates of ``frames`` without the PGNs ``drop_pgns`` (and the Estimator)."""
+def replay(frames, drop_pgns, config, params=None, profile=None):
+    """
+    Return the Estimates of ``frames`` without the PGNs ``drop_pgns`` (and the Estimator).
+
+    ``est.fb_counts`` holds, per Estimate, the force-balance updates applied so far;
+    ``profile``: a RoadProfile the estimator may use as a grade measurement (road.profile).
+    """
     ingest = J1939Ingest()
     est = Estimator(config, params)
+    if profile is not None:
+        est.set_road_profile(profile)
     drop = set(drop_pgns)
     out = []
+    counts = []
     for f in frames:
         if drop and pgn_of(f.arbitration_id) in drop:
             continue
         for m in ingest.feed(f):
-            out.extend(est.update(m))
-    out.extend(est.flush())
+            new = est.update(m)
+            out.extend(new)
+            counts.extend([est.grade.force_balance_updates] * len(new))
+    new = est.flush()
+    out.extend(new)
+    counts.extend([est.grade.force_balance_updates] * len(new))
+    est.fb_counts = np.array(counts)
     return out, est
 
 
-def figures(result, estimates, start_s, warmup_s):
-    """Return (grade RMS, force-balance share, mass at 5 min, its std) against the truth."""
+#: Phases of the error split, in priority order (a sample is in the first that applies).
+PHASES = ('gnss_outage', 'gear_shift', 'service_brake', 'fuel_cut', 'driving')
+
+
+def phase_labels(result, logger, t):
+    """
+    Return each time's phase (PHASES) from the truth: GNSS outage (tunnel or re-acquiring),
+    gear shift (clutch open or selected != engaged within 1 s), service braking (truth
+    service-brake force > 0), fuel cut (no throttle: engine braking) or driving.
+    """
+    tt = result.arrays['time_s']
+    shifting = (np.asarray(result.arrays['clutch']) > 0) | (
+        np.asarray(result.arrays['selected_gear']) != np.asarray(result.arrays['gear']))
+    near = np.convolve(shifting.astype(float), np.ones(41), mode='same') > 0  # +-1 s at 20 Hz
+    idx = np.clip(np.searchsorted(tt, t), 0, len(tt) - 1)
+    outage = logger.gnss(np.asarray(t, dtype=float))['outage']
+    service = np.asarray(result.arrays['service_brake_force_n'])[idx] > 1.0
+    throttle = np.asarray(result.arrays['throttle'])[idx] > 0.0
+    labels = np.where(outage, 0, np.where(near[idx], 1, np.where(
+        service, 2, np.where(throttle, 4, 3))))
+    return labels
+
+
+def phase_split(err, labels, fb_recent):
+    """Return a text line per phase: share of time, RMS and share of the squared error."""
+    total = float(np.sum(err ** 2)) or 1.0
+    lines = []
+    for k, name in enumerate(PHASES):
+        sel = labels == k
+        if np.any(sel):
+            lines.append(f'{name} {100 * np.mean(sel):.0f}% t: {100 * _rms(err[sel]):.2f} % '
+                         f'({100 * np.sum(err[sel] ** 2) / total:.0f} % of MSE)')
+    for name, sel in (('fb<=2s', fb_recent), ('no fb', ~fb_recent)):
+        if np.any(sel):
+            lines.append(f'{name} {100 * np.mean(sel):.0f}% t: {100 * _rms(err[sel]):.2f} %')
+    return lines
+
+
+def _rms(x):
+    return float(np.sqrt(np.mean(np.asarray(x) ** 2))) if len(x) else math.nan
+
+
+def figures(result, estimates, start_s, warmup_s, logger=None, fb_counts=None):
+    """
+    Return (grade RMS, split lines, mass at 5 min, its std) against the truth.
+
+    The split (with ``logger`` and ``fb_counts``): RMS per phase, the force-balance window
+    alone against the truth (bias, RMS, mean claimed std), and the grade's NEES.
+    """
     t = np.array([e.timestamp for e in estimates]) - start_s
     grade = np.array([e.grade for e in estimates])
     truth = result.at('grade', t)
     keep = t >= warmup_s
-    rms = float(np.sqrt(np.mean((grade[keep] - truth[keep]) ** 2)))
-    fb = np.array([e.grade_force_balance == e.grade_force_balance for e in estimates])
+    err = grade - truth
+    rms = float(np.sqrt(np.mean(err[keep] ** 2)))
     k5 = int(np.searchsorted(t, 300.0))
     k5 = min(k5, len(estimates) - 1)
-    return rms, float(np.mean(fb)), estimates[k5].mass_kg, estimates[k5].mass_std_kg
+    lines = []
+    if logger is not None and fb_counts is not None:
+        changed = np.concatenate(([False], np.diff(fb_counts) > 0))
+        last = np.maximum.accumulate(np.where(changed, t, -np.inf))
+        fb_recent = (t - last) <= 2.0
+        labels = phase_labels(result, logger, t)
+        lines = phase_split(err[keep], labels[keep], fb_recent[keep])
+        fbg = np.array([e.grade_force_balance for e in estimates])
+        fbs = np.array([e.grade_force_balance_std for e in estimates])
+        sel = changed & keep & np.isfinite(fbg)
+        if np.any(sel):
+            e_fb = fbg[sel] - truth[sel]
+            lines.append(f'window alone: bias {100 * np.mean(e_fb):+.2f} %, RMS '
+                         f'{100 * _rms(e_fb):.2f} %, claimed std {100 * np.mean(fbs[sel]):.2f} %')
+        std = np.array([e.grade_std for e in estimates])
+        nees = float(np.mean((err[keep] / std[keep]) ** 2))
+        lines.append(f'grade NEES {nees:.2f} (mean claimed std {100 * np.mean(std[keep]):.2f} %)')
+    return rms, lines, estimates[k5].mass_kg, estimates[k5].mass_std_kg
 
 
 def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
-              truth='independent', params=None):
+              truth='independent', params=None, gnss_model='', use_profile=False,
+              split=False):
     """Simulate one route and print its figures per case."""
     config = load_config()
     t0 = time.perf_counter()
     result = simulate(profile, config, speed_kmh=speed_kmh, duration_s=duration_s, seed=seed,
                       truck=TruckSettings(mass_kg=mass_kg, truth=truth))
-    settings = LoggerSettings()
-    frames = list(FieldLogger(result, settings).frames())
+    settings = LoggerSettings(gnss_error_model=gnss_model) if gnss_model else LoggerSettings()
+    logger = FieldLogger(result, settings)
+    frames = list(logger.frames())
     drive_s = float(np.sum(np.asarray(result.arrays['throttle']) > 0) * result.dt_s)
     print(f'{name}: {result.duration_s:.0f} s, {len(frames)} frames, truth mass '
           f'{result.mass_kg:.0f} kg (prior {config.vehicle.mass_kg:.0f}), fuel on '
           f'{drive_s:.0f} s, simulated in {time.perf_counter() - t0:.1f} s')
     rows = {}
     for case, drop in CASES.items():
-        estimates, est = replay(frames, drop, config, params)
-        rms, _, mass, mass_std = figures(result, estimates, settings.start_time_s, warmup_s)
+        estimates, est = replay(frames, drop, config, params,
+                                profile if use_profile else None)
+        rms, lines, mass, mass_std = figures(result, estimates, settings.start_time_s,
+                                             warmup_s, logger, est.fb_counts)
         err = mass / result.mass_kg - 1.0
         rows[case] = (rms, err)
         windows = est.balance_window.counters['windows']
@@ -107,7 +188,24 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
               f'{mass_std:5.0f} kg ({100 * err:+5.1f} %)  force-balance windows '
               f'{windows}, applied '
               f'{est.grade.force_balance_updates}')
+        if split:
+            for line in lines:
+                print(f'      {line}')
     return rows
+
+
+def overrides(items):
+    """Return the estimator parameters with ``NAME=VALUE`` overrides (None: none given)."""
+    if not items:
+        return None
+    import yaml
+    from brake_monitor.settings.files import load_parameters
+    params = dict(load_parameters().for_node('estimator'))
+    for item in items:
+        name, _, value = item.partition('=')
+        value = yaml.safe_load(value)
+        params[name] = float(value) if isinstance(params.get(name), float) else value
+    return params
 
 
 def main():
@@ -120,14 +218,26 @@ def main():
     parser.add_argument('--warmup', type=float, default=30.0)
     parser.add_argument('--truth', default='independent', choices=('independent', 'paper'),
                         help="simulator truth: a truck of its own (default) or the paper's")
+    parser.add_argument('--gnss-model', default='',
+                        help="sim GNSS error model (LoggerSettings.gnss_error_model; '' default)")
+    parser.add_argument('--profile', action='store_true',
+                        help='give the estimator the route profile (grade measurement)')
+    parser.add_argument('--split', action='store_true',
+                        help='print the grade error per phase and the window-alone error')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override an estimator parameter (YAML value), e.g. '
+                        'grade.force_balance.bias_std=0.005')
     args = parser.parse_args()
-    print(f'truth: {args.truth}')
+    params = overrides(args.set)
+    print(f'truth: {args.truth}, GNSS model: {args.gnss_model or "default"}, profile: '
+          f'{"yes" if args.profile else "no"}')
     routes = (('rolling 60 km/h', rolling_profile(args.seed), 60.0),
               ('g4218_section1 48 km/h', get_profile('g4218_section1', args.seed), 48.0))
     results = {}
     for name, profile, speed in routes:
         results[name] = run_route(name, profile, speed, args.mass, args.duration, args.seed,
-                                  args.warmup, args.truth)
+                                  args.warmup, args.truth, params, args.gnss_model,
+                                  args.profile, args.split)
     print('targets: grade RMS <= 0.20 % with GNSS, <= 0.50 % without; |mass error| <= 3 % '
           'after 5 min')
     for name, rows in results.items():

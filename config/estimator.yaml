@@ -30,7 +30,7 @@ estimator:
       force_balance:
         period_s: 1.0                      # one window: acceleration over 1 s
         bias_std: 0.003                    # torque 3 %, resistance 20 %, mass 5 %: ~0.3 %
-        bias_distance_m: 2000.0
+        bias_distance_m: 50000.0           # persists over a trip (rolling law, torque scale)
         min_speed_mps: 5.0
         max_accel_mps2: 1.5
         speed_std_mps: 0.02                # CCVS 1/256 km/h, jitter
@@ -42,6 +42,9 @@ estimator:
       mass_cvw_range: [0.3, 1.5]           # x vehicle.mass_kg
       altitude_bias_std_m: 4.0             # GNSS vertical error, Gauss-Markov
       altitude_bias_distance_m: 2000.0     # ~2 min at 60 km/h
+      force_balance.white_fraction: 0.3    # torque/resistance errors mostly persist (bias)
+      force_balance.torque_resolution_fraction: 0.01   # SPN 513/514: 1 %/bit of SPN 544
+      force_balance.reset_after_rejections: 3   # 3 windows (3 s) against the state: a step
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups

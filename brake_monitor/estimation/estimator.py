@@ -676,10 +676,13 @@ class Estimator:
             gear is not None and self._fresh('actual_engine_torque_fraction', t) is not None)
         air = float(air_drag_force(speed, self.vehicle, rho))
         f = float(rolling_resistance_coefficient(speed, self.road))
-        resist_var = (p.resistance_std_fraction * (air + mass * G * f)) ** 2
+        gp = self.grade.params
+        white2 = gp.force_balance_white_fraction ** 2  # the persistent rest: the bias state
+        resist_var = white2 * (p.resistance_std_fraction * (air + mass * G * f)) ** 2
         wheel = forces.drive_n - forces.engine_n - forces.retarder_n
-        wheel_var = (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
-                     + (p.retarder_std_fraction * forces.retarder_n) ** 2)
+        wheel_var = white2 * (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
+                              + (p.retarder_std_fraction * forces.retarder_n) ** 2)
+        wheel_var += self._torque_quantisation_var(t, gear, forces)
         step = BalanceStep(t, speed, wheel, wheel_var, air, f, resist_var,
                            engine_known and self._service_free(t, gear, braking), gear)
         sample = self.balance_window.push(step, mass)
@@ -692,6 +695,22 @@ class Estimator:
         self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
                                         sample.rolling_coefficient, sample.variance_n2, t)
         self._fb_grade = (grade_alone, std_alone)
+
+    def _torque_quantisation_var(self, t: float, gear: Optional[int],
+                                 forces: _Braking) -> float:
+        """
+        Return the variance (N^2 at the wheels) of the torque readings' 1 %/bit resolution.
+
+        EEC1 SPN 513 and EEC3 SPN 514 are whole percent of EC1 SPN 544: uniform error
+        res^2 / 12 each; fuel on both enter the drive torque, in fuel cut SPN 514 only.
+        """
+        res = self.grade.params.force_balance_torque_resolution_fraction
+        if gear is None or res <= 0.0:
+            return 0.0
+        reference = self._held('engine_reference_torque_nm') or self.vehicle.max_torque_nm
+        per_nm = self._wheel_force_per_nm(gear)
+        readings = 1.0 if forces.engine_braking else 2.0
+        return readings * (res * reference * per_nm) ** 2 / 12.0
 
     # -- issue 9: what the engine-torque composition used (diagnostics) ------------------------
     def model_diagnostics(self) -> dict[str, object]:

@@ -95,6 +95,10 @@ class GradeFilterParams(ParameterGroup):
     mass_cvw_range: tuple
     altitude_bias_std_m: float
     altitude_bias_distance_m: float
+    # issue 9 part 2: honest window noise (the persistent part is the bias state)
+    force_balance_white_fraction: float
+    force_balance_torque_resolution_fraction: float
+    force_balance_reset_after_rejections: int
 
     def validate(self, source: ParameterSource = None) -> None:
         """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
@@ -159,6 +163,7 @@ class GradeEstimator:
         self.last_fix_time: Optional[float] = None       # last accepted altitude or pitch
         self.last_altitude_time: Optional[float] = None  # last accepted altitude
         self.rejected_in_row = 0
+        self._fb_rejected_in_row = 0  # force-balance windows rejected in a row
         self.counters = {'altitude_fixes': 0, 'pitch_samples': 0, 'rejected': 0,
                          'reacquired': 0, 'outages': 0}
 
@@ -353,10 +358,18 @@ class GradeEstimator:
         rr = variance_n2 / (m0 * _G) ** 2
         innovation = y - h_val
         s = float((h @ self.kf.P @ h.T)[0, 0]) + rr
-        if not s > 0.0 or innovation * innovation > p.gate_sigma ** 2 * s:
+        if not s > 0.0:
+            return False
+        if innovation * innovation > p.gate_sigma ** 2 * s:
             self.counters['force_balance_rejected'] = \
                 self.counters.get('force_balance_rejected', 0) + 1
-            return False
+            self._fb_rejected_in_row += 1
+            if self._fb_rejected_in_row < p.force_balance_reset_after_rejections:
+                return False
+            self._release_grade()  # windows agree against the state: a grade step
+            h[0, I_GRADE] = r * (c ** 3) * (1.0 - rolling_coefficient * g)
+            s = float((h @ self.kf.P @ h.T)[0, 0]) + rr
+        self._fb_rejected_in_row = 0
         z_lin = innovation + float((h @ self.kf.x)[0, 0])
         self.kf.update(np.array([[z_lin]]), R=np.array([[rr]]), H=h)
         self._cap_grade_variance()
@@ -365,6 +378,21 @@ class GradeEstimator:
         self._note_time(now)
         self.last_fix_time = now
         return True
+
+    def _release_grade(self) -> None:
+        """
+        Forget the grade after force-balance windows were rejected in a row (a grade step).
+
+        A random walk cannot follow a step between two road sections; windows that agree
+        with each other against the state say the state is wrong. The grade variance is set
+        to ``grade.max_std^2`` and its correlations dropped (P stays positive definite).
+        """
+        self.counters['force_balance_released'] = \
+            self.counters.get('force_balance_released', 0) + 1
+        self.kf.P[I_GRADE, :] = 0.0
+        self.kf.P[:, I_GRADE] = 0.0
+        self.kf.P[I_GRADE, I_GRADE] = self._max_var
+        self._fb_rejected_in_row = 0
 
     def _waiting_for_sensors(self, now: float) -> bool:
         """Return True while altitude / pitch, being received, have not converged yet."""

@@ -401,6 +401,19 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.altitude_bias_distance_m', 'double',
               'Correlation distance of the GNSS altitude error (m; Gauss-Markov over '
               'distance).', 10.0, 1.0e6, node=_EST),
+    ParamSpec('grade.force_balance.white_fraction', 'double',
+              'Part of the force-balance input std (torque, resistance) that is white from '
+              'window to window and enters the measurement noise; the persistent rest is '
+              'the bias state (grade.force_balance.bias_std) (fraction).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.torque_resolution_fraction', 'double',
+              'Resolution of the reported engine torques (EEC1 SPN 513, EEC3 SPN 514: 1 % of '
+              'the EC1 reference torque per bit); uniform quantisation var = res^2 / 12 per '
+              'window (fraction of reference torque).', 0.0, 0.1, node=_EST),
+    ParamSpec('grade.force_balance.reset_after_rejections', 'integer',
+              'After this many force-balance windows rejected in a row the grade is released '
+              '(variance grade.max_std^2) and the window applied: a step between road '
+              'sections the random walk cannot follow.', 1, 1000, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',

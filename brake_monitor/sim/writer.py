@@ -178,6 +178,18 @@ class LoggerSettings:
     tunnels_per_km: float = 0.2
     tunnel_length_m: tuple[float, float] = (150.0, 1200.0)
     gnss_reacquire_s: float = 6.0
+    # Vertical GNSS error model (issue 9 part 2): 'gauss_markov' (the one above: sigma 4 m,
+    # tau 120 s + white) or 'two_component': a slow component (satellite geometry,
+    # atmosphere; gnss_vertical_slow_*) plus a ~1 min one (multipath; gnss_vertical_fast_*)
+    # + white (2 x gnss_white_m, as the old model), as the two
+    # correlation lengths measured on a receiver's errors (D. L. Wilson, "Correlation of
+    # errors", erols.com/dlwilson/gpscorr.htm: a bend near 1 minute) and the OU/AR fits of
+    # Schumayer et al., Sensors 20(21) 6050, 2020. Total stationary std ~3.8 m either way.
+    gnss_error_model: str = 'gauss_markov'
+    gnss_vertical_slow_sigma_m: float = 3.5
+    gnss_vertical_slow_tau_s: float = 1800.0
+    gnss_vertical_fast_sigma_m: float = 1.5
+    gnss_vertical_fast_tau_s: float = 60.0
     thermocouple_period_s: float = 1.0
     thermocouple_tau_s: float = 4.0
     thermocouple_offset_sigma_c: float = 1.0
@@ -206,6 +218,7 @@ class LoggerSettings:
             'wheel_speed_error', 'tacho_speed_error', 'ambient_offset_c', 'ambient_noise_c',
             'mass_estimate_error', 'gnss_latency_s', 'gnss_horizontal_sigma_m',
             'gnss_vertical_sigma_m', 'gnss_white_m', 'gnss_speed_sigma_mps',
+            'gnss_vertical_slow_sigma_m', 'gnss_vertical_fast_sigma_m',
             'gnss_bearing_sigma_deg', 'thermocouple_tau_s', 'thermocouple_offset_sigma_c',
             'thermocouple_noise_c', 'friction_error_pct', 'retarder_torque_error',
             'indicated_torque_error'), 0.0)
@@ -468,6 +481,22 @@ class FieldLogger:
         self._thermo = (times, reading)
         return self._thermo
 
+    def _vertical_error(self, rng: np.random.Generator, n: int,
+                        dt: float) -> NDArray[np.float64]:
+        """Return ``n`` vertical GNSS errors (m) of the chosen ``gnss_error_model``."""
+        s = self.s
+        if s.gnss_error_model == 'two_component':
+            slow = _gauss_markov(rng, n, s.gnss_vertical_slow_sigma_m,
+                                 s.gnss_vertical_slow_tau_s, dt)
+            fast = _gauss_markov(rng, n, s.gnss_vertical_fast_sigma_m,
+                                 s.gnss_vertical_fast_tau_s, dt)
+            return slow + fast + 2.0 * s.gnss_white_m * rng.standard_normal(n)
+        if s.gnss_error_model != 'gauss_markov':
+            raise ValueError(f'LoggerSettings.gnss_error_model {s.gnss_error_model!r}: '
+                             "expected 'gauss_markov' or 'two_component'")
+        return _gauss_markov(rng, n, s.gnss_vertical_sigma_m, s.gnss_vertical_tau_s, dt) + \
+            2.0 * s.gnss_white_m * rng.standard_normal(n)
+
     def gnss(self, times: NDArray[np.float64]) -> dict[str, NDArray[Any]]:
         """Return GNSS fixes at frame ``times``: dict of arrays, NaN during outages."""
         r, s = self.result, self.s
@@ -481,8 +510,7 @@ class FieldLogger:
             s.gnss_white_m * rng.standard_normal(n)
         e_e = _gauss_markov(rng, n, s.gnss_horizontal_sigma_m, s.gnss_horizontal_tau_s, dt) + \
             s.gnss_white_m * rng.standard_normal(n)
-        e_u = _gauss_markov(rng, n, s.gnss_vertical_sigma_m, s.gnss_vertical_tau_s, dt) + \
-            2.0 * s.gnss_white_m * rng.standard_normal(n)
+        e_u = self._vertical_error(rng, n, dt)
         lat = lat + np.degrees(e_n / EARTH_RADIUS_M)
         lon = lon + np.degrees(e_e / (EARTH_RADIUS_M * math.cos(math.radians(self.route.lat0))))
         alt = r.at('elevation_m', t_fix) + e_u
