@@ -55,17 +55,14 @@ def pgn_of(can_id: int) -> int:
     return pgn & 0x3FF00 if pf < 240 else pgn
 
 
-def replay(frames, drop_pgns, config, params=None, profile=None):
+def replay(frames, drop_pgns, config, params=None):
     """
     Return the Estimates of ``frames`` without the PGNs ``drop_pgns`` (and the Estimator).
 
-    ``est.fb_counts`` holds, per Estimate, the force-balance updates applied so far;
-    ``profile``: a RoadProfile the estimator may use as a grade measurement (road.profile).
+    ``est.fb_counts`` holds, per Estimate, the force-balance updates applied so far.
     """
     ingest = J1939Ingest()
     est = Estimator(config, params)
-    if profile is not None:
-        est.set_road_profile(profile)
     drop = set(drop_pgns)
     out = []
     counts = []
@@ -161,8 +158,7 @@ def figures(result, estimates, start_s, warmup_s, logger=None, fb_counts=None):
 
 
 def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
-              truth='independent', params=None, gnss_model='', use_profile=False,
-              split=False):
+              truth='independent', params=None, gnss_model='', split=False):
     """Simulate one route and print its figures per case."""
     config = load_config()
     t0 = time.perf_counter()
@@ -177,8 +173,7 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
           f'{drive_s:.0f} s, simulated in {time.perf_counter() - t0:.1f} s')
     rows = {}
     for case, drop in CASES.items():
-        estimates, est = replay(frames, drop, config, params,
-                                profile if use_profile else None)
+        estimates, est = replay(frames, drop, config, params)
         rms, lines, mass, mass_std = figures(result, estimates, settings.start_time_s,
                                              warmup_s, logger, est.fb_counts)
         err = mass / result.mass_kg - 1.0
@@ -220,8 +215,6 @@ def main():
                         help="simulator truth: a truck of its own (default) or the paper's")
     parser.add_argument('--gnss-model', default='',
                         help="sim GNSS error model (LoggerSettings.gnss_error_model; '' default)")
-    parser.add_argument('--profile', action='store_true',
-                        help='give the estimator the route profile (grade measurement)')
     parser.add_argument('--split', action='store_true',
                         help='print the grade error per phase and the window-alone error')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
@@ -229,15 +222,14 @@ def main():
                         'grade.force_balance.bias_std=0.005')
     args = parser.parse_args()
     params = overrides(args.set)
-    print(f'truth: {args.truth}, GNSS model: {args.gnss_model or "default"}, profile: '
-          f'{"yes" if args.profile else "no"}')
+    print(f'truth: {args.truth}, GNSS model: {args.gnss_model or "default"}')
     routes = (('rolling 60 km/h', rolling_profile(args.seed), 60.0),
               ('g4218_section1 48 km/h', get_profile('g4218_section1', args.seed), 48.0))
     results = {}
     for name, profile, speed in routes:
         results[name] = run_route(name, profile, speed, args.mass, args.duration, args.seed,
                                   args.warmup, args.truth, params, args.gnss_model,
-                                  args.profile, args.split)
+                                  args.split)
     print('targets: grade RMS <= 0.20 % with GNSS, <= 0.50 % without; |mass error| <= 3 % '
           'after 5 min')
     for name, rows in results.items():
