@@ -55,14 +55,17 @@ def pgn_of(can_id: int) -> int:
     return pgn & 0x3FF00 if pf < 240 else pgn
 
 
-def replay(frames, drop_pgns, config, params=None):
+def replay(frames, drop_pgns, config, params=None, road_profile=None):
     """
     Return the Estimates of ``frames`` without the PGNs ``drop_pgns`` (and the Estimator).
 
-    ``est.fb_counts`` holds, per Estimate, the force-balance updates applied so far.
+    ``est.fb_counts`` holds, per Estimate, the force-balance updates applied so far;
+    ``road_profile``: given to the estimator as a grade measurement (set_road_profile).
     """
     ingest = J1939Ingest()
     est = Estimator(config, params)
+    if road_profile is not None:
+        est.set_road_profile(road_profile)
     drop = set(drop_pgns)
     out = []
     counts = []
@@ -86,8 +89,9 @@ PHASES = ('gnss_outage', 'gear_shift', 'service_brake', 'fuel_cut', 'driving')
 
 def phase_labels(result, logger, t):
     """
-    Return each time's phase (PHASES) from the truth: GNSS outage (tunnel or re-acquiring),
-    gear shift (clutch open or selected != engaged within 1 s), service braking (truth
+    Return each time's phase (index in PHASES) from the truth.
+
+    GNSS outage (tunnel or re-acquiring), gear shift (clutch open or selected != engaged within 1 s), service braking (truth
     service-brake force > 0), fuel cut (no throttle: engine braking) or driving.
     """
     tt = result.arrays['time_s']
@@ -158,7 +162,8 @@ def figures(result, estimates, start_s, warmup_s, logger=None, fb_counts=None):
 
 
 def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
-              truth='independent', params=None, gnss_model='', split=False):
+              truth='independent', params=None, gnss_model='', split=False,
+              use_profile=False):
     """Simulate one route and print its figures per case."""
     config = load_config()
     t0 = time.perf_counter()
@@ -173,7 +178,10 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
           f'{drive_s:.0f} s, simulated in {time.perf_counter() - t0:.1f} s')
     rows = {}
     for case, drop in CASES.items():
-        estimates, est = replay(frames, drop, config, params)
+        road = None
+        if use_profile:
+            road = surveyed_profile(result, logger, positions=PGN['VP'] not in drop)
+        estimates, est = replay(frames, drop, config, params, road)
         rms, lines, mass, mass_std = figures(result, estimates, settings.start_time_s,
                                              warmup_s, logger, est.fb_counts)
         err = mass / result.mass_kg - 1.0
@@ -190,7 +198,7 @@ def run_route(name, profile, speed_kmh, mass_kg, duration_s, seed, warmup_s,
 
 
 def overrides(items):
-    """Return the estimator parameters with ``NAME=VALUE`` overrides (None: none given)."""
+    """Return the estimator parameters with the ``NAME=VALUE`` items set (None: no item)."""
     if not items:
         return None
     import yaml
@@ -201,6 +209,34 @@ def overrides(items):
         value = yaml.safe_load(value)
         params[name] = float(value) if isinstance(params.get(name), float) else value
     return params
+
+
+def surveyed_profile(result, logger, positions, grade_std=0.001, distance_m=200.0,
+                     seed=1):
+    """
+    Return the route as a surveyed profile would give it.
+
+    The truth from the truck's start, its grade off by a Gauss-Markov error (``grade_std``, correlated over ``distance_m``), with
+    the logger's WGS 84 positions (``positions``) or without (then matched from its start).
+    """
+    truth = result.profile
+    x0 = float(result.arrays['chainage_m'][0])
+    prof = truth.between(x0, truth.length_m) if x0 > 0.0 else truth
+    x = prof.distances_m + x0
+    dx = np.diff(x)
+    rng = np.random.default_rng([seed, 99])
+    a = np.exp(-dx / distance_m)
+    err = np.zeros(len(dx))
+    e = grade_std * rng.standard_normal()
+    for k in range(len(dx)):
+        e = a[k] * e + grade_std * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
+        err[k] = e
+    z = prof.elevation_m[0] + np.concatenate(([0.0], np.cumsum((prof.grades + err) * dx)))
+    lat = lon = None
+    if positions:
+        lat, lon, _ = logger.route.at(x)
+    return RoadProfile(truth.name + ' (surveyed)', x - x0, z, source='bench_grade_mass',
+                       lat_deg=lat, lon_deg=lon)
 
 
 def main():
@@ -215,6 +251,9 @@ def main():
                         help="simulator truth: a truck of its own (default) or the paper's")
     parser.add_argument('--gnss-model', default='',
                         help="sim GNSS error model (LoggerSettings.gnss_error_model; '' default)")
+    parser.add_argument('--profile', action='store_true',
+                        help='give the estimator a surveyed profile of the route (truth grade '
+                        '+ 0.1 %% Gauss-Markov error over 200 m) as a grade measurement')
     parser.add_argument('--split', action='store_true',
                         help='print the grade error per phase and the window-alone error')
     parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
@@ -222,14 +261,15 @@ def main():
                         'grade.force_balance.bias_std=0.005')
     args = parser.parse_args()
     params = overrides(args.set)
-    print(f'truth: {args.truth}, GNSS model: {args.gnss_model or "default"}')
+    print(f'truth: {args.truth}, GNSS model: {args.gnss_model or "default"}, profile: '
+          f'{"surveyed" if args.profile else "none"}')
     routes = (('rolling 60 km/h', rolling_profile(args.seed), 60.0),
               ('g4218_section1 48 km/h', get_profile('g4218_section1', args.seed), 48.0))
     results = {}
     for name, profile, speed in routes:
         results[name] = run_route(name, profile, speed, args.mass, args.duration, args.seed,
                                   args.warmup, args.truth, params, args.gnss_model,
-                                  args.split)
+                                  args.split, args.profile)
     print('targets: grade RMS <= 0.20 % with GNSS, <= 0.50 % without; |mass error| <= 3 % '
           'after 5 min')
     for name, rows in results.items():

@@ -45,6 +45,11 @@ estimator:
       force_balance.white_fraction: 0.3    # torque/resistance errors mostly persist (bias)
       force_balance.torque_resolution_fraction: 0.01   # SPN 513/514: 1 %/bit of SPN 544
       force_balance.reset_after_rejections: 3   # 3 windows (3 s) against the state: a step
+      profile.use: true                    # a loaded road profile's grade as a measurement
+      profile.file: ""                     # .csv/.gpx road file; "" none (or set_road_profile)
+      profile.grade_std: 0.001             # surveyed profile: ~0.1 % grade
+      profile.period_m: 25.0               # profile errors correlate along the road
+      profile.max_chainage_std_m: 30.0
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups

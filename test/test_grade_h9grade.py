@@ -68,6 +68,8 @@ def _vertical(model, n=200000, dt=1.0, seed=3):
 
 def test_two_component_gnss_error_has_its_stationary_std_and_smoother_increments():
     """
+    Check the std and the 20 s increments against the Gauss-Markov formulas.
+
     Std sqrt(3.5^2 + 1.5^2 + 0.8^2) = 3.89 m; 20 s increments: 2 (s1^2 (1 - e^-20/1800)
     + s2^2 (1 - e^-20/60)) + 2 w^2 = 2.83 m^2, against the old model's 2 x 16 (1 - e^-1/6)
     + 2 w^2 = 6.19 m^2 (Gauss-Markov variance of a difference: 2 sigma^2 (1 - rho)).

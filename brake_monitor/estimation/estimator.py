@@ -37,6 +37,7 @@ from brake_monitor.errors import ParameterSource
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
+from brake_monitor.estimation.grade_profile import ProfileGrade
 from brake_monitor.estimation.mass import CvwMass, mass_source, mass_source_label, \
     MASS_SOURCES
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
@@ -53,6 +54,7 @@ from brake_monitor.settings.typed import ParameterGroup
 if TYPE_CHECKING:
     import os
 
+    from brake_monitor.physics.road_profile import RoadProfile
     from brake_monitor.settings.model import Config
 
 NODE = 'estimator'
@@ -199,6 +201,7 @@ class Estimator:
         self.grade = GradeEstimator(grade_params, config.vehicle.mass_kg,
                                     self.drum.params.mass_std_fraction)
         self.balance_window = ForceBalanceWindow(grade_params)
+        self.profile_grade = ProfileGrade(grade_params)  # a road profile's grade (issue 9)
         self.cvw = CvwMass(grade_params, config.vehicle.mass_kg)
         self._fb_grade = (math.nan, math.nan)  # last force-balance window: grade, std
         self.vehicle = config.vehicle
@@ -387,6 +390,7 @@ class Estimator:
         elif self._step_time is not None:
             self.distance_m = self.distance_at(t)
         self.grade.predict_to(self.distance_m)
+        self._profile_grade_step(t)
         accel = self._acceleration(t, speed)
         inputs, info = self._inputs(t, speed, accel)
         if self._first_time is None:
@@ -695,6 +699,19 @@ class Estimator:
         self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
                                         sample.rolling_coefficient, sample.variance_n2, t)
         self._fb_grade = (grade_alone, std_alone)
+
+    # -- issue 9 part 2: a road profile's grade as a measurement ----------------------------
+    def set_road_profile(self, profile: 'RoadProfile') -> None:
+        """Use ``profile``'s grade at the matched chainage as a grade measurement."""
+        self.profile_grade.set_profile(profile)
+
+    def _profile_grade_step(self, t: float) -> None:
+        """Match the profile (GNSS fix of this step, odometry) and update the grade if due."""
+        lat = self._latest.get('latitude_deg')
+        lon = self._latest.get('longitude_deg')
+        if lat is not None and lon is not None and lat[0] == lon[0]:
+            self.profile_grade.fix(lat[0], lat[1], lon[1])
+        self.profile_grade.step(self.distance_m, self.grade, t)
 
     def _torque_quantisation_var(self, t: float, gear: Optional[int],
                                  forces: _Braking) -> float:

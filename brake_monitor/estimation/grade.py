@@ -99,6 +99,12 @@ class GradeFilterParams(ParameterGroup):
     force_balance_white_fraction: float
     force_balance_torque_resolution_fraction: float
     force_balance_reset_after_rejections: int
+    # issue 9 part 2: a loaded road profile's grade as a measurement (grade_profile.py)
+    profile_use: bool
+    profile_file: str
+    profile_grade_std: float
+    profile_period_m: float
+    profile_max_chainage_std_m: float
 
     def validate(self, source: ParameterSource = None) -> None:
         """Check what the schema cannot: P0 a symmetric, positive definite 2x2, P0[1,1] capped."""
@@ -412,6 +418,16 @@ class GradeEstimator:
                  / _G - rolling_coefficient - self.force_balance_bias)
         sin_t = min(max(sin_t, -0.95), 0.95)
         return sin_t / math.sqrt(1.0 - sin_t * sin_t)
+
+    def update_profile_grade(self, grade: float, variance: float, now: float) -> bool:
+        """Apply a road profile's grade at the matched chainage ; True when accepted."""
+        if not (math.isfinite(grade) and variance > 0.0):
+            return False
+        if not self._scalar_update(grade, _H_GRADE, variance):
+            return False
+        self._note_time(now)
+        self.last_fix_time = now
+        return True
 
     def update_mass(self, mass_kg: float, std_kg: float) -> bool:
         """Apply a mass measurement (kg, e.g. CVW SPN 1760) with its std; True when accepted."""

@@ -414,6 +414,21 @@ _ESTIMATOR = _specs(
               'After this many force-balance windows rejected in a row the grade is released '
               '(variance grade.max_std^2) and the window applied: a step between road '
               'sections the random walk cannot follow.', 1, 1000, node=_EST),
+    ParamSpec('grade.profile.use', 'bool',
+              'Use a loaded road profile (grade.profile.file or set_road_profile), matched by '
+              'GNSS and odometry, as a grade measurement.', node=_EST),
+    ParamSpec('grade.profile.file', 'string',
+              'Road profile file (.csv / .gpx, as lookahead.road_profile_file) for the grade '
+              'measurement; empty: none.', node=_EST),
+    ParamSpec('grade.profile.grade_std', 'double',
+              "Std of the profile's grade (fraction): surveyed profiles ~0.001, map-derived "
+              'elevation models several times more.', 0.0001, 0.1, node=_EST),
+    ParamSpec('grade.profile.period_m', 'double',
+              "One profile grade update per this distance travelled (m): the profile's errors "
+              'are correlated along the road.', 1.0, 10000.0, node=_EST),
+    ParamSpec('grade.profile.max_chainage_std_m', 'double',
+              'No profile update while the matched chainage std exceeds this (m).', 0.1,
+              10000.0, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
