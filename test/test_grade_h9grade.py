@@ -88,3 +88,62 @@ def test_two_component_gnss_error_has_its_stationary_std_and_smoother_increments
 def test_unknown_gnss_error_model_is_refused():
     with pytest.raises(ValueError, match='gnss_error_model'):
         _vertical('brownian', n=10)
+
+
+def _profile_params(**changes):
+    return dataclasses.replace(GradeFilterParams.defaults(), **changes)
+
+
+def test_profile_grade_updates_the_grade_from_the_matched_chainage():
+    """A profile without positions: matched from its start, its grade every period_m."""
+    from brake_monitor.estimation.grade_profile import ProfileGrade
+    from brake_monitor.physics.road_profile import RoadProfile
+    x = np.array([0.0, 1000.0, 2000.0])
+    z = np.array([500.0, 470.0, 490.0])  # -3 % then +2 %
+    params = _profile_params(use_altitude=False, use_force_balance=False,
+                             profile_period_m=25.0)
+    filt = GradeEstimator(params, M0, 0.05)
+    prof = ProfileGrade(params, RoadProfile('two grades', x, z, source='test'))
+    applied = 0
+    for k in range(0, 1900, 5):
+        filt.predict_to(float(k))
+        applied += prof.step(float(k), filt, k / 15.0)
+        if k == 900:
+            assert filt.grade == pytest.approx(-0.03, abs=0.003)
+    assert filt.grade == pytest.approx(0.02, abs=0.003)
+    # one update per 25 m while the chainage std (odometry 2 %) is below 30 m
+    assert 40 < applied <= 1900 / 25 + 1
+    assert prof.counters['profile_updates'] == applied
+
+
+def test_profile_with_positions_waits_for_a_gnss_match():
+    """Positions but no fix (no GNSS): not matched, no update; then a fix on the road."""
+    from brake_monitor.estimation.grade_profile import ProfileGrade
+    from brake_monitor.physics.road_profile import RoadProfile
+    x = np.array([0.0, 1000.0, 2000.0])
+    lat = np.array([45.0, 45.0, 45.0])
+    lon = 7.0 + np.degrees(x / (6371008.8 * math.cos(math.radians(45.0))))
+    road = RoadProfile('east', x, np.array([500.0, 470.0, 450.0]), source='test',
+                       lat_deg=lat, lon_deg=lon)
+    params = _profile_params(use_altitude=False, use_force_balance=False)
+    filt = GradeEstimator(params, M0, 0.05)
+    prof = ProfileGrade(params, road)
+    for k in range(0, 200, 10):
+        filt.predict_to(float(k))
+        assert not prof.step(float(k), filt, k / 15.0)
+    prof.fix(20.0, 45.0, float(lon[0]) + np.degrees(300.0 / (6371008.8 * 0.7071067811865476)))
+    assert prof.chainage_m == pytest.approx(300.0, abs=1.0)
+    assert prof.step(210.0, filt, 21.0)
+
+
+def test_profile_file_parameter_loads_the_file_and_names_a_bad_one(tmp_path):
+    from brake_monitor.errors import InputError
+    from brake_monitor.estimation.grade_profile import ProfileGrade
+    good = tmp_path / 'road.csv'
+    good.write_text('chainage_m,elevation_m\n0,100\n500,90\n')
+    prof = ProfileGrade(_profile_params(profile_file=str(good)))
+    assert prof.matcher is not None and prof.matcher.profile.length_m == pytest.approx(500.0)
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('x,y\n0,1\n')
+    with pytest.raises(InputError, match='bad.csv'):
+        ProfileGrade(_profile_params(profile_file=str(bad)))

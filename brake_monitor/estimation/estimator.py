@@ -661,8 +661,9 @@ class Estimator:
     def _service_free(self, t: float, gear: Optional[int], braking: Optional[bool]) -> bool:
         """Return True when the service-brake force is known zero (grade_force_balance.py)."""
         # switches off while the balance has evidence of braking (issue 8): not known zero
+        evidence_max = self.grade.params.force_balance_max_evidence_fraction * self._switch_alarm
         if (braking is not False or self.brake_switch_distrusted or gear is None
-                or self._switch_evidence > 0.0):
+                or self._switch_evidence > evidence_max):
             return False
         pedal = self._fresh('brake_pedal_fraction', t)
         clutch = self._fresh('clutch_switch', t)

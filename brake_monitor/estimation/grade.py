@@ -99,6 +99,7 @@ class GradeFilterParams(ParameterGroup):
     force_balance_white_fraction: float
     force_balance_torque_resolution_fraction: float
     force_balance_reset_after_rejections: int
+    force_balance_max_evidence_fraction: float
     # issue 9 part 2: a loaded road profile's grade as a measurement (grade_profile.py)
     profile_use: bool
     profile_file: str

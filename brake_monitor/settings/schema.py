@@ -414,6 +414,11 @@ _ESTIMATOR = _specs(
               'After this many force-balance windows rejected in a row the grade is released '
               '(variance grade.max_std^2) and the window applied: a step between road '
               'sections the random walk cannot follow.', 1, 1000, node=_EST),
+    ParamSpec('grade.force_balance.max_evidence_fraction', 'double',
+              'No force-balance window while the evidence of braking with the switches off '
+              '(plausibility.brake_switch_sigma CUSUM) exceeds this part of its alarm level '
+              'plausibility.brake_switch_sigma_s; below it the evidence may be the grade '
+              'error itself (0: any evidence blocks, as before).', 0.0, 1.0, node=_EST),
     ParamSpec('grade.profile.use', 'bool',
               'Use a loaded road profile (grade.profile.file or set_road_profile), matched by '
               'GNSS and odometry, as a grade measurement.', node=_EST),
