@@ -45,7 +45,7 @@ estimator:
       force_balance.white_fraction: 0.3    # torque/resistance errors mostly persist (bias)
       force_balance.torque_resolution_fraction: 0.01   # SPN 513/514: 1 %/bit of SPN 544
       force_balance.reset_after_rejections: 3   # 3 windows (3 s) against the state: a step
-      force_balance.max_evidence_fraction: 0.25  # evidence below 1/4 of the alarm: grade error
+      force_balance.max_evidence_fraction: 0.5  # evidence below half the alarm: grade error
       profile.use: true                    # a loaded road profile's grade as a measurement
       profile.file: ""                     # .csv/.gpx road file; "" none (or set_road_profile)
       profile.grade_std: 0.001             # surveyed profile: ~0.1 % grade
