@@ -91,8 +91,9 @@ def phase_labels(result, logger, t):
     """
     Return each time's phase (index in PHASES) from the truth.
 
-    GNSS outage (tunnel or re-acquiring), gear shift (clutch open or selected != engaged within 1 s), service braking (truth
-    service-brake force > 0), fuel cut (no throttle: engine braking) or driving.
+    GNSS outage (tunnel or re-acquiring), gear shift (clutch open or selected != engaged
+    within 1 s), service braking (truth service-brake force > 0), fuel cut (no throttle:
+    engine braking) or driving.
     """
     tt = result.arrays['time_s']
     shifting = (np.asarray(result.arrays['clutch']) > 0) | (
@@ -216,8 +217,9 @@ def surveyed_profile(result, logger, positions, grade_std=0.001, distance_m=200.
     """
     Return the route as a surveyed profile would give it.
 
-    The truth from the truck's start, its grade off by a Gauss-Markov error (``grade_std``, correlated over ``distance_m``), with
-    the logger's WGS 84 positions (``positions``) or without (then matched from its start).
+    The truth from the truck's start, its grade off by a Gauss-Markov error (``grade_std``,
+    correlated over ``distance_m``), with the logger's WGS 84 positions (``positions``) or
+    without (then matched from its start).
     """
     truth = result.profile
     x0 = float(result.arrays['chainage_m'][0])
