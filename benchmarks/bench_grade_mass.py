@@ -20,7 +20,17 @@ Prints per route and case: grade RMS against the truth (after ``--warmup`` s), t
 its error after 5 minutes of driving, the force-balance windows made and applied, and
 the targets: grade RMS <= 0.2 % with GNSS, <= 0.5 % without; mass within 3 % after 5 min.
 
-Usage: ``python benchmarks/bench_grade_mass.py [--duration 600] [--mass 43000] [--seed 1]``
+``--split`` adds per case where the grade error comes from: RMS and share of the squared
+error per phase of the truth (GNSS outage, gear shift, service braking, fuel cut, driving),
+with and without a force-balance window in the last 2 s, the window alone against the truth
+(bias, RMS, claimed std) and the grade NEES. ``--gnss-model two_component`` records the GNSS
+with the two-component vertical error (sim/writer.py LoggerSettings.gnss_error_model; the
+default is the old Gauss-Markov one), ``--profile`` gives the estimator a surveyed profile of
+the route (truth + 0.1 % grade error) as a grade measurement, ``--set NAME=VALUE`` overrides
+an estimator parameter.
+
+Usage: ``python benchmarks/bench_grade_mass.py [--duration 600] [--mass 43000] [--seed 1]
+[--truth paper] [--gnss-model two_component] [--profile] [--split] [--set NAME=VALUE]``
 """
 
 import argparse

@@ -141,7 +141,8 @@ def test_simulated_drive_grade_with_and_without_gnss_and_mass_without_cvw():
     Looser versions of the issue's targets on the simulator's independent truth (bench_grade_mass).
 
     Rolling route, 46 t truck against a 49 t prior, 5 minutes. The benchmark measures (seed 1,
-    420 s): grade RMS 0.56 % with GNSS, 0.47 % without, mass without CVW +3.0 % at 5 min.
+    420 s): grade RMS 0.34 % with GNSS, 0.43 % without, mass without CVW +0.2 % at 5 min
+    (before the issue 9 part 2 tuning: 0.56 %, 0.47 %, +3.0 %).
     """
     bench = _bench()
     from brake_monitor.settings.model import load_config
