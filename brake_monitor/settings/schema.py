@@ -401,6 +401,39 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.altitude_bias_distance_m', 'double',
               'Correlation distance of the GNSS altitude error (m; Gauss-Markov over '
               'distance).', 10.0, 1.0e6, node=_EST),
+    ParamSpec('grade.force_balance.white_fraction', 'double',
+              'Part of the force-balance input std (torque, resistance) that is white from '
+              'window to window and enters the measurement noise; the persistent rest is '
+              'the bias state (grade.force_balance.bias_std) (fraction).', 0.0, 1.0,
+              node=_EST),
+    ParamSpec('grade.force_balance.torque_resolution_fraction', 'double',
+              'Resolution of the reported engine torques (EEC1 SPN 513, EEC3 SPN 514: 1 % of '
+              'the EC1 reference torque per bit); uniform quantisation var = res^2 / 12 per '
+              'window (fraction of reference torque).', 0.0, 0.1, node=_EST),
+    ParamSpec('grade.force_balance.reset_after_rejections', 'integer',
+              'After this many force-balance windows rejected in a row the grade is released '
+              '(variance grade.max_std^2) and the window applied: a step between road '
+              'sections the random walk cannot follow.', 1, 1000, node=_EST),
+    ParamSpec('grade.force_balance.max_evidence_fraction', 'double',
+              'No force-balance window while the evidence of braking with the switches off '
+              '(plausibility.brake_switch_sigma CUSUM) exceeds this part of its alarm level '
+              'plausibility.brake_switch_sigma_s; below it the evidence may be the grade '
+              'error itself (0: any evidence blocks, as before).', 0.0, 1.0, node=_EST),
+    ParamSpec('grade.profile.use', 'bool',
+              'Use a loaded road profile (grade.profile.file or set_road_profile), matched by '
+              'GNSS and odometry, as a grade measurement.', node=_EST),
+    ParamSpec('grade.profile.file', 'string',
+              'Road profile file (.csv / .gpx, as lookahead.road_profile_file) for the grade '
+              'measurement; empty: none.', node=_EST),
+    ParamSpec('grade.profile.grade_std', 'double',
+              "Std of the profile's grade (fraction): surveyed profiles ~0.001, map-derived "
+              'elevation models several times more.', 0.0001, 0.1, node=_EST),
+    ParamSpec('grade.profile.period_m', 'double',
+              "One profile grade update per this distance travelled (m): the profile's errors "
+              'are correlated along the road.', 1.0, 10000.0, node=_EST),
+    ParamSpec('grade.profile.max_chainage_std_m', 'double',
+              'No profile update while the matched chainage std exceeds this (m).', 0.1,
+              10000.0, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
