@@ -25,6 +25,7 @@ can_ingest:
       publish_clock: true          # bag / log: /clock from frame times (use_sim_time)
       clock_period_s: 0.01
       max_lead_s: 1.0              # flow control: <= 1 s of frame time ahead of estimate, advice
+      wait_for_consumers_s: 15.0   # paced: first frame once estimator and advisor are matched
     diagnostics:
       period_s: 1.0
       source_stale_s: 2.0

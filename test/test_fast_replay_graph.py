@@ -8,48 +8,25 @@ offline replay gives. Now can_ingest feeds the estimator one reliable ``vehicle/
 batch per decoding cycle and paces itself by the estimator (``replay.max_lead_s``: at most 1 s
 of frame time ahead of the newest ``brake/estimate``), and the advisor subscribes to
 ``brake/estimate`` reliable: every step arrives, with the default QoS of every node (no
-``qos_overrides``). Both ways of running the nodes: three processes (their console scripts)
-and the single-process ``suite``.
+``qos_overrides``). Before its first frame can_ingest waits until the estimator and the
+advisor the graph shows are matched in DDS (``replay.wait_for_consumers_s``): before, in about
+one run of three of the three-process graph, the batch publisher had not yet matched the
+estimator's reader when the replay started, and the first 15-20 s of batches went to nobody.
+Both ways of running the nodes: three processes (their console scripts) and the
+single-process ``suite``.
 """
 
-import os
-from pathlib import Path
-import signal
-import subprocess
-import sys
 import time
 
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.sources.bag import BagFrameReader
+from helpers.graph_processes import ROOT, start_process, stop_process
 import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-ROOT = Path(__file__).resolve().parent.parent
 BAG = ROOT / 'bags' / 'steep_short'  # the bundled field-test bag (3,624 steps)
-MODULES = {'can_ingest': 'can_ingest_node', 'estimator': 'estimator_node',
-           'advisor': 'advisor_node', 'suite': 'suite'}
-
-
-def _process(executable, *ros_args):
-    script = Path(sys.executable).parent / executable
-    cmd = [str(script)] if script.exists() else [
-        sys.executable, '-c',
-        f'import sys; from brake_monitor.nodes.{MODULES[executable]} import main; '
-        'sys.exit(main())']
-    return subprocess.Popen(cmd + ['--ros-args', *ros_args], cwd=ROOT, env=dict(os.environ),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=10)[0]
 
 
 @pytest.fixture(scope='module')
@@ -71,15 +48,7 @@ def offline_steps():
     return sink.steps
 
 
-# Known defect (issue 11, open): in the three-process graph a fast replay lost the first
-# 15-20 s of steps in about one run of three on this machine (2,964 and 3,175 of 3,624
-# steps); the suite has not. Not strict: a pass is reported as XPASS.
-_FLAKY_THREE = pytest.mark.xfail(strict=False, reason='three-process fast replay loses the '
-                                 'first steps in some runs (issue 11, open)')
-
-
-@pytest.mark.parametrize('layout', [pytest.param('three_processes', marks=_FLAKY_THREE),
-                                    'suite'])
+@pytest.mark.parametrize('layout', ['three_processes', 'suite'])
 def test_fast_replay_gives_every_step(layout, offline_steps):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -101,19 +70,19 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
     procs = []
     try:
         if layout == 'suite':
-            procs.append(_process('suite', '-p', 'use_sim_time:=true',
+            procs.append(start_process('suite', '-p', 'use_sim_time:=true',
                                   *[a.replace('source.', 'can_ingest:source.')
                                     .replace('replay.', 'can_ingest:replay.') for a in ingest]))
         else:
-            procs.append(_process('estimator', '-p', 'use_sim_time:=true'))
-            procs.append(_process('advisor', '-p', 'use_sim_time:=true'))
+            procs.append(start_process('estimator', '-p', 'use_sim_time:=true'))
+            procs.append(start_process('advisor', '-p', 'use_sim_time:=true'))
             end = time.monotonic() + 60.0
             while time.monotonic() < end and not (
                     node.count_publishers(em.ESTIMATE_TOPIC) and
                     node.count_subscribers(em.ESTIMATE_TOPIC) >= 2 and
                     node.count_subscribers('vehicle/measurements')):
                 executor.spin_once(timeout_sec=0.05)
-            procs.append(_process('can_ingest', '-p', 'use_sim_time:=true', *ingest))
+            procs.append(start_process('can_ingest', '-p', 'use_sim_time:=true', *ingest))
         started = time.monotonic()
         last = (0, time.monotonic())
         while time.monotonic() - started < 240.0:
@@ -124,7 +93,7 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
                 break  # can_ingest (or the suite) ended and nothing more arrives
         elapsed = last[1] - started
     finally:
-        outputs = [_stop(p) for p in procs]
+        outputs = [stop_process(p) for p in procs]
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)

@@ -17,12 +17,7 @@ to lose a sample would. DDS isolation: test/conftest.py (own ROS_DOMAIN_ID, loca
 """
 
 import math
-import os
-from pathlib import Path
-import signal
 import struct
-import subprocess
-import sys
 import time
 
 from brake_monitor.nodes.estimator_node import thermocouple_names
@@ -32,7 +27,8 @@ from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import load_config
 from brake_monitor.sources.bag import BagFrameReader
-from helpers.bag_replay_helpers import ROOT, simulate_bag
+from helpers.bag_replay_helpers import simulate_bag
+from helpers.graph_processes import start_process, stop_process
 import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -58,20 +54,6 @@ def _qos_params(path, groups, drums):
               '          reliability: reliable', '          depth: 5000']
     path.write_text('\n'.join(lines) + '\n')
     return path
-
-
-def _node(executable, *ros_args):
-    """Start a node as its own process: its console script (what ``ros2 run`` runs)."""
-    script = Path(sys.executable).parent / executable
-    if script.exists():
-        cmd = [str(script)]
-    else:  # not installed: the same main() through the interpreter
-        module = {'can_ingest': 'can_ingest_node', 'estimator': 'estimator_node',
-                  'advisor': 'advisor_node'}[executable]
-        cmd = [sys.executable, '-c',
-               f'import sys; from brake_monitor.nodes.{module} import main; sys.exit(main())']
-    return subprocess.Popen(cmd + ['--ros-args', *ros_args], cwd=ROOT, env=dict(os.environ),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 class Recorder:
@@ -116,16 +98,6 @@ class Recorder:
         self.rclpy.try_shutdown(context=self.context)
 
 
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=10)[0]
-
-
 @pytest.fixture(scope='module')
 def graph_and_offline(tmp_path_factory):
     """Run the bag through the ROS graph and offline; return (recorded, offline, groups)."""
@@ -156,8 +128,8 @@ def graph_and_offline(tmp_path_factory):
     sim = ('-p', 'use_sim_time:=true', '--params-file', str(qos))
     procs = {}
     try:
-        procs['estimator'] = _node('estimator', *sim)
-        procs['advisor'] = _node('advisor', *sim)
+        procs['estimator'] = start_process('estimator', *sim)
+        procs['advisor'] = start_process('advisor', *sim)
         # the advisor and this recorder on brake/estimate, the estimator on the vehicle topics
         node = recorder.node
         assert recorder.spin_until(
@@ -165,7 +137,7 @@ def graph_and_offline(tmp_path_factory):
             node.count_publishers(em.ESTIMATE_TOPIC) >= 1 and
             node.count_subscribers('vehicle/measurements') >= 1, 60.0), \
             'estimator and advisor did not come up'
-        procs['can_ingest'] = _node(
+        procs['can_ingest'] = start_process(
             'can_ingest', '-p', 'use_sim_time:=true', '-p', 'source.type:=bag',
             '-p', f'source.bag_path:={bag}', '-p', f'replay.rate:={REPLAY_RATE}',
             '-p', 'replay.exit_at_end:=true', '-p', 'replay.wait_for_subscribers:=2',
@@ -179,7 +151,7 @@ def graph_and_offline(tmp_path_factory):
                             time.monotonic() - recorder.last_arrival > 1.0, 30.0)
         recorder.spin_until(lambda: time.monotonic() - recorder.last_arrival > 1.5, 10.0)
     finally:
-        outputs = {name: _stop(p) for name, p in procs.items()}
+        outputs = {name: stop_process(p, 10.0) for name, p in procs.items()}
         recorder.close()
     assert procs['can_ingest'].returncode == 0, outputs['can_ingest']
     pset = load_parameters()

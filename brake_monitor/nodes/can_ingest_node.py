@@ -166,10 +166,11 @@ class CanIngestNode(Node):
             self.get_logger().info('replaying with /clock; run with use_sim_time:=true so that '
                                    'diagnostic ages are measured in replay time')
         self._max_lead_s = p['replay.max_lead_s'] if self.replaying else 0.0
+        self._progress_subs = []
         if self._max_lead_s > 0:  # the last outputs of the chain: estimator, then advisor
             for kind, topic in ((JointState, ESTIMATE_TOPIC), (Range, SAFE_DISTANCE_TOPIC)):
-                self.create_subscription(kind, topic, self._on_progress(topic),
-                                         qos_profile_sensor_data)
+                self._progress_subs.append(self.create_subscription(
+                    kind, topic, self._on_progress(topic), qos_profile_sensor_data))
         self.create_timer(p['diagnostics.period_s'], self.publish_diagnostics)
         # Wall-clock housekeeping: notices the end of a replay even when sim time stands still.
         self.create_timer(0.1, self._housekeeping,
@@ -223,7 +224,7 @@ class CanIngestNode(Node):
     def _run(self):
         try:
             if self.replaying:
-                if not self._wait_before_replay():
+                if not self._wait_before_replay() or not self._wait_for_consumers():
                     return
                 reader = threading.Thread(target=self._read_replay, name='can_ingest-reader',
                                           daemon=True)
@@ -360,6 +361,50 @@ class CanIngestNode(Node):
                                           f'{need} subscriber(s) on every topic')
                 break
             if self._stop.wait(0.02):
+                return False
+        return True
+
+    def consumers_ready(self):
+        """
+        Return True when every consumer of a paced replay the graph shows is matched in DDS.
+
+        The consumers are the subscribers of vehicle/measurements (the estimator) and the
+        publishers of brake/estimate and advice/safe_distance (the estimator, the advisor:
+        the progress the replay is paced by). Each must be matched with this node's
+        publisher or subscription: what a reliable, volatile topic sends before its reader is
+        matched is lost for good, and progress not heard stops the pacing. The graph
+        (discovery) can know a node some time before the matching is complete. None when the
+        graph shows no consumer at all (a replay for a recorder only: nothing to wait for).
+        """
+        batch = batch_messages.BATCH_TOPIC
+        known = self.count_subscribers(batch) + sum(
+            self.count_publishers(sub.topic_name) for sub in self._progress_subs)
+        if not known:
+            return None
+        if self.batch_pub.get_subscription_count() < max(1, self.count_subscribers(batch)):
+            return False
+        return all(sub.get_publisher_count() >= self.count_publishers(sub.topic_name)
+                   for sub in self._progress_subs)
+
+    def _wait_for_consumers(self):
+        """
+        Before the first frame of a paced replay, wait until consumers_ready(); False: stop.
+
+        At most replay.wait_for_consumers_s of wall time (then a warning, and the replay
+        starts for whoever is matched); no wait without pacing (replay.max_lead_s 0) or when
+        the graph shows no consumer.
+        """
+        limit = self.params['replay.wait_for_consumers_s']
+        if self._max_lead_s <= 0 or limit <= 0:
+            return True
+        deadline = time.monotonic() + limit
+        while self.consumers_ready() is False:
+            if time.monotonic() >= deadline:
+                self.get_logger().warning(
+                    f'starting the replay after {limit:g} s with consumers not yet matched '
+                    f'({batch_messages.BATCH_TOPIC}, {ESTIMATE_TOPIC}, {SAFE_DISTANCE_TOPIC})')
+                return True
+            if self._stop.wait(0.01):
                 return False
         return True
 

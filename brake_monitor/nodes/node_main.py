@@ -5,10 +5,13 @@ The ``main()`` every brake_monitor node shares.
 
 ``rclpy.init``, build the node, spin until Ctrl-C / SIGTERM / external shutdown (or until the
 node's ``done`` future completes, e.g. a replay that ends), then ``destroy_node`` and
-``rclpy.try_shutdown``. An expected failure (a bad parameter, an unreadable file) is one fatal
+``rclpy.try_shutdown``; :func:`run_nodes` does the same for several nodes on one executor (the
+single-process suite). After start-up the objects alive are frozen out of the garbage
+collector (:func:`freeze_startup_objects`). An expected failure (a bad parameter, an unreadable file) is one fatal
 log line and exit status 1, without a traceback.
 """
 
+import gc
 from pathlib import Path
 import re
 import sys
@@ -16,7 +19,7 @@ import sys
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.nodes.ros_params import params_files_from_args
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 import rclpy.logging
 import yaml
 
@@ -59,36 +62,67 @@ def run_node(factory, name, args=None):
     ``done`` attribute (an ``rclpy.task.Future``): spinning stops when it completes, and its
     result (an int) is the exit status.
     """
-    node = None
+    return run_nodes((factory,), name, args)
+
+
+def freeze_startup_objects():
+    """
+    Move every object alive after start-up out of the garbage collector's reach (gc.freeze).
+
+    Modules, classes, parameters and the nodes themselves live until the end: without this,
+    each full collection traverses them again (pauses of milliseconds in the latency tail,
+    issue 11); what is allocated afterwards is collected as before.
+    """
+    gc.collect()
+    gc.freeze()
+
+
+def run_nodes(factories, name, args=None):
+    """
+    Run the nodes built by ``factories`` (in that order) on one executor; return the status.
+
+    The status is that of the first node with a ``done`` future (see :func:`run_node`); on
+    the way out every node's ``close()`` is called in reverse order (a source stops before
+    its consumers finish what they buffered), then every node is destroyed.
+    """
+    nodes = []
     status = 0
+    executor = None
     try:
         check_params_files(sys.argv if args is None else args)
         try:
             rclpy.init(args=args)
         except RuntimeError as err:  # rclpy's RCLError: the params file or --ros-args
             raise BrakeMonitorError(init_error_line(err)) from None
-        node = factory()
-        done = getattr(node, 'done', None)
-        if done is not None:
-            rclpy.spin_until_future_complete(node, done)
-            if done.done():
-                status = int(done.result() or 0)
+        executor = SingleThreadedExecutor()
+        for factory in factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        freeze_startup_objects()
+        done = [n.done for n in nodes if getattr(n, 'done', None) is not None]
+        if done:
+            executor.spin_until_future_complete(done[0])
+            if done[0].done():
+                status = int(done[0].result() or 0)
         else:
-            rclpy.spin(node)
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except NodeExit as end:
         status = end.status
     except BrakeMonitorError as err:
-        logger = node.get_logger() if node is not None else rclpy.logging.get_logger(name)
+        logger = nodes[-1].get_logger() if nodes else rclpy.logging.get_logger(name)
         logger.fatal(str(err))
         status = 1
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
+        for node in nodes:
             node.destroy_node()
+        if executor is not None:
+            executor.shutdown()
         rclpy.try_shutdown()
     return status
 

@@ -213,6 +213,12 @@ _CAN_INGEST = _specs(
               'vehicle/measurements has a subscriber, so a replay faster than the estimator '
               'or the advisor loses nothing; 0 = no pacing (s).',
               0.0, 3600.0, node=_CI),
+    ParamSpec('replay.wait_for_consumers_s', 'double',
+              'Before a paced bag or log replay (replay.max_lead_s > 0) sends its first frame, '
+              'wait at most this long (wall time) until every consumer the graph shows '
+              '(vehicle/measurements subscribers, brake/estimate and advice/safe_distance '
+              'publishers) is matched (what is sent before is lost); 0 = no wait (s).',
+              0.0, 600.0, node=_CI),
 )
 
 _PHYSICS = _specs(
