@@ -120,6 +120,21 @@ def percentile(values, q):
 
 
 CODE_ROOT = None  # --code-root: run the nodes of another checkout (a before/after figure)
+PY_SPY = None  # --py-spy DIR: sample every node process (py-spy record, all threads)
+
+
+def start_py_spy(procs, layout, rate, seconds):
+    """Start ``py-spy record`` (raw collapsed stacks) on every process; return the Popens."""
+    if PY_SPY is None:
+        return []
+    spy = Path(sys.executable).parent / 'py-spy'
+    Path(PY_SPY).mkdir(parents=True, exist_ok=True)
+    return [subprocess.Popen([str(spy), 'record', '--format', 'raw', '--threads',
+                              '--nonblocking', '--rate', '200', '-d', str(max(int(seconds), 1)),
+                              '-o', str(Path(PY_SPY) / f'{layout}_{rate}_{name}.txt'),
+                              '-p', str(p.pid)], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+            for name, p in procs.items()]
 
 
 def start(executable, *ros_args):
@@ -191,16 +206,20 @@ def run_case(layout, rate, duration_s, warmup_s):
                                   text=True)
         t_start = time.monotonic()
         cpu0 = None
+        spies = []
         while sender.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.01)
             if cpu0 is None and time.monotonic() - t_start >= warmup_s:
                 cpu0 = ({n: cpu_s(p.pid) for n, p in procs.items()}, time.monotonic())
+                spies = start_py_spy(procs, layout, rate, duration_s - warmup_s - 1.0)
         cpu1 = ({n: cpu_s(p.pid) for n, p in procs.items()}, time.monotonic())
         sent = json.loads(sender.communicate()[0])
         end = time.monotonic() + 3.0
         while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
         hwm = {n: vm_hwm_mb(p.pid) for n, p in procs.items()}
+        for spy in spies:
+            spy.wait(30)
     finally:
         for p in procs.values():
             stop(p)
@@ -248,10 +267,13 @@ def main():
     parser.add_argument('--layouts', nargs='+', default=['three', 'suite'],
                         choices=['three', 'suite'])
     parser.add_argument('--code-root', help='run the nodes of this checkout (python -c there)')
+    parser.add_argument('--py-spy', metavar='DIR',
+                        help='profile every node with py-spy (pip install py-spy) into DIR')
     parser.add_argument('--send', type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    global CODE_ROOT
+    global CODE_ROOT, PY_SPY
     CODE_ROOT = args.code_root
+    PY_SPY = args.py_spy
     if args.send:
         send(args.send, args.duration_s)
         return 0

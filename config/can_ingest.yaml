@@ -46,3 +46,4 @@ can_ingest:
     engine_reference_torque_nm: 0.0     # 0 = wait for EC1 (SPN 544)
     retarder_reference_torque_nm: 0.0   # 0 = wait for RC (SPN 556)
     batch_period_s: 0.01                # decode and publish the received frames every 10 ms
+    publish_signals: "subscribed"       # vehicle/* per signal: while subscribed | always | never

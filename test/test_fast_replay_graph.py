@@ -20,6 +20,7 @@ import time
 
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.ros_messages import estimate_messages as em
+from brake_monitor.ros_messages.conversions import to_stamp
 from brake_monitor.sources.bag import BagFrameReader
 from helpers.graph_processes import ROOT, start_process, stop_process
 import pytest
@@ -31,21 +32,29 @@ BAG = ROOT / 'bags' / 'steep_short'  # the bundled field-test bag (3,624 steps)
 
 @pytest.fixture(scope='module')
 def offline_steps():
-    """Return the number of steps the offline replay gives for the bundled bag."""
+    """Return the stamps (ns) of the steps the offline replay gives for the bundled bag."""
     if not BAG.exists():
         pytest.skip(f'{BAG} is not bundled')
 
-    class Count:
-        steps = 0
+    class Stamps:
+        steps = []
 
         def measurements(self, ms):
             pass
 
         def step(self, step):
-            self.steps += 1
-    sink = Count()
+            stamp = to_stamp(step.timestamp)
+            self.steps.append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+    sink = Stamps()
     ReplayPipeline().run_source(BagFrameReader(BAG), sink)
     return sink.steps
+
+
+def _missing(got, offline):
+    """Describe the offline steps missing from ``got``: how many, where (s from the start)."""
+    missing = sorted(set(offline) - set(got))
+    at = [round((m - offline[0]) * 1e-9, 1) for m in missing]
+    return f'{len(missing)} of {len(offline)} steps missing, at {at[:5]} ... {at[-5:]} s'
 
 
 @pytest.mark.parametrize('layout', ['three_processes', 'suite'])
@@ -71,8 +80,9 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
     try:
         if layout == 'suite':
             procs.append(start_process('suite', '-p', 'use_sim_time:=true',
-                                  *[a.replace('source.', 'can_ingest:source.')
-                                    .replace('replay.', 'can_ingest:replay.') for a in ingest]))
+                                       *[a.replace('source.', 'can_ingest:source.')
+                                         .replace('replay.', 'can_ingest:replay.')
+                                         for a in ingest]))
         else:
             procs.append(start_process('estimator', '-p', 'use_sim_time:=true'))
             procs.append(start_process('advisor', '-p', 'use_sim_time:=true'))
@@ -98,8 +108,9 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     assert procs[-1].returncode == 0, outputs[-1][-3000:]
-    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in estimates]
-    assert len(set(stamps)) == len(stamps) == offline_steps, (len(stamps), outputs[0][-3000:])
-    assert stamps == sorted(stamps)
-    assert len(advice) == offline_steps, outputs[-1][-3000:]
-    print(f'{layout}: {len(estimates)} of {offline_steps} steps in {elapsed:.1f} s')
+    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in estimates]
+    assert len(set(stamps)) == len(stamps), 'a step published twice'
+    assert stamps == offline_steps, (_missing(stamps, offline_steps), outputs[0][-1500:],
+                                     outputs[-1][-1500:])
+    assert len(advice) == len(offline_steps), outputs[-1][-3000:]
+    print(f'{layout}: {len(estimates)} of {len(offline_steps)} steps in {elapsed:.1f} s')

@@ -29,11 +29,14 @@ node also publishes ``advice/distance_to_bottom``, ``advice/distance_to_warning`
 (Temperature), stamped with the estimate's time.
 """
 
+import collections
+
 from brake_monitor.advice import status
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.errors import BrakeMonitorError
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.publishing import create_output_publisher, OutputsMatched
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import estimate_messages
 from rclpy.node import Node
@@ -63,9 +66,11 @@ class AdvisorNode(Node):
         self.advised = 0
         self.rejected = 0  # estimates refused (non-finite, or the advisor could not use them)
         self._reported_rejected = 0
-        self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+        self._pubs = {topic: create_output_publisher(self, kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.advice_topics(
                           p.config.drums.names).items()}
+        self._outputs_matched = OutputsMatched(self, self._pubs.values())
+        self._held = collections.deque()  # estimates received before the outputs matched
         self._sub = self.create_subscription(
             JointState, estimate_messages.ESTIMATE_TOPIC, self._on_estimate, ESTIMATE_QOS,
             qos_overriding_options=QoSOverridingOptions.with_default_policies())
@@ -77,6 +82,17 @@ class AdvisorNode(Node):
         self._init_road()
 
     def _on_estimate(self, msg):
+        """Advise on ``msg``; held (in order) until the advice topics' readers are matched."""
+        self._held.append(msg)
+        self._release_held()
+
+    def _release_held(self):
+        if not self._held or not self._outputs_matched():
+            return
+        while self._held:
+            self._advise(self._held.popleft())
+
+    def _advise(self, msg):
         try:
             estimate = estimate_messages.estimate_from_joint_state(msg)
             advice = self.core.advise(estimate)
@@ -110,6 +126,7 @@ class AdvisorNode(Node):
 
     def _check_level(self):
         """Publish /diagnostics at once when the level changed (STALE within 1 s)."""
+        self._release_held()
         before = self._diag.last_level(self._status_name())
         if before is None or int(self._state().level) != before:
             self._publish_diagnostics()

@@ -38,6 +38,7 @@ from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.publishing import create_output_publisher
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions
@@ -67,6 +68,16 @@ REPLAY_QUEUE_FRAMES = 20000
 #: A replay stops waiting for the estimator when no brake/estimate came for this long (s of
 #: wall time), until the next one comes: a recording without speed, or no estimator.
 PACE_TIMEOUT_S = 1.0
+#: A consumer that went quiet for PACE_TIMEOUT_S may be slow, not gone (a loaded machine):
+#: up to this many batches are sent past its last output (half the estimator's batch depth,
+#: so nothing is overwritten in its reader) before the replay waits again; pacing stops only
+#: after PACE_GIVE_UP_S of wall time without any output.
+PACE_IN_FLIGHT_BATCHES = 50
+PACE_GIVE_UP_S = 10.0
+#: publish_signals subscribed: how often the subscribed per-signal topics are looked up (s).
+SIGNAL_TOPICS_REFRESH_S = 0.1
+#: Wall time the end of a replay waits for every subscriber to acknowledge (s).
+FLUSH_TIMEOUT_S = 10.0
 #: Before the consumers' first output (they are still starting): lead allowed from the first
 #: frame (s of stream time; the first step needs a speed frame, 10 Hz) and the wall-time wait
 #: for that first output (s), so a replay does not outrun consumers that are still importing.
@@ -122,12 +133,15 @@ class CanIngestNode(Node):
         self.replaying = self.source_type in ('bag', 'log')
         qos = REPLAY_QOS if self.replaying else SENSOR_QOS
         self.publishers_by_topic = {
-            topic: self.create_publisher(msg_type, topic, qos)
+            topic: create_output_publisher(self, msg_type, topic, qos)
             for topic, msg_type in conversions.topic_types(drums).items()}
-        self.batch_pub = self.create_publisher(JointState, batch_messages.BATCH_TOPIC,
-                                               REPLAY_QOS if self.replaying else BATCH_QOS)
+        self.batch_pub = create_output_publisher(self, JointState, batch_messages.BATCH_TOPIC,
+                                                 REPLAY_QOS if self.replaying else BATCH_QOS)
         self._frame_id = p['frame_id']
         self.batch_period_s = p['batch_period_s']
+        self.publish_signals = p['publish_signals']
+        self._signal_topics = frozenset()  # per-signal topics published (publish_signals)
+        self._signal_topics_at = -math.inf  # when they were last looked up (monotonic s)
         self.diagnostics = diagnostics.DiagnosticsPublisher(self)
         self.clock_pub = None
         if self.replaying and p['replay.publish_clock']:
@@ -156,6 +170,7 @@ class CanIngestNode(Node):
         self._pacing_off = False
         self._first_paced_ts = None  # stream time of the first paced batch
         self.paced_waits = 0  # batches held back for the estimator (replay)
+        self._sent_since_progress = 0  # batches published since the last consumer output
         self.source, self.frames, self.hardware_id = self._open_source(p)
         self._opened_at = time.monotonic()
         self.done = Future()
@@ -312,6 +327,7 @@ class CanIngestNode(Node):
         def on_message(msg):
             self._progress[topic] = (conversions.from_stamp(msg.header.stamp), time.monotonic())
             self._pacing_off = False
+            self._sent_since_progress = 0
         return on_message
 
     def _pace(self, ts):
@@ -335,8 +351,11 @@ class CanIngestNode(Node):
                 break
             if stamp is None and ts - self._first_paced_ts <= STARTUP_LEAD_S:
                 break  # consumers starting: the first step needs a little stream time
-            timeout = PACE_TIMEOUT_S if progress else STARTUP_TIMEOUT_S
-            if time.monotonic() - max(wall, start) > timeout:
+            quiet = time.monotonic() - max(wall, start)
+            if progress and quiet > PACE_TIMEOUT_S and \
+                    self._sent_since_progress < PACE_IN_FLIGHT_BATCHES:
+                break  # slow or gone: a few batches more, within the reader's depth
+            if quiet > (PACE_GIVE_UP_S if progress else STARTUP_TIMEOUT_S):
                 self._pacing_off = True  # until the next brake/estimate
                 break
             waited = True
@@ -444,13 +463,36 @@ class CanIngestNode(Node):
         if self.clock_pub is not None:
             self._publish_clock(frames)
         pubs, vehicle = self.publishers_by_topic, conversions.TOPICS
+        published = self._published_signal_topics()
         carried = []
         for topic, msg in messages:
-            pubs[topic].publish(msg)
+            if topic in published:
+                pubs[topic].publish(msg)
             if topic in vehicle:
                 carried += conversions.measurements_from_msg(topic, msg)
         watermark = max(frames[-1].timestamp, self._last_frame_ts)
         self.batch_pub.publish(batch_messages.batch_message(carried, self._frame_id, watermark))
+        self._sent_since_progress += 1
+
+    def _published_signal_topics(self):
+        """
+        Return the per-signal topics to publish now (``publish_signals``).
+
+        ``subscribed``: those with a matched subscriber, looked up every
+        SIGNAL_TOPICS_REFRESH_S (a new subscriber is served within that, after DDS matching);
+        what nobody reads costs no serialization. The vehicle/measurements batch is always
+        published.
+        """
+        mode = self.publish_signals
+        if mode != 'subscribed':
+            return self.publishers_by_topic if mode == 'always' else ()
+        now = time.monotonic()
+        if now - self._signal_topics_at >= SIGNAL_TOPICS_REFRESH_S:
+            self._signal_topics_at = now
+            self._signal_topics = frozenset(
+                topic for topic, pub in self.publishers_by_topic.items()
+                if pub.get_subscription_count() > 0)
+        return self._signal_topics
 
     def _housekeeping(self):
         if self.done.done():
@@ -486,10 +528,11 @@ class CanIngestNode(Node):
         return now >= self._last_clock_ts - 1e-6 or \
             time.monotonic() - self._end_wait_started > timeout_s
 
-    def flush(self, timeout_s=2.0):
+    def flush(self, timeout_s=FLUSH_TIMEOUT_S):
         """Wait until every subscriber acknowledged what was published (before exiting)."""
-        deadline = Duration(seconds=timeout_s)
-        acked = [pub.wait_for_all_acked(deadline) for pub in self._all_publishers()]
+        end = time.monotonic() + timeout_s  # one deadline for all of them
+        acked = [pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+                 for pub in self._all_publishers()]
         return all(acked)
 
     # -- diagnostics --------------------------------------------------------------------------

@@ -42,6 +42,7 @@ from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.publishing import create_output_publisher, OutputsMatched
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions, estimate_messages
@@ -84,9 +85,10 @@ class EstimatorNode(Node):
         self.dropped = {}  # measurement name -> non-finite values received
         self.rejected = 0  # measurements the core refused (the node goes on)
         self._reported_drops = 0
-        self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+        self._pubs = {topic: create_output_publisher(self, kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.estimate_topics(
                           p.config.drums.names).items()}
+        self._outputs_matched = OutputsMatched(self, self._pubs.values())
         topics = conversions.topic_types(thermocouple_names(p.config.drums))
         overrides = QoSOverridingOptions.with_default_policies()
         self.input_batch = p['input_batch']
@@ -119,7 +121,8 @@ class EstimatorNode(Node):
                                        throttle_duration_sec=5.0)
             now = time.monotonic()
             self._reorder.push(topic, measurements, now)
-            self._feed(self._reorder.pop_ready(now))
+            if self._outputs_matched():
+                self._feed(self._reorder.pop_ready(now))
         return on_message
 
     def _subscribe_test_rig(self, p, overrides):
@@ -156,7 +159,8 @@ class EstimatorNode(Node):
             m = Measurement(conversions.from_stamp(msg.header.stamp), name, value, None)
             now = time.monotonic()
             self._reorder.push(topic, [m], now)
-            self._feed(self._reorder.pop_ready(now))
+            if self._outputs_matched():
+                self._feed(self._reorder.pop_ready(now))
         return on_message
 
     def _on_batch(self, msg):
@@ -173,6 +177,8 @@ class EstimatorNode(Node):
         now = time.monotonic()
         watermark = conversions.from_stamp(msg.header.stamp)
         self._reorder.push(topic, measurements, now, ordered=True, watermark=watermark)
+        if not self._outputs_matched():
+            return  # held in the reorder buffer until brake/estimate's readers are matched
         self._feed(self._reorder.pop_ready(now))
         # Every measurement up to the watermark is in: the step pending at an older stamp
         # would be finished by the next measurement, so finish it now (same result).
@@ -206,6 +212,8 @@ class EstimatorNode(Node):
             self.get_logger().warn(f'last step refused: {err}', throttle_duration_sec=5.0)
 
     def _idle_flush(self):
+        if not self._outputs_matched():
+            return
         if self._reorder.idle_due(time.monotonic()):
             self._feed(self._reorder.pop_all())
             self._flush_core()

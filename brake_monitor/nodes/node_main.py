@@ -7,8 +7,8 @@ The ``main()`` every brake_monitor node shares.
 node's ``done`` future completes, e.g. a replay that ends), then ``destroy_node`` and
 ``rclpy.try_shutdown``; :func:`run_nodes` does the same for several nodes on one executor (the
 single-process suite). After start-up the objects alive are frozen out of the garbage
-collector (:func:`freeze_startup_objects`). An expected failure (a bad parameter, an unreadable file) is one fatal
-log line and exit status 1, without a traceback.
+collector (:func:`freeze_startup_objects`). An expected failure (a bad parameter, an
+unreadable file) is one fatal log line and exit status 1, without a traceback.
 """
 
 import gc

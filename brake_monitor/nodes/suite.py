@@ -10,8 +10,9 @@ same classes with the same names, parameters (each reads its own section of the 
 files) and topics as the three-process graph, which stays the default for debugging. One
 ``SingleThreadedExecutor`` runs every callback; can_ingest's receive and decoding threads are
 its own, as in its own process. The run is :func:`brake_monitor.nodes.node_main.run_nodes`
-and ends like a node's: Ctrl-C or SIGTERM, or the end of a replay with ``replay.exit_at_end``; the estimator then
-finishes its buffered step, every node is destroyed and the exit status is can_ingest's.
+and ends like a node's: Ctrl-C or SIGTERM, or the end of a replay with
+``replay.exit_at_end``; the estimator then finishes its buffered step, every node is destroyed
+and the exit status is can_ingest's.
 """
 
 import sys

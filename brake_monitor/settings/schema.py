@@ -219,6 +219,11 @@ _CAN_INGEST = _specs(
               '(vehicle/measurements subscribers, brake/estimate and advice/safe_distance '
               'publishers) is matched (what is sent before is lost); 0 = no wait (s).',
               0.0, 600.0, node=_CI),
+    ParamSpec('publish_signals', 'string',
+              'Per-signal vehicle/* topics: subscribed = a topic is published while it has a '
+              'subscriber (the estimator reads vehicle/measurements; a recorder or a tool '
+              'gets every message), always, or never (vehicle/measurements only).',
+              choices=('subscribed', 'always', 'never'), node=_CI),
 )
 
 _PHYSICS = _specs(
