@@ -4,9 +4,11 @@
 Issue 11: the receive path at bus load, and what a live-bus process imports.
 
 Real things only: python-can's ``virtual`` bus (two buses on one channel in this process),
-real UDP sockets on localhost for the receive-buffer size and the kernel's drop counter.
+real UDP sockets on localhost for the receive-buffer size and the kernel's drop counter, and a
+real vcan0 where the kernel has one (skipped here, with the reason).
 """
 
+from pathlib import Path
 import socket
 import subprocess
 import sys
@@ -93,6 +95,94 @@ def test_kernel_drops_of_a_udp_socket_are_counted():
             tx.sendto(b'x' * 64, rx.getsockname())
         time.sleep(0.1)
         assert live.udp_drops(rx) > 1000
+
+
+def _flood(rx, tx, send, n):
+    """Send ``n`` datagrams/frames with ``send`` into ``rx`` (a receive buffer of a few)."""
+    for _ in range(n):
+        send(tx)
+    time.sleep(0.1)
+
+
+def _drain(sock, ancillary_size):
+    """Receive everything queued on ``sock``; return how many and the last control messages."""
+    sock.setblocking(False)
+    n, last = 0, []
+    while True:
+        try:
+            _, last, _, _ = sock.recvmsg(128, ancillary_size)
+        except BlockingIOError:
+            return n, last
+        n += 1
+
+
+def test_socket_drops_is_the_kernel_counter_so_rxq_ovfl_reports():
+    """
+    sk_drops three ways on a real UDP socket: SO_MEMINFO, /proc/net/udp and SO_RXQ_OVFL.
+
+    SocketCAN's raw sockets keep the same counter (linux net/can/raw.c: sock_queue_rcv_skb
+    counts into sk_drops, and SO_RXQ_OVFL reports it); python-can does not pass SO_RXQ_OVFL
+    on, so LiveFrameSource reads it with SO_MEMINFO (the vcan test below, on a kernel with vcan).
+    """
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+        rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+        rx.setsockopt(socket.SOL_SOCKET, live.SO_RXQ_OVFL, 1)
+        rx.bind(('127.0.0.1', 0))
+        assert live.socket_drops(rx) == 0
+        _flood(rx, tx, lambda t: t.sendto(b'x' * 64, rx.getsockname()), 2000)
+        drops = live.socket_drops(rx)
+        assert drops > 1000 and drops == live.udp_drops(rx)
+        received, _ = _drain(rx, socket.CMSG_SPACE(4))
+        assert received + drops == 2000
+        tx.sendto(b'y', rx.getsockname())  # queued after the drops: carries the counter
+        time.sleep(0.05)
+        rx.setblocking(True)
+        _, ancillary, _, _ = rx.recvmsg(128, socket.CMSG_SPACE(4))
+        assert live.rxq_ovfl_drops(ancillary) == drops
+    assert live.socket_drops(rx) is None  # closed
+    assert live.rxq_ovfl_drops([]) is None
+
+
+def _vcan_missing(channel='vcan0'):
+    if not hasattr(socket, 'AF_CAN'):
+        return 'this Python has no AF_CAN (SocketCAN) support'
+    try:
+        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+    except OSError as err:
+        return f'the kernel refuses AF_CAN sockets ({err.strerror}): no SocketCAN here'
+    link = Path('/sys/class/net') / channel
+    if not link.exists() or (link / 'operstate').read_text().strip() == 'down':
+        return (f'no {channel} up (modprobe vcan && ip link add dev {channel} type vcan && '
+                f'ip link set up {channel})')
+    return None
+
+
+def test_socketcan_kernel_drops_are_frames_lost():
+    """
+    A real vcan0: frames the full socket buffer refused are LiveFrameSource.frames_lost.
+
+    Skipped where the kernel has no SocketCAN (this machine); runs on a Linux host with vcan.
+    """
+    reason = _vcan_missing()
+    if reason:
+        pytest.skip(reason)
+    import struct
+    source = live.LiveFrameSource('socketcan', channel='vcan0')
+    assert source.receive(0.05) is None  # opens the bus; nothing is read after this
+    sock = source._socket
+    assert sock is not None and sock.family == socket.AF_CAN
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)  # room for a few frames
+    frame = struct.pack('=IB3x8s', 0x98FEF100, 8, bytes(8))  # CCVS1, 29-bit id
+    with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as tx:
+        tx.bind(('vcan0',))
+        try:
+            _flood(sock, tx, lambda t: t.send(frame), 2000)
+            lost = source.frames_lost
+            assert lost > 1000 and lost == live.socket_drops(sock)
+            assert source.state().frames_lost == lost
+        finally:
+            source.close()
 
 
 def test_batch_message_round_trip_is_exact():

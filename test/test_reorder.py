@@ -203,3 +203,30 @@ def test_topics_served_in_bursts_come_out_in_time_order():
         now += 0.01
     out += buf.pop_all()
     assert stamps(out) == expected and buf.late == 0
+
+
+def test_an_expected_stream_holds_everything_until_its_first_message():
+    """
+    The estimator expects vehicle/measurements: a thermocouple message taken first waits.
+
+    Before, a drum temperature at 0.45 s taken by the executor before the first batch left at
+    once, and the batch's measurements 0.0-0.4 s arrived late: the first 5 steps were lost.
+    """
+    buf = ReorderBuffer(WINDOW)
+    buf.expect('vehicle/measurements', ordered=True)
+    assert buf.pop_ready(0.0) == []  # nothing pushed: nothing to hold yet
+    buf.push('vehicle/drum_temperature/drive', [meas(0.45, 'drum_temperature_c.drive')], 9.0)
+    assert buf.pop_ready(9.0) == [] and buf.release_point(9.0) == -float('inf')
+    batch = [meas(t) for t in (0.0, 0.1, 0.2, 0.3, 0.4)]
+    buf.push('vehicle/measurements', batch, 9.001, ordered=True, watermark=0.5)
+    assert stamps(buf.pop_ready(9.001)) == [0.0, 0.1, 0.2, 0.3, 0.4, 0.45]
+    assert buf.late == 0
+
+
+def test_an_expected_stream_never_heard_stops_holding_after_the_silent_wall_time():
+    """No can_ingest (test-rig thermocouples only): one wait of SILENT_WALL_S, then released."""
+    buf = ReorderBuffer(WINDOW)
+    buf.expect('vehicle/measurements', ordered=True)
+    buf.push('test_rig/drive_1', [meas(1.0, 'drum_temperature_c.drive_1')], 3.0)
+    assert buf.pop_ready(3.0 + SILENT_WALL_S * 0.9) == []
+    assert stamps(buf.pop_ready(3.0 + SILENT_WALL_S)) == [1.0]

@@ -19,7 +19,9 @@ own time (measurement stamps), from what that topic has shown:
   not 1.4 ms), and a bursty topic holds at its last stamp only until the stream has moved
   :data:`BURST_GAP_S` past it.
 - a topic with one burst so far (period unknown) holds at its last stamp.
-- a topic never heard does not hold.
+- a topic never heard does not hold, unless declared with :meth:`ReorderBuffer.expect`:
+  then it holds everything from the first input of any topic until it is heard, at most
+  ``silent_wall_s`` of wall time.
 
 A topic whose bound lies more than ``window_s`` of stream time behind the newest stamp is
 *overdue* (stopped sending, or its backlog is not served yet). It stops holding once it has
@@ -59,7 +61,7 @@ PERIOD_HISTORY = 16
 class TopicClock:
     """What one input topic has shown: last stamp, burst period, last wall arrival."""
 
-    __slots__ = ('last', 'steps', 'bursty', 'wall', 'ordered')
+    __slots__ = ('last', 'steps', 'bursty', 'wall', 'ordered', 'expected')
 
     def __init__(self, ordered: bool = False) -> None:
         self.last = -math.inf
@@ -67,6 +69,7 @@ class TopicClock:
         self.bursty = False
         self.wall = -math.inf  # never heard: does not hold the release point
         self.ordered = ordered
+        self.expected = False  # declared by ReorderBuffer.expect: holds until first heard
 
     @property
     def period(self) -> Optional[float]:
@@ -108,6 +111,7 @@ class ReorderBuffer:
         self._newest = -math.inf
         self._released = -math.inf  # the newest stamp that left
         self._last_input_wall: Optional[float] = None
+        self._first_input_wall: Optional[float] = None
         #: measurements that arrived older than what had already left (released anyway)
         self.late = 0
 
@@ -140,10 +144,30 @@ class ReorderBuffer:
             self._newest = max(self._newest, watermark)
         clock.wall = now
         self._last_input_wall = now
+        if self._first_input_wall is None:
+            self._first_input_wall = now
+
+    def expect(self, topic: str, ordered: bool = False) -> None:
+        """
+        Declare an input ``topic`` before it is heard: from the first input of any topic on, it
+        holds the release point (at minus infinity) until its first message, for at most
+        ``silent_wall_s`` of wall time (then it is overdue, as a topic that stopped).
+
+        For the input that carries the vehicle signals (``vehicle/measurements``): a
+        thermocouple message taken by the executor before the first batch would otherwise be
+        released alone, and every older measurement of that batch would arrive late.
+        """
+        clock = self.clocks.get(topic)
+        if clock is None:
+            clock = self.clocks[topic] = TopicClock(ordered)
+        clock.expected = True
 
     def holds(self, clock: TopicClock, now: float) -> Optional[float]:
         """Return the bound ``clock``'s topic puts on the release point at ``now``, or None."""
         if clock.wall == -math.inf:
+            first = self._first_input_wall
+            if clock.expected and first is not None and now - first < self.silent_wall_s:
+                return -math.inf  # expected, not heard yet
             return None
         bound = clock.bound(self._newest)
         if self._newest - bound > self.window_s and now - clock.wall >= self.silent_wall_s:

@@ -9,14 +9,16 @@ receive thread that only receives and queues (:meth:`LiveFrameSource.start`, the
 receive buffer sized for 1 s of a full bus); a bag or log by a reader thread (paced,
 ``replay.rate``). A decoding thread takes what is queued every ``batch_period_s``, decodes it
 in columns (:meth:`J1939Ingest.feed_arrays`) and publishes the messages of
-:mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time, and
-the same measurements as one ``vehicle/measurements`` batch
-(:mod:`brake_monitor.ros_messages.batch`, reliable), the estimator's input. With a bag or log
-it publishes ``/clock`` from the frame times, and paces itself by its consumers
-(``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
+:mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time
+(``publish_signals``: by default a per-signal topic only while it has a subscriber), and the
+same measurements as one ``vehicle/measurements`` batch
+(:mod:`brake_monitor.ros_messages.batch`, reliable, always), the estimator's input. With a bag
+or log it publishes ``/clock`` from the frame times, waits before the first frame until the
+consumers the graph shows are matched (``replay.wait_for_consumers_s``), and paces itself by
+them (``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
 ``advice/safe_distance``), so a replay as fast as possible loses nothing. Frames lost on a
-live bus (socket buffer or decoder queue overflow) are counted in the source diagnostics
-(``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus
+live bus (the kernel's socket drop counter, decoder queue overflow) are counted in the source
+diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus
 state, age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a
 live bus without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal
 (stale or not; one never received in ``stale.learning_period_s`` of traffic is OK "not sent by

@@ -17,7 +17,8 @@ again and go, in measurement-time order, to the same
 
 Time order across topics: DDS keeps each topic in order, not the topics among themselves, so
 the measurements pass through the core's :class:`~brake_monitor.estimation.reorder.ReorderBuffer`
-(the batch is an ordered stream and waits for nothing; a per-signal topic holds the others
+(the batch is an ordered stream and waits for nothing, and is expected: nothing leaves before
+the first batch; a per-signal topic holds the others
 until its next period, measured in stamp time; an overdue topic stops holding after
 ``reorder_window_s`` of stamp time), fed with the node's monotonic wall clock; when it
 reports idle (nothing for
@@ -29,7 +30,9 @@ measurement they came from; diagnostics (levels from
 honoured). Nothing a topic carries stops the node: non-finite values are dropped at the
 conversion and counted per name (``dropped_<name>``), measurements the core refuses are counted
 (``rejected_inputs``); either makes the next diagnostics WARN
-(:func:`brake_monitor.advice.status.with_input_drops`).
+(:func:`brake_monitor.advice.status.with_input_drops`). The first outputs wait until
+brake/estimate's readers the graph shows are matched
+(:class:`~brake_monitor.nodes.publishing.OutputsMatched`; the inputs stay buffered).
 """
 
 import math
@@ -98,7 +101,8 @@ class EstimatorNode(Node):
                                                qos_profile_sensor_data,
                                                qos_overriding_options=overrides)
                       for topic, kind in topics.items()]
-        if self.input_batch:
+        if self.input_batch:  # nothing leaves the reorder buffer before the first batch
+            self._reorder.expect(batch_messages.BATCH_TOPIC, ordered=True)
             self._subs.append(self.create_subscription(
                 JointState, batch_messages.BATCH_TOPIC, self._on_batch, BATCH_QOS,
                 qos_overriding_options=overrides))

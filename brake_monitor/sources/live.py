@@ -31,6 +31,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 import os
 import socket
+import struct
 import threading
 import time
 from typing import Any, NoReturn, Optional
@@ -73,6 +74,16 @@ RECEIVE_BUFFER_S = 1.0
 #: full bus at the buffer bit rate).
 QUEUE_S = 10.0
 SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)  # Linux: beyond rmem_max (CAP_NET_ADMIN)
+# The kernel's per-socket drop counter sk_drops (frames or datagrams the full receive buffer
+# refused): SO_RXQ_OVFL delivers it as ancillary data with every recvmsg, but python-can's
+# SocketcanBus neither asks for it nor passes it on (its capture_message reads exactly one
+# control message, the SO_TIMESTAMPNS time, into a buffer sized for that one). The same
+# counter is read with getsockopt(SO_MEMINFO) (Linux 4.12), element SK_MEMINFO_DROPS of
+# SK_MEMINFO_VARS u32s (include/uapi/linux/sock_diag.h), on any socket, at no cost per frame.
+SO_MEMINFO = getattr(socket, 'SO_MEMINFO', 55)
+SO_RXQ_OVFL = getattr(socket, 'SO_RXQ_OVFL', 40)
+SK_MEMINFO_DROPS = 8
+SK_MEMINFO_VARS = 9
 
 
 def frames_per_s(bitrate: Optional[int]) -> float:
@@ -94,6 +105,36 @@ def size_receive_buffer(sock: socket.socket, want_bytes: int) -> int:
         except OSError:
             continue
     return int(sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF))
+
+
+def socket_drops(sock: socket.socket) -> Optional[int]:
+    """
+    Return the kernel's drop counter of ``sock`` (sk_drops, as SO_RXQ_OVFL reports it).
+
+    Read with getsockopt(SO_MEMINFO)[SK_MEMINFO_DROPS]; None where the kernel has no
+    SO_MEMINFO (before Linux 4.12, not Linux) or the socket is closed.
+    """
+    size = 4 * SK_MEMINFO_VARS
+    try:
+        raw = sock.getsockopt(socket.SOL_SOCKET, SO_MEMINFO, size)
+    except (OSError, ValueError):
+        return None
+    if len(raw) < size:
+        return None
+    return int(struct.unpack_from(f'{SK_MEMINFO_VARS}I', raw)[SK_MEMINFO_DROPS])
+
+
+def rxq_ovfl_drops(ancillary: list[tuple[int, int, bytes]]) -> Optional[int]:
+    """
+    Return the SO_RXQ_OVFL counter in ``ancillary`` (recvmsg's control messages), else None.
+
+    For a receive path that reads the socket itself with SO_RXQ_OVFL enabled: the u32 is the
+    socket's sk_drops at the time of the frame (what :func:`socket_drops` reads).
+    """
+    for level, kind, data in ancillary:
+        if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(data) >= 4:
+            return int(struct.unpack_from('I', data)[0])
+    return None
 
 
 def udp_drops(sock: socket.socket) -> Optional[int]:
@@ -465,14 +506,25 @@ class LiveFrameSource(FrameReader):
         return frames
 
     def _socket_drops(self) -> int:
+        """Return the kernel's drops of the open socket: sk_drops (SocketCAN, UDP), else 0."""
         sock = self._socket
-        drops = udp_drops(sock) if sock is not None and sock.type == socket.SOCK_DGRAM and \
-            sock.family in (socket.AF_INET, socket.AF_INET6) else None
+        if sock is None:
+            return 0
+        drops = socket_drops(sock)
+        if drops is None and sock.type == socket.SOCK_DGRAM and \
+                sock.family in (socket.AF_INET, socket.AF_INET6):
+            drops = udp_drops(sock)  # the same counter, from /proc/net/udp
         return drops or 0
 
     @property
     def frames_lost(self) -> int:
-        """Return frames lost: kernel socket-buffer drops (UDP) and decoder queue overflow."""
+        """
+        Return frames lost: the kernel's socket drops and decoder queue overflow.
+
+        Kernel drops: the socket's sk_drops (:func:`socket_drops`; SocketCAN's SO_RXQ_OVFL
+        counter, a UDP socket's /proc/net/udp drops), summed over the sockets of every
+        reconnect.
+        """
         return self._kernel_lost + self._socket_drops() + self._queue_lost
 
     def _error_frame(self, frame: CanFrame) -> None:
