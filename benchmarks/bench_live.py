@@ -103,6 +103,20 @@ def cpu_s(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def thread_cpu_s(pid):
+    """Return {thread name (comm) and id: user + system CPU s} of every thread of ``pid``."""
+    out = {}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            stat = (task / 'stat').read_text()
+        except OSError:
+            continue
+        name = stat[stat.index('(') + 1:stat.rindex(')')]
+        fields = stat.rsplit(')', 1)[1].split()
+        out[f'{name}/{task.name}'] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    return out
+
+
 def vm_hwm_mb(pid):
     """Return the peak resident set (VmHWM) of ``pid`` in MB."""
     for line in Path(f'/proc/{pid}/status').read_text().splitlines():
@@ -211,8 +225,15 @@ def run_case(layout, rate, duration_s, warmup_s):
             rclpy.spin_once(node, timeout_sec=0.01)
             if cpu0 is None and time.monotonic() - t_start >= warmup_s:
                 cpu0 = ({n: cpu_s(p.pid) for n, p in procs.items()}, time.monotonic())
+                threads0 = {n: thread_cpu_s(p.pid) for n, p in procs.items()}
                 spies = start_py_spy(procs, layout, rate, duration_s - warmup_s - 1.0)
         cpu1 = ({n: cpu_s(p.pid) for n, p in procs.items()}, time.monotonic())
+        if VERBOSE and cpu0:
+            for n, p in procs.items():
+                now = thread_cpu_s(p.pid)
+                busy = sorted(((now[t] - threads0[n].get(t, 0.0)) / (cpu1[1] - cpu0[1]) * 100, t)
+                              for t in now)[::-1][:6]
+                print(f'  {n} threads: ' + ', '.join(f'{t} {v:.1f} %' for v, t in busy))
         sent = json.loads(sender.communicate()[0])
         end = time.monotonic() + 3.0
         while time.monotonic() < end:

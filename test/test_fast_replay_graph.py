@@ -99,7 +99,9 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
             executor.spin_once(timeout_sec=0.05)
             if len(advice) != last[0]:
                 last = (len(advice), time.monotonic())
-            if procs[-1].poll() is not None and time.monotonic() - last[1] > 3.0:
+            quiet = time.monotonic() - last[1]
+            if procs[-1].poll() is not None and (
+                    quiet > 10.0 or (quiet > 1.0 and len(advice) >= len(offline_steps))):
                 break  # can_ingest (or the suite) ended and nothing more arrives
         elapsed = last[1] - started
     finally:
@@ -112,5 +114,7 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
     assert len(set(stamps)) == len(stamps), 'a step published twice'
     assert stamps == offline_steps, (_missing(stamps, offline_steps), outputs[0][-1500:],
                                      outputs[-1][-1500:])
-    assert len(advice) == len(offline_steps), outputs[-1][-3000:]
+    advised = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in advice]
+    assert advised == offline_steps, (_missing(advised, offline_steps),
+                                      outputs[min(1, len(outputs) - 1)][-1500:])
     print(f'{layout}: {len(estimates)} of {len(offline_steps)} steps in {elapsed:.1f} s')

@@ -18,12 +18,13 @@ consumers the graph shows are matched (``replay.wait_for_consumers_s``), and pac
 them (``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
 ``advice/safe_distance``), so a replay as fast as possible loses nothing. Frames lost on a
 live bus (the kernel's socket drop counter, decoder queue overflow) are counted in the source
-diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus
-state, age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a
-live bus without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal
-(stale or not; one never received in ``stale.learning_period_s`` of traffic is OK "not sent by
-this vehicle", or ERROR when in ``stale.required_signals``), on the node's clock. It never
-transmits on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`)
+diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed,
+error frames, bus state, age of the last frame; level from
+:func:`brake_monitor.advice.status.source_level`; a live bus without any frame for
+``diagnostics.source_stale_s`` is ERROR) and every signal (stale or not; one never received
+in ``stale.learning_period_s`` of traffic is OK "not sent by this vehicle", or ERROR when in
+``stale.required_signals``), on the node's clock. It never transmits on the CAN bus: live
+buses are opened receive-only (:mod:`brake_monitor.sources.live`)
 and reopened after ``source.silence_reopen_s`` without a frame.
 """
 
@@ -71,10 +72,12 @@ REPLAY_QUEUE_FRAMES = 20000
 #: wall time), until the next one comes: a recording without speed, or no estimator.
 PACE_TIMEOUT_S = 1.0
 #: A consumer that went quiet for PACE_TIMEOUT_S may be slow, not gone (a loaded machine):
-#: up to this many batches are sent past its last output (half the estimator's batch depth,
-#: so nothing is overwritten in its reader) before the replay waits again; pacing stops only
-#: after PACE_GIVE_UP_S of wall time without any output.
+#: up to this many batches and this much frame time are sent past its last output (half the
+#: estimator's batch depth, half the advisor's 100 steps of 0.1 s, so nothing is overwritten
+#: in their readers) before the replay waits again; pacing stops only after PACE_GIVE_UP_S
+#: of wall time without any output.
 PACE_IN_FLIGHT_BATCHES = 50
+PACE_STALL_LEAD_S = 5.0
 PACE_GIVE_UP_S = 10.0
 #: publish_signals subscribed: how often the subscribed per-signal topics are looked up (s).
 SIGNAL_TOPICS_REFRESH_S = 0.1
@@ -354,9 +357,9 @@ class CanIngestNode(Node):
             if stamp is None and ts - self._first_paced_ts <= STARTUP_LEAD_S:
                 break  # consumers starting: the first step needs a little stream time
             quiet = time.monotonic() - max(wall, start)
-            if progress and quiet > PACE_TIMEOUT_S and \
+            if progress and quiet > PACE_TIMEOUT_S and ts - stamp <= PACE_STALL_LEAD_S and \
                     self._sent_since_progress < PACE_IN_FLIGHT_BATCHES:
-                break  # slow or gone: a few batches more, within the reader's depth
+                break  # slow or gone: a few batches more, within the readers' depth
             if quiet > (PACE_GIVE_UP_S if progress else STARTUP_TIMEOUT_S):
                 self._pacing_off = True  # until the next brake/estimate
                 break

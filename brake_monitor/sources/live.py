@@ -73,6 +73,8 @@ RECEIVE_BUFFER_S = 1.0
 #: Frames the receive thread may queue for the decoder before it counts them lost (s of a
 #: full bus at the buffer bit rate).
 QUEUE_S = 10.0
+#: Pause of the receive thread after it took every frame queued (s): batches the wake-ups.
+RECEIVE_POLL_S = 0.001
 SO_RCVBUFFORCE = getattr(socket, 'SO_RCVBUFFORCE', 33)  # Linux: beyond rmem_max (CAP_NET_ADMIN)
 # The kernel's per-socket drop counter sk_drops (frames or datagrams the full receive buffer
 # refused): SO_RXQ_OVFL delivers it as ancillary data with every recvmsg, but python-can's
@@ -484,15 +486,25 @@ class LiveFrameSource(FrameReader):
         self._receiver.start()
 
     def _receive_loop(self, stop: threading.Event, timeout: float) -> None:
-        queue, receive = self._queue, self._receive_message
+        """
+        Receive and queue: wait for a frame, take every frame queued, then pause RECEIVE_POLL_S.
+
+        On a busy bus the thread wakes about 1/RECEIVE_POLL_S times a second instead of once
+        per frame (4,000 wake-ups/s at 4,000 frames/s); the socket buffer holds 1 s meanwhile.
+        """
+        queue, receive, limit = self._queue, self._receive_message, self.queue_limit
+        pause = RECEIVE_POLL_S
         while not stop.is_set() and not self._closed:
             msg = receive(timeout)
             if msg is None:
                 continue
-            if len(queue) >= self.queue_limit:
-                self._queue_lost += 1
-            else:
-                queue.append(msg)
+            while msg is not None:
+                if len(queue) >= limit:
+                    self._queue_lost += 1
+                else:
+                    queue.append(msg)
+                msg = receive(0.0)
+            time.sleep(pause)
 
     def take(self, limit: Optional[int] = None) -> list[CanFrame]:
         """Return the frames the receive thread queued (at most ``limit``), oldest first."""
