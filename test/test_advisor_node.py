@@ -12,10 +12,11 @@ import time
 
 from brake_monitor.ros_messages import estimate_messages as em
 from diagnostic_msgs.msg import DiagnosticArray
+from helpers.graph_processes import start_process, stop_process
 import pytest
 from sensor_msgs.msg import JointState
 from test_advisor import estimate
-from test_replay_vs_ros_graph import _node, _stop, Recorder
+from test_replay_vs_ros_graph import Recorder
 
 pytestmark = pytest.mark.ros
 
@@ -41,7 +42,7 @@ def test_stale_within_one_second_and_one_log_line_per_change(config):
                                       lambda m: recorder.timed.append((time.monotonic(), m)),
                                       10)
     pub = recorder.node.create_publisher(JointState, em.ESTIMATE_TOPIC, 10)
-    proc = _node('advisor', '-p', 'diagnostics.period_s:=5.0')
+    proc = start_process('advisor', '-p', 'diagnostics.period_s:=5.0')
     try:
         assert recorder.spin_until(lambda: pub.get_subscription_count() > 0, 60.0), \
             'advisor did not subscribe'
@@ -65,8 +66,9 @@ def test_stale_within_one_second_and_one_log_line_per_change(config):
         t_stale = next(t for t, lv, _ in _levels(recorder) if t > stopped and lv == 3)
         assert t_stale - stopped <= 1.0, t_stale - stopped
         assert _levels(recorder)[-1][2].startswith('stale: last value')
+        recorder.spin_until(lambda: False, 0.5)  # the node logs the change after publishing
     finally:
-        out = _stop(proc)
+        out = stop_process(proc, 10.0)
         recorder.close()
     # one console line per change of level: none -> STALE, STALE -> OK, OK -> STALE
     changes = [ln for ln in out.splitlines() if f'{STATUS}: ' in ln and ' -> ' in ln]

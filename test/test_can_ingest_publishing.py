@@ -61,6 +61,8 @@ def graph():
         made.append((sender, node, listener))
 
         def send(n):
+            # a virtual bus delivers only to the buses open when a frame is sent
+            assert _spin_until(executor, lambda: node.source.state().connected)
             for f in _ccvs1_frames(encoder, n, time.time()):
                 sender.send(can.Message(arbitration_id=f.arbitration_id, is_extended_id=True,
                                         data=f.data))
