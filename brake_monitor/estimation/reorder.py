@@ -149,9 +149,11 @@ class ReorderBuffer:
 
     def expect(self, topic: str, ordered: bool = False) -> None:
         """
-        Declare an input ``topic`` before it is heard: from the first input of any topic on, it
-        holds the release point (at minus infinity) until its first message, for at most
-        ``silent_wall_s`` of wall time (then it is overdue, as a topic that stopped).
+        Declare an input ``topic`` before it is heard: it holds until its first message.
+
+        From the first input of any topic on, it holds the release point (at minus infinity)
+        until its first message, for at most ``silent_wall_s`` of wall time (then it is
+        overdue, as a topic that stopped).
 
         For the input that carries the vehicle signals (``vehicle/measurements``): a
         thermocouple message taken by the executor before the first batch would otherwise be
