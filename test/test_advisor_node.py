@@ -12,10 +12,10 @@ import time
 
 from brake_monitor.ros_messages import estimate_messages as em
 from diagnostic_msgs.msg import DiagnosticArray
+from helpers.advice_helpers import estimate
 from helpers.graph_processes import start_process, stop_process
 import pytest
 from sensor_msgs.msg import JointState
-from test_advisor import estimate
 from test_replay_vs_ros_graph import Recorder
 
 pytestmark = pytest.mark.ros

@@ -176,9 +176,48 @@ def test_non_finite_values_from_a_topic_are_dropped_and_counted():
 def test_estimate_with_non_finite_numbers_is_refused(config, field, value):
     """Issue 8: the advisor node gets a brake/estimate it cannot use: one ValueError, no crash."""
     from brake_monitor.ros_messages import estimate_messages as em
-    from test_advisor import estimate
+    from helpers.advice_helpers import estimate
     msg = em.estimate_to_joint_state(estimate(config))
     assert em.estimate_from_joint_state(msg).gear == 10
     msg.position[msg.name.index(field)] = value
     with pytest.raises(ValueError, match=f'brake/estimate: {field} is'):
         em.estimate_from_joint_state(msg)
+
+
+def test_one_key_value_formatter_for_nodes_and_replay(config):
+    """The nodes' /diagnostics, the replay's and advice/status format values with one function."""
+    from brake_monitor.advice.advisor import Advisor
+    from brake_monitor.nodes import diagnostics as node_diagnostics
+    from brake_monitor.ros_messages import diagnostic_messages as dm
+    from brake_monitor.ros_messages import estimate_messages as em
+    from helpers.advice_helpers import estimate
+    assert node_diagnostics.format_value is dm.format_value
+    assert [dm.format_value(v) for v in (True, False, 1.0 / 3.0, math.nan, None, 7, 'drive')] \
+        == ['true', 'false', '0.333333', 'nan', '', '7', 'drive']
+    advice = Advisor(config).advise(estimate(config, grade=-0.07))
+    values = {kv.key: kv.value for kv in em.status_array(advice).status[0].values}
+    assert values['safe_distance_m'] == dm.format_value(advice.safe_distance_m)
+    assert values['gearbox_disagrees'] == dm.format_value(advice.gearbox_disagrees)
+    node = node_diagnostics.make_status('n', 'truck', 0, 'ok', {'x_m': 2.0 / 3.0, 'b': True})
+    assert node_diagnostics.status_values(node) == {'x_m': '0.666667', 'b': 'true'}
+
+
+def test_safe_distance_and_road_ahead_ranges_are_built_alike(config):
+    """advice/safe_distance: range, max_range, variance ((d - d_cons) / sigma)^2, else 0."""
+    import dataclasses
+    from brake_monitor.advice.advisor import Advisor
+    from brake_monitor.ros_messages import estimate_messages as em
+    from helpers.advice_helpers import estimate
+    from sensor_msgs.msg import Range
+    advice = Advisor(config).advise(estimate(config, grade=-0.07))
+    msg = em.safe_distance_msg(advice, 'base_link', 5.0e4, 2.0)
+    d, cons = advice.safe_distance_m, advice.safe_distance_conservative_m
+    assert math.isfinite(d) and cons < d
+    assert (msg.range, msg.max_range, msg.min_range) == (pytest.approx(d), 5.0e4, 0.0)
+    assert msg.variance == pytest.approx(((d - cons) / 2.0) ** 2)
+    assert cv.from_stamp(msg.header.stamp) == pytest.approx(advice.timestamp)
+    endless = em.safe_distance_msg(dataclasses.replace(advice, safe_distance_m=math.inf))
+    assert endless.range == math.inf and endless.variance == 0.0
+    ahead = em.range_msg(msg.header.stamp, 'base_link', 1234.5, 5.0e4)
+    assert (ahead.radiation_type, ahead.field_of_view, ahead.variance) == \
+        (Range.ULTRASOUND, 0.0, 0.0) == (msg.radiation_type, msg.field_of_view, 0.0)
