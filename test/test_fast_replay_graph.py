@@ -8,78 +8,56 @@ offline replay gives. Now can_ingest feeds the estimator one reliable ``vehicle/
 batch per decoding cycle and paces itself by the estimator (``replay.max_lead_s``: at most 1 s
 of frame time ahead of the newest ``brake/estimate``), and the advisor subscribes to
 ``brake/estimate`` reliable: every step arrives, with the default QoS of every node (no
-``qos_overrides``). Both ways of running the nodes: three processes (their console scripts)
-and the single-process ``suite``.
+``qos_overrides``). Before its first frame can_ingest waits until the estimator and the
+advisor the graph shows are matched in DDS (``replay.wait_for_consumers_s``): before, in about
+one run of three of the three-process graph, the batch publisher had not yet matched the
+estimator's reader when the replay started, and the first 15-20 s of batches went to nobody.
+Both ways of running the nodes: three processes (their console scripts) and the
+single-process ``suite``.
 """
 
-import os
-from pathlib import Path
-import signal
-import subprocess
-import sys
 import time
 
 from brake_monitor.replay.pipeline import ReplayPipeline
 from brake_monitor.ros_messages import estimate_messages as em
+from brake_monitor.ros_messages.conversions import to_stamp
 from brake_monitor.sources.bag import BagFrameReader
+from helpers.graph_processes import ROOT, start_process, stop_process
 import pytest
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-ROOT = Path(__file__).resolve().parent.parent
 BAG = ROOT / 'bags' / 'steep_short'  # the bundled field-test bag (3,624 steps)
-MODULES = {'can_ingest': 'can_ingest_node', 'estimator': 'estimator_node',
-           'advisor': 'advisor_node', 'suite': 'suite'}
-
-
-def _process(executable, *ros_args):
-    script = Path(sys.executable).parent / executable
-    cmd = [str(script)] if script.exists() else [
-        sys.executable, '-c',
-        f'import sys; from brake_monitor.nodes.{MODULES[executable]} import main; '
-        'sys.exit(main())']
-    return subprocess.Popen(cmd + ['--ros-args', *ros_args], cwd=ROOT, env=dict(os.environ),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate(timeout=10)[0]
 
 
 @pytest.fixture(scope='module')
 def offline_steps():
-    """Return the number of steps the offline replay gives for the bundled bag."""
+    """Return the stamps (ns) of the steps the offline replay gives for the bundled bag."""
     if not BAG.exists():
         pytest.skip(f'{BAG} is not bundled')
 
-    class Count:
-        steps = 0
+    class Stamps:
+        steps = []
 
         def measurements(self, ms):
             pass
 
         def step(self, step):
-            self.steps += 1
-    sink = Count()
+            stamp = to_stamp(step.timestamp)
+            self.steps.append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+    sink = Stamps()
     ReplayPipeline().run_source(BagFrameReader(BAG), sink)
     return sink.steps
 
 
-# Known defect (issue 11, open): in the three-process graph a fast replay lost the first
-# 15-20 s of steps in about one run of three on this machine (2,964 and 3,175 of 3,624
-# steps); the suite has not. Not strict: a pass is reported as XPASS.
-_FLAKY_THREE = pytest.mark.xfail(strict=False, reason='three-process fast replay loses the '
-                                 'first steps in some runs (issue 11, open)')
+def _missing(got, offline):
+    """Describe the offline steps missing from ``got``: how many, where (s from the start)."""
+    missing = sorted(set(offline) - set(got))
+    at = [round((m - offline[0]) * 1e-9, 1) for m in missing]
+    return f'{len(missing)} of {len(offline)} steps missing, at {at[:5]} ... {at[-5:]} s'
 
 
-@pytest.mark.parametrize('layout', [pytest.param('three_processes', marks=_FLAKY_THREE),
-                                    'suite'])
+@pytest.mark.parametrize('layout', ['three_processes', 'suite'])
 def test_fast_replay_gives_every_step(layout, offline_steps):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -101,36 +79,42 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
     procs = []
     try:
         if layout == 'suite':
-            procs.append(_process('suite', '-p', 'use_sim_time:=true',
-                                  *[a.replace('source.', 'can_ingest:source.')
-                                    .replace('replay.', 'can_ingest:replay.') for a in ingest]))
+            procs.append(start_process('suite', '-p', 'use_sim_time:=true',
+                                       *[a.replace('source.', 'can_ingest:source.')
+                                         .replace('replay.', 'can_ingest:replay.')
+                                         for a in ingest]))
         else:
-            procs.append(_process('estimator', '-p', 'use_sim_time:=true'))
-            procs.append(_process('advisor', '-p', 'use_sim_time:=true'))
+            procs.append(start_process('estimator', '-p', 'use_sim_time:=true'))
+            procs.append(start_process('advisor', '-p', 'use_sim_time:=true'))
             end = time.monotonic() + 60.0
             while time.monotonic() < end and not (
                     node.count_publishers(em.ESTIMATE_TOPIC) and
                     node.count_subscribers(em.ESTIMATE_TOPIC) >= 2 and
                     node.count_subscribers('vehicle/measurements')):
                 executor.spin_once(timeout_sec=0.05)
-            procs.append(_process('can_ingest', '-p', 'use_sim_time:=true', *ingest))
+            procs.append(start_process('can_ingest', '-p', 'use_sim_time:=true', *ingest))
         started = time.monotonic()
         last = (0, time.monotonic())
         while time.monotonic() - started < 240.0:
             executor.spin_once(timeout_sec=0.05)
             if len(advice) != last[0]:
                 last = (len(advice), time.monotonic())
-            if procs[-1].poll() is not None and time.monotonic() - last[1] > 3.0:
+            quiet = time.monotonic() - last[1]
+            if procs[-1].poll() is not None and (
+                    quiet > 10.0 or (quiet > 1.0 and len(advice) >= len(offline_steps))):
                 break  # can_ingest (or the suite) ended and nothing more arrives
         elapsed = last[1] - started
     finally:
-        outputs = [_stop(p) for p in procs]
+        outputs = [stop_process(p) for p in procs]
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     assert procs[-1].returncode == 0, outputs[-1][-3000:]
-    stamps = [(m.header.stamp.sec, m.header.stamp.nanosec) for m in estimates]
-    assert len(set(stamps)) == len(stamps) == offline_steps, (len(stamps), outputs[0][-3000:])
-    assert stamps == sorted(stamps)
-    assert len(advice) == offline_steps, outputs[-1][-3000:]
-    print(f'{layout}: {len(estimates)} of {offline_steps} steps in {elapsed:.1f} s')
+    stamps = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in estimates]
+    assert len(set(stamps)) == len(stamps), 'a step published twice'
+    assert stamps == offline_steps, (_missing(stamps, offline_steps), outputs[0][-1500:],
+                                     outputs[-1][-1500:])
+    advised = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in advice]
+    assert advised == offline_steps, (_missing(advised, offline_steps),
+                                      outputs[min(1, len(outputs) - 1)][-1500:])
+    print(f'{layout}: {len(estimates)} of {len(offline_steps)} steps in {elapsed:.1f} s')

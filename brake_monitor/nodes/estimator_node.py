@@ -17,7 +17,8 @@ again and go, in measurement-time order, to the same
 
 Time order across topics: DDS keeps each topic in order, not the topics among themselves, so
 the measurements pass through the core's :class:`~brake_monitor.estimation.reorder.ReorderBuffer`
-(the batch is an ordered stream and waits for nothing; a per-signal topic holds the others
+(the batch is an ordered stream and waits for nothing, and is expected: nothing leaves before
+the first batch; a per-signal topic holds the others
 until its next period, measured in stamp time; an overdue topic stops holding after
 ``reorder_window_s`` of stamp time), fed with the node's monotonic wall clock; when it
 reports idle (nothing for
@@ -29,7 +30,9 @@ measurement they came from; diagnostics (levels from
 honoured). Nothing a topic carries stops the node: non-finite values are dropped at the
 conversion and counted per name (``dropped_<name>``), measurements the core refuses are counted
 (``rejected_inputs``); either makes the next diagnostics WARN
-(:func:`brake_monitor.advice.status.with_input_drops`).
+(:func:`brake_monitor.advice.status.with_input_drops`). The first outputs wait until
+brake/estimate's readers the graph shows are matched
+(:class:`~brake_monitor.nodes.publishing.OutputsMatched`; the inputs stay buffered).
 """
 
 import math
@@ -42,6 +45,7 @@ from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.publishing import create_output_publisher, OutputsMatched
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions, estimate_messages
@@ -84,9 +88,10 @@ class EstimatorNode(Node):
         self.dropped = {}  # measurement name -> non-finite values received
         self.rejected = 0  # measurements the core refused (the node goes on)
         self._reported_drops = 0
-        self._pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+        self._pubs = {topic: create_output_publisher(self, kind, topic, QoSProfile(depth=50))
                       for topic, kind in estimate_messages.estimate_topics(
                           p.config.drums.names).items()}
+        self._outputs_matched = OutputsMatched(self, self._pubs.values())
         topics = conversions.topic_types(thermocouple_names(p.config.drums))
         overrides = QoSOverridingOptions.with_default_policies()
         self.input_batch = p['input_batch']
@@ -96,7 +101,8 @@ class EstimatorNode(Node):
                                                qos_profile_sensor_data,
                                                qos_overriding_options=overrides)
                       for topic, kind in topics.items()]
-        if self.input_batch:
+        if self.input_batch:  # nothing leaves the reorder buffer before the first batch
+            self._reorder.expect(batch_messages.BATCH_TOPIC, ordered=True)
             self._subs.append(self.create_subscription(
                 JointState, batch_messages.BATCH_TOPIC, self._on_batch, BATCH_QOS,
                 qos_overriding_options=overrides))
@@ -119,7 +125,8 @@ class EstimatorNode(Node):
                                        throttle_duration_sec=5.0)
             now = time.monotonic()
             self._reorder.push(topic, measurements, now)
-            self._feed(self._reorder.pop_ready(now))
+            if self._outputs_matched():
+                self._feed(self._reorder.pop_ready(now))
         return on_message
 
     def _subscribe_test_rig(self, p, overrides):
@@ -156,7 +163,8 @@ class EstimatorNode(Node):
             m = Measurement(conversions.from_stamp(msg.header.stamp), name, value, None)
             now = time.monotonic()
             self._reorder.push(topic, [m], now)
-            self._feed(self._reorder.pop_ready(now))
+            if self._outputs_matched():
+                self._feed(self._reorder.pop_ready(now))
         return on_message
 
     def _on_batch(self, msg):
@@ -173,6 +181,8 @@ class EstimatorNode(Node):
         now = time.monotonic()
         watermark = conversions.from_stamp(msg.header.stamp)
         self._reorder.push(topic, measurements, now, ordered=True, watermark=watermark)
+        if not self._outputs_matched():
+            return  # held in the reorder buffer until brake/estimate's readers are matched
         self._feed(self._reorder.pop_ready(now))
         # Every measurement up to the watermark is in: the step pending at an older stamp
         # would be finished by the next measurement, so finish it now (same result).
@@ -206,6 +216,8 @@ class EstimatorNode(Node):
             self.get_logger().warn(f'last step refused: {err}', throttle_duration_sec=5.0)
 
     def _idle_flush(self):
+        if not self._outputs_matched():
+            return
         if self._reorder.idle_due(time.monotonic()):
             self._feed(self._reorder.pop_all())
             self._flush_core()
