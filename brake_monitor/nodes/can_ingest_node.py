@@ -9,19 +9,22 @@ receive thread that only receives and queues (:meth:`LiveFrameSource.start`, the
 receive buffer sized for 1 s of a full bus); a bag or log by a reader thread (paced,
 ``replay.rate``). A decoding thread takes what is queued every ``batch_period_s``, decodes it
 in columns (:meth:`J1939Ingest.feed_arrays`) and publishes the messages of
-:mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time, and
-the same measurements as one ``vehicle/measurements`` batch
-(:mod:`brake_monitor.ros_messages.batch`, reliable), the estimator's input. With a bag or log
-it publishes ``/clock`` from the frame times, and paces itself by its consumers
-(``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
+:mod:`brake_monitor.ros_messages.conversions`, each stamped with its frame's receive time
+(``publish_signals``: by default a per-signal topic only while it has a subscriber), and the
+same measurements as one ``vehicle/measurements`` batch
+(:mod:`brake_monitor.ros_messages.batch`, reliable, always), the estimator's input. With a bag
+or log it publishes ``/clock`` from the frame times, waits before the first frame until the
+consumers the graph shows are matched (``replay.wait_for_consumers_s``), and paces itself by
+them (``replay.max_lead_s``: at most that far ahead of the newest ``brake/estimate`` and
 ``advice/safe_distance``), so a replay as fast as possible loses nothing. Frames lost on a
-live bus (socket buffer or decoder queue overflow) are counted in the source diagnostics
-(``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed, error frames, bus
-state, age of the last frame; level from :func:`brake_monitor.advice.status.source_level`; a
-live bus without any frame for ``diagnostics.source_stale_s`` is ERROR) and every signal
-(stale or not; one never received in ``stale.learning_period_s`` of traffic is OK "not sent by
-this vehicle", or ERROR when in ``stale.required_signals``), on the node's clock. It never
-transmits on the CAN bus: live buses are opened receive-only (:mod:`brake_monitor.sources.live`)
+live bus (the kernel's socket drop counter, decoder queue overflow) are counted in the source
+diagnostics (``frames_lost``). ``/diagnostics`` reports the source (frames/s, malformed,
+error frames, bus state, age of the last frame; level from
+:func:`brake_monitor.advice.status.source_level`; a live bus without any frame for
+``diagnostics.source_stale_s`` is ERROR) and every signal (stale or not; one never received
+in ``stale.learning_period_s`` of traffic is OK "not sent by this vehicle", or ERROR when in
+``stale.required_signals``), on the node's clock. It never transmits on the CAN bus: live
+buses are opened receive-only (:mod:`brake_monitor.sources.live`)
 and reopened after ``source.silence_reopen_s`` without a frame.
 """
 
@@ -38,6 +41,7 @@ from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
+from brake_monitor.nodes.publishing import create_output_publisher
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions
@@ -67,6 +71,18 @@ REPLAY_QUEUE_FRAMES = 20000
 #: A replay stops waiting for the estimator when no brake/estimate came for this long (s of
 #: wall time), until the next one comes: a recording without speed, or no estimator.
 PACE_TIMEOUT_S = 1.0
+#: A consumer that went quiet for PACE_TIMEOUT_S may be slow, not gone (a loaded machine):
+#: up to this many batches and this much frame time are sent past its last output (half the
+#: estimator's batch depth, half the advisor's 100 steps of 0.1 s, so nothing is overwritten
+#: in their readers) before the replay waits again; pacing stops only after PACE_GIVE_UP_S
+#: of wall time without any output.
+PACE_IN_FLIGHT_BATCHES = 50
+PACE_STALL_LEAD_S = 5.0
+PACE_GIVE_UP_S = 10.0
+#: publish_signals subscribed: how often the subscribed per-signal topics are looked up (s).
+SIGNAL_TOPICS_REFRESH_S = 0.1
+#: Wall time the end of a replay waits for every subscriber to acknowledge (s).
+FLUSH_TIMEOUT_S = 10.0
 #: Before the consumers' first output (they are still starting): lead allowed from the first
 #: frame (s of stream time; the first step needs a speed frame, 10 Hz) and the wall-time wait
 #: for that first output (s), so a replay does not outrun consumers that are still importing.
@@ -122,12 +138,15 @@ class CanIngestNode(Node):
         self.replaying = self.source_type in ('bag', 'log')
         qos = REPLAY_QOS if self.replaying else SENSOR_QOS
         self.publishers_by_topic = {
-            topic: self.create_publisher(msg_type, topic, qos)
+            topic: create_output_publisher(self, msg_type, topic, qos)
             for topic, msg_type in conversions.topic_types(drums).items()}
-        self.batch_pub = self.create_publisher(JointState, batch_messages.BATCH_TOPIC,
-                                               REPLAY_QOS if self.replaying else BATCH_QOS)
+        self.batch_pub = create_output_publisher(self, JointState, batch_messages.BATCH_TOPIC,
+                                                 REPLAY_QOS if self.replaying else BATCH_QOS)
         self._frame_id = p['frame_id']
         self.batch_period_s = p['batch_period_s']
+        self.publish_signals = p['publish_signals']
+        self._signal_topics = frozenset()  # per-signal topics published (publish_signals)
+        self._signal_topics_at = -math.inf  # when they were last looked up (monotonic s)
         self.diagnostics = diagnostics.DiagnosticsPublisher(self)
         self.clock_pub = None
         if self.replaying and p['replay.publish_clock']:
@@ -156,6 +175,7 @@ class CanIngestNode(Node):
         self._pacing_off = False
         self._first_paced_ts = None  # stream time of the first paced batch
         self.paced_waits = 0  # batches held back for the estimator (replay)
+        self._sent_since_progress = 0  # batches published since the last consumer output
         self.source, self.frames, self.hardware_id = self._open_source(p)
         self._opened_at = time.monotonic()
         self.done = Future()
@@ -166,10 +186,11 @@ class CanIngestNode(Node):
             self.get_logger().info('replaying with /clock; run with use_sim_time:=true so that '
                                    'diagnostic ages are measured in replay time')
         self._max_lead_s = p['replay.max_lead_s'] if self.replaying else 0.0
+        self._progress_subs = []
         if self._max_lead_s > 0:  # the last outputs of the chain: estimator, then advisor
             for kind, topic in ((JointState, ESTIMATE_TOPIC), (Range, SAFE_DISTANCE_TOPIC)):
-                self.create_subscription(kind, topic, self._on_progress(topic),
-                                         qos_profile_sensor_data)
+                self._progress_subs.append(self.create_subscription(
+                    kind, topic, self._on_progress(topic), qos_profile_sensor_data))
         self.create_timer(p['diagnostics.period_s'], self.publish_diagnostics)
         # Wall-clock housekeeping: notices the end of a replay even when sim time stands still.
         self.create_timer(0.1, self._housekeeping,
@@ -223,7 +244,7 @@ class CanIngestNode(Node):
     def _run(self):
         try:
             if self.replaying:
-                if not self._wait_before_replay():
+                if not self._wait_before_replay() or not self._wait_for_consumers():
                     return
                 reader = threading.Thread(target=self._read_replay, name='can_ingest-reader',
                                           daemon=True)
@@ -311,6 +332,7 @@ class CanIngestNode(Node):
         def on_message(msg):
             self._progress[topic] = (conversions.from_stamp(msg.header.stamp), time.monotonic())
             self._pacing_off = False
+            self._sent_since_progress = 0
         return on_message
 
     def _pace(self, ts):
@@ -334,8 +356,11 @@ class CanIngestNode(Node):
                 break
             if stamp is None and ts - self._first_paced_ts <= STARTUP_LEAD_S:
                 break  # consumers starting: the first step needs a little stream time
-            timeout = PACE_TIMEOUT_S if progress else STARTUP_TIMEOUT_S
-            if time.monotonic() - max(wall, start) > timeout:
+            quiet = time.monotonic() - max(wall, start)
+            if progress and quiet > PACE_TIMEOUT_S and ts - stamp <= PACE_STALL_LEAD_S and \
+                    self._sent_since_progress < PACE_IN_FLIGHT_BATCHES:
+                break  # slow or gone: a few batches more, within the readers' depth
+            if quiet > (PACE_GIVE_UP_S if progress else STARTUP_TIMEOUT_S):
                 self._pacing_off = True  # until the next brake/estimate
                 break
             waited = True
@@ -360,6 +385,50 @@ class CanIngestNode(Node):
                                           f'{need} subscriber(s) on every topic')
                 break
             if self._stop.wait(0.02):
+                return False
+        return True
+
+    def consumers_ready(self):
+        """
+        Return True when every consumer of a paced replay the graph shows is matched in DDS.
+
+        The consumers are the subscribers of vehicle/measurements (the estimator) and the
+        publishers of brake/estimate and advice/safe_distance (the estimator, the advisor:
+        the progress the replay is paced by). Each must be matched with this node's
+        publisher or subscription: what a reliable, volatile topic sends before its reader is
+        matched is lost for good, and progress not heard stops the pacing. The graph
+        (discovery) can know a node some time before the matching is complete. None when the
+        graph shows no consumer at all (a replay for a recorder only: nothing to wait for).
+        """
+        batch = batch_messages.BATCH_TOPIC
+        known = self.count_subscribers(batch) + sum(
+            self.count_publishers(sub.topic_name) for sub in self._progress_subs)
+        if not known:
+            return None
+        if self.batch_pub.get_subscription_count() < max(1, self.count_subscribers(batch)):
+            return False
+        return all(sub.get_publisher_count() >= self.count_publishers(sub.topic_name)
+                   for sub in self._progress_subs)
+
+    def _wait_for_consumers(self):
+        """
+        Before the first frame of a paced replay, wait until consumers_ready(); False: stop.
+
+        At most replay.wait_for_consumers_s of wall time (then a warning, and the replay
+        starts for whoever is matched); no wait without pacing (replay.max_lead_s 0) or when
+        the graph shows no consumer.
+        """
+        limit = self.params['replay.wait_for_consumers_s']
+        if self._max_lead_s <= 0 or limit <= 0:
+            return True
+        deadline = time.monotonic() + limit
+        while self.consumers_ready() is False:
+            if time.monotonic() >= deadline:
+                self.get_logger().warning(
+                    f'starting the replay after {limit:g} s with consumers not yet matched '
+                    f'({batch_messages.BATCH_TOPIC}, {ESTIMATE_TOPIC}, {SAFE_DISTANCE_TOPIC})')
+                return True
+            if self._stop.wait(0.01):
                 return False
         return True
 
@@ -399,13 +468,36 @@ class CanIngestNode(Node):
         if self.clock_pub is not None:
             self._publish_clock(frames)
         pubs, vehicle = self.publishers_by_topic, conversions.TOPICS
+        published = self._published_signal_topics()
         carried = []
         for topic, msg in messages:
-            pubs[topic].publish(msg)
+            if topic in published:
+                pubs[topic].publish(msg)
             if topic in vehicle:
                 carried += conversions.measurements_from_msg(topic, msg)
         watermark = max(frames[-1].timestamp, self._last_frame_ts)
         self.batch_pub.publish(batch_messages.batch_message(carried, self._frame_id, watermark))
+        self._sent_since_progress += 1
+
+    def _published_signal_topics(self):
+        """
+        Return the per-signal topics to publish now (``publish_signals``).
+
+        ``subscribed``: those with a matched subscriber, looked up every
+        SIGNAL_TOPICS_REFRESH_S (a new subscriber is served within that, after DDS matching);
+        what nobody reads costs no serialization. The vehicle/measurements batch is always
+        published.
+        """
+        mode = self.publish_signals
+        if mode != 'subscribed':
+            return self.publishers_by_topic if mode == 'always' else ()
+        now = time.monotonic()
+        if now - self._signal_topics_at >= SIGNAL_TOPICS_REFRESH_S:
+            self._signal_topics_at = now
+            self._signal_topics = frozenset(
+                topic for topic, pub in self.publishers_by_topic.items()
+                if pub.get_subscription_count() > 0)
+        return self._signal_topics
 
     def _housekeeping(self):
         if self.done.done():
@@ -441,10 +533,11 @@ class CanIngestNode(Node):
         return now >= self._last_clock_ts - 1e-6 or \
             time.monotonic() - self._end_wait_started > timeout_s
 
-    def flush(self, timeout_s=2.0):
+    def flush(self, timeout_s=FLUSH_TIMEOUT_S):
         """Wait until every subscriber acknowledged what was published (before exiting)."""
-        deadline = Duration(seconds=timeout_s)
-        acked = [pub.wait_for_all_acked(deadline) for pub in self._all_publishers()]
+        end = time.monotonic() + timeout_s  # one deadline for all of them
+        acked = [pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+                 for pub in self._all_publishers()]
         return all(acked)
 
     # -- diagnostics --------------------------------------------------------------------------
