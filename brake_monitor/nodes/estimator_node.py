@@ -101,6 +101,10 @@ class EstimatorNode(Node):
                                                qos_profile_sensor_data,
                                                qos_overriding_options=overrides)
                       for topic, kind in topics.items()]
+        if not self.input_batch:  # a same-stamp signal heard later must not arrive late
+            for topic in topics:
+                if topic in conversions.TOPICS:
+                    self._reorder.expect(topic)
         if self.input_batch:  # nothing leaves the reorder buffer before the first batch
             self._reorder.expect(batch_messages.BATCH_TOPIC, ordered=True)
             self._subs.append(self.create_subscription(
