@@ -175,11 +175,13 @@ def stamp_matrix(ts):
     within 1e-6 of a half microsecond, and the rest of the range, go through ``'%.6f' % t``).
     """
     ts = np.asarray(ts, np.float64)
-    whole = np.floor(ts)
-    micro_f = (ts - whole) * 1e6
-    below = np.floor(micro_f)
-    fast = (ts >= 0) & (ts < 1e15) & (np.abs(micro_f - below - 0.5) > 1e-6)
-    micro = np.where(micro_f - below > 0.5, below + 1, below).astype(np.int64)
+    with np.errstate(invalid='ignore'):  # non-finite stamps go the slow way below
+        whole = np.floor(ts)
+        micro_f = (ts - whole) * 1e6
+        below = np.floor(micro_f)
+        fast = (ts >= 0) & (ts < 1e15) & (np.abs(micro_f - below - 0.5) > 1e-6)
+        micro = np.where(fast, np.where(micro_f - below > 0.5, below + 1, below), 0)
+    micro = micro.astype(np.int64)
     whole_i = np.where(fast, whole, 0).astype(np.int64)
     carry = micro >= 1_000_000
     whole_i += carry
