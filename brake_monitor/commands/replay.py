@@ -38,6 +38,18 @@ def add_arguments(parser):
                              'longer than a second (default)')
     add_thermocouple_argument(parser)
     parser.add_argument('--quiet', '-q', action='store_true', help='no summary')
+    add_state_arguments(parser)
+
+
+def add_state_arguments(parser):
+    """Add --state-in / --state-out (issue 9: drum state that survives restarts)."""
+    parser.add_argument('--state-in', metavar='FILE',
+                        help='start the drums from this state file (written by --state-out or '
+                             'the estimator node), propagated over the time since its stamp; '
+                             'default: drum_state.file of --params (empty: the prior)')
+    parser.add_argument('--state-out', metavar='FILE',
+                        help='write the drum state at the end to this file (atomically); '
+                             'default: drum_state.file of --params (empty: none)')
 
 
 def add_thermocouple_argument(parser):
@@ -77,7 +89,8 @@ class _Progress:
 
 
 def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=None,
-                      topic=None, progress='never', keep_rows=False, thermocouples=True):
+                      topic=None, progress='never', keep_rows=False, thermocouples=True,
+                      state_in=None, state_out=None):
     """
     Replay ``bag`` into the requested outputs; return ``(summary, pipeline, rows)``.
 
@@ -88,12 +101,15 @@ def replay_to_outputs(bag, params=(), csv_path=None, out_path=None, plot_path=No
     implementation of ``replay`` and ``run``. ``thermocouples``: the bag's thermocouple topics
     (``thermocouples.topic_pattern``) are measurements beside the CAN frames (replacing the
     proprietary PGN's drum temperatures); False: no thermocouple updates at all (blind).
+    ``state_in`` / ``state_out``: drum state files (None: ``drum_state.file`` of ``params``,
+    :meth:`~brake_monitor.replay.pipeline.ReplayPipeline.use_state_file`).
     """
     from brake_monitor.replay.pipeline import ReplayPipeline
     from brake_monitor.replay.outputs import CsvOutput, Outputs, plot_replay, StepRecorder
     from brake_monitor.sources.paths import printable
 
     pipeline = ReplayPipeline(params, thermocouples=thermocouples)
+    pipeline.use_state_file(state_in, state_out)
     source, chunks, is_bag = _open_chunks(bag, pipeline, bag_topic(topic, pipeline.parameters))
     thermocouple_error = _add_thermocouples(bag, pipeline) if is_bag and thermocouples \
         else None
@@ -277,6 +293,7 @@ def format_summary(summary, pipeline, rows=None):
         temps = ', '.join(f'{g} {t:.0f} +- {s:.0f}' for g, t, s in zip(
             est.group_names, est.drum_temperature_c, est.drum_temperature_std_c))
         lines.append(f'final drum temperatures (deg C): {temps}')
+    lines.extend(state_lines(pipeline))
     if rows:
         peaks = []
         for g in (est.group_names if est is not None else ()):
@@ -298,6 +315,27 @@ def format_summary(summary, pipeline, rows=None):
     for kind, path in summary.outputs.items():
         lines.append(f'{kind}: {printable(path)}')
     return lines
+
+
+def state_lines(pipeline):
+    """Return the summary lines of the drum filter's start and state file (issue 9)."""
+    est = pipeline.estimator
+    if est is None or est.initial_state == 'none':
+        return []
+    out = [f'initial drum state: {est.initial_state_note or est.initial_state}']
+    out.extend(f'  {m}' for m in est.state_messages)
+    if pipeline.state_out and est.drum.initialised:
+        from brake_monitor.sources.paths import printable
+        out.append(f'drum state written: {printable(pipeline.state_out)}')
+    return out
+
+
+def print_state_messages(pipeline):
+    """Print the refused or unreadable state files on stderr (one line each)."""
+    import sys
+    est = pipeline.estimator
+    for m in (est.state_messages if est is not None else ()):
+        print(f'brake-monitor: {m}', file=sys.stderr)
 
 
 def _time_lines(summary):
@@ -450,7 +488,8 @@ def run(args):
     """Replay, write the outputs, print the summary."""
     summary, pipeline, rows = replay_to_outputs(
         args.bag, args.params, args.csv, args.out, args.plot, args.topic, args.progress,
-        thermocouples=args.thermocouples)
+        thermocouples=args.thermocouples, state_in=args.state_in, state_out=args.state_out)
+    print_state_messages(pipeline)
     if not args.quiet:
         for line in format_summary(summary, pipeline, rows):
             print(line)

@@ -75,13 +75,15 @@ def add_arguments(parser):
                         help='also write replay.mcap (decoded signals, estimates, advice)')
     parser.add_argument('--progress', choices=('auto', 'always', 'never'), default='auto',
                         help='progress bar on stderr (default: auto, on a terminal)')
-    from brake_monitor.commands.replay import add_thermocouple_argument
+    from brake_monitor.commands.replay import add_state_arguments, add_thermocouple_argument
     add_thermocouple_argument(parser)
+    add_state_arguments(parser)
 
 
 def run(args):
     """Replay the bundled (or given) bag into the output folder and print the summary."""
-    from brake_monitor.commands.replay import exit_status, format_summary, replay_to_outputs
+    from brake_monitor.commands.replay import exit_status, format_summary, \
+        print_state_messages, replay_to_outputs
     from brake_monitor.sources.paths import printable
     bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.output_dir)
@@ -96,7 +98,9 @@ def run(args):
             mcap.unlink()  # the main job's own output of an earlier run
     summary, pipeline, rows = replay_to_outputs(
         bag, args.params, out / 'replay.csv', mcap, out / 'replay.png', topic=args.topic,
-        progress=args.progress, thermocouples=args.thermocouples)
+        progress=args.progress, thermocouples=args.thermocouples, state_in=args.state_in,
+        state_out=args.state_out)
+    print_state_messages(pipeline)
     print(f'brake-monitor run: replayed {printable(bag)}')
     for line in format_summary(summary, pipeline, rows):
         print(line)

@@ -535,3 +535,71 @@ class DrumEstimator:
         self.kf.update(np.array([[z]]), R=np.array([[r]]), H=h)
         self.counters['thermocouple_updates'] += 1
         return True
+
+    # -- issue 9: persisted state and the initial prior (estimation/drum_state_file.py) -----
+    def state_names(self) -> tuple[str, ...]:
+        """
+        Return a name for each state of the filter, in state order.
+
+        ``T.<group>``, ``share.<group>``, ``force_error_n``, ``cooling_eps``, then
+        ``offset.<sensor>`` of single-drum thermocouples (a model with more states adds its
+        own names here: the state file stores states by name).
+        """
+        names = [f'T.{g}' for g in self.names] + [f'share.{g}' for g in self.names]
+        names += ['force_error_n', 'cooling_eps']
+        by_index = {i: s for s, i in self._sensor_index.items()}
+        names += [f'offset.{by_index.get(i, i)}' for i in range(len(names), self.kf.dim_x)]
+        return tuple(names)
+
+    def export_state(self) -> tuple[tuple[str, ...], NDArray[np.float64], NDArray[np.float64]]:
+        """
+        Return ``(names, mean, covariance)`` of the states a restart can carry.
+
+        Sensor offsets are left out: they belong to a test rig's thermocouples, which are
+        matched again (with their prior) when they report after the restart.
+        """
+        names = self.state_names()
+        keep = [i for i, n in enumerate(names) if not n.startswith('offset.')]
+        return (tuple(names[i] for i in keep), self.kf.x[keep, 0].copy(),
+                self.kf.P[np.ix_(keep, keep)].copy())
+
+    def restore(self, names: tuple[str, ...], mean: NDArray[np.float64],
+                covariance: NDArray[np.float64], stamp_s: float, time_s: float,
+                ambient_c: float, force_std_n: float = 0.0, max_step_s: float = 60.0) -> int:
+        """
+        Start from a saved state of ``stamp_s`` and propagate it to ``time_s``; return states used.
+
+        States are matched by name (others keep their prior, uncorrelated); the temperatures
+        then follow the thermal model at zero brake power, standstill and the current
+        ``ambient_c`` over the gap (Eq. 7-8 with P = 0), in steps of at most ``max_step_s``;
+        the covariance grows by the process noise over it (cooling-rate error included).
+        """
+        self.initialise(stamp_s, ambient_c, force_std_n)
+        own = {n: i for i, n in enumerate(self.state_names())}
+        pairs = [(own[n], j) for j, n in enumerate(names) if n in own]
+        mine = np.array([i for i, _ in pairs], dtype=int)
+        theirs = np.array([j for _, j in pairs], dtype=int)
+        if pairs:
+            self.kf.x[mine, 0] = np.asarray(mean, dtype=float)[theirs]
+            self.kf.P[np.ix_(mine, mine)] = np.asarray(covariance, dtype=float)[
+                np.ix_(theirs, theirs)]
+        i_f = self._i_force
+        var_f = float(self.kf.P[i_f, i_f])
+        if var_f > force_std_n ** 2:  # the force error of the last run is not this one's
+            self._cap_force_variance()
+        self.set_inputs(DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n))
+        t = float(stamp_s)
+        while t < time_s:
+            t = min(t + max_step_s, float(time_s))
+            self.predict_to(t)
+        self.time = float(time_s)
+        return len(pairs)
+
+    def initialise_prior(self, time_s: float, ambient_c: float, offset_c: float,
+                         std_c: Optional[tuple] = None, force_std_n: float = 0.0) -> None:
+        """Start at ``ambient + offset_c`` with group std ``std_c`` (None: the initial std)."""
+        self.initialise(time_s, ambient_c, force_std_n)
+        g = self.n_groups
+        self.kf.x[:g, 0] = ambient_c + offset_c
+        if std_c is not None:
+            self.kf.P[:g, :g] = np.diag(np.square(np.asarray(std_c, dtype=float)))

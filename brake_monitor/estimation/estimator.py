@@ -33,7 +33,9 @@ from dataclasses import dataclass
 import math
 from typing import Any, Iterable, NamedTuple, Optional, TYPE_CHECKING, Union
 
-from brake_monitor.errors import ParameterSource
+from brake_monitor.errors import InputError, ParameterSource
+from brake_monitor.estimation.drum_state_file import DrumState, DrumStateParams, \
+    INITIAL_STATES, read_state, refusal, write_state
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
@@ -128,6 +130,9 @@ class Estimate:
     grade_force_balance_std: float = math.nan
     mass_std_kg: float = 0.0
     mass_source: float = 0.0  # code of estimation.mass.MASS_SOURCES (0 prior, 1 cvw, 2 est.)
+    # issue 9: the drum filter's start, code of drum_state_file.INITIAL_STATES (0 none yet,
+    # 1 a state file, 2 the warm prior, 3 the cold prior)
+    drum_initial_state: float = 0.0
 
     def temperature_of(self, group: str) -> tuple[float, float]:
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
@@ -199,6 +204,7 @@ class Estimator:
         self.grade = GradeEstimator(grade_params, config.vehicle.mass_kg,
                                     self.drum.params.mass_std_fraction)
         self.balance_window = ForceBalanceWindow(grade_params)
+        self._init_drum_start(params, source)
         self.cvw = CvwMass(grade_params, config.vehicle.mass_kg)
         self._fb_grade = (math.nan, math.nan)  # last force-balance window: grade, std
         self.vehicle = config.vehicle
@@ -391,13 +397,15 @@ class Estimator:
         inputs, info = self._inputs(t, speed, accel)
         if self._first_time is None:
             self._first_time = t
+            self._first_speed = speed
         if self.drum.initialised:
             self.drum.predict_to(t)
             if gap:
                 self.drum.end_gap()
         elif info['ambient_known'] or t - self._first_time >= self.settings.input_timeout_s:
-            # Start at the measured ambient (AMB, SPN 171) once known, else the road default.
-            self.drum.initialise(t, info['ambient_c'], inputs.force_std_n)
+            # Start at the measured ambient (AMB, SPN 171) once known, else the road default:
+            # from a state file, or the warm or cold prior (issue 9, _start_drums).
+            self._start_drums(t, info['ambient_c'], inputs.force_std_n)
         self.drum.set_inputs(inputs)
         self._step_time = t
         self._step_speed = speed
@@ -412,7 +420,8 @@ class Estimator:
             drum_power_w=tuple(float(x) for x in self.drum.per_drum_power_w(inputs)),
             force_std_n=inputs.force_std_n,
             altitude_grade_cov=float(self.grade.covariance[0, 1]) if self.grade.initialised
-            else 0.0, **info)
+            else 0.0, drum_initial_state=float(INITIAL_STATES.index(self.initial_state)),
+            **info)
         self.counters['estimates'] += 1
         self.last_estimate = est
         return est
@@ -723,3 +732,141 @@ class Estimator:
         if fraction is None or not reference:
             return None
         return max(-fraction, 0.0) * reference
+
+    # -- issue 9: drum state that survives restarts, the initial prior ---------------------------
+    def _init_drum_start(self, params: dict, source: ParameterSource) -> None:
+        """Read ``drum_state.*``; no state file loaded yet (:meth:`load_state`)."""
+        self.drum_start = DrumStateParams.from_params(params, source)
+        self._state_in: Optional[DrumState] = None
+        self._state_path = ''
+        self._first_speed = 0.0
+        self.initial_state = 'none'  # of drum_state_file.INITIAL_STATES
+        self.initial_state_note = ''  # one line: what the start used and why
+        self.state_messages: list[str] = []  # one line per refused or unreadable state
+        self.vehicle_vin = ''  # VIN (VI PGN 65260, SPN 237) when known: note_vehicle
+        self._vin_to_confirm = ''  # VIN of the state used, while the vehicle's is unknown
+
+    def load_state(self, path: Union[str, 'os.PathLike[str]'], required: bool = True) -> bool:
+        """
+        Take the drum state of file ``path`` for the start (checked then, :meth:`_start_drums`).
+
+        ``required``: an unreadable or missing file is an InputError naming it; else (the node's
+        ``drum_state.file``) one line in :attr:`state_messages` and the prior is used (a
+        missing file is the first start: only noted). Return True when a state was read.
+        """
+        from pathlib import Path
+        try:
+            self._state_in = read_state(path)
+        except InputError as err:
+            if required:
+                raise
+            if Path(path).exists():
+                self.state_messages.append(f'{err}; prior used')
+            self.initial_state_note = f'{err}; prior used'
+            return False
+        self._state_path = str(path)
+        return True
+
+    @property
+    def wants_vin(self) -> bool:
+        """Return True while a state's vehicle waits to be confirmed (call note_vehicle)."""
+        return bool(self._state_in is not None and not self.vehicle_vin)
+
+    def note_vehicle(self, vin: str) -> None:
+        """
+        Note the vehicle's VIN (VI PGN 65260, SPN 237), written into the state file.
+
+        A state used before the VIN was known that turns out to be of another vehicle is
+        dropped: the drums start again from the prior, now (one line in state_messages).
+        """
+        if not vin or vin == self.vehicle_vin:
+            return
+        self.vehicle_vin = vin
+        theirs, self._vin_to_confirm = self._vin_to_confirm, ''
+        if theirs and theirs != vin and self.initial_state == 'state' and self.drum.initialised:
+            reason = f'state of vehicle VIN {theirs}, this vehicle is VIN {vin}'
+            self.state_messages.append(f'{self._state_path}: refused: {reason}; prior used '
+                                       'from now')
+            assert self.drum.time is not None  # initialised
+            self._start_from_prior(self.drum.time, self.drum.inputs.ambient_c,
+                                   self.drum.inputs.force_std_n, reason)
+
+    def _start_drums(self, t: float, ambient_c: float, force_std_n: float) -> None:
+        """
+        Start the drum filter at ``t``: from the state file if usable, else from a prior.
+
+        A state is propagated from its stamp to ``t`` at standstill and zero brake power
+        with the current ambient (:meth:`DrumEstimator.restore`); a refused one is said in
+        one line (:attr:`state_messages`) and the prior is used.
+        """
+        state = self._state_in
+        if state is not None:
+            reason = refusal(state, self.drum.params.thermal_model, self.drum.names,
+                             self.vehicle_vin, t, self.drum_start.max_age_s)
+            if reason is None:
+                self.drum.restore(state.state_names, state.mean, state.covariance,
+                                  state.stamp_s, t, ambient_c, force_std_n)
+                self.initial_state = 'state'
+                self._vin_to_confirm = '' if self.vehicle_vin else state.vin
+                temps = ', '.join(f'{g} {x:.0f} +- {s:.0f}' for g, (x, s) in
+                                  state.temperatures_c().items())
+                self.initial_state_note = (
+                    f'state file {self._state_path} ({temps} deg C, '
+                    f'{max(t - state.stamp_s, 0.0):.0f} s before the first step)')
+                return
+            self.state_messages.append(f'{self._state_path}: refused: {reason}; prior used')
+            self._start_from_prior(t, ambient_c, force_std_n, f'state refused: {reason}')
+            return
+        self._start_from_prior(t, ambient_c, force_std_n, self.initial_state_note)
+
+    def _start_from_prior(self, t: float, ambient_c: float, force_std_n: float,
+                          why: str = '') -> None:
+        """
+        Start from the cold or the warm prior (no usable state).
+
+        Cold (the first speed sample at most ``drum_state.cold_max_speed_mps``: parked, the
+        drums at ambient): ambient + ``drum.initial_offset_c``, ``drum.initial_temperature_
+        std_c``. Warm (the recording starts with the truck moving: the drums may be hot from
+        driving before it): ambient + ``drum_state.warm_prior_offset_c``, std
+        ``drum_state.warm_prior_std_c``.
+        """
+        s = self.drum_start
+        p = self.drum.params
+        if self._first_speed <= s.cold_max_speed_mps:
+            self.drum.initialise(t, ambient_c, force_std_n)
+            self.initial_state = 'cold_prior'
+            what = (f'cold prior (standstill at the start): ambient + {p.initial_offset_c:g} K, '
+                    f'std {", ".join(f"{x:g}" for x in p.initial_temperature_std_c)} K')
+        else:
+            self.drum.initialise_prior(t, ambient_c, s.warm_prior_offset_c,
+                                       (s.warm_prior_std_c,) * self.drum.n_groups, force_std_n)
+            self.initial_state = 'warm_prior'
+            what = (f'warm prior (moving at the start, {self._first_speed * 3.6:.0f} km/h): '
+                    f'ambient + {s.warm_prior_offset_c:g} K, std {s.warm_prior_std_c:g} K')
+        self.initial_state_note = what + (f' ({why})' if why else '')
+
+    def drum_state(self) -> Optional[DrumState]:
+        """Return the drum filter's state for a state file (None before it started)."""
+        if not self.drum.initialised or self.drum.time is None:
+            return None
+        names, mean, cov = self.drum.export_state()
+        vin = self.vehicle_vin or (self._state_in.vin if self.initial_state == 'state'
+                                   and self._state_in is not None else '')
+        return DrumState(model=self.drum.params.thermal_model, groups=tuple(self.drum.names),
+                         state_names=names, mean=mean, covariance=cov,
+                         ambient_c=float(self.drum.inputs.ambient_c),
+                         stamp_s=float(self.drum.time), vin=vin)
+
+    def save_state(self, path: Union[str, 'os.PathLike[str]']) -> bool:
+        """Write the drum state to ``path`` atomically; False (nothing written) before start."""
+        state = self.drum_state()
+        if state is None:
+            return False
+        write_state(path, state)
+        return True
+
+    def start_diagnostics(self) -> dict[str, object]:
+        """Return the /diagnostics key/values of the drum filter's start (issue 9)."""
+        return {'drum_initial_state': self.initial_state,
+                'drum_initial_state_note': self.initial_state_note,
+                'drum_state_file': self.drum_start.file}

@@ -272,12 +272,27 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
     row.update((k, adv[k]) for k in ADVICE_COLUMNS if k in adv)
     row.update((k, v) for k, v in est.items() if k not in row)
     row.update(model_columns(step.estimate))
+    row.update(drum_start_columns(step.estimate))
     row.update((k, v) for k, v in adv.items() if k not in row)
     if reference:
         t = step.timestamp
         for name in reference.names:
             row[name] = reference.at(name, t)
     return row
+
+
+def drum_start_columns(estimate: Any) -> Row:
+    """
+    Return the CSV column of the drum filter's start (issue 9): ``drum_initial_state``.
+
+    A label of :data:`~brake_monitor.estimation.drum_state_file.INITIAL_STATES`: ``state``
+    (a state file), ``warm_prior``, ``cold_prior`` (``none`` before the filter started).
+    """
+    code = getattr(estimate, 'drum_initial_state', None)
+    if code is None:
+        return {}
+    from brake_monitor.estimation.drum_state_file import INITIAL_STATES
+    return {'drum_initial_state': INITIAL_STATES[int(code)]}
 
 
 def model_columns(estimate: Any) -> Row:

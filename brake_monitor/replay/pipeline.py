@@ -139,6 +139,7 @@ class ReplayPipeline:
         self.frames = 0
         self.first_timestamp: Optional[float] = None
         self.last_timestamp: Optional[float] = None
+        self.state_out: Optional[str] = None  # issue 9: drum state written at the end
 
     def _build_cores(self, source: Optional[str]) -> None:
         """Build the estimator and advisor cores as their nodes do (their own sections)."""
@@ -193,7 +194,41 @@ class ReplayPipeline:
         self.ingest.finish()
         if self.estimator is None:
             return []
-        return [self._step(est) for est in self.estimator.flush()]
+        steps = [self._step(est) for est in self.estimator.flush()]
+        self._finish_state()
+        return steps
+
+    # -- issue 9: the drum state file (estimation/drum_state_file.py) ---------------------------
+    def use_state_file(self, state_in: Optional[str] = None,
+                       state_out: Optional[str] = None) -> None:
+        """
+        Start the drums from ``state_in`` and write their state to ``state_out`` at the end.
+
+        None: the estimator's ``drum_state.file`` for both (empty: off), a missing file there
+        being the first start; a ``state_in`` given is required (InputError if unreadable).
+        A state refused at the start (another model or vehicle, future, too old) is said in
+        ``estimator.state_messages`` and the prior used.
+        """
+        est = self.estimator
+        if est is None:
+            return
+        default = est.drum_start.file or None
+        if state_in is not None:
+            est.load_state(state_in, required=True)
+        elif default:
+            est.load_state(default, required=False)
+        self.state_out = state_out if state_out is not None else default
+
+    def _check_vehicle(self) -> None:
+        """Give the estimator the VIN once the bus told it (the state's vehicle check)."""
+        if self.estimator is not None:
+            self.estimator.note_vehicle(self.ingest.identification.vin)
+
+    def _finish_state(self) -> None:
+        """End of input: note the VIN, write the drum state if asked (atomically)."""
+        self._check_vehicle()
+        if self.state_out and self.estimator is not None:
+            self.estimator.save_state(self.state_out)
 
     @property
     def measurement_counts(self) -> dict[str, int]:
@@ -336,6 +371,8 @@ class ReplayPipeline:
             for n, last, measurements, frame_index in batches:
                 if not measurements:
                     continue
+                if self.estimator is not None and self.estimator.wants_vin:
+                    self._check_vehicle()  # a state waits for the VIN (issue 9)
                 n_meas += len(measurements)
                 if on_measurements is not None:
                     if frame_index is None:

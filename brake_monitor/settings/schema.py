@@ -502,6 +502,27 @@ _ESTIMATOR = _specs(
               'Add EEC3 SPN 2978 (accessory parasitic losses) to SPN 514 friction: true for '
               'ECUs (and the simulator) that report the accessories apart; false where SPN 514 '
               'already includes them (its J1939-71 definition).', node=_EST),
+    # Issue 9: drum state that survives restarts (estimation/drum_state_file.py), the prior.
+    ParamSpec('drum_state.file', 'string',
+              'Drum state file (JSON: the drum filter state by name, model, VIN, stamp): read '
+              'at start and propagated over the time off; the node writes it every '
+              'drum_state.period_s and at shutdown. Empty: off.', node=_EST),
+    ParamSpec('drum_state.period_s', 'double',
+              'Node: write the drum state file this often (s, steady clock; 0: at shutdown '
+              'only).', 0.0, 86400.0, node=_EST),
+    ParamSpec('drum_state.max_age_s', 'double',
+              'A drum state older than this at the first measurement is refused and the prior '
+              'used (s of measurement time).', 0.0, 30.0 * 86400.0, node=_EST),
+    ParamSpec('drum_state.warm_prior_offset_c', 'double',
+              'No usable state and the truck moving at the start: initial drum temperature '
+              'above ambient (deg C).', -20.0, 400.0, node=_EST),
+    ParamSpec('drum_state.warm_prior_std_c', 'double',
+              'No usable state and the truck moving at the start: initial std of each drum '
+              'group temperature (deg C).', 0.1, 500.0, node=_EST),
+    ParamSpec('drum_state.cold_max_speed_mps', 'double',
+              'A first speed sample at most this fast is a cold start (parked: ambient + '
+              'drum.initial_offset_c, std drum.initial_temperature_std_c), faster the warm '
+              'prior (m/s).', 0.0, 50.0, node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
