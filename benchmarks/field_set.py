@@ -16,6 +16,14 @@ The field set: bags of one simulated truck that is not the package's model (FIEL
   hub's values, group equivalents of the estimator's parameters) and each bag's conditions;
 - ``DIR/profiles/<route>.csv``: the routes.
 
+The bags are one truck's day (issue 9): the routes driven in :data:`DAY` order with parked
+stops between them; the first drive starts cold after the night, each later one with the
+drums and hubs the drive before left, cooled over the stop by the simulator's own truth
+(:func:`brake_monitor.sim.thermal.cool_parked`); every descent ends with a run-out of gentle
+road, so that the data hold cooling. The recordings carry the day's clock (the logger's
+start time) and the truck's VIN. ``--legacy`` writes the earlier set instead (independent
+drives, each starting with warm drums, no run-outs).
+
 ``--only NAME`` (repeatable) writes some bags, ``--no-blind`` skips the blind variants.
 """
 
@@ -32,13 +40,13 @@ from typing import Any
 from brake_monitor.settings.model import load_config
 from brake_monitor.sim.driver import Ambient
 from brake_monitor.sim.engine import EngineMaps
-from brake_monitor.sim.profiles import Block, builtin_profile, synthetic_profile, \
-    write_profile_csv
+from brake_monitor.sim.profiles import Block, BUILTIN_PROFILES, builtin_profile, \
+    synthetic_profile, write_profile_csv
 from brake_monitor.sim.roadload import RoadLoadLaw
-from brake_monitor.sim.thermal import HubSettings
+from brake_monitor.sim.thermal import cool_parked, HubSettings, TruthHubs
 from brake_monitor.sim.truck import SimResult, simulate, TruckSettings
 from brake_monitor.sim.truth import IndependentTruth
-from brake_monitor.sim.writer import FieldLogger, LoggerSettings
+from brake_monitor.sim.writer import DEFAULT_START_TIME_S, FieldLogger, LoggerSettings
 import numpy as np
 import yaml
 
@@ -67,6 +75,11 @@ ROUTES: dict[str, dict[str, Any]] = {
     'g4218_section1': {'builtin': 'g4218_section1'},
 }
 
+#: The run-out after each route of the day (issue 9): gentle road on which the drums cool
+#: (chosen: 3 km at -1.2 % mean, the valley floor after a mountain descent).
+RUNOUT = Block('runout', 3000.0, 36.0, 0.004, (400.0, 900.0))
+VIN = 'YS2R4X20005399401'  # the field truck's VIN (VI PGN 65260, SPN 237; made up)
+
 
 @dataclass(frozen=True)
 class FieldBag:
@@ -82,7 +95,8 @@ class FieldBag:
     initial_hub_rise_k: float
 
 
-BAGS = (
+#: The earlier set (``--legacy``): independent drives, warm at the start, no run-outs.
+LEGACY_BAGS = (
     FieldBag('descent7k_40', 'descent7k', 40.0, 11, 15.0, 3.0, 55.0, 30.0),
     FieldBag('descent7k_50', 'descent7k', 50.0, 12, 22.0, 5.0, 75.0, 40.0),
     FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 25.0, 15.0),
@@ -91,22 +105,62 @@ BAGS = (
 )
 
 
-def route_profile(name: str, seed: int) -> Any:
-    """Return the RoadProfile of route ``name``."""
+@dataclass(frozen=True)
+class DayDrive:
+    """One drive of the truck's day: the bag, and the parked stop before it (s)."""
+
+    bag: FieldBag
+    parked_before_s: float  # the first drive: the night (drums and hubs at ambient)
+
+
+#: The truck's day (chosen): cold after the night, then the routes with stops between them.
+#: Drum rises in FieldBag are unused here (the drums carry over); the calibration bag is
+#: descent7k_40 (the second drive).
+DAY = (
+    DayDrive(FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 0.0, 0.0), 10.0 * 3600.0),
+    DayDrive(FieldBag('descent7k_40', 'descent7k', 40.0, 11, 15.0, 3.0, 0.0, 0.0), 25 * 60.0),
+    DayDrive(FieldBag('g4218_s1_60', 'g4218_section1', 60.0, 15, 20.0, 3.0, 0.0, 0.0),
+             40 * 60.0),
+    DayDrive(FieldBag('descent7k_50', 'descent7k', 50.0, 12, 22.0, 5.0, 0.0, 0.0), 15 * 60.0),
+    DayDrive(FieldBag('steep_short_35', 'steep_short', 35.0, 14, 18.0, 4.0, 0.0, 0.0),
+             8 * 60.0),
+)
+CALIBRATION_BAG = 'descent7k_40'
+BAGS = tuple(d.bag for d in DAY)
+DAY_START_S = DEFAULT_START_TIME_S  # the first drive's recording starts here (epoch s)
+
+
+def route_profile(name: str, seed: int, runout: bool = False) -> Any:
+    """Return the RoadProfile of route ``name`` (``runout``: with :data:`RUNOUT` after it)."""
     spec = ROUTES[name]
+    tail = (RUNOUT,) if runout else ()
     if 'builtin' in spec:
-        return builtin_profile(spec['builtin'], seed=1)
-    return synthetic_profile(name, spec['blocks'], spec['start_m'], seed=7, k_value_m=3000.0,
-                             description=spec['description'], start_lat_deg=30.1,
+        if not runout:
+            return builtin_profile(spec['builtin'], seed=1)
+        blocks, start, options = BUILTIN_PROFILES[spec['builtin']]
+        options = {**options, 'description': options['description'] + ', then a 3 km run-out'}
+        return synthetic_profile(name, tuple(blocks) + tail, start, 1, **options)
+    description = spec['description'] + (', then a 3 km run-out' if runout else '')
+    return synthetic_profile(name, tuple(spec['blocks']) + tail, spec['start_m'], seed=7,
+                             k_value_m=3000.0, description=description, start_lat_deg=30.1,
                              start_lon_deg=102.7, start_bearing_deg=60.0)
 
 
-def truck_settings(bag: FieldBag) -> TruckSettings:
-    """Return the field truck's TruckSettings for ``bag`` (its start temperatures, wind)."""
+def truck_settings(bag: FieldBag, start: Any = None) -> TruckSettings:
+    """
+    Return the field truck's TruckSettings for ``bag`` (its start temperatures, wind).
+
+    ``start``: ``(drum_c, hub_c)`` per drum, carried over from the drive before (the day);
+    None: ``bag``'s rises above ambient (the legacy set).
+    """
+    hubs = replace(FIELD_TRUTH.hubs, initial_drum_rise_k=bag.initial_drum_rise_k,
+                   initial_hub_rise_k=bag.initial_hub_rise_k)
+    if start is not None:
+        hubs = replace(hubs, initial_drum_c=tuple(float(x) for x in start[0]),
+                       initial_hub_c=tuple(float(x) for x in start[1]))
     truth = replace(FIELD_TRUTH,
                     road=replace(FIELD_TRUTH.road, wind_speed_mps=bag.wind_speed_mps),
-                    hubs=replace(FIELD_TRUTH.hubs, initial_drum_rise_k=bag.initial_drum_rise_k,
-                                 initial_hub_rise_k=bag.initial_hub_rise_k))
+                    hubs=hubs)
     return TruckSettings(truth='independent', independent=truth, truck_seed=TRUCK_SEED)
 
 
@@ -175,46 +229,104 @@ def plain(obj: Any) -> Any:
     return obj
 
 
+def hubs_of(result: SimResult) -> TruthHubs:
+    """Return the truth's per-drum hubs of a drive (from its truth parameters)."""
+    d = dict(result.truth_parameters['hubs'])
+    return TruthHubs(**{k: (np.array(v, dtype=float) if isinstance(v, list) else v)
+                        for k, v in d.items()})
+
+
+def after_stop(result: SimResult, parked_s: float, ambient_c: float) -> tuple[Any, Any]:
+    """Return ``(drum_c, hub_c)`` per drum after the drive of ``result`` and ``parked_s`` parked."""
+    drum, hub = cool_parked(result.drums, hubs_of(result), result.drum_temp_c[-1],
+                            result.hub_temp_c[-1], ambient_c, parked_s)
+    assert hub is not None  # two-node truth
+    return drum, hub
+
+
+def drives(legacy: bool) -> list[DayDrive]:
+    """Return the drives to simulate, in order (the day, or the legacy set)."""
+    if legacy:
+        return [DayDrive(b, math.nan) for b in LEGACY_BAGS]
+    return list(DAY)
+
+
 def main(argv: Any = None) -> int:
     """Write the field set; print one line per bag and the total time."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', required=True, type=Path, help='folder to create the bags in')
     ap.add_argument('--only', action='append', default=[], metavar='NAME',
-                    help=f'write only these bags ({", ".join(b.name for b in BAGS)})')
+                    help=f'write only these bags ({", ".join(b.name for b in BAGS)}); the day '
+                         'is simulated up to them all the same (the drums carry over)')
     ap.add_argument('--no-blind', action='store_true', help='no <bag>_blind variants')
+    ap.add_argument('--legacy', action='store_true',
+                    help='the earlier set: independent drives with warm drums, no run-outs')
     args = ap.parse_args(argv)
-    bags = [b for b in BAGS if not args.only or b.name in args.only]
-    unknown = set(args.only) - {b.name for b in BAGS}
+    plan = drives(args.legacy)
+    names = [d.bag.name for d in plan]
+    unknown = set(args.only) - set(names)
     if unknown:
         print(f'field_set: unknown bag {sorted(unknown)[0]!r}', file=sys.stderr)
         return 2
-    clash = [args.out / b.name for b in bags if (args.out / b.name).exists()]
+    wanted = [n for n in names if not args.only or n in args.only]
+    clash = [args.out / n for n in wanted if (args.out / n).exists()]
     if clash:
         print(f'field_set: {clash[0]} exists already; not overwritten', file=sys.stderr)
         return 2
+    if not args.legacy and args.only:  # the day up to the last bag asked for
+        plan = plan[:max(names.index(n) for n in wanted) + 1]
     (args.out / 'profiles').mkdir(parents=True, exist_ok=True)
     config = load_config([VEHICLE_YAML])
+    n_drums = sum(g.count for g in config.drums.groups)
     start = time.perf_counter()
     truth: dict[str, Any] = {'bags': {}}
-    for bag in bags:
+    if not args.legacy:
+        truth['day'] = {'order': [d.bag.name for d in DAY], 'calibration_bag': CALIBRATION_BAG,
+                        'vin': VIN, 'start_time_s': DAY_START_S,
+                        'runout': asdict(RUNOUT)}
+    previous: Any = None  # (SimResult, start time) of the drive before
+    for k, drive in enumerate(plan):
+        bag = drive.bag
         t0 = time.perf_counter()
-        profile = route_profile(bag.route, bag.seed)
-        write_profile_csv(profile, args.out / 'profiles' / f'{bag.route}.csv')
-        settings = truck_settings(bag)
+        profile = route_profile(bag.route, bag.seed, runout=not args.legacy)
+        if args.legacy:
+            begin, logger_settings, temps = DEFAULT_START_TIME_S, LoggerSettings(), None
+        else:
+            if previous is None:  # after the night: drums and hubs at ambient
+                begin = DAY_START_S
+                temps = (np.full(n_drums, bag.ambient_c), np.full(n_drums, bag.ambient_c))
+            else:
+                begin = previous[1] + previous[0].duration_s + drive.parked_before_s
+                temps = after_stop(previous[0], drive.parked_before_s, bag.ambient_c)
+            logger_settings = LoggerSettings(start_time_s=begin, vin=VIN)
+        settings = truck_settings(bag, temps)
         result = simulate(profile, config, speed_kmh=bag.speed_kmh, truck=settings,
                           ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed)
-        logger = FieldLogger(result, LoggerSettings())
+        previous = (result, begin)
+        if bag.name not in wanted:
+            print(f'{bag.name}: simulated for the day (not written)', flush=True)
+            continue
+        write_profile_csv(profile, args.out / 'profiles' / f'{bag.route}.csv')
+        logger = FieldLogger(result, logger_settings)
         n = logger.write_bag(args.out / bag.name, leading_slash=True)
         if not args.no_blind:
             logger.blind().write_bag(args.out / f'{bag.name}_blind', leading_slash=True)
         info = bag_truth(bag, result, n)
+        info['start_time_s'] = begin
+        if not args.legacy:
+            info['day_order'] = k + 1
+            info['parked_before_s'] = drive.parked_before_s
+            info['start_hub_c'] = {g: round(float(np.mean([h for h, gg in zip(
+                result.hub_temp_c[0], result.drums.group) if gg == g])), 2)
+                for g in dict.fromkeys(result.drums.group)}
         truth['bags'][bag.name] = info
         if 'truck' not in truth:
             truth['truck'] = {
                 'vehicle_file': VEHICLE_YAML.name, 'truth': 'independent',
                 'truck_seed': TRUCK_SEED, 'vehicle': asdict(config.vehicle),
                 'groups': group_truth(result),
-                'own_laws': asdict(FIELD_TRUTH),
+                'own_laws': asdict(replace(FIELD_TRUTH, hubs=replace(
+                    FIELD_TRUTH.hubs, initial_drum_c=None, initial_hub_c=None))),
                 'tabulated': {k: v for k, v in result.truth_parameters.items()
                               if k not in ('wind_from_deg', 'hubs')},
                 'drums': result.drums.as_dict(),
@@ -238,7 +350,7 @@ def main(argv: Any = None) -> int:
         truth = {**old, 'truck': truth.get('truck', old.get('truck'))}
     path.write_text('# True parameters of the field truck and of each bag (field_set.py).\n'
                     + yaml.safe_dump(plain(truth), sort_keys=False, width=99))
-    print(f'{len(bags)} bags{"" if args.no_blind else " (+ blind variants)"} in '
+    print(f'{len(wanted)} bags{"" if args.no_blind else " (+ blind variants)"} in '
           f'{args.out}, {time.perf_counter() - start:.1f} s')
     return 0
 

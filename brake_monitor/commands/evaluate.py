@@ -18,7 +18,8 @@ HELP = 'Score the blind drum and grade estimates of bags against their thermocou
 
 REFERENCES = ('auto', 'truth', 'thermocouples')
 CSV_COLUMNS = ('bag', 'group', 'reference', 'hottest', 'mae_k', 'rmse_k', 'max_abs_k',
-               'coverage_2sigma', 'samples', 'reference_peak_c', 'grade_rms_percent')
+               'coverage_2sigma', 'samples', 'reference_peak_c', 'grade_rms_percent',
+               'initial_state')
 
 
 def add_arguments(parser):
@@ -38,6 +39,12 @@ def add_arguments(parser):
                              'default) or the thermocouples of the first 10 s (then blind; '
                              'scored after them)')
     parser.add_argument('--csv', metavar='OUT', help='write one row per bag and group')
+    from brake_monitor.commands.replay import add_state_arguments
+    add_state_arguments(parser)
+    parser.add_argument('--chain-state', action='store_true',
+                        help='the bags are one truck\'s day in this order: each starts from '
+                             'the drum state at the end of the one before (the first from '
+                             '--state-in, else the prior); --state-out gets the last state')
     parser.add_argument('--plot', metavar='OUT.png',
                         help='plot each bag: estimates +- 2 sigma against the references')
 
@@ -86,7 +93,8 @@ def score_recording(rec, choice):
         rows.append({'bag': rec.name, 'group': g, 'reference': kind, 'hottest': 0,
                      'mae_k': s.mae, 'rmse_k': s.rmse, 'max_abs_k': s.max_abs,
                      'coverage_2sigma': s.coverage, 'samples': s.samples,
-                     'reference_peak_c': s.reference_peak_c})
+                     'reference_peak_c': s.reference_peak_c,
+                     'initial_state': rec.initial_state})
     peaks = [r['reference_peak_c'] for r in rows if not math.isnan(r['reference_peak_c'])]
     for r in rows:
         r['hottest'] = int(bool(peaks) and r['reference_peak_c'] == max(peaks))
@@ -170,11 +178,44 @@ def plot(path, recordings, choice):
     plt.close(fig)
 
 
+def record_with_states(args):
+    """
+    Replay the bags blind with drum state files (issue 9); return their BagRecordings.
+
+    Without ``--chain-state`` every bag starts from ``--state-in`` (or the prior) and the last
+    one's state goes to ``--state-out``; with it, each bag starts from the state the one
+    before ended with (a temporary file), as a truck's day.
+    """
+    import os
+    import tempfile
+
+    from brake_monitor.replay.recording import record_bag
+    from brake_monitor.sources.paths import printable
+    out = []
+    with tempfile.TemporaryDirectory(prefix='brake_monitor_state_') as tmp:
+        state = args.state_in
+        for k, bag in enumerate(args.bags):
+            last = k == len(args.bags) - 1
+            write = args.state_out if last else (os.path.join(tmp, f'state_{k}.json')
+                                                 if args.chain_state else None)
+            rec = record_bag(bag, args.params, args.topic, args.initial, state_in=state,
+                             state_out=write or '', use_state=True)
+            print(f'evaluate {printable(bag)}: {len(rec.inputs.time_s)} steps; initial drum '
+                  f'state: {rec.initial_state}')
+            out.append(rec)
+            if args.chain_state and write and os.path.exists(write):
+                state = write
+    return out
+
+
 def run(args):
     """Replay each bag blind, score, print the table; write CSV and plot when asked."""
     from brake_monitor.commands.calibrate import _unique_names, record_all
     from brake_monitor.sources.paths import printable
-    recordings = record_all(args.bags, args.params, args.topic, 'evaluate', args.initial)
+    if args.state_in or args.state_out or args.chain_state:
+        recordings = record_with_states(args)
+    else:
+        recordings = record_all(args.bags, args.params, args.topic, 'evaluate', args.initial)
     _unique_names(recordings)
     rows, grades = [], {}
     for rec in recordings:

@@ -104,6 +104,46 @@ class EstimatorNode(Node):
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
         self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._start_state_file(p)
+
+    # -- issue 9: drum state that survives restarts (drum_state.*) ---------------------------
+    def _start_state_file(self, p):
+        """
+        Read ``drum_state.file`` (if set) for the drums' start; write it periodically.
+
+        The state is checked and propagated at the first step (the measurement time of the
+        bus, which on a truck is wall-clock time); it is written every
+        ``drum_state.period_s`` of steady time and at shutdown (:meth:`close`).
+        """
+        self._state_file = p['drum_state.file']
+        self._state_reported = 0
+        self.state_writes = 0
+        if not self._state_file:
+            return
+        if self.core.load_state(self._state_file, required=False):
+            self.get_logger().info(f'drum state read from {self._state_file}')
+        self._report_state_messages()
+        if p['drum_state.period_s'] > 0.0:
+            self.create_timer(p['drum_state.period_s'], self.write_state,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _report_state_messages(self):
+        for m in self.core.state_messages[self._state_reported:]:
+            self.get_logger().warn(m)
+        self._state_reported = len(self.core.state_messages)
+
+    def write_state(self):
+        """Write the drum state file now (atomically); a failure is logged, never fatal."""
+        if not self._state_file:
+            return False
+        self._report_state_messages()
+        try:
+            written = self.core.save_state(self._state_file)
+        except BrakeMonitorError as err:
+            self.get_logger().warn(str(err), throttle_duration_sec=60.0)
+            return False
+        self.state_writes += written
+        return written
 
     # -- input ------------------------------------------------------------------------------
     def _callback(self, topic):
@@ -231,6 +271,8 @@ class EstimatorNode(Node):
                                         problems > self._reported_drops)
         self._reported_drops = problems
         state.values.update(core.model_diagnostics())  # engine braking source, std (issue 9)
+        state.values.update(core.start_diagnostics())  # the drums' initial state (issue 9)
+        self._report_state_messages()
         self._diag.publish([diag.from_status(f'{self.get_name()}: estimator',
                                              self._hardware_id, state)])
 
@@ -240,6 +282,10 @@ class EstimatorNode(Node):
             self._feed(self._reorder.pop_all())
             self._publish(self.core.flush())
         except Exception:  # noqa: BLE001 - the context may be shut down already (Ctrl-C)
+            pass
+        try:
+            self.write_state()  # issue 9: the drums survive the restart
+        except Exception:  # noqa: BLE001 - logging may be gone at shutdown; written or not
             pass
 
 

@@ -63,6 +63,7 @@ class BagRecording:
     summary: Optional[ReplaySummary] = None
     #: scores count from here (s): after the fed readings of ``initial='thermocouples'``
     scored_from_s: float = -math.inf
+    initial_state: str = ''  # issue 9: what the drum filter started from (one line)
 
 
 class _Keeper:
@@ -112,13 +113,16 @@ INITIAL_WINDOW_S = 10.0
 
 
 def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str] = None,
-               initial: str = 'ambient') -> BagRecording:
+               initial: str = 'ambient', state_in: Optional[str] = None,
+               state_out: Optional[str] = None, use_state: bool = False) -> BagRecording:
     """
     Replay ``bag`` blind with parameter files ``params``; return its BagRecording.
 
     ``initial``: 'ambient' (the estimator's own start: ambient + ``drum.initial_offset_c``)
     or 'thermocouples' (the readings of the first :data:`INITIAL_WINDOW_S` s of the
     thermocouple topics are fed, the drums' temperature at the start of a test; then blind).
+    ``use_state``: start from the drum state file ``state_in`` and write ``state_out`` at the
+    end (None: ``drum_state.file`` of ``params``; issue 9); False: no state file at all.
     """
     from brake_monitor.replay.outputs import read_reference
     from brake_monitor.sources.bag import BagFrameReader, read_thermocouples
@@ -136,6 +140,8 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         pipeline.add_thermocouples(m for m in tcs if m.timestamp <= scored_from)
     else:
         scored_from = -math.inf
+    if use_state:
+        pipeline.use_state_file(state_in, state_out)
     keeper = _Keeper()
     with BagFrameReader(bag, topic=topic) as source:
         summary = pipeline.run_source(source, keeper)
@@ -186,7 +192,15 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         np.array([e.timestamp for e in ests]), np.array([e.drum_temperature_c for e in ests]),
         np.array([e.drum_temperature_std_c for e in ests]),
         np.array([e.grade for e in ests]), thermocouples, kind, truth_drum, truth_grade,
-        summary, scored_from)
+        summary, scored_from, _initial_state_line(pipeline))
+
+
+def _initial_state_line(pipeline: ReplayPipeline) -> str:
+    """Return what the drum filter started from, with any refused state (issue 9)."""
+    est = pipeline.estimator
+    if est is None:
+        return ''
+    return '; '.join([est.initial_state_note or est.initial_state, *est.state_messages])
 
 
 def _fit_inputs(name: str, ests: Sequence[Estimate], config: Config, require_switch: bool,

@@ -138,6 +138,10 @@ class IndependentTruck(Truck):
             drive.standard_normal(n)
         drum = np.maximum(drum, ambient_c)
         hub = np.minimum(ambient_c + h.initial_hub_rise_k + 0.0 * drum, drum)
+        if h.initial_drum_c is not None:  # issue 9: carried over from the drive before
+            drum = _per_drum(h.initial_drum_c, n, 'initial_drum_c')
+            hub = _per_drum(h.initial_hub_c, n, 'initial_hub_c') \
+                if h.initial_hub_c is not None else np.minimum(hub, drum)
         return TwoNodeDrums(self.drums, self.hubs, drum, hub)
 
     def parameters(self) -> dict[str, Any]:
@@ -156,3 +160,11 @@ class IndependentTruck(Truck):
             'wind_from_deg': round(math.degrees(self.wind.from_rad) % 360.0, 1),
             'hubs': self.hubs.as_dict(),
         }
+
+
+def _per_drum(values: Any, n: int, name: str) -> Any:
+    """Return ``values`` as an array of one temperature per drum (ValueError if not n)."""
+    out = np.array(values, dtype=float)
+    if out.shape != (n,):
+        raise ValueError(f'HubSettings.{name} has {out.size} values for {n} drums')
+    return out

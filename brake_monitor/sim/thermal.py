@@ -20,7 +20,7 @@ at their own temperatures (a drive that starts with warm drums). Explicit Euler 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +45,10 @@ class HubSettings:
     initial_drum_rise_k: float = 55.0             # drums above ambient at the start
     initial_drum_rise_spread_k: float = 8.0       # sd over the drums
     initial_hub_rise_k: float = 30.0              # hubs above ambient at the start
+    # issue 9 (a truck's day): each drum's and hub's temperature at the start (deg C, in
+    # drum order), carried over from the drive before; None: the rises above
+    initial_drum_c: Optional[tuple[float, ...]] = None
+    initial_hub_c: Optional[tuple[float, ...]] = None
 
 
 @dataclass(frozen=True)
@@ -152,3 +156,30 @@ class TwoNodeDrums(OneNodeDrums):
         """Set the stored term (drums and hubs, J); convection counts the hubs' too."""
         ledger['drum_stored'] = self.stored_j() - stored0
         ledger['drum_convection'] += ledger.get('hub_convection', 0.0)
+
+
+def cool_parked(drums: Any, hubs: Optional[TruthHubs], drum_c: Floats, hub_c: Optional[Floats],
+                ambient_c: float, duration_s: float,
+                dt_s: float = 2.0) -> tuple[Floats, Optional[Floats]]:
+    """
+    Return the drum (and hub) temperatures after ``duration_s`` parked (issue 9, a stop).
+
+    The truth's own model at standstill with no brake heat: natural convection and
+    radiation from the drums, conduction into the hubs, the hubs' natural convection
+    (:class:`TwoNodeDrums`, or :class:`OneNodeDrums` when ``hubs`` is None), explicit Euler in
+    steps of ``dt_s`` (far below the parked time constants of 30-60 min).
+    """
+    n = len(drum_c)
+    zero = np.zeros(n)
+    if hubs is not None and hub_c is not None:
+        model: OneNodeDrums = TwoNodeDrums(drums, hubs, np.array(drum_c, dtype=float),
+                                           np.array(hub_c, dtype=float))
+    else:
+        model = OneNodeDrums(drums, np.array(drum_c, dtype=float))
+    steps = int(max(duration_s, 0.0) // dt_s)
+    for _ in range(steps):
+        model.step(zero, 0.0, ambient_c, dt_s)
+    rest = max(duration_s, 0.0) - steps * dt_s
+    if rest > 0.0:
+        model.step(zero, 0.0, ambient_c, rest)
+    return model.temp_c, getattr(model, 'hub_c', None)
