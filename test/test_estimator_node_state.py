@@ -1,0 +1,170 @@
+# Copyright 2026 brake_monitor developers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Issue 9: the estimator node writes its drum state at shutdown and reads it back at start.
+
+Real ``estimator`` processes over DDS (as ``ros2 run brake_monitor estimator``), stopped with
+SIGINT as Ctrl-C stops them; a test node publishes a descent on can_ingest's per-signal
+topics. The restarted node's estimates must equal the offline core started from the same
+state file (the same :class:`~brake_monitor.estimation.estimator.Estimator`).
+"""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import threading
+import time
+
+from brake_monitor.estimation.estimator import Estimator
+from brake_monitor.measurement import Measurement
+from brake_monitor.ros_messages import conversions
+from brake_monitor.ros_messages import estimate_messages as em
+from diagnostic_msgs.msg import DiagnosticArray
+from helpers.descent_truth import default_config, road, simulate
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parent.parent
+RATE = 10.0  # x real time
+GAP_S = 600.0  # the vehicle computer is off this long between the two runs
+SENSORS = ('steer_1', 'drive_1', 'trailer_1')  # thermocouples of the first run only
+
+
+def _node_process(*ros_args):
+    code = 'from brake_monitor.nodes.estimator_node import main; main()'
+    return subprocess.Popen([sys.executable, '-c', code, '--ros-args', *ros_args], cwd=ROOT,
+                            env=dict(os.environ), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _stop(proc):
+    if proc.poll() is None:
+        proc.send_signal(2)  # SIGINT, as Ctrl-C
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.stdout.read(), proc.stderr.read()
+
+
+def _wait(done, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not done():
+        time.sleep(0.02)
+    return done()
+
+
+def _params_file(path, state_file):
+    topics = conversions.topic_types(SENSORS)
+    lines = ['estimator:', '  ros__parameters:', '    input_batch: false',
+             f'    drum_state.file: "{state_file}"', '    drum_state.period_s: 0.0',
+             '    qos_overrides:']
+    for topic in topics:
+        lines += [f'      /{topic}:', '        subscription:', '          reliability: reliable',
+                  '          depth: 2000']
+    path.write_text('\n'.join(lines) + '\n')
+    return str(path)
+
+
+def _shifted(measurements, dt):
+    return [Measurement(m.timestamp + dt, m.name, m.value, m.source_address)
+            for m in measurements]
+
+
+def _run_node(params, measurements, expected):
+    """Run one estimator process over ``measurements``; return (estimates, diagnostics, logs)."""
+    proc = _node_process('--params-file', params)
+    rclpy.init()
+    node = rclpy.create_node('state_test_publisher')
+    listener = rclpy.create_node('state_test_listener')
+    executor = SingleThreadedExecutor()
+    executor.add_node(listener)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    got, diags = [], []
+    try:
+        types = conversions.topic_types(SENSORS)
+        pubs = {t: node.create_publisher(k, t, QoSProfile(depth=2000)) for t, k in types.items()}
+        subs = [listener.create_subscription(JointState, em.ESTIMATE_TOPIC, got.append,
+                                             QoSProfile(depth=5000)),
+                listener.create_subscription(DiagnosticArray, '/diagnostics', diags.append,
+                                             QoSProfile(depth=100))]
+        spinner.start()
+        assert _wait(lambda: all(s.get_publisher_count() > 0 for s in subs)
+                     and all(p.get_subscription_count() > 0 for p in pubs.values()),
+                     30.0), 'estimator did not come up: ' + str(proc.poll())
+        time.sleep(1.0)
+        builder = conversions.MessageBuilder()
+        by_time = {}
+        for m in measurements:
+            by_time.setdefault(m.timestamp, []).append(m)
+        t0 = min(by_time)
+        start = time.monotonic()
+        for ts in sorted(by_time):
+            delay = start + (ts - t0) / RATE - time.monotonic()
+            if delay > 0.0:
+                time.sleep(delay)
+            for topic, msg in builder.build(by_time[ts]):
+                pubs[topic].publish(msg)
+        assert _wait(lambda: len(got) >= expected, 30.0), f'{len(got)} of {expected} estimates'
+        _wait(lambda: len(diags) >= 2, 5.0)
+    finally:
+        executor.shutdown()
+        spinner.join(5.0)
+        listener.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        logs = _stop(proc)
+    assert proc.returncode in (0, -2), logs
+    return [em.estimate_from_joint_state(m) for m in got], diags, logs
+
+
+def _diag_values(diags):
+    return {kv.key: kv.value for d in diags for s in d.status if s.name.endswith('estimator')
+            for kv in s.values}
+
+
+def test_node_writes_state_at_shutdown_and_restarts_from_it(tmp_path):
+    cfg = default_config()
+    truth = simulate(cfg, road((300.0, -0.01), (2000.0, -0.07)), speed_kmh=55.0, gear=9,
+                     duration_s=40.0, seed=3, start_temp_c=150.0, thermocouples=SENSORS)
+    first = truth.measurements
+    offline1 = Estimator(cfg).update_all(first)
+    state_file = tmp_path / 'drums.json'
+    params = _params_file(tmp_path / 'estimator.yaml', state_file)
+
+    est1, _, _ = _run_node(params, first, len(offline1))
+    assert state_file.exists(), 'no state written at shutdown'
+    doc = json.loads(state_file.read_text())
+    assert doc['stamp_s'] == pytest.approx(est1[-1].timestamp, abs=1e-6)
+    assert doc['mean'][:3] == pytest.approx(list(est1[-1].drum_temperature_c), rel=1e-6)
+
+    # the computer was off GAP_S; the truck drives on (moving: without a state, warm prior)
+    second = _shifted([m for m in first if not m.name.startswith('drum_temperature_c.')],
+                      doc['stamp_s'] + GAP_S - first[0].timestamp)
+    offline = Estimator(cfg)
+    offline.load_state(state_file)
+    offline2 = offline.update_all(second)
+    assert offline.initial_state == 'state'
+    est2, diags, logs = _run_node(params, second, len(offline2))
+    assert len(est2) == len(offline2)
+    for e, g in zip(offline2, est2):
+        assert g.drum_temperature_c == pytest.approx(e.drum_temperature_c, rel=1e-6)
+        assert g.drum_temperature_std_c == pytest.approx(e.drum_temperature_std_c, rel=1e-6)
+    # not the warm prior: the state's drums, cooled over the gap
+    prior = Estimator(cfg).update_all(second)
+    k = next(i for i, e in enumerate(offline2) if e.drum_initialised)
+    assert prior[k].drum_temperature_std_c[0] == pytest.approx(40.0, rel=0.05)  # warm prior
+    assert est2[k].drum_temperature_std_c[0] < 15.0
+    assert abs(est2[k].drum_temperature_c[0] - prior[k].drum_temperature_c[0]) > 10.0
+    assert _diag_values(diags).get('drum_initial_state') == 'state'
+    assert 'drum state read from' in logs[1] or 'drum state read from' in logs[0]
+    # and written again at this shutdown, stamped with the second run's last step
+    assert json.loads(state_file.read_text())['stamp_s'] == pytest.approx(
+        est2[-1].timestamp, abs=1e-6)
