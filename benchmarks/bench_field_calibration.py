@@ -3,12 +3,14 @@
 """
 Benchmark: the paper drum model and ``paper_radiation`` on the field set, calibrated and not.
 
-Issue 9 part 4: after ``brake-monitor calibrate`` on one bag with thermocouples,
-``brake-monitor evaluate`` on the others blind (``--initial thermocouples``: the estimator
-starts from the thermocouples of the first 10 s, then runs blind and is scored after them);
-and the uncalibrated package defaults on the ``_blind`` bags (the estimator's own start at
-ambient). For each thermal model (``paper``, ``paper_radiation``) prints the hottest group's
-MAE, maximum error and +-2 sigma coverage against the truth topics, per bag, and the targets
+Issue 9 part 4: after ``brake-monitor calibrate`` on one bag with thermocouples (the fit bag,
+default ``descent7k_40``, the day's second drive), ``brake-monitor evaluate`` on the blind
+bags in day order, each starting from the drum state the one before ended with
+(``evaluate --chain-state``: the truck's day, the first drive from the prior) and, for
+comparison, each without a state (the estimator's prior); calibrated and with the
+uncalibrated package defaults. For each thermal model (``paper``, ``paper_radiation``, and
+``two_node`` where the package has it) prints the hottest group's MAE, maximum error, +-2
+sigma coverage against the truth topics and the grade RMS, per bag, and the targets
 (calibrated MAE <= 3 K and max <= 10 K; uncalibrated MAE <= 10 K, coverage >= 90 %).
 
 Usage::
@@ -17,7 +19,9 @@ Usage::
     python benchmarks/bench_field_calibration.py /tmp/field [--fit descent7k_40]
         [--models paper paper_radiation] [--work /tmp/field_cal] [--jobs 2]
 
-Each evaluate replays the bags through the whole pipeline: about 1-2 min of CPU per bag.
+Each evaluate replays the bags through the whole pipeline: about 10-20 s of CPU per bag.
+``--legacy`` evaluates the earlier set (field_set.py --legacy) as before: calibrated from the
+thermocouples of the first 10 s (``evaluate --initial thermocouples``).
 """
 
 import argparse
@@ -28,6 +32,8 @@ import subprocess
 import sys
 
 BAGS = ('descent7k_40', 'descent7k_50', 'pass_50', 'steep_short_35', 'g4218_s1_60')
+#: the truck's day (field_set.DAY; truth.yaml day.order wins)
+DAY = ('pass_50', 'descent7k_40', 'g4218_s1_60', 'descent7k_50', 'steep_short_35')
 MODEL_FILE = """estimator:
   ros__parameters:
     drum:
@@ -60,6 +66,23 @@ def hottest_rows(path: Path) -> dict:
         return {r['bag']: r for r in csv.DictReader(f) if r['hottest'] in ('1', 'True', 'yes')}
 
 
+def day_jobs(field: Path, work: Path, model: str, fit: str, order: list) -> list:
+    """Return the (name, command) jobs of one model on a day set: calibrate, four evaluations."""
+    model_yaml = work / f'model_{model}.yaml'
+    model_yaml.write_text(MODEL_FILE.format(model=model), encoding='utf-8')
+    fitted = work / f'fit_{model}.yaml'
+    blind = [str(field / f'{b}_blind') for b in order]
+    calibrate = [*cli(), 'calibrate', str(field / fit), '--params', str(model_yaml),
+                 '--out', str(fitted), '--force']
+    jobs = [(f'calibrate_{model}', calibrate)]
+    for kind, extra in (('calibrated', ['--params', str(fitted)]), ('defaults', [])):
+        for mode, flag in (('chain', ['--chain-state']), ('none', [])):
+            jobs.append((f'{kind}_{mode}_{model}', [
+                *cli(), 'evaluate', *blind, '--params', str(model_yaml), *extra, *flag,
+                '--csv', str(work / f'{kind}_{mode}_{model}.csv')]))
+    return jobs
+
+
 def model_jobs(field: Path, work: Path, model: str, fit: str) -> list:
     """Return the (name, command) jobs of one model: calibrate, then the two evaluations."""
     model_yaml = work / f'model_{model}.yaml'
@@ -77,20 +100,27 @@ def model_jobs(field: Path, work: Path, model: str, fit: str) -> list:
             (f'defaults_{model}', defaults)]
 
 
-def table(work: Path, models: list, kind: str) -> list:
-    """Return markdown lines: per bag, MAE / max / coverage of each model."""
-    head = '| bag | ' + ' | '.join(f'{m}: MAE / max / +-2 sigma' for m in models) + ' |'
-    lines = [head, '| --- |' + ' --- |' * len(models)]
+def table(work: Path, models: list, kind: str, fit: str = '') -> list:
+    """Return markdown lines: per bag, MAE / max / coverage (/ grade, start) of each model."""
     rows = {m: hottest_rows(work / f'{kind}_{m}.csv') for m in models}
+    day = 'initial_state' in next(iter(next(iter(rows.values())).values()), {})
+    what = 'MAE / max / +-2 sigma' + (' / grade RMS / start' if day else '')
+    head = '| bag | ' + ' | '.join(f'{m}: {what}' for m in models) + ' |'
+    lines = [head, '| --- |' + ' --- |' * len(models)]
     bags = list(rows[models[0]])
     for bag in bags:
         cells = []
         for m in models:
             r = rows[m].get(bag)
-            cells.append('-' if r is None else
-                         f"{float(r['mae_k']):.1f} K / {float(r['max_abs_k']):.1f} K / "
-                         f"{100 * float(r['coverage_2sigma']):.0f} %")
-        lines.append(f'| `{bag}` | ' + ' | '.join(cells) + ' |')
+            cell = '-' if r is None else (
+                f"{float(r['mae_k']):.1f} K / {float(r['max_abs_k']):.1f} K / "
+                f"{100 * float(r['coverage_2sigma']):.0f} %")
+            if r is not None and day:
+                start = (r.get('initial_state') or '').split(' ')[0]
+                cell += f" / {float(r['grade_rms_percent']):.2f} % / {start}"
+            cells.append(cell)
+        mark = ' (fitted bag)' if fit and bag.startswith(fit + '_blind') else ''
+        lines.append(f'| `{bag}`{mark} | ' + ' | '.join(cells) + ' |')
     for m in models:
         maes = [float(r['mae_k']) for r in rows[m].values()]
         worst = max(float(r['max_abs_k']) for r in rows[m].values())
@@ -100,31 +130,62 @@ def table(work: Path, models: list, kind: str) -> list:
     return lines
 
 
+def available_models() -> list:
+    """Return the thermal models of the installed package (two_node where it exists)."""
+    from brake_monitor.settings.schema import THERMAL_MODELS
+    return [m for m in ('paper', 'paper_radiation', 'two_node') if m in THERMAL_MODELS]
+
+
+def day_of(field: Path) -> list:
+    """Return the day order of a field set (truth.yaml day.order), or [] (legacy set)."""
+    import yaml
+    truth = field / 'truth.yaml'
+    doc = yaml.safe_load(truth.read_text(encoding='utf-8')) if truth.exists() else {}
+    return list((doc or {}).get('day', {}).get('order') or [])
+
+
 def main() -> None:
     """Run calibrate and evaluate per model; print the tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('field', type=Path, help='field set directory (field_set.py --out)')
     parser.add_argument('--fit', default='descent7k_40', choices=BAGS,
                         help='the bag calibrate fits (default descent7k_40)')
-    parser.add_argument('--models', nargs='+', default=['paper', 'paper_radiation'])
+    parser.add_argument('--models', nargs='+', default=None,
+                        help='thermal models (default: paper, paper_radiation, two_node if any)')
     parser.add_argument('--work', type=Path, default=Path('/tmp/field_calibration'))
     parser.add_argument('--jobs', type=int, default=2, help='evaluations run at once')
+    parser.add_argument('--legacy', action='store_true',
+                        help='the earlier set: no day, calibrated from the first thermocouples')
     args = parser.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
-    jobs = {m: model_jobs(args.field, args.work, m, args.fit) for m in args.models}
+    models = args.models or available_models()
+    order = [] if args.legacy else day_of(args.field)
+    if order:
+        jobs = {m: day_jobs(args.field, args.work, m, args.fit, order) for m in models}
+    else:
+        jobs = {m: model_jobs(args.field, args.work, m, args.fit) for m in models}
 
     def one_model(model: str) -> None:
         for name, cmd in jobs[model]:
             run(cmd, args.work / f'{name}.log')
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        list(pool.map(one_model, args.models))
-    print(f'calibrated on {args.fit}, evaluated blind from the thermocouples of the first 10 s '
-          '(hottest group against truth):')
-    print('\n'.join(table(args.work, args.models, 'calibrated')))
-    print('\nuncalibrated package defaults on the _blind bags (hottest group against truth):')
-    print('\n'.join(table(args.work, args.models, 'defaults')))
-    for m in args.models:
+        list(pool.map(one_model, models))
+    if order:
+        for kind, what in (('calibrated', f'calibrated on {args.fit}'),
+                           ('defaults', 'uncalibrated package defaults')):
+            for mode, how in (('chain', 'day order, each bag from the state the one before '
+                               'ended with'), ('none', 'each bag without a state (the prior)')):
+                print(f'\n{what}, blind, {how} (hottest group against truth):')
+                print('\n'.join(table(args.work, models, f'{kind}_{mode}', args.fit)))
+    else:
+        print(f'calibrated on {args.fit}, evaluated blind from the thermocouples of the first '
+              '10 s (hottest group against truth):')
+        print('\n'.join(table(args.work, models, 'calibrated')))
+        print('\nuncalibrated package defaults on the _blind bags (hottest group against '
+              'truth):')
+        print('\n'.join(table(args.work, models, 'defaults')))
+    for m in models:
         print(f'\nfitted ({m}):')
         for line in (args.work / f'fit_{m}.yaml').read_text(encoding='utf-8').splitlines():
             if line.startswith('# ') and '+-' in line:

@@ -10,6 +10,12 @@ MAE, RMSE and maximum error of the estimate against the truth (``truth/drum_temp
 <group>``) and against the thermocouples where the bag has them (group mean of
 ``test_rig/drum_temperature/<group>_<k>``), the share of steps inside +- 2 sigma, and the grade
 RMS against ``truth/grade`` (percentage points).
+
+A truck's day (issue 9: ``truth.yaml`` has ``day``): the blind bags are replayed in day order,
+each starting from the drum state the replay of the one before wrote (``replay --state-in
+/ --state-out``; the first drive of the day from the estimator's prior), and, for
+comparison, each without a state (``--mode both``, the default; ``chain`` or ``none`` for one
+of them). The ``state`` column says what each replay started from.
 """
 
 from __future__ import annotations
@@ -54,18 +60,26 @@ def scores(est: np.ndarray, ref: np.ndarray, std: Optional[np.ndarray] = None
     return out
 
 
-def evaluate(bag: Path, params: list[str], truth: dict[str, Any]) -> dict[str, Any]:
-    """Replay ``bag`` and return its scores."""
+def evaluate(bag: Path, params: list[str], truth: dict[str, Any],
+             state_in: Optional[Path] = None, state_out: Optional[Path] = None
+             ) -> dict[str, Any]:
+    """Replay ``bag`` (from drum state ``state_in``, writing ``state_out``); return its scores."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / 'replay.csv'
         args = ['replay', str(bag), '--csv', str(out), '--quiet', '--progress', 'never']
         for p in params:
             args += ['--params', p]
+        if state_in is not None:
+            args += ['--state-in', str(state_in)]
+        if state_out is not None:
+            args += ['--state-out', str(state_out)]
         t0 = time.perf_counter()
         if cli.main(args) != 0:
             raise SystemExit(f'field_eval: replay of {bag} failed')
         wall = time.perf_counter() - t0
         cols = read_csv(out)
+        with open(out, newline='') as f:
+            last = list(csv.DictReader(f))[-1]
     name = bag.name[:-len('_blind')] if bag.name.endswith('_blind') else bag.name
     info = truth.get('bags', {}).get(name, {})
     groups = [c[len('drum_'):-len('_c')] for c in cols
@@ -75,7 +89,8 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any]) -> dict[str, A
             if f'truth_drum_{g}_c' in cols}
     hot = info.get('hottest_group') or max(peak, key=peak.get)
     res: dict[str, Any] = {'bag': bag.name, 'group': hot, 'replay_s': wall,
-                           'peak_truth_c': float(peak.get(hot, np.nan))}
+                           'peak_truth_c': float(peak.get(hot, np.nan)),
+                           'state': last.get('drum_initial_state', '')}
     res['truth'] = scores(cols[f'drum_{hot}_c'], cols[f'truth_drum_{hot}_c'],
                           cols.get(f'drum_{hot}_std_c'))
     tcs = [c for c in cols if c.startswith(f'thermocouple_{hot}_')]
@@ -88,6 +103,41 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any]) -> dict[str, A
     return res
 
 
+def day_order(folder: Path, truth: dict[str, Any]) -> list[str]:
+    """Return the blind bags of the day in day order (empty: not a day set)."""
+    order = (truth.get('day') or {}).get('order') or []
+    return [f'{n}_blind' for n in order if (folder / f'{n}_blind').is_dir()]
+
+
+def run_chain(folder: Path, names: list[str], params: list[str], truth: dict[str, Any],
+              work: Path) -> list[dict[str, Any]]:
+    """Replay ``names`` in order, each from the drum state the one before wrote."""
+    rows = []
+    state: Optional[Path] = None
+    for k, n in enumerate(names):
+        out = work / f'state_{k}_{n}.json'
+        rows.append(evaluate(folder / n, params, truth, state, out))
+        state = out if out.exists() else state
+    return rows
+
+
+def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str) -> None:
+    """Print one table of rows (and add them to the CSV writer ``w``)."""
+    print(title)
+    print(f'{"bag":22} {"group":8} {"state":10} {"peak":>6} {"MAE":>6} {"RMSE":>6} '
+          f'{"max":>6} {"bias":>6} {"2sig":>5} {"tcMAE":>6} {"grade%":>7}')
+    for r in rows:
+        t = r['truth']
+        tc = r.get('thermocouples', {}).get('mae', float('nan'))
+        print(f'{r["bag"]:22} {r["group"]:8} {r["state"]:10} {r["peak_truth_c"]:6.1f} '
+              f'{t["mae"]:6.1f} {t["rmse"]:6.1f} {t["max"]:6.1f} {t["bias"]:+6.1f} '
+              f'{t.get("cover2s", 0):5.2f} {tc:6.1f} {r.get("grade_rms_pct", float("nan")):7.2f}')
+        w.writerow([r['bag'], mode, r['state'], r['group'], f'{r["peak_truth_c"]:.2f}',
+                    f'{t["mae"]:.3f}', f'{t["rmse"]:.3f}', f'{t["max"]:.3f}',
+                    f'{t["bias"]:.3f}', f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
+                    f'{r.get("grade_rms_pct", float("nan")):.4f}'])
+
+
 def main(argv: Any = None) -> int:
     """Evaluate the bags; print a table (and write --csv)."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -95,31 +145,32 @@ def main(argv: Any = None) -> int:
     ap.add_argument('--params', action='append', default=[], metavar='FILE',
                     help='parameter files for the replay (default: the package defaults)')
     ap.add_argument('--bags', nargs='*', metavar='NAME',
-                    help='bag folders of DIR to evaluate (default: every *_blind)')
+                    help='bag folders of DIR to evaluate (default: every *_blind, in day order '
+                         'for a day set)')
+    ap.add_argument('--mode', choices=('both', 'chain', 'none'), default='both',
+                    help='a day set: bags from the state the one before wrote (chain), each '
+                         'from the prior (none), or both (default)')
     ap.add_argument('--csv', type=Path, metavar='OUT', help='also write the table as CSV')
     args = ap.parse_args(argv)
     truth_file = args.folder / 'truth.yaml'
     truth = yaml.safe_load(truth_file.read_text()) if truth_file.exists() else {}
-    names = args.bags or sorted(p.name for p in args.folder.iterdir()
-                                if p.is_dir() and p.name.endswith('_blind'))
-    rows = [evaluate(args.folder / n, args.params, truth) for n in names]
-    head = (f'{"bag":22} {"group":8} {"peak":>6} {"MAE":>6} {"RMSE":>6} {"max":>6} '
-            f'{"bias":>6} {"2sig":>5} {"tcMAE":>6} {"grade%":>7}')
-    print(head)
+    day = day_order(args.folder, truth)
+    names = args.bags or day or sorted(p.name for p in args.folder.iterdir()
+                                       if p.is_dir() and p.name.endswith('_blind'))
     table = io.StringIO()
     w = csv.writer(table)
-    w.writerow(['bag', 'group', 'peak_truth_c', 'mae_c', 'rmse_c', 'max_c', 'bias_c',
-                'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct'])
-    for r in rows:
-        t = r['truth']
-        tc = r.get('thermocouples', {}).get('mae', float('nan'))
-        print(f'{r["bag"]:22} {r["group"]:8} {r["peak_truth_c"]:6.1f} {t["mae"]:6.1f} '
-              f'{t["rmse"]:6.1f} {t["max"]:6.1f} {t["bias"]:+6.1f} {t.get("cover2s", 0):5.2f} '
-              f'{tc:6.1f} {r.get("grade_rms_pct", float("nan")):7.2f}')
-        w.writerow([r['bag'], r['group'], f'{r["peak_truth_c"]:.2f}', f'{t["mae"]:.3f}',
-                    f'{t["rmse"]:.3f}', f'{t["max"]:.3f}', f'{t["bias"]:.3f}',
-                    f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
-                    f'{r.get("grade_rms_pct", float("nan")):.4f}'])
+    w.writerow(['bag', 'mode', 'initial_state', 'group', 'peak_truth_c', 'mae_c', 'rmse_c',
+                'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct'])
+    modes = ['none'] if not day else (['chain', 'none'] if args.mode == 'both' else [args.mode])
+    for mode in modes:
+        if mode == 'chain':
+            with tempfile.TemporaryDirectory(prefix='field_eval_state_') as tmp:
+                rows = run_chain(args.folder, names, args.params, truth, Path(tmp))
+            title = 'day order, each bag from the drum state the one before wrote:'
+        else:
+            rows = [evaluate(args.folder / n, args.params, truth) for n in names]
+            title = 'each bag without a state (the prior):' if day else ''
+        print_table(title, rows, w, mode)
     if args.csv:
         args.csv.write_text(table.getvalue())
     return 0

@@ -30,7 +30,7 @@ def field_set():
 def written(field_set, tmp_path_factory):
     """Return the folder with steep_short_35 and its blind variant."""
     out = tmp_path_factory.mktemp('field')
-    assert field_set.main(['--out', str(out), '--only', 'steep_short_35']) == 0
+    assert field_set.main(['--out', str(out), '--only', 'steep_short_35', '--legacy']) == 0
     return out
 
 
@@ -80,3 +80,60 @@ def test_truth_yaml_gives_the_true_parameters(written):
     assert np.abs(np.array(own) / table6 - 1.0).max() > 0.2
     assert bag['start_drum_c']['steer'] > bag['ambient_c_at_start'] + 80.0   # hot at the start
     assert (written / 'profiles' / 'steep_short.csv').exists()
+
+
+# -- issue 9: the field set as a truck's day -------------------------------------------------
+
+def test_the_day_starts_cold_and_stops_between_drives(field_set):
+    day = field_set.DAY
+    assert [d.bag.name for d in day][1] == field_set.CALIBRATION_BAG == 'descent7k_40'
+    assert day[0].parked_before_s >= 8 * 3600.0  # the night
+    assert all(0.0 < d.parked_before_s <= 3600.0 for d in day[1:])
+    assert sorted(d.bag.name for d in day) == sorted(b.name for b in field_set.LEGACY_BAGS)
+    profile = field_set.route_profile('descent7k', 11, runout=True)
+    plain = field_set.route_profile('descent7k', 11)
+    assert profile.length_m == pytest.approx(plain.length_m + 3000.0, rel=0.01)
+    tail = profile.chainage_m > plain.length_m + 200.0
+    assert abs(np.diff(profile.elevation_m[tail]).sum()) < 60.0  # gentle: 36 m over 3 km
+
+
+def test_a_drive_starts_from_the_given_drum_and_hub_temperatures(field_set):
+    from brake_monitor.sim.driver import Ambient
+    from brake_monitor.sim.truck import simulate
+    config = load_config([field_set.VEHICLE_YAML])
+    bag = field_set.DAY[1].bag
+    drums = np.linspace(90.0, 140.0, 12)
+    hubs = np.linspace(40.0, 60.0, 12)
+    result = simulate(field_set.route_profile(bag.route, bag.seed, runout=True), config,
+                      speed_kmh=bag.speed_kmh, truck=field_set.truck_settings(bag, (drums, hubs)),
+                      ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed,
+                      duration_s=2.0)
+    np.testing.assert_allclose(result.drum_temp_c[0], drums)
+    np.testing.assert_allclose(result.hub_temp_c[0], hubs)
+
+
+def test_parked_cooling_follows_the_truth_model(field_set):
+    """Parked: no heat in; drums lose heat to air and hubs, energy accounted within 1 %."""
+    from brake_monitor.sim.driver import Ambient
+    from brake_monitor.sim.thermal import cool_parked
+    from brake_monitor.sim.truck import simulate
+    config = load_config([field_set.VEHICLE_YAML])
+    bag = field_set.DAY[1].bag
+    result = simulate(field_set.route_profile(bag.route, bag.seed), config,
+                      speed_kmh=bag.speed_kmh, truck=field_set.truck_settings(
+                          bag, (np.full(12, 250.0), np.full(12, 60.0))),
+                      ambient=Ambient(temperature_c=15.0), seed=bag.seed, duration_s=1.0)
+    hubs = field_set.hubs_of(result)
+    d0, h0 = np.full(12, 250.0), np.full(12, 60.0)
+    d1, h1 = cool_parked(result.drums, hubs, d0, h0, 15.0, 600.0)
+    d2, h2 = cool_parked(result.drums, hubs, d0, h0, 15.0, 7200.0)
+    assert np.all(d1 < d0) and np.all(h1 > h0)   # the hubs take the drums' heat first
+    assert np.all(d2 < d1) and np.all(d2 > 15.0)
+    # two hours parked: most of the rise gone; a night: at ambient
+    assert np.all(d2 - 15.0 < 0.35 * (d0 - 15.0))
+    d3, _ = cool_parked(result.drums, hubs, d0, h0, 15.0, 10 * 3600.0)
+    assert np.all(d3 - 15.0 < 5.0)  # the slow hubs hold a few K
+    # stored heat lost = what left the drums' and hubs' surfaces (finer steps agree)
+    d4, h4 = cool_parked(result.drums, hubs, d0, h0, 15.0, 600.0, dt_s=0.5)
+    np.testing.assert_allclose(d1, d4, atol=0.3)
+    np.testing.assert_allclose(h1, h4, atol=0.1)
