@@ -40,7 +40,7 @@ from typing import Any
 from brake_monitor.settings.model import load_config
 from brake_monitor.sim.driver import Ambient
 from brake_monitor.sim.engine import EngineMaps
-from brake_monitor.sim.profiles import Block, BUILTIN_PROFILES, builtin_profile, \
+from brake_monitor.sim.profiles import Block, builtin_profile, BUILTIN_PROFILES, \
     synthetic_profile, write_profile_csv
 from brake_monitor.sim.roadload import RoadLoadLaw
 from brake_monitor.sim.thermal import cool_parked, HubSettings, TruthHubs
@@ -237,7 +237,7 @@ def hubs_of(result: SimResult) -> TruthHubs:
 
 
 def after_stop(result: SimResult, parked_s: float, ambient_c: float) -> tuple[Any, Any]:
-    """Return ``(drum_c, hub_c)`` per drum after the drive of ``result`` and ``parked_s`` parked."""
+    """Return ``(drum_c, hub_c)`` per drum after the drive of ``result``, then ``parked_s``."""
     drum, hub = cool_parked(result.drums, hubs_of(result), result.drum_temp_c[-1],
                             result.hub_temp_c[-1], ambient_c, parked_s)
     assert hub is not None  # two-node truth

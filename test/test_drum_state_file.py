@@ -249,7 +249,7 @@ def _cli(*args):
 
 
 def test_replay_writes_and_reads_the_state(tmp_path):
-    """replay --state-out then --state-in: the same bag again is a future stamp (refused)."""
+    """Replay --state-out, then --state-in: the same bag again is a future stamp (refused)."""
     bag = ROOT / 'bags' / 'steep_short'
     state = tmp_path / 'state.json'
     csv = tmp_path / 'a.csv'

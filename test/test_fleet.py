@@ -192,7 +192,8 @@ def test_drive_row_of_a_can_log_with_other_params(drives):
     summary, rows = _replayed(path, params)
     _check_row_against_replay(row, summary, rows)
     assert row['warning_c'] == _default_warning_c(240.0)  # the truck's own fade temperature
-    assert row['peak_drive_c'] != replay_drive(drive_of(path))['peak_drive_c']
+    # (a 60 s drive: its drum peak is the warm prior's start, issue 9; the advice differs)
+    assert row['min_safe_distance_m'] != replay_drive(drive_of(path))['min_safe_distance_m']
 
 
 def test_a_corrupt_drive_is_a_failed_row_not_an_exception(drives):

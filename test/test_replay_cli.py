@@ -28,7 +28,8 @@ DIMENSIONLESS = {'grade', 'grade_std', 'gear', 'braking', 'recommended_gear', 't
                  'gearbox_disagrees',
                  # issue 9: source labels and the force-balance grade
                  'engine_brake_source', 'mass_source', 'grade_force_balance',
-                 'grade_force_balance_std'}
+                 'grade_force_balance_std',
+                 'drum_initial_state'}  # issue 9: the drums' start (a label)
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 
 

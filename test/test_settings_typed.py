@@ -8,6 +8,7 @@ import shutil
 from brake_monitor.advice.advisor import AdvisorSettings
 from brake_monitor.advice.lookahead import LookAheadSettings
 from brake_monitor.errors import ConfigError
+from brake_monitor.estimation.drum_state_file import DrumStateParams
 from brake_monitor.estimation.drums import DrumFilterParams
 from brake_monitor.estimation.estimator import EstimatorSettings
 from brake_monitor.estimation.grade import GradeFilterParams
@@ -20,7 +21,7 @@ from brake_monitor.settings.schema import SCHEMA, THERMAL_MODELS
 import pytest
 
 GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings,
-          EngineTorqueParams, LookAheadSettings)
+          EngineTorqueParams, LookAheadSettings, DrumStateParams)
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',

@@ -42,7 +42,7 @@ def add_arguments(parser):
     from brake_monitor.commands.replay import add_state_arguments
     add_state_arguments(parser)
     parser.add_argument('--chain-state', action='store_true',
-                        help='the bags are one truck\'s day in this order: each starts from '
+                        help="the bags are one truck's day in this order: each starts from "
                              'the drum state at the end of the one before (the first from '
                              '--state-in, else the prior); --state-out gets the last state')
     parser.add_argument('--plot', metavar='OUT.png',

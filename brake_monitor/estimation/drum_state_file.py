@@ -105,7 +105,7 @@ class DrumState:
 
 
 def write_state(path: PathLike, state: DrumState) -> None:
-    """Write ``state`` to ``path`` atomically (temporary file, fsync, rename); InputError if not."""
+    """Write ``state`` to ``path`` atomically (temporary file, fsync, rename); else InputError."""
     target = Path(path)
     text = json.dumps(state.as_dict(), indent=1) + '\n'
     folder = target.parent if str(target.parent) else Path('.')

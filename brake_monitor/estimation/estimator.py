@@ -407,6 +407,7 @@ class Estimator:
             # from a state file, or the warm or cold prior (issue 9, _start_drums).
             self._start_drums(t, info['ambient_c'], inputs.force_std_n)
         self.drum.set_inputs(inputs)
+        drum_view = self._drum_view(t, info['ambient_c'])
         self._step_time = t
         self._step_speed = speed
         est = Estimate(
@@ -414,8 +415,8 @@ class Estimator:
             grade=self.grade.grade, grade_std=self.grade.grade_std,
             altitude_m=self.grade.altitude_m, altitude_std_m=self.grade.altitude_std_m,
             grade_outage=self.grade.outage(t), group_names=self.drum.names,
-            drum_temperature_c=tuple(float(x) for x in self.drum.temperatures_c),
-            drum_temperature_std_c=tuple(float(x) for x in self.drum.stds_c),
+            drum_temperature_c=tuple(float(x) for x in drum_view[0]),
+            drum_temperature_std_c=tuple(float(x) for x in drum_view[1]),
             drum_initialised=self.drum.initialised,
             drum_power_w=tuple(float(x) for x in self.drum.per_drum_power_w(inputs)),
             force_std_n=inputs.force_std_n,
@@ -870,3 +871,25 @@ class Estimator:
         return {'drum_initial_state': self.initial_state,
                 'drum_initial_state_note': self.initial_state_note,
                 'drum_state_file': self.drum_start.file}
+
+    def _drum_view(self, t: float, ambient_c: float) -> tuple[Any, Any]:
+        """
+        Return the drum temperatures and stds an estimate shows.
+
+        Before the filter starts (ambient not known yet): what it will start from, the state
+        file's drums (usable at ``t``, not yet propagated) or the prior the first speed selects.
+        """
+        if self.drum.initialised:
+            return self.drum.temperatures_c, self.drum.stds_c
+        state = self._state_in
+        if state is not None and refusal(state, self.drum.params.thermal_model, self.drum.names,
+                                         self.vehicle_vin, t, self.drum_start.max_age_s) is None:
+            temps = state.temperatures_c()
+            names = self.drum.names
+            if all(g in temps for g in names):
+                return [temps[g][0] for g in names], [temps[g][1] for g in names]
+        s = self.drum_start
+        if self._first_speed > s.cold_max_speed_mps:
+            g = self.drum.n_groups
+            return [ambient_c + s.warm_prior_offset_c] * g, [s.warm_prior_std_c] * g
+        return self.drum.temperatures_c, self.drum.stds_c
