@@ -24,6 +24,8 @@ import numpy as np
 import pytest
 
 PROFILE = road((1500.0, -0.01), (6000.0, -0.055), (1500.0, -0.02))
+KNOWN_COLD_START = {**load_parameters().for_node('estimator'),
+                    'drum_state.warm_prior_offset_c': 0.0, 'drum_state.warm_prior_std_c': 10.0}
 
 
 def _run(config, truth, params=None):
@@ -45,7 +47,9 @@ def test_two_sigma_band_covers_the_truth(config):
                          rolling_factor=1 + 0.2 * rng.standard_normal(),
                          convection_factor=1 + 0.15 * rng.standard_normal(),
                          emissivity=rng.uniform(0.3, 0.8))
-        _, estimates, temps, stds, true = _run(config, truth)
+        # the truth starts at ambient: the prior of a known cold start (issue 9's warm prior,
+        # ambient + 50 +- 40 K, is for a recording that starts on an unknown drive)
+        _, estimates, temps, stds, true = _run(config, truth, KNOWN_COLD_START)
         z = (temps - true) / stds
         nees.append(np.mean(z ** 2))
         cover.append(np.mean(np.abs(z) <= 2.0))
