@@ -11,6 +11,17 @@
     radiation:                            # thermal_model paper_radiation only (issue 9)
       emissivity: 0.7                     # chosen: oxidised cast iron 0.6-0.8 (Incropera Table A.11)
       area_fraction: 0.6                  # chosen: outer surface that sees the open air
+    two_node:                             # thermal_model two_node only (issue 9): drum + hub/wheel
+      # hub (iron, ~20-35 kg) + the wheel disc it touches (22.5 in steel wheel ~33 kg) at
+      # ~470 J/(kg K); dual wheels on drive and trailer axles. Chosen, per drums.groups
+      hub_heat_capacity_j_per_k: [18000.0, 30000.0, 28000.0]
+      # flange: cast iron k ~ 50 W/(m K) (Incropera Table A.1), pi x 0.33 m x 12 mm section over
+      # ~50 mm (12 W/K) in series with the bolted contact: ~10 W/K. Chosen
+      conductance_w_per_k: [10.0, 12.0, 12.0]
+      hub_convection_factor: [0.5, 0.5, 0.5]    # chosen: hub + wheel shielded, ~half the drum's h A
+      # iron/steel c_p 434 -> 559 J/(kg K) from 300 to 600 K (Incropera Table A.1, plain carbon
+      # steel): +29 % over 300 K
+      heat_capacity_slope_per_k: 0.0009
     gsrs:
       # Wyoming DOT update (WY-1901F, 2018) as in ../shared/models/gsrs.md; US units.
       k1_scale: 1.5

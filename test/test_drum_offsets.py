@@ -18,6 +18,8 @@ DRIVE_SPREAD = DRIVE_SPREAD - DRIVE_SPREAD.mean()
 
 
 def _filter(config, **changes):
+    # the readings below are the filter's own temperature: a sensor without lag
+    changes.setdefault('thermocouple_lag_s', 0.0)
     base = DrumFilterParams.from_params(load_parameters().for_node('estimator'), config.drums)
     filt = DrumEstimator(config, dataclasses.replace(base, **changes))
     filt.initialise(0.0, AMBIENT_C, force_std_n=1500.0)

@@ -102,7 +102,7 @@ def test_a_missing_parameter_is_named(cls):
     (EstimatorSettings, 'fuel_cut_demand_fraction', 1, 'expected a double, got 1; write 1.0'),
     (GradeFilterParams, 'grade.reset_after_rejections', 0, 'is below the minimum 1'),
     (DrumFilterParams, 'drum.thermal_model', 'newton',
-     'is not one of paper, gsrs, paper_radiation'),
+     'is not one of paper, gsrs, paper_radiation, two_node'),
     (AdvisorSettings, 'min_speed_mps', float('nan'), 'is NaN'),
 ])
 def test_values_are_checked_by_the_schema(cls, name, value, problem):

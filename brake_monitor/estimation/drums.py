@@ -82,6 +82,7 @@ class DrumFilterParams(ParameterGroup):
     gate_sigma: float
     require_brake_switch: bool
     offset_common_std_fraction: float
+    thermocouple_lag_s: float
 
     def validate(self, drums: 'Drums',  # type: ignore[override]  # needs the drums
                  source: ParameterSource = None) -> 'DrumFilterParams':
@@ -147,7 +148,11 @@ class DrumEstimator:
         self.n_groups = g
         self._i_force = 2 * g
         self._i_eps = 2 * g + 1
-        self.kf = KalmanFilter(dim_x=2 * g + 2, dim_z=1)
+        # two_node: a hub temperature per group after eps (physics/two_node.py)
+        self.hub_node = bool(getattr(self.model, 'hub_node', False))
+        self._i_hub = 2 * g + 2
+        self._n_base = 2 * g + 2 + (g if self.hub_node else 0)
+        self.kf = KalmanFilter(dim_x=self._n_base, dim_z=1)
         self._per_drum_share = np.array([grp.brake_force_share / grp.count
                                          for grp in self.drums.groups])
         self._heat_capacity = np.array([grp.heat_capacity_j_per_k for grp in self.drums.groups])
@@ -159,7 +164,7 @@ class DrumEstimator:
         # single-drum thermocouple -> index of its offset state
         self._sensor_index: dict[str, int] = {}
         self._reset_offset_groups()
-        self._resize(2 * g + 2)
+        self._resize(self._n_base)
         self._idx = np.arange(g)
         self._zero_power = np.zeros(g)
         self._share_list = self._per_drum_share.tolist()
@@ -191,6 +196,13 @@ class DrumEstimator:
         return np.sqrt(np.maximum(np.diag(self.kf.P)[:self.n_groups], 0.0))
 
     @property
+    def hub_temperatures_c(self) -> Optional[NDArray[np.float64]]:
+        """Return the hub/wheel temperatures per group (deg C; two_node only, else None)."""
+        if not self.hub_node or not self.initialised:
+            return None
+        return self.kf.x[self._i_hub:self._i_hub + self.n_groups, 0].copy()
+
+    @property
     def covariance(self) -> NDArray[np.float64]:
         """Return a copy of the full state covariance."""
         return self.kf.P.copy()
@@ -204,17 +216,20 @@ class DrumEstimator:
         """Start at ``ambient + drum.initial_offset_c`` with the initial covariance."""
         p = self.params
         g = self.n_groups
-        x = np.zeros((2 * g + 2, 1))
+        x = np.zeros((self._n_base, 1))
         x[:g, 0] = ambient_c + p.initial_offset_c
-        var = np.concatenate([np.square(p.initial_temperature_std_c),
-                              np.square(p.share_std_fraction),
-                              [force_std_n ** 2, p.convection_std_fraction ** 2]])
-        self.kf = KalmanFilter(dim_x=2 * g + 2, dim_z=1)
+        parts = [np.square(p.initial_temperature_std_c), np.square(p.share_std_fraction),
+                 [force_std_n ** 2, p.convection_std_fraction ** 2]]
+        if self.hub_node:  # hubs start as the drums, as uncertain
+            x[self._i_hub:self._i_hub + g, 0] = ambient_c + p.initial_offset_c
+            parts.append(np.square(p.initial_temperature_std_c))
+        var = np.concatenate(parts)
+        self.kf = KalmanFilter(dim_x=self._n_base, dim_z=1)
         self.kf.x = x
         self.kf.P = np.diag(var)
         self._sensor_index = {}
         self._reset_offset_groups()
-        self._resize(2 * g + 2)
+        self._resize(self._n_base)
         self.time = float(time_s)
         self.inputs = DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n)
 
@@ -286,6 +301,8 @@ class DrumEstimator:
         """
         # Scalar loop over the few groups: much faster than numpy on arrays of three.
         u = self.inputs if inputs is None else inputs
+        if self.hub_node:
+            return self._transition_two_node(dt, self.kf.x if state is None else state, u)
         g = self.n_groups
         x = (self.kf.x if state is None else state)[:, 0].tolist()
         i_f, i_e = self._i_force, self._i_eps
@@ -334,6 +351,75 @@ class DrumEstimator:
         self._add_offset_drift_correlation(q, drift)
         q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
         return f, np.array(x_new), q
+
+    def _transition_two_node(self, dt: float, state: NDArray[np.float64], u: DrumInputs
+                             ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                        NDArray[np.float64]]:
+        """
+        Return ``(F, x_new, Q)`` of a step with drum and hub nodes (thermal_model two_node).
+
+        The mean: the exact 2 x 2 step of each group (TwoNodeDrumModel.transition_nodes, h_r
+        and c(T) at the start); the Jacobian: its matrix for (T_d, T_h), its input gains for
+        the share errors b_j and the force error dF, a finite difference for the cooling error
+        eps (which scales both losses to the air, not the flange conductance).
+        """
+        model = self.model
+        g, i_f, i_e, i_h = self.n_groups, self._i_force, self._i_eps, self._i_hub
+        x = state[:, 0]
+        td = x[:g]
+        th = x[i_h:i_h + g]
+        force_err, eps = float(x[i_f]), float(x[i_e])
+        one_eps = max(1.0 + eps, 0.2)
+        speed = abs(u.speed_mps)
+        temps = np.clip(np.nan_to_num(td, nan=u.ambient_c), -60.0, 1500.0)
+        share = self._per_drum_share
+        coupling = share * speed if u.coupled else np.zeros(g)  # W per N
+        nominal = share * u.service_force_n * speed
+        power = nominal * (1.0 + x[g:2 * g]) + coupling * force_err
+        f11, f12, f21, f22, u_d, u_h, w_d, w_h = model.transition_nodes(  # type: ignore
+            power, speed, u.ambient_c, dt, None, temps, one_eps)
+        new_d = f11 * td + f12 * th + u_d
+        new_h = f21 * td + f22 * th + u_h
+        delta = 1e-4
+        e11, e12, e21, e22, v_d, v_h, _, _ = model.transition_nodes(  # type: ignore
+            power, speed, u.ambient_c, dt, None, temps, one_eps + delta)
+        rho = math.exp(-dt / self.params.force_error_time_constant_s)
+        x_new = x.copy()
+        x_new[:g] = new_d
+        x_new[i_h:i_h + g] = new_h
+        x_new[i_f] = force_err * rho
+        f = self._eye.copy()
+        q = self._zeros.copy()
+        drums = self._idx
+        hubs = drums + i_h
+        f[drums, drums] = f11
+        f[drums, hubs] = f12
+        f[hubs, drums] = f21
+        f[hubs, hubs] = f22
+        f[drums, drums + g] = w_d * nominal
+        f[hubs, drums + g] = w_h * nominal
+        f[drums, i_f] = w_d * coupling
+        f[hubs, i_f] = w_h * coupling
+        f[drums, i_e] = (e11 * td + e12 * th + v_d - new_d) / delta
+        f[hubs, i_e] = (e21 * td + e22 * th + v_h - new_h) / delta
+        f[i_f, i_f] = rho
+        temp_var = self._temp_var_per_s * dt
+        q[drums, drums] = temp_var
+        q[hubs, hubs] = temp_var
+        white = u.white_force_psd_n2s * dt
+        if white > 0.0 and u.coupled:  # fast force errors heat the drum node
+            jw = model.heat_fraction * coupling / np.asarray(
+                model.drum_heat_capacity_at(temps), dtype=float)  # type: ignore[attr-defined]
+            q[:g, :g] += np.outer(jw, jw) * white
+        drift = self._drift_var_per_s * dt
+        for j in range(g, 2 * g):
+            q[j, j] = drift
+        q[i_e, i_e] = drift
+        for j in range(self._n_base, len(x)):  # single-drum sensor offsets
+            q[j, j] = drift
+        self._add_offset_drift_correlation(q, drift)
+        q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
+        return f, x_new, q
 
     def _resize(self, n: int) -> None:
         self._eye = np.eye(n)
@@ -513,15 +599,15 @@ class DrumEstimator:
             return False
         self.predict_to(time_s)
         i, single = where
-        h = np.zeros((1, self.kf.dim_x))
-        h[0, i] = 1.0
-        predicted = float(self.kf.x[i, 0])
+        if single:
+            self._sensor_state(sensor)  # adds the offset state before the lag row is formed
+        predicted, row = self._lagged_reading(i)
+        h = row[None, :].copy()
         if single:
             k = self._sensor_state(sensor)
-            h = np.zeros((1, self.kf.dim_x))
             offset = float(self.kf.x[k, 0])
             rise = predicted - self.inputs.ambient_c
-            h[0, i] = 1.0 + offset
+            h = (1.0 + offset) * h
             h[0, k] = rise
             predicted += offset * rise
         r = p.thermocouple_std_c ** 2
@@ -535,3 +621,27 @@ class DrumEstimator:
         self.kf.update(np.array([[z]]), R=np.array([[r]]), H=h)
         self.counters['thermocouple_updates'] += 1
         return True
+
+    #: Step of the finite difference that gives dT/dt for the thermocouple lag (s).
+    _LAG_STEP_S = 0.01
+
+    def _lagged_reading(self, group: int) -> tuple[float, NDArray[np.float64]]:
+        """
+        Return ``(reading, H row)`` of a lagged thermocouple on group ``group``'s drum node.
+
+        A first-order sensor (time constant tau = drum.thermocouple_lag_s) follows a drum
+        that changes at a steady rate r with the lag y = T - tau r (exact for a ramp, after
+        ~3 tau). r and its Jacobian come from the process model with the held inputs (a step
+        of :attr:`_LAG_STEP_S`); tau = 0: y = T.
+        """
+        row = np.zeros(self.kf.dim_x)
+        row[group] = 1.0
+        temp = float(self.kf.x[group, 0])
+        tau = self.params.thermocouple_lag_s
+        if tau <= 0.0:
+            return temp, row
+        step = self._LAG_STEP_S
+        f, x_new, _ = self.transition(step)
+        rate = (float(x_new[group]) - temp) / step
+        row = row - tau * (f[group, :] - row) / step
+        return temp - tau * rate, row

@@ -1,7 +1,8 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-The drum thermal models by name: ``paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``.
+The drum thermal models by name: ``paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``,
+``two_node``.
 
 A module of its own because :mod:`~brake_monitor.physics.gsrs` builds on
 :mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither. The names
@@ -16,13 +17,14 @@ from typing import TYPE_CHECKING
 from brake_monitor.physics.drum_model import DrumThermalModel, PaperDrumModel
 from brake_monitor.physics.gsrs import GsrsDrumModel
 from brake_monitor.physics.radiation import RadiationDrumModel
+from brake_monitor.physics.two_node import TwoNodeDrumModel
 from brake_monitor.settings.schema import THERMAL_MODELS
 
 if TYPE_CHECKING:
     from brake_monitor.settings.model import Config
 
 _MODELS = {'paper': PaperDrumModel, 'gsrs': GsrsDrumModel,
-           'paper_radiation': RadiationDrumModel}
+           'paper_radiation': RadiationDrumModel, 'two_node': TwoNodeDrumModel}
 
 
 def make_thermal_model(name: str, config: Config) -> DrumThermalModel:

@@ -18,7 +18,7 @@ SHARED = '/**'
 
 #: Drum thermal models (``drum.thermal_model``, the advisor's ``thermal_model``): Eq. 7-11 or GSRS;
 #: :func:`brake_monitor.physics.thermal_model.make_thermal_model` builds them by these names.
-THERMAL_MODELS = ('paper', 'gsrs', 'paper_radiation')
+THERMAL_MODELS = ('paper', 'gsrs', 'paper_radiation', 'two_node')
 #: Treatments of the out-of-line 2,200 rpm row of Table 6 (``engine_brake.table6_2200_row``).
 TABLE6_2200_ROWS = ('extrapolated', 'as_published', 'omitted')
 
@@ -285,6 +285,22 @@ _PHYSICS = _specs(
               'paper_radiation: radiating area A_r as a fraction of the drum outer area A '
               '(drums.outer_area_m2; the part that sees the open air, not wheel or hub).',
               0.0, 2.0),
+    # thermal_model two_node (issue 9): drum + hub/wheel per drum (physics/two_node.py)
+    ParamSpec('two_node.hub_heat_capacity_j_per_k', 'double_array',
+              'two_node: heat capacity C_h of the hub and wheel one drum is bolted to (J/K; one '
+              'per drums.groups); calibrate fits it.', 100.0, 500000.0, length=(1, 8),
+              same_length_as='drums.groups'),
+    ParamSpec('two_node.conductance_w_per_k', 'double_array',
+              'two_node: flange conductance G from drum to hub, G (T_d - T_h) (W/K; one per '
+              'drums.groups); 0 = the drum alone (paper_radiation); calibrate fits it.',
+              0.0, 1000.0, length=(1, 8), same_length_as='drums.groups'),
+    ParamSpec('two_node.hub_convection_factor', 'double_array',
+              "two_node: the hub's convective loss to the air as a factor k_h on the drum's "
+              'Eq. 10 h(V) A, k_h h A (T_h - T_inf) (one per drums.groups); calibrate fits it.',
+              0.0, 10.0, length=(1, 8), same_length_as='drums.groups'),
+    ParamSpec('two_node.heat_capacity_slope_per_k', 'double',
+              "two_node: the drum's specific heat rises with temperature, c(T) = c_20 (1 + k "
+              '(T - 20 degC)) (1/K; 0 = constant).', 0.0, 0.005),
 )
 
 _EST = 'estimator'
@@ -502,6 +518,11 @@ _ESTIMATOR = _specs(
               'Add EEC3 SPN 2978 (accessory parasitic losses) to SPN 514 friction: true for '
               'ECUs (and the simulator) that report the accessories apart; false where SPN 514 '
               'already includes them (its J1939-71 definition).', node=_EST),
+    # Thermocouple lag (issue 9 part 4): a drum thermocouple reads T - tau dT/dt.
+    ParamSpec('drum.thermocouple_lag_s', 'double',
+              "Time constant tau of a drum thermocouple's first-order lag (s): the filter "
+              'compares a reading with T_d - tau dT_d/dt of its model; 0 = no lag.', 0.0, 60.0,
+              node=_EST),
 )
 
 #: Plausibility rows (``plausibility.<name>: [minimum, maximum, max_rate]``, the measurement's
