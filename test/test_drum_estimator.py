@@ -14,6 +14,8 @@ import pytest
 
 
 def _params(config, **changes):
+    # these tests set drum temperatures directly: sensors without lag (no lag states)
+    changes.setdefault('thermocouple_lag_s', 0.0)
     base = DrumFilterParams.from_params(load_parameters().for_node('estimator'), config.drums)
     return dataclasses.replace(base, **changes)
 

@@ -71,6 +71,13 @@ RADIATION_PASSES = 3
 #: Prior standard deviation (absolute) and bounds of a fitted emissivity (paper_radiation).
 EMISSIVITY_PRIOR = 0.15
 EMISSIVITY_BOUNDS = (0.05, 1.0)
+#: two_node: prior standard deviations and bounds of the hub heat capacity (factor on the
+#: configured C_h), the flange conductance G (W/K, absolute: the prior max(G_0, 5 W/K) wide)
+#: and the hub convection factor k_h (absolute). Chosen weak: a hub's effective mass and its
+#: contact with the drum are known to a factor of two at best.
+TWO_NODE_PRIORS = {'hub_capacity': 0.5, 'conductance_min_w_per_k': 5.0, 'hub_convection': 0.5}
+TWO_NODE_BOUNDS = {'hub_capacity': (0.1, 5.0), 'conductance': (0.0, 200.0),
+                   'hub_convection': (0.0, 5.0)}
 #: Steps of the drum model solved in closed form at once (open_loop_temperatures).
 _CHUNK = 2048
 
@@ -96,6 +103,16 @@ class FitInputs:
     gated: NDArray[np.bool_]
     engine_brake_scale: float = 1.0
     observations: dict[str, tuple[Floats, Floats]] = field(default_factory=dict)
+    #: the bag's truth/brake_power (W, all drums) over each step, where recorded (simulated
+    #: bags); ``power_override_w`` set to it: the fit sees the true input (model fidelity)
+    truth_power_w: Optional[Floats] = None
+    power_override_w: Optional[Floats] = None
+
+    def service_power_w(self, scale: float) -> Floats:
+        """Return the service-brake friction power of all drums (W) per step."""
+        if self.power_override_w is not None:
+            return self.power_override_w
+        return self.service_force_n(scale) * np.abs(self.speed_mps)
 
     def service_force_n(self, scale: float) -> Floats:
         """Return the service-brake force (N) with the engine braking force times ``scale``."""
@@ -104,8 +121,7 @@ class FitInputs:
 
     def braking_energy_j(self, scale: Optional[float] = None) -> float:
         """Return the service-brake friction energy of the bag (J)."""
-        power = self.service_force_n(self.engine_brake_scale if scale is None else scale) * \
-            np.abs(self.speed_mps)
+        power = self.service_power_w(self.engine_brake_scale if scale is None else scale)
         return float(np.sum(power[:-1] * np.diff(self.time_s)))
 
     def max_rise_k(self) -> float:
@@ -129,6 +145,10 @@ class CalibrationParameters:
     convection_h1_per_kmh: float
     #: paper_radiation's radiation.emissivity (None: the model has no radiation term)
     radiation_emissivity: Optional[float] = None
+    #: two_node's two_node.* per group (None: a model without a hub node)
+    hub_heat_capacity_j_per_k: Optional[tuple[float, ...]] = None
+    conductance_w_per_k: Optional[tuple[float, ...]] = None
+    hub_convection_factor: Optional[tuple[float, ...]] = None
 
     @classmethod
     def of_config(cls, config: Config, engine_brake_scale: float = 1.0) -> \
@@ -153,28 +173,39 @@ class CalibrationParameters:
         params = config.params
         if self.radiation_emissivity is not None:  # paper_radiation (physics/radiation.py)
             params = {**params, 'radiation.emissivity': self.radiation_emissivity}
+        if self.hub_heat_capacity_j_per_k is not None:  # two_node (physics/two_node.py)
+            params = {**params,
+                      'two_node.hub_heat_capacity_j_per_k': list(self.hub_heat_capacity_j_per_k),
+                      'two_node.conductance_w_per_k': list(self.conductance_w_per_k or ()),
+                      'two_node.hub_convection_factor': list(self.hub_convection_factor or ())}
         return replace(config, drums=replace(config.drums, groups=groups), thermal=thermal,
                        params=params)
 
 
 def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale: float,
                            initial_c: Union[Sequence[float], Floats],
-                           model_name: str = 'paper') -> Floats:
+                           model_name: str = 'paper',
+                           hub_initial_c: Optional[Union[Sequence[float], Floats]] = None
+                           ) -> Floats:
     """
     Return the drum group temperatures (N x G, deg C) at the output steps, open loop.
 
     From ``initial_c`` at the first step; step k's inputs held to step k+1, as the drum
-    filter holds them; the model's exact transition (Eq. 11 form) for each step.
+    filter holds them; the model's exact transition (Eq. 11 form) for each step. two_node:
+    the hubs from ``hub_initial_c`` (None: :func:`hub_start_c`), :func:`open_loop_two_node`.
     """
     drums = config.drums
     model = make_thermal_model(model_name, config)
-    force = inputs.service_force_n(engine_brake_scale)
     speed = np.abs(inputs.speed_mps)
-    power = drum_power_split_w(force * speed, drums)  # N x G, one drum of each group
+    power = drum_power_split_w(inputs.service_power_w(engine_brake_scale), drums)  # N x G
     dt = np.diff(inputs.time_s)
     n, g = power.shape
     if n == 0:
         return np.zeros((0, g))
+    if getattr(model, 'hub_node', False):
+        if hub_initial_c is None:
+            hub_initial_c = hub_start_c(model, initial_c, float(inputs.ambient_c[0]))
+        return open_loop_two_node(model, inputs, power, initial_c, hub_initial_c)[0]
     out = np.empty((n, g))
     out[0] = np.asarray(initial_c, dtype=float)
     passes = RADIATION_PASSES if getattr(model, 'temperature_dependent', False) else 1
@@ -189,6 +220,100 @@ def open_loop_temperatures(config: Config, inputs: FitInputs, engine_brake_scale
             b = min(a + _CHUNK, n - 1)
             out[a + 1:b + 1] = _linear_recurrence(out[a], f_all[a:b], u_all[a:b])
         temps = np.clip(out, -60.0, 1500.0)
+    return out
+
+
+def hub_start_c(model: Any, initial_c: Union[Sequence[float], Floats], ambient_c: float
+                ) -> Floats:
+    """
+    Return a hub start temperature per group when only the drums' is known (deg C).
+
+    The steady split of a rise between drum and hub, ``T_h - T_inf = G / (G + H) (T_d -
+    T_inf)`` at standstill (physics/two_node.py): hubs warm from an earlier descent.
+    """
+    g = np.asarray(model.flange_conductance_w_per_k(), dtype=float)
+    h = np.asarray(model.hub_loss_w_per_k(0.0), dtype=float)
+    split = np.where(g + h > 0.0, g / np.where(g + h > 0.0, g + h, 1.0), 0.0)
+    return ambient_c + split * (np.asarray(initial_c, dtype=float) - ambient_c)
+
+
+def open_loop_two_node(model: Any, inputs: FitInputs, power: Floats,
+                       initial_c: Union[Sequence[float], Floats],
+                       hub_initial_c: Union[Sequence[float], Floats]) -> tuple[Floats, Floats]:
+    """
+    Return ``(drum, hub)`` temperatures (N x G each, deg C) of two_node, open loop.
+
+    The exact 2 x 2 step of each group (TwoNodeDrumModel.transition_nodes) with h_r(T_d) and
+    c(T_d) of the previous pass's trajectory (:data:`RADIATION_PASSES` passes, the first at
+    the start temperatures), the same steps the filter takes.
+    """
+    groups = list(model.drums.groups)
+    speed = np.abs(inputs.speed_mps)
+    dt = np.diff(inputs.time_s)
+    n, g = power.shape
+    drum = np.empty((n, g))
+    hub = np.empty((n, g))
+    drum[0] = np.asarray(initial_c, dtype=float)
+    hub[0] = np.asarray(hub_initial_c, dtype=float)
+    temps = np.broadcast_to(drum[0], (n - 1, g))
+    for _ in range(RADIATION_PASSES):
+        parts = model.transition_nodes(power[:-1], speed[:-1, None], inputs.ambient_c[:-1, None],
+                                       dt[:, None], groups, temps)
+        a11, a12, a21, a22, b1, b2 = _affine_scan(*(np.broadcast_to(
+            np.asarray(v, dtype=float), (n - 1, g)) for v in parts[:6]))
+        d0, h0 = drum[0], hub[0]
+        drum = np.vstack([d0, a11 * d0 + a12 * h0 + b1])
+        hub = np.vstack([h0, a21 * d0 + a22 * h0 + b2])
+        temps = np.clip(drum[:-1], -60.0, 1500.0)
+    return drum, hub
+
+
+def _affine_scan(f11: Floats, f12: Floats, f21: Floats, f22: Floats, u1: Floats, u2: Floats
+                 ) -> tuple[Floats, Floats, Floats, Floats, Floats, Floats]:
+    """
+    Return the compositions of the steps x_{k+1} = F_k x_k + u_k from step 0 (2 x 2 per group).
+
+    Element k of the result maps x_0 to x_{k+1}. A Hillis-Steele prefix scan: log2(N) rounds
+    of numpy over all steps, composing (F, u) then (F', u') into (F' F, F' u + u'); products of
+    contractions, no division.
+    """
+    a11, a12, a21, a22, b1, b2 = (np.array(v, dtype=float) for v in (f11, f12, f21, f22, u1, u2))
+    n = len(a11)
+    d = 1
+    while d < n:
+        # element k (>= d) after element k - d: F_k F_{k-d}, F_k u_{k-d} + u_k
+        p11, p12, p21, p22, q1, q2 = (v[:-d] for v in (a11, a12, a21, a22, b1, b2))
+        c11, c12, c21, c22, r1, r2 = (v[d:] for v in (a11, a12, a21, a22, b1, b2))
+        n11 = c11 * p11 + c12 * p21
+        n12 = c11 * p12 + c12 * p22
+        n21 = c21 * p11 + c22 * p21
+        n22 = c21 * p12 + c22 * p22
+        m1 = c11 * q1 + c12 * q2 + r1
+        m2 = c21 * q1 + c22 * q2 + r2
+        a11[d:], a12[d:], a21[d:], a22[d:], b1[d:], b2[d:] = n11, n12, n21, n22, m1, m2
+        d *= 2
+    return a11, a12, a21, a22, b1, b2
+
+
+def lagged_readings(time_s: Floats, temps: Floats, lag_s: float) -> Floats:
+    """
+    Return what a first-order sensor (time constant ``lag_s``) reads of ``temps`` (N x G).
+
+    Exact for the temperature linear between the steps: ``y1 = T1 - tau s + (y0 - T0 + tau
+    s) exp(-dt / tau)``, s the step's slope; the sensor starts at the temperature. 0: temps.
+    """
+    if lag_s <= 0.0 or len(time_s) < 2:
+        return temps
+    dt = np.maximum(np.diff(time_s), 1e-9)[:, None]
+    decay = np.exp(-dt / lag_s)
+    slope = np.diff(temps, axis=0) / dt
+    # y1 = decay y0 + (T1 - tau s) - decay (T0 - tau s)
+    u = temps[1:] - lag_s * slope - decay * (temps[:-1] - lag_s * slope)
+    out = np.empty_like(temps)
+    out[0] = temps[0]
+    for a in range(0, len(dt), _CHUNK):
+        b = min(a + _CHUNK, len(dt))
+        out[a + 1:b + 1] = _linear_recurrence(out[a], decay[a:b] * np.ones_like(u[a:b]), u[a:b])
     return out
 
 
@@ -259,25 +384,38 @@ class FitResult:
 
 
 class _Layout:
-    """The parameter vector: G-1 shares, G heat capacities, G factors, [h1], s, G T0 per bag."""
+    """
+    The parameter vector: G-1 shares, G heat capacities, G factors, [h1], [eps], [two_node:
+    G hub capacity factors, G conductances, G hub convection factors], s, G T0 per bag,
+    [two_node: G hub T0 per bag].
+    """
 
     def __init__(self, config: Config, bags: Sequence[FitInputs], fit_h1: bool,
-                 base_scale: float, fit_radiation: bool = False) -> None:
+                 base_scale: float, fit_radiation: bool = False,
+                 fit_two_node: bool = False) -> None:
         self.config = config
         self.g = g = len(config.drums.groups)
         self.fit_h1 = fit_h1
         self.fit_radiation = fit_radiation
+        self.fit_two_node = fit_two_node
         self.nominal = CalibrationParameters.of_config(config, base_scale)
         self.emissivity0 = float(config.params.get('radiation.emissivity', 0.7))
+        if fit_two_node:
+            p = config.params
+            self.hub_cap0 = np.asarray(p['two_node.hub_heat_capacity_j_per_k'], dtype=float)
+            self.conductance0 = np.asarray(p['two_node.conductance_w_per_k'], dtype=float)
+            self.hub_conv0 = np.asarray(p['two_node.hub_convection_factor'], dtype=float)
         self.bags = bags
         self.i_share = 0
         self.i_cap = g - 1
         self.i_conv = 2 * g - 1
         self.i_h1 = 3 * g - 1
         self.i_rad = self.i_h1 + (1 if fit_h1 else 0)
-        self.i_eb = self.i_rad + (1 if fit_radiation else 0)
+        self.i_two = self.i_rad + (1 if fit_radiation else 0)
+        self.i_eb = self.i_two + (3 * g if fit_two_node else 0)
         self.i_t0 = self.i_eb + 1
-        self.size = self.i_t0 + g * len(bags)
+        self.i_hub0 = self.i_t0 + g * len(bags)
+        self.size = self.i_hub0 + (g * len(bags) if fit_two_node else 0)
 
     def x0(self) -> Floats:
         nom = self.nominal
@@ -286,19 +424,32 @@ class _Layout:
             x.append(1.0)
         if self.fit_radiation:
             x.append(self.emissivity0)
+        if self.fit_two_node:
+            x.extend([1.0] * self.g)
+            x.extend(self.conductance0)
+            x.extend(self.hub_conv0)
         x.append(nom.engine_brake_scale)
         for bag in self.bags:
             x.extend(_first_readings(bag, self.config.drums))
+        if self.fit_two_node:
+            model = make_thermal_model('two_node', self.config)
+            for bag in self.bags:
+                x.extend(hub_start_c(model, _first_readings(bag, self.config.drums),
+                                     float(bag.ambient_c[0])))
         return np.array(x)
 
     def bounds(self) -> tuple[Floats, Floats]:
         lo: list[float] = []
         hi: list[float] = []
+        two = self.g if self.fit_two_node else 0
+        table = {**BOUNDS, 'emissivity': EMISSIVITY_BOUNDS, **TWO_NODE_BOUNDS}
         for key, count in (('share', self.g - 1), ('heat_capacity', self.g),
                            ('convection', self.g), ('h1', 1 if self.fit_h1 else 0),
                            ('emissivity', 1 if self.fit_radiation else 0),
-                           ('engine_brake', 1), ('initial', self.g * len(self.bags))):
-            a, b = EMISSIVITY_BOUNDS if key == 'emissivity' else BOUNDS[key]
+                           ('hub_capacity', two), ('conductance', two), ('hub_convection', two),
+                           ('engine_brake', 1), ('initial', self.g * len(self.bags)),
+                           ('initial', two * len(self.bags))):
+            a, b = table[key]
             lo.extend([a] * count)
             hi.extend([b] * count)
         return np.array(lo), np.array(hi)
@@ -308,16 +459,28 @@ class _Layout:
         shares = list(x[:g - 1])
         shares.append(1.0 - sum(shares))
         h1 = nom.convection_h1_per_kmh * (x[self.i_h1] if self.fit_h1 else 1.0)
+        hub: tuple[Optional[tuple[float, ...]], ...] = (None, None, None)
+        if self.fit_two_node:
+            i = self.i_two
+            hub = (tuple(float(c * f) for c, f in zip(self.hub_cap0, x[i:i + g])),
+                   tuple(float(v) for v in x[i + g:i + 2 * g]),
+                   tuple(float(v) for v in x[i + 2 * g:i + 3 * g]))
         return CalibrationParameters(
             tuple(float(v) for v in shares),
             tuple(float(c * f) for c, f in zip(nom.heat_capacity_j_per_k,
                                                x[self.i_cap:self.i_cap + g])),
             tuple(float(v) for v in x[self.i_conv:self.i_conv + g]),
             float(x[self.i_eb]), float(h1),
-            float(x[self.i_rad]) if self.fit_radiation else None)
+            float(x[self.i_rad]) if self.fit_radiation else None, *hub)
 
     def initial(self, x: Floats, b: int) -> Floats:
         return x[self.i_t0 + self.g * b:self.i_t0 + self.g * (b + 1)]
+
+    def hub_initial(self, x: Floats, b: int) -> Optional[Floats]:
+        """Return bag ``b``'s fitted hub start temperatures (two_node; else None)."""
+        if not self.fit_two_node:
+            return None
+        return x[self.i_hub0 + self.g * b:self.i_hub0 + self.g * (b + 1)]
 
     def priors(self, x: Floats) -> Floats:
         """Return the prior residuals (theta - theta_0) / sigma."""
@@ -331,6 +494,13 @@ class _Layout:
             out.append((x[self.i_h1] - 1.0) / PRIORS['h1'])
         if self.fit_radiation:
             out.append((x[self.i_rad] - self.emissivity0) / EMISSIVITY_PRIOR)
+        if self.fit_two_node:
+            i = self.i_two
+            out.extend((x[i:i + g] - 1.0) / TWO_NODE_PRIORS['hub_capacity'])
+            width = np.maximum(self.conductance0, TWO_NODE_PRIORS['conductance_min_w_per_k'])
+            out.extend((x[i + g:i + 2 * g] - self.conductance0) / width)
+            out.extend((x[i + 2 * g:i + 3 * g] - self.hub_conv0)
+                       / TWO_NODE_PRIORS['hub_convection'])
         out.append((x[self.i_eb] - nom.engine_brake_scale) / PRIORS['engine_brake'])
         return np.array(out, dtype=float)
 
@@ -350,11 +520,18 @@ def _first_readings(bag: FitInputs, drums: Drums) -> list[float]:
 
 
 def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
-                 initial_c: Union[Sequence[float], Floats], model_name: str = 'paper'
-                 ) -> dict[str, Floats]:
-    """Return group -> open-loop model minus thermocouple readings (K) for one bag."""
+                 initial_c: Union[Sequence[float], Floats], model_name: str = 'paper',
+                 hub_initial_c: Optional[Union[Sequence[float], Floats]] = None,
+                 lag_s: float = 0.0) -> dict[str, Floats]:
+    """
+    Return group -> open-loop model minus thermocouple readings (K) for one bag.
+
+    ``lag_s``: the thermocouples' first-order lag (drum.thermocouple_lag_s), applied to the
+    model before it is compared (:func:`lagged_readings`).
+    """
     temps = open_loop_temperatures(params.apply(config), bag, params.engine_brake_scale,
-                                   initial_c, model_name)
+                                   initial_c, model_name, hub_initial_c)
+    temps = lagged_readings(bag.time_s, temps, lag_s)
     out = {}
     for j, grp in enumerate(config.drums.groups):
         obs = bag.observations.get(grp.name)
@@ -367,13 +544,16 @@ def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
 
 def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] = (),
         fit_h1: bool = False, model_name: str = 'paper',
-        min_rise_k: float = MIN_RISE_K) -> FitResult:
+        min_rise_k: float = MIN_RISE_K, lag_s: float = 0.0) -> FitResult:
     """
     Fit the drum model of ``config`` to the thermocouples of ``bags``; return a FitResult.
 
     ``holdout`` bags are not fitted: their errors use the fitted parameters and each group's
-    first thermocouple reading as the initial temperature. ``fit_h1`` also fits Eq. 10's h1
-    (needs bags at several speeds). InputError: a bag without thermocouples of any group.
+    first thermocouple reading as the initial temperature (two_node: the hubs from
+    :func:`hub_start_c`). ``fit_h1`` also fits Eq. 10's h1 (needs bags at several speeds).
+    ``lag_s``: the thermocouples' lag (:func:`model_errors`). two_node also fits the hub heat
+    capacity, flange conductance and hub convection factor of each group and each bag's hub
+    start temperatures. InputError: a bag without thermocouples of any group.
     """
     from scipy.optimize import least_squares
     if not bags:
@@ -383,7 +563,8 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
             raise InputError(f'{bag.name}: no thermocouple of a drum group '
                              f'({", ".join(config.drums.names)}) in the bag')
     base_scale = bags[0].engine_brake_scale
-    layout = _Layout(config, bags, fit_h1, base_scale, model_name == 'paper_radiation')
+    layout = _Layout(config, bags, fit_h1, base_scale,
+                     model_name in ('paper_radiation', 'two_node'), model_name == 'two_node')
 
     weights = [{g: _weight(obs) for g, obs in bag.observations.items()} for bag in bags]
 
@@ -391,7 +572,8 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
         params = layout.parameters(x)
         parts: list[Floats] = []
         for b, bag in enumerate(bags):
-            errs = model_errors(config, params, bag, layout.initial(x, b), model_name)
+            errs = model_errors(config, params, bag, layout.initial(x, b), model_name,
+                                layout.hub_initial(x, b), lag_s)
             parts.extend(e * weights[b][g] for g, e in errs.items())
         data = np.concatenate(parts) / OBSERVATION_STD_K if parts else np.zeros(0)
         return np.concatenate([data, layout.priors(x)])
@@ -424,13 +606,14 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
     initial = {bag.name: tuple(float(v) for v in layout.initial(x, b))
                for b, bag in enumerate(bags)}
     stats: dict[tuple[str, str], ErrorStats] = {}
-    for bag in bags:
-        for grp, err in model_errors(config, params, bag, initial[bag.name],
-                                     model_name).items():
+    for b, bag in enumerate(bags):
+        for grp, err in model_errors(config, params, bag, initial[bag.name], model_name,
+                                     layout.hub_initial(x, b), lag_s).items():
             stats[(bag.name, grp)] = ErrorStats.of(err)
     for bag in holdout:
         init = _first_readings(bag, config.drums)
-        for grp, err in model_errors(config, params, bag, init, model_name).items():
+        for grp, err in model_errors(config, params, bag, init, model_name,
+                                     lag_s=lag_s).items():
             stats[(bag.name, grp)] = ErrorStats.of(err)
     return FitResult(params, names, values, errors, initial, stats,
                      {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
@@ -500,6 +683,20 @@ def _physical(layout: _Layout, x: Floats, std: Floats, config: Config
         names.append('radiation.emissivity')
         values.append(float(x[layout.i_rad]))
         errs.append(float(std[layout.i_rad]))
+    if layout.fit_two_node:
+        i = layout.i_two
+        for j, name in enumerate(groups):
+            names.append(f'two_node.hub_heat_capacity_j_per_k[{name}]')
+            values.append(float(params.hub_heat_capacity_j_per_k[j]))  # type: ignore[index]
+            errs.append(float(std[i + j]) * float(layout.hub_cap0[j]))
+        for j, name in enumerate(groups):
+            names.append(f'two_node.conductance_w_per_k[{name}]')
+            values.append(float(x[i + g + j]))
+            errs.append(float(std[i + g + j]))
+        for j, name in enumerate(groups):
+            names.append(f'two_node.hub_convection_factor[{name}]')
+            values.append(float(x[i + 2 * g + j]))
+            errs.append(float(std[i + 2 * g + j]))
     names.append('calibration.engine_brake_scale')
     values.append(params.engine_brake_scale)
     errs.append(float(std[layout.i_eb]))
@@ -568,9 +765,21 @@ def parameters_yaml(config: Config, result: FitResult, header: Sequence[str] = (
         body['radiation'] = {
             'emissivity': _round(result.parameters.radiation_emissivity),
             'area_fraction': _round(float(config.params.get('radiation.area_fraction', 0.6)))}
+    selected = 'paper_radiation'
+    fitted_params = result.parameters
+    if fitted_params.hub_heat_capacity_j_per_k is not None:  # two_node
+        selected = 'two_node'
+        body['two_node'] = {
+            'hub_heat_capacity_j_per_k': [_round(v)
+                                          for v in fitted_params.hub_heat_capacity_j_per_k],
+            'conductance_w_per_k': [_round(v) for v in fitted_params.conductance_w_per_k or ()],
+            'hub_convection_factor': [_round(v)
+                                      for v in fitted_params.hub_convection_factor or ()],
+            'heat_capacity_slope_per_k': _round(float(
+                config.params.get('two_node.heat_capacity_slope_per_k', 0.0)))}
     doc: dict[str, object] = {'/**': {'ros__parameters': body}}
     if result.parameters.radiation_emissivity is not None:  # the file selects its model
-        doc['estimator'] = {'ros__parameters': {'drum': {'thermal_model': 'paper_radiation'}}}
-        doc['advisor'] = {'ros__parameters': {'thermal_model': 'paper_radiation'}}
+        doc['estimator'] = {'ros__parameters': {'drum': {'thermal_model': selected}}}
+        doc['advisor'] = {'ros__parameters': {'thermal_model': selected}}
     text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
     return ''.join(f'# {line}\n' for line in header) + text

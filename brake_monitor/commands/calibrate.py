@@ -41,6 +41,10 @@ def add_arguments(parser):
                              'for it to be fitted (default 20 K)')
     parser.add_argument('--force', action='store_true',
                         help='write the file even when the fit is bad (said on stderr)')
+    parser.add_argument('--true-power', action='store_true',
+                        help="simulated bags: feed the drum model the bag's truth/brake_power "
+                             'instead of the replay\'s energy balance (the thermal model\'s '
+                             'fidelity alone; the engine-brake scale is then not determined)')
 
 
 def record_all(bags, params, topic, label, initial='ambient'):
@@ -56,6 +60,17 @@ def record_all(bags, params, topic, label, initial='ambient'):
               f'{n} readings)')
         out.append(rec)
     return out
+
+
+def use_true_power(inputs):
+    """Set each FitInputs' power to its bag's truth/brake_power (InputError where none)."""
+    from brake_monitor.errors import InputError
+    for inp in inputs:
+        if inp.truth_power_w is None:
+            raise InputError(f'{inp.name}: --true-power needs a truth/brake_power topic '
+                             '(a simulated bag)')
+        inp.power_override_w = inp.truth_power_w
+    print('drum model fed the true service-brake power (truth/brake_power) of each bag')
 
 
 def _unique_names(recordings):
@@ -117,16 +132,20 @@ def run(args):
         raise ConfigError('--min-rise', f'{args.min_rise:g} K must not be negative')
     config = load_config(args.params)
     model = load_parameters(args.params).for_node('estimator')['drum.thermal_model']
-    if model not in ('paper', 'paper_radiation'):
-        raise ConfigError('drum.thermal_model', 'calibrate fits the paper model or '
-                          f"paper_radiation, not '{model}'")
+    if model not in ('paper', 'paper_radiation', 'two_node'):
+        raise ConfigError('drum.thermal_model', 'calibrate fits the paper model, '
+                          f"paper_radiation or two_node, not '{model}'")
+    lag_s = load_parameters(args.params).for_node('estimator')['drum.thermocouple_lag_s']
     fitted = record_all(args.bags, args.params, args.topic, 'fit')
     held = record_all(args.holdout, args.params, args.topic, 'held-out')
     _unique_names(fitted + held)
+    if getattr(args, 'true_power', False):
+        use_true_power([r.inputs for r in fitted + held])
     result = cal.fit(config, [r.inputs for r in fitted], [r.inputs for r in held],
                      fit_h1=args.fit_speed_law,
                      model_name=model,
-                     min_rise_k=cal.MIN_RISE_K if args.min_rise is None else args.min_rise)
+                     min_rise_k=cal.MIN_RISE_K if args.min_rise is None else args.min_rise,
+                     lag_s=lag_s)
     for line in format_fit(result, config.drums.names):
         print(line)
     for problem in result.problems:

@@ -151,7 +151,10 @@ class DrumEstimator:
         # two_node: a hub temperature per group after eps (physics/two_node.py)
         self.hub_node = bool(getattr(self.model, 'hub_node', False))
         self._i_hub = 2 * g + 2
-        self._n_base = 2 * g + 2 + (g if self.hub_node else 0)
+        # drum.thermocouple_lag_s > 0: what a lagged thermocouple on each group reads, a state
+        self.lagged = self.params.thermocouple_lag_s > 0.0
+        self._i_lag = self._i_hub + (g if self.hub_node else 0)
+        self._n_base = self._i_lag + (g if self.lagged else 0)
         self.kf = KalmanFilter(dim_x=self._n_base, dim_z=1)
         self._per_drum_share = np.array([grp.brake_force_share / grp.count
                                          for grp in self.drums.groups])
@@ -223,10 +226,16 @@ class DrumEstimator:
         if self.hub_node:  # hubs start as the drums, as uncertain
             x[self._i_hub:self._i_hub + g, 0] = ambient_c + p.initial_offset_c
             parts.append(np.square(p.initial_temperature_std_c))
+        if self.lagged:  # the sensors read the drums at the start (correlated, below)
+            x[self._i_lag:self._i_lag + g, 0] = ambient_c + p.initial_offset_c
+            parts.append(np.square(p.initial_temperature_std_c) + self._LAG_START_VAR)
         var = np.concatenate(parts)
         self.kf = KalmanFilter(dim_x=self._n_base, dim_z=1)
         self.kf.x = x
         self.kf.P = np.diag(var)
+        if self.lagged:
+            idx = np.arange(g)
+            self.kf.P[idx, idx + self._i_lag] = self.kf.P[idx + self._i_lag, idx] = var[:g]
         self._sensor_index = {}
         self._reset_offset_groups()
         self._resize(self._n_base)
@@ -301,6 +310,14 @@ class DrumEstimator:
         """
         # Scalar loop over the few groups: much faster than numpy on arrays of three.
         u = self.inputs if inputs is None else inputs
+        if self.lagged:
+            return self._with_lag(dt, self.kf.x if state is None else state, u)
+        return self._transition_base(dt, state, u)
+
+    def _transition_base(self, dt: float, state: Optional[NDArray[np.float64]],
+                         u: DrumInputs
+                         ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Return ``(F, x_new, Q)`` of the thermal states (lag states: identity, no noise)."""
         if self.hub_node:
             return self._transition_two_node(dt, self.kf.x if state is None else state, u)
         g = self.n_groups
@@ -346,11 +363,45 @@ class DrumEstimator:
         for j in range(g, 2 * g):
             q[j, j] = drift
         q[i_e, i_e] = drift
-        for j in range(i_e + 1, len(x)):  # single-drum sensor offsets
+        for j in range(self._n_base, len(x)):  # single-drum sensor offsets
             q[j, j] = drift
         self._add_offset_drift_correlation(q, drift)
         q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
         return f, np.array(x_new), q
+
+    #: Variance added to a lag state's start (K^2): keeps P positive definite at the start.
+    _LAG_START_VAR = 0.01
+
+    def _with_lag(self, dt: float, state: NDArray[np.float64], u: DrumInputs
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """
+        Return ``(F, x_new, Q)`` with the thermocouple lag states y_j (drum.thermocouple_lag_s).
+
+        A first-order sensor tau dy/dt = T_d - y over a step with the drum temperature linear
+        from T0 to T1 (exact for that): y1 = e y0 + c0 T0 + c1 T1, e = exp(-dt / tau),
+        r = tau (1 - e) / dt, c1 = 1 - r, c0 = r - e. T1 is the thermal step's, so y's row of F
+        is c1 times T's plus c0 on T0 and e on y0, and T's process noise reaches y times c1.
+        """
+        f, x_new, q = self._transition_base(dt, state, u)
+        drums = self._idx
+        lags = drums + self._i_lag
+        tau = self.params.thermocouple_lag_s
+        one_minus_e = -math.expm1(-dt / tau)
+        e = 1.0 - one_minus_e
+        r = tau * one_minus_e / dt
+        c1, c0 = 1.0 - r, r - e
+        x0 = state[:, 0]
+        x_new = np.asarray(x_new, dtype=float).copy()
+        x_new[lags] = c1 * x_new[drums] + c0 * x0[drums] + e * x0[lags]
+        f_t = f[drums, :].copy()
+        f[lags, :] = c1 * f_t
+        f[lags, drums] += c0
+        f[lags, lags] += e
+        m = np.eye(len(x0))
+        m[lags, :] = 0.0
+        m[lags, drums] = c1
+        q = m @ q @ m.T
+        return f, x_new, q
 
     def _transition_two_node(self, dt: float, state: NDArray[np.float64], u: DrumInputs
                              ) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -599,10 +650,12 @@ class DrumEstimator:
             return False
         self.predict_to(time_s)
         i, single = where
+        read = self._i_lag + i if self.lagged else i  # the sensor's lag state, else the drum
         if single:
-            self._sensor_state(sensor)  # adds the offset state before the lag row is formed
-        predicted, row = self._lagged_reading(i)
-        h = row[None, :].copy()
+            self._sensor_state(sensor)
+        h = np.zeros((1, self.kf.dim_x))
+        h[0, read] = 1.0
+        predicted = float(self.kf.x[read, 0])
         if single:
             k = self._sensor_state(sensor)
             offset = float(self.kf.x[k, 0])
@@ -621,27 +674,3 @@ class DrumEstimator:
         self.kf.update(np.array([[z]]), R=np.array([[r]]), H=h)
         self.counters['thermocouple_updates'] += 1
         return True
-
-    #: Step of the finite difference that gives dT/dt for the thermocouple lag (s).
-    _LAG_STEP_S = 0.01
-
-    def _lagged_reading(self, group: int) -> tuple[float, NDArray[np.float64]]:
-        """
-        Return ``(reading, H row)`` of a lagged thermocouple on group ``group``'s drum node.
-
-        A first-order sensor (time constant tau = drum.thermocouple_lag_s) follows a drum
-        that changes at a steady rate r with the lag y = T - tau r (exact for a ramp, after
-        ~3 tau). r and its Jacobian come from the process model with the held inputs (a step
-        of :attr:`_LAG_STEP_S`); tau = 0: y = T.
-        """
-        row = np.zeros(self.kf.dim_x)
-        row[group] = 1.0
-        temp = float(self.kf.x[group, 0])
-        tau = self.params.thermocouple_lag_s
-        if tau <= 0.0:
-            return temp, row
-        step = self._LAG_STEP_S
-        f, x_new, _ = self.transition(step)
-        rate = (float(x_new[group]) - temp) / step
-        row = row - tau * (f[group, :] - row) / step
-        return temp - tau * rate, row

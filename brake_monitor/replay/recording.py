@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import math
 import os
 from pathlib import Path
-from typing import Optional, Union
+from typing import Any, Optional, Union
 
 from brake_monitor.analysis.calibration import FitInputs
 from brake_monitor.errors import ConfigError, InputError
@@ -171,6 +171,7 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         order = np.argsort(times_s, kind='stable')
         inputs.observations[name] = (times_s[order], readings[order])
     ref = read_reference(bag)
+    inputs.truth_power_w = _truth_power_w(ref, inputs.time_s)
     truth_drum = {}
     for g in config.drums.names:
         key = f'truth_drum_{g}_c'
@@ -187,6 +188,16 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
         np.array([e.drum_temperature_std_c for e in ests]),
         np.array([e.grade for e in ests]), thermocouples, kind, truth_drum, truth_grade,
         summary, scored_from)
+
+
+def _truth_power_w(ref: Any, time_s: Floats) -> Optional[Floats]:
+    """Return truth/brake_power (W) at each step's midpoint (held over it), or None."""
+    if 'truth_brake_power_w' not in ref.series or len(time_s) == 0:
+        return None
+    t, v = ref.series['truth_brake_power_w']
+    mid = time_s.copy()
+    mid[:-1] = 0.5 * (time_s[:-1] + time_s[1:])
+    return np.interp(mid, np.asarray(t, dtype=float), np.asarray(v, dtype=float))
 
 
 def _fit_inputs(name: str, ests: Sequence[Estimate], config: Config, require_switch: bool,
