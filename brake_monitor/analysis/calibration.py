@@ -385,9 +385,11 @@ class FitResult:
 
 class _Layout:
     """
-    The parameter vector: G-1 shares, G heat capacities, G factors, [h1], [eps], [two_node:
-    G hub capacity factors, G conductances, G hub convection factors], s, G T0 per bag,
-    [two_node: G hub T0 per bag].
+    The parameter vector of the fit.
+
+    G-1 shares, G heat capacities, G factors, [h1], [eps], [two_node: G hub capacity
+    factors, G conductances, G hub convection factors], s, G T0 per bag, [two_node: G hub T0
+    per bag].
     """
 
     def __init__(self, config: Config, bags: Sequence[FitInputs], fit_h1: bool,

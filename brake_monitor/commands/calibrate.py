@@ -43,7 +43,7 @@ def add_arguments(parser):
                         help='write the file even when the fit is bad (said on stderr)')
     parser.add_argument('--true-power', action='store_true',
                         help="simulated bags: feed the drum model the bag's truth/brake_power "
-                             'instead of the replay\'s energy balance (the thermal model\'s '
+                             "instead of the replay's energy balance (the thermal model's "
                              'fidelity alone; the engine-brake scale is then not determined)')
 
 

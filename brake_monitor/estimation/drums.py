@@ -221,15 +221,16 @@ class DrumEstimator:
         g = self.n_groups
         x = np.zeros((self._n_base, 1))
         x[:g, 0] = ambient_c + p.initial_offset_c
-        parts = [np.square(p.initial_temperature_std_c), np.square(p.share_std_fraction),
-                 [force_std_n ** 2, p.convection_std_fraction ** 2]]
+        parts: list[NDArray[np.float64]] = [
+            np.square(p.initial_temperature_std_c), np.square(p.share_std_fraction),
+            np.array([force_std_n ** 2, p.convection_std_fraction ** 2])]
         if self.hub_node:  # hubs start as the drums, as uncertain
             x[self._i_hub:self._i_hub + g, 0] = ambient_c + p.initial_offset_c
             parts.append(np.square(p.initial_temperature_std_c))
         if self.lagged:  # the sensors read the drums at the start (correlated, below)
             x[self._i_lag:self._i_lag + g, 0] = ambient_c + p.initial_offset_c
             parts.append(np.square(p.initial_temperature_std_c) + self._LAG_START_VAR)
-        var = np.concatenate(parts)
+        var: NDArray[np.float64] = np.concatenate(parts)
         self.kf = KalmanFilter(dim_x=self._n_base, dim_z=1)
         self.kf.x = x
         self.kf.P = np.diag(var)
@@ -459,8 +460,8 @@ class DrumEstimator:
         q[hubs, hubs] = temp_var
         white = u.white_force_psd_n2s * dt
         if white > 0.0 and u.coupled:  # fast force errors heat the drum node
-            jw = model.heat_fraction * coupling / np.asarray(
-                model.drum_heat_capacity_at(temps), dtype=float)  # type: ignore[attr-defined]
+            capacity = model.drum_heat_capacity_at(temps)  # type: ignore[attr-defined]
+            jw = model.heat_fraction * coupling / np.asarray(capacity, dtype=np.float64)
             q[:g, :g] += np.outer(jw, jw) * white
         drift = self._drift_var_per_s * dt
         for j in range(g, 2 * g):

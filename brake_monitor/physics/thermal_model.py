@@ -1,8 +1,9 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-The drum thermal models by name: ``paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``,
-``two_node``.
+The drum thermal models by name: ``paper`` (Eq. 7-11), ``gsrs``, ``paper_radiation``, more.
+
+``two_node`` (physics/two_node.py) is the drum with its hub/wheel as a second node.
 
 A module of its own because :mod:`~brake_monitor.physics.gsrs` builds on
 :mod:`~brake_monitor.physics.drum_model`; choosing between them belongs to neither. The names

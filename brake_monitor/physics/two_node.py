@@ -112,10 +112,10 @@ class TwoNodeDrumModel(RadiationDrumModel):
             return scalar_or_array(values)
         names = self.drums.names
         if hasattr(group, 'groups'):  # a Drums
-            group = group.groups  # type: ignore[union-attr]
+            group = group.groups
         if hasattr(group, 'name'):  # one DrumGroup
-            return float(values[names.index(group.name)])  # type: ignore[union-attr]
-        return np.array([values[names.index(g.name)] for g in group])  # type: ignore[union-attr]
+            return float(values[names.index(group.name)])
+        return np.array([values[names.index(g.name)] for g in group])
 
     def flange_conductance_w_per_k(self, group: DrumSelection = None) -> FloatOrArray:
         """Return G, the drum-to-hub conductance of one drum (W/K)."""
@@ -207,7 +207,8 @@ class TwoNodeDrumModel(RadiationDrumModel):
             brake_power_w, speed_mps, ambient_c, dt_s, group, temp_c)
         t = np.asarray(temp_c, dtype=float)
         th = np.asarray(hub_c, dtype=float)
-        return scalar_or_array(f11 * t + f12 * th + u_d), scalar_or_array(f21 * t + f22 * th + u_h)
+        return (scalar_or_array(f11 * t + f12 * th + u_d),
+                scalar_or_array(f21 * t + f22 * th + u_h))
 
     def node_rates(self, temp_c: ArrayLike, hub_c: ArrayLike, brake_power_w: ArrayLike,
                    speed_mps: ArrayLike, ambient_c: ArrayLike,
@@ -269,4 +270,3 @@ class TwoNodeDrumModel(RadiationDrumModel):
         a, t_ss = self.rate_coefficients(brake_power_w, speed_mps, ambient_c, group, temp_c)
         return scalar_or_array(np.asarray(a) * (np.asarray(t_ss)
                                                 - np.asarray(temp_c, dtype=float)))
-
