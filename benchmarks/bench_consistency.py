@@ -13,7 +13,8 @@ per drum group; one grade). Drums run blind (no thermocouples) against the simul
 (the mean of each group's drums); the grade against the truth grade.
 
 Prints per drive: mean NEES of the drum groups (k = groups) and of the grade, their bounds and
-whether they are inside. Usage: ``python benchmarks/bench_consistency.py [--duration 600]``.
+whether they are inside. Usage: ``python benchmarks/bench_consistency.py [--duration 600]
+[--thermal-model two_node]`` (the drum filter's process model, default the package's).
 """
 
 import argparse
@@ -112,13 +113,19 @@ def main():
     """Run the benchmark and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--duration', type=float, default=600.0)
+    parser.add_argument('--thermal-model', default=None,
+                        help="drum.thermal_model of the filter (default: the package's)")
     args = parser.parse_args()
+    params = dict(load_parameters().for_node('estimator'), **{'drum.use_thermocouples': False})
+    if args.thermal_model:
+        params['drum.thermal_model'] = args.thermal_model
     drives = (('steep_short', 40.0, 'paper'), ('steep_short', 40.0, 'independent'),
               ('g4218_section1', 48.0, 'independent'))
     for profile, speed, truth in drives:
         result, frames, settings = simulated_drive(profile, speed, args.duration, truth)
-        drum, grade = nees(result, estimates_of(frames), settings.start_time_s)
-        print(f'{profile} {speed:g} km/h, {truth} truth, {result.duration_s:.0f} s:')
+        drum, grade = nees(result, estimates_of(frames, params), settings.start_time_s)
+        print(f'{profile} {speed:g} km/h, {truth} truth, {result.duration_s:.0f} s, '
+              f"{params['drum.thermal_model']}:")
         for n in (drum, grade):
             print(f'  {n.name:6s} mean NEES {n.mean:6.2f} (k = {n.states}, '
                   f'N_eff {n.samples:5.1f}) '

@@ -132,3 +132,19 @@ def test_random_inputs_give_finite_estimates_and_positive_definite_covariances(
     est = _estimator()
     estimates = est.update_all(_sequence(seed, dropout, outlier, nan, swaps, jump_s, hot))
     _check(est, estimates)
+
+
+@pytest.mark.slow
+@settings(max_examples=10000, deadline=None, derandomize=True,
+          suppress_health_check=list(HealthCheck))
+@given(seed=st.integers(0, 2 ** 32 - 1), dropout=st.floats(0.0, 0.9),
+       outlier=st.floats(0.0, 0.2), nan=st.floats(0.0, 0.2), swaps=st.integers(0, 30),
+       jump_s=st.sampled_from([0.0, 0.0, -30.0, 3600.0, 1e6]),
+       hot=st.sampled_from([20.0, 150.0, 320.0]))
+def test_random_inputs_two_node_finite_and_positive_definite(
+        seed, dropout, outlier, nan, swaps, jump_s, hot):
+    """The same 10,000 sequences with thermal_model two_node (hub and lag states)."""
+    _estimator()
+    est = Estimator(_CONFIG, dict(_PARAMS, **{'drum.thermal_model': 'two_node'}))
+    estimates = est.update_all(_sequence(seed, dropout, outlier, nan, swaps, jump_s, hot))
+    _check(est, estimates)
