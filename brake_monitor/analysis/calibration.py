@@ -381,6 +381,8 @@ class FitResult:
     cost: float
     nfev: int
     condition_number: float
+    #: two_node: each fitted bag's fitted hub start temperatures per group (not written)
+    hub_initial_c: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
 
 class _Layout:
@@ -617,9 +619,39 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
         for grp, err in model_errors(config, params, bag, init, model_name,
                                      lag_s=lag_s).items():
             stats[(bag.name, grp)] = ErrorStats.of(err)
+    hub_initial = {bag.name: tuple(float(v) for v in layout.hub_initial(x, b))
+                   for b, bag in enumerate(bags) if layout.fit_two_node}
     return FitResult(params, names, values, errors, initial, stats,
                      {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
-                     int(sol.nfev), cond)
+                     int(sol.nfev), cond, hub_initial)
+
+
+def truth_errors(config: Config, result: FitResult, bag: FitInputs,
+                 truth: dict[str, tuple[Floats, Floats]], model_name: str = 'paper'
+                 ) -> dict[str, ErrorStats]:
+    """
+    Return group -> ErrorStats of the fitted open-loop model against a truth (simulated bags).
+
+    ``truth``: group -> (times, temperatures) of ``truth/drum_temperature/<group>`` (the mean
+    of the group's drums). The model starts where the fit put it (a fitted bag) or from the
+    first thermocouple readings (held out), as in :func:`fit`; no sensor lag (the truth has
+    none).
+    """
+    initial = result.initial_c.get(bag.name)
+    if initial is None:
+        initial = tuple(_first_readings(bag, config.drums))
+    temps = open_loop_temperatures(result.parameters.apply(config), bag,
+                                   result.parameters.engine_brake_scale, initial, model_name,
+                                   result.hub_initial_c.get(bag.name))
+    out = {}
+    for j, grp in enumerate(config.drums.names):
+        if grp not in truth:
+            continue
+        times, values = truth[grp]
+        inside = (times >= bag.time_s[0]) & (times <= bag.time_s[-1])
+        out[grp] = ErrorStats.of(at_times(bag.time_s, temps[:, j], times[inside])
+                                 - values[inside])
+    return out
 
 
 def _weight(observation: tuple[Floats, Floats]) -> float:
