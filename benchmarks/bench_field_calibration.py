@@ -1,7 +1,7 @@
 # Copyright 2026 brake_monitor developers
 # SPDX-License-Identifier: Apache-2.0
 """
-Benchmark: the drum models (``paper``, ``paper_radiation``, ``two_node``) on the field set.
+Benchmark: the paper drum model and ``paper_radiation`` on the field set, calibrated and not.
 
 Issue 9 part 4: after ``brake-monitor calibrate`` on one bag with thermocouples,
 ``brake-monitor evaluate`` on the others blind (``--initial thermocouples``: the estimator
@@ -11,18 +11,11 @@ ambient). For each thermal model (``paper``, ``paper_radiation``) prints the hot
 MAE, maximum error and +-2 sigma coverage against the truth topics, per bag, and the targets
 (calibrated MAE <= 3 K and max <= 10 K; uncalibrated MAE <= 10 K, coverage >= 90 %).
 
-``--true-power``: the thermal model's fidelity alone. ``calibrate --true-power`` fits each
-model with the bags' ``truth/brake_power`` as its input (no engine braking, grade or mass
-error) and scores the held-out bags open loop from their first thermocouple readings; the
-table is calibrate's own (against the thermocouples, all groups and the hottest), no
-evaluate runs.
-
 Usage::
 
     python benchmarks/field_set.py --out /tmp/field
     python benchmarks/bench_field_calibration.py /tmp/field [--fit descent7k_40]
-        [--models paper paper_radiation two_node] [--work /tmp/field_cal] [--jobs 2]
-        [--true-power]
+        [--models paper paper_radiation] [--work /tmp/field_cal] [--jobs 2]
 
 Each evaluate replays the bags through the whole pipeline: about 1-2 min of CPU per bag.
 """
@@ -84,49 +77,6 @@ def model_jobs(field: Path, work: Path, model: str, fit: str) -> list:
             (f'defaults_{model}', defaults)]
 
 
-def true_power_jobs(field: Path, work: Path, model: str, fit: str) -> list:
-    """Return the (name, command) job of one model's calibrate --true-power."""
-    model_yaml = work / f'model_{model}.yaml'
-    model_yaml.write_text(MODEL_FILE.format(model=model), encoding='utf-8')
-    others = [b for b in BAGS if b != fit]
-    return [(f'truepower_{model}',
-             [*cli(), 'calibrate', str(field / fit), '--params', str(model_yaml), '--out',
-              str(work / f'fit_truepower_{model}.yaml'), '--force', '--true-power',
-              '--holdout', *[str(field / b) for b in others]])]
-
-
-def calibrate_errors(log: Path) -> dict:
-    """Return (bag, set, group) -> (MAE, max) from a calibrate log's error table."""
-    out = {}
-    for line in log.read_text(encoding='utf-8').splitlines():
-        parts = line.split()
-        if len(parts) == 7 and parts[1] in ('fit', 'held-out'):
-            try:
-                out[(parts[0], parts[1], parts[2])] = (float(parts[3]), float(parts[5]))
-            except ValueError:
-                continue
-    return out
-
-
-def true_power_table(work: Path, models: list, hottest: str = 'steer') -> list:
-    """Return markdown lines: per bag, the hottest group's open-loop MAE / max per model."""
-    errs = {m: calibrate_errors(work / f'truepower_{m}.log') for m in models}
-    lines = ['| bag | ' + ' | '.join(f'{m}: MAE / max ({hottest}); worst group max'
-                                    for m in models) + ' |',
-             '| --- |' + ' --- |' * len(models)]
-    bags = sorted({(b, k) for (b, k, _) in errs[models[0]]}, key=lambda p: p[1] != 'fit')
-    for bag, kind in bags:
-        cells = []
-        for m in models:
-            row = errs[m].get((bag, kind, hottest))
-            worst = max((v[1] for (b, k, _), v in errs[m].items() if b == bag and k == kind),
-                        default=float('nan'))
-            cells.append('-' if row is None else
-                         f'{row[0]:.2f} K / {row[1]:.2f} K; {worst:.2f} K')
-        lines.append(f'| `{bag}` ({kind}) | ' + ' | '.join(cells) + ' |')
-    return lines
-
-
 def table(work: Path, models: list, kind: str) -> list:
     """Return markdown lines: per bag, MAE / max / coverage of each model."""
     head = '| bag | ' + ' | '.join(f'{m}: MAE / max / +-2 sigma' for m in models) + ' |'
@@ -156,16 +106,12 @@ def main() -> None:
     parser.add_argument('field', type=Path, help='field set directory (field_set.py --out)')
     parser.add_argument('--fit', default='descent7k_40', choices=BAGS,
                         help='the bag calibrate fits (default descent7k_40)')
-    parser.add_argument('--models', nargs='+', default=['paper', 'paper_radiation', 'two_node'])
+    parser.add_argument('--models', nargs='+', default=['paper', 'paper_radiation'])
     parser.add_argument('--work', type=Path, default=Path('/tmp/field_calibration'))
     parser.add_argument('--jobs', type=int, default=2, help='evaluations run at once')
-    parser.add_argument('--true-power', action='store_true',
-                        help='model fidelity alone: calibrate --true-power per model, no '
-                             'evaluate (the bags must be simulated: truth/brake_power)')
     args = parser.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
-    make = true_power_jobs if args.true_power else model_jobs
-    jobs = {m: make(args.field, args.work, m, args.fit) for m in args.models}
+    jobs = {m: model_jobs(args.field, args.work, m, args.fit) for m in args.models}
 
     def one_model(model: str) -> None:
         for name, cmd in jobs[model]:
@@ -173,17 +119,6 @@ def main() -> None:
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         list(pool.map(one_model, args.models))
-    if args.true_power:
-        print(f'true service-brake power as input, fitted on {args.fit}, held-out bags open loop '
-              'from their first thermocouple readings (against the thermocouples, K):')
-        print('\n'.join(true_power_table(args.work, args.models)))
-        for m in args.models:
-            print(f'\nfitted ({m}, true power):')
-            text = (args.work / f'fit_truepower_{m}.yaml').read_text(encoding='utf-8')
-            for line in text.splitlines():
-                if line.startswith('# ') and ('+-' in line or 'BAD FIT' in line):
-                    print(' ', line[2:])
-        return
     print(f'calibrated on {args.fit}, evaluated blind from the thermocouples of the first 10 s '
           '(hottest group against truth):')
     print('\n'.join(table(args.work, args.models, 'calibrated')))
