@@ -285,3 +285,30 @@ def test_propagation_is_finite_over_a_long_gap(config, hot_run, tmp_path):
     assert all(math.isfinite(x) for x in e.drum_temperature_c + e.drum_temperature_std_c)
     assert e.drum_temperature_c[0] == pytest.approx(5.0, abs=0.5)  # parked overnight: cold
     assert np.all(np.linalg.eigvalsh(new.drum.covariance) > 0.0)
+
+
+def test_two_node_hubs_survive_the_restart(config, tmp_path):
+    """thermal_model two_node: the hub states are saved by name and propagated with the drums."""
+    params = _params(**{'drum.thermal_model': 'two_node'})
+    truth = simulate(config, road((300.0, -0.01), (2000.0, -0.08)), speed_kmh=50.0, gear=9,
+                     duration_s=60.0, seed=5, start_temp_c=180.0)
+    est = Estimator(config, params)
+    est.update_all(truth.measurements)
+    path = tmp_path / 'two.json'
+    est.save_state(path)
+    state = read_state(path)
+    assert state.model == 'two_node'
+    assert {'T_hub.steer', 'T_hub.drive', 'T_hub.trailer'} <= set(state.state_names)
+    new = Estimator(config, params)
+    new.load_state(path)
+    new.update_all(_stream(config, state.stamp_s + 600.0, 1.0, 0.0, ambient_c=10.0))
+    assert new.initial_state == 'state'
+    hubs = new.drum.hub_temperatures_c
+    saved = [state.mean[state.state_names.index(f'T_hub.{g}')] for g in new.drum.names]
+    assert np.all(hubs > 10.0 + 0.5 * (np.array(saved) - 10.0))  # hubs cool slowly
+    assert np.all(np.isfinite(hubs)) and np.all(np.linalg.eigvalsh(new.drum.covariance) > 0)
+    # a paper-model estimator refuses it
+    paper = Estimator(config)
+    paper.load_state(path)
+    paper.update_all(_stream(config, state.stamp_s + 600.0, 1.0, 0.0, ambient_c=10.0))
+    assert paper.initial_state == 'cold_prior' and "'two_node'" in paper.state_messages[0]
