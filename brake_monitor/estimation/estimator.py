@@ -39,6 +39,7 @@ from brake_monitor.estimation.drum_state_file import DrumState, DrumStateParams,
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
+from brake_monitor.estimation.grade_profile import ProfileGrade
 from brake_monitor.estimation.mass import CvwMass, mass_source, mass_source_label, \
     MASS_SOURCES
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
@@ -55,6 +56,7 @@ from brake_monitor.settings.typed import ParameterGroup
 if TYPE_CHECKING:
     import os
 
+    from brake_monitor.physics.road_profile import RoadProfile
     from brake_monitor.settings.model import Config
 
 NODE = 'estimator'
@@ -205,6 +207,7 @@ class Estimator:
                                     self.drum.params.mass_std_fraction)
         self.balance_window = ForceBalanceWindow(grade_params)
         self._init_drum_start(params, source)
+        self.profile_grade = ProfileGrade(grade_params)  # a road profile's grade (issue 9)
         self.cvw = CvwMass(grade_params, config.vehicle.mass_kg)
         self._fb_grade = (math.nan, math.nan)  # last force-balance window: grade, std
         self.vehicle = config.vehicle
@@ -393,6 +396,7 @@ class Estimator:
         elif self._step_time is not None:
             self.distance_m = self.distance_at(t)
         self.grade.predict_to(self.distance_m)
+        self._profile_grade_step(t)
         accel = self._acceleration(t, speed)
         inputs, info = self._inputs(t, speed, accel)
         if self._first_time is None:
@@ -667,8 +671,9 @@ class Estimator:
     def _service_free(self, t: float, gear: Optional[int], braking: Optional[bool]) -> bool:
         """Return True when the service-brake force is known zero (grade_force_balance.py)."""
         # switches off while the balance has evidence of braking (issue 8): not known zero
+        evidence_max = self.grade.params.force_balance_max_evidence_fraction * self._switch_alarm
         if (braking is not False or self.brake_switch_distrusted or gear is None
-                or self._switch_evidence > 0.0):
+                or self._switch_evidence > evidence_max):
             return False
         pedal = self._fresh('brake_pedal_fraction', t)
         clutch = self._fresh('clutch_switch', t)
@@ -686,10 +691,13 @@ class Estimator:
             gear is not None and self._fresh('actual_engine_torque_fraction', t) is not None)
         air = float(air_drag_force(speed, self.vehicle, rho))
         f = float(rolling_resistance_coefficient(speed, self.road))
-        resist_var = (p.resistance_std_fraction * (air + mass * G * f)) ** 2
+        gp = self.grade.params
+        white2 = gp.force_balance_white_fraction ** 2  # the persistent rest: the bias state
+        resist_var = white2 * (p.resistance_std_fraction * (air + mass * G * f)) ** 2
         wheel = forces.drive_n - forces.engine_n - forces.retarder_n
-        wheel_var = (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
-                     + (p.retarder_std_fraction * forces.retarder_n) ** 2)
+        wheel_var = white2 * (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
+                              + (p.retarder_std_fraction * forces.retarder_n) ** 2)
+        wheel_var += self._torque_quantisation_var(t, gear, forces)
         step = BalanceStep(t, speed, wheel, wheel_var, air, f, resist_var,
                            engine_known and self._service_free(t, gear, braking), gear)
         sample = self.balance_window.push(step, mass)
@@ -702,6 +710,35 @@ class Estimator:
         self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
                                         sample.rolling_coefficient, sample.variance_n2, t)
         self._fb_grade = (grade_alone, std_alone)
+
+    # -- issue 9 part 2: a road profile's grade as a measurement ----------------------------
+    def set_road_profile(self, profile: 'RoadProfile') -> None:
+        """Use ``profile``'s grade at the matched chainage as a grade measurement."""
+        self.profile_grade.set_profile(profile)
+
+    def _profile_grade_step(self, t: float) -> None:
+        """Match the profile (GNSS fix of this step, odometry) and update the grade if due."""
+        lat = self._latest.get('latitude_deg')
+        lon = self._latest.get('longitude_deg')
+        if lat is not None and lon is not None and lat[0] == lon[0]:
+            self.profile_grade.fix(lat[0], lat[1], lon[1])
+        self.profile_grade.step(self.distance_m, self.grade, t)
+
+    def _torque_quantisation_var(self, t: float, gear: Optional[int],
+                                 forces: _Braking) -> float:
+        """
+        Return the variance (N^2 at the wheels) of the torque readings' 1 %/bit resolution.
+
+        EEC1 SPN 513 and EEC3 SPN 514 are whole percent of EC1 SPN 544: uniform error
+        res^2 / 12 each; fuel on both enter the drive torque, in fuel cut SPN 514 only.
+        """
+        res = self.grade.params.force_balance_torque_resolution_fraction
+        if gear is None or res <= 0.0:
+            return 0.0
+        reference = self._held('engine_reference_torque_nm') or self.vehicle.max_torque_nm
+        per_nm = self._wheel_force_per_nm(gear)
+        readings = 1.0 if forces.engine_braking else 2.0
+        return readings * (res * reference * per_nm) ** 2 / 12.0
 
     # -- issue 9: what the engine-torque composition used (diagnostics) ------------------------
     def model_diagnostics(self) -> dict[str, object]:
