@@ -41,6 +41,9 @@ def add_arguments(parser):
                              'for it to be fitted (default 20 K)')
     parser.add_argument('--force', action='store_true',
                         help='write the file even when the fit is bad (said on stderr)')
+    parser.add_argument('--thermocouple-lag', type=float, default=0.0, metavar='S',
+                        help="compare the model lagged by the thermocouples' first-order time "
+                             'constant (s; the filter has drum.thermocouple_lag_s); default 0')
     parser.add_argument('--true-power', action='store_true',
                         help="simulated bags: feed the drum model the bag's truth/brake_power "
                              "instead of the replay's energy balance (the thermal model's "
@@ -135,7 +138,9 @@ def run(args):
     if model not in ('paper', 'paper_radiation', 'two_node'):
         raise ConfigError('drum.thermal_model', 'calibrate fits the paper model, '
                           f"paper_radiation or two_node, not '{model}'")
-    lag_s = load_parameters(args.params).for_node('estimator')['drum.thermocouple_lag_s']
+    lag_s = getattr(args, 'thermocouple_lag', 0.0) or 0.0
+    if not 0.0 <= lag_s <= 60.0:
+        raise ConfigError('--thermocouple-lag', f'{lag_s:g} s is outside 0-60 s')
     fitted = record_all(args.bags, args.params, args.topic, 'fit')
     held = record_all(args.holdout, args.params, args.topic, 'held-out')
     _unique_names(fitted + held)
