@@ -10,8 +10,9 @@ the picture. For each thermal model (``paper``, ``paper_radiation``, ``two_node`
 one bag (default ``descent7k_40``) is scored open loop on every bag: against the
 thermocouples (what calibrate prints: a group's readings of several drums, so the drum spread
 is in it) and against ``truth/drum_temperature/<group>`` (the group mean the estimator is
-scored on; held-out bags start from their first thermocouple readings). Prints per bag the
-hottest group's (steer) MAE / max against the truth, per model, and the fits' parameters.
+scored on; held-out bags start from their first thermocouple readings). The fit models the
+thermocouples' lag (drum.thermocouple_lag_s, as ``calibrate --thermocouple-lag``). Prints per
+bag the hottest group's (steer) MAE / max against the truth, per model, and the fits' parameters.
 
 Usage::
 
@@ -52,7 +53,8 @@ def main() -> None:
             raise SystemExit(f'{bag}: no truth/brake_power (not a simulated bag)')
         rec.inputs.power_override_w = rec.inputs.truth_power_w
         recs[bag] = rec
-        print(f'{bag}: {len(rec.inputs.time_s)} steps, replay {time.process_time() - t0:.1f} s CPU')
+        cpu = time.process_time() - t0
+        print(f'{bag}: {len(rec.inputs.time_s)} steps, replay {cpu:.1f} s CPU')
     fitted = [recs[args.fit].inputs]
     held = [recs[b].inputs for b in args.bags if b != args.fit]
     rows = {}
