@@ -84,7 +84,9 @@ def test_csv_one_row_per_step_si_units_in_names(replayed):
         temps = [float(r[col[f'drum_{g}_c']]) for r in rows]
         stds = [float(r[col[f'drum_{g}_std_c']]) for r in rows]
         assert all(math.isfinite(t) for t in temps) and all(s > 0 for s in stds)
-        assert temps[-1] > temps[0] + 10.0  # a minute of braking on 6-8 %
+        # a minute of braking on 6-8 % (from the lowest: the first steps are the warm prior,
+        # ambient + 50 K, until the thermocouples pull it onto the drums; issue 9)
+        assert temps[-1] > min(temps) + 10.0
 
 
 def test_mcap_read_back_by_mcap_ros2(replayed):
