@@ -177,7 +177,8 @@ def main() -> None:
             for mode, how in (('chain', 'day order, each bag from the state the one before '
                                'ended with'), ('none', 'each bag without a state (the prior)')):
                 print(f'\n{what}, blind, {how} (hottest group against truth):')
-                print('\n'.join(table(args.work, models, f'{kind}_{mode}', args.fit)))
+                fitted = args.fit if kind == 'calibrated' else ''
+                print('\n'.join(table(args.work, models, f'{kind}_{mode}', fitted)))
     else:
         print(f'calibrated on {args.fit}, evaluated blind from the thermocouples of the first '
               '10 s (hottest group against truth):')

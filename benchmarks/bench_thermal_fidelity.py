@@ -52,7 +52,8 @@ def main() -> None:
             raise SystemExit(f'{bag}: no truth/brake_power (not a simulated bag)')
         rec.inputs.power_override_w = rec.inputs.truth_power_w
         recs[bag] = rec
-        print(f'{bag}: {len(rec.inputs.time_s)} steps, replay {time.process_time() - t0:.1f} s CPU')
+        print(f'{bag}: {len(rec.inputs.time_s)} steps, replay '
+              f'{time.process_time() - t0:.1f} s CPU')
     fitted = [recs[args.fit].inputs]
     held = [recs[b].inputs for b in args.bags if b != args.fit]
     rows = {}

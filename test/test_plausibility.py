@@ -196,7 +196,9 @@ def test_brake_switches_stuck_off_follow_the_energy_balance(ok_log, fault_free, 
     assert all(r['braking'] == 0 for r in rows)
     # the heat the switches hid is in the estimate: within 3 K of the fault-free run (with
     # thermocouples; 10 K without them over the whole steep_short descent)
-    assert _worst_drum_error(rows, fault_free[2]) < 3.0
+    # (after 20 s: the warm prior of the first steps, +-40 K, issue 9, is pulled onto the
+    # lagged thermocouples, drum.thermocouple_lag_s 4 s, at rates that differ with the heat)
+    assert _worst_drum_error(rows, fault_free[2], settle_s=20.0) < 3.0
     est = pipeline.estimator
     assert est.counters['brake_switch_disagreements'] == 1
     assert est.brake_switch_distrusted

@@ -282,11 +282,11 @@ def test_calibrate_recovers_a_two_node_truck(config):
     names = dict(zip(two.names, two.values))
     assert 'two_node.conductance_w_per_k[drive]' in names
     text = cal.parameters_yaml(config, two)
-    assert "thermal_model: two_node" in text and 'hub_heat_capacity_j_per_k' in text
+    assert 'thermal_model: two_node' in text and 'hub_heat_capacity_j_per_k' in text
 
 
 def test_written_two_node_file_loads_and_selects_the_model(config, tmp_path):
-    """calibrate's YAML for two_node loads as every command loads it, model selected."""
+    """The YAML calibrate writes for two_node loads as every command loads it, model selected."""
     bag = _bag('fit', 11.0, 9000.0)
     temps = cal.open_loop_temperatures(config, bag, 1.0, [60.0] * 3, 'two_node')
     for j, name in enumerate(config.drums.names):

@@ -619,8 +619,11 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
         for grp, err in model_errors(config, params, bag, init, model_name,
                                      lag_s=lag_s).items():
             stats[(bag.name, grp)] = ErrorStats.of(err)
-    hub_initial = {bag.name: tuple(float(v) for v in layout.hub_initial(x, b))
-                   for b, bag in enumerate(bags) if layout.fit_two_node}
+    hub_initial: dict[str, tuple[float, ...]] = {}
+    for b, bag in enumerate(bags if layout.fit_two_node else ()):
+        hubs = layout.hub_initial(x, b)
+        assert hubs is not None  # fit_two_node
+        hub_initial[bag.name] = tuple(float(v) for v in hubs)
     return FitResult(params, names, values, errors, initial, stats,
                      {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
                      int(sol.nfev), cond, hub_initial)

@@ -166,8 +166,8 @@ class TwoNodeDrumModel(RadiationDrumModel):
         Return ``(F11, F12, F21, F22, u_d, u_h, w_d, w_h)`` of a step (exact, inputs held).
 
         [T_d, T_h]_1 = F [T_d, T_h]_0 + u; ``w`` = du/dP, the input's gain per watt of friction
-        power at the drum (the filter's Jacobian). ``cooling_scale`` multiplies the losses to the air (K and H, not G): the filter's
-        cooling-rate error state (1 + eps).
+        power at the drum (the filter's Jacobian). ``cooling_scale`` multiplies the losses to
+        the air (K and H, not G): the filter's cooling-rate error state (1 + eps).
         """
         m11, m12, m21, m22, k_loss, g, h = self.system(speed_mps, ambient_c, group, temp_c)
         scale = np.asarray(cooling_scale, dtype=float)
