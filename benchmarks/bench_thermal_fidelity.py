@@ -10,8 +10,10 @@ the picture. For each thermal model (``paper``, ``paper_radiation``, ``two_node`
 one bag (default ``descent7k_40``) is scored open loop on every bag: against the
 thermocouples (what calibrate prints: a group's readings of several drums, so the drum spread
 is in it) and against ``truth/drum_temperature/<group>`` (the group mean the estimator is
-scored on; held-out bags start from their first thermocouple readings). Prints per bag the
-hottest group's (steer) MAE / max against the truth, per model, and the fits' parameters.
+scored on; held-out bags start from their first thermocouple readings). The fit models the
+thermocouples' lag (drum.thermocouple_lag_s, as ``calibrate --thermocouple-lag``). Prints per
+bag the hottest group's (steer) MAE / max against the truth, per model, and the fits'
+parameters.
 
 Usage::
 
