@@ -8,6 +8,7 @@ import shutil
 from brake_monitor.advice.advisor import AdvisorSettings
 from brake_monitor.advice.lookahead import LookAheadSettings
 from brake_monitor.errors import ConfigError
+from brake_monitor.estimation.drum_state_file import DrumStateParams
 from brake_monitor.estimation.drums import DrumFilterParams
 from brake_monitor.estimation.estimator import EstimatorSettings
 from brake_monitor.estimation.grade import GradeFilterParams
@@ -20,7 +21,7 @@ from brake_monitor.settings.schema import SCHEMA, THERMAL_MODELS
 import pytest
 
 GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings,
-          EngineTorqueParams, LookAheadSettings)
+          EngineTorqueParams, LookAheadSettings, DrumStateParams)
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',
@@ -102,7 +103,7 @@ def test_a_missing_parameter_is_named(cls):
     (EstimatorSettings, 'fuel_cut_demand_fraction', 1, 'expected a double, got 1; write 1.0'),
     (GradeFilterParams, 'grade.reset_after_rejections', 0, 'is below the minimum 1'),
     (DrumFilterParams, 'drum.thermal_model', 'newton',
-     'is not one of paper, gsrs, paper_radiation'),
+     'is not one of paper, gsrs, paper_radiation, two_node'),
     (AdvisorSettings, 'min_speed_mps', float('nan'), 'is NaN'),
 ])
 def test_values_are_checked_by_the_schema(cls, name, value, problem):
