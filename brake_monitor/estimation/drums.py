@@ -274,6 +274,8 @@ class DrumEstimator:
             return
         t0, x0, held = self._gap
         self._gap = None
+        if len(x0) < self.kf.dim_x:  # a sensor's offset state added during the gap: mean 0
+            x0 = np.vstack([x0, np.zeros((self.kf.dim_x - len(x0), 1))])
         assert self.time is not None  # initialised
         dt = self.time - t0
         if not dt > 0.0:
@@ -370,7 +372,8 @@ class DrumEstimator:
         q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
         return f, np.array(x_new), q
 
-    #: Variance added to a lag state's start (K^2): keeps P positive definite at the start.
+    #: Variance of a lag state's own error (K^2), at the start and stationary over time:
+    #: keeps P positive definite.
     _LAG_START_VAR = 0.01
 
     def _with_lag(self, dt: float, state: NDArray[np.float64], u: DrumInputs
@@ -398,10 +401,13 @@ class DrumEstimator:
         f[lags, :] = c1 * f_t
         f[lags, drums] += c0
         f[lags, lags] += e
-        m = np.eye(len(x0))
+        m = np.eye(q.shape[0])
         m[lags, :] = 0.0
         m[lags, drums] = c1
         q = m @ q @ m.T
+        # the sensor's own error: Gauss-Markov with stationary variance _LAG_START_VAR, so that
+        # sensor and drum never become one state (a long step leaves y = T otherwise)
+        q[lags, lags] += self._LAG_START_VAR * (1.0 - e * e)
         return f, x_new, q
 
     def _transition_two_node(self, dt: float, state: NDArray[np.float64], u: DrumInputs
