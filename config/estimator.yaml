@@ -88,6 +88,6 @@ estimator:
       file: ""                             # JSON state file; empty: off
       period_s: 60.0                       # node: written every minute and at shutdown
       max_age_s: 172800.0                  # 48 h: older states are refused (prior used)
-      warm_prior_offset_c: 50.0            # moving at the start: ambient + 50 K ...
-      warm_prior_std_c: 40.0               # ... +- 40 K: +-2 sigma spans ambient-30..+130 K
+      warm_prior_offset_c: 15.0            # moving at the start: ambient + 15 K (most drives
+      warm_prior_std_c: 48.0               # start after a stop) +- 48 K: 2 sigma up to +111 K
       cold_max_speed_mps: 0.5              # first speed <= 1.8 km/h: parked, cold prior

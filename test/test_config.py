@@ -105,6 +105,25 @@ def test_misspelt_key(tmp_path):
     assert "did you mean 'thermal.heat_fraction'" in expect_error(path, 'thermal.heat_fractoin')
 
 
+def test_node_parameter_under_wildcard_reaches_the_node_and_its_own_section_wins(tmp_path):
+    """As ROS: ``/**`` gives a node parameter to every node that declares it."""
+    from brake_monitor.settings.files import read_parameter_file
+    path = tmp_path / 'p.yaml'
+    path.write_text(yaml.safe_dump({
+        '/**': {'ros__parameters': {'drum_state': {'warm_prior_offset_c': 15.0,
+                                                   'warm_prior_std_c': 45.0}}},
+        'estimator': {'ros__parameters': {'drum_state': {'warm_prior_std_c': 30.0}}}}))
+    sections = read_parameter_file(path)
+    assert sections['estimator']['drum_state.warm_prior_offset_c'] == 15.0
+    assert sections['estimator']['drum_state.warm_prior_std_c'] == 30.0
+    assert 'drum_state.warm_prior_offset_c' not in sections.get('/**', {})
+    bad = write_params(tmp_path, {'drum_state': {'warm_prior_offset_c': 'hot'}}, 'b.yaml')
+    expect_error(bad, 'drum_state.warm_prior_offset_c')
+    typo = write_params(tmp_path, {'drum_state': {'warm_prior_offst_c': 1.0}}, 't.yaml')
+    assert "did you mean 'drum_state.warm_prior_offset_c'" in expect_error(
+        typo, 'drum_state.warm_prior_offst_c')
+
+
 def test_bad_choice_and_type(tmp_path):
     path = write_params(tmp_path, {'engine_brake': {'table6_2200_row': 'ignore'}})
     expect_error(path, 'engine_brake.table6_2200_row')

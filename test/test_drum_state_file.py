@@ -197,7 +197,7 @@ def test_non_positive_covariance_is_refused(hot_run, tmp_path):
 
 
 def test_cold_start_at_standstill_and_warm_start_moving(config):
-    """Parked: ambient, small sigma; moving: ambient + 50 K +- 40 K (config/estimator.yaml)."""
+    """Parked: ambient, small sigma; moving: ambient + 15 K +- 48 K (config/estimator.yaml)."""
     cold = Estimator(config)
     cold.update_all(_stream(config, 1000.0, 2.0, 0.0, ambient_c=8.0))
     e = cold.last_estimate
@@ -208,8 +208,8 @@ def test_cold_start_at_standstill_and_warm_start_moving(config):
     warm.update_all(_stream(config, 1000.0, 2.0, 15.0, ambient_c=8.0))
     e = warm.last_estimate
     assert warm.initial_state == 'warm_prior'
-    assert e.drum_temperature_c[0] == pytest.approx(58.0, abs=1.0)
-    assert e.drum_temperature_std_c[0] == pytest.approx(40.0, rel=0.05)
+    assert e.drum_temperature_c[0] == pytest.approx(23.0, abs=1.0)
+    assert e.drum_temperature_std_c[0] == pytest.approx(48.0, rel=0.05)
     assert e.drum_initial_state == 2.0
     # the prior is configurable
     other = Estimator(config, _params(**{'drum_state.warm_prior_offset_c': 20.0,

@@ -48,7 +48,7 @@ def test_two_sigma_band_covers_the_truth(config):
                          convection_factor=1 + 0.15 * rng.standard_normal(),
                          emissivity=rng.uniform(0.3, 0.8))
         # the truth starts at ambient: the prior of a known cold start (issue 9's warm prior,
-        # ambient + 50 +- 40 K, is for a recording that starts on an unknown drive)
+        # ambient + 15 +- 48 K, is for a recording that starts on an unknown drive)
         _, estimates, temps, stds, true = _run(config, truth, KNOWN_COLD_START)
         z = (temps - true) / stds
         nees.append(np.mean(z ** 2))

@@ -85,7 +85,7 @@ def test_csv_one_row_per_step_si_units_in_names(replayed):
         stds = [float(r[col[f'drum_{g}_std_c']]) for r in rows]
         assert all(math.isfinite(t) for t in temps) and all(s > 0 for s in stds)
         # a minute of braking on 6-8 % (from the lowest: the first steps are the warm prior,
-        # ambient + 50 K, until the thermocouples pull it onto the drums; issue 9)
+        # ambient + 15 K, until the thermocouples pull it onto the drums; issue 9)
         assert temps[-1] > min(temps) + 10.0
 
 

@@ -84,7 +84,7 @@ def _flatten(tree: Mapping[str, Any], prefix: str, source: ParameterSource,
 
 
 def _suggest(node: str, name: str) -> str:
-    known = [spec.name for (n, _), spec in SCHEMA.items() if n in (node, SHARED)]
+    known = [spec.name for (n, _), spec in SCHEMA.items() if node == SHARED or n in (node, SHARED)]
     close = difflib.get_close_matches(name, known, n=1)
     return f" (did you mean '{close[0]}'?)" if close else ''
 
@@ -153,6 +153,7 @@ def read_parameter_file(path: Union[str, 'os.PathLike[str]']) -> dict[str, Param
     if not isinstance(doc, dict):
         raise ConfigError('file', 'expected a mapping of node names to ros__parameters', path)
     result: dict[str, Params] = {}
+    wildcard: Params = {}  # node parameters set under /**: every node that declares them
     for node_key, section in doc.items():
         node = SHARED if node_key in ('/**', '**') else str(node_key).lstrip('/')
         if not isinstance(section, dict) or set(section) != {'ros__parameters'}:
@@ -162,10 +163,23 @@ def read_parameter_file(path: Union[str, 'os.PathLike[str]']) -> dict[str, Param
         checked = result.setdefault(node, {})
         for name, value in flat.items():
             spec = SCHEMA.get((SHARED, name)) or SCHEMA.get((node, name))
+            if spec is None and node == SHARED and _declaring_nodes(name):
+                wildcard[name] = value
+                continue
             if spec is None:
                 raise ConfigError(name, f'unknown parameter{_suggest(node, name)}', path)
             checked[name] = check_value(spec, value, path)
+    for name, value in wildcard.items():  # as ROS: a node's own section wins over /**
+        for node in _declaring_nodes(name):
+            own = result.setdefault(node, {})
+            if name not in own:
+                own[name] = check_value(SCHEMA[(node, name)], value, path)
     return result
+
+
+def _declaring_nodes(name: str) -> list[str]:
+    """Return the nodes that declare the node parameter ``name`` (empty: none does)."""
+    return [node for (node, n) in SCHEMA if n == name and node != SHARED]
 
 
 class ParameterSet:
