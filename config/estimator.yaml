@@ -71,6 +71,7 @@ estimator:
       gate_sigma: 8.0
       require_brake_switch: true
       offset_common_std_fraction: 0.002    # offsets of a group's sensors average zero
+      thermocouple_lag_s: 4.0              # sheathed thermocouple on a drum: a few s (0 = off)
     engine_torque:                         # issue 9: engine torque as the bus reports it
       use_eec3: true                       # EEC3 SPN 514 friction where received
       friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m
@@ -83,3 +84,10 @@ estimator:
       # test-rig drum thermocouples (sensor_msgs/msg/Temperature), with or without leading /
       topic_pattern: "test_rig/drum_temperature/<group>_<k>"
       subscribe: false                     # node: also subscribe to these topics
+    drum_state:                            # issue 9: drums that survive restarts
+      file: ""                             # JSON state file; empty: off
+      period_s: 60.0                       # node: written every minute and at shutdown
+      max_age_s: 172800.0                  # 48 h: older states are refused (prior used)
+      warm_prior_offset_c: 15.0            # moving at the start: ambient + 15 K (most drives
+      warm_prior_std_c: 48.0               # start after a stop) +- 48 K: 2 sigma up to +111 K
+      cold_max_speed_mps: 0.5              # first speed <= 1.8 km/h: parked, cold prior
