@@ -26,6 +26,7 @@ can_ingest:
       clock_period_s: 0.01
       max_lead_s: 1.0              # flow control: <= 1 s of frame time ahead of estimate, advice
       wait_for_consumers_s: 15.0   # paced: first frame once estimator and advisor are matched
+      expect_consumers: false      # true: also wait for them to appear (launch files)
     diagnostics:
       period_s: 1.0
       source_stale_s: 2.0

@@ -77,7 +77,8 @@ def _nodes(context):
     if replay:
         ingest.update({'replay.rate': float(arg('rate')),
                        'replay.loop': _true(arg('loop')),
-                       'replay.publish_clock': True})
+                       'replay.publish_clock': True,
+                       'replay.expect_consumers': True})  # estimator, advisor start beside
     sim = {'use_sim_time': _true(arg('use_sim_time')) if arg('use_sim_time') else replay}
     common = {'package': PACKAGE, 'namespace': arg('namespace'), 'output': 'screen',
               'emulate_tty': True}

@@ -58,7 +58,8 @@ def _nodes(context):
               {'source.type': 'log', 'source.log_path': log})
     ingest.update({'replay.rate': float(arg('rate')), 'replay.loop': False,
                    'replay.exit_at_end': True, 'replay.publish_clock': True,
-                   'replay.start_delay_s': 3.0})  # the other nodes subscribe meanwhile
+                   'replay.start_delay_s': 3.0,  # the other nodes subscribe meanwhile
+                   'replay.expect_consumers': True})  # and wait for them if they are slower
     sim = {'use_sim_time': True}
     common = {'package': PACKAGE, 'namespace': arg('namespace'), 'output': 'screen',
               'emulate_tty': True}

@@ -21,6 +21,7 @@ from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.measurement import Measurement
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
+from brake_monitor.settings.files import load_parameters
 from diagnostic_msgs.msg import DiagnosticArray
 from helpers.descent_truth import default_config, road, simulate
 import pytest
@@ -32,6 +33,8 @@ from sensor_msgs.msg import JointState
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parent.parent
 RATE = 10.0  # x real time
+#: the warm prior's std the node starts with (config/estimator.yaml drum_state)
+WARM_STD_C = load_parameters().for_node('estimator')['drum_state.warm_prior_std_c']
 GAP_S = 600.0  # the vehicle computer is off this long between the two runs
 SENSORS = ('steer_1', 'drive_1', 'trailer_1')  # thermocouples of the first run only
 
@@ -160,7 +163,7 @@ def test_node_writes_state_at_shutdown_and_restarts_from_it(tmp_path):
     # not the warm prior: the state's drums, cooled over the gap
     prior = Estimator(cfg).update_all(second)
     k = next(i for i, e in enumerate(offline2) if e.drum_initialised)
-    assert prior[k].drum_temperature_std_c[0] == pytest.approx(40.0, rel=0.05)  # warm prior
+    assert prior[k].drum_temperature_std_c[0] == pytest.approx(WARM_STD_C, rel=0.05)
     assert est2[k].drum_temperature_std_c[0] < 15.0
     assert abs(est2[k].drum_temperature_c[0] - prior[k].drum_temperature_c[0]) > 10.0
     assert _diag_values(diags).get('drum_initial_state') == 'state'

@@ -75,7 +75,7 @@ def test_fast_replay_gives_every_step(layout, offline_steps):
                              QoSProfile(depth=10000))
     ingest = ('-p', 'source.type:=bag', '-p', f'source.bag_path:={BAG}',
               '-p', 'replay.rate:=0.0', '-p', 'replay.exit_at_end:=true',
-              '-p', 'replay.start_delay_s:=2.0')
+              '-p', 'replay.start_delay_s:=2.0', '-p', 'replay.expect_consumers:=true')
     procs = []
     try:
         if layout == 'suite':

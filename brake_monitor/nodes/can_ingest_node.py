@@ -398,16 +398,18 @@ class CanIngestNode(Node):
         publisher or subscription: what a reliable, volatile topic sends before its reader is
         matched is lost for good, and progress not heard stops the pacing. The graph
         (discovery) can know a node some time before the matching is complete. None when the
-        graph shows no consumer at all (a replay for a recorder only: nothing to wait for).
+        graph shows no consumer at all (a replay for a recorder only: nothing to wait for),
+        unless ``replay.expect_consumers``: then an estimator and an advisor must appear.
         """
         batch = batch_messages.BATCH_TOPIC
+        expect = 1 if self.params['replay.expect_consumers'] else 0  # estimator and advisor
         known = self.count_subscribers(batch) + sum(
             self.count_publishers(sub.topic_name) for sub in self._progress_subs)
-        if not known:
+        if not known and not expect:
             return None
         if self.batch_pub.get_subscription_count() < max(1, self.count_subscribers(batch)):
             return False
-        return all(sub.get_publisher_count() >= self.count_publishers(sub.topic_name)
+        return all(sub.get_publisher_count() >= max(expect, self.count_publishers(sub.topic_name))
                    for sub in self._progress_subs)
 
     def _wait_for_consumers(self):

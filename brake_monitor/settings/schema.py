@@ -219,6 +219,11 @@ _CAN_INGEST = _specs(
               '(vehicle/measurements subscribers, brake/estimate and advice/safe_distance '
               'publishers) is matched (what is sent before is lost); 0 = no wait (s).',
               0.0, 600.0, node=_CI),
+    ParamSpec('replay.expect_consumers', 'bool',
+              'A paced replay also waits (replay.wait_for_consumers_s) for an estimator and an '
+              'advisor to appear in the graph: for a launch that starts them beside can_ingest '
+              '(they may still be importing); false: a replay with none in the graph starts at '
+              'once (a recorder only).', node=_CI),
     ParamSpec('publish_signals', 'string',
               'Per-signal vehicle/* topics: subscribed = a topic is published while it has a '
               'subscriber (the estimator reads vehicle/measurements; a recorder or a tool '
