@@ -362,15 +362,25 @@ class DrumEstimator:
         if white > 0.0 and u.coupled:
             jw_array = np.array(jw)
             q[:g, :g] += np.outer(jw_array, jw_array) * white
+        self._add_parameter_noise(q, dt, g, len(x), i_e, i_f, rho, u.force_std_n)
+        return f, np.array(x_new), q
+
+    def _add_parameter_noise(self, q: NDArray[np.float64], dt: float, g: int, n: int,
+                             i_e: int, i_f: int, rho: float, force_std_n: float) -> None:
+        """
+        Add the process noise of the slow states to ``q`` over ``dt`` (both thermal models).
+
+        Power-share errors, the emissivity factor and the single-drum sensor offsets drift
+        (random walk); the force error is first order with correlation ``rho`` over ``dt``.
+        """
         drift = self._drift_var_per_s * dt
         for j in range(g, 2 * g):
             q[j, j] = drift
         q[i_e, i_e] = drift
-        for j in range(self._n_base, len(x)):  # single-drum sensor offsets
+        for j in range(self._n_base, n):  # single-drum sensor offsets (states < n)
             q[j, j] = drift
         self._add_offset_drift_correlation(q, drift)
-        q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
-        return f, np.array(x_new), q
+        q[i_f, i_f] = force_std_n ** 2 * (1.0 - rho * rho)
 
     #: Variance of a lag state's own error (K^2), at the start and stationary over time:
     #: keeps P positive definite.
@@ -469,14 +479,7 @@ class DrumEstimator:
             capacity = model.drum_heat_capacity_at(temps)  # type: ignore[attr-defined]
             jw = model.heat_fraction * coupling / np.asarray(capacity, dtype=np.float64)
             q[:g, :g] += np.outer(jw, jw) * white
-        drift = self._drift_var_per_s * dt
-        for j in range(g, 2 * g):
-            q[j, j] = drift
-        q[i_e, i_e] = drift
-        for j in range(self._n_base, len(x)):  # single-drum sensor offsets
-            q[j, j] = drift
-        self._add_offset_drift_correlation(q, drift)
-        q[i_f, i_f] = u.force_std_n ** 2 * (1.0 - rho * rho)
+        self._add_parameter_noise(q, dt, g, len(x), i_e, i_f, rho, u.force_std_n)
         return f, x_new, q
 
     def _resize(self, n: int) -> None:
