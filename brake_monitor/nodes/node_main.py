@@ -15,6 +15,7 @@ import gc
 from pathlib import Path
 import re
 import sys
+import time
 
 from brake_monitor.errors import BrakeMonitorError, ConfigError
 from brake_monitor.nodes.ros_params import params_files_from_args
@@ -77,6 +78,11 @@ def freeze_startup_objects():
     gc.freeze()
 
 
+#: Wall time the other nodes of one executor keep running after the first node is done (s):
+#: at the end of a replay the estimator's and the advisor's last steps are still queued.
+DRAIN_S = 1.0
+
+
 def run_nodes(factories, name, args=None):
     """
     Run the nodes built by ``factories`` (in that order) on one executor; return the status.
@@ -104,6 +110,10 @@ def run_nodes(factories, name, args=None):
             executor.spin_until_future_complete(done[0])
             if done[0].done():
                 status = int(done[0].result() or 0)
+                if len(nodes) > 1:  # one executor: the others take what it sent them last
+                    drain_until = time.monotonic() + DRAIN_S
+                    while time.monotonic() < drain_until:
+                        executor.spin_once(timeout_sec=0.05)
         else:
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
