@@ -107,6 +107,23 @@ def test_steady_state_is_the_series_path(config):
     assert model.heat_fraction * POWER_W == pytest.approx(k_loss * d + h * b, rel=1e-9)
 
 
+def test_first_order_interface_is_the_series_path_on_the_drums_own_capacity(config):
+    """rate_coefficients, power_gain (the advisor's): T_ss of the two-node steady state, C_d(T)."""
+    model = _model(config, heat_capacity_slope_per_k=0.0)
+    start = np.full(3, 20.0)
+    td, _ = model.step_nodes(start, start, POWER_W, SPEED, AMBIENT, 1.0e6)
+    a, t_ss = model.rate_coefficients(POWER_W, SPEED, AMBIENT, temp_c=start)
+    assert t_ss == pytest.approx(td, rel=1e-9)
+    gain = model.power_gain_k_per_w(SPEED, ambient_c=AMBIENT, temp_c=start)
+    assert np.asarray(gain) * POWER_W == pytest.approx(np.asarray(t_ss) - AMBIENT, rel=1e-12)
+    hot = np.full(3, 300.0)
+    sloped = _model(config, heat_capacity_slope_per_k=5e-4)
+    a_hot, _ = sloped.rate_coefficients(POWER_W, SPEED, AMBIENT, temp_c=hot)
+    loss = np.asarray(sloped.reduced_conductance_w_per_k(SPEED, AMBIENT, temp_c=hot))
+    c_20 = np.asarray(sloped.heat_capacity_j_per_k())
+    assert a_hot == pytest.approx(loss / (c_20 * (1.0 + 5e-4 * 280.0)), rel=1e-12)
+
+
 def test_held_step_follows_the_nonlinear_equations(config):
     """1 s steps (h_r and c(T) held) within 0.1 K of RK4 of the T^4 / c(T) equations."""
     model = _model(config, heat_capacity_slope_per_k=0.0009)

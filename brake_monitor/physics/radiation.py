@@ -112,15 +112,26 @@ class RadiationDrumModel(PaperDrumModel):
         return scalar_or_array(self.conductance_w_per_k(speed_mps, group)
                                + self.radiative_conductance_w_per_k(temp_c, ambient_c, group))
 
+    # -- the first-order form's hooks: a subclass (two_node) changes L and C, not the form ----
+    def first_order_conductance_w_per_k(self, speed_mps: ArrayLike, ambient_c: ArrayLike,
+                                        group: DrumSelection = None,
+                                        temp_c: Optional[ArrayLike] = None) -> FloatOrArray:
+        """Return L of the first-order form a = L / C, T_ss = T_inf + eta P / L: h A + h_r A_r."""
+        return self.total_conductance_w_per_k(speed_mps, ambient_c, group, temp_c)
+
+    def first_order_capacity_j_per_k(self, temp_c: Optional[ArrayLike] = None,
+                                     group: DrumSelection = None) -> FloatOrArray:
+        """Return C of the first-order form (J/K): m c of Eq. 8, whatever ``temp_c``."""
+        return self.heat_capacity_j_per_k(group)
+
     def rate_coefficients(self, brake_power_w: ArrayLike, speed_mps: ArrayLike,
                           ambient_c: ArrayLike, group: DrumSelection = None,
                           temp_c: Optional[ArrayLike] = None
                           ) -> tuple[FloatOrArray, FloatOrArray]:
-        """Return ``(a, T_ss)``, G = h A + h_r(T) A_r: a = G / (m c), T_ss = T_inf + eta P / G."""
-        mass, c, _ = _as_groups(group, self.drums)
-        conductance = np.asarray(self.total_conductance_w_per_k(speed_mps, ambient_c, group,
-                                                                temp_c))
-        a = conductance / (np.asarray(mass) * c)
+        """Return ``(a, T_ss)`` of Eq. 11: a = L / C, T_ss = T_inf + eta P / L (the two hooks)."""
+        conductance = np.asarray(self.first_order_conductance_w_per_k(speed_mps, ambient_c,
+                                                                      group, temp_c))
+        a = conductance / np.asarray(self.first_order_capacity_j_per_k(temp_c, group))
         t_ss = (np.asarray(ambient_c, dtype=float)
                 + self.heat_fraction * np.asarray(brake_power_w, dtype=float) / conductance)
         return scalar_or_array(a), scalar_or_array(t_ss)
@@ -128,9 +139,9 @@ class RadiationDrumModel(PaperDrumModel):
     def power_gain_k_per_w(self, speed_mps: ArrayLike, group: DrumSelection = None,
                            ambient_c: ArrayLike = 20.0,
                            temp_c: Optional[ArrayLike] = None) -> FloatOrArray:
-        """Return dT_ss/dP = eta / (h A + h_r A_r) (K/W) at ``temp_c`` (None: the ambient)."""
+        """Return dT_ss/dP = eta / L (K/W) at ``temp_c`` (None: the ambient)."""
         return scalar_or_array(self.heat_fraction / np.asarray(
-            self.total_conductance_w_per_k(speed_mps, ambient_c, group, temp_c)))
+            self.first_order_conductance_w_per_k(speed_mps, ambient_c, group, temp_c)))
 
     def temperature_rate(self, temp_c: ArrayLike, brake_power_w: ArrayLike,
                          speed_mps: ArrayLike, ambient_c: ArrayLike,

@@ -76,6 +76,12 @@ def expm2(m11: ArrayLike, m12: ArrayLike, m21: ArrayLike, m22: ArrayLike
     return cosh + sinhc * half, sinhc * b, sinhc * c, cosh - sinhc * half
 
 
+def series_conductance_w_per_k(g: ArrayLike, h: ArrayLike) -> Floats:
+    """Return G H / (G + H), the flange G and the hub's loss H in series (W/K; 0 if both 0)."""
+    g, h = (np.asarray(v, dtype=float) for v in (g, h))
+    return np.where(g + h > 0.0, g * h / np.where(g + h > 0.0, g + h, 1.0), 0.0)
+
+
 class TwoNodeDrumModel(RadiationDrumModel):
     """
     Drum + hub/wheel per drum: Eq. 7-11, radiation, flange conduction G, hub convection.
@@ -194,8 +200,8 @@ class TwoNodeDrumModel(RadiationDrumModel):
                       h: ArrayLike) -> tuple[Floats, Floats]:
         """Return the steady rises (drum, hub) above ambient (K) under a constant power."""
         k_loss, g, h = (np.asarray(v, dtype=float) for v in (k_loss, g, h))
-        series = np.where(g + h > 0.0, g * h / np.where(g + h > 0.0, g + h, 1.0), 0.0)
-        ss_d = self.heat_fraction * np.asarray(brake_power_w, dtype=float) / (k_loss + series)
+        ss_d = (self.heat_fraction * np.asarray(brake_power_w, dtype=float)
+                / (k_loss + series_conductance_w_per_k(g, h)))
         ss_h = np.where(g + h > 0.0, g * ss_d / np.where(g + h > 0.0, g + h, 1.0), 0.0)
         return ss_d, ss_h
 
@@ -241,27 +247,18 @@ class TwoNodeDrumModel(RadiationDrumModel):
         k_loss = np.asarray(self.total_conductance_w_per_k(speed_mps, ambient_c, group, temp_c))
         g = np.asarray(self.flange_conductance_w_per_k(group), dtype=float)
         h = np.asarray(self.hub_loss_w_per_k(speed_mps, group), dtype=float)
-        series = np.where(g + h > 0.0, g * h / np.where(g + h > 0.0, g + h, 1.0), 0.0)
-        return scalar_or_array(k_loss + series)
+        return scalar_or_array(k_loss + series_conductance_w_per_k(g, h))
 
-    def rate_coefficients(self, brake_power_w: ArrayLike, speed_mps: ArrayLike,
-                          ambient_c: ArrayLike, group: DrumSelection = None,
-                          temp_c: Optional[ArrayLike] = None
-                          ) -> tuple[FloatOrArray, FloatOrArray]:
-        """Return first-order ``(a, T_ss)`` of the drum with the hub as its steady path."""
-        conductance = np.asarray(self.reduced_conductance_w_per_k(speed_mps, ambient_c, group,
-                                                                  temp_c))
-        a = conductance / np.asarray(self.drum_heat_capacity_at(temp_c, group))
-        t_ss = (np.asarray(ambient_c, dtype=float)
-                + self.heat_fraction * np.asarray(brake_power_w, dtype=float) / conductance)
-        return scalar_or_array(a), scalar_or_array(t_ss)
+    def first_order_conductance_w_per_k(self, speed_mps: ArrayLike, ambient_c: ArrayLike,
+                                        group: DrumSelection = None,
+                                        temp_c: Optional[ArrayLike] = None) -> FloatOrArray:
+        """Return L = K + G H / (G + H) of the first-order form (rate_coefficients, power_gain)."""
+        return self.reduced_conductance_w_per_k(speed_mps, ambient_c, group, temp_c)
 
-    def power_gain_k_per_w(self, speed_mps: ArrayLike, group: DrumSelection = None,
-                           ambient_c: ArrayLike = 20.0,
-                           temp_c: Optional[ArrayLike] = None) -> FloatOrArray:
-        """Return the steady dT_d/dP = eta / (K + G H / (G + H)) (K/W)."""
-        return scalar_or_array(self.heat_fraction / np.asarray(
-            self.reduced_conductance_w_per_k(speed_mps, ambient_c, group, temp_c)))
+    def first_order_capacity_j_per_k(self, temp_c: Optional[ArrayLike] = None,
+                                     group: DrumSelection = None) -> FloatOrArray:
+        """Return C of the first-order form: the drum's own C_d(T), the hub not included."""
+        return self.drum_heat_capacity_at(temp_c, group)
 
     def temperature_rate(self, temp_c: ArrayLike, brake_power_w: ArrayLike,
                          speed_mps: ArrayLike, ambient_c: ArrayLike,
