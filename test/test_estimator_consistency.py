@@ -8,26 +8,16 @@ property test feeds random sequences (dropouts, outliers, NaN, out-of-order stam
 jump, a start mid-descent with hot drums) through the real :class:`Estimator`.
 """
 
-import importlib.util
 import math
-from pathlib import Path
 
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.measurement import Measurement
 from brake_monitor.settings.files import load_parameters
 from brake_monitor.settings.model import load_config
+from helpers.bench_loader import load_benchmark
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
-
-_BENCH = Path(__file__).resolve().parents[1] / 'benchmarks' / 'bench_consistency.py'
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location('bench_consistency', _BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_nees_of_drum_and_grade_filters_on_the_paper_truth():
@@ -38,7 +28,7 @@ def test_nees_of_drum_and_grade_filters_on_the_paper_truth():
     (0.44-1.79): both below the lower bound, i.e. conservative; the upper bound is asserted
     strictly, the lower one loosely (a filter 10 times too cautious would fail).
     """
-    bench = _bench()
+    bench = load_benchmark('bench_consistency')
     result, frames, ls = bench.simulated_drive('steep_short', 40.0, 362.0, 'paper')
     drum, grade = bench.nees(result, bench.estimates_of(frames), ls.start_time_s)
     for n in (drum, grade):
@@ -120,13 +110,19 @@ def _check(estimator, estimates):
         assert np.linalg.eigvalsh(p).min() > 0.0
 
 
+def _random_sequences(test):
+    """Give ``test`` the 10,000 random sequences' draws (hypothesis, derandomized)."""
+    draws = given(seed=st.integers(0, 2 ** 32 - 1), dropout=st.floats(0.0, 0.9),
+                  outlier=st.floats(0.0, 0.2), nan=st.floats(0.0, 0.2),
+                  swaps=st.integers(0, 30),
+                  jump_s=st.sampled_from([0.0, 0.0, -30.0, 3600.0, 1e6]),
+                  hot=st.sampled_from([20.0, 150.0, 320.0]))
+    return settings(max_examples=10000, deadline=None, derandomize=True,
+                    suppress_health_check=list(HealthCheck))(draws(test))
+
+
 @pytest.mark.slow
-@settings(max_examples=10000, deadline=None, derandomize=True,
-          suppress_health_check=list(HealthCheck))
-@given(seed=st.integers(0, 2 ** 32 - 1), dropout=st.floats(0.0, 0.9),
-       outlier=st.floats(0.0, 0.2), nan=st.floats(0.0, 0.2), swaps=st.integers(0, 30),
-       jump_s=st.sampled_from([0.0, 0.0, -30.0, 3600.0, 1e6]),
-       hot=st.sampled_from([20.0, 150.0, 320.0]))
+@_random_sequences
 def test_random_inputs_give_finite_estimates_and_positive_definite_covariances(
         seed, dropout, outlier, nan, swaps, jump_s, hot):
     est = _estimator()
@@ -135,12 +131,7 @@ def test_random_inputs_give_finite_estimates_and_positive_definite_covariances(
 
 
 @pytest.mark.slow
-@settings(max_examples=10000, deadline=None, derandomize=True,
-          suppress_health_check=list(HealthCheck))
-@given(seed=st.integers(0, 2 ** 32 - 1), dropout=st.floats(0.0, 0.9),
-       outlier=st.floats(0.0, 0.2), nan=st.floats(0.0, 0.2), swaps=st.integers(0, 30),
-       jump_s=st.sampled_from([0.0, 0.0, -30.0, 3600.0, 1e6]),
-       hot=st.sampled_from([20.0, 150.0, 320.0]))
+@_random_sequences
 def test_random_inputs_two_node_finite_and_positive_definite(
         seed, dropout, outlier, nan, swaps, jump_s, hot):
     """The same 10,000 sequences with thermal_model two_node (hub and lag states)."""
