@@ -2,28 +2,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """benchmarks/field_set.py: one field bag, its blind variant and truth.yaml, written for real."""
 
-import importlib.util
-from pathlib import Path
-import sys
-
 from brake_monitor.physics.engine_brake import engine_brake_torque_nm
 from brake_monitor.settings.model import load_config
+from helpers.bench_loader import load_benchmark
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 import yaml
 
-_SCRIPT = Path(__file__).resolve().parents[1] / 'benchmarks' / 'field_set.py'
-
 
 @pytest.fixture(scope='module')
 def field_set():
     """Return the field_set module (benchmarks/ is not a package)."""
-    spec = importlib.util.spec_from_file_location('field_set', _SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules['field_set'] = module       # its dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark('field_set')
 
 
 @pytest.fixture(scope='module')

@@ -3,26 +3,17 @@
 """Grade from the force balance and the vehicle mass (issue 9 part 2), unit and simulated."""
 
 import dataclasses
-import importlib.util
 import math
-from pathlib import Path
 
 from brake_monitor.estimation.grade import GradeEstimator, GradeFilterParams
 from brake_monitor.estimation.grade_force_balance import BalanceStep, ForceBalanceWindow
 from brake_monitor.estimation.mass import CvwMass, mass_source
+from helpers.bench_loader import load_benchmark
 import numpy as np
 import pytest
 
 G = 9.80665
 M0 = 49000.0
-_BENCH = Path(__file__).resolve().parents[1] / 'benchmarks' / 'bench_grade_mass.py'
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location('bench_grade_mass', _BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _step(t, v, force=-20000.0, free=True, gear=9):
@@ -144,7 +135,7 @@ def test_simulated_drive_grade_with_and_without_gnss_and_mass_without_cvw():
     420 s): grade RMS 0.34 % with GNSS, 0.43 % without, mass without CVW +0.2 % at 5 min
     (before the issue 9 part 2 tuning: 0.56 %, 0.47 %, +3.0 %).
     """
-    bench = _bench()
+    bench = load_benchmark('bench_grade_mass')
     from brake_monitor.settings.model import load_config
     from brake_monitor.sim.truck import simulate, TruckSettings
     from brake_monitor.sim.writer import FieldLogger, LoggerSettings
