@@ -365,6 +365,14 @@ class ReplayPipeline:
         observe = self._observer()
         n_meas = n_steps = n_advice = 0
         n, last = self.frames, self.last_timestamp
+
+        def take(step: Step) -> None:
+            """Count one Step (and its advice) and hand it to the sink."""
+            nonlocal n_steps, n_advice
+            n_steps += 1
+            n_advice += step.advice is not None
+            if on_step is not None:
+                on_step(step)
         self._extra_index = 0
         merge = bool(self._extra) and update is not None
         try:
@@ -385,27 +393,14 @@ class ReplayPipeline:
                         if observe is not None:
                             observe(m)
                         for est in update(m):
-                            step = make_step(est)
-                            n_steps += 1
-                            if step.advice is not None:
-                                n_advice += 1
-                            if on_step is not None:
-                                on_step(step)
+                            take(make_step(est))
             self.frames, self.last_timestamp = n, last
             if merge and update is not None:
                 for m in self._extra[self._extra_index:]:
                     for est in update(m):
-                        n_steps += 1
-                        step = make_step(est)
-                        n_advice += step.advice is not None
-                        if on_step is not None:
-                            on_step(step)
+                        take(make_step(est))
             for step in self.finish():
-                n_steps += 1
-                if step.advice is not None:
-                    n_advice += 1
-                if on_step is not None:
-                    on_step(step)
+                take(step)
         finally:
             summary.wall_s = time.perf_counter() - t0
             summary.frames = n
