@@ -11,12 +11,7 @@ same cores compute offline from the same measurements.
 """
 
 import math
-import os
-from pathlib import Path
 import subprocess
-import sys
-import threading
-import time
 
 from brake_monitor.advice.advisor import Advisor
 from brake_monitor.estimation.estimator import Estimator
@@ -25,36 +20,15 @@ from brake_monitor.ros_messages import estimate_messages as em
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from helpers.descent_truth import default_config, road, simulate
+from helpers.node_graph import node_process, PublishingGraph, reliable_inputs, stop_node, \
+    wait_until
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState, Range, Temperature
 from std_msgs.msg import UInt8
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parent.parent
 RATE = 10.0  # replay speed of the test publisher, x real time
-
-
-def _node_process(name, *ros_args):
-    code = f'from brake_monitor.nodes.{name}_node import main; main()'
-    cmd = [sys.executable, '-c', code]
-    if ros_args:
-        cmd += ['--ros-args', *ros_args]
-    return subprocess.Popen(cmd, cwd=ROOT, env=dict(os.environ), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(2)  # SIGINT, as Ctrl-C
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read(), proc.stderr.read()
 
 
 @pytest.fixture(scope='module')
@@ -93,80 +67,38 @@ class _Recorder:
                 Temperature, em.PREDICTED_TOPIC + g, self.predicted[g].append, qos))
 
 
-def _wait(done, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and not done():
-        time.sleep(0.02)
-    return done()
-
-
-def _reliable_inputs(path, topics, node):
-    """Write a params file: qos_overrides making ``topics`` reliable with a deep queue."""
-    lines = [f'{node}:', '  ros__parameters:', '    qos_overrides:']
-    for topic in topics:
-        lines += [f'      /{topic}:', '        subscription:', '          reliability: reliable',
-                  '          depth: 2000']
-    path.write_text('\n'.join(lines) + '\n')
-    return str(path)
-
-
 def test_nodes_over_dds_match_offline_cores(descent, tmp_path):
     """Estimates and advice from the node processes equal the offline ones (same cores)."""
     cfg, truth, estimates, advice = descent
     groups = cfg.drums.names
     # Faster than real time the short best-effort queues of qos_profile_sensor_data drop
     # messages; a replay makes the subscriptions reliable through qos_overrides (README).
-    est_qos = _reliable_inputs(tmp_path / 'estimator_qos.yaml',
-                               conversions.topic_types(['drive_1']), 'estimator')
-    adv_qos = _reliable_inputs(tmp_path / 'advisor_qos.yaml', [em.ESTIMATE_TOPIC], 'advisor')
+    est_qos = reliable_inputs(tmp_path / 'estimator_qos.yaml',
+                              conversions.topic_types(['drive_1']), 'estimator')
+    adv_qos = reliable_inputs(tmp_path / 'advisor_qos.yaml', [em.ESTIMATE_TOPIC], 'advisor')
     # the per-signal topics (input_batch false): their order across topics is the reorder
     # buffer's work, by each topic's measured period
-    est_proc = _node_process('estimator', '--params-file', est_qos, '-p', 'input_batch:=false')
-    adv_proc = _node_process('advisor', '--params-file', adv_qos)
-    rclpy.init()
-    node = rclpy.create_node('estimator_node_test')
-    listener = rclpy.create_node('estimator_node_test_listener')
-    executor = SingleThreadedExecutor()
-    executor.add_node(listener)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    est_proc = node_process('estimator', '--params-file', est_qos, '-p', 'input_batch:=false')
+    adv_proc = node_process('advisor', '--params-file', adv_qos)
     try:
         types = conversions.topic_types(['drive_1'])
-        pubs = {t: node.create_publisher(k, t, QoSProfile(depth=2000)) for t, k in types.items()}
-        rec = _Recorder(listener, groups)
-        spinner.start()
-        assert _wait(lambda: all(sub.get_publisher_count() > 0 for sub in rec.subs)
-                     and all(pub.get_subscription_count() > 0 for pub in pubs.values()),
-                     30.0), 'estimator/advisor did not come up: ' + str(est_proc.poll())
-        time.sleep(1.0)  # discovery is not symmetric: let the writers match the readers too
-        builder = conversions.MessageBuilder()
-        by_time = {}
-        for m in truth.measurements:
-            by_time.setdefault(m.timestamp, []).append(m)
-        # 10x real time, like can_ingest with replay.rate 10: measurement-time order across
-        # topics then holds within the estimator's reorder window (0.5 s = 50 ms wall).
-        start = time.monotonic()
-        for ts in sorted(by_time):
-            delay = start + ts / RATE - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            for topic, msg in builder.build(by_time[ts]):
-                pubs[topic].publish(msg)
-        n = len(estimates)
-        if not _wait(lambda: len(rec.estimates) >= n and len(rec.gear) >= n, 30.0):
-            _wait(lambda: False, 2.0)
-            last = {s.name: {kv.key: kv.value for kv in s.values}
-                    for d in rec.diagnostics for s in d.status}
-            pytest.fail(f'{len(rec.estimates)} estimates, {len(rec.gear)} advice of {n}; '
-                        f'{last}')
-        _wait(lambda: len(rec.diagnostics) >= 4, 5.0)
+        with PublishingGraph('estimator_node_test', types) as graph:
+            rec = _Recorder(graph.listener, groups)
+            graph.wait_matched(rec.subs, est_proc, 'estimator/advisor')
+            # 10x real time, like can_ingest with replay.rate 10: measurement-time order across
+            # topics then holds within the estimator's reorder window (0.5 s = 50 ms wall).
+            graph.publish_paced(truth.measurements, RATE)
+            n = len(estimates)
+            if not wait_until(lambda: len(rec.estimates) >= n and len(rec.gear) >= n, 30.0):
+                wait_until(lambda: False, 2.0)
+                last = {s.name: {kv.key: kv.value for kv in s.values}
+                        for d in rec.diagnostics for s in d.status}
+                pytest.fail(f'{len(rec.estimates)} estimates, {len(rec.gear)} advice of {n}; '
+                            f'{last}')
+            wait_until(lambda: len(rec.diagnostics) >= 4, 5.0)
     finally:
-        executor.shutdown()
-        spinner.join(5.0)
-        listener.destroy_node()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        est_out = _stop(est_proc)
-        adv_out = _stop(adv_proc)
+        est_out = stop_node(est_proc)
+        adv_out = stop_node(adv_proc)
     assert est_proc.returncode in (0, -2), est_out
     assert adv_proc.returncode in (0, -2), adv_out
 
@@ -225,11 +157,11 @@ def test_nodes_over_dds_match_offline_cores(descent, tmp_path):
 def test_bad_parameters_stop_the_node_with_one_line(args, parameter, problem):
     """A wrong covariance length, per-group list or type: exit 1 and one fatal line."""
     node = 'advisor' if parameter == 'horizon_s' else 'estimator'
-    proc = _node_process(node, *args)
+    proc = node_process(node, *args)
     try:
         proc.wait(30)
     except subprocess.TimeoutExpired:
-        _stop(proc)
+        stop_node(proc)
         pytest.fail(f'{node} did not refuse {args}')
     out, err = proc.stdout.read(), proc.stderr.read()
     assert proc.returncode == 1, (out, err)

@@ -10,12 +10,6 @@ state file (the same :class:`~brake_monitor.estimation.estimator.Estimator`).
 """
 
 import json
-import os
-from pathlib import Path
-import subprocess
-import sys
-import threading
-import time
 
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.measurement import Measurement
@@ -24,14 +18,13 @@ from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.files import load_parameters
 from diagnostic_msgs.msg import DiagnosticArray
 from helpers.descent_truth import default_config, road, simulate
+from helpers.node_graph import node_process, PublishingGraph, reliable_inputs, stop_node, \
+    wait_until
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parent.parent
 RATE = 10.0  # x real time
 #: the warm prior's std the node starts with (config/estimator.yaml drum_state)
 WARM_STD_C = load_parameters().for_node('estimator')['drum_state.warm_prior_std_c']
@@ -39,41 +32,10 @@ GAP_S = 600.0  # the vehicle computer is off this long between the two runs
 SENSORS = ('steer_1', 'drive_1', 'trailer_1')  # thermocouples of the first run only
 
 
-def _node_process(*ros_args):
-    code = 'from brake_monitor.nodes.estimator_node import main; main()'
-    return subprocess.Popen([sys.executable, '-c', code, '--ros-args', *ros_args], cwd=ROOT,
-                            env=dict(os.environ), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-
-
-def _stop(proc):
-    if proc.poll() is None:
-        proc.send_signal(2)  # SIGINT, as Ctrl-C
-        try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read(), proc.stderr.read()
-
-
-def _wait(done, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and not done():
-        time.sleep(0.02)
-    return done()
-
-
 def _params_file(path, state_file):
-    topics = conversions.topic_types(SENSORS)
-    lines = ['estimator:', '  ros__parameters:', '    input_batch: false',
-             f'    drum_state.file: "{state_file}"', '    drum_state.period_s: 0.0',
-             '    qos_overrides:']
-    for topic in topics:
-        lines += [f'      /{topic}:', '        subscription:', '          reliability: reliable',
-                  '          depth: 2000']
-    path.write_text('\n'.join(lines) + '\n')
-    return str(path)
+    return reliable_inputs(path, conversions.topic_types(SENSORS), 'estimator',
+                           ['input_batch: false', f'drum_state.file: "{state_file}"',
+                            'drum_state.period_s: 0.0'])
 
 
 def _shifted(measurements, dt):
@@ -83,47 +45,23 @@ def _shifted(measurements, dt):
 
 def _run_node(params, measurements, expected):
     """Run one estimator process over ``measurements``; return (estimates, diagnostics, logs)."""
-    proc = _node_process('--params-file', params)
-    rclpy.init()
-    node = rclpy.create_node('state_test_publisher')
-    listener = rclpy.create_node('state_test_listener')
-    executor = SingleThreadedExecutor()
-    executor.add_node(listener)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    proc = node_process('estimator', '--params-file', params)
     got, diags = [], []
     try:
         types = conversions.topic_types(SENSORS)
-        pubs = {t: node.create_publisher(k, t, QoSProfile(depth=2000)) for t, k in types.items()}
-        subs = [listener.create_subscription(JointState, em.ESTIMATE_TOPIC, got.append,
-                                             QoSProfile(depth=5000)),
-                listener.create_subscription(DiagnosticArray, '/diagnostics', diags.append,
-                                             QoSProfile(depth=100))]
-        spinner.start()
-        assert _wait(lambda: all(s.get_publisher_count() > 0 for s in subs)
-                     and all(p.get_subscription_count() > 0 for p in pubs.values()),
-                     30.0), 'estimator did not come up: ' + str(proc.poll())
-        time.sleep(1.0)
-        builder = conversions.MessageBuilder()
-        by_time = {}
-        for m in measurements:
-            by_time.setdefault(m.timestamp, []).append(m)
-        t0 = min(by_time)
-        start = time.monotonic()
-        for ts in sorted(by_time):
-            delay = start + (ts - t0) / RATE - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            for topic, msg in builder.build(by_time[ts]):
-                pubs[topic].publish(msg)
-        assert _wait(lambda: len(got) >= expected, 30.0), f'{len(got)} of {expected} estimates'
-        _wait(lambda: len(diags) >= 2, 5.0)
+        with PublishingGraph('state_test_publisher', types) as graph:
+            listener = graph.listener
+            subs = [listener.create_subscription(JointState, em.ESTIMATE_TOPIC, got.append,
+                                                 QoSProfile(depth=5000)),
+                    listener.create_subscription(DiagnosticArray, '/diagnostics', diags.append,
+                                                 QoSProfile(depth=100))]
+            graph.wait_matched(subs, proc)
+            graph.publish_paced(measurements, RATE, t0=min(m.timestamp for m in measurements))
+            assert wait_until(lambda: len(got) >= expected, 30.0), \
+                f'{len(got)} of {expected} estimates'
+            wait_until(lambda: len(diags) >= 2, 5.0)
     finally:
-        executor.shutdown()
-        spinner.join(5.0)
-        listener.destroy_node()
-        node.destroy_node()
-        rclpy.try_shutdown()
-        logs = _stop(proc)
+        logs = stop_node(proc, 15.0)
     assert proc.returncode in (0, -2), logs
     return [em.estimate_from_joint_state(m) for m in got], diags, logs
 

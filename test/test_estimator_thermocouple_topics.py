@@ -10,45 +10,19 @@ publishes it). The node's estimates must equal the offline core's on the same me
 where the thermocouple is ``drum_temperature_c.drive_1``.
 """
 
-import os
-from pathlib import Path
-import subprocess
-import sys
-import threading
-import time
-
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
 from helpers.descent_truth import default_config, road, simulate
+from helpers.node_graph import node_process, PublishingGraph, reliable_inputs, stop_node, \
+    wait_until
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState, Temperature
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parent.parent
 RATE = 10.0
 RIG_TOPIC = '/test_rig/drum_temperature/drive_1'
-
-
-def _reliable(path, topics):
-    # the test publishes the per-signal vehicle topics itself: input_batch false (issue 11)
-    lines = ['estimator:', '  ros__parameters:', '    input_batch: false', '    thermocouples:',
-             '      subscribe: true', '    qos_overrides:']
-    for topic in topics:
-        lines += [f'      /{topic.lstrip("/")}:', '        subscription:',
-                  '          reliability: reliable', '          depth: 2000']
-    path.write_text('\n'.join(lines) + '\n')
-    return str(path)
-
-
-def _wait(done, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end and not done():
-        time.sleep(0.02)
-    return done()
 
 
 def test_estimator_node_uses_test_rig_thermocouples(tmp_path):
@@ -58,63 +32,36 @@ def test_estimator_node_uses_test_rig_thermocouples(tmp_path):
                      duration_s=40.0, thermocouples=('drive_1',), seed=4)
     estimates = Estimator(cfg).update_all(truth.measurements)
     vehicle_topics = conversions.topic_types([])
-    params = _reliable(tmp_path / 'estimator.yaml', [*vehicle_topics, RIG_TOPIC])
-    proc = subprocess.Popen(
-        [sys.executable, '-c', 'from brake_monitor.nodes.estimator_node import main; main()',
-         '--ros-args', '--params-file', params], cwd=ROOT, env=dict(os.environ),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    rclpy.init()
-    node = rclpy.create_node('thermocouple_topic_test')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    # the test publishes the per-signal vehicle topics itself: input_batch false (issue 11)
+    params = reliable_inputs(tmp_path / 'estimator.yaml', [*vehicle_topics, RIG_TOPIC],
+                             'estimator', ['input_batch: false', 'thermocouples:',
+                                           '  subscribe: true'])
+    proc = node_process('estimator', '--params-file', params)
     got = []
+    rig_readings = 0
     try:
-        pubs = {t: node.create_publisher(k, t, QoSProfile(depth=2000))
-                for t, k in vehicle_topics.items()}
-        rig = node.create_publisher(Temperature, RIG_TOPIC, QoSProfile(depth=2000))
-        sub = node.create_subscription(JointState, em.ESTIMATE_TOPIC, got.append,
-                                       QoSProfile(depth=5000))
-        spinner.start()
-        assert _wait(lambda: sub.get_publisher_count() > 0 and rig.get_subscription_count() > 0
-                     and all(p.get_subscription_count() > 0 for p in pubs.values()), 30.0), \
-            'estimator did not come up: ' + str(proc.poll())
-        time.sleep(1.0)
-        builder = conversions.MessageBuilder()
-        by_time = {}
-        for m in truth.measurements:
-            by_time.setdefault(m.timestamp, []).append(m)
-        rig_readings = 0
-        start = time.monotonic()
-        for ts in sorted(by_time):
-            delay = start + ts / RATE - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            batch = by_time[ts]
-            for m in batch:
-                if m.name == 'drum_temperature_c.drive_1':
-                    msg = Temperature(temperature=m.value, variance=0.0)
-                    msg.header.stamp = conversions.to_stamp(m.timestamp)
-                    rig.publish(msg)
-                    rig_readings += 1
-            others = [m for m in batch if m.name != 'drum_temperature_c.drive_1']
-            for topic, msg in builder.build(others):
-                pubs[topic].publish(msg)
-        assert rig_readings > 10
-        assert _wait(lambda: len(got) >= len(estimates), 30.0), \
-            f'{len(got)} of {len(estimates)} estimates'
+        with PublishingGraph('thermocouple_topic_test', vehicle_topics,
+                             listener=False) as graph:
+            rig = graph.node.create_publisher(Temperature, RIG_TOPIC, QoSProfile(depth=2000))
+            sub = graph.node.create_subscription(JointState, em.ESTIMATE_TOPIC, got.append,
+                                                 QoSProfile(depth=5000))
+            graph.wait_matched([sub], proc, also=lambda: rig.get_subscription_count() > 0)
+
+            def on_the_rig(ts, batch):
+                nonlocal rig_readings
+                for m in batch:
+                    if m.name == 'drum_temperature_c.drive_1':
+                        msg = Temperature(temperature=m.value, variance=0.0)
+                        msg.header.stamp = conversions.to_stamp(m.timestamp)
+                        rig.publish(msg)
+                        rig_readings += 1
+                return [m for m in batch if m.name != 'drum_temperature_c.drive_1']
+            graph.publish_paced(truth.measurements, RATE, each=on_the_rig)
+            assert rig_readings > 10
+            assert wait_until(lambda: len(got) >= len(estimates), 30.0), \
+                f'{len(got)} of {len(estimates)} estimates'
     finally:
-        executor.shutdown()
-        spinner.join(5.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        if proc.poll() is None:
-            proc.send_signal(2)
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_node(proc)
     node_estimates = [em.estimate_from_joint_state(m) for m in got]
     assert len(node_estimates) == len(estimates)
     for e, g in zip(estimates, node_estimates):
