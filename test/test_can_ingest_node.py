@@ -11,7 +11,6 @@ and checks values (SI, against the scenario's known inputs), stamps (= frame rec
 """
 
 import math
-import signal
 import subprocess
 
 from brake_monitor.errors import ConfigError, InputError
@@ -20,8 +19,9 @@ from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.nodes import can_ingest_node
 from brake_monitor.nodes.diagnostics import status_values
 from brake_monitor.ros_messages import conversions as cv
-from helpers.can_ingest_helpers import (expected_si, INPUT, node_command, Recorder,
-                                        start_node, wheel_speed_kmh, write_bag, write_log)
+from helpers.can_ingest_helpers import expected_si, INPUT, node_command, wheel_speed_kmh, \
+    write_bag, write_log
+from helpers.node_graph import run_can_ingest, watch_can_ingest
 import pytest
 
 pytestmark = pytest.mark.ros  # the node runs as its own process
@@ -30,19 +30,8 @@ ROS = ('-p', 'replay.exit_at_end:=true', '-p', 'use_sim_time:=true',
        '-p', 'replay.start_delay_s:=20.0', '-p', 'replay.wait_for_subscribers:=1')
 
 
-def _replay(source_args, frames):
-    rec = Recorder()
-    proc = start_node(*source_args, *ROS)
-    try:
-        rec.spin_for(30.0, until=lambda: proc.poll() is not None)
-        rec.spin_for(0.5)  # the last messages in flight
-        out = proc.communicate(timeout=10)[0]
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        rec.close()
-    assert proc.returncode == 0, out
-    return rec.messages, out
+def _replay(source_args):
+    return run_can_ingest(*source_args, *ROS)
 
 
 def _stamp(msg):
@@ -132,7 +121,7 @@ def _check_run(messages, frames, time_resolution):
 def test_log_file_replay(tmp_path):
     log = tmp_path / 'drive.log'
     frames = write_log(log)
-    messages, _ = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'], frames)
+    messages, _ = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'])
     _check_run(messages, frames, time_resolution=1e-6)  # candump -l: microseconds
 
 
@@ -140,7 +129,7 @@ def test_bag_replay_as_fast_as_possible(tmp_path):
     bag = tmp_path / 'drive_bag'
     frames = write_bag(bag)
     messages, _ = _replay(['-p', 'source.type:=bag', '-p', f'source.bag_path:={bag}',
-                           '-p', 'replay.rate:=0.0'], frames)
+                           '-p', 'replay.rate:=0.0'])
     # header stamps in ns; a double holds epoch seconds to ~0.24 us
     _check_run(messages, frames, time_resolution=5e-7)
 
@@ -207,21 +196,13 @@ def test_missing_file_and_unknown_interface_are_one_line_errors(tmp_path):
 def test_live_bus_that_cannot_be_opened_is_reported_and_retried():
     # A SocketCAN channel that does not exist (or no SocketCAN at all, as on this machine):
     # the node keeps running, reports the failure in /diagnostics and retries with back-off.
-    rec = Recorder()
-    proc = start_node('-p', 'source.type:=live', '-p', 'source.interface:=socketcan',
-                      '-p', 'source.channel:=bm_missing0', '-p', 'diagnostics.period_s:=0.2',
-                      '-p', 'source.reconnect_min_s:=0.1', '-p', 'source.reconnect_max_s:=0.4')
-    try:
-        def reported():
-            arrays = rec.messages.get('/diagnostics', [])
-            return len(arrays) >= 8
-        assert rec.spin_for(30.0, until=reported), 'no diagnostics from can_ingest'
-    finally:
-        proc.send_signal(signal.SIGINT)
-        out = proc.communicate(timeout=15)[0]
-        rec.close()
-    assert proc.returncode == 0, out  # clean shutdown on SIGINT
-    source = [s for a in rec.messages['/diagnostics'] for s in a.status
+    messages = watch_can_ingest(
+        lambda got: len(got.get('/diagnostics', [])) >= 8,
+        '-p', 'source.type:=live', '-p', 'source.interface:=socketcan',
+        '-p', 'source.channel:=bm_missing0', '-p', 'diagnostics.period_s:=0.2',
+        '-p', 'source.reconnect_min_s:=0.1', '-p', 'source.reconnect_max_s:=0.4',
+        message='no diagnostics from can_ingest')
+    source = [s for a in messages['/diagnostics'] for s in a.status
               if s.name == 'can_ingest: source'][-1]
     values = status_values(source)
     assert source.level in (b'\x01', b'\x02')  # WARN while connecting, ERROR once lost
@@ -230,7 +211,7 @@ def test_live_bus_that_cannot_be_opened_is_reported_and_retried():
     assert values['connected'] == 'false' and values['last_error']
     assert values['frames'] == '0' and values['last_frame_age_s'] == 'nan'
     assert float(values['retry_in_s']) <= 0.4  # back-off capped by source.reconnect_max_s
-    signals = [s for s in rec.messages['/diagnostics'][-1].status
+    signals = [s for s in messages['/diagnostics'][-1].status
                if s.name.startswith('can_ingest: signal ')]
     assert signals and all(s.level == b'\x03' for s in signals)  # nothing received: STALE
 
@@ -244,6 +225,6 @@ def test_log_replay_drops_odd_stamps_as_brake_monitor_replay_does(tmp_path):
     odd = [f'(nan){lines[3][lines[3].index(")") + 1:]}',
            f'(1e300){lines[5][lines[5].index(")") + 1:]}']
     log.write_text('\n'.join(lines[:10] + odd + lines[10:]) + '\n')
-    messages, out = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'], frames)
+    messages, out = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'])
     _check_run(messages, frames, time_resolution=1e-6)
     assert 'Traceback' not in out

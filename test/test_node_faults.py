@@ -11,92 +11,73 @@ the silent adapter runs can_ingest in this process, on python-can's ``virtual`` 
 import math
 import subprocess
 import sys
-import threading
 import time
 
 from brake_monitor.nodes.diagnostics import status_values
 from brake_monitor.ros_messages import conversions
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
-from helpers.can_ingest_helpers import node_command, Recorder, ROOT, start_node
+from helpers.can_ingest_helpers import node_command, ROOT
 from helpers.descent_truth import default_config, road, simulate
+from helpers.node_graph import by_timestamp, node_process, PublishingGraph, reliable_inputs, \
+    run_can_ingest, stop_node, wait_until, watch_can_ingest
 import pytest
 from sensor_msgs.msg import JointState, Joy
-from test_estimator_node import _node_process, _reliable_inputs, _stop, _wait
 
 pytestmark = pytest.mark.ros
 
 RATE = 10.0  # replay speed of the test publisher, x real time
 
 
-def _statuses(recorder, name):
-    return [s for a in recorder.messages.get('/diagnostics', []) for s in a.status
+def _statuses(messages, name):
+    return [s for a in messages.get('/diagnostics', []) for s in a.status
             if s.name == name]
 
 
 def test_estimator_drops_and_counts_non_finite_inputs(tmp_path):
     """vehicle/gear with inf and a NaN speed from another node: counted, WARN, still running."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile
     cfg = default_config()
     truth = simulate(cfg, road((300.0, -0.01), (2000.0, -0.07)), speed_kmh=55.0,
                      gear=9, duration_s=20.0, seed=3)
+    times = sorted(by_timestamp(truth.measurements))
+    bad_at = times[len(times) // 2]
     types = conversions.topic_types()
-    qos = _reliable_inputs(tmp_path / 'estimator_qos.yaml', types, 'estimator')
-    proc = _node_process('estimator', '--params-file', qos, '-p', 'diagnostics.period_s:=0.2',
-                         '-p', 'input_batch:=false')  # per-signal topics
-    rclpy.init()
-    node = rclpy.create_node('node_faults_publisher')
+    qos = reliable_inputs(tmp_path / 'estimator_qos.yaml', types, 'estimator')
+    proc = node_process('estimator', '--params-file', qos, '-p', 'diagnostics.period_s:=0.2',
+                        '-p', 'input_batch:=false')  # per-signal topics
     estimates, diagnostics = [], []
-    node.create_subscription(JointState, 'brake/estimate', estimates.append,
-                             QoSProfile(depth=5000))
-    node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
-                             QoSProfile(depth=1000))
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    n_before = 0
     try:
-        pubs = {t: node.create_publisher(k, t, QoSProfile(depth=2000)) for t, k in types.items()}
-        spinner.start()
-        assert _wait(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()),
-                     30.0), 'estimator did not come up: ' + str(proc.poll())
-        time.sleep(1.0)
-        builder = conversions.MessageBuilder()
-        by_time = {}
-        for m in truth.measurements:
-            by_time.setdefault(m.timestamp, []).append(m)
-        times = sorted(by_time)
-        bad_at = times[len(times) // 2]
-        start = time.monotonic()
-        for ts in times:
-            delay = start + (ts - times[0]) / RATE - time.monotonic()
-            if delay > 0.0:
-                time.sleep(delay)
-            for topic, msg in builder.build(by_time[ts]):
-                pubs[topic].publish(msg)
-            if ts == bad_at:  # another node publishes garbage
-                gear = Joy(axes=[math.inf, math.inf, math.nan], buttons=[0])
-                gear.header.stamp = conversions.to_stamp(ts + 0.001)
-                speed = TwistStamped()
-                speed.header.stamp = conversions.to_stamp(ts + 0.002)
-                speed.twist.linear.x = math.nan
-                pubs['vehicle/gear'].publish(gear)
-                pubs['vehicle/velocity'].publish(speed)
-                n_before = len(estimates)
+        with PublishingGraph('node_faults_publisher', types, listener=False) as graph:
+            graph.node.create_subscription(JointState, 'brake/estimate', estimates.append,
+                                           QoSProfile(depth=5000))
+            graph.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append,
+                                           QoSProfile(depth=1000))
+            graph.wait_matched([], proc)
+            pubs = graph.pubs
 
-        _wait(lambda: proc.poll() is not None, 1.5)
-        assert proc.poll() is None, _stop(proc)  # still running
+            def garbage(ts):
+                nonlocal n_before
+                if ts == bad_at:  # another node publishes garbage
+                    gear = Joy(axes=[math.inf, math.inf, math.nan], buttons=[0])
+                    gear.header.stamp = conversions.to_stamp(ts + 0.001)
+                    speed = TwistStamped()
+                    speed.header.stamp = conversions.to_stamp(ts + 0.002)
+                    speed.twist.linear.x = math.nan
+                    pubs['vehicle/gear'].publish(gear)
+                    pubs['vehicle/velocity'].publish(speed)
+                    n_before = len(estimates)
+            graph.publish_paced(truth.measurements, RATE, t0=times[0], after=garbage)
 
-        def counted():
-            return any('input dropped' in s.message for a in diagnostics for s in a.status)
-        assert _wait(counted, 10.0), 'no WARN for the dropped inputs'
+            wait_until(lambda: proc.poll() is not None, 1.5)
+            assert proc.poll() is None, stop_node(proc)  # still running
+
+            def counted():
+                return any('input dropped' in s.message for a in diagnostics for s in a.status)
+            assert wait_until(counted, 10.0), 'no WARN for the dropped inputs'
     finally:
-        executor.shutdown()
-        spinner.join(5.0)
-        node.destroy_node()
-        rclpy.try_shutdown()
-        out, err = _stop(proc)
+        out, err = stop_node(proc)
     assert 'Traceback' not in err, err
     assert len(estimates) > n_before + 10  # estimates go on after the garbage
     last = [s for a in diagnostics for s in a.status if s.name == 'estimator: estimator'][-1]
@@ -128,20 +109,14 @@ def test_bad_params_file_is_one_fatal_line(tmp_path, node, content, needle):
 
 def test_dead_bus_is_error_after_source_stale_s():
     """A bus that never delivers a frame: WARN while connecting, ERROR after source_stale_s."""
-    rec = Recorder(name='node_faults_dead_bus')
-    proc = start_node('-p', 'source.type:=live', '-p', 'source.interface:=socketcan',
-                      '-p', 'source.channel:=bm_dead0', '-p', 'diagnostics.period_s:=0.2',
-                      '-p', 'diagnostics.source_stale_s:=1.0')
-    try:
-        def error():
-            return any(s.level == b'\x02' for s in _statuses(rec, 'can_ingest: source'))
-        assert rec.spin_for(30.0, until=error), 'the dead bus never became ERROR'
-    finally:
-        proc.send_signal(2)
-        out = proc.communicate(timeout=15)[0]
-        rec.close()
-    assert proc.returncode == 0, out
-    source = _statuses(rec, 'can_ingest: source')
+    def error(messages):
+        return any(s.level == b'\x02' for s in _statuses(messages, 'can_ingest: source'))
+    messages = watch_can_ingest(
+        error, '-p', 'source.type:=live', '-p', 'source.interface:=socketcan',
+        '-p', 'source.channel:=bm_dead0', '-p', 'diagnostics.period_s:=0.2',
+        '-p', 'diagnostics.source_stale_s:=1.0', message='the dead bus never became ERROR',
+        name='node_faults_dead_bus')
+    source = _statuses(messages, 'can_ingest: source')
     error = [s for s in source if s.level == b'\x02'][0]
     assert error.message.startswith('no frame in ') and 'bus connecting' in error.message
     assert status_values(error)['frames'] == '0'
@@ -165,15 +140,15 @@ def test_silent_adapter_is_reopened_by_the_node():
     node = CanIngestNode(context=context, parameter_overrides=overrides)
     try:
         with can.Bus(interface='virtual', channel=channel) as tx:
-            assert _wait(lambda: node.source.connected, 5.0)
+            assert wait_until(lambda: node.source.connected, 5.0)
             tx.send(can.Message(arbitration_id=0x18FEF100, data=bytes(8)))
-            assert _wait(lambda: node.source.state().frames == 1, 5.0)
+            assert wait_until(lambda: node.source.state().frames == 1, 5.0)
             source = node.publish_diagnostics().status[0]
             assert source.level == b'\x00', source.message
             time.sleep(0.4)  # silent longer than source_stale_s
             source = node.publish_diagnostics().status[0]
             assert source.level == b'\x02' and source.message.startswith('no frame for')
-            assert _wait(lambda: node.source.state().reconnects >= 1, 5.0)
+            assert wait_until(lambda: node.source.state().reconnects >= 1, 5.0)
             values = status_values(node.publish_diagnostics().status[0])
             assert int(values['reconnects']) >= 1 and 'no frame for 0.5 s' in \
                 values['last_error']
@@ -189,23 +164,14 @@ def test_signals_never_sent_are_learnt(tmp_path):
     subprocess.run([sys.executable, '-m', 'brake_monitor.cli', 'simulate', '--format',
                     'candump', '--duration', '20', '--out', str(log), '--quiet'],
                    cwd=ROOT, check=True, timeout=120)
-    rec = Recorder(name='node_faults_learning')
-    proc = start_node('-p', 'source.type:=log', '-p', f'source.log_path:={log}',
-                      '-p', 'replay.rate:=0.0', '-p', 'replay.exit_at_end:=true',
-                      '-p', 'use_sim_time:=true', '-p', 'replay.start_delay_s:=20.0',
-                      '-p', 'replay.wait_for_subscribers:=1',
-                      '-p', 'stale.learning_period_s:=10.0',
-                      '-p', 'stale.required_signals:=[wheel_speed_mps, tire_temperature_c]')
-    try:
-        rec.spin_for(60.0, until=lambda: proc.poll() is not None)
-        rec.spin_for(0.5)
-        out = proc.communicate(timeout=10)[0]
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        rec.close()
-    assert proc.returncode == 0, out
-    last = {s.name: s for s in rec.messages['/diagnostics'][-1].status}
+    messages, _ = run_can_ingest(
+        '-p', 'source.type:=log', '-p', f'source.log_path:={log}', '-p', 'replay.rate:=0.0',
+        '-p', 'replay.exit_at_end:=true', '-p', 'use_sim_time:=true',
+        '-p', 'replay.start_delay_s:=20.0', '-p', 'replay.wait_for_subscribers:=1',
+        '-p', 'stale.learning_period_s:=10.0',
+        '-p', 'stale.required_signals:=[wheel_speed_mps, tire_temperature_c]',
+        timeout_s=60.0, name='node_faults_learning')
+    last = {s.name: s for s in messages['/diagnostics'][-1].status}
     for name in ('pitch_rad', 'brake_temperature_warning'):
         signal = last[f'can_ingest: signal {name}']
         assert (signal.level, signal.message) == (b'\x00', 'not sent by this vehicle')
