@@ -408,6 +408,18 @@ class FieldLogger:
         cid = make_id(d.pgn, sa, d.priority if priority is None else priority)
         return Stream(name, times, cid, np.frombuffer(bytes(out), dtype=np.uint8))
 
+    def _sampled(self, name: str, sa: int, period_s: float,
+                 columns: Callable[[NDArray[np.float64]], Mapping[Any, Any]],
+                 phase: Optional[float] = None) -> Stream:
+        """
+        Encode PGN ``name`` (its acronym before any ``_``) from ``sa`` every ``period_s``.
+
+        ``columns(times)`` returns the signals at the send times (after their random phase
+        is drawn, as each stream always drew it).
+        """
+        times = self._periodic(period_s, sa, phase)
+        return self._encode(name, PGN[name.partition('_')[0]], sa, times, columns(times))
+
     def _bam(self, name: str, pgn: int, sa: int, values: Mapping[Any, Any],
              phase: Optional[float]) -> Stream:
         """Send ``values`` of a multi-packet group by BAM every ``bam_period_s``."""
@@ -600,23 +612,21 @@ class FieldLogger:
     def _vehicle_speed_streams(self) -> list[Stream]:
         """Return CCVS1 of the engine (SPN 84 wheel speed, 597 brake, 598 clutch) and body."""
         at, held, s = self._at, self._held, self.s
-        tm = self._periodic(0.1, SA_ENGINE)
-        out = [self._encode('CCVS1', PGN['CCVS1'], SA_ENGINE, tm, {
+        return [self._sampled('CCVS1', SA_ENGINE, 0.1, lambda tm: {
             70: 0.0, 84: np.maximum(at('speed_mps', tm), 0) * 3.6 * (1 + s.wheel_speed_error),
             595: 0.0, 596: 0.0, 597: np.where(held('brake_demand_kpa', tm) > 0, 1.0, 0.0),
-            598: held('clutch', tm)})]
-        tm = self._periodic(0.1, SA_BODY)
-        out.append(self._encode('CCVS1_body', PGN['CCVS1'], SA_BODY, tm, {70: 0.0}))
-        return out
+            598: held('clutch', tm)}),
+            self._sampled('CCVS1_body', SA_BODY, 0.1, lambda tm: {70: 0.0})]
 
     def _transmission_streams(self) -> list[Stream]:
         """Return ETC2 (SPN 524 selected, 526 actual ratio, 523 current gear)."""
         held = self._held
-        tm = self._periodic(0.1, SA_TRANSMISSION)
-        ratio = held('gear_ratio', tm)
-        return [self._encode('ETC2', PGN['ETC2'], SA_TRANSMISSION, tm, {
-            524: held('selected_gear', tm), 526: np.where(ratio > 0, ratio, np.nan),
-            523: held('gear', tm)})]
+
+        def etc2(tm: NDArray[np.float64]) -> dict[int, Any]:
+            ratio = held('gear_ratio', tm)
+            return {524: held('selected_gear', tm), 526: np.where(ratio > 0, ratio, np.nan),
+                    523: held('gear', tm)}
+        return [self._sampled('ETC2', SA_TRANSMISSION, 0.1, etc2)]
 
     def _retarder_streams(self) -> list[Stream]:
         """
@@ -628,25 +638,23 @@ class FieldLogger:
         r, at, held = self.result, self._at, self._held
         ref_eng = float(r.config.vehicle.max_torque_nm)
         ref_ret = float(r.retarder_reference_torque_nm)
-        tm = self._periodic(0.1, SA_ENGINE_RETARDER)
-        # the compression brake only (friction is EEC3's), as the retarder ECU estimates it
-        t_eb = at('compression_brake_torque_nm', tm) * (
-            1.0 + (self.s.retarder_torque_error if self.independent else 0.0))
-        out = [self._encode('ERC1', PGN['ERC1'], SA_ENGINE_RETARDER, tm, {
-            900: np.where(held('engine_brake_on', tm) > 0, 1.0, 0.0),
-            520: -t_eb / ref_ret * 100.0, 1667: np.where(t_eb > 0.1 * ref_ret, 1.0, 0.0),
-            1717: -at('engine_brake_available_nm', tm) / ref_ret * 100.0})]
+        scale = 1.0 + (self.s.retarder_torque_error if self.independent else 0.0)
+
+        def engine_erc1(tm: NDArray[np.float64]) -> dict[int, Any]:
+            # the compression brake only (friction is EEC3's), as the retarder ECU estimates it
+            t_eb = at('compression_brake_torque_nm', tm) * scale
+            return _erc1_columns(held('engine_brake_on', tm) > 0, t_eb,
+                                 at('engine_brake_available_nm', tm), ref_ret)
+        out = [self._sampled('ERC1', SA_ENGINE_RETARDER, 0.1, engine_erc1)]
         out.append(self._bam('RC', PGN['RC'], SA_ENGINE_RETARDER, {556: ref_ret}, 2.9))
         out.append(self._bam('EC1', PGN['EC1'], SA_ENGINE, {544: ref_eng}, 0.7))
         ret_max = r.truck_settings.retarder_max_torque_nm
         if ret_max > 0.0:
-            tm = self._periodic(0.1, SA_DRIVELINE_RETARDER)
-            t_ret = at('retarder_torque_nm', tm)
-            out.append(self._encode('ERC1_driveline', PGN['ERC1'], SA_DRIVELINE_RETARDER,
-                                    tm, {900: np.where(t_ret > 0, 1.0, 0.0),
-                                         520: -t_ret / ret_max * 100.0,
-                                         1667: np.where(t_ret > 0.1 * ret_max, 1.0, 0.0),
-                                         1717: -100.0}))
+            def driveline_erc1(tm: NDArray[np.float64]) -> dict[int, Any]:
+                t_ret = at('retarder_torque_nm', tm)
+                return _erc1_columns(t_ret > 0, t_ret, ret_max, ret_max)
+            out.append(self._sampled('ERC1_driveline', SA_DRIVELINE_RETARDER, 0.1,
+                                     driveline_erc1))
             out.append(self._bam('RC_driveline', PGN['RC'], SA_DRIVELINE_RETARDER,
                                  {556: float(round(ret_max))}, 3.6))
         return out
@@ -655,24 +663,23 @@ class FieldLogger:
         """Return EBC1 (SPN 1121, 521 brake pedal, 973) and EBC5 (SPN 2919 foundation brake)."""
         r, held = self.result, self._held
         p0 = r.truck_settings.brake_threshold_kpa
-        tm = self._periodic(0.1, SA_BRAKES)
-        demand = held('brake_demand_kpa', tm)
         max_p = r.driver_settings.max_pressure_kpa
-        out = [self._encode('EBC1', PGN['EBC1'], SA_BRAKES, tm, {
-            1121: np.where(demand > 0, 1.0, 0.0),
-            521: np.clip(demand / max_p * 100.0, 0.0, 100.0),
-            973: np.where(held('engine_brake_on', tm) > 0, 100.0, 0.0)})]
-        tm = self._periodic(0.1, SA_BRAKES)
-        out.append(self._encode('EBC5', PGN['EBC5'], SA_BRAKES, tm, {
-            3839: np.nan,
-            2919: np.where(self._at('brake_pressure_kpa', tm) > p0 + 5.0, 1.0, 0.0)}))
-        return out
+
+        def ebc1(tm: NDArray[np.float64]) -> dict[int, Any]:
+            demand = held('brake_demand_kpa', tm)
+            return {1121: np.where(demand > 0, 1.0, 0.0),
+                    521: np.clip(demand / max_p * 100.0, 0.0, 100.0),
+                    973: np.where(held('engine_brake_on', tm) > 0, 100.0, 0.0)}
+        return [self._sampled('EBC1', SA_BRAKES, 0.1, ebc1),
+                self._sampled('EBC5', SA_BRAKES, 0.1, lambda tm: {
+                    3839: np.nan,
+                    2919: np.where(self._at('brake_pressure_kpa', tm) > p0 + 5.0, 1.0, 0.0)})]
 
     def _tachograph_streams(self) -> list[Stream]:
         """Return TCO1 (SPN 1624 tachograph vehicle speed)."""
-        tm = self._periodic(0.05, SA_TACHOGRAPH)
-        speed_kmh = np.maximum(self._at('speed_mps', tm), 0) * 3.6 * (1 + self.s.tacho_speed_error)
-        return [self._encode('TCO1', PGN['TCO1'], SA_TACHOGRAPH, tm, {1624: speed_kmh})]
+        error = self.s.tacho_speed_error
+        return [self._sampled('TCO1', SA_TACHOGRAPH, 0.05, lambda tm: {
+            1624: np.maximum(self._at('speed_mps', tm), 0) * 3.6 * (1 + error)})]
 
     def _navigation_streams(self) -> list[Stream]:
         """Return VP (SPN 584, 585 position) and VDS (SPN 165, 517, 580 altitude) of the GNSS."""
@@ -689,20 +696,20 @@ class FieldLogger:
     def _vehicle_state_streams(self) -> list[Stream]:
         """Return AMB (SPN 108, 171), VDHR (SPN 917, 918 distance) and CVW (SPN 1585, 1760)."""
         r, s, at = self.result, self.s, self._at
-        tm = self._periodic(1.0, SA_ENGINE)
-        amb = at('ambient_c', tm) + s.ambient_offset_c + s.ambient_noise_c * \
-            self.rng.standard_normal(len(tm))
-        out = [self._encode('AMB', PGN['AMB'], SA_ENGINE, tm, {
-            108: at('pressure_kpa', tm), 171: amb})]
-        tm = self._periodic(1.0, SA_ENGINE)
-        dist = at('distance_m', tm) * (1 + s.wheel_speed_error)
-        out.append(self._encode('VDHR', PGN['VDHR'], SA_ENGINE, tm, {
-            917: s.odometer_start_m + dist, 918: dist}))
-        tm = self._periodic(s.cvw_period_s, SA_BRAKES, phase=0.5)
-        out.append(self._encode('CVW', PGN['CVW'], SA_BRAKES, tm, {
-            1585: r.truck_settings.powered_vehicle_mass_kg,
-            1760: r.mass_kg * (1 + s.mass_estimate_error)}))
-        return out
+
+        def amb(tm: NDArray[np.float64]) -> dict[int, Any]:
+            noise = s.ambient_noise_c * self.rng.standard_normal(len(tm))
+            return {108: at('pressure_kpa', tm), 171: at('ambient_c', tm) + s.ambient_offset_c
+                    + noise}
+
+        def vdhr(tm: NDArray[np.float64]) -> dict[int, Any]:
+            dist = at('distance_m', tm) * (1 + s.wheel_speed_error)
+            return {917: s.odometer_start_m + dist, 918: dist}
+        return [self._sampled('AMB', SA_ENGINE, 1.0, amb),
+                self._sampled('VDHR', SA_ENGINE, 1.0, vdhr),
+                self._sampled('CVW', SA_BRAKES, s.cvw_period_s, lambda tm: {
+                    1585: r.truck_settings.powered_vehicle_mass_kg,
+                    1760: r.mass_kg * (1 + s.mass_estimate_error)}, phase=0.5)]
 
     def thermocouple_channel(self, key: str) -> Optional[int]:
         """Return the drum index measured by proprietary signal ``drum_temperature_c.<key>``."""
@@ -1035,6 +1042,20 @@ def background_streams(logger: FieldLogger, frames_per_s: float) -> list[Stream]
         budget -= rate
         k += 1
     return out
+
+
+def _erc1_columns(engaged: ArrayLike, torque_nm: ArrayLike, available_nm: ArrayLike,
+                  reference_nm: float) -> dict[int, Any]:
+    """
+    Return ERC1's signals of a retarder (engine or driveline), in % of its RC reference.
+
+    SPN 900 enable switch (``engaged``), 520 actual torque (braking: negative), 1667 active
+    (over 10 % of the reference), 1717 torque available (negative); SPN 556 the reference.
+    """
+    torque = np.asarray(torque_nm, dtype=float)
+    return {900: np.where(engaged, 1.0, 0.0), 520: -torque / reference_nm * 100.0,
+            1667: np.where(torque > 0.1 * reference_nm, 1.0, 0.0),
+            1717: -np.asarray(available_nm, dtype=float) / reference_nm * 100.0}
 
 
 def _bam_busy(streams: list[Stream], cm_id: int,
