@@ -91,6 +91,11 @@ STARTUP_TIMEOUT_S = 20.0
 _SPN_OF = {name: spn for spn, (name, _) in SPN_MEASUREMENTS.items()}
 
 
+def _failure_line(err: Exception) -> str:
+    """Return a worker thread's exception as the node's one fatal line (errors: their text)."""
+    return str(err) if isinstance(err, BrakeMonitorError) else f'{type(err).__name__}: {err}'
+
+
 def _open_live(p):
     """Return the receive-only live bus of the ``source.*`` parameters (open_frame_source)."""
     try:
@@ -263,10 +268,8 @@ class CanIngestNode(Node):
                     last_ts != self._last_clock_ts:
                 self._last_clock_ts = last_ts  # the clock ends at the last frame
                 self.clock_pub.publish(ClockMsg(clock=conversions.to_stamp(last_ts)))
-        except BrakeMonitorError as err:
-            self._failure = str(err)
         except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
-            self._failure = f'{type(err).__name__}: {err}'
+            self._failure = _failure_line(err)
         finally:
             self._ended = True
 
@@ -280,10 +283,8 @@ class CanIngestNode(Node):
                 if stop.is_set():
                     break
                 queue.append(frame)
-        except BrakeMonitorError as err:
-            self._failure = str(err)
         except Exception as err:  # noqa: BLE001 - reported as one line, the node ends
-            self._failure = f'{type(err).__name__}: {err}'
+            self._failure = _failure_line(err)
         finally:
             self._replay_read = True
 
