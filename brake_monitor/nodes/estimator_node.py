@@ -156,21 +156,37 @@ class EstimatorNode(Node):
         return written
 
     # -- input ------------------------------------------------------------------------------
+    def _decoded(self, topic, decode, refused):
+        """
+        Return ``decode()``'s measurements, or None when it raised one of ``refused``.
+
+        Each is one throttled warning naming ``topic``, as is a non-finite value the decoder
+        dropped (counted in ``self.dropped``).
+        """
+        dropped = sum(self.dropped.values())
+        try:
+            measurements = decode()
+        except refused as err:
+            self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+            return None
+        if sum(self.dropped.values()) > dropped:
+            self.get_logger().warn(f'{topic}: non-finite value dropped',
+                                   throttle_duration_sec=5.0)
+        return measurements
+
+    def _take(self, topic, measurements):
+        """Push one topic's measurements into the reorder buffer; feed what is ready."""
+        now = time.monotonic()
+        self._reorder.push(topic, measurements, now)
+        if self._outputs_matched():
+            self._feed(self._reorder.pop_ready(now))
+
     def _callback(self, topic):
         def on_message(msg):
-            dropped = sum(self.dropped.values())
-            try:
-                measurements = conversions.measurements_from_msg(topic, msg, self.dropped)
-            except (KeyError, ValueError) as err:
-                self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
-                return
-            if sum(self.dropped.values()) > dropped:
-                self.get_logger().warn(f'{topic}: non-finite value dropped',
-                                       throttle_duration_sec=5.0)
-            now = time.monotonic()
-            self._reorder.push(topic, measurements, now)
-            if self._outputs_matched():
-                self._feed(self._reorder.pop_ready(now))
+            measurements = self._decoded(topic, lambda: conversions.measurements_from_msg(
+                topic, msg, self.dropped), (KeyError, ValueError))
+            if measurements is not None:
+                self._take(topic, measurements)
         return on_message
 
     def _subscribe_test_rig(self, p, overrides):
@@ -204,24 +220,16 @@ class EstimatorNode(Node):
                 self.get_logger().warn(f'{topic}: non-finite value dropped',
                                        throttle_duration_sec=5.0)
                 return
-            m = Measurement(conversions.from_stamp(msg.header.stamp), name, value, None)
-            now = time.monotonic()
-            self._reorder.push(topic, [m], now)
-            if self._outputs_matched():
-                self._feed(self._reorder.pop_ready(now))
+            self._take(topic, [Measurement(conversions.from_stamp(msg.header.stamp), name,
+                                           value, None)])
         return on_message
 
     def _on_batch(self, msg):
         topic = batch_messages.BATCH_TOPIC
-        dropped = sum(self.dropped.values())
-        try:
-            measurements = batch_messages.measurements_from_batch(msg, self.dropped)
-        except (KeyError, ValueError, TypeError) as err:
-            self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+        measurements = self._decoded(topic, lambda: batch_messages.measurements_from_batch(
+            msg, self.dropped), (KeyError, ValueError, TypeError))
+        if measurements is None:
             return
-        if sum(self.dropped.values()) > dropped:
-            self.get_logger().warn(f'{topic}: non-finite value dropped',
-                                   throttle_duration_sec=5.0)
         now = time.monotonic()
         watermark = conversions.from_stamp(msg.header.stamp)
         self._reorder.push(topic, measurements, now, ordered=True, watermark=watermark)
