@@ -8,7 +8,6 @@ real UDP sockets on localhost for the receive-buffer size and the kernel's drop 
 real vcan0 where the kernel has one (skipped here, with the reason).
 """
 
-from pathlib import Path
 import socket
 import subprocess
 import sys
@@ -19,6 +18,7 @@ from brake_monitor.measurement import Measurement
 from brake_monitor.ros_messages.batch import batch_message, measurements_from_batch
 from brake_monitor.ros_messages.conversions import to_stamp
 from brake_monitor.sources import live
+from helpers.can_ingest_helpers import vcan_missing
 import pytest
 
 
@@ -29,14 +29,20 @@ def _virtual_pair(channel):
     return can, sender, source
 
 
+def _started(source, stop, timeout_s=5.0):
+    """Start the receive thread; wait until the bus is open; return the test's deadline."""
+    source.start(stop, timeout=0.05)
+    deadline = time.monotonic() + timeout_s
+    while not source.connected and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return deadline
+
+
 def test_the_receive_thread_only_queues_and_take_returns_frames_in_order():
     can, sender, source = _virtual_pair('h11live_queue')
     stop = threading.Event()
     try:
-        source.start(stop, timeout=0.05)
-        deadline = time.monotonic() + 5.0
-        while not source.connected and time.monotonic() < deadline:
-            time.sleep(0.01)
+        deadline = _started(source, stop)
         for k in range(500):
             sender.send(can.Message(arbitration_id=0x18FEF100 | (k % 8), data=[k % 256] * 8))
         frames = []
@@ -57,10 +63,7 @@ def test_a_full_queue_counts_frames_lost_instead_of_growing():
     source.queue_limit = 100
     stop = threading.Event()
     try:
-        source.start(stop, timeout=0.05)
-        deadline = time.monotonic() + 5.0
-        while not source.connected and time.monotonic() < deadline:
-            time.sleep(0.01)
+        deadline = _started(source, stop)
         for k in range(300):  # nobody takes: the decoder stalls
             sender.send(can.Message(arbitration_id=0x18FEF100, data=[k % 256] * 8))
         while source.frames_lost < 200 and time.monotonic() < deadline:
@@ -144,27 +147,13 @@ def test_socket_drops_is_the_kernel_counter_so_rxq_ovfl_reports():
     assert live.rxq_ovfl_drops([]) is None
 
 
-def _vcan_missing(channel='vcan0'):
-    if not hasattr(socket, 'AF_CAN'):
-        return 'this Python has no AF_CAN (SocketCAN) support'
-    try:
-        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
-    except OSError as err:
-        return f'the kernel refuses AF_CAN sockets ({err.strerror}): no SocketCAN here'
-    link = Path('/sys/class/net') / channel
-    if not link.exists() or (link / 'operstate').read_text().strip() == 'down':
-        return (f'no {channel} up (modprobe vcan && ip link add dev {channel} type vcan && '
-                f'ip link set up {channel})')
-    return None
-
-
 def test_socketcan_kernel_drops_are_frames_lost():
     """
     A real vcan0: frames the full socket buffer refused are LiveFrameSource.frames_lost.
 
     Skipped where the kernel has no SocketCAN (this machine); runs on a Linux host with vcan.
     """
-    reason = _vcan_missing()
+    reason = vcan_missing()
     if reason:
         pytest.skip(reason)
     import struct

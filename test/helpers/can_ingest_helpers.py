@@ -10,6 +10,7 @@ package's encoder from known values (``INPUT``), plus one truncated frame and on
 import math
 import os
 from pathlib import Path
+import socket
 import subprocess
 import sys
 import time
@@ -309,3 +310,20 @@ def check_live_run(run):
             for a in messages['/diagnostics'] if a.status[0].name == 'can_ingest: source'
             and status_values(a.status[0])['last_frame_age_s'] != 'nan']
     assert ages and min(ages) < 0.5  # age on the node's (wall) clock
+
+
+def vcan_missing(channel='vcan0'):
+    """Return why a SocketCAN ``channel`` cannot be used here (a skip reason), None if it can."""
+    if not hasattr(socket, 'AF_CAN'):
+        return 'this Python has no AF_CAN (SocketCAN) support'
+    try:
+        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+    except OSError as err:
+        return f'the kernel refuses AF_CAN sockets ({err.strerror}): no SocketCAN here'
+    link = Path('/sys/class/net') / channel
+    if not link.exists():
+        return (f'no {channel} (modprobe vcan && ip link add dev {channel} type vcan && '
+                f'ip link set up {channel})')
+    if (link / 'operstate').read_text().strip() == 'down':
+        return f'{channel} is down (ip link set up {channel})'
+    return None
