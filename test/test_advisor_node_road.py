@@ -86,3 +86,56 @@ def test_profile_topic_gives_distance_to_bottom(config):
         advisor.destroy_node()
         tester.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+class _Publisher:
+    """A publisher as OutputsMatched sees it (a stand-in: DDS cannot be held half-matched)."""
+
+    def __init__(self, topic, matched):
+        self.topic_name = topic
+        self.matched = matched
+
+    def get_subscription_count(self):
+        return self.matched
+
+
+class _Graph:
+    """The node's view of the graph: ``shown`` subscribers per topic (stand-in, as above)."""
+
+    def __init__(self, shown):
+        self.shown = shown
+
+    def count_subscribers(self, topic):
+        return self.shown.get(topic, 0)
+
+
+def test_outputs_wait_for_publishers_added_later():
+    """OutputsMatched.add: a publisher created after the latch holds the outputs as well."""
+    from brake_monitor.nodes.publishing import OutputsMatched
+    advice = _Publisher('advice/safe_distance', 1)
+    road = _Publisher('advice/distance_to_bottom', 0)
+    latch = OutputsMatched(_Graph({'advice/safe_distance': 1, 'advice/distance_to_bottom': 1}),
+                           [advice], timeout_s=60.0, check_period_s=0.0)
+    latch.add([road])
+    assert latch.topics == ['advice/safe_distance', 'advice/distance_to_bottom']
+    assert not latch()          # the look-ahead reader is shown, not matched yet
+    road.matched = 1
+    assert latch() and latch()  # matched: latched true
+
+
+def test_advisor_holds_its_first_advice_for_every_output_topic(config):
+    """The advisor's latch covers the advice topics and the look-ahead ones (road/*)."""
+    import rclpy
+    from brake_monitor.nodes.advisor_node import AdvisorNode
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    advisor = AdvisorNode(context=context)
+    try:
+        names = config.drums.names
+        expected = {*estimate_messages.advice_topics(names),
+                    *road_messages.road_ahead_topics(names)}
+        assert {t.lstrip('/') for t in advisor._outputs_matched.topics} == \
+            {t.lstrip('/') for t in expected}
+    finally:
+        advisor.destroy_node()
+        rclpy.try_shutdown(context=context)

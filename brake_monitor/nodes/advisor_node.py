@@ -154,9 +154,12 @@ class AdvisorNode(Node):
                                                   self._on_profile, latched)
         self._fix_sub = self.create_subscription(NavSatFix, 'vehicle/fix', self._on_fix,
                                                  qos_profile_sensor_data)
-        self._road_pubs = {topic: self.create_publisher(kind, topic, QoSProfile(depth=50))
+        self._road_pubs = {topic: create_output_publisher(self, kind, topic,
+                                                          QoSProfile(depth=50))
                            for topic, kind in road_messages.road_ahead_topics(
                                self.params.config.drums.names).items()}
+        # the first advice waits for the look-ahead topics' readers too
+        self._outputs_matched.add(self._road_pubs.values())
 
     def _on_profile(self, msg):
         try:

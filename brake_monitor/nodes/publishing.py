@@ -45,6 +45,15 @@ class OutputsMatched:
         self._checked = -math.inf
         self.ready = False
 
+    def add(self, publishers: Any) -> None:
+        """Hold the outputs for ``publishers`` too (created after this latch; until ready)."""
+        self._publishers.extend(publishers)
+
+    @property
+    def topics(self) -> list[str]:
+        """Return the topic names of the publishers it holds the outputs for."""
+        return [pub.topic_name for pub in self._publishers]
+
     def __call__(self) -> bool:
         """Return True when the outputs may be published (checked every check_period_s)."""
         if self.ready:
