@@ -228,3 +228,18 @@ def test_log_replay_drops_odd_stamps_as_brake_monitor_replay_does(tmp_path):
     messages, out = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'])
     _check_run(messages, frames, time_resolution=1e-6)
     assert 'Traceback' not in out
+
+
+def test_vin_of_the_bus_is_published_latched(tmp_path):
+    """VI (PGN 65260, SPN 237) by BAM in the log: vehicle/vin carries it once (issue 9)."""
+    from brake_monitor.j1939.identification import vi_frames
+    from brake_monitor.nodes.publishing import VIN_TOPIC
+    from brake_monitor.sources.logfile import write_candump
+    from helpers.can_ingest_helpers import scenario_frames, T0
+    vin = 'LZZ5BLSJ9JN123456'
+    frames = sorted(scenario_frames() + vi_frames(vin, 0x00, timestamp=T0 + 0.5),
+                    key=lambda f: f.timestamp)
+    log = tmp_path / 'vin.log'
+    write_candump(log, frames, channel='can0')
+    messages, _ = _replay(['-p', 'source.type:=log', '-p', f'source.log_path:={log}'])
+    assert [m.data for m in messages[VIN_TOPIC]] == [vin]

@@ -13,6 +13,7 @@ import json
 
 from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.measurement import Measurement
+from brake_monitor.nodes.publishing import latched_qos, VIN_TOPIC
 from brake_monitor.ros_messages import conversions
 from brake_monitor.ros_messages import estimate_messages as em
 from brake_monitor.settings.files import load_parameters
@@ -23,6 +24,7 @@ from helpers.node_graph import node_process, PublishingGraph, reliable_inputs, s
 import pytest
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 pytestmark = pytest.mark.ros
 RATE = 10.0  # x real time
@@ -43,8 +45,12 @@ def _shifted(measurements, dt):
             for m in measurements]
 
 
-def _run_node(params, measurements, expected):
-    """Run one estimator process over ``measurements``; return (estimates, diagnostics, logs)."""
+def _run_node(params, measurements, expected, vin=''):
+    """
+    Run one estimator process over ``measurements``; return (estimates, diagnostics, logs).
+
+    ``vin``: published first on can_ingest's latched vehicle/vin (std_msgs/String).
+    """
     proc = node_process('estimator', '--params-file', params)
     got, diags = [], []
     try:
@@ -55,7 +61,10 @@ def _run_node(params, measurements, expected):
                                                  QoSProfile(depth=5000)),
                     listener.create_subscription(DiagnosticArray, '/diagnostics', diags.append,
                                                  QoSProfile(depth=100))]
-            graph.wait_matched(subs, proc)
+            vin_pub = graph.node.create_publisher(String, VIN_TOPIC, latched_qos())
+            if vin:
+                vin_pub.publish(String(data=vin))
+            graph.wait_matched(subs, proc, also=lambda: vin_pub.get_subscription_count() > 0)
             graph.publish_paced(measurements, RATE, t0=min(m.timestamp for m in measurements))
             assert wait_until(lambda: len(got) >= expected, 30.0), \
                 f'{len(got)} of {expected} estimates'
@@ -109,3 +118,15 @@ def test_node_writes_state_at_shutdown_and_restarts_from_it(tmp_path):
     # and written again at this shutdown, stamped with the second run's last step
     assert json.loads(state_file.read_text())['stamp_s'] == pytest.approx(
         est2[-1].timestamp, abs=1e-6)
+
+
+def test_state_written_by_the_node_carries_the_vin_can_ingest_heard(tmp_path):
+    """vehicle/vin (latched, from can_ingest) is the state file's vehicle (was VIN '')."""
+    cfg = default_config()
+    truth = simulate(cfg, road((300.0, -0.01), (2000.0, -0.07)), speed_kmh=55.0, gear=9,
+                     duration_s=10.0, seed=3)
+    expected = len(Estimator(cfg).update_all(truth.measurements))
+    state_file = tmp_path / 'drums.json'
+    params = _params_file(tmp_path / 'estimator.yaml', state_file)
+    _run_node(params, truth.measurements, expected, vin='LZZ5BLSJ9JN123456')
+    assert json.loads(state_file.read_text())['vin'] == 'LZZ5BLSJ9JN123456'

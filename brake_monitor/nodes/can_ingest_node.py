@@ -41,7 +41,7 @@ from brake_monitor.j1939.ingest import J1939Ingest, SPN_MEASUREMENTS
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX
 from brake_monitor.nodes import diagnostics
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.publishing import create_output_publisher
+from brake_monitor.nodes.publishing import create_output_publisher, latched_qos, VIN_TOPIC
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions
@@ -54,6 +54,7 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState, Range
+from std_msgs.msg import String
 
 NODE_NAME = 'can_ingest'
 # REP 2003: a driver publishes sensor data reliable (consumers use qos_profile_sensor_data).
@@ -147,6 +148,9 @@ class CanIngestNode(Node):
             for topic, msg_type in conversions.topic_types(drums).items()}
         self.batch_pub = create_output_publisher(self, JointState, batch_messages.BATCH_TOPIC,
                                                  REPLAY_QOS if self.replaying else BATCH_QOS)
+        # the VIN the bus carries (VI by BAM), latched, when it changes (issue 9)
+        self.vin_pub = create_output_publisher(self, String, VIN_TOPIC, latched_qos())
+        self._vin_published = ''
         self._frame_id = p['frame_id']
         self.batch_period_s = p['batch_period_s']
         self.publish_signals = p['publish_signals']
@@ -468,6 +472,7 @@ class CanIngestNode(Node):
                     last_value[m.name] = (m.timestamp, m.value, (prev[2] if prev else 0) + 1)
                 if measurements:
                     messages += self.builder.build(measurements)
+            vin = self.ingest.identification.vin
         if self.clock_pub is not None:
             self._publish_clock(frames)
         pubs, vehicle = self.publishers_by_topic, conversions.TOPICS
@@ -481,6 +486,9 @@ class CanIngestNode(Node):
         watermark = max(frames[-1].timestamp, self._last_frame_ts)
         self.batch_pub.publish(batch_messages.batch_message(carried, self._frame_id, watermark))
         self._sent_since_progress += 1
+        if vin != self._vin_published:
+            self._vin_published = vin
+            self.vin_pub.publish(String(data=vin))
 
     def _published_signal_topics(self):
         """

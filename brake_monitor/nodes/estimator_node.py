@@ -45,7 +45,8 @@ from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.publishing import create_output_publisher, OutputsMatched
+from brake_monitor.nodes.publishing import create_output_publisher, latched_qos, \
+    OutputsMatched, VIN_TOPIC
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions, estimate_messages
@@ -54,6 +55,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 NODE_NAME = 'estimator'
 # vehicle/measurements: reliable, as published; 1 s of 10 ms batches.
@@ -111,6 +113,8 @@ class EstimatorNode(Node):
                 JointState, batch_messages.BATCH_TOPIC, self._on_batch, BATCH_QOS,
                 qos_overriding_options=overrides))
         self._subs.extend(self._subscribe_test_rig(p, overrides))
+        self._subs.append(self.create_subscription(String, VIN_TOPIC, self._on_vin,
+                                                   latched_qos()))
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
         self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -136,6 +140,11 @@ class EstimatorNode(Node):
         if p['drum_state.period_s'] > 0.0:
             self.create_timer(p['drum_state.period_s'], self.write_state,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_vin(self, msg):
+        """Note the VIN can_ingest heard (``vehicle/vin``): the drum state's vehicle (issue 9)."""
+        self.core.note_vehicle(str(msg.data).strip())
+        self._report_state_messages()
 
     def _report_state_messages(self):
         for m in self.core.state_messages[self._state_reported:]:

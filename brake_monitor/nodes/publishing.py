@@ -17,6 +17,19 @@ from typing import Any, Optional
 from rclpy.event_handler import PublisherEventCallbacks
 
 
+#: The vehicle's VIN (VI PGN 65260, SPN 237) as can_ingest heard it: std_msgs/msg/String,
+#: latched (:func:`latched_qos`: a node started later still gets it), published when it
+#: changes; the estimator notes it for its drum state file's vehicle check (issue 9).
+VIN_TOPIC = 'vehicle/vin'
+
+
+def latched_qos() -> Any:
+    """Return the QoS of a latched topic: reliable, transient local, the last message kept."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def create_output_publisher(node: Any, msg_type: Any, topic: str, qos: Any) -> Any:
     """Return ``node.create_publisher(msg_type, topic, qos)`` without QoS-event handlers."""
     return node.create_publisher(msg_type, topic, qos,

@@ -154,6 +154,10 @@ class Recorder:
             Clock, '/clock', self._cb('/clock'), QoSProfile(depth=1000)))
         self.subs.append(self.node.create_subscription(
             DiagnosticArray, '/diagnostics', self._cb('/diagnostics'), QoSProfile(depth=100)))
+        from std_msgs.msg import String
+        from brake_monitor.nodes.publishing import latched_qos, VIN_TOPIC
+        self.subs.append(self.node.create_subscription(
+            String, VIN_TOPIC, self._cb(VIN_TOPIC), latched_qos()))
         self.sensor_sub = self.node.create_subscription(
             topics['vehicle/velocity'], 'vehicle/velocity', self._cb('sensor_data_qos'),
             qos_profile_sensor_data)
