@@ -45,7 +45,8 @@ from brake_monitor.estimation.reorder import ReorderBuffer
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.nodes import diagnostics as diag
 from brake_monitor.nodes.node_main import main_for
-from brake_monitor.nodes.publishing import create_output_publisher, OutputsMatched
+from brake_monitor.nodes.publishing import create_output_publisher, latched_qos, \
+    OutputsMatched, VIN_TOPIC
 from brake_monitor.nodes.ros_params import declare_node_parameters, NODE_OPTIONS
 from brake_monitor.ros_messages import batch as batch_messages
 from brake_monitor.ros_messages import conversions, estimate_messages
@@ -54,6 +55,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 NODE_NAME = 'estimator'
 # vehicle/measurements: reliable, as published; 1 s of 10 ms batches.
@@ -111,6 +113,8 @@ class EstimatorNode(Node):
                 JointState, batch_messages.BATCH_TOPIC, self._on_batch, BATCH_QOS,
                 qos_overriding_options=overrides))
         self._subs.extend(self._subscribe_test_rig(p, overrides))
+        self._subs.append(self.create_subscription(String, VIN_TOPIC, self._on_vin,
+                                                   latched_qos()))
         self._diag = diag.DiagnosticsPublisher(self)
         self.create_timer(p['diagnostics.period_s'], self._publish_diagnostics)
         self.create_timer(0.2, self._idle_flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -137,6 +141,11 @@ class EstimatorNode(Node):
             self.create_timer(p['drum_state.period_s'], self.write_state,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def _on_vin(self, msg):
+        """Note the VIN can_ingest heard (``vehicle/vin``): the drum state's vehicle (issue 9)."""
+        self.core.note_vehicle(str(msg.data).strip())
+        self._report_state_messages()
+
     def _report_state_messages(self):
         for m in self.core.state_messages[self._state_reported:]:
             self.get_logger().warn(m)
@@ -156,21 +165,37 @@ class EstimatorNode(Node):
         return written
 
     # -- input ------------------------------------------------------------------------------
+    def _decoded(self, topic, decode, refused):
+        """
+        Return ``decode()``'s measurements, or None when it raised one of ``refused``.
+
+        Each is one throttled warning naming ``topic``, as is a non-finite value the decoder
+        dropped (counted in ``self.dropped``).
+        """
+        dropped = sum(self.dropped.values())
+        try:
+            measurements = decode()
+        except refused as err:
+            self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+            return None
+        if sum(self.dropped.values()) > dropped:
+            self.get_logger().warn(f'{topic}: non-finite value dropped',
+                                   throttle_duration_sec=5.0)
+        return measurements
+
+    def _take(self, topic, measurements):
+        """Push one topic's measurements into the reorder buffer; feed what is ready."""
+        now = time.monotonic()
+        self._reorder.push(topic, measurements, now)
+        if self._outputs_matched():
+            self._feed(self._reorder.pop_ready(now))
+
     def _callback(self, topic):
         def on_message(msg):
-            dropped = sum(self.dropped.values())
-            try:
-                measurements = conversions.measurements_from_msg(topic, msg, self.dropped)
-            except (KeyError, ValueError) as err:
-                self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
-                return
-            if sum(self.dropped.values()) > dropped:
-                self.get_logger().warn(f'{topic}: non-finite value dropped',
-                                       throttle_duration_sec=5.0)
-            now = time.monotonic()
-            self._reorder.push(topic, measurements, now)
-            if self._outputs_matched():
-                self._feed(self._reorder.pop_ready(now))
+            measurements = self._decoded(topic, lambda: conversions.measurements_from_msg(
+                topic, msg, self.dropped), (KeyError, ValueError))
+            if measurements is not None:
+                self._take(topic, measurements)
         return on_message
 
     def _subscribe_test_rig(self, p, overrides):
@@ -204,24 +229,16 @@ class EstimatorNode(Node):
                 self.get_logger().warn(f'{topic}: non-finite value dropped',
                                        throttle_duration_sec=5.0)
                 return
-            m = Measurement(conversions.from_stamp(msg.header.stamp), name, value, None)
-            now = time.monotonic()
-            self._reorder.push(topic, [m], now)
-            if self._outputs_matched():
-                self._feed(self._reorder.pop_ready(now))
+            self._take(topic, [Measurement(conversions.from_stamp(msg.header.stamp), name,
+                                           value, None)])
         return on_message
 
     def _on_batch(self, msg):
         topic = batch_messages.BATCH_TOPIC
-        dropped = sum(self.dropped.values())
-        try:
-            measurements = batch_messages.measurements_from_batch(msg, self.dropped)
-        except (KeyError, ValueError, TypeError) as err:
-            self.get_logger().warn(f'{topic}: {err}', throttle_duration_sec=5.0)
+        measurements = self._decoded(topic, lambda: batch_messages.measurements_from_batch(
+            msg, self.dropped), (KeyError, ValueError, TypeError))
+        if measurements is None:
             return
-        if sum(self.dropped.values()) > dropped:
-            self.get_logger().warn(f'{topic}: non-finite value dropped',
-                                   throttle_duration_sec=5.0)
         now = time.monotonic()
         watermark = conversions.from_stamp(msg.header.stamp)
         self._reorder.push(topic, measurements, now, ordered=True, watermark=watermark)

@@ -17,6 +17,19 @@ from typing import Any, Optional
 from rclpy.event_handler import PublisherEventCallbacks
 
 
+#: The vehicle's VIN (VI PGN 65260, SPN 237) as can_ingest heard it: std_msgs/msg/String,
+#: latched (:func:`latched_qos`: a node started later still gets it), published when it
+#: changes; the estimator notes it for its drum state file's vehicle check (issue 9).
+VIN_TOPIC = 'vehicle/vin'
+
+
+def latched_qos() -> Any:
+    """Return the QoS of a latched topic: reliable, transient local, the last message kept."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 def create_output_publisher(node: Any, msg_type: Any, topic: str, qos: Any) -> Any:
     """Return ``node.create_publisher(msg_type, topic, qos)`` without QoS-event handlers."""
     return node.create_publisher(msg_type, topic, qos,
@@ -44,6 +57,15 @@ class OutputsMatched:
         self._first: Optional[float] = None
         self._checked = -math.inf
         self.ready = False
+
+    def add(self, publishers: Any) -> None:
+        """Hold the outputs for ``publishers`` too (created after this latch; until ready)."""
+        self._publishers.extend(publishers)
+
+    @property
+    def topics(self) -> list[str]:
+        """Return the topic names of the publishers it holds the outputs for."""
+        return [pub.topic_name for pub in self._publishers]
 
     def __call__(self) -> bool:
         """Return True when the outputs may be published (checked every check_period_s)."""
