@@ -16,6 +16,13 @@ each starting from the drum state the replay of the one before wrote (``replay -
 / --state-out``; the first drive of the day from the estimator's prior), and, for
 comparison, each without a state (``--mode both``, the default; ``chain`` or ``none`` for one
 of them). The ``state`` column says what each replay started from.
+
+``--profiles`` (issue 9): each bag also replayed with its road's surveyed profile as the
+grade measurement (``grade.profile.file``): ``DIR/profiles/<bag>.csv`` (with the bag's GNSS
+alignment and a survey's grade error, field_set.py), else the route's
+``DIR/profiles/<route>.csv`` (``truth.yaml`` names each bag's route; no positions: matched by
+odometry from the start), a second set of tables (``profile`` column: yes / no); ``--profiles
+only`` for the profile tables alone.
 """
 
 from __future__ import annotations
@@ -103,6 +110,28 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any],
     return res
 
 
+def profile_params(folder: Path, bag: str, truth: dict[str, Any], work: Path) -> Path:
+    """
+    Write a parameter file giving ``bag`` its road's profile (``grade.profile.file``).
+
+    ``DIR/profiles/<bag>.csv`` (surveyed, with positions) where it exists, else the route's
+    ``DIR/profiles/<route>.csv`` (``truth.yaml`` ``bags: <bag>: route``); SystemExit naming
+    the file when neither is there.
+    """
+    name = bag[:-len('_blind')] if bag.endswith('_blind') else bag
+    route = (truth.get('bags', {}).get(name) or {}).get('route')
+    csv_path = folder / 'profiles' / f'{name}.csv'
+    if not csv_path.is_file():
+        csv_path = folder / 'profiles' / f'{route}.csv'
+    if not csv_path.is_file():
+        raise SystemExit(f'field_eval: {folder / "truth.yaml"}: no profile for bag {bag} '
+                         f'({csv_path} missing)')
+    out = work / f'profile_{name}.yaml'
+    out.write_text(yaml.safe_dump({'estimator': {'ros__parameters': {
+        'grade.profile.use': True, 'grade.profile.file': str(csv_path.resolve())}}}))
+    return out
+
+
 def day_order(folder: Path, truth: dict[str, Any]) -> list[str]:
     """Return the blind bags of the day in day order (empty: not a day set)."""
     order = (truth.get('day') or {}).get('order') or []
@@ -110,18 +139,30 @@ def day_order(folder: Path, truth: dict[str, Any]) -> list[str]:
 
 
 def run_chain(folder: Path, names: list[str], params: list[str], truth: dict[str, Any],
-              work: Path) -> list[dict[str, Any]]:
+              work: Path, profiles: bool = False) -> list[dict[str, Any]]:
     """Replay ``names`` in order, each from the drum state the one before wrote."""
     rows = []
     state: Optional[Path] = None
+    work = work / ('chain_profile' if profiles else 'chain')
+    work.mkdir(exist_ok=True)
     for k, n in enumerate(names):
         out = work / f'state_{k}_{n}.json'
-        rows.append(evaluate(folder / n, params, truth, state, out))
+        rows.append(evaluate(folder / n, bag_params(folder, n, params, truth, work, profiles),
+                             truth, state, out))
         state = out if out.exists() else state
     return rows
 
 
-def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str) -> None:
+def bag_params(folder: Path, bag: str, params: list[str], truth: dict[str, Any], work: Path,
+               profiles: bool) -> list[str]:
+    """Return the parameter files of one replay (``profiles``: with its route's profile)."""
+    if not profiles:
+        return params
+    return [*params, str(profile_params(folder, bag, truth, work))]
+
+
+def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str,
+                profiles: bool = False) -> None:
     """Print one table of rows (and add them to the CSV writer ``w``)."""
     print(title)
     print(f'{"bag":22} {"group":8} {"state":10} {"peak":>6} {"MAE":>6} {"RMSE":>6} '
@@ -135,7 +176,12 @@ def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str) -> No
         w.writerow([r['bag'], mode, r['state'], r['group'], f'{r["peak_truth_c"]:.2f}',
                     f'{t["mae"]:.3f}', f'{t["rmse"]:.3f}', f'{t["max"]:.3f}',
                     f'{t["bias"]:.3f}', f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
-                    f'{r.get("grade_rms_pct", float("nan")):.4f}'])
+                    f'{r.get("grade_rms_pct", float("nan")):.4f}',
+                    'yes' if profiles else 'no'])
+    if rows:
+        print(f'mean MAE {np.mean([r["truth"]["mae"] for r in rows]):.1f} K, worst max '
+              f'{max(r["truth"]["max"] for r in rows):.1f} K, lowest coverage '
+              f'{min(r["truth"].get("cover2s", 0) for r in rows) * 100:.0f} %')
 
 
 def main(argv: Any = None) -> int:
@@ -150,6 +196,9 @@ def main(argv: Any = None) -> int:
     ap.add_argument('--mode', choices=('both', 'chain', 'none'), default='both',
                     help='a day set: bags from the state the one before wrote (chain), each '
                          'from the prior (none), or both (default)')
+    ap.add_argument('--profiles', nargs='?', const='also', choices=('also', 'only'),
+                    help="also (or only) replay each bag with its route's profile "
+                         '(DIR/profiles/<route>.csv as grade.profile.file)')
     ap.add_argument('--csv', type=Path, metavar='OUT', help='also write the table as CSV')
     args = ap.parse_args(argv)
     truth_file = args.folder / 'truth.yaml'
@@ -160,17 +209,24 @@ def main(argv: Any = None) -> int:
     table = io.StringIO()
     w = csv.writer(table)
     w.writerow(['bag', 'mode', 'initial_state', 'group', 'peak_truth_c', 'mae_c', 'rmse_c',
-                'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct'])
+                'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct',
+                'profile'])
     modes = ['none'] if not day else (['chain', 'none'] if args.mode == 'both' else [args.mode])
-    for mode in modes:
-        if mode == 'chain':
-            with tempfile.TemporaryDirectory(prefix='field_eval_state_') as tmp:
-                rows = run_chain(args.folder, names, args.params, truth, Path(tmp))
-            title = 'day order, each bag from the drum state the one before wrote:'
-        else:
-            rows = [evaluate(args.folder / n, args.params, truth) for n in names]
-            title = 'each bag without a state (the prior):' if day else ''
-        print_table(title, rows, w, mode)
+    variants = {None: [False], 'also': [False, True], 'only': [True]}[args.profiles]
+    with tempfile.TemporaryDirectory(prefix='field_eval_') as tmp:
+        work = Path(tmp)
+        for profiles in variants:
+            with_profile = ', with its route profile' if profiles else ''
+            for mode in modes:
+                if mode == 'chain':
+                    rows = run_chain(args.folder, names, args.params, truth, work, profiles)
+                    title = 'day order, each bag from the drum state the one before wrote'
+                else:
+                    rows = [evaluate(args.folder / n, bag_params(
+                        args.folder, n, args.params, truth, work, profiles), truth)
+                        for n in names]
+                    title = 'each bag without a state (the prior)' if day else 'bags'
+                print_table(f'{title}{with_profile}:', rows, w, mode, profiles)
     if args.csv:
         args.csv.write_text(table.getvalue())
     return 0

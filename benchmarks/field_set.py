@@ -14,7 +14,11 @@ The field set: bags of one simulated truck that is not the package's model (FIEL
   thermocouple PGN); every other frame identical;
 - ``DIR/truth.yaml``: the truck's true parameters (engine maps, road-load law, every drum's and
   hub's values, group equivalents of the estimator's parameters) and each bag's conditions;
-- ``DIR/profiles/<route>.csv``: the routes.
+- ``DIR/profiles/<route>.csv``: the routes (chainage and elevation, the simulator's input);
+- ``DIR/profiles/<bag>.csv``: each drive's road as a survey gives it (issue 9): the route
+  with the bag's GNSS alignment (``lat``, ``lon``) and a surveyed grade error
+  (:data:`SURVEY_GRADE_STD`), the user's ``grade.profile.file`` of ``field_eval.py
+  --profiles``.
 
 The bags are one truck's day (issue 9): the routes driven in :data:`DAY` order with parked
 stops between them; the first drive starts cold after the night, each later one with the
@@ -79,6 +83,11 @@ ROUTES: dict[str, dict[str, Any]] = {
 #: (chosen: 3 km at -1.2 % mean, the valley floor after a mountain descent).
 RUNOUT = Block('runout', 3000.0, 36.0, 0.004, (400.0, 900.0))
 VIN = 'YS2R4X20005399401'  # the field truck's VIN (VI PGN 65260, SPN 237; made up)
+#: A surveyed profile's grade error (fraction) and its correlation length (m): ~0.1 % grade,
+#: as grade.profile.grade_std assumes for a surveyed road (bench_grade_mass.py's surveyed
+#: profile).
+SURVEY_GRADE_STD = 0.001
+SURVEY_CORRELATION_M = 200.0
 
 
 @dataclass(frozen=True)
@@ -229,6 +238,31 @@ def plain(obj: Any) -> Any:
     return obj
 
 
+def write_surveyed_profile(profile: Any, logger: FieldLogger, path: Path, seed: int) -> None:
+    """
+    Write ``profile`` as a survey of the drive of ``logger`` gives it (CSV with positions).
+
+    Elevation integrated from the true grade plus a Gauss-Markov grade error
+    (:data:`SURVEY_GRADE_STD` over :data:`SURVEY_CORRELATION_M`, seeded by the bag), ``lat`` /
+    ``lon`` of the logger's alignment (the GNSS track of the bag), every profile point.
+    """
+    x = profile.chainage_m
+    dx = np.diff(x)
+    rng = np.random.default_rng([seed, 99])
+    a = np.exp(-dx / SURVEY_CORRELATION_M)
+    err = np.zeros(len(dx))
+    e = SURVEY_GRADE_STD * rng.standard_normal()
+    for k in range(len(dx)):
+        e = a[k] * e + SURVEY_GRADE_STD * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
+        err[k] = e
+    z = profile.elevation_m[0] + np.concatenate(([0.0], np.cumsum((profile.grades + err) * dx)))
+    lat, lon, _ = logger.route.at(x)
+    with open(path, 'w') as f:
+        f.write('chainage_m,elevation_m,lat,lon\n')
+        for row in zip(x, z, lat, lon):
+            f.write('{:.3f},{:.4f},{:.8f},{:.8f}\n'.format(*row))
+
+
 def hubs_of(result: SimResult) -> TruthHubs:
     """Return the truth's per-drum hubs of a drive (from its truth parameters)."""
     d = dict(result.truth_parameters['hubs'])
@@ -309,6 +343,8 @@ def main(argv: Any = None) -> int:
         write_profile_csv(profile, args.out / 'profiles' / f'{bag.route}.csv')
         logger = FieldLogger(result, logger_settings)
         n = logger.write_bag(args.out / bag.name, leading_slash=True)
+        write_surveyed_profile(profile, logger, args.out / 'profiles' / f'{bag.name}.csv',
+                               bag.seed)
         if not args.no_blind:
             logger.blind().write_bag(args.out / f'{bag.name}_blind', leading_slash=True)
         info = bag_truth(bag, result, n)
