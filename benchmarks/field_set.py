@@ -42,7 +42,7 @@ import time
 from typing import Any
 
 from brake_monitor.settings.model import load_config
-from brake_monitor.sim.driver import Ambient
+from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.engine import EngineMaps
 from brake_monitor.sim.profiles import Block, builtin_profile, BUILTIN_PROFILES, \
     synthetic_profile, write_profile_csv
@@ -120,13 +120,16 @@ class DayDrive:
 
     bag: FieldBag
     parked_before_s: float  # the first drive: the night (drums and hubs at ambient)
+    from_rest: bool = False  # the recording starts parked (key on), then pulls away
 
 
 #: The truck's day (chosen): cold after the night, then the routes with stops between them.
 #: Drum rises in FieldBag are unused here (the drums carry over); the calibration bag is
-#: descent7k_40 (the second drive).
+#: descent7k_40 (the second drive). The first drive starts from rest (issue 9): the logger
+#: records from key on, :data:`STANDSTILL_S` idling in neutral, then the pull-away.
 DAY = (
-    DayDrive(FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 0.0, 0.0), 10.0 * 3600.0),
+    DayDrive(FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 0.0, 0.0), 10.0 * 3600.0,
+             from_rest=True),
     DayDrive(FieldBag('descent7k_40', 'descent7k', 40.0, 11, 15.0, 3.0, 0.0, 0.0), 25 * 60.0),
     DayDrive(FieldBag('g4218_s1_60', 'g4218_section1', 60.0, 15, 20.0, 3.0, 0.0, 0.0),
              40 * 60.0),
@@ -135,6 +138,7 @@ DAY = (
              8 * 60.0),
 )
 CALIBRATION_BAG = 'descent7k_40'
+STANDSTILL_S = 60.0  # the first drive: a minute at rest after key on (air pressure builds up)
 BAGS = tuple(d.bag for d in DAY)
 DAY_START_S = DEFAULT_START_TIME_S  # the first drive's recording starts here (epoch s)
 
@@ -334,8 +338,11 @@ def main(argv: Any = None) -> int:
                 temps = after_stop(previous[0], drive.parked_before_s, bag.ambient_c)
             logger_settings = LoggerSettings(start_time_s=begin, vin=VIN)
         settings = truck_settings(bag, temps)
+        driver = DriverSettings(start_from_rest=True, standstill_s=STANDSTILL_S) \
+            if drive.from_rest and not args.legacy else None
         result = simulate(profile, config, speed_kmh=bag.speed_kmh, truck=settings,
-                          ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed)
+                          ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed,
+                          driver=driver)
         previous = (result, begin)
         if bag.name not in wanted:
             print(f'{bag.name}: simulated for the day (not written)', flush=True)
@@ -352,6 +359,8 @@ def main(argv: Any = None) -> int:
         if not args.legacy:
             info['day_order'] = k + 1
             info['parked_before_s'] = drive.parked_before_s
+            info['starts_from_rest'] = drive.from_rest
+            info['standstill_s'] = STANDSTILL_S if drive.from_rest else 0.0
             info['start_hub_c'] = {g: round(float(np.mean([h for h, gg in zip(
                 result.hub_temp_c[0], result.drums.group) if gg == g])), 2)
                 for g in dict.fromkeys(result.drums.group)}

@@ -8,6 +8,12 @@ a PID on brake pressure from the speed error), with two things a field-test driv
 choice that lets the engine brake carry as much of the load as it can at the target speed
 (with look-ahead, hysteresis and shift time), and a little throttle where the road is too flat
 for the truck to keep its speed.
+
+A drive may start from rest (``DriverSettings.start_from_rest``, issue 9: the first drive of
+the day): the truck stands ``standstill_s`` with the engine idling in neutral (key on, air
+pressure building up), then pulls away in ``pull_away_gear`` with a slipping clutch up to
+``launch_rpm``, following a speed ramp of ``pull_away_accel_mps2`` to the target speed and
+shifting up at ``pull_away_shift_rpm``; from the target speed on the usual rules hold.
 """
 
 from __future__ import annotations
@@ -80,6 +86,13 @@ class DriverSettings:
     max_gear_step: int = 2
     speed_wander_kmh: float = 0.8
     speed_wander_tau_s: float = 60.0
+    # issue 9: start from rest (the first drive of the day); chosen for a loaded 44 t truck
+    start_from_rest: bool = False
+    standstill_s: float = 0.0            # idling in neutral before pulling away
+    pull_away_accel_mps2: float = 0.5    # the speed ramp of the pull-away (0-50 km/h: 28 s)
+    pull_away_gear: int = 2              # a loaded truck starts in 1st-2nd (crawler 1st)
+    pull_away_shift_rpm: float = 1600.0  # shift up here while pulling away
+    launch_rpm: float = 1000.0           # clutch slips until the wheels turn the engine here
 
     @property
     def target_speed_mps(self) -> float:
@@ -146,6 +159,7 @@ class Driver:
         self.wanted_since = 0.0
         self.last_shift = -1e9
         self.max_rpm = settings.max_engine_rpm_fraction * v.engine_max_rpm
+        self.pulling_away = settings.start_from_rest  # until the target speed is reached
 
     def target_mps(self, t: float, dt: float) -> float:
         """Return the speed the driver aims at now (target plus a slow human wander)."""
@@ -154,7 +168,14 @@ class Driver:
             a = math.exp(-dt / s.speed_wander_tau_s)
             self.wander = a * self.wander + math.sqrt(1 - a * a) * float(
                 self.rng.normal(0.0, s.speed_wander_kmh / 3.6))
+        if self.pulling_away:  # the pull-away ramp from rest (no wander yet)
+            return min(s.pull_away_accel_mps2 * max(t - s.standstill_s, 0.0),
+                       s.target_speed_mps)
         return s.target_speed_mps + self.wander
+
+    def standing(self, t: float) -> bool:
+        """Return True while the truck stands before pulling away (start from rest)."""
+        return self.s.start_from_rest and t < self.s.standstill_s
 
     def preferred_gear(self, distance_m: float, speed_mps: Optional[float] = None) -> int:
         """
@@ -196,14 +217,43 @@ class Driver:
         return candidates[-1]
 
     def initial_gear(self) -> int:
-        """Return the gear the truck starts the descent in."""
+        """Return the gear the truck starts in (from rest: ``pull_away_gear``)."""
+        if self.s.start_from_rest:
+            return min(max(self.s.pull_away_gear, 1), self.truck.vehicle.gear_count)
         return self.preferred_gear(0.0)
+
+    def _pull_away_shift(self, t: float, speed_mps: float, gear: int) -> Optional[int]:
+        """
+        Return the gear to shift to while pulling away (None: stay), and end the pull-away.
+
+        Up at ``pull_away_shift_rpm`` by at most ``max_gear_step``, to the highest gear that
+        keeps the engine 10 % above ``launch_rpm`` (the speed lost in the shift) and not above
+        the gear the target speed wants; the pull-away ends at the target speed or in that
+        gear.
+        """
+        s = self.s
+        top = self.preferred_gear(0.0) if speed_mps < s.target_speed_mps else gear
+        if gear >= top or speed_mps >= s.target_speed_mps - s.throttle_below_mps:
+            self.pulling_away = False
+            return None
+        if (self.truck.engine_speed_rpm(speed_mps, gear) < s.pull_away_shift_rpm
+                or t - self.last_shift < 2.0 * s.shift_time_s):
+            return None
+        new = gear + 1
+        for g in range(min(gear + s.max_gear_step, top), gear, -1):
+            if self.truck.engine_speed_rpm(speed_mps, g) >= 1.1 * s.launch_rpm:
+                new = g
+                break
+        self.last_shift = t
+        return new
 
     def _gear_decision(self, t: float, distance_m: float, speed_mps: float, gear: int,
                        shifting: bool) -> Optional[int]:
         s = self.s
         if shifting:
             return None
+        if self.pulling_away:
+            return self._pull_away_shift(t, speed_mps, gear)
         rpm = self.truck.engine_speed_rpm(speed_mps, gear)
         top = self.truck.vehicle.gear_count
         if rpm > self.truck.vehicle.engine_max_rpm and gear < top:
@@ -237,6 +287,9 @@ class Driver:
         target = self.target_mps(t, dt)
         error = speed_mps - target
         c = Controls()
+        if self.standing(t):  # idling in neutral, parking brake on
+            c.engine_brake = False
+            return c
         if not self.driving and error < -self.s.throttle_below_mps:
             self.driving = True
             self.throttle_pid.integral = 0.0

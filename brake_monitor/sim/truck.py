@@ -497,7 +497,10 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
     report = _Progress(progress, profile.length_m)
 
     t, s, x = 0.0, 0.0, 0.0
-    v = driver_settings.target_speed_mps
+    # from rest (issue 9: the first drive of the day) or at the target speed
+    v = 0.0 if driver_settings.start_from_rest else driver_settings.target_speed_mps
+    # the clutch slips below launch_rpm only in a drive from rest (a stalling climb stalls)
+    launch_rpm = driver_settings.launch_rpm if driver_settings.start_from_rest else 0.0
     thermal = tr.thermal(float(ambient.temperature_at(road.z0)))
     stored0 = thermal.stored_j()
     ke0 = 0.5 * m_eff * v * v
@@ -512,11 +515,13 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         tr.advance(t, x, dt_s, rho)
         ctl = drv.step(t, dt_s, s, v, gearbox.gear, gearbox.shifting)
         gearbox.request(tr, t, v, ctl.shift_to)
-        rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(tr, ctl, t, v)
+        standing = drv.standing(t)
+        rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(
+            tr, ctl, t, v, standing, launch_rpm)
         f_ret, t_ret, f_drums, f_sb, f_roll, f_air, f_g = _resisting_forces(
             tr, road, i, v, rho, ctl, chamber, dt_s)
         f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
-        a = f_net / m_eff
+        a = 0.0 if standing else f_net / m_eff  # the parking brake holds the truck
         v_new = max(v + a * dt_s, 0.0)
         ds = 0.5 * (v + v_new) * dt_s
         v_mean = ds / dt_s
@@ -530,7 +535,7 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         shifting = gearbox.shifting
         rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
                      gearbox.selected, vehicle.gear_ratio(gearbox.gear) if engaged else 0.0,
-                     1.0 if shifting else 0.0, rpm, t_drive, t_eb, ctl.throttle,
+                     1.0 if (shifting or gearbox.slipping) else 0.0, rpm, t_drive, t_eb, ctl.throttle,
                      1.0 if (ctl.engine_brake and not shifting) else 0.0,
                      ctl.brake_demand_kpa, chamber.pressure_kpa, f_sb, f_eb, f_ret, t_ret,
                      f_drive, f_g, f_roll, f_air, amb, pres, t_avail, e.friction_nm,
@@ -543,7 +548,7 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         s += ds
         x += ds * road.cos_t[i]
         v = v_new
-        stall.check(t, v, x, grade)
+        stall.check(t, v, x, grade, standing)
         gearbox.finish(t)
         report(x)
     ledger['kinetic_change'] = 0.5 * m_eff * v * v - ke0
@@ -628,6 +633,7 @@ class _Gearbox:
         self.shift_end: Optional[float] = None  # time the shift ends; None: not shifting
         self.shift_from_rpm = 0.0
         self.parts = EngineTorques(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # of the last step
+        self.slipping = False  # the clutch slips (pull-away from rest) or is held open
 
     @property
     def shifting(self) -> bool:
@@ -641,14 +647,25 @@ class _Gearbox:
             self.selected = shift_to
             self.shift_end = t + self.shift_time_s
 
-    def engine(self, truck: Truck, ctl: Controls, t: float,
-               v: float) -> tuple[float, int, float, float, float, float, float]:
+    def engine(self, truck: Truck, ctl: Controls, t: float, v: float, standing: bool = False,
+               launch_rpm: float = 0.0) -> tuple[float, int, float, float, float, float, float]:
         """
         Return (rpm, engaged gear, drive, engine brake, available torque, drive, eb force).
 
         While shifting the engine speed moves linearly to the new gear's, with no torque;
-        otherwise throttle drives (Eq. 14 wheel factor) or the engine brake holds.
+        otherwise throttle drives (Eq. 14 wheel factor) or the engine brake holds. Standing
+        before a pull-away the engine idles in neutral; below ``launch_rpm`` the clutch slips
+        (:meth:`_slipping`).
         """
+        self.slipping = False
+        if standing:
+            idle = truck.vehicle.engine_idle_rpm
+            e = truck.engine_torques(idle, 0.0, False, t)
+            self.parts = e._replace(brake_nm=0.0, compression_nm=0.0)
+            self.slipping = True
+            return idle, 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        if not self.shifting and truck.engine_speed_rpm(v, self.gear) < launch_rpm:
+            return self._slipping(truck, ctl, t, launch_rpm)
         if self.shifting:
             # shifting: shift_end is set
             frac = 1.0 - (self.shift_end - t) / self.shift_time_s  # type: ignore[operator]
@@ -663,6 +680,25 @@ class _Gearbox:
         wf = truck.wheel_factor(self.gear)
         return (rpm, self.gear, e.drive_nm, e.brake_nm, e.available_nm, e.drive_nm * wf,
                 e.brake_nm * wf)
+
+    def _slipping(self, truck: Truck, ctl: Controls, t: float,
+                  launch_rpm: float) -> tuple[float, int, float, float, float, float, float]:
+        """
+        Return the engine's step with the clutch slipping (pull-away below ``launch_rpm``).
+
+        The engine runs at ``launch_rpm`` and the clutch passes its torque to the gearbox
+        (throttle), or the driver holds the clutch open (no throttle: idle, nothing at the
+        wheels); the clutch switch reads pressed (SPN 598).
+        """
+        self.slipping = True
+        if ctl.throttle <= 0.0:
+            idle = truck.vehicle.engine_idle_rpm
+            e = truck.engine_torques(idle, 0.0, False, t)
+            self.parts = e._replace(brake_nm=0.0, compression_nm=0.0)
+            return idle, 0, 0.0, 0.0, 0.0, 0.0, 0.0
+        e = self.parts = truck.engine_torques(launch_rpm, ctl.throttle, False, t)
+        wf = truck.wheel_factor(self.gear)
+        return (launch_rpm, self.gear, e.drive_nm, 0.0, e.available_nm, e.drive_nm * wf, 0.0)
 
     def finish(self, t: float) -> None:
         """Engage the selected gear once the shift time is over."""
@@ -737,9 +773,10 @@ class _StallWatch:
         self.source = source
         self.since: Optional[float] = None
 
-    def check(self, t: float, v: float, x: float, grade: float) -> None:
-        """Watch the speed ``v`` at time ``t``, chainage ``x`` on ``grade``."""
-        if not v < 0.5:
+    def check(self, t: float, v: float, x: float, grade: float,
+              standing: bool = False) -> None:
+        """Watch the speed ``v`` at time ``t``, chainage ``x`` on ``grade`` (not ``standing``)."""
+        if standing or not v < 0.5:
             self.since = None
             return
         self.since = t if self.since is None else self.since
