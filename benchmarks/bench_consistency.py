@@ -14,7 +14,11 @@ per drum group; one grade). Drums run blind (no thermocouples) against the simul
 
 Prints per drive: mean NEES of the drum groups (k = groups) and of the grade, their bounds and
 whether they are inside. Usage: ``python benchmarks/bench_consistency.py [--duration 600]
-[--thermal-model two_node]`` (the drum filter's process model, default the package's).
+[--thermal-model two_node] [--profile] [--set NAME=VALUE]`` (the drum filter's process model,
+default the package's; ``--profile``: the estimator also gets a surveyed road profile of each
+drive as its grade measurement, ``grade.profile.*``, issue 9: the drum filter must stay
+consistent when the grade is known well; ``--set``: an estimator parameter, e.g.
+``drum.model_force_std_fraction=0``).
 """
 
 import argparse
@@ -29,6 +33,7 @@ from brake_monitor.sim.truck import simulate, TruckSettings
 from brake_monitor.sim.writer import FieldLogger, LoggerSettings
 import numpy as np
 from scipy.stats import chi2
+import yaml
 
 #: Correlation time of the drum temperature error (s): the thermal time constant's order.
 DRUM_CORRELATION_S = 120.0
@@ -72,13 +77,19 @@ def simulated_drive(profile_name, speed_kmh, duration_s, truth='independent', se
     return result, list(FieldLogger(result, settings).frames()), settings
 
 
-def estimates_of(frames, params=None):
-    """Return the Estimates of ``frames`` (blind: no thermocouples unless ``params`` say)."""
+def estimates_of(frames, params=None, road_profile=None):
+    """
+    Return the Estimates of ``frames`` (blind: no thermocouples unless ``params`` say).
+
+    ``road_profile``: a RoadProfile given to the estimator as a grade measurement.
+    """
     if params is None:
         params = dict(load_parameters().for_node('estimator'),
                       **{'drum.use_thermocouples': False})
     ingest = J1939Ingest()
     est = Estimator(load_config(), params)
+    if road_profile is not None:
+        est.set_road_profile(road_profile)
     out = []
     for f in frames:
         for m in ingest.feed(f):
@@ -109,23 +120,43 @@ def nees(result, estimates, start_s, warmup_s=30.0) -> tuple[Nees, Nees]:
             Nees('grade', float(np.mean(grade_nees)), *bounds(n_grade, 1), 1, n_grade))
 
 
+def surveyed_profile(result, logger, positions=True):
+    """Return the drive's road as a survey gives it (bench_grade_mass.py's surveyed profile)."""
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parent / 'bench_grade_mass.py'
+    spec = importlib.util.spec_from_file_location('bench_grade_mass', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.surveyed_profile(result, logger, positions)
+
+
 def main():
     """Run the benchmark and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--duration', type=float, default=600.0)
     parser.add_argument('--thermal-model', default=None,
                         help="drum.thermal_model of the filter (default: the package's)")
+    parser.add_argument('--profile', action='store_true',
+                        help='give the estimator a surveyed profile of each drive (issue 9)')
+    parser.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='an estimator parameter (YAML value), repeatable')
     args = parser.parse_args()
     params = dict(load_parameters().for_node('estimator'), **{'drum.use_thermocouples': False})
     if args.thermal_model:
         params['drum.thermal_model'] = args.thermal_model
+    for item in args.set:
+        name, _, value = item.partition('=')
+        params[name] = yaml.safe_load(value)
     drives = (('steep_short', 40.0, 'paper'), ('steep_short', 40.0, 'independent'),
               ('g4218_section1', 48.0, 'independent'))
     for profile, speed, truth in drives:
         result, frames, settings = simulated_drive(profile, speed, args.duration, truth)
-        drum, grade = nees(result, estimates_of(frames, params), settings.start_time_s)
+        road = surveyed_profile(result, FieldLogger(result, settings), positions=True) \
+            if args.profile else None
+        drum, grade = nees(result, estimates_of(frames, params, road), settings.start_time_s)
         print(f'{profile} {speed:g} km/h, {truth} truth, {result.duration_s:.0f} s, '
-              f"{params['drum.thermal_model']}:")
+              f"{params['drum.thermal_model']}{', surveyed profile' if road else ''}:")
         for n in (drum, grade):
             print(f'  {n.name:6s} mean NEES {n.mean:6.2f} (k = {n.states}, '
                   f'N_eff {n.samples:5.1f}) '

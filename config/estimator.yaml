@@ -72,6 +72,7 @@ estimator:
       require_brake_switch: true
       offset_common_std_fraction: 0.002    # offsets of a group's sensors average zero
       thermocouple_lag_s: 4.0              # sheathed thermocouple on a drum: a few s (0 = off)
+      model_force_std_fraction: 0.1        # issue 9: an uncalibrated truck's heat input, 10 %
     engine_torque:                         # issue 9: engine torque as the bus reports it
       use_eec3: true                       # EEC3 SPN 514 friction where received
       friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m

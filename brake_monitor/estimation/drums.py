@@ -83,6 +83,7 @@ class DrumFilterParams(ParameterGroup):
     require_brake_switch: bool
     offset_common_std_fraction: float
     thermocouple_lag_s: float
+    model_force_std_fraction: float  # issue 9: the uncalibrated model's service-force error
 
     def validate(self, drums: 'Drums',  # type: ignore[override]  # needs the drums
                  source: ParameterSource = None) -> 'DrumFilterParams':

@@ -659,6 +659,8 @@ class Estimator:
                      + forces.engine_std_n ** 2 + forces.drive_std_n ** 2
                      + (p.retarder_std_fraction * forces.retarder_n) ** 2
                      + (p.resistance_std_fraction * resist) ** 2)
+        # issue 9: the model's own error, which a well-known grade does not shrink
+        force_var += self._model_force_var(mass, theta, accel, resist, forces)
         # The grade filter's error decorrelates over its memory, tau = P_gg / (q v) (a random
         # walk tracked by a Kalman filter); as white noise its density is 2 sigma^2 tau.
         grade_force_std = mass * G * math.cos(theta) * g.grade_std
@@ -666,6 +668,25 @@ class Estimator:
         white = (2.0 * grade_force_std ** 2 * tau_grade
                  + (mass * p.acceleration_std_mps2) ** 2 * self.settings.acceleration_window_s)
         return math.sqrt(force_var), white
+
+    def _model_force_var(self, mass: float, theta: float, accel: float, resist: float,
+                         forces: _Braking) -> float:
+        """
+        Return the variance (N^2) of the service-brake force the uncalibrated model adds.
+
+        ``drum.model_force_std_fraction`` of the nominal service-brake force of the balance
+        (Eq. 2, 6, 13: ``-m g sin(theta) - F_f - F_w - F_eb + F_drive - F_ret - m a``, >= 0):
+        what the package defaults do not know of a truck they were not calibrated on -- the
+        heat share into the drums (Eq. 11's eta), the total brake-force distribution and the
+        road-load law beyond ``drum.resistance_std_fraction`` -- persistent, so it does not
+        shrink with the grade's std when a road profile gives the grade (issue 9).
+        """
+        fraction = self.drum.params.model_force_std_fraction
+        if fraction <= 0.0:
+            return 0.0
+        service = (-mass * G * math.sin(theta) - resist - forces.engine_n + forces.drive_n
+                   - forces.retarder_n - mass * accel)
+        return (fraction * service) ** 2 if service > 0.0 else 0.0  # NaN: nothing
 
     # -- issue 9: grade from the force balance ----------------------------------------------
     def _service_free(self, t: float, gear: Optional[int], braking: Optional[bool]) -> bool:

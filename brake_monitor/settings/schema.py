@@ -572,6 +572,11 @@ _ESTIMATOR = _specs(
               "Time constant tau of a drum thermocouple's first-order lag (s): the filter "
               'compares a reading with T_d - tau dT_d/dt of its model; 0 = no lag.', 0.0, 60.0,
               node=_EST),
+    ParamSpec('drum.model_force_std_fraction', 'double',
+              "The uncalibrated model's own persistent error of the service-brake force, as a "
+              'fraction of it (heat share into the drums, brake distribution, road-load law): '
+              "part of the force error's std that a known grade (grade.profile.*) does not "
+              'shrink; 0 = off.', 0.0, 1.0, node=_EST),
     # Issue 9: drum state that survives restarts (estimation/drum_state_file.py), the prior.
     ParamSpec('drum_state.file', 'string',
               'Drum state file (JSON: the drum filter state by name, model, VIN, stamp): read '
