@@ -9,7 +9,7 @@ variants, estimated without thermocouples), then prints per bag the hottest drum
 MAE, RMSE and maximum error of the estimate against the truth (``truth/drum_temperature/
 <group>``) and against the thermocouples where the bag has them (group mean of
 ``test_rig/drum_temperature/<group>_<k>``), the share of steps inside +- 2 sigma, and the grade
-RMS against ``truth/grade`` (percentage points).
+RMS against ``truth/grade`` (percentage points) while moving (above :data:`MOVING_MPS`).
 
 A truck's day (issue 9: ``truth.yaml`` has ``day``): the blind bags are replayed in day order,
 each starting from the drum state the replay of the one before wrote (``replay --state-in
@@ -17,12 +17,12 @@ each starting from the drum state the replay of the one before wrote (``replay -
 comparison, each without a state (``--mode both``, the default; ``chain`` or ``none`` for one
 of them). The ``state`` column says what each replay started from.
 
-``--profiles`` (issue 9): each bag also replayed with its road's surveyed profile as the
-grade measurement (``grade.profile.file``): ``DIR/profiles/<bag>.csv`` (with the bag's GNSS
-alignment and a survey's grade error, field_set.py), else the route's
-``DIR/profiles/<route>.csv`` (``truth.yaml`` names each bag's route; no positions: matched by
-odometry from the start), a second set of tables (``profile`` column: yes / no); ``--profiles
-only`` for the profile tables alone.
+``--profiles also`` (the default; ``no``, ``only``; issue 9): each bag also replayed with its
+road's surveyed profile as the grade measurement (``grade.profile.file``):
+``DIR/profiles/<bag>.csv`` (with the bag's GNSS alignment and a survey's grade error,
+field_set.py), else the route's ``DIR/profiles/<route>.csv`` (``truth.yaml`` names each bag's
+route; no positions: matched by odometry from the start), a second set of tables (CSV
+``profile`` column: yes / no).
 """
 
 from __future__ import annotations
@@ -39,6 +39,9 @@ from typing import Any, Optional
 from brake_monitor import cli
 import numpy as np
 import yaml
+
+#: The grade RMS counts the steps above this speed (m/s): the truck moving.
+MOVING_MPS = 1.0
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -105,7 +108,10 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any],
         tc = np.nanmean(np.stack([cols[c] for c in tcs]), axis=0)
         res['thermocouples'] = scores(cols[f'drum_{hot}_c'], tc)
     if 'truth_grade' in cols:
-        err = (cols['grade'] - cols['truth_grade']) * 100.0
+        # while moving: standing (a drive from rest) the distance-based grade filter learns
+        # nothing, and the grade brings no brake power into the drums
+        moving = cols['speed_mps'] > MOVING_MPS
+        err = (cols['grade'] - cols['truth_grade'])[moving] * 100.0
         res['grade_rms_pct'] = float(np.sqrt(np.nanmean(err ** 2)))
     return res
 
@@ -196,9 +202,9 @@ def main(argv: Any = None) -> int:
     ap.add_argument('--mode', choices=('both', 'chain', 'none'), default='both',
                     help='a day set: bags from the state the one before wrote (chain), each '
                          'from the prior (none), or both (default)')
-    ap.add_argument('--profiles', nargs='?', const='also', choices=('also', 'only'),
-                    help="also (or only) replay each bag with its route's profile "
-                         '(DIR/profiles/<route>.csv as grade.profile.file)')
+    ap.add_argument('--profiles', choices=('no', 'also', 'only'), default='also',
+                    help="also (default), only or not replay each bag with its road's profile "
+                         '(DIR/profiles/<bag>.csv, else <route>.csv, as grade.profile.file)')
     ap.add_argument('--csv', type=Path, metavar='OUT', help='also write the table as CSV')
     args = ap.parse_args(argv)
     truth_file = args.folder / 'truth.yaml'
@@ -212,7 +218,7 @@ def main(argv: Any = None) -> int:
                 'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct',
                 'profile'])
     modes = ['none'] if not day else (['chain', 'none'] if args.mode == 'both' else [args.mode])
-    variants = {None: [False], 'also': [False, True], 'only': [True]}[args.profiles]
+    variants = {'no': [False], 'also': [False, True], 'only': [True]}[args.profiles]
     with tempfile.TemporaryDirectory(prefix='field_eval_') as tmp:
         work = Path(tmp)
         for profiles in variants:

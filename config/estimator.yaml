@@ -63,7 +63,8 @@ estimator:
       force_error_time_constant_s: 300.0
       share_std_fraction: [0.2, 0.2, 0.2]  # force share, heat capacity, heat fraction per group
       bias_drift_per_sqrt_h: 0.02          # share and cooling errors drift slowly
-      convection_std_fraction: 0.2         # radiation (5-10 %) is not in Eq. 9
+      convection_std_fraction: 0.35        # radiation (5-10 %) is not in Eq. 9; an uncalibrated
+                                           # truck's cooling (hubs, airflow): calibrate fits 1.5-1.8 x
       temperature_noise_c_per_sqrt_s: 0.05
       use_thermocouples: true
       thermocouple_std_c: 3.0
