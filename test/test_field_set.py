@@ -137,3 +137,43 @@ def test_parked_cooling_follows_the_truth_model(field_set):
     d4, h4 = cool_parked(result.drums, hubs, d0, h0, 15.0, 600.0, dt_s=0.5)
     np.testing.assert_allclose(d1, d4, atol=0.3)
     np.testing.assert_allclose(h1, h4, atol=0.1)
+
+
+# -- issue 9: the first drive from rest, surveyed profiles for field_eval --profiles ----------
+
+def test_only_the_first_drive_of_the_day_starts_from_rest(field_set):
+    assert [d.from_rest for d in field_set.DAY] == [True] + [False] * (len(field_set.DAY) - 1)
+    assert field_set.STANDSTILL_S > 0.0
+
+
+def test_each_bag_has_a_surveyed_profile_with_its_gnss_track(field_set, written):
+    from brake_monitor.sources.road_files import read_road_csv
+    route = read_road_csv(written / 'profiles' / 'steep_short.csv')
+    survey = read_road_csv(written / 'profiles' / 'steep_short_35.csv')
+    assert route.lat_deg is None and survey.lat_deg is not None
+    assert np.array_equal(survey.chainage_m, route.chainage_m)
+    grade_error = np.diff(survey.elevation_m - route.elevation_m) / np.diff(route.chainage_m)
+    # a survey's error: ~0.1 % grade (field_set.SURVEY_GRADE_STD), not the route exactly
+    assert 0.0002 < grade_error.std() < 3.0 * field_set.SURVEY_GRADE_STD
+    assert abs(survey.lat_deg[-1] - survey.lat_deg[0]) + abs(
+        survey.lon_deg[-1] - survey.lon_deg[0]) > 0.01  # km of track, not one point
+
+
+def test_field_eval_gives_each_bag_its_profile(written, tmp_path):
+    spec = importlib.util.spec_from_file_location('field_eval', _SCRIPT.with_name(
+        'field_eval.py'))
+    field_eval = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(field_eval)
+    truth = yaml.safe_load((written / 'truth.yaml').read_text())
+    params = field_eval.profile_params(written, 'steep_short_35_blind', truth, tmp_path)
+    flat = yaml.safe_load(params.read_text())['estimator']['ros__parameters']
+    assert flat['grade.profile.file'].endswith('profiles/steep_short_35.csv')
+    (written / 'profiles' / 'steep_short_35.csv').rename(tmp_path / 'moved.csv')
+    try:
+        params = field_eval.profile_params(written, 'steep_short_35', truth, tmp_path)
+        flat = yaml.safe_load(params.read_text())['estimator']['ros__parameters']
+        assert flat['grade.profile.file'].endswith('profiles/steep_short.csv')  # the route's
+        with pytest.raises(SystemExit, match='no profile for bag nowhere'):
+            field_eval.profile_params(written, 'nowhere', truth, tmp_path)
+    finally:
+        (tmp_path / 'moved.csv').rename(written / 'profiles' / 'steep_short_35.csv')
