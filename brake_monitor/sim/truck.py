@@ -535,7 +535,8 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         shifting = gearbox.shifting
         rows.append((t, s, x, z, grade, v, a, drv.s.target_speed_mps + drv.wander, engaged,
                      gearbox.selected, vehicle.gear_ratio(gearbox.gear) if engaged else 0.0,
-                     1.0 if (shifting or gearbox.slipping) else 0.0, rpm, t_drive, t_eb, ctl.throttle,
+                     1.0 if (shifting or gearbox.slipping) else 0.0, rpm, t_drive, t_eb,
+                     ctl.throttle,
                      1.0 if (ctl.engine_brake and not shifting) else 0.0,
                      ctl.brake_demand_kpa, chamber.pressure_kpa, f_sb, f_eb, f_ret, t_ret,
                      f_drive, f_g, f_roll, f_air, amb, pres, t_avail, e.friction_nm,
