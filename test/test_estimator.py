@@ -58,8 +58,10 @@ def test_two_sigma_band_covers_the_truth(config):
     # Consistent: NEES of a scalar state averages 1; a little conservative is fine.
     assert 0.2 < np.mean(nees) < 2.0, nees
     assert np.mean(cover) > 0.85, cover
-    # And informative: the band is narrower than the rise it brackets.
-    assert np.mean(width) < 0.8 * np.mean(rise), (width, rise)
+    # And informative: the band is narrower than the rise it brackets (issue 9: the error
+    # budget of an uncalibrated truck, drum.model_force_std_fraction and the wider
+    # convection_std_fraction, widens it from 0.78 to 0.81 of the rise here)
+    assert np.mean(width) < 0.85 * np.mean(rise), (width, rise)
 
 
 def test_thermocouples_pull_the_estimate_onto_the_truth(config):
