@@ -9,13 +9,20 @@ variants, estimated without thermocouples), then prints per bag the hottest drum
 MAE, RMSE and maximum error of the estimate against the truth (``truth/drum_temperature/
 <group>``) and against the thermocouples where the bag has them (group mean of
 ``test_rig/drum_temperature/<group>_<k>``), the share of steps inside +- 2 sigma, and the grade
-RMS against ``truth/grade`` (percentage points).
+RMS against ``truth/grade`` (percentage points) while moving (above :data:`MOVING_MPS`).
 
 A truck's day (issue 9: ``truth.yaml`` has ``day``): the blind bags are replayed in day order,
 each starting from the drum state the replay of the one before wrote (``replay --state-in
 / --state-out``; the first drive of the day from the estimator's prior), and, for
 comparison, each without a state (``--mode both``, the default; ``chain`` or ``none`` for one
 of them). The ``state`` column says what each replay started from.
+
+``--profiles also`` (the default; ``no``, ``only``; issue 9): each bag also replayed with its
+road's surveyed profile as the grade measurement (``grade.profile.file``):
+``DIR/profiles/<bag>.csv`` (with the bag's GNSS alignment and a survey's grade error,
+field_set.py), else the route's ``DIR/profiles/<route>.csv`` (``truth.yaml`` names each bag's
+route; no positions: matched by odometry from the start), a second set of tables (CSV
+``profile`` column: yes / no).
 """
 
 from __future__ import annotations
@@ -32,6 +39,9 @@ from typing import Any, Optional
 from brake_monitor import cli
 import numpy as np
 import yaml
+
+#: The grade RMS counts the steps above this speed (m/s): the truck moving.
+MOVING_MPS = 1.0
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -98,9 +108,34 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any],
         tc = np.nanmean(np.stack([cols[c] for c in tcs]), axis=0)
         res['thermocouples'] = scores(cols[f'drum_{hot}_c'], tc)
     if 'truth_grade' in cols:
-        err = (cols['grade'] - cols['truth_grade']) * 100.0
+        # while moving: standing (a drive from rest) the distance-based grade filter learns
+        # nothing, and the grade brings no brake power into the drums
+        moving = cols['speed_mps'] > MOVING_MPS
+        err = (cols['grade'] - cols['truth_grade'])[moving] * 100.0
         res['grade_rms_pct'] = float(np.sqrt(np.nanmean(err ** 2)))
     return res
+
+
+def profile_params(folder: Path, bag: str, truth: dict[str, Any], work: Path) -> Path:
+    """
+    Write a parameter file giving ``bag`` its road's profile (``grade.profile.file``).
+
+    ``DIR/profiles/<bag>.csv`` (surveyed, with positions) where it exists, else the route's
+    ``DIR/profiles/<route>.csv`` (``truth.yaml`` ``bags: <bag>: route``); SystemExit naming
+    the file when neither is there.
+    """
+    name = bag[:-len('_blind')] if bag.endswith('_blind') else bag
+    route = (truth.get('bags', {}).get(name) or {}).get('route')
+    csv_path = folder / 'profiles' / f'{name}.csv'
+    if not csv_path.is_file():
+        csv_path = folder / 'profiles' / f'{route}.csv'
+    if not csv_path.is_file():
+        raise SystemExit(f'field_eval: {folder / "truth.yaml"}: no profile for bag {bag} '
+                         f'({csv_path} missing)')
+    out = work / f'profile_{name}.yaml'
+    out.write_text(yaml.safe_dump({'estimator': {'ros__parameters': {
+        'grade.profile.use': True, 'grade.profile.file': str(csv_path.resolve())}}}))
+    return out
 
 
 def day_order(folder: Path, truth: dict[str, Any]) -> list[str]:
@@ -110,18 +145,30 @@ def day_order(folder: Path, truth: dict[str, Any]) -> list[str]:
 
 
 def run_chain(folder: Path, names: list[str], params: list[str], truth: dict[str, Any],
-              work: Path) -> list[dict[str, Any]]:
+              work: Path, profiles: bool = False) -> list[dict[str, Any]]:
     """Replay ``names`` in order, each from the drum state the one before wrote."""
     rows = []
     state: Optional[Path] = None
+    work = work / ('chain_profile' if profiles else 'chain')
+    work.mkdir(exist_ok=True)
     for k, n in enumerate(names):
         out = work / f'state_{k}_{n}.json'
-        rows.append(evaluate(folder / n, params, truth, state, out))
+        rows.append(evaluate(folder / n, bag_params(folder, n, params, truth, work, profiles),
+                             truth, state, out))
         state = out if out.exists() else state
     return rows
 
 
-def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str) -> None:
+def bag_params(folder: Path, bag: str, params: list[str], truth: dict[str, Any], work: Path,
+               profiles: bool) -> list[str]:
+    """Return the parameter files of one replay (``profiles``: with its route's profile)."""
+    if not profiles:
+        return params
+    return [*params, str(profile_params(folder, bag, truth, work))]
+
+
+def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str,
+                profiles: bool = False) -> None:
     """Print one table of rows (and add them to the CSV writer ``w``)."""
     print(title)
     print(f'{"bag":22} {"group":8} {"state":10} {"peak":>6} {"MAE":>6} {"RMSE":>6} '
@@ -135,7 +182,12 @@ def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str) -> No
         w.writerow([r['bag'], mode, r['state'], r['group'], f'{r["peak_truth_c"]:.2f}',
                     f'{t["mae"]:.3f}', f'{t["rmse"]:.3f}', f'{t["max"]:.3f}',
                     f'{t["bias"]:.3f}', f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
-                    f'{r.get("grade_rms_pct", float("nan")):.4f}'])
+                    f'{r.get("grade_rms_pct", float("nan")):.4f}',
+                    'yes' if profiles else 'no'])
+    if rows:
+        print(f'mean MAE {np.mean([r["truth"]["mae"] for r in rows]):.1f} K, worst max '
+              f'{max(r["truth"]["max"] for r in rows):.1f} K, lowest coverage '
+              f'{min(r["truth"].get("cover2s", 0) for r in rows) * 100:.0f} %')
 
 
 def main(argv: Any = None) -> int:
@@ -150,6 +202,9 @@ def main(argv: Any = None) -> int:
     ap.add_argument('--mode', choices=('both', 'chain', 'none'), default='both',
                     help='a day set: bags from the state the one before wrote (chain), each '
                          'from the prior (none), or both (default)')
+    ap.add_argument('--profiles', choices=('no', 'also', 'only'), default='also',
+                    help="also (default), only or not replay each bag with its road's profile "
+                         '(DIR/profiles/<bag>.csv, else <route>.csv, as grade.profile.file)')
     ap.add_argument('--csv', type=Path, metavar='OUT', help='also write the table as CSV')
     args = ap.parse_args(argv)
     truth_file = args.folder / 'truth.yaml'
@@ -160,17 +215,24 @@ def main(argv: Any = None) -> int:
     table = io.StringIO()
     w = csv.writer(table)
     w.writerow(['bag', 'mode', 'initial_state', 'group', 'peak_truth_c', 'mae_c', 'rmse_c',
-                'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct'])
+                'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct',
+                'profile'])
     modes = ['none'] if not day else (['chain', 'none'] if args.mode == 'both' else [args.mode])
-    for mode in modes:
-        if mode == 'chain':
-            with tempfile.TemporaryDirectory(prefix='field_eval_state_') as tmp:
-                rows = run_chain(args.folder, names, args.params, truth, Path(tmp))
-            title = 'day order, each bag from the drum state the one before wrote:'
-        else:
-            rows = [evaluate(args.folder / n, args.params, truth) for n in names]
-            title = 'each bag without a state (the prior):' if day else ''
-        print_table(title, rows, w, mode)
+    variants = {'no': [False], 'also': [False, True], 'only': [True]}[args.profiles]
+    with tempfile.TemporaryDirectory(prefix='field_eval_') as tmp:
+        work = Path(tmp)
+        for profiles in variants:
+            with_profile = ', with its route profile' if profiles else ''
+            for mode in modes:
+                if mode == 'chain':
+                    rows = run_chain(args.folder, names, args.params, truth, work, profiles)
+                    title = 'day order, each bag from the drum state the one before wrote'
+                else:
+                    rows = [evaluate(args.folder / n, bag_params(
+                        args.folder, n, args.params, truth, work, profiles), truth)
+                        for n in names]
+                    title = 'each bag without a state (the prior)' if day else 'bags'
+                print_table(f'{title}{with_profile}:', rows, w, mode, profiles)
     if args.csv:
         args.csv.write_text(table.getvalue())
     return 0

@@ -14,7 +14,11 @@ The field set: bags of one simulated truck that is not the package's model (FIEL
   thermocouple PGN); every other frame identical;
 - ``DIR/truth.yaml``: the truck's true parameters (engine maps, road-load law, every drum's and
   hub's values, group equivalents of the estimator's parameters) and each bag's conditions;
-- ``DIR/profiles/<route>.csv``: the routes.
+- ``DIR/profiles/<route>.csv``: the routes (chainage and elevation, the simulator's input);
+- ``DIR/profiles/<bag>.csv``: each drive's road as a survey gives it (issue 9): the route
+  with the bag's GNSS alignment (``lat``, ``lon``) and a surveyed grade error
+  (:data:`SURVEY_GRADE_STD`), the user's ``grade.profile.file`` of ``field_eval.py
+  --profiles``.
 
 The bags are one truck's day (issue 9): the routes driven in :data:`DAY` order with parked
 stops between them; the first drive starts cold after the night, each later one with the
@@ -38,7 +42,7 @@ import time
 from typing import Any
 
 from brake_monitor.settings.model import load_config
-from brake_monitor.sim.driver import Ambient
+from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.engine import EngineMaps
 from brake_monitor.sim.profiles import Block, builtin_profile, BUILTIN_PROFILES, \
     synthetic_profile, write_profile_csv
@@ -79,6 +83,11 @@ ROUTES: dict[str, dict[str, Any]] = {
 #: (chosen: 3 km at -1.2 % mean, the valley floor after a mountain descent).
 RUNOUT = Block('runout', 3000.0, 36.0, 0.004, (400.0, 900.0))
 VIN = 'YS2R4X20005399401'  # the field truck's VIN (VI PGN 65260, SPN 237; made up)
+#: A surveyed profile's grade error (fraction) and its correlation length (m): ~0.1 % grade,
+#: as grade.profile.grade_std assumes for a surveyed road (bench_grade_mass.py's surveyed
+#: profile).
+SURVEY_GRADE_STD = 0.001
+SURVEY_CORRELATION_M = 200.0
 
 
 @dataclass(frozen=True)
@@ -111,13 +120,16 @@ class DayDrive:
 
     bag: FieldBag
     parked_before_s: float  # the first drive: the night (drums and hubs at ambient)
+    from_rest: bool = False  # the recording starts parked (key on), then pulls away
 
 
 #: The truck's day (chosen): cold after the night, then the routes with stops between them.
 #: Drum rises in FieldBag are unused here (the drums carry over); the calibration bag is
-#: descent7k_40 (the second drive).
+#: descent7k_40 (the second drive). The first drive starts from rest (issue 9): the logger
+#: records from key on, :data:`STANDSTILL_S` idling in neutral, then the pull-away.
 DAY = (
-    DayDrive(FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 0.0, 0.0), 10.0 * 3600.0),
+    DayDrive(FieldBag('pass_50', 'pass', 50.0, 13, 12.0, 2.0, 0.0, 0.0), 10.0 * 3600.0,
+             from_rest=True),
     DayDrive(FieldBag('descent7k_40', 'descent7k', 40.0, 11, 15.0, 3.0, 0.0, 0.0), 25 * 60.0),
     DayDrive(FieldBag('g4218_s1_60', 'g4218_section1', 60.0, 15, 20.0, 3.0, 0.0, 0.0),
              40 * 60.0),
@@ -126,6 +138,7 @@ DAY = (
              8 * 60.0),
 )
 CALIBRATION_BAG = 'descent7k_40'
+STANDSTILL_S = 60.0  # the first drive: a minute at rest after key on (air pressure builds up)
 BAGS = tuple(d.bag for d in DAY)
 DAY_START_S = DEFAULT_START_TIME_S  # the first drive's recording starts here (epoch s)
 
@@ -229,6 +242,31 @@ def plain(obj: Any) -> Any:
     return obj
 
 
+def write_surveyed_profile(profile: Any, logger: FieldLogger, path: Path, seed: int) -> None:
+    """
+    Write ``profile`` as a survey of the drive of ``logger`` gives it (CSV with positions).
+
+    Elevation integrated from the true grade plus a Gauss-Markov grade error
+    (:data:`SURVEY_GRADE_STD` over :data:`SURVEY_CORRELATION_M`, seeded by the bag), ``lat`` /
+    ``lon`` of the logger's alignment (the GNSS track of the bag), every profile point.
+    """
+    x = profile.chainage_m
+    dx = np.diff(x)
+    rng = np.random.default_rng([seed, 99])
+    a = np.exp(-dx / SURVEY_CORRELATION_M)
+    err = np.zeros(len(dx))
+    e = SURVEY_GRADE_STD * rng.standard_normal()
+    for k in range(len(dx)):
+        e = a[k] * e + SURVEY_GRADE_STD * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
+        err[k] = e
+    z = profile.elevation_m[0] + np.concatenate(([0.0], np.cumsum((profile.grades + err) * dx)))
+    lat, lon, _ = logger.route.at(x)
+    with open(path, 'w') as f:
+        f.write('chainage_m,elevation_m,lat,lon\n')
+        for row in zip(x, z, lat, lon):
+            f.write('{:.3f},{:.4f},{:.8f},{:.8f}\n'.format(*row))
+
+
 def hubs_of(result: SimResult) -> TruthHubs:
     """Return the truth's per-drum hubs of a drive (from its truth parameters)."""
     d = dict(result.truth_parameters['hubs'])
@@ -300,8 +338,11 @@ def main(argv: Any = None) -> int:
                 temps = after_stop(previous[0], drive.parked_before_s, bag.ambient_c)
             logger_settings = LoggerSettings(start_time_s=begin, vin=VIN)
         settings = truck_settings(bag, temps)
+        driver = DriverSettings(start_from_rest=True, standstill_s=STANDSTILL_S) \
+            if drive.from_rest and not args.legacy else None
         result = simulate(profile, config, speed_kmh=bag.speed_kmh, truck=settings,
-                          ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed)
+                          ambient=Ambient(temperature_c=bag.ambient_c), seed=bag.seed,
+                          driver=driver)
         previous = (result, begin)
         if bag.name not in wanted:
             print(f'{bag.name}: simulated for the day (not written)', flush=True)
@@ -309,6 +350,8 @@ def main(argv: Any = None) -> int:
         write_profile_csv(profile, args.out / 'profiles' / f'{bag.route}.csv')
         logger = FieldLogger(result, logger_settings)
         n = logger.write_bag(args.out / bag.name, leading_slash=True)
+        write_surveyed_profile(profile, logger, args.out / 'profiles' / f'{bag.name}.csv',
+                               bag.seed)
         if not args.no_blind:
             logger.blind().write_bag(args.out / f'{bag.name}_blind', leading_slash=True)
         info = bag_truth(bag, result, n)
@@ -316,6 +359,8 @@ def main(argv: Any = None) -> int:
         if not args.legacy:
             info['day_order'] = k + 1
             info['parked_before_s'] = drive.parked_before_s
+            info['starts_from_rest'] = drive.from_rest
+            info['standstill_s'] = STANDSTILL_S if drive.from_rest else 0.0
             info['start_hub_c'] = {g: round(float(np.mean([h for h, gg in zip(
                 result.hub_temp_c[0], result.drums.group) if gg == g])), 2)
                 for g in dict.fromkeys(result.drums.group)}

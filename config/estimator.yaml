@@ -63,7 +63,8 @@ estimator:
       force_error_time_constant_s: 300.0
       share_std_fraction: [0.2, 0.2, 0.2]  # force share, heat capacity, heat fraction per group
       bias_drift_per_sqrt_h: 0.02          # share and cooling errors drift slowly
-      convection_std_fraction: 0.2         # radiation (5-10 %) is not in Eq. 9
+      convection_std_fraction: 0.35        # radiation (5-10 %) is not in Eq. 9; an uncalibrated
+                                           # truck's cooling (hubs, airflow): calibrate fits 1.5-1.8 x
       temperature_noise_c_per_sqrt_s: 0.05
       use_thermocouples: true
       thermocouple_std_c: 3.0
@@ -72,6 +73,7 @@ estimator:
       require_brake_switch: true
       offset_common_std_fraction: 0.002    # offsets of a group's sensors average zero
       thermocouple_lag_s: 4.0              # sheathed thermocouple on a drum: a few s (0 = off)
+      model_force_std_fraction: 0.1        # issue 9: an uncalibrated truck's heat input, 10 %
     engine_torque:                         # issue 9: engine torque as the bus reports it
       use_eec3: true                       # EEC3 SPN 514 friction where received
       friction_nm: [40.0, 40.0, 15.0]      # T_f = c0 + c1 u + c2 u^2, u = rpm/1000: 110 N m
