@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, replace
 import math
 from typing import Any, Optional, Sequence, TYPE_CHECKING, Union
 
+from brake_monitor.analysis.calibration_vehicle import VehicleInputs
 from brake_monitor.errors import InputError
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.thermal_model import make_thermal_model
@@ -107,6 +108,12 @@ class FitInputs:
     #: bags); ``power_override_w`` set to it: the fit sees the true input (model fidelity)
     truth_power_w: Optional[Floats] = None
     power_override_w: Optional[Floats] = None
+    #: calibrate stage 1 (analysis/calibration_vehicle.py): the replay's force balance, and
+    #: the rolling resistance formed per step (a fitted rolling factor r moves
+    #: (1 - r) F_roll into the service-brake force)
+    vehicle: Optional[VehicleInputs] = None
+    rolling_force_n: Optional[Floats] = None
+    rolling_scale: float = 1.0
 
     def service_power_w(self, scale: float) -> Floats:
         """Return the service-brake friction power of all drums (W) per step."""
@@ -117,6 +124,8 @@ class FitInputs:
     def service_force_n(self, scale: float) -> Floats:
         """Return the service-brake force (N) with the engine braking force times ``scale``."""
         f = self.rest_force_n - (scale / self.engine_brake_scale) * self.engine_brake_force_n
+        if self.rolling_force_n is not None and self.rolling_scale != 1.0:
+            f = f + (1.0 - self.rolling_scale) * self.rolling_force_n
         return np.where(self.gated, 0.0, np.maximum(f, 0.0))
 
     def braking_energy_j(self, scale: Optional[float] = None) -> float:
@@ -383,6 +392,13 @@ class FitResult:
     condition_number: float
     #: two_node: each fitted bag's fitted hub start temperatures per group (not written)
     hub_initial_c: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    #: the fitted (free) parameters' names, their correlation matrix, and the pairs with
+    #: |rho| > TRADE_CORRELATION: (name, name, rho)
+    free_names: list[str] = field(default_factory=list)
+    correlation: Optional[Floats] = None
+    trades: list[tuple[str, str, float]] = field(default_factory=list)
+    #: the engine-brake scale was held (stage 1), not fitted
+    engine_brake_held: bool = False
 
 
 class _Layout:
@@ -548,7 +564,8 @@ def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
 
 def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] = (),
         fit_h1: bool = False, model_name: str = 'paper',
-        min_rise_k: float = MIN_RISE_K, lag_s: float = 0.0) -> FitResult:
+        min_rise_k: float = MIN_RISE_K, lag_s: float = 0.0,
+        hold_engine_brake: Optional[tuple[float, float]] = None) -> FitResult:
     """
     Fit the drum model of ``config`` to the thermocouples of ``bags``; return a FitResult.
 
@@ -557,7 +574,10 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
     :func:`hub_start_c`). ``fit_h1`` also fits Eq. 10's h1 (needs bags at several speeds).
     ``lag_s``: the thermocouples' lag (:func:`model_errors`). two_node also fits the hub heat
     capacity, flange conductance and hub convection factor of each group and each bag's hub
-    start temperatures. InputError: a bag without thermocouples of any group.
+    start temperatures. ``hold_engine_brake``: (value, std) of the engine-brake scale from
+    stage 1 (analysis/calibration_vehicle.py), held, not fitted (its std reported). The
+    parameters' correlation matrix (:func:`correlations`) names the pairs that trade.
+    InputError: a bag without thermocouples of any group.
     """
     from scipy.optimize import least_squares
     if not bags:
@@ -584,13 +604,32 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
 
     lo, hi = layout.bounds()
     x0 = np.clip(layout.x0(), lo, hi)
-    sol = least_squares(residuals, x0, bounds=(lo, hi), x_scale='jac', method='trf')
-    x = sol.x
+    free = np.ones(layout.size, dtype=bool)
+    if hold_engine_brake is not None:  # stage 1's vehicle parameter, held
+        free[layout.i_eb] = False
+        x0[layout.i_eb] = float(np.clip(hold_engine_brake[0], lo[layout.i_eb],
+                                        hi[layout.i_eb]))
+
+    def full(xf: Floats) -> Floats:
+        x = x0.copy()
+        x[free] = xf
+        return x
+
+    sol = least_squares(lambda xf: residuals(full(xf)), x0[free], bounds=(lo[free], hi[free]),
+                        x_scale='jac', method='trf')
+    x = full(sol.x)
     params = layout.parameters(x)
     jac = sol.jac
     n_data = len(sol.fun) - len(layout.priors(x))
     problems: list[str] = []
-    std, cond = _standard_errors(jac, sol.fun, n_data, layout.size)
+    std_free, cond = _standard_errors(jac, sol.fun, n_data, int(free.sum()))
+    std = np.zeros(layout.size)
+    std[free] = std_free
+    if hold_engine_brake is not None:
+        std[layout.i_eb] = float(hold_engine_brake[1])
+    x_names = _x_names(layout, config)
+    corr = correlation_matrix(jac, sol.fun, n_data)
+    trades = trading_pairs(corr, [n for n, f in zip(x_names, free) if f])
     if not math.isfinite(cond) or cond > 1e10:
         problems.append(f'singular Jacobian (condition number {cond:.3g}): the bags do not '
                         'determine the parameters')
@@ -626,7 +665,9 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
         hub_initial[bag.name] = tuple(float(v) for v in hubs)
     return FitResult(params, names, values, errors, initial, stats,
                      {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
-                     int(sol.nfev), cond, hub_initial)
+                     int(sol.nfev), cond, hub_initial,
+                     [n for n, f in zip(x_names, free) if f], corr, trades,
+                     hold_engine_brake is not None)
 
 
 def truth_errors(config: Config, result: FitResult, bag: FitInputs,
@@ -688,6 +729,54 @@ def _standard_errors(jac: Floats, fun: Floats, n_data: int, size: int
     except np.linalg.LinAlgError:
         return np.full(size, math.nan), math.inf
     return np.sqrt(np.maximum(np.diag(cov), 0.0)), cond
+
+
+#: Two fitted parameters whose estimates correlate beyond this trade: the bags determine a
+#: combination of them, not each (said by calibrate).
+TRADE_CORRELATION = 0.9
+
+
+def correlation_matrix(jac: Floats, fun: Floats, n_data: int) -> Floats:
+    """Return the fitted parameters' correlation matrix from the Jacobian, (J'J)^-1 scaled."""
+    j = np.asarray(jac, dtype=float)
+    cov = np.linalg.pinv(j.T @ j)
+    d = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    d = np.where(d > 0.0, d, 1.0)
+    return np.clip(cov / np.outer(d, d), -1.0, 1.0)
+
+
+def trading_pairs(corr: Floats, names: Sequence[str],
+                  limit: float = TRADE_CORRELATION) -> list[tuple[str, str, float]]:
+    """Return (name, name, rho) of every pair of parameters with |rho| > ``limit``."""
+    out = []
+    n = len(names)
+    for a in range(n):
+        for b in range(a + 1, n):
+            if abs(corr[a, b]) > limit:
+                out.append((names[a], names[b], float(corr[a, b])))
+    return sorted(out, key=lambda p: -abs(p[2]))
+
+
+def _x_names(layout: _Layout, config: Config) -> list[str]:
+    """Return a short name of each element of the fit's parameter vector (its order)."""
+    groups = config.drums.names
+    names = [f'share[{g}]' for g in groups[:-1]]
+    names += [f'heat_capacity[{g}]' for g in groups]
+    names += [f'convection[{g}]' for g in groups]
+    if layout.fit_h1:
+        names.append('h1')
+    if layout.fit_radiation:
+        names.append('emissivity')
+    if layout.fit_two_node:
+        for what in ('hub_capacity', 'conductance', 'hub_convection'):
+            names += [f'{what}[{g}]' for g in groups]
+    names.append('engine_brake_scale')
+    for bag in layout.bags:
+        names += [f'T0[{bag.name}:{g}]' for g in groups]
+    if layout.fit_two_node:
+        for bag in layout.bags:
+            names += [f'hub_T0[{bag.name}:{g}]' for g in groups]
+    return names
 
 
 def _physical(layout: _Layout, x: Floats, std: Floats, config: Config

@@ -44,6 +44,16 @@ def add_arguments(parser):
     parser.add_argument('--thermocouple-lag', type=float, default=0.0, metavar='S',
                         help="compare the model lagged by the thermocouples' first-order time "
                              'constant (s; the filter has drum.thermocouple_lag_s); default 0')
+    parser.add_argument('--vehicle-bags', nargs='+', default=[], metavar='BAG',
+                        help='more bags for stage 1 (the engine-brake scale from the force '
+                             'balance of service-brake-free driving; no thermocouples needed)')
+    parser.add_argument('--fit-rolling', action='store_true',
+                        help='stage 1 also fits a factor on the rolling resistance (Eq. 4; '
+                             'reported, not applied: fuelled windows separate it)')
+    parser.add_argument('--fit-engine-brake', action='store_true',
+                        help='fit the engine-brake scale against the thermocouples with the '
+                             'drum parameters (one stage, as before: it trades with the heat '
+                             'capacities) instead of holding stage 1')
     parser.add_argument('--true-power', action='store_true',
                         help="simulated bags: feed the drum model the bag's truth/brake_power "
                              "instead of the replay's energy balance (the thermal model's "
@@ -74,6 +84,47 @@ def use_true_power(inputs):
                              '(a simulated bag)')
         inp.power_override_w = inp.truth_power_w
     print('drum model fed the true service-brake power (truth/brake_power) of each bag')
+
+
+def vehicle_stage(inputs, fit_rolling=False):
+    """
+    Return ``((value, std) of the engine-brake scale to hold, report lines)``: stage 1.
+
+    The force balance of the bags' service-brake-free windows
+    (:func:`brake_monitor.analysis.calibration_vehicle.fit_vehicle`), combined with the prior
+    of the source of the engine braking (the bus or a model).
+    """
+    import numpy as np
+
+    from brake_monitor.analysis import calibration_vehicle as cv
+    vehicles = [i.vehicle for i in inputs if i.vehicle is not None]
+    fit = cv.fit_vehicle(vehicles, fit_rolling) if vehicles else None
+    energies = [abs(float(np.sum(v.engine_brake_force_n[:-1] * v.speed_mps[:-1]
+                                 * np.diff(v.time_s)))) for v in vehicles]
+    total = sum(energies)
+    measured = (sum(e * v.measured_fraction() for e, v in zip(energies, vehicles)) / total
+                if total > 0 else 0.0)
+    est = cv.combine_scale(fit, measured)
+    lines = fit.lines() if fit is not None else ['stage 1: no bag']
+    lines.extend(est.lines())
+    return (est.value, est.std), lines
+
+
+def format_trades(result, limit=8):
+    """Return the lines of the correlation report: the largest |rho| of the parameters."""
+    corr = result.correlation
+    if corr is None or not len(corr):
+        return []
+    names = result.free_names
+    pairs = [(names[a], names[b], float(corr[a, b])) for a in range(len(names))
+             for b in range(a + 1, len(names))]
+    pairs.sort(key=lambda p: -abs(p[2]))
+    lines = ['parameter correlations (largest |rho| of the fitted parameters; > 0.9: they '
+             'trade):']
+    for a, b, rho in pairs[:limit]:
+        mark = '  TRADE' if abs(rho) > 0.9 else ''
+        lines.append(f'  {a:<34} {b:<34} {rho:+.3f}{mark}')
+    return lines
 
 
 def _unique_names(recordings):
@@ -119,6 +170,9 @@ def format_fit(result, groups):
     lines.append(f'  cost {result.cost:.4g}, {result.nfev} model evaluations of the '
                  f'least-squares iterations, Jacobian condition number '
                  f'{result.condition_number:.3g}')
+    if getattr(result, 'engine_brake_held', False):
+        lines.append('  calibration.engine_brake_scale held at stage 1 (its +- is stage 1\'s)')
+    lines.extend(format_trades(result))
     return lines
 
 
@@ -146,13 +200,25 @@ def run(args):
     _unique_names(fitted + held)
     if getattr(args, 'true_power', False):
         use_true_power([r.inputs for r in fitted + held])
+    hold, stage1_lines = None, []
+    if not getattr(args, 'fit_engine_brake', False) and not getattr(args, 'true_power', False):
+        more = record_all(getattr(args, 'vehicle_bags', None) or [], args.params, args.topic,
+                          'stage 1')
+        hold, stage1_lines = vehicle_stage([r.inputs for r in fitted + more],
+                                           getattr(args, 'fit_rolling', False))
     result = cal.fit(config, [r.inputs for r in fitted], [r.inputs for r in held],
                      fit_h1=args.fit_speed_law,
                      model_name=model,
                      min_rise_k=cal.MIN_RISE_K if args.min_rise is None else args.min_rise,
-                     lag_s=lag_s)
+                     lag_s=lag_s, hold_engine_brake=hold)
+    for line in stage1_lines:
+        print(line)
     for line in format_fit(result, config.drums.names):
         print(line)
+    for a, b, rho in result.trades:
+        print(f'brake-monitor calibrate: parameters trade: {a} and {b} (correlation '
+              f'{rho:+.3f}): the bags determine their combination, not each',
+              file=sys.stderr)
     for problem in result.problems:
         print(f'brake-monitor calibrate: bad fit: {problem}', file=sys.stderr)
     if result.problems and not args.force:

@@ -23,10 +23,12 @@ from pathlib import Path
 from typing import Any, Optional, Union
 
 from brake_monitor.analysis.calibration import FitInputs
+from brake_monitor.analysis.calibration_vehicle import VehicleInputs
 from brake_monitor.errors import ConfigError, InputError
 from brake_monitor.estimation.estimator import Estimate
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
+from brake_monitor.physics.resistances import air_drag_force, rolling_force
 from brake_monitor.replay.pipeline import ESTIMATOR_NODE, ReplayPipeline, ReplaySummary
 from brake_monitor.replay.pipeline import Step
 from brake_monitor.settings.model import Config
@@ -72,11 +74,14 @@ class _Keeper:
     def __init__(self) -> None:
         self.estimates: list[Estimate] = []
         self.can_thermocouples: list[Measurement] = []
+        self.altitude: list[tuple[float, float]] = []  # GNSS fixes (calibrate stage 1)
 
     def measurements(self, measurements: Sequence[Measurement]) -> None:
         for m in measurements:
             if m.name.startswith(DRUM_TEMPERATURE_PREFIX):
                 self.can_thermocouples.append(m)
+            elif m.name == 'altitude_m':
+                self.altitude.append((m.timestamp, m.value))
 
     def step(self, step: Step) -> None:
         self.estimates.append(step.estimate)
@@ -164,6 +169,8 @@ def record_bag(bag: StrPath, params: Sequence[StrPath] = (), topic: Optional[str
     est_params = pipeline.parameters.for_node(ESTIMATOR_NODE)
     inputs = _fit_inputs(Path(bag).name, ests, config, est_params['drum.require_brake_switch'],
                          pipeline.estimator.engine_brake_scale)
+    inputs.vehicle = _vehicle_inputs(inputs, ests, config, keeper.altitude,
+                                     float(est_params['grade.rotating_mass_factor']))
     drum = pipeline.estimator.drum
     for sensor, (times_s, readings) in thermocouples.items():
         where = drum.group_of(sensor)
@@ -237,3 +244,37 @@ def _fit_inputs(name: str, ests: Sequence[Estimate], config: Config, require_swi
     return FitInputs(name, col('timestamp')[keep], col('speed_mps')[keep],
                      col('ambient_c')[keep], f_eb[keep], (net + f_eb)[keep], gated[keep],
                      scale)
+
+
+def _vehicle_inputs(inputs: FitInputs, ests: Sequence[Estimate], config: Config,
+                    altitude: Sequence[tuple[float, float]], rotating_mass_factor: float
+                    ) -> VehicleInputs:
+    """
+    Return calibrate stage 1's force balance of the replay (analysis/calibration_vehicle.py).
+
+    The steps of ``inputs`` (from the drum filter's start); ``inputs.rolling_force_n`` is set
+    to the rolling resistance formed (Eq. 3-4) for a fitted rolling factor.
+    """
+    start = len(ests) - len(inputs.time_s)
+    part = ests[start:]
+
+    def col(attr: str) -> Floats:
+        return np.array([float(getattr(e, attr)) for e in part])
+
+    road = config.road
+    speed = col('speed_mps')
+    mass = col('mass_kg')
+    grade = np.clip(np.nan_to_num(col('grade'), nan=0.0), -road.max_abs_grade,
+                    road.max_abs_grade)
+    roll = np.asarray(rolling_force(mass, speed, grade, road), dtype=float) * np.ones(len(part))
+    air = np.asarray(air_drag_force(speed, config.vehicle, col('air_density_kg_m3')),
+                     dtype=float) * np.ones(len(part))
+    free = np.array([e.braking is False and e.service_brake_force_n == 0.0 for e in part],
+                    dtype=bool)
+    inputs.rolling_force_n = roll
+    alt = np.array(altitude, dtype=float).reshape(-1, 2)
+    return VehicleInputs(inputs.name, inputs.time_s, speed, mass, inputs.engine_brake_force_n,
+                         np.nan_to_num(col('drive_force_n'), nan=0.0),
+                         col('retarder_force_n'), roll, air, free, inputs.engine_brake_scale,
+                         rotating_mass_factor, (alt[:, 0], alt[:, 1]),
+                         np.array([bool(e.engine_brake_measured) for e in part]))
