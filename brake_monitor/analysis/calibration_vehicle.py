@@ -37,7 +37,7 @@ Floats = NDArray[np.float64]
 
 #: Least length of a force-balance window (s): GNSS altitude noise over mgh must be small
 #: against the window's engine-braking energy.
-WINDOW_S = 60.0
+WINDOW_S = 20.0
 #: No window below this speed (m/s): the torques and the speed derivative are poor there.
 MIN_SPEED_MPS = 5.0
 #: GNSS altitude fixes within this many seconds of a window end are averaged (its height).

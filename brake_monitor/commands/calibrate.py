@@ -110,6 +110,13 @@ def vehicle_stage(inputs, fit_rolling=False):
     return (est.value, est.std), lines
 
 
+def trade_lines(result):
+    """Return one stderr line per pair of fitted parameters that trade (|rho| > 0.9)."""
+    return [f'brake-monitor calibrate: parameters trade: {a} and {b} (correlation '
+            f'{rho:+.3f}): the bags determine their combination, not each'
+            for a, b, rho in result.trades]
+
+
 def format_trades(result, limit=8):
     """Return the lines of the correlation report: the largest |rho| of the parameters."""
     corr = result.correlation
@@ -215,10 +222,8 @@ def run(args):
         print(line)
     for line in format_fit(result, config.drums.names):
         print(line)
-    for a, b, rho in result.trades:
-        print(f'brake-monitor calibrate: parameters trade: {a} and {b} (correlation '
-              f'{rho:+.3f}): the bags determine their combination, not each',
-              file=sys.stderr)
+    for line in trade_lines(result):
+        print(line, file=sys.stderr)
     for problem in result.problems:
         print(f'brake-monitor calibrate: bad fit: {problem}', file=sys.stderr)
     if result.problems and not args.force:
