@@ -66,6 +66,10 @@ def hottest_rows(path: Path) -> dict:
         return {r['bag']: r for r in csv.DictReader(f) if r['hottest'] in ('1', 'True', 'yes')}
 
 
+#: extra calibrate options (main: --one-stage, --vehicle-bags)
+CALIBRATE_EXTRA: list = []
+
+
 def day_jobs(field: Path, work: Path, model: str, fit: str, order: list) -> list:
     """Return the (name, command) jobs of one model on a day set: calibrate, four evaluations."""
     model_yaml = work / f'model_{model}.yaml'
@@ -73,7 +77,7 @@ def day_jobs(field: Path, work: Path, model: str, fit: str, order: list) -> list
     fitted = work / f'fit_{model}.yaml'
     blind = [str(field / f'{b}_blind') for b in order]
     calibrate = [*cli(), 'calibrate', str(field / fit), '--params', str(model_yaml),
-                 '--out', str(fitted), '--force']
+                 '--out', str(fitted), '--force', *CALIBRATE_EXTRA]
     jobs = [(f'calibrate_{model}', calibrate)]
     for kind, extra in (('calibrated', ['--params', str(fitted)]), ('defaults', [])):
         for mode, flag in (('chain', ['--chain-state']), ('none', [])):
@@ -130,6 +134,68 @@ def table(work: Path, models: list, kind: str, fit: str = '') -> list:
     return lines
 
 
+def _fitted_values(path: Path) -> dict:
+    """Return name -> (value, std) and 'energy <bag>' -> MJ of a fit file's header."""
+    out: dict = {}
+    for line in path.read_text(encoding='utf-8').splitlines():
+        if not line.startswith('# '):
+            continue
+        text = line[2:]
+        if text.startswith('service-brake energy of '):
+            bag, mj = text[len('service-brake energy of '):].rsplit(': ', 1)
+            out[f'energy {bag}'] = float(mj.split()[0])
+        elif ': ' in text and ' +- ' in text:
+            name, rest = text.rsplit(': ', 1)
+            value, std = rest.split(' +- ')
+            try:
+                out[name] = (float(value), float(std))
+            except ValueError:
+                continue
+    return out
+
+
+def trade_table(field: Path, work: Path, models: list, fit: str) -> list:
+    """
+    Return markdown lines: the fit's heat capacities against the prior and the truth.
+
+    Per group the fitted heat capacity of one drum over the package default (the prior,
+    +-15 %: calibration.PRIORS), and the truth's at 20 degC scaled to the estimator's heat
+    fraction (0.95 of the friction power into the drum: C_true x 0.95 / f_true); the
+    engine-brake scale and the fit bag's service-brake energy against truth.yaml's.
+    """
+    import yaml
+
+    from brake_monitor.analysis.calibration import PRIORS
+    from brake_monitor.settings.model import load_config
+    truth = yaml.safe_load((field / 'truth.yaml').read_text(encoding='utf-8'))
+    groups = truth['truck']['groups']
+    true_mj = truth['bags'][fit]['energy_mj']['service_brake']
+    config = load_config([])
+    heat = config.thermal.heat_fraction if config.thermal is not None else 0.95
+    names = config.drums.names
+    head = ('| model | ' + ' | '.join(f'C {g} kJ/K (fit / prior / truth)' for g in names)
+            + ' | engine-brake scale | service energy (fit / truth) |')
+    lines = [f'the heat-capacity / energy trade on {fit} (prior sigma '
+             f'{100 * PRIORS["heat_capacity"]:.0f} %):', head,
+             '| --- |' + ' --- |' * (len(names) + 2)]
+    for m in models:
+        vals = _fitted_values(work / f'fit_{m}.yaml')
+        cells = []
+        for grp in config.drums.groups:
+            fitted = vals.get(f'heat capacity of one {grp.name} drum (J/K)', (float('nan'),))[0]
+            g = groups[grp.name]
+            true_c = g['heat_capacity_j_per_k_at_20c_mean'] * heat \
+                / g['heat_into_drum_fraction_mean']
+            prior = grp.heat_capacity_j_per_k
+            cells.append(f'{fitted / 1e3:.1f} / {prior / 1e3:.1f} / {true_c / 1e3:.1f} '
+                         f'({(fitted / prior - 1) / PRIORS["heat_capacity"]:+.1f} sigma)')
+        s, s_std = vals.get('calibration.engine_brake_scale', (float('nan'), float('nan')))
+        energy = vals.get(f'energy {fit}', float('nan'))
+        lines.append(f'| {m} | ' + ' | '.join(cells) + f' | {s:.3f} +- {s_std:.3f} | '
+                     f'{energy:.1f} / {true_mj:.1f} MJ |')
+    return lines
+
+
 def available_models() -> list:
     """Return the thermal models of the installed package (two_node where it exists)."""
     from brake_monitor.settings.schema import THERMAL_MODELS
@@ -156,8 +222,18 @@ def main() -> None:
     parser.add_argument('--jobs', type=int, default=2, help='evaluations run at once')
     parser.add_argument('--legacy', action='store_true',
                         help='the earlier set: no day, calibrated from the first thermocouples')
+    parser.add_argument('--one-stage', action='store_true',
+                        help='calibrate --fit-engine-brake: the engine-brake scale fitted '
+                             'against the thermocouples too (as before the two stages)')
+    parser.add_argument('--vehicle-bags', nargs='+', default=[], metavar='NAME',
+                        help="bags of the set for calibrate's stage 1 (their _blind "
+                             'variants: no thermocouples needed), e.g. pass_50')
     args = parser.parse_args()
     args.work.mkdir(parents=True, exist_ok=True)
+    CALIBRATE_EXTRA.extend(['--fit-engine-brake'] if args.one_stage else [])
+    if args.vehicle_bags:
+        CALIBRATE_EXTRA.extend(['--vehicle-bags',
+                                *[str(args.field / f'{b}_blind') for b in args.vehicle_bags]])
     models = args.models or available_models()
     order = [] if args.legacy else day_of(args.field)
     if order:
@@ -186,6 +262,8 @@ def main() -> None:
         print('\nuncalibrated package defaults on the _blind bags (hottest group against '
               'truth):')
         print('\n'.join(table(args.work, models, 'defaults')))
+    if order:
+        print('\n' + '\n'.join(trade_table(args.field, args.work, models, args.fit)))
     for m in models:
         print(f'\nfitted ({m}):')
         for line in (args.work / f'fit_{m}.yaml').read_text(encoding='utf-8').splitlines():

@@ -183,8 +183,12 @@ def test_calibrate_recovers_the_known_truck(known_truck, config, capsys):
     """Calibrate writes a params file that reproduces the known truck on a held-out bag."""
     tmp, (fit_bag, _), (holdout_bag, (t_b, temps_b)) = known_truck
     out = tmp / 'truck_calibration.yaml'
+    # one stage (--fit-engine-brake): the known truck's thermocouples were made with an
+    # engine-brake scale of 1.25 over a bag whose force balance says 1 (the simulator's
+    # truth is the estimator's engine model), so only the thermocouples can find it;
+    # the two-stage default is test_calibration_stages.py's
     status = cli.main(['calibrate', str(fit_bag), '--out', str(out),
-                       '--holdout', str(holdout_bag)])
+                       '--holdout', str(holdout_bag), '--fit-engine-brake'])
     text = capsys.readouterr().out
     assert status == 0, text
     assert 'held-out' in text and 'calibration.engine_brake_scale' in text

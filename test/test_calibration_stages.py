@@ -37,7 +37,7 @@ def _profile(tmp_path):
 
 @pytest.fixture(scope='module')
 def gentle_bags(tmp_path_factory):
-    """Two simulated 400 s bags of the gentle descent: ideal sensors, and noisy ones (no tunnel)."""
+    """Two simulated 400 s bags of the gentle descent: ideal sensors, noisy ones (no tunnel)."""
     tmp = tmp_path_factory.mktemp('gentle')
     profile = _profile(tmp)
     common = ('--profile', str(profile), '--speed', '45', '--seed', '3', '--duration', '400',
@@ -99,7 +99,7 @@ def test_stage1_with_noisy_gnss_within_its_standard_error(gentle_bags):
 
 
 def _synthetic(name, s_true, r_true, rng, n_windows=12, driving=False):
-    """VehicleInputs of constant-speed windows whose energies follow s_true and r_true."""
+    """Return VehicleInputs of constant-speed windows that follow s_true and r_true."""
     dt, v, mass = 0.1, 12.0, 40000.0
     steps = int(n_windows * 25.0 / dt)
     t = np.arange(steps) * dt
@@ -121,8 +121,8 @@ def _synthetic(name, s_true, r_true, rng, n_windows=12, driving=False):
 def test_stage1_separates_engine_brake_and_rolling_with_fuelled_windows():
     """Engine-braking and fuelled windows: s and r recovered; their correlation reported."""
     rng = np.random.default_rng(4)
-    bags = [_synthetic('coast', 1.3, 0.8, rng), _synthetic('climb', 1.3, 0.8, rng,
-                                                            driving=True)]
+    bags = [_synthetic('coast', 1.3, 0.8, rng),
+            _synthetic('climb', 1.3, 0.8, rng, driving=True)]
     fit = cv.fit_vehicle(bags, fit_rolling=True)
     assert fit.determined
     assert fit.engine_brake_scale == pytest.approx(1.3, abs=0.03)
@@ -165,7 +165,7 @@ def test_stage1_skips_steps_without_gnss_altitude():
 # -- stage 2: the held scale and the correlation report ---------------------------------------
 
 def _constant_bag(config, name='constant'):
-    """FitInputs of 20 min at 40 km/h and constant service power, thermocouples of the model."""
+    """Return FitInputs of 20 min at 40 km/h, constant service power, the model's readings."""
     n = 1200
     t = np.arange(n, dtype=float)
     inputs = cal.FitInputs(name, t, np.full(n, 11.0), np.full(n, 15.0), np.full(n, 8000.0),

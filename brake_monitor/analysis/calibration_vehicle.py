@@ -126,7 +126,7 @@ class VehicleFit:
 
     @property
     def determined(self) -> bool:
-        """Return True when s is determined (no problem said)."""
+        """Return True when stage 1 found s: no problem said."""
         return not self.problems
 
     def lines(self) -> list[str]:
@@ -284,7 +284,7 @@ class ScaleEstimate:
     stage1: Optional[VehicleFit]
 
     def lines(self) -> list[str]:
-        """Return the report lines (what stage 2 holds and why)."""
+        """Report what stage 2 holds and why (lines)."""
         src = (f'{100 * self.measured_fraction:.0f} % of the engine braking reported by the '
                f'bus (EEC3/ERC1): prior 1 +- {self.prior_std:.3g}')
         fit = self.stage1

@@ -178,7 +178,7 @@ def format_fit(result, groups):
                  f'least-squares iterations, Jacobian condition number '
                  f'{result.condition_number:.3g}')
     if getattr(result, 'engine_brake_held', False):
-        lines.append('  calibration.engine_brake_scale held at stage 1 (its +- is stage 1\'s)')
+        lines.append("  calibration.engine_brake_scale held at stage 1 (its +- is stage 1's)")
     lines.extend(format_trades(result))
     return lines
 
@@ -237,6 +237,9 @@ def run(args):
               'load with --params (commands) or --params-file (nodes) after the truck file',
               *[f'{n}: {v:.5g} +- {s:.3g}'
                 for n, v, s in zip(result.names, result.values, result.std_errors)],
+              *[f'service-brake energy of {b}: {e:.1f} MJ'
+                for b, e in result.braking_energy_mj.items()],
+              *[line.strip() for line in stage1_lines],
               *([f'BAD FIT, written with --force: {p}' for p in result.problems])]
     text = cal.parameters_yaml(config, result, header)
     try:
