@@ -18,8 +18,12 @@ to 1: the last is one minus the others), the effective heat capacity m_d c_d of 
 each group (written as ``drums.mass_kg`` at the configured c_d), a convection factor k_j per
 group on Eq. 10's law (h A = k_j A_j (h0 + h1 V exp(-decay V)), written as
 ``drums.outer_area_m2``), optionally Eq. 10's h1 itself (shared), the engine-brake scale s
-(``calibration.engine_brake_scale``) and each bag's initial drum temperature per group (a
-nuisance, not written). ``scipy.optimize.least_squares`` (trust region reflective, bounds).
+(``calibration.engine_brake_scale``; ``hold_engine_brake``: held at stage 1's value,
+:mod:`brake_monitor.analysis.calibration_vehicle`, as ``calibrate`` does by default) and each
+bag's initial drum temperature per group (a nuisance, not written).
+``scipy.optimize.least_squares`` (trust region reflective, bounds); the correlation matrix of
+the fitted parameters from its Jacobian (:func:`correlation_matrix`), pairs beyond
+:data:`TRADE_CORRELATION` named (:func:`trading_pairs`).
 
 A first-order model sees per group only a steady gain (beta_j P / (n_j h A)) and a time
 constant (m c / h A): scaling beta_j, m c and h A of a group together is invisible in its

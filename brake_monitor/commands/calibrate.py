@@ -4,13 +4,21 @@
 ``brake-monitor calibrate BAG... --out FILE.yaml``: fit the drum model to a truck's thermocouples.
 
 Each bag is replayed once, blind (:func:`brake_monitor.replay.recording.record_bag`); then
+two stages. Stage 1 (:mod:`brake_monitor.analysis.calibration_vehicle`): the engine-brake
+scale, a vehicle parameter, from the force balance of the bags' service-brake-free windows
+(GNSS altitude, no thermocouples; ``--vehicle-bags`` adds bags for it alone), combined with
+the prior of its source (the bus's EEC3/ERC1 1 +- 0.05, a model's 1 +- 0.30). Stage 2:
 ``scipy.optimize.least_squares`` fits the drum model alone against the thermocouples
-(:mod:`brake_monitor.analysis.calibration`): brake force share, effective heat capacity and
-convection factor of each drum group, the engine-brake scale, (``--fit-speed-law``) Eq. 10's
-h1, and each bag's initial drum temperatures. Prints per bag and group MAE, RMSE and maximum
-error on the fitted and the ``--holdout`` bags, the fitted values with their standard errors,
-and writes a ``--params-file`` YAML. A bad fit (too little braking, a parameter at its bound,
-a singular Jacobian) is named on stderr and not written unless ``--force`` (exit status 1).
+(:mod:`brake_monitor.analysis.calibration`) with that scale held: brake force share,
+effective heat capacity and convection factor of each drum group, (``--fit-speed-law``)
+Eq. 10's h1, the model's radiation / hub terms, and each bag's initial drum temperatures
+(``--fit-engine-brake``: the scale fitted here too, one stage, as before). Prints per bag and
+group MAE, RMSE and maximum error on the fitted and the ``--holdout`` bags, the fitted values
+with their standard errors, the largest parameter correlations, and writes a
+``--params-file`` YAML. A bad fit (too little braking, a parameter at its bound, a singular
+Jacobian) is named on stderr and not written unless ``--force`` (exit status 1); two
+parameters that trade (|rho| > 0.9: the bags determine their combination only) are named on
+stderr, and the file is written.
 """
 
 import math
