@@ -280,7 +280,9 @@ def test_evaluate_table_csv_and_plot(known_truck, tmp_path, capsys):
     """Per bag and group scores, blind, against the thermocouples; calibrated beats default."""
     tmp, (fit_bag, _), (holdout_bag, _) = known_truck
     calib = tmp / 'eval_calibration.yaml'
-    assert cli.main(['calibrate', str(fit_bag), '--out', str(calib)]) == 0
+    # --fit-engine-brake: the known truck's scale 1.25 is in its thermocouples only (see
+    # test_calibrate_recovers_the_known_truck)
+    assert cli.main(['calibrate', str(fit_bag), '--out', str(calib), '--fit-engine-brake']) == 0
     maes = {}
     for name, params in (('default', []), ('calibrated', ['--params', str(calib)])):
         out_csv, out_png = tmp_path / f'{name}.csv', tmp_path / f'{name}.png'
