@@ -129,9 +129,11 @@ def test_stage1_separates_engine_brake_and_rolling_with_fuelled_windows():
     assert fit.rolling_scale == pytest.approx(0.8, abs=0.03)
     assert -1.0 < fit.correlation < 0.0  # more engine braking, less rolling
     assert any('rolling resistance factor' in line for line in fit.lines())
-    # without the climb s and r are nearly one column: they trade
+    # without the climb s and r are nearly one column: they trade, or are not separable
     alone = cv.fit_vehicle(bags[:1], fit_rolling=True)
     assert abs(alone.correlation) > abs(fit.correlation)
+    if abs(alone.correlation) > cv.MAX_SCALE_ROLLING_CORRELATION:
+        assert 'not separable' in alone.problems[0]
 
 
 def test_stage1_says_when_it_cannot_determine_the_scale():

@@ -19,7 +19,8 @@ with E_x = sum F_x v dt over the window's steps (the forces the replay formed; E
 scale), h the GNSS altitude (SPN 580) averaged over +-:data:`ALTITUDE_AVERAGE_S` around each
 end (a constant GNSS bias cancels; the filtered grade is not used: its force-balance
 measurement already assumes s), and r an optional factor on the rolling resistance of Eq. 4
-(``--fit-rolling``; fuelled windows, a climb, separate it from s). Weighted least squares
+(``fit_rolling``, calibrate's default: a wrong rolling law then cannot bias s; fuelled
+windows, a climb, separate the two; reported, not applied). Weighted least squares
 over the windows; the standard errors from the residuals' scatter (reduced chi^2, at least
 1), the correlation of s and r from the same covariance.
 """
@@ -57,6 +58,8 @@ MIN_WINDOWS = 3
 #: forms it (calibration.PRIORS['engine_brake']). Standard deviations about 1.
 BUS_PRIOR_STD = 0.05
 MODEL_PRIOR_STD = 0.30
+#: Beyond this |correlation| of s and r (fit_rolling) the windows do not separate them.
+MAX_SCALE_ROLLING_CORRELATION = 0.995
 #: Gravity (m/s^2).
 G = 9.80665
 
@@ -267,6 +270,10 @@ def fit_vehicle(bags: Sequence[VehicleInputs], fit_rolling: bool = False,
     corr = 0.0
     if fit_rolling and std[0] > 0 and std[1] > 0:
         corr = float(cov[0, 1] / (std[0] * std[1]))
+    if fit_rolling and abs(corr) > MAX_SCALE_ROLLING_CORRELATION:
+        problems.append(f'the engine-brake scale and the rolling factor are not separable '
+                        f'(correlation {corr:+.3f}): the bags need fuelled windows too')
+        return VehicleFit(1.0, math.inf, 1.0, 0.0, corr, windows, problems, fit_rolling)
     r = float(theta[1]) if fit_rolling else 1.0
     r_std = float(std[1]) if fit_rolling else 0.0
     return VehicleFit(float(theta[0]), float(std[0]), r, r_std, corr, windows, problems,

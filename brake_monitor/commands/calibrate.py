@@ -55,9 +55,11 @@ def add_arguments(parser):
     parser.add_argument('--vehicle-bags', nargs='+', default=[], metavar='BAG',
                         help='more bags for stage 1 (the engine-brake scale from the force '
                              'balance of service-brake-free driving; no thermocouples needed)')
-    parser.add_argument('--fit-rolling', action='store_true',
-                        help='stage 1 also fits a factor on the rolling resistance (Eq. 4; '
-                             'reported, not applied: fuelled windows separate it)')
+    parser.add_argument('--fixed-rolling', action='store_true',
+                        help='stage 1 takes the rolling resistance as configured (Eq. 4); by '
+                             'default it fits a factor on it beside the engine-brake scale '
+                             '(reported, not applied), so that a wrong rolling law cannot '
+                             'bias the scale: fuelled windows separate the two')
     parser.add_argument('--fit-engine-brake', action='store_true',
                         help='fit the engine-brake scale against the thermocouples with the '
                              'drum parameters (one stage, as before: it trades with the heat '
@@ -94,13 +96,14 @@ def use_true_power(inputs):
     print('drum model fed the true service-brake power (truth/brake_power) of each bag')
 
 
-def vehicle_stage(inputs, fit_rolling=False):
+def vehicle_stage(inputs, fit_rolling=True):
     """
     Return ``((value, std) of the engine-brake scale to hold, report lines)``: stage 1.
 
     The force balance of the bags' service-brake-free windows
-    (:func:`brake_monitor.analysis.calibration_vehicle.fit_vehicle`), combined with the prior
-    of the source of the engine braking (the bus or a model).
+    (:func:`brake_monitor.analysis.calibration_vehicle.fit_vehicle`; ``fit_rolling``: with a
+    factor on the rolling resistance beside the scale, as calibrate does by default),
+    combined with the prior of the source of the engine braking (the bus or a model).
     """
     import numpy as np
 
@@ -220,7 +223,7 @@ def run(args):
         more = record_all(getattr(args, 'vehicle_bags', None) or [], args.params, args.topic,
                           'stage 1')
         hold, stage1_lines = vehicle_stage([r.inputs for r in fitted + more],
-                                           getattr(args, 'fit_rolling', False))
+                                           not getattr(args, 'fixed_rolling', False))
     result = cal.fit(config, [r.inputs for r in fitted], [r.inputs for r in held],
                      fit_h1=args.fit_speed_law,
                      model_name=model,
