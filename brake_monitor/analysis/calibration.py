@@ -83,6 +83,13 @@ EMISSIVITY_BOUNDS = (0.05, 1.0)
 TWO_NODE_PRIORS = {'hub_capacity': 0.5, 'conductance_min_w_per_k': 5.0, 'hub_convection': 0.5}
 TWO_NODE_BOUNDS = {'hub_capacity': (0.1, 5.0), 'conductance': (0.0, 200.0),
                    'hub_convection': (0.0, 5.0)}
+#: two_node: prior standard deviation (K) of each fitted bag's hub start temperature around
+#: the standstill split of its drum start (:func:`hub_start_c`, the configured hub terms).
+#: Free, the hub start traded with the flange conductance (|rho| 0.98-0.997 on the field
+#: set's descent7k_40): conductance 1.8-2.8 W/K against the truck's 6-8, and a fit that did
+#: not transfer to a day whose hubs come from the replay before (descent7k_40 18.9 K MAE);
+#: tied, 3.9-6.2 W/K and 10.7 K (benchmarks/bench_field_calibration.py).
+HUB_START_PRIOR_K = 10.0
 #: Steps of the drum model solved in closed form at once (open_loop_temperatures).
 _CHUNK = 2048
 
@@ -430,6 +437,7 @@ class _Layout:
             self.conductance0 = np.asarray(p['two_node.conductance_w_per_k'], dtype=float)
             self.hub_conv0 = np.asarray(p['two_node.hub_convection_factor'], dtype=float)
         self.bags = bags
+        self._two_node_model: Any = None  # two_node: the configured model (hub start prior)
         self.i_share = 0
         self.i_cap = g - 1
         self.i_conv = 2 * g - 1
@@ -506,6 +514,19 @@ class _Layout:
             return None
         return x[self.i_hub0 + self.g * b:self.i_hub0 + self.g * (b + 1)]
 
+    def _hub_start_priors(self, x: Floats) -> list[float]:
+        """Return each bag's hub start minus the standstill split, over HUB_START_PRIOR_K."""
+        if self._two_node_model is None:
+            self._two_node_model = make_thermal_model('two_node', self.config)
+        out: list[float] = []
+        for b, bag in enumerate(self.bags):
+            hubs = self.hub_initial(x, b)
+            assert hubs is not None  # fit_two_node
+            want = hub_start_c(self._two_node_model, self.initial(x, b),
+                               float(bag.ambient_c[0]))
+            out.extend(float(v) for v in (hubs - want) / HUB_START_PRIOR_K)
+        return out
+
     def priors(self, x: Floats) -> Floats:
         """Return the prior residuals (theta - theta_0) / sigma."""
         g, nom = self.g, self.nominal
@@ -525,6 +546,7 @@ class _Layout:
             out.extend((x[i + g:i + 2 * g] - self.conductance0) / width)
             out.extend((x[i + 2 * g:i + 3 * g] - self.hub_conv0)
                        / TWO_NODE_PRIORS['hub_convection'])
+            out.extend(self._hub_start_priors(x))
         out.append((x[self.i_eb] - nom.engine_brake_scale) / PRIORS['engine_brake'])
         return np.array(out, dtype=float)
 
