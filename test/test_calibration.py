@@ -183,8 +183,12 @@ def test_calibrate_recovers_the_known_truck(known_truck, config, capsys):
     """Calibrate writes a params file that reproduces the known truck on a held-out bag."""
     tmp, (fit_bag, _), (holdout_bag, (t_b, temps_b)) = known_truck
     out = tmp / 'truck_calibration.yaml'
+    # one stage (--fit-engine-brake): the known truck's thermocouples were made with an
+    # engine-brake scale of 1.25 over a bag whose force balance says 1 (the simulator's
+    # truth is the estimator's engine model), so only the thermocouples can find it;
+    # the two-stage default is test_calibration_stages.py's
     status = cli.main(['calibrate', str(fit_bag), '--out', str(out),
-                       '--holdout', str(holdout_bag)])
+                       '--holdout', str(holdout_bag), '--fit-engine-brake'])
     text = capsys.readouterr().out
     assert status == 0, text
     assert 'held-out' in text and 'calibration.engine_brake_scale' in text
@@ -276,7 +280,9 @@ def test_evaluate_table_csv_and_plot(known_truck, tmp_path, capsys):
     """Per bag and group scores, blind, against the thermocouples; calibrated beats default."""
     tmp, (fit_bag, _), (holdout_bag, _) = known_truck
     calib = tmp / 'eval_calibration.yaml'
-    assert cli.main(['calibrate', str(fit_bag), '--out', str(calib)]) == 0
+    # --fit-engine-brake: the known truck's scale 1.25 is in its thermocouples only (see
+    # test_calibrate_recovers_the_known_truck)
+    assert cli.main(['calibrate', str(fit_bag), '--out', str(calib), '--fit-engine-brake']) == 0
     maes = {}
     for name, params in (('default', []), ('calibrated', ['--params', str(calib)])):
         out_csv, out_png = tmp_path / f'{name}.csv', tmp_path / f'{name}.png'

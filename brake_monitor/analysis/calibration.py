@@ -18,8 +18,12 @@ to 1: the last is one minus the others), the effective heat capacity m_d c_d of 
 each group (written as ``drums.mass_kg`` at the configured c_d), a convection factor k_j per
 group on Eq. 10's law (h A = k_j A_j (h0 + h1 V exp(-decay V)), written as
 ``drums.outer_area_m2``), optionally Eq. 10's h1 itself (shared), the engine-brake scale s
-(``calibration.engine_brake_scale``) and each bag's initial drum temperature per group (a
-nuisance, not written). ``scipy.optimize.least_squares`` (trust region reflective, bounds).
+(``calibration.engine_brake_scale``; ``hold_engine_brake``: held at stage 1's value,
+:mod:`brake_monitor.analysis.calibration_vehicle`, as ``calibrate`` does by default) and each
+bag's initial drum temperature per group (a nuisance, not written).
+``scipy.optimize.least_squares`` (trust region reflective, bounds); the correlation matrix of
+the fitted parameters from its Jacobian (:func:`correlation_matrix`), pairs beyond
+:data:`TRADE_CORRELATION` named (:func:`trading_pairs`).
 
 A first-order model sees per group only a steady gain (beta_j P / (n_j h A)) and a time
 constant (m c / h A): scaling beta_j, m c and h A of a group together is invisible in its
@@ -34,6 +38,7 @@ from dataclasses import dataclass, field, replace
 import math
 from typing import Any, Optional, Sequence, TYPE_CHECKING, Union
 
+from brake_monitor.analysis.calibration_vehicle import VehicleInputs
 from brake_monitor.errors import InputError
 from brake_monitor.physics.drum_model import drum_power_split_w
 from brake_monitor.physics.thermal_model import make_thermal_model
@@ -78,6 +83,13 @@ EMISSIVITY_BOUNDS = (0.05, 1.0)
 TWO_NODE_PRIORS = {'hub_capacity': 0.5, 'conductance_min_w_per_k': 5.0, 'hub_convection': 0.5}
 TWO_NODE_BOUNDS = {'hub_capacity': (0.1, 5.0), 'conductance': (0.0, 200.0),
                    'hub_convection': (0.0, 5.0)}
+#: two_node: prior standard deviation (K) of each fitted bag's hub start temperature around
+#: the standstill split of its drum start (:func:`hub_start_c`, the configured hub terms).
+#: Free, the hub start traded with the flange conductance (|rho| 0.98-0.997 on the field
+#: set's descent7k_40): conductance 1.8-2.8 W/K against the truck's 6-8, and a fit that did
+#: not transfer to a day whose hubs come from the replay before (descent7k_40 18.9 K MAE);
+#: tied, 3.9-6.2 W/K and 10.7 K (benchmarks/bench_field_calibration.py).
+HUB_START_PRIOR_K = 10.0
 #: Steps of the drum model solved in closed form at once (open_loop_temperatures).
 _CHUNK = 2048
 
@@ -107,6 +119,12 @@ class FitInputs:
     #: bags); ``power_override_w`` set to it: the fit sees the true input (model fidelity)
     truth_power_w: Optional[Floats] = None
     power_override_w: Optional[Floats] = None
+    #: calibrate stage 1 (analysis/calibration_vehicle.py): the replay's force balance, and
+    #: the rolling resistance formed per step (a fitted rolling factor r moves
+    #: (1 - r) F_roll into the service-brake force)
+    vehicle: Optional[VehicleInputs] = None
+    rolling_force_n: Optional[Floats] = None
+    rolling_scale: float = 1.0
 
     def service_power_w(self, scale: float) -> Floats:
         """Return the service-brake friction power of all drums (W) per step."""
@@ -117,6 +135,8 @@ class FitInputs:
     def service_force_n(self, scale: float) -> Floats:
         """Return the service-brake force (N) with the engine braking force times ``scale``."""
         f = self.rest_force_n - (scale / self.engine_brake_scale) * self.engine_brake_force_n
+        if self.rolling_force_n is not None and self.rolling_scale != 1.0:
+            f = f + (1.0 - self.rolling_scale) * self.rolling_force_n
         return np.where(self.gated, 0.0, np.maximum(f, 0.0))
 
     def braking_energy_j(self, scale: Optional[float] = None) -> float:
@@ -383,6 +403,13 @@ class FitResult:
     condition_number: float
     #: two_node: each fitted bag's fitted hub start temperatures per group (not written)
     hub_initial_c: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    #: the fitted (free) parameters' names, their correlation matrix, and the pairs with
+    #: |rho| > TRADE_CORRELATION: (name, name, rho)
+    free_names: list[str] = field(default_factory=list)
+    correlation: Optional[Floats] = None
+    trades: list[tuple[str, str, float]] = field(default_factory=list)
+    #: the engine-brake scale was held (stage 1), not fitted
+    engine_brake_held: bool = False
 
 
 class _Layout:
@@ -410,6 +437,7 @@ class _Layout:
             self.conductance0 = np.asarray(p['two_node.conductance_w_per_k'], dtype=float)
             self.hub_conv0 = np.asarray(p['two_node.hub_convection_factor'], dtype=float)
         self.bags = bags
+        self._two_node_model: Any = None  # two_node: the configured model (hub start prior)
         self.i_share = 0
         self.i_cap = g - 1
         self.i_conv = 2 * g - 1
@@ -486,6 +514,19 @@ class _Layout:
             return None
         return x[self.i_hub0 + self.g * b:self.i_hub0 + self.g * (b + 1)]
 
+    def _hub_start_priors(self, x: Floats) -> list[float]:
+        """Return each bag's hub start minus the standstill split, over HUB_START_PRIOR_K."""
+        if self._two_node_model is None:
+            self._two_node_model = make_thermal_model('two_node', self.config)
+        out: list[float] = []
+        for b, bag in enumerate(self.bags):
+            hubs = self.hub_initial(x, b)
+            assert hubs is not None  # fit_two_node
+            want = hub_start_c(self._two_node_model, self.initial(x, b),
+                               float(bag.ambient_c[0]))
+            out.extend(float(v) for v in (hubs - want) / HUB_START_PRIOR_K)
+        return out
+
     def priors(self, x: Floats) -> Floats:
         """Return the prior residuals (theta - theta_0) / sigma."""
         g, nom = self.g, self.nominal
@@ -505,6 +546,7 @@ class _Layout:
             out.extend((x[i + g:i + 2 * g] - self.conductance0) / width)
             out.extend((x[i + 2 * g:i + 3 * g] - self.hub_conv0)
                        / TWO_NODE_PRIORS['hub_convection'])
+            out.extend(self._hub_start_priors(x))
         out.append((x[self.i_eb] - nom.engine_brake_scale) / PRIORS['engine_brake'])
         return np.array(out, dtype=float)
 
@@ -548,7 +590,8 @@ def model_errors(config: Config, params: CalibrationParameters, bag: FitInputs,
 
 def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] = (),
         fit_h1: bool = False, model_name: str = 'paper',
-        min_rise_k: float = MIN_RISE_K, lag_s: float = 0.0) -> FitResult:
+        min_rise_k: float = MIN_RISE_K, lag_s: float = 0.0,
+        hold_engine_brake: Optional[tuple[float, float]] = None) -> FitResult:
     """
     Fit the drum model of ``config`` to the thermocouples of ``bags``; return a FitResult.
 
@@ -557,7 +600,10 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
     :func:`hub_start_c`). ``fit_h1`` also fits Eq. 10's h1 (needs bags at several speeds).
     ``lag_s``: the thermocouples' lag (:func:`model_errors`). two_node also fits the hub heat
     capacity, flange conductance and hub convection factor of each group and each bag's hub
-    start temperatures. InputError: a bag without thermocouples of any group.
+    start temperatures. ``hold_engine_brake``: (value, std) of the engine-brake scale from
+    stage 1 (analysis/calibration_vehicle.py), held, not fitted (its std reported). The
+    parameters' correlation matrix (:func:`correlations`) names the pairs that trade.
+    InputError: a bag without thermocouples of any group.
     """
     from scipy.optimize import least_squares
     if not bags:
@@ -584,13 +630,32 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
 
     lo, hi = layout.bounds()
     x0 = np.clip(layout.x0(), lo, hi)
-    sol = least_squares(residuals, x0, bounds=(lo, hi), x_scale='jac', method='trf')
-    x = sol.x
+    free = np.ones(layout.size, dtype=bool)
+    if hold_engine_brake is not None:  # stage 1's vehicle parameter, held
+        free[layout.i_eb] = False
+        x0[layout.i_eb] = float(np.clip(hold_engine_brake[0], lo[layout.i_eb],
+                                        hi[layout.i_eb]))
+
+    def full(xf: Floats) -> Floats:
+        x = x0.copy()
+        x[free] = xf
+        return x
+
+    sol = least_squares(lambda xf: residuals(full(xf)), x0[free], bounds=(lo[free], hi[free]),
+                        x_scale='jac', method='trf')
+    x = full(sol.x)
     params = layout.parameters(x)
     jac = sol.jac
     n_data = len(sol.fun) - len(layout.priors(x))
     problems: list[str] = []
-    std, cond = _standard_errors(jac, sol.fun, n_data, layout.size)
+    std_free, cond = _standard_errors(jac, sol.fun, n_data, int(free.sum()))
+    std = np.zeros(layout.size)
+    std[free] = std_free
+    if hold_engine_brake is not None:
+        std[layout.i_eb] = float(hold_engine_brake[1])
+    x_names = _x_names(layout, config)
+    corr = correlation_matrix(jac, sol.fun, n_data)
+    trades = trading_pairs(corr, [n for n, f in zip(x_names, free) if f])
     if not math.isfinite(cond) or cond > 1e10:
         problems.append(f'singular Jacobian (condition number {cond:.3g}): the bags do not '
                         'determine the parameters')
@@ -626,7 +691,9 @@ def fit(config: Config, bags: Sequence[FitInputs], holdout: Sequence[FitInputs] 
         hub_initial[bag.name] = tuple(float(v) for v in hubs)
     return FitResult(params, names, values, errors, initial, stats,
                      {b.name for b in holdout}, problems, energy, rise, float(sol.cost),
-                     int(sol.nfev), cond, hub_initial)
+                     int(sol.nfev), cond, hub_initial,
+                     [n for n, f in zip(x_names, free) if f], corr, trades,
+                     hold_engine_brake is not None)
 
 
 def truth_errors(config: Config, result: FitResult, bag: FitInputs,
@@ -688,6 +755,54 @@ def _standard_errors(jac: Floats, fun: Floats, n_data: int, size: int
     except np.linalg.LinAlgError:
         return np.full(size, math.nan), math.inf
     return np.sqrt(np.maximum(np.diag(cov), 0.0)), cond
+
+
+#: Two fitted parameters whose estimates correlate beyond this trade: the bags determine a
+#: combination of them, not each (said by calibrate).
+TRADE_CORRELATION = 0.9
+
+
+def correlation_matrix(jac: Floats, fun: Floats, n_data: int) -> Floats:
+    """Return the fitted parameters' correlation matrix from the Jacobian, (J'J)^-1 scaled."""
+    j = np.asarray(jac, dtype=float)
+    cov = np.linalg.pinv(j.T @ j)
+    d = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    d = np.where(d > 0.0, d, 1.0)
+    return np.clip(cov / np.outer(d, d), -1.0, 1.0)
+
+
+def trading_pairs(corr: Floats, names: Sequence[str],
+                  limit: float = TRADE_CORRELATION) -> list[tuple[str, str, float]]:
+    """Return (name, name, rho) of every pair of parameters with |rho| > ``limit``."""
+    out = []
+    n = len(names)
+    for a in range(n):
+        for b in range(a + 1, n):
+            if abs(corr[a, b]) > limit:
+                out.append((names[a], names[b], float(corr[a, b])))
+    return sorted(out, key=lambda p: -abs(p[2]))
+
+
+def _x_names(layout: _Layout, config: Config) -> list[str]:
+    """Return a short name of each element of the fit's parameter vector (its order)."""
+    groups = config.drums.names
+    names = [f'share[{g}]' for g in groups[:-1]]
+    names += [f'heat_capacity[{g}]' for g in groups]
+    names += [f'convection[{g}]' for g in groups]
+    if layout.fit_h1:
+        names.append('h1')
+    if layout.fit_radiation:
+        names.append('emissivity')
+    if layout.fit_two_node:
+        for what in ('hub_capacity', 'conductance', 'hub_convection'):
+            names += [f'{what}[{g}]' for g in groups]
+    names.append('engine_brake_scale')
+    for bag in layout.bags:
+        names += [f'T0[{bag.name}:{g}]' for g in groups]
+    if layout.fit_two_node:
+        for bag in layout.bags:
+            names += [f'hub_T0[{bag.name}:{g}]' for g in groups]
+    return names
 
 
 def _physical(layout: _Layout, x: Floats, std: Floats, config: Config
