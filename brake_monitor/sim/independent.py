@@ -58,6 +58,9 @@ class IndependentTruck(Truck):
         self._route_heading = route.heading.tolist()
         self._route_step = float(route.x[1] - route.x[0])
         self.drag_area_m2 = v.drag_coefficient * v.frontal_area_m2
+        # issue 9: each drum's lining fade (sim/lining.py), the truck's own draw
+        self.lining_fade = truth.lining.draw_fade(self.drums.count,
+                                                  np.random.default_rng([truck_seed, 14]))
 
     # -- state of this step ------------------------------------------------------------------
     def advance(self, t_s: float, chainage_m: float, dt_s: float, air_density: float) -> None:
@@ -129,6 +132,10 @@ class IndependentTruck(Truck):
             speed_mps, math.cos(theta)) + air
 
     # -- drums -------------------------------------------------------------------------------
+    def lining_factor(self, temp_c: Any, speed_mps: float) -> Any:
+        """Return each drum's brake-gain factor mu(T, v) / mu_cold (sim/lining.py: fade)."""
+        return self.truth.lining.factor(temp_c, speed_mps, self.lining_fade)
+
     def thermal(self, ambient_c: float) -> TwoNodeDrums:
         """Return the two-node drums at their start temperatures (warm from earlier driving)."""
         h = self.truth.hubs
@@ -159,6 +166,7 @@ class IndependentTruck(Truck):
                 int(r): round(eng.compression_brake_nm(r), 1) for r in rpm},
             'wind_from_deg': round(math.degrees(self.wind.from_rad) % 360.0, 1),
             'hubs': self.hubs.as_dict(),
+            'lining_fade_fraction': [round(float(x), 4) for x in self.lining_fade],
         }
 
 

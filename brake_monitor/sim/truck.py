@@ -323,6 +323,10 @@ class Truck:
         force = res.air_drag_force(speed_mps, self.vehicle, air_density)
         return force  # type: ignore[return-value]
 
+    def lining_factor(self, temp_c: Floats, speed_mps: float) -> Optional[Floats]:
+        """Return each drum's brake-gain factor mu(T, v) / mu_cold; None: constant (paper)."""
+        return None
+
     def thermal(self, ambient_c: float) -> OneNodeDrums:
         """Return the drums' thermal model at the start (initial_drum_rise_k above ambient)."""
         return OneNodeDrums(self.drums, np.full(self.drums.count, ambient_c
@@ -506,6 +510,7 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
     drum_t: list[Floats] = []
     drum_q: list[Floats] = []
     hub_t: list[Floats] = []
+    lining_f: list[Floats] = []
     length = profile.length_m
     while x < length and (duration_s is None or t < duration_s):
         i, grade, z, amb, pres, rho = road.at(x)
@@ -513,8 +518,11 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
         ctl = drv.step(t, dt_s, s, v, gearbox.gear, gearbox.shifting)
         gearbox.request(tr, t, v, ctl.shift_to)
         rpm, engaged, t_drive, t_eb, t_avail, f_drive, f_eb = gearbox.engine(tr, ctl, t, v)
+        lining = tr.lining_factor(thermal.temp_c, v)  # issue 9: fade (independent truth)
         f_ret, t_ret, f_drums, f_sb, f_roll, f_air, f_g = _resisting_forces(
-            tr, road, i, v, rho, ctl, chamber, dt_s)
+            tr, road, i, v, rho, ctl, chamber, dt_s, lining)
+        if lining is not None:
+            lining_f.append(lining)
         f_net = f_drive - f_g - f_roll - f_air - f_eb - f_ret - f_sb
         a = f_net / m_eff
         v_new = max(v + a * dt_s, 0.0)
@@ -552,6 +560,8 @@ def simulate(profile: RoadProfile, config: Config, speed_kmh: Optional[float] = 
     arrays = _arrays(rows, drum_t, drum_q)
     if hub_t and len(hub_t[0]):
         arrays['hub_temp_c'] = np.array(hub_t)
+    if lining_f:  # N x drums: mu(T, v) / mu_cold of each drum (sim/lining.py)
+        arrays['lining_factor'] = np.array(lining_f)
     result = SimResult(profile, config, drums, truck_settings, driver_settings, ambient, seed,
                        dt_s, m, tr.retarder_reference_torque_nm, arrays, ledger)
     result.truth_parameters = tr.parameters()
@@ -688,17 +698,21 @@ class _BrakeChamber:
 
 
 def _resisting_forces(truck: Truck, road: _RoadTable, i: int, v: float, rho: float,
-                      ctl: Controls, chamber: _BrakeChamber, dt_s: float
+                      ctl: Controls, chamber: _BrakeChamber, dt_s: float,
+                      lining: Optional[Floats] = None
                       ) -> tuple[float, float, Floats, float, float, float, float]:
     """
     Return the forces against the motion in road interval ``i`` at speed ``v`` (N).
 
     ``(retarder, retarder propshaft torque N m, service brake at each drum, service brake,
     rolling (Eq. 3-4), air (Eq. 5), grade (Eq. 3))``; the brake chamber advances ``dt_s``.
+    ``lining``: each drum's friction factor (fade, sim/lining.py); None: the cold gains.
     """
     f_ret = min(ctl.retarder_demand_n, truck.retarder_force_max_n(v))
     t_ret = truck.retarder_torque_nm(f_ret)
     f_drums = chamber.step(ctl.brake_demand_kpa, dt_s)
+    if lining is not None:
+        f_drums = f_drums * lining
     f_sb = float(f_drums.sum())
     f_roll = truck.rolling_force_n(v, road.cos_t[i])
     f_air = truck.air_force_n(v, rho)

@@ -11,7 +11,8 @@ engine braking torque. Kept for the unit tests that were written against it.
 :mod:`brake_monitor.sim.roadload`, :mod:`brake_monitor.sim.thermal`): engine friction and
 accessory losses reported in EEC3, a compression brake reported by the engine retarder in ERC1,
 indicated torque in EEC1, its own rolling and wind-dependent drag laws, drum and hub nodes per
-drum, and drums that start warm.
+drum, drums that start warm, and linings whose friction fades with temperature
+(:mod:`brake_monitor.sim.lining`), so the brake gain is not constant.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from brake_monitor.sim.engine import EngineMaps
+from brake_monitor.sim.lining import LiningFriction
 from brake_monitor.sim.roadload import RoadLoadLaw
 from brake_monitor.sim.thermal import HubSettings
 
@@ -33,3 +35,5 @@ class IndependentTruth:
     engine: EngineMaps = field(default_factory=EngineMaps)
     road: RoadLoadLaw = field(default_factory=RoadLoadLaw)
     hubs: HubSettings = field(default_factory=HubSettings)
+    # issue 9: the linings' friction falls with temperature (fade) and speed (sim/lining.py)
+    lining: LiningFriction = field(default_factory=LiningFriction)
