@@ -51,6 +51,19 @@ estimator:
       profile.grade_std: 0.001             # surveyed profile: ~0.1 % grade
       profile.period_m: 25.0               # profile errors correlate along the road
       profile.max_chainage_std_m: 30.0
+    service_brake:                         # issue 9: service-brake force from the pedal
+      use_pedal: true                      # EBC1 SPN 521: learn the gain, then gain x pedal
+      pedal_threshold_fraction: 0.045      # push-out 36 kPa of 800 kPa (20-50 kPa typical)
+      lag_s: 0.3                           # chamber fill (FMVSS 121: 60 psi within 0.45 s)
+      gain_prior_n: 0.0                    # 0: mass x full_pedal_decel / (1 - threshold)
+      full_pedal_decel_mps2: 6.0           # UNECE R13 N3 >= 5.0 m/s^2, with margin
+      gain_prior_std_fraction: 0.3
+      gain_change_std_per_sqrt_km: 0.05    # fade: -15 % over a hot 7 km descent
+      learned_std_fraction: 0.05           # the pedal force replaces the balance below 5 %
+      pedal_resolution_fraction: 0.004     # SPN 521: 0.4 %/bit
+      white_fraction: 0.05                 # chamber dynamics, drum spread
+      white_time_s: 2.0
+      threshold_std_fraction: 0.01         # +-10 kPa of 800 (the 20-50 kPa range at 2 sigma)
     drum:
       thermal_model: "paper"
       initial_temperature_std_c: [10.0, 10.0, 10.0]   # one per drums.groups

@@ -26,6 +26,11 @@ At each step the service-brake force follows from the energy balance (Eq. 2, 6, 
 force with the estimated grade, rolling and air resistance (Eq. 3-5, air density from AMB),
 engine braking (Table 6 at the measured engine speed or Eq. 15, Eq. 14 to the wheels) while
 the fuel is cut, retarder (ERC1), and m a with a from speed differences.
+
+With the brake pedal on the bus (EBC1 SPN 521) and its gain learned by the grade filter
+(issue 9, :mod:`brake_monitor.estimation.service_brake`), the drum filter's service-brake
+force is the pedal's ``K0 max(kappa u - omega, 0)`` with the brake law's error budget instead; the Estimate's
+``service_brake_source`` says which (``energy_balance`` or ``pedal``).
 """
 
 from collections import deque
@@ -43,6 +48,8 @@ from brake_monitor.estimation.grade_profile import ProfileGrade
 from brake_monitor.estimation.mass import CvwMass, mass_source, mass_source_label, \
     MASS_SOURCES
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
+from brake_monitor.estimation.service_brake import pedal_force, PedalChamber, PedalForce, \
+    law_relative_std, pushed_out, service_source_label, ServiceBrakeParams
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \
@@ -135,6 +142,12 @@ class Estimate:
     # issue 9: the drum filter's start, code of drum_state_file.INITIAL_STATES (0 none yet,
     # 1 a state file, 2 the warm prior, 3 the cold prior)
     drum_initial_state: float = 0.0
+    # issue 9: the service-brake force from the pedal (estimation/service_brake.py)
+    service_brake_source: float = 0.0  # code of SERVICE_BRAKE_SOURCES (0 balance, 1 pedal)
+    brake_gain_n: float = math.nan  # K0 kappa: tyre force at full pedal above threshold
+    brake_gain_std_n: float = math.nan
+    pedal_applied_fraction: float = math.nan  # u - omega / kappa, lagged pedal above the
+    # learned threshold (NaN: no pedal)
 
     def temperature_of(self, group: str) -> tuple[float, float]:
         """Return ``(temperature_c, std_c)`` of drum group ``group``."""
@@ -203,8 +216,16 @@ class Estimator:
                                                                        source))
         # the mass is a state of the grade filter: prior vehicle.mass_kg, drum.mass_std_fraction
         grade_params = GradeFilterParams.from_params(params, source)
+        # the service-brake gain is a state of the grade filter too (issue 9)
+        self.service = ServiceBrakeParams.from_params(params, source)
         self.grade = GradeEstimator(grade_params, config.vehicle.mass_kg,
-                                    self.drum.params.mass_std_fraction)
+                                    self.drum.params.mass_std_fraction,
+                                    self.service.gain_prior_std_fraction,
+                                    self.service.gain_change_std_per_sqrt_km,
+                                    self.service.pedal_threshold_fraction,
+                                    self.service.threshold_std_fraction)
+        self.pedal_chamber = PedalChamber(self.service)
+        self.brake_gain_prior_n = self.service.prior_gain_n(config.vehicle.mass_kg)
         self.balance_window = ForceBalanceWindow(grade_params)
         self._init_drum_start(params, source)
         self.profile_grade = ProfileGrade(grade_params)  # a road profile's grade (issue 9)
@@ -240,7 +261,7 @@ class Estimator:
         self._last_altitude: Optional[float] = None
         self.counters = {'measurements': 0, 'estimates': 0, 'late': 0,
                          'repeated_altitude': 0, 'gaps': 0, 'gap_s': 0.0,
-                         'brake_switch_disagreements': 0}
+                         'brake_switch_disagreements': 0, 'pedal_force_steps': 0}
         # Every measurement passes the plausibility table first (dropped ones are counted in
         # self.counters); the brake switches are checked against the energy balance.
         limits = PlausibilityLimits.from_params(params, config.vehicle.mass_kg, source)
@@ -483,7 +504,8 @@ class Estimator:
         resist: float = balance.resistance_n  # type: ignore[assignment]
         f_raw = max(net, 0.0)
         braking = self._brake_switch(t)
-        self._force_balance(t, speed, gear, braking, forces, rho, mass)
+        lagged = self._pedal_lagged(t)
+        self._force_balance(t, speed, gear, braking, forces, rho, mass, lagged)
         force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
         if p.require_brake_switch and braking is False and not self._switch_disagrees(
                 t, f_raw, mass, grade, force_std):
@@ -492,6 +514,11 @@ class Estimator:
         else:
             f_sb = f_raw
             coupled = bool(braking) or f_raw > 0.0
+        from_pedal = self._pedal_service_force(lagged)
+        if from_pedal is not None:  # the learned gain x the pedal replaces the residual
+            f_sb, force_std, white = from_pedal
+            coupled = bool(braking) or f_sb > 0.0
+            self.counters['pedal_force_steps'] += 1
         inputs = DrumInputs(speed_mps=speed, ambient_c=ambient, service_force_n=f_sb,
                             coupled=coupled, force_std_n=force_std, white_force_psd_n2s=white)
         info = {'ambient_c': ambient, 'ambient_known': ambient_known, 'air_density_kg_m3': rho,
@@ -508,7 +535,8 @@ class Estimator:
                 'grade_force_balance': self._fb_grade[0],
                 'grade_force_balance_std': self._fb_grade[1],
                 'mass_std_kg': self.grade.mass_std_kg,
-                'mass_source': float(MASS_SOURCES.index(mass_source(self.grade)))}
+                'mass_source': float(MASS_SOURCES.index(mass_source(self.grade))),
+                **self._service_info(from_pedal is not None, lagged)}
         return inputs, info
 
     def _air_density(self, ambient_c: float, pressure_pa: Optional[float]) -> float:
@@ -684,7 +712,7 @@ class Estimator:
 
     def _force_balance(self, t: float, speed: float, gear: Optional[int],
                        braking: Optional[bool], forces: _Braking, rho: float,
-                       mass: float) -> None:
+                       mass: float, lagged: Optional[float] = None) -> None:
         """Feed one step to the force-balance window; update grade and mass when it closes."""
         p = self.drum.params
         engine_known = forces.engine_braking or (
@@ -698,18 +726,84 @@ class Estimator:
         wheel_var = white2 * (forces.drive_std_n ** 2 + forces.engine_std_n ** 2
                               + (p.retarder_std_fraction * forces.retarder_n) ** 2)
         wheel_var += self._torque_quantisation_var(t, gear, forces)
+        pedal_known = engine_known and self._pedal_known(t, gear, lagged)
+        pedal_n, offset_n, pedal_var = self._pedal_window_terms(lagged if pedal_known else None)
         step = BalanceStep(t, speed, wheel, wheel_var, air, f, resist_var,
-                           engine_known and self._service_free(t, gear, braking), gear)
+                           engine_known and self._service_free(t, gear, braking), gear,
+                           pedal_known, pedal_n, offset_n, pedal_var)
         sample = self.balance_window.push(step, mass)
         if sample is None:
             return
         grade_alone = self.grade.force_balance_grade(sample.wheel_minus_air_n,
                                                      sample.accel_mps2,
-                                                     sample.rolling_coefficient)
+                                                     sample.rolling_coefficient,
+                                                     sample.pedal_force_n,
+                                                     sample.pedal_offset_n)
         std_alone = math.sqrt(sample.variance_n2) / (mass * G)
         self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
-                                        sample.rolling_coefficient, sample.variance_n2, t)
+                                        sample.rolling_coefficient, sample.variance_n2, t,
+                                        sample.pedal_force_n, sample.pedal_offset_n)
         self._fb_grade = (grade_alone, std_alone)
+
+    # -- issue 9: the service-brake force from the pedal (service_brake.py) -----------------
+    def _pedal_lagged(self, t: float) -> Optional[float]:
+        """Return this step's lagged pedal lag(u) (None: no pedal received / not used)."""
+        if not self.service.use_pedal:
+            return None
+        return self.pedal_chamber.step(t, self._fresh('brake_pedal_fraction', t))
+
+    def _pushed_out(self, lagged: Optional[float]) -> bool:
+        """Return True when the learned law gives a force at ``lagged`` (kappa u > omega)."""
+        g = self.grade
+        return lagged is not None and pushed_out(g.brake_gain, g.pedal_offset, lagged)
+
+    def _pedal_known(self, t: float, gear: Optional[int], lagged: Optional[float]) -> bool:
+        """
+        Return True when the service-brake force is the pedal's K0 (kappa u - omega) > 0.
+
+        Not while the switches are distrusted (issue 8), the clutch is open, a shift is under
+        way or the gear is unknown: as for the windows without braking.
+        """
+        if not self._pushed_out(lagged) or gear is None or self.brake_switch_distrusted:
+            return False
+        clutch = self._fresh('clutch_switch', t)
+        selected = self._fresh('selected_gear', t)
+        current = self._fresh('current_gear', t)
+        shifting = selected is not None and current is not None and selected != current
+        return clutch != 1.0 and not shifting
+
+    def _pedal_window_terms(self, lagged: Optional[float]) -> tuple[float, float, float]:
+        """Return ``(K0 u, K0, variance N^2)`` of one pushed-out step of a window."""
+        if lagged is None:
+            return 0.0, 0.0, 0.0
+        s, k0, g = self.service, self.brake_gain_prior_n, self.grade
+        force = k0 * max(g.brake_gain * lagged - g.pedal_offset, 0.0)
+        var = (s.white_fraction * force) ** 2 + (k0 * s.pedal_resolution_fraction) ** 2 / 12.0
+        return k0 * lagged, k0, var
+
+    def _pedal_service_force(self, lagged: Optional[float]) -> Optional[PedalForce]:
+        """Return the pedal's force for the drum filter once the gain is learned, else None."""
+        g = self.grade
+        if lagged is None or self.brake_switch_distrusted or g.brake_gain_updates == 0:
+            return None
+        typical = self.pedal_chamber.typical_applied
+        if not law_relative_std(g.brake_gain, g.pedal_offset, g.brake_law_covariance,
+                                typical) < self.service.learned_std_fraction:
+            return None
+        return pedal_force(self.service, self.brake_gain_prior_n, g.brake_gain, g.pedal_offset,
+                           g.brake_law_covariance, lagged, self.pedal_chamber.typical_applied)
+
+    def _service_info(self, from_pedal: bool, lagged: Optional[float]) -> dict[str, float]:
+        """Return the Estimate's service-brake fields (source, gain and its std, u above)."""
+        g = self.grade
+        kappa = g.brake_gain
+        above = math.nan
+        if lagged is not None:
+            above = max(lagged - g.pedal_offset / kappa, 0.0) if kappa > 0.0 else 0.0
+        return {'service_brake_source': 1.0 if from_pedal else 0.0,
+                'brake_gain_n': self.brake_gain_prior_n * kappa,
+                'brake_gain_std_n': self.brake_gain_prior_n * g.brake_gain_std,
+                'pedal_applied_fraction': above}
 
     # -- issue 9 part 2: a road profile's grade as a measurement ----------------------------
     def set_road_profile(self, profile: 'RoadProfile') -> None:
@@ -761,6 +855,10 @@ class Estimator:
                 'grade_force_balance_bias': self.grade.force_balance_bias,
                 'force_balance_windows': self.balance_window.counters['windows'],
                 'force_balance_updates': self.grade.force_balance_updates,
+                'service_brake_source': service_source_label(e.service_brake_source),
+                'brake_gain_n': e.brake_gain_n, 'brake_gain_std_n': e.brake_gain_std_n,
+                'brake_gain_updates': self.grade.brake_gain_updates,
+                'force_balance_brake_windows': self.balance_window.counters['brake_windows'],
                 **self.cvw.counters}
 
     def _retarder_torque_nm(self, t: float) -> Optional[float]:

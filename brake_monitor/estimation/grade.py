@@ -35,6 +35,21 @@ GNSS altitude bias: a fifth state ``b_z`` (Gauss-Markov over distance,
 error of GNSS altitude, so that an altitude fix measures ``z + b_z`` (``H = [1, 0, 0, 0, 1]``)
 and ``grade.altitude_std_m`` is its fast part. With the force balance fixing the grade, a
 drifting GNSS altitude moves ``b_z``, not the grade.
+
+Brake law (issue 9, :mod:`brake_monitor.estimation.service_brake`): a sixth state ``kappa``,
+the service-brake gain relative to its prior ``K0`` (prior 1 +-
+``service_brake.gain_prior_std_fraction``, random walk over distance
+``service_brake.gain_change_std_per_sqrt_km``, its variance capped at the prior's), and a
+seventh ``omega``, the chambers' push-out offset in pedal units (prior
+``service_brake.pedal_threshold_fraction`` +- ``threshold_std_fraction``, constant): the
+force is ``K0 max(kappa u - omega, 0)`` with u the lagged pedal. A window with the pedal
+applied is still a force-balance measurement: ``m a = F_wheel - K0 (kappa u - omega) - F_roll
+- F_air - m g sin(theta)``, so ``y = r (...) + kappa K0 <u I> / (m0 G) - omega K0 <I> / (m0
+G)`` (I: pushed out), linear in kappa and omega (two more columns of the same EKF update). GNSS altitude anchors the grade's slow part,
+windows without braking separate kappa from the grade, windows with braking give the grade
+while braking. Without pedal windows kappa stays at its prior, uncorrelated, and the other
+five states evolve as before. Braking windows rejected in a row release the gain (its prior
+variance), not the grade.
 """
 
 from dataclasses import dataclass
@@ -47,12 +62,13 @@ from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
 from numpy.typing import NDArray
 
-_H_ALT = np.array([[1.0, 0.0, 0.0, 0.0, 1.0]])
-_H_GRADE = np.array([[0.0, 1.0, 0.0, 0.0, 0.0]])
-_H_MASS = np.array([[0.0, 0.0, 0.0, 1.0, 0.0]])
-#: State indices: altitude, grade, force-balance bias, relative mass, GNSS altitude bias.
-I_ALT, I_GRADE, I_BIAS, I_MASS, I_ALT_BIAS = 0, 1, 2, 3, 4
-N_STATES = 5
+_H_ALT = np.array([[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+_H_GRADE = np.array([[0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+_H_MASS = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]])
+#: State indices: altitude, grade, force-balance bias, relative mass, GNSS altitude bias,
+#: relative service-brake gain and the chambers' push-out offset (issue 9, service_brake.py).
+I_ALT, I_GRADE, I_BIAS, I_MASS, I_ALT_BIAS, I_GAIN, I_OFFSET = 0, 1, 2, 3, 4, 5, 6
+N_STATES = 7
 _G = 9.80665  # standard gravity, as physics.resistances.G
 #: While altitude or pitch are being received, the force balance waits until they brought the
 #: grade std below this, or for at most FORCE_BALANCE_WAIT_S after the first fix: a service
@@ -141,7 +157,10 @@ class GradeEstimator:
     """
 
     def __init__(self, params: Optional[GradeFilterParams] = None,
-                 mass_prior_kg: float = 1.0, mass_prior_std_fraction: float = 0.05) -> None:
+                 mass_prior_kg: float = 1.0, mass_prior_std_fraction: float = 0.05,
+                 gain_prior_std_fraction: float = 0.3,
+                 gain_change_std_per_sqrt_km: float = 0.05,
+                 pedal_threshold: float = 0.045, pedal_threshold_std: float = 0.01) -> None:
         if params is None:
             params = GradeFilterParams.defaults()
         else:
@@ -155,12 +174,20 @@ class GradeEstimator:
         self._p0[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2
         self._p0[I_MASS, I_MASS] = max(mass_prior_std_fraction, 1e-6) ** 2
         self._p0[I_ALT_BIAS, I_ALT_BIAS] = p.altitude_bias_std_m ** 2
+        self._gain_var0 = max(gain_prior_std_fraction, 1e-6) ** 2
+        self._gain_q = gain_change_std_per_sqrt_km ** 2 / 1000.0
+        self._p0[I_GAIN, I_GAIN] = self._gain_var0
+        self._p0[I_OFFSET, I_OFFSET] = max(pedal_threshold_std, 1e-6) ** 2
         self.mass_prior_kg = float(mass_prior_kg)
         self.mass_prior_std_fraction = float(mass_prior_std_fraction)
         self.kf = KalmanFilter(dim_x=N_STATES, dim_z=1)
         self.kf.P = self._p0.copy()
         self.kf.x = np.zeros((N_STATES, 1))
         self.kf.x[I_MASS, 0] = 1.0
+        self.kf.x[I_GAIN, 0] = 1.0
+        self.kf.x[I_OFFSET, 0] = pedal_threshold
+        self.brake_gain_updates = 0  # force-balance windows with the pedal applied
+        self._brake_rejected_in_row = 0
         self.mass_measured = False  # a CVW weight was applied
         self.force_balance_updates = 0
         self.last_sensor_time: Optional[float] = None  # last accepted altitude or pitch
@@ -202,7 +229,7 @@ class GradeEstimator:
 
     @property
     def full_covariance(self) -> NDArray[np.float64]:
-        """Return a copy of the covariance of [altitude, grade, bias, rel. mass, alt. bias]."""
+        """Return a copy of the covariance of all six states (see ``I_*``)."""
         return self.kf.P.copy()
 
     @property
@@ -214,6 +241,26 @@ class GradeEstimator:
     def mass_std_kg(self) -> float:
         """Return the standard deviation of the mass estimate (kg)."""
         return self.mass_prior_kg * math.sqrt(max(float(self.kf.P[I_MASS, I_MASS]), 0.0))
+
+    @property
+    def brake_gain(self) -> float:
+        """Return the service-brake gain relative to its prior (kappa, service_brake.py)."""
+        return float(self.kf.x[I_GAIN, 0])
+
+    @property
+    def brake_gain_std(self) -> float:
+        """Return the standard deviation of the relative brake gain."""
+        return math.sqrt(max(float(self.kf.P[I_GAIN, I_GAIN]), 0.0))
+
+    @property
+    def pedal_offset(self) -> float:
+        """Return the chambers' push-out offset omega (pedal fraction x relative gain)."""
+        return float(self.kf.x[I_OFFSET, 0])
+
+    @property
+    def brake_law_covariance(self) -> NDArray[np.float64]:
+        """Return a copy of the 2x2 covariance of [kappa, omega]."""
+        return self.kf.P[I_GAIN:I_OFFSET + 1, I_GAIN:I_OFFSET + 1].copy()
 
     @property
     def force_balance_bias(self) -> float:
@@ -255,8 +302,10 @@ class GradeEstimator:
         q[I_BIAS, I_BIAS] = p.force_balance_bias_std ** 2 * (1.0 - phi * phi)
         q[I_ALT_BIAS, I_ALT_BIAS] = p.altitude_bias_std_m ** 2 * (1.0 - phi_z * phi_z)
         q[I_MASS, I_MASS] = p.mass_change_std_per_sqrt_km ** 2 * step / 1000.0
+        q[I_GAIN, I_GAIN] = self._gain_q * step
         self.kf.predict(F=f, Q=q)
         self._cap_grade_variance()
+        self._cap_gain_variance()
         self.distance_m = float(distance_m)
 
     def _cap_grade_variance(self) -> None:
@@ -265,6 +314,14 @@ class GradeEstimator:
             s = math.sqrt(self._max_var / var)
             scale = np.ones(N_STATES)
             scale[I_GRADE] = s
+            self.kf.P = self.kf.P * np.outer(scale, scale)
+
+    def _cap_gain_variance(self) -> None:
+        """Cap the gain's variance at its prior's (scaling its row and column: P stays PD)."""
+        var = float(self.kf.P[I_GAIN, I_GAIN])
+        if var > self._gain_var0:
+            scale = np.ones(N_STATES)
+            scale[I_GAIN] = math.sqrt(self._gain_var0 / var)
             self.kf.P = self.kf.P * np.outer(scale, scale)
 
     # -- measurements -----------------------------------------------------------------------
@@ -334,19 +391,25 @@ class GradeEstimator:
     # -- issue 9: force balance and mass ------------------------------------------------------
     def update_force_balance(self, wheel_minus_air_n: float, accel_mps2: float,
                              rolling_coefficient: float, variance_n2: float,
-                             now: float) -> bool:
+                             now: float, pedal_force_n: float = 0.0,
+                             pedal_offset_n: float = 0.0) -> bool:
         """
         Apply one force-balance window (EKF); return True when accepted.
 
         ``wheel_minus_air_n``: engine drive minus engine braking and retarder at the wheels,
         minus air drag (N), over a window without service braking; ``accel_mps2`` the window's
         acceleration, ``rolling_coefficient`` f (Eq. 4), ``variance_n2`` the force variance
-        from the input sigmas. Model ``y = r (delta a / G + sin(theta) + b + f cos(theta))``.
+        from the input sigmas. Model ``y = r (delta a / G + sin(theta) + b + f cos(theta))``
+        ``+ (kappa pedal_force_n - omega pedal_offset_n) / (m0 G)``; ``pedal_force_n`` = K0 x
+        the window's mean of the lagged pedal while pushed out, ``pedal_offset_n`` = K0 x the
+        part of the window pushed out (both 0: no service braking).
         """
         p = self.params
         m0 = self.mass_prior_kg
         if not p.use_force_balance or not (math.isfinite(wheel_minus_air_n)
                                            and math.isfinite(accel_mps2)
+                                           and math.isfinite(pedal_force_n)
+                                           and math.isfinite(pedal_offset_n)
                                            and math.isfinite(variance_n2) and m0 > 0.0):
             return False
         if self._waiting_for_sensors(now):
@@ -358,15 +421,21 @@ class GradeEstimator:
         c = 1.0 / math.sqrt(1.0 + g * g)
         sin_t = g * c
         base = p.rotating_mass_factor * accel_mps2 / _G + sin_t + b + rolling_coefficient * c
-        h_val = r * base
+        braking = pedal_force_n > 0.0
+        c_gain = pedal_force_n / (m0 * _G)
+        c_offset = pedal_offset_n / (m0 * _G)
+        h_val = r * base + float(x[I_GAIN]) * c_gain - float(x[I_OFFSET]) * c_offset
         # d sin/d tan = c^3, d cos/d tan = -tan c^3
-        h = np.array([[0.0, r * (c ** 3) * (1.0 - rolling_coefficient * g), r, base, 0.0]])
+        h = np.array([[0.0, r * (c ** 3) * (1.0 - rolling_coefficient * g), r, base, 0.0,
+                       c_gain, -c_offset]])
         y = wheel_minus_air_n / (m0 * _G)
         rr = variance_n2 / (m0 * _G) ** 2
         innovation = y - h_val
         s = float((h @ self.kf.P @ h.T)[0, 0]) + rr
         if not s > 0.0:
             return False
+        if innovation * innovation > p.gate_sigma ** 2 * s and braking:
+            return self._reject_braking_window(h, rr)
         if innovation * innovation > p.gate_sigma ** 2 * s:
             self.counters['force_balance_rejected'] = \
                 self.counters.get('force_balance_rejected', 0) + 1
@@ -376,7 +445,12 @@ class GradeEstimator:
             self._release_grade()  # windows agree against the state: a grade step
             h[0, I_GRADE] = r * (c ** 3) * (1.0 - rolling_coefficient * g)
             s = float((h @ self.kf.P @ h.T)[0, 0]) + rr
-        self._fb_rejected_in_row = 0
+        if braking:
+            self._brake_rejected_in_row = 0
+            self.brake_gain_updates += 1
+            self.counters['brake_gain_updates'] = self.brake_gain_updates
+        else:
+            self._fb_rejected_in_row = 0
         z_lin = innovation + float((h @ self.kf.x)[0, 0])
         self.kf.update(np.array([[z_lin]]), R=np.array([[rr]]), H=h)
         self._cap_grade_variance()
@@ -385,6 +459,26 @@ class GradeEstimator:
         self._note_time(now)
         self.last_fix_time = now
         return True
+
+    def _reject_braking_window(self, h: NDArray[np.float64], rr: float) -> bool:
+        """
+        Count a rejected window with the pedal applied; release the gain after several.
+
+        Windows that agree with each other against the state while braking say the gain
+        moved (fade), not the grade: the gain's variance goes back to its prior's, its
+        correlations dropped. Return False (the window is not applied).
+        """
+        self.counters['brake_windows_rejected'] = \
+            self.counters.get('brake_windows_rejected', 0) + 1
+        self._brake_rejected_in_row += 1
+        if self._brake_rejected_in_row >= self.params.force_balance_reset_after_rejections:
+            self.counters['brake_gain_released'] = \
+                self.counters.get('brake_gain_released', 0) + 1
+            self.kf.P[I_GAIN, :] = 0.0
+            self.kf.P[:, I_GAIN] = 0.0
+            self.kf.P[I_GAIN, I_GAIN] = self._gain_var0
+            self._brake_rejected_in_row = 0
+        return False
 
     def _release_grade(self) -> None:
         """
@@ -409,12 +503,14 @@ class GradeEstimator:
         return self.grade_std > FORCE_BALANCE_WAIT_STD and now - first < FORCE_BALANCE_WAIT_S
 
     def force_balance_grade(self, wheel_minus_air_n: float, accel_mps2: float,
-                            rolling_coefficient: float) -> float:
-        """Return the grade the window alone implies at the current mass and bias (fraction)."""
+                            rolling_coefficient: float, pedal_force_n: float = 0.0,
+                            pedal_offset_n: float = 0.0) -> float:
+        """Return the grade the window alone implies at the current mass, bias, gain."""
         r = float(self.kf.x[I_MASS, 0])
         m = self.mass_prior_kg * r
         if not m > 0.0:
             return math.nan
+        wheel_minus_air_n -= self.brake_gain * pedal_force_n - self.pedal_offset * pedal_offset_n
         sin_t = (wheel_minus_air_n / (m * _G) - self.params.rotating_mass_factor * accel_mps2
                  / _G - rolling_coefficient - self.force_balance_bias)
         sin_t = min(max(sin_t, -0.95), 0.95)

@@ -20,6 +20,14 @@ averaged over the same steps, and the variance comes from the input sigmas: torq
 retarder (persistent, not averaged down), resistances, and the acceleration from the speed
 noise ``sqrt(2) sigma_v / T``. The grade filter (:meth:`~brake_monitor.estimation.grade.
 GradeEstimator.update_force_balance`) applies it with the mass state.
+
+With the pedal applied (issue 9, :mod:`brake_monitor.estimation.service_brake`) a step is
+usable too when the pedal's force is known up to the brake law (``pedal_known``: the pedal
+received and pushed out, the switches trusted, clutch closed, no shift): its
+``pedal_force_n`` (the prior gain K0 x the lagged pedal) and ``pedal_offset_n`` (K0) are
+averaged like the other forces, and the
+window's variance gets the pedal law's white part ``pedal_var_n2``; the grade filter applies
+``kappa`` to it. ``counters['brake_windows']`` counts the windows with the pedal applied.
 """
 
 import math
@@ -40,6 +48,10 @@ class BalanceStep(NamedTuple):
     resistance_var_n2: float
     service_free: bool  # the service-brake force is known to be zero
     gear: Optional[int]
+    pedal_known: bool = False  # the force is K0 (kappa u - omega) (service_brake.py)
+    pedal_force_n: float = 0.0  # K0 u (N): u the lagged pedal, pushed out
+    pedal_offset_n: float = 0.0  # K0 (N) when pushed out, else 0
+    pedal_var_n2: float = 0.0  # the pedal law's white error and quantisation (N^2)
 
 
 class ForceBalanceSample(NamedTuple):
@@ -50,6 +62,8 @@ class ForceBalanceSample(NamedTuple):
     accel_mps2: float
     rolling_coefficient: float
     variance_n2: float
+    pedal_force_n: float = 0.0  # mean K0 u over the window (0: no service braking)
+    pedal_offset_n: float = 0.0  # mean K0 I (I: pushed out)
 
 
 class ForceBalanceWindow:
@@ -60,7 +74,7 @@ class ForceBalanceWindow:
         self._steps: list[BalanceStep] = []
         self._blocked_until = -math.inf
         self._gear: Optional[int] = None
-        self.counters = {'windows': 0, 'blocked_steps': 0}
+        self.counters = {'windows': 0, 'blocked_steps': 0, 'brake_windows': 0}
 
     def reset(self, until_s: float = -math.inf) -> None:
         """Drop the window in progress; no new window starts before ``until_s``."""
@@ -69,7 +83,7 @@ class ForceBalanceWindow:
 
     def _usable(self, step: BalanceStep) -> bool:
         p = self.params
-        return (step.service_free and step.gear is not None
+        return ((step.service_free or step.pedal_known) and step.gear is not None
                 and step.speed_mps >= p.force_balance_min_speed_mps
                 and math.isfinite(step.wheel_force_n) and math.isfinite(step.air_force_n))
 
@@ -97,6 +111,8 @@ class ForceBalanceWindow:
         if sample is None:
             return None
         self.counters['windows'] += 1
+        if sample.pedal_force_n > 0.0:
+            self.counters['brake_windows'] += 1
         return sample
 
     def _sample(self, steps: list[BalanceStep], duration: float,
@@ -115,4 +131,7 @@ class ForceBalanceWindow:
                + sum(s.resistance_var_n2 for s in used) / n
                + (p.rotating_mass_factor * mass_kg * math.sqrt(2.0)
                   * p.force_balance_speed_std_mps / duration) ** 2)
-        return ForceBalanceSample(steps[-1].time_s, force - air, accel, f, var)
+        pedal = sum(s.pedal_force_n for s in used) / n
+        offset = sum(s.pedal_offset_n for s in used) / n
+        var += sum(s.pedal_var_n2 for s in used) / n
+        return ForceBalanceSample(steps[-1].time_s, force - air, accel, f, var, pedal, offset)

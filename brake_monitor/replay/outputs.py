@@ -273,6 +273,7 @@ def step_row(step: Step, reference: Optional[Reference] = None) -> Row:
     row.update((k, v) for k, v in est.items() if k not in row)
     row.update(model_columns(step.estimate))
     row.update(drum_start_columns(step.estimate))
+    row.update(service_brake_columns(step.estimate))
     row.update((k, v) for k, v in adv.items() if k not in row)
     if reference:
         t = step.timestamp
@@ -316,6 +317,23 @@ def model_columns(estimate: Any) -> Row:
             'grade_force_balance_std': estimate.grade_force_balance_std,
             'mass_std_kg': estimate.mass_std_kg,
             'mass_source': mass_source_label(estimate.mass_source)}
+
+
+def service_brake_columns(estimate: Any) -> Row:
+    """
+    Return the CSV columns of the service-brake force's source (issue 9, service_brake.py).
+
+    ``service_brake_source``: ``pedal`` (the learned gain x the lagged pedal) or
+    ``energy_balance`` (the residual); the gain K0 kappa and its std (N at full pedal above
+    the threshold), the lagged above-threshold pedal u~ (empty: no pedal).
+    """
+    if not hasattr(estimate, 'service_brake_source'):
+        return {}
+    from brake_monitor.estimation.service_brake import service_source_label
+    return {'service_brake_source': service_source_label(estimate.service_brake_source),
+            'brake_gain_n': estimate.brake_gain_n,
+            'brake_gain_std_n': estimate.brake_gain_std_n,
+            'pedal_applied_fraction': estimate.pedal_applied_fraction}
 
 
 def _format(value: Any) -> str:

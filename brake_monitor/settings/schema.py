@@ -466,6 +466,48 @@ _ESTIMATOR = _specs(
     ParamSpec('grade.profile.max_chainage_std_m', 'double',
               'No profile update while the matched chainage std exceeds this (m).', 0.1,
               10000.0, node=_EST),
+    # issue 9: the service-brake force from the pedal (estimation/service_brake.py): a gain
+    # state in the grade filter, learned from force-balance windows with the pedal applied.
+    ParamSpec('service_brake.use_pedal', 'bool',
+              'Use the brake pedal (EBC1 SPN 521): force-balance windows while braking learn '
+              'the brake gain, and once learned the drum filter takes gain x pedal as its '
+              'service-brake force (else the energy balance).', node=_EST),
+    ParamSpec('service_brake.pedal_threshold_fraction', 'double',
+              'Pedal fraction below which the chambers do not push out: push-out pressure over '
+              'full application pressure (20-50 kPa of ~800 kPa: 0.025-0.06).', 0.0, 0.3,
+              node=_EST),
+    ParamSpec('service_brake.lag_s', 'double',
+              'Time constant of the chamber pressure behind the pedal demand (s; FMVSS 121 '
+              'S5.3.3: 60 psi in the farthest chamber within 0.45 s).', 0.0, 5.0, node=_EST),
+    ParamSpec('service_brake.gain_prior_n', 'double',
+              'Prior brake gain: tyre force at full pedal above the threshold (N); 0: vehicle '
+              'mass x service_brake.full_pedal_decel_mps2 / (1 - threshold).', 0.0, 1.0e7,
+              node=_EST),
+    ParamSpec('service_brake.full_pedal_decel_mps2', 'double',
+              'Nominal deceleration at full pedal for the prior gain (m/s^2; UNECE R13 asks '
+              '>= 5.0 m/s^2 of a laden N3 truck).', 1.0, 12.0, node=_EST),
+    ParamSpec('service_brake.gain_prior_std_fraction', 'double',
+              'Std of the prior brake gain (fraction of it).', 0.01, 1.0, node=_EST),
+    ParamSpec('service_brake.gain_change_std_per_sqrt_km', 'double',
+              'Random walk of the relative brake gain over distance (per sqrt(km)): lining '
+              'fade (mu -10..25 % from 150 to 350 degC), load.', 0.0, 1.0, node=_EST),
+    ParamSpec('service_brake.learned_std_fraction', 'double',
+              'The brake law counts as learned (the drum filter takes the pedal force) while '
+              'the relative std of its force at the typical pedal is below this (fraction).',
+              0.001, 0.5, node=_EST),
+    ParamSpec('service_brake.pedal_resolution_fraction', 'double',
+              'Resolution of the pedal position (SPN 521: 0.4 %/bit); uniform quantisation '
+              'res / sqrt(12) (fraction).', 0.0, 0.1, node=_EST),
+    ParamSpec('service_brake.white_fraction', 'double',
+              'Fast error of the pedal force law (chamber dynamics, drum spread) as a fraction '
+              'of the force: force-balance window noise and the drum filter white force noise.',
+              0.0, 1.0, node=_EST),
+    ParamSpec('service_brake.white_time_s', 'double',
+              'Correlation time of that fast error (s): white PSD = 2 (fraction F)^2 time.',
+              0.0, 600.0, node=_EST),
+    ParamSpec('service_brake.threshold_std_fraction', 'double',
+              'Std of the prior push-out threshold (pedal fraction), a state of the grade '
+              'filter learned with the gain.', 0.0001, 0.2, node=_EST),
     # Drum temperature filter: one state per drum group + share errors + a force error.
     ParamSpec('drum.thermal_model', 'string',
               'Thermal process model inside the filter: the paper model (Eq. 9-11) or GSRS.',
