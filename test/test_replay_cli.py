@@ -30,7 +30,9 @@ DIMENSIONLESS = {'grade', 'grade_std', 'gear', 'braking', 'recommended_gear', 't
                  # issue 9: source labels and the force-balance grade
                  'engine_brake_source', 'mass_source', 'grade_force_balance',
                  'grade_force_balance_std',
-                 'drum_initial_state'}  # issue 9: the drums' start (a label)
+                 'drum_initial_state',  # issue 9: the drums' start (a label)
+                 # issue 9: the service-brake force's source (a label), the lagged pedal
+                 'service_brake_source', 'pedal_applied_fraction'}
 BRAKE_MONITOR = [sys.executable, '-m', 'brake_monitor.cli']
 
 

@@ -13,6 +13,7 @@ from brake_monitor.estimation.drums import DrumFilterParams
 from brake_monitor.estimation.estimator import EstimatorSettings
 from brake_monitor.estimation.grade import GradeFilterParams
 from brake_monitor.estimation.plausibility import PlausibilityLimits
+from brake_monitor.estimation.service_brake import ServiceBrakeParams
 from brake_monitor.physics import thermal_model
 from brake_monitor.physics.engine_torque import EngineTorqueParams
 from brake_monitor.settings.files import default_config_dir, load_parameters
@@ -21,7 +22,8 @@ from brake_monitor.settings.schema import SCHEMA, THERMAL_MODELS
 import pytest
 
 GROUPS = (EstimatorSettings, GradeFilterParams, DrumFilterParams, AdvisorSettings,
-          EngineTorqueParams, LookAheadSettings, DrumStateParams)
+          EngineTorqueParams, LookAheadSettings, DrumStateParams,
+          ServiceBrakeParams)  # issue 9: the pedal's service-brake force
 # Parameters only the ROS nodes read (message frames, diagnostics, node-side buffering).
 NODE_ONLY = {
     'estimator': {'reorder_window_s', 'frame_id', 'profile_frame_id', 'hardware_id',
