@@ -52,7 +52,7 @@ estimator:
       profile.period_m: 25.0               # profile errors correlate along the road
       profile.max_chainage_std_m: 30.0
     service_brake:                         # issue 9: service-brake force from the pedal
-      use_pedal: true                      # EBC1 SPN 521: learn the gain, then gain x pedal
+      use_pedal: false                     # opt-in (issue 9): see service_brake.py, the report
       pedal_threshold_fraction: 0.045      # push-out 36 kPa of 800 kPa (20-50 kPa typical)
       lag_s: 0.3                           # chamber fill (FMVSS 121: 60 psi within 0.45 s)
       gain_prior_n: 0.0                    # 0: mass x full_pedal_decel / (1 - threshold)

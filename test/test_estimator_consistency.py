@@ -36,17 +36,14 @@ def test_nees_of_drum_and_grade_filters_on_the_paper_truth():
 
     Measured (bench_consistency, 362 s): drums 0.24 (bounds 0.84-6.50, k = 3), grade 0.36
     (0.44-1.79): both below the lower bound, i.e. conservative; the upper bound is asserted
-    strictly, the lower one loosely (a filter 10 times too cautious would fail). With the
-    brake-pedal windows (issue 9, service_brake.py) the grade is known while braking: grade
-    0.67, inside; the drums' error fell with it (0.079 here) while their std is the warm
-    prior's (+-48 K at the start), so the drums' lower bound is 20 times (not 10).
+    strictly, the lower one loosely (a filter 10 times too cautious would fail).
     """
     bench = _bench()
     result, frames, ls = bench.simulated_drive('steep_short', 40.0, 362.0, 'paper')
     drum, grade = bench.nees(result, bench.estimates_of(frames), ls.start_time_s)
-    for n, loose in ((drum, 0.05), (grade, 0.1)):
+    for n in (drum, grade):
         assert n.mean <= n.high, n
-        assert n.mean >= loose * n.low, n
+        assert n.mean >= 0.1 * n.low, n
     assert bench.bounds(10.0, 1)[0] < 1.0 < bench.bounds(10.0, 1)[1]
 
 

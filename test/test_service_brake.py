@@ -158,6 +158,13 @@ def test_without_pedal_windows_the_law_states_keep_their_prior():
 
 
 # -- a simulated drive: the gain learned, the pedal force used --------------------------------
+def _pedal_params(use=True):
+    from brake_monitor.settings.files import load_parameters
+    params = dict(load_parameters().for_node('estimator'))
+    params['service_brake.use_pedal'] = use
+    return params
+
+
 @pytest.fixture(scope='module')
 def steep_drive():
     config = load_config()
@@ -165,7 +172,7 @@ def steep_drive():
                       truck=TruckSettings(truth='independent'))
     frames = list(FieldLogger(result).frames())
     ingest = J1939Ingest()
-    est = Estimator(config)
+    est = Estimator(config, _pedal_params())
     out = []
     for frame in frames:
         for m in ingest.feed(frame):
@@ -201,10 +208,7 @@ def test_brake_law_learned_on_a_simulated_drive(steep_drive):
 
 def test_pedal_disabled_leaves_the_law_at_its_prior(steep_drive):
     result, _, _ = steep_drive
-    from brake_monitor.settings.files import load_parameters
-    params = dict(load_parameters().for_node('estimator'))
-    params['service_brake.use_pedal'] = False
-    est = Estimator(load_config(), params)
+    est = Estimator(load_config(), _pedal_params(False))
     ingest = J1939Ingest()
     out = []
     for frame in list(FieldLogger(result).frames())[:60000]:
@@ -216,7 +220,7 @@ def test_pedal_disabled_leaves_the_law_at_its_prior(steep_drive):
 
 
 def test_bad_pedal_values_are_counted_not_fatal():
-    est = Estimator(load_config())
+    est = Estimator(load_config(), _pedal_params())
     out = []
     t = 0.0
     bad = (math.nan, 5.0, -1.0, math.inf)

@@ -505,7 +505,11 @@ class Estimator:
         f_raw = max(net, 0.0)
         braking = self._brake_switch(t)
         lagged = self._pedal_lagged(t)
-        self._force_balance(t, speed, gear, braking, forces, rho, mass, lagged)
+        if self._force_balance(t, speed, gear, braking, forces, rho, mass, lagged):
+            # a window with the pedal applied moved grade and mass: this step's balance
+            # takes them, as the Estimate reports them (calibrate replays the balance)
+            mass, grade, net, resist = self._balance_again(speed, accel, forces, rho, mass)
+            f_raw = max(net, 0.0)
         force_std, white = self._force_errors(mass, grade, speed, accel, resist, forces)
         if p.require_brake_switch and braking is False and not self._switch_disagrees(
                 t, f_raw, mass, grade, force_std):
@@ -712,8 +716,13 @@ class Estimator:
 
     def _force_balance(self, t: float, speed: float, gear: Optional[int],
                        braking: Optional[bool], forces: _Braking, rho: float,
-                       mass: float, lagged: Optional[float] = None) -> None:
-        """Feed one step to the force-balance window; update grade and mass when it closes."""
+                       mass: float, lagged: Optional[float] = None) -> bool:
+        """
+        Feed one step to the force-balance window; update grade and mass when it closes.
+
+        Return True when a window with the pedal applied was accepted (grade and mass moved
+        while braking).
+        """
         p = self.drum.params
         engine_known = forces.engine_braking or (
             gear is not None and self._fresh('actual_engine_torque_fraction', t) is not None)
@@ -733,17 +742,32 @@ class Estimator:
                            pedal_known, pedal_n, offset_n, pedal_var)
         sample = self.balance_window.push(step, mass)
         if sample is None:
-            return
+            return False
         grade_alone = self.grade.force_balance_grade(sample.wheel_minus_air_n,
                                                      sample.accel_mps2,
                                                      sample.rolling_coefficient,
                                                      sample.pedal_force_n,
                                                      sample.pedal_offset_n)
         std_alone = math.sqrt(sample.variance_n2) / (mass * G)
-        self.grade.update_force_balance(sample.wheel_minus_air_n, sample.accel_mps2,
-                                        sample.rolling_coefficient, sample.variance_n2, t,
-                                        sample.pedal_force_n, sample.pedal_offset_n)
+        accepted = self.grade.update_force_balance(
+            sample.wheel_minus_air_n, sample.accel_mps2, sample.rolling_coefficient,
+            sample.variance_n2, t, sample.pedal_force_n, sample.pedal_offset_n)
         self._fb_grade = (grade_alone, std_alone)
+        return accepted and sample.pedal_force_n > 0.0
+
+    def _balance_again(self, speed: float, accel: float, forces: _Braking, rho: float,
+                       mass: float) -> tuple[float, float, float, float]:
+        """Return ``(mass, grade, net, resistance)`` of the balance at the updated states."""
+        road = self.road
+        updated = self.grade.mass_kg
+        mass = updated if 0.0 < updated < math.inf else mass
+        grade = min(max(self.grade.grade, -road.max_abs_grade), road.max_abs_grade)
+        if grade != grade:  # NaN: check_grade would raise
+            grade = 0.0
+        balance = energy_balance(self.vehicle, road, mass, speed, grade, accel,
+                                 forces.engine_n - forces.drive_n, forces.retarder_n, rho)
+        return (mass, grade, float(balance.net_force_n),  # scalar inputs: floats
+                float(balance.resistance_n))
 
     # -- issue 9: the service-brake force from the pedal (service_brake.py) -----------------
     def _pedal_lagged(self, t: float) -> Optional[float]:
