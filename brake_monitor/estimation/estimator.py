@@ -27,10 +27,11 @@ force with the estimated grade, rolling and air resistance (Eq. 3-5, air density
 engine braking (Table 6 at the measured engine speed or Eq. 15, Eq. 14 to the wheels) while
 the fuel is cut, retarder (ERC1), and m a with a from speed differences.
 
-With the brake pedal on the bus (EBC1 SPN 521) and its gain learned by the grade filter
-(issue 9, :mod:`brake_monitor.estimation.service_brake`), the drum filter's service-brake
-force is the pedal's ``K0 max(kappa u - omega, 0)`` with the brake law's error budget instead; the Estimate's
-``service_brake_source`` says which (``energy_balance`` or ``pedal``).
+With ``service_brake.use_pedal``, the brake pedal on the bus (EBC1 SPN 521) and its brake law
+learned by the grade filter (issue 9, :mod:`brake_monitor.estimation.service_brake`), the
+drum filter's service-brake force is the pedal's ``K0 max(kappa u - omega, 0)`` with the
+law's error budget instead; the Estimate's ``service_brake_source`` says which
+(``energy_balance`` or ``pedal``).
 """
 
 from collections import deque
@@ -48,8 +49,8 @@ from brake_monitor.estimation.grade_profile import ProfileGrade
 from brake_monitor.estimation.mass import CvwMass, mass_source, mass_source_label, \
     MASS_SOURCES
 from brake_monitor.estimation.plausibility import Plausibility, PlausibilityLimits
-from brake_monitor.estimation.service_brake import pedal_force, PedalChamber, PedalForce, \
-    law_relative_std, pushed_out, service_source_label, ServiceBrakeParams
+from brake_monitor.estimation.service_brake import law_relative_std, pedal_force, \
+    PedalChamber, PedalForce, pushed_out, service_source_label, ServiceBrakeParams
 from brake_monitor.measurement import DRUM_TEMPERATURE_PREFIX, Measurement
 from brake_monitor.physics.energy_balance import energy_balance
 from brake_monitor.physics.engine_brake import engine_speed_rpm, EngineBrakeCurve, \

@@ -45,11 +45,12 @@ seventh ``omega``, the chambers' push-out offset in pedal units (prior
 force is ``K0 max(kappa u - omega, 0)`` with u the lagged pedal. A window with the pedal
 applied is still a force-balance measurement: ``m a = F_wheel - K0 (kappa u - omega) - F_roll
 - F_air - m g sin(theta)``, so ``y = r (...) + kappa K0 <u I> / (m0 G) - omega K0 <I> / (m0
-G)`` (I: pushed out), linear in kappa and omega (two more columns of the same EKF update). GNSS altitude anchors the grade's slow part,
-windows without braking separate kappa from the grade, windows with braking give the grade
-while braking. Without pedal windows kappa stays at its prior, uncorrelated, and the other
-five states evolve as before. Braking windows rejected in a row release the gain (its prior
-variance), not the grade.
+G)`` (I: pushed out), linear in kappa and omega (two more columns of the same EKF update).
+GNSS altitude anchors the grade's slow part, windows without braking separate kappa from the
+grade, windows with braking give the grade while braking. Without pedal windows (the default:
+``service_brake.use_pedal`` false) kappa and omega stay at their priors, uncorrelated, and the
+other five states evolve as before. Braking windows rejected in a row release the gain (its
+prior variance), not the grade.
 """
 
 from dataclasses import dataclass
