@@ -22,6 +22,11 @@
       # iron/steel c_p 434 -> 559 J/(kg K) from 300 to 600 K (Incropera Table A.1, plain carbon
       # steel): +29 % over 300 K
       heat_capacity_slope_per_k: 0.0009
+    parked_cooling:                       # issue 9: standstill, every thermal model (physics/parked_cooling.py)
+      enabled: true                       # natural convection (Incropera Eq. 9.34) + radiation (radiation.*)
+      max_speed_mps: 0.3                  # chosen: below the wheel-speed sensor's first pulses
+      drum_diameter_m: 0.45               # chosen: outer diameter of a 16.5 x 7 in (419 mm bore) drum
+      std_fraction: 0.25                  # chosen: Churchill & Chu scatter + wheel/hub shielding + wind
     gsrs:
       # Wyoming DOT update (WY-1901F, 2018) as in ../shared/models/gsrs.md; US units.
       k1_scale: 1.5

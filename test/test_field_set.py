@@ -151,10 +151,7 @@ def test_each_bag_has_a_surveyed_profile_with_its_gnss_track(field_set, written)
 
 
 def test_field_eval_gives_each_bag_its_profile(written, tmp_path):
-    spec = importlib.util.spec_from_file_location('field_eval', _SCRIPT.with_name(
-        'field_eval.py'))
-    field_eval = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(field_eval)
+    field_eval = load_benchmark('field_eval')
     truth = yaml.safe_load((written / 'truth.yaml').read_text())
     params = field_eval.profile_params(written, 'steep_short_35_blind', truth, tmp_path)
     flat = yaml.safe_load(params.read_text())['estimator']['ros__parameters']

@@ -45,6 +45,7 @@ from typing import Optional, TYPE_CHECKING
 from brake_monitor.errors import ConfigError, ParameterSource
 from brake_monitor.estimation.kalman import KalmanFilter
 from brake_monitor.physics.drum_model import DrumThermalModel
+from brake_monitor.physics.parked_cooling import parked_cooling_scale, ParkedCooling
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.typed import ParameterGroup
 import numpy as np
@@ -178,6 +179,8 @@ class DrumEstimator:
         self._coef: Optional[tuple[list[float], list[float]]] = None
         self._drift_var_per_s = self.params.bias_drift_per_sqrt_h ** 2 / 3600.0
         self._temp_var_per_s = self.params.temperature_noise_c_per_sqrt_s ** 2
+        # issue 9: a standing truck's drums cool by natural convection + radiation
+        self.parked = ParkedCooling.from_params(getattr(config, 'params', None))
 
     # -- state ------------------------------------------------------------------------------
     @property
@@ -334,6 +337,8 @@ class DrumEstimator:
             a0s, gains = self._coefficients_at(speed, u.ambient_c, x[:g])
         else:
             a0s, gains = self._coefficients(speed, u.ambient_c)
+        if self.parked.applies(speed):
+            a0s, gains = self._parked_coefficients(a0s, gains, x[:g], u.ambient_c)
         rho = math.exp(-dt / self.params.force_error_time_constant_s)
         x_new = list(x)
         x_new[i_f] = force_err * rho
@@ -445,13 +450,15 @@ class DrumEstimator:
         coupling = share * speed if u.coupled else np.zeros(g)  # W per N
         nominal = share * u.service_force_n * speed
         power = nominal * (1.0 + x[g:2 * g]) + coupling * force_err
+        parked = (parked_cooling_scale(model, self.parked, temps, u.ambient_c)
+                  if self.parked.applies(speed) else 1.0)  # losses to the air at standstill
         f11, f12, f21, f22, u_d, u_h, w_d, w_h = model.transition_nodes(  # type: ignore
-            power, speed, u.ambient_c, dt, None, temps, one_eps)
+            power, speed, u.ambient_c, dt, None, temps, one_eps * parked)
         new_d = f11 * td + f12 * th + u_d
         new_h = f21 * td + f22 * th + u_h
         delta = 1e-4
         e11, e12, e21, e22, v_d, v_h, _, _ = model.transition_nodes(  # type: ignore
-            power, speed, u.ambient_c, dt, None, temps, one_eps + delta)
+            power, speed, u.ambient_c, dt, None, temps, (one_eps + delta) * parked)
         rho = math.exp(-dt / self.params.force_error_time_constant_s)
         x_new = x.copy()
         x_new[:g] = new_d
@@ -516,6 +523,37 @@ class DrumEstimator:
         g = self.n_groups
         return ((np.asarray(a0, dtype=float) * np.ones(g)).tolist(),
                 (np.asarray(gain, dtype=float) * np.ones(g)).tolist())
+
+    def _parked_coefficients(self, a0s: list, gains: list, temps_c: list, ambient_c: float
+                             ) -> tuple[list[float], list[float]]:
+        """
+        Return ``(a, g)`` per group at standstill: the model's, its loss to the air rescaled.
+
+        Natural convection in place of Eq. 10's h0, and radiation where the model has none
+        (physics/parked_cooling.py): a x s, g / s with s = L_parked / L_model at ``temps_c``.
+        """
+        scale = parked_cooling_scale(self.model, self.parked, temps_c, ambient_c).tolist()
+        return ([a * s for a, s in zip(a0s, scale)], [k / s for k, s in zip(gains, scale)])
+
+    def _add_parked_variance(self, start_c: NDArray[np.float64], ambient_c: float) -> None:
+        """
+        Add the parked cooling's own error to the group temperatures after a time off.
+
+        A persistent relative error s (``parked_cooling.std_fraction``) of the cooling rate
+        errs the integrated rate ln(theta_0 / theta_1) by s of it, so the rise theta_1 = T -
+        T_inf by ``s ln(theta_0 / theta_1) theta_1`` (1 sigma; first order in s).
+        """
+        s = self.parked.std_fraction
+        if s <= 0.0:
+            return
+        g = self.n_groups
+        theta0 = np.asarray(start_c, dtype=float)[:g] - ambient_c
+        theta1 = self.kf.x[:g, 0] - ambient_c
+        ok = (theta0 > theta1) & (theta1 > 0.0)
+        sigma = np.zeros(g)
+        sigma[ok] = s * np.log(theta0[ok] / theta1[ok]) * theta1[ok]
+        idx = np.arange(g)
+        self.kf.P[idx, idx] += sigma * sigma
 
     def _cap_force_variance(self) -> None:
         i = self._i_force
@@ -728,6 +766,9 @@ class DrumEstimator:
         then follow the thermal model at zero brake power, standstill and the current
         ``ambient_c`` over the gap (Eq. 7-8 with P = 0), in steps of at most ``max_step_s``;
         the covariance grows by the process noise over it (cooling-rate error included).
+        With ``parked_cooling.enabled`` the standstill loss is natural convection + radiation
+        (physics/parked_cooling.py) and its own sigma (``parked_cooling.std_fraction``) is
+        added on the propagated temperatures.
         """
         self.initialise(stamp_s, ambient_c, force_std_n)
         own = {n: i for i, n in enumerate(self.state_names())}
@@ -743,11 +784,14 @@ class DrumEstimator:
         if var_f > force_std_n ** 2:  # the force error of the last run is not this one's
             self._cap_force_variance()
         self.set_inputs(DrumInputs(ambient_c=ambient_c, force_std_n=force_std_n))
+        start = self.kf.x[:self.n_groups, 0].copy()
         t = float(stamp_s)
         while t < time_s:
             t = min(t + max_step_s, float(time_s))
             self.predict_to(t)
         self.time = float(time_s)
+        if self.parked.enabled:  # issue 9: the parked cooling's own sigma over the time off
+            self._add_parked_variance(start, ambient_c)
         return len(pairs)
 
     def initialise_prior(self, time_s: float, ambient_c: float, offset_c: float,

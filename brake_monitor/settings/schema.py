@@ -317,6 +317,19 @@ _PHYSICS = _specs(
     ParamSpec('two_node.heat_capacity_slope_per_k', 'double',
               "two_node: the drum's specific heat rises with temperature, c(T) = c_20 (1 + k "
               '(T - 20 degC)) (1/K; 0 = constant).', 0.0, 0.005),
+    # Issue 9: a standing truck's drums (physics/parked_cooling.py), every thermal model
+    ParamSpec('parked_cooling.enabled', 'bool',
+              'At standstill (and over the time off a drum state is propagated) the drums lose '
+              "heat by natural convection (Churchill & Chu) in place of Eq. 10's h0, and by "
+              'radiation (radiation.*) where the thermal model has none; false: Eq. 10 as is.'),
+    ParamSpec('parked_cooling.max_speed_mps', 'double',
+              'Speeds at or below this are standstill for the parked cooling (m/s).', 0.0, 2.0),
+    ParamSpec('parked_cooling.drum_diameter_m', 'double',
+              "Outer diameter D of a drum, the horizontal cylinder of the natural convection's "
+              'Nu_D (m).', 0.1, 1.0),
+    ParamSpec('parked_cooling.std_fraction', 'double',
+              'Relative std of the parked cooling rate (persistent over a stop), added on a '
+              "drum state's temperatures propagated over the time off; 0 = none.", 0.0, 2.0),
 )
 
 _EST = 'estimator'
