@@ -7,6 +7,7 @@ Real files on disk (JSON, atomic writes), the real estimator on simulated descen
 (helpers/descent_truth.py), and the replay CLI on the bundled bag.
 """
 
+from dataclasses import replace
 import json
 import math
 import os
@@ -83,6 +84,8 @@ def test_restart_propagates_the_drums_over_the_gap_at_zero_power(config, hot_run
     t1 = state.stamp_s + gap
     ambient = 10.0
     new = Estimator(config)
+    # Eq. 10 as the paper has it at standstill (h0): parked_cooling off (its own test below)
+    new.drum.parked = replace(new.drum.parked, enabled=False)
     new.load_state(path)
     new.update_all(_stream(config, t1, 2.0, 0.0, ambient_c=ambient))
     assert new.initial_state == 'state'
