@@ -42,6 +42,9 @@ import yaml
 
 #: The grade RMS counts the steps above this speed (m/s): the truck moving.
 MOVING_MPS = 1.0
+#: The first minute of a recording (s): the grade filter converging (issue 9, a bag that
+#: starts mid-descent), scored apart for the +-2 sigma coverage of the drums and the grade.
+FIRST_MINUTE_S = 60.0
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
@@ -113,7 +116,31 @@ def evaluate(bag: Path, params: list[str], truth: dict[str, Any],
         moving = cols['speed_mps'] > MOVING_MPS
         err = (cols['grade'] - cols['truth_grade'])[moving] * 100.0
         res['grade_rms_pct'] = float(np.sqrt(np.nanmean(err ** 2)))
+    res.update(first_minute(cols, hot))
     return res
+
+
+def first_minute(cols: dict[str, np.ndarray], hot: str) -> dict[str, float]:
+    """
+    Return the +-2 sigma coverage of the hottest drum and the grade in the first minute.
+
+    Over the first :data:`FIRST_MINUTE_S` of the recording (the grade while moving); NaN where
+    there is nothing to score.
+    """
+    early = cols['time_s'] - cols['time_s'][0] <= FIRST_MINUTE_S
+    out = {'cover2s_1min': float('nan'), 'grade_cover2s_1min': float('nan')}
+    est, ref = cols[f'drum_{hot}_c'], cols[f'truth_drum_{hot}_c']
+    std = cols.get(f'drum_{hot}_std_c')
+    ok = early & np.isfinite(est) & np.isfinite(ref)
+    if std is not None and ok.any():
+        out['cover2s_1min'] = float(np.mean(np.abs(est - ref)[ok] <= 2.0 * std[ok]))
+    if 'truth_grade' in cols and 'grade_std' in cols:
+        ok = (early & (cols['speed_mps'] > MOVING_MPS) & np.isfinite(cols['grade'])
+              & np.isfinite(cols['truth_grade']))
+        if ok.any():
+            err = np.abs(cols['grade'] - cols['truth_grade'])[ok]
+            out['grade_cover2s_1min'] = float(np.mean(err <= 2.0 * cols['grade_std'][ok]))
+    return out
 
 
 def profile_params(folder: Path, bag: str, truth: dict[str, Any], work: Path) -> Path:
@@ -172,18 +199,23 @@ def print_table(title: str, rows: list[dict[str, Any]], w: Any, mode: str,
     """Print one table of rows (and add them to the CSV writer ``w``)."""
     print(title)
     print(f'{"bag":22} {"group":8} {"state":10} {"peak":>6} {"MAE":>6} {"RMSE":>6} '
-          f'{"max":>6} {"bias":>6} {"2sig":>5} {"tcMAE":>6} {"grade%":>7}')
+          f'{"max":>6} {"bias":>6} {"2sig":>5} {"tcMAE":>6} {"grade%":>7} {"2s1m":>5} '
+          f'{"g2s1m":>5}')
     for r in rows:
         t = r['truth']
         tc = r.get('thermocouples', {}).get('mae', float('nan'))
         print(f'{r["bag"]:22} {r["group"]:8} {r["state"]:10} {r["peak_truth_c"]:6.1f} '
               f'{t["mae"]:6.1f} {t["rmse"]:6.1f} {t["max"]:6.1f} {t["bias"]:+6.1f} '
-              f'{t.get("cover2s", 0):5.2f} {tc:6.1f} {r.get("grade_rms_pct", float("nan")):7.2f}')
+              f'{t.get("cover2s", 0):5.2f} {tc:6.1f} {r.get("grade_rms_pct", float("nan")):7.2f} '
+              f'{r.get("cover2s_1min", float("nan")):5.2f} '
+              f'{r.get("grade_cover2s_1min", float("nan")):5.2f}')
         w.writerow([r['bag'], mode, r['state'], r['group'], f'{r["peak_truth_c"]:.2f}',
                     f'{t["mae"]:.3f}', f'{t["rmse"]:.3f}', f'{t["max"]:.3f}',
                     f'{t["bias"]:.3f}', f'{t.get("cover2s", 0):.4f}', f'{tc:.3f}',
                     f'{r.get("grade_rms_pct", float("nan")):.4f}',
-                    'yes' if profiles else 'no'])
+                    'yes' if profiles else 'no',
+                    f'{r.get("cover2s_1min", float("nan")):.4f}',
+                    f'{r.get("grade_cover2s_1min", float("nan")):.4f}'])
     if rows:
         print(f'mean MAE {np.mean([r["truth"]["mae"] for r in rows]):.1f} K, worst max '
               f'{max(r["truth"]["max"] for r in rows):.1f} K, lowest coverage '
@@ -216,7 +248,8 @@ def main(argv: Any = None) -> int:
     w = csv.writer(table)
     w.writerow(['bag', 'mode', 'initial_state', 'group', 'peak_truth_c', 'mae_c', 'rmse_c',
                 'max_c', 'bias_c', 'coverage_2sigma', 'thermocouple_mae_c', 'grade_rms_pct',
-                'profile'])
+                'profile', 'coverage_2sigma_first_minute',
+                'grade_coverage_2sigma_first_minute'])
     modes = ['none'] if not day else (['chain', 'none'] if args.mode == 'both' else [args.mode])
     variants = {'no': [False], 'also': [False, True], 'only': [True]}[args.profiles]
     with tempfile.TemporaryDirectory(prefix='field_eval_') as tmp:

@@ -82,6 +82,11 @@ ROUTES: dict[str, dict[str, Any]] = {
 #: The run-out after each route of the day (issue 9): gentle road on which the drums cool
 #: (chosen: 3 km at -1.2 % mean, the valley floor after a mountain descent).
 RUNOUT = Block('runout', 3000.0, 36.0, 0.004, (400.0, 900.0))
+#: The lead-in before each route of the day that the recording starts moving on (issue 9):
+#: gentle road, so that the estimator's grade has converged when the descent's braking
+#: starts (chosen: 1.5 km at -1.0 % mean, 90-155 s at 35-60 km/h; the first drive starts from
+#: rest and climbs 6.5 km before its descent, it has none).
+LEADIN = Block('leadin', 1500.0, 15.0, 0.004, (400.0, 900.0))
 VIN = 'YS2R4X20005399401'  # the field truck's VIN (VI PGN 65260, SPN 237; made up)
 #: A surveyed profile's grade error (fraction) and its correlation length (m): ~0.1 % grade,
 #: as grade.profile.grade_std assumes for a surveyed road (bench_grade_mass.py's surveyed
@@ -143,20 +148,30 @@ BAGS = tuple(d.bag for d in DAY)
 DAY_START_S = DEFAULT_START_TIME_S  # the first drive's recording starts here (epoch s)
 
 
-def route_profile(name: str, seed: int, runout: bool = False) -> Any:
-    """Return the RoadProfile of route ``name`` (``runout``: with :data:`RUNOUT` after it)."""
+def route_profile(name: str, seed: int, runout: bool = False, lead_in: bool = False) -> Any:
+    """
+    Return the RoadProfile of route ``name``.
+
+    ``runout``: with :data:`RUNOUT` after it; ``lead_in``: with :data:`LEADIN` before it (the
+    start raised by its drop: the route itself at the same elevations; a block's grades
+    depend only on its name and the seed, so the route's own grades are unchanged).
+    """
     spec = ROUTES[name]
     tail = (RUNOUT,) if runout else ()
+    head = (LEADIN,) if lead_in else ()
+    rise = LEADIN.drop_m if lead_in else 0.0
+    words = (f'{LEADIN.length_m / 1000.0:g} km lead-in, ' if lead_in else '')
     if 'builtin' in spec:
-        if not runout:
+        if not runout and not lead_in:
             return builtin_profile(spec['builtin'], seed=1)
         blocks, start, options = BUILTIN_PROFILES[spec['builtin']]
-        options = {**options, 'description': options['description'] + ', then a 3 km run-out'}
-        return synthetic_profile(name, tuple(blocks) + tail, start, 1, **options)
-    description = spec['description'] + (', then a 3 km run-out' if runout else '')
-    return synthetic_profile(name, tuple(spec['blocks']) + tail, spec['start_m'], seed=7,
-                             k_value_m=3000.0, description=description, start_lat_deg=30.1,
-                             start_lon_deg=102.7, start_bearing_deg=60.0)
+        options = {**options, 'description': words + options['description']
+                   + (', then a 3 km run-out' if runout else '')}
+        return synthetic_profile(name, head + tuple(blocks) + tail, start + rise, 1, **options)
+    description = words + spec['description'] + (', then a 3 km run-out' if runout else '')
+    return synthetic_profile(name, head + tuple(spec['blocks']) + tail, spec['start_m'] + rise,
+                             seed=7, k_value_m=3000.0, description=description,
+                             start_lat_deg=30.1, start_lon_deg=102.7, start_bearing_deg=60.0)
 
 
 def truck_settings(bag: FieldBag, start: Any = None) -> TruckSettings:
@@ -321,12 +336,13 @@ def main(argv: Any = None) -> int:
     if not args.legacy:
         truth['day'] = {'order': [d.bag.name for d in DAY], 'calibration_bag': CALIBRATION_BAG,
                         'vin': VIN, 'start_time_s': DAY_START_S,
-                        'runout': asdict(RUNOUT)}
+                        'runout': asdict(RUNOUT), 'lead_in': asdict(LEADIN)}
     previous: Any = None  # (SimResult, start time) of the drive before
     for k, drive in enumerate(plan):
         bag = drive.bag
         t0 = time.perf_counter()
-        profile = route_profile(bag.route, bag.seed, runout=not args.legacy)
+        lead_in = not args.legacy and not drive.from_rest  # a recording that starts moving
+        profile = route_profile(bag.route, bag.seed, runout=not args.legacy, lead_in=lead_in)
         if args.legacy:
             begin, logger_settings, temps = DEFAULT_START_TIME_S, LoggerSettings(), None
         else:
@@ -361,6 +377,7 @@ def main(argv: Any = None) -> int:
             info['parked_before_s'] = drive.parked_before_s
             info['starts_from_rest'] = drive.from_rest
             info['standstill_s'] = STANDSTILL_S if drive.from_rest else 0.0
+            info['lead_in_m'] = LEADIN.length_m if lead_in else 0.0
             info['start_hub_c'] = {g: round(float(np.mean([h for h, gg in zip(
                 result.hub_temp_c[0], result.drums.group) if gg == g])), 2)
                 for g in dict.fromkeys(result.drums.group)}
