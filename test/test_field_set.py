@@ -88,6 +88,34 @@ def test_the_day_starts_cold_and_stops_between_drives(field_set):
     assert abs(np.diff(profile.elevation_m[tail]).sum()) < 60.0  # gentle: 36 m over 3 km
 
 
+@pytest.mark.parametrize('route', ['descent7k', 'steep_short', 'g4218_section1'])
+def test_a_recording_that_starts_moving_has_a_lead_in_before_its_descent(field_set, route):
+    """
+    Issue 9: 1.5 km of gentle road (LEADIN, -1 %) before the route, whose grades are kept.
+
+    The route's own elevations follow the lead-in unchanged (start raised by its drop), so
+    the descent is the one the bags had before, only later in the recording.
+    """
+    lead = field_set.LEADIN
+    assert 1000.0 <= lead.length_m <= 2000.0 and lead.drop_m / lead.length_m <= 0.012
+    plain = field_set.route_profile(route, 11, runout=True)
+    led = field_set.route_profile(route, 11, runout=True, lead_in=True)
+    assert led.length_m == pytest.approx(plain.length_m + lead.length_m, abs=20.0)
+    head = led.chainage_m < lead.length_m - 300.0  # clear of the vertical curve into the route
+    grade = -np.diff(led.elevation_m) / np.diff(led.chainage_m)
+    assert np.all(np.abs(grade[head[1:]]) < 0.02)
+    # the route after it: the same road at the same elevations (beyond the joining curve)
+    after = plain.chainage_m > 500.0
+    shifted = np.interp(plain.chainage_m[after] + lead.length_m, led.chainage_m, led.elevation_m)
+    np.testing.assert_allclose(shifted, plain.elevation_m[after], atol=0.5)
+
+
+def test_the_day_gives_a_lead_in_to_every_drive_but_the_first(field_set):
+    """The first drive starts from rest and climbs 6.5 km before its descent: no lead-in."""
+    assert field_set.DAY[0].from_rest
+    assert not any(d.from_rest for d in field_set.DAY[1:])
+
+
 def test_a_drive_starts_from_the_given_drum_and_hub_temperatures(field_set):
     from brake_monitor.sim.driver import Ambient
     from brake_monitor.sim.truck import simulate
