@@ -13,7 +13,7 @@ import math
 
 from brake_monitor.estimation.drums import DrumEstimator, DrumFilterParams, DrumInputs
 from brake_monitor.physics.parked_cooling import air_properties, natural_convection_w_per_m2k, \
-    ParkedCooling, parked_cooling_scale, rayleigh_number
+    parked_cooling_scale, ParkedCooling, rayleigh_number
 from brake_monitor.physics.radiation import radiated_power_w
 from brake_monitor.physics.thermal_model import make_thermal_model
 from brake_monitor.settings.files import load_parameters
@@ -95,7 +95,7 @@ def test_a_hot_parked_drum_loses_about_three_times_eq10_h0(config):
 
 
 def test_no_model_counts_radiation_twice(config):
-    """paper and paper_radiation cool identically when parked; two_node with G = 0 too."""
+    """The paper and paper_radiation models cool alike when parked; two_node with G = 0 too."""
     paper = _restored(config, 'paper', 217.0, 2400.0)
     radiation = _restored(config, 'paper_radiation', 217.0, 2400.0)
     np.testing.assert_allclose(paper.temperatures_c, radiation.temperatures_c, atol=1e-9)
@@ -129,7 +129,7 @@ def test_forty_minutes_parked_cool_as_a_physicist_expects(config, model):
 
 
 def test_its_own_sigma_is_added_over_the_time_off(config):
-    """std grows by s ln(theta0/theta1) theta1 (parked_cooling.std_fraction 0.25)."""
+    """The std grows by s ln(theta0/theta1) theta1 (parked_cooling.std_fraction 0.25)."""
     with_std = _restored(config, 'paper', 217.0, 2400.0)
     est = _estimator(config, 'paper')
     est.parked = replace(est.parked, std_fraction=0.0)
