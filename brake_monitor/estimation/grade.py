@@ -475,9 +475,7 @@ class GradeEstimator:
         if self._brake_rejected_in_row >= self.params.force_balance_reset_after_rejections:
             self.counters['brake_gain_released'] = \
                 self.counters.get('brake_gain_released', 0) + 1
-            self.kf.P[I_GAIN, :] = 0.0
-            self.kf.P[:, I_GAIN] = 0.0
-            self.kf.P[I_GAIN, I_GAIN] = self._gain_var0
+            self._forget_state(I_GAIN, self._gain_var0)
             self._brake_rejected_in_row = 0
         return False
 
@@ -491,10 +489,14 @@ class GradeEstimator:
         """
         self.counters['force_balance_released'] = \
             self.counters.get('force_balance_released', 0) + 1
-        self.kf.P[I_GRADE, :] = 0.0
-        self.kf.P[:, I_GRADE] = 0.0
-        self.kf.P[I_GRADE, I_GRADE] = self._max_var
+        self._forget_state(I_GRADE, self._max_var)
         self._fb_rejected_in_row = 0
+
+    def _forget_state(self, index: int, variance: float) -> None:
+        """Set the variance of state ``index``, its correlations dropped (P stays PD)."""
+        self.kf.P[index, :] = 0.0
+        self.kf.P[:, index] = 0.0
+        self.kf.P[index, index] = variance
 
     def _waiting_for_sensors(self, now: float) -> bool:
         """Return True while altitude / pitch, being received, have not converged yet."""
