@@ -41,7 +41,8 @@ from brake_monitor.estimation.estimator import Estimator
 from brake_monitor.j1939.ingest import J1939Ingest
 from brake_monitor.physics.road_profile import RoadProfile
 from brake_monitor.settings.model import load_config
-from brake_monitor.sim.profiles import Block, get_profile, synthetic_profile
+from brake_monitor.sim.profiles import Block, get_profile, surveyed_elevation_m, \
+    synthetic_profile
 from brake_monitor.sim.truck import simulate, TruckSettings
 from brake_monitor.sim.writer import FieldLogger, LoggerSettings, PGN
 import numpy as np
@@ -235,15 +236,7 @@ def surveyed_profile(result, logger, positions, grade_std=0.001, distance_m=200.
     x0 = float(result.arrays['chainage_m'][0])
     prof = truth.between(x0, truth.length_m) if x0 > 0.0 else truth
     x = prof.distances_m + x0
-    dx = np.diff(x)
-    rng = np.random.default_rng([seed, 99])
-    a = np.exp(-dx / distance_m)
-    err = np.zeros(len(dx))
-    e = grade_std * rng.standard_normal()
-    for k in range(len(dx)):
-        e = a[k] * e + grade_std * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
-        err[k] = e
-    z = prof.elevation_m[0] + np.concatenate(([0.0], np.cumsum((prof.grades + err) * dx)))
+    z = surveyed_elevation_m(x, prof.grades, prof.elevation_m[0], grade_std, distance_m, seed)
     lat = lon = None
     if positions:
         lat, lon, _ = logger.route.at(x)

@@ -45,7 +45,7 @@ from brake_monitor.settings.model import load_config
 from brake_monitor.sim.driver import Ambient, DriverSettings
 from brake_monitor.sim.engine import EngineMaps
 from brake_monitor.sim.profiles import Block, builtin_profile, BUILTIN_PROFILES, \
-    synthetic_profile, write_profile_csv
+    surveyed_elevation_m, synthetic_profile, write_profile_csv
 from brake_monitor.sim.roadload import RoadLoadLaw
 from brake_monitor.sim.thermal import cool_parked, HubSettings, TruthHubs
 from brake_monitor.sim.truck import SimResult, simulate, TruckSettings
@@ -266,15 +266,8 @@ def write_surveyed_profile(profile: Any, logger: FieldLogger, path: Path, seed: 
     ``lon`` of the logger's alignment (the GNSS track of the bag), every profile point.
     """
     x = profile.chainage_m
-    dx = np.diff(x)
-    rng = np.random.default_rng([seed, 99])
-    a = np.exp(-dx / SURVEY_CORRELATION_M)
-    err = np.zeros(len(dx))
-    e = SURVEY_GRADE_STD * rng.standard_normal()
-    for k in range(len(dx)):
-        e = a[k] * e + SURVEY_GRADE_STD * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
-        err[k] = e
-    z = profile.elevation_m[0] + np.concatenate(([0.0], np.cumsum((profile.grades + err) * dx)))
+    z = surveyed_elevation_m(x, profile.grades, profile.elevation_m[0], SURVEY_GRADE_STD,
+                             SURVEY_CORRELATION_M, seed)
     lat, lon, _ = logger.route.at(x)
     with open(path, 'w') as f:
         f.write('chainage_m,elevation_m,lat,lon\n')

@@ -209,3 +209,24 @@ def get_profile(name_or_path: StrPath, seed: int = 1) -> RoadProfile:
     if path.suffix.lower() == '.csv' or path.exists():
         return load_profile_csv(path)
     return builtin_profile(text, seed)
+
+
+def surveyed_elevation_m(chainage_m: NDArray[np.float64], grades: NDArray[np.float64],
+                         start_elevation_m: float, grade_std: float, correlation_m: float,
+                         seed: int) -> NDArray[np.float64]:
+    """
+    Return the elevations a survey of a road gives: its grades off by a Gauss-Markov error.
+
+    The error has std ``grade_std`` and is correlated over ``correlation_m`` of chainage
+    (exact discretisation over each interval), drawn from ``default_rng([seed, 99])``; the
+    elevation is integrated from ``start_elevation_m`` over ``chainage_m``'s intervals.
+    """
+    dx = np.diff(chainage_m)
+    rng = np.random.default_rng([seed, 99])
+    a = np.exp(-dx / correlation_m)
+    err = np.zeros(len(dx))
+    e = grade_std * rng.standard_normal()
+    for k in range(len(dx)):
+        e = a[k] * e + grade_std * math.sqrt(1.0 - a[k] ** 2) * rng.standard_normal()
+        err[k] = e
+    return start_elevation_m + np.concatenate(([0.0], np.cumsum((grades + err) * dx)))
